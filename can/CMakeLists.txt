@@ -1,0 +1,1 @@
+# can layer: sources are added by the issue that builds this layer.

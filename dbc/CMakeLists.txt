@@ -1,0 +1,1 @@
+# dbc layer: sources are added by the issue that builds this layer.

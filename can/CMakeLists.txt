@@ -1,1 +1,7 @@
-# can layer: sources are added by the issue that builds this layer.
+# can layer: moves CAN frames (SocketCAN, candump logs). Knows nothing of the physics.
+# Each part of the layer lives in its own can/*.cmake fragment, included here.
+file(GLOB _can_parts ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+list(SORT _can_parts)
+foreach(_p ${_can_parts})
+  include(${_p})
+endforeach()

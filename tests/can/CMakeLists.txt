@@ -1,0 +1,5 @@
+file(GLOB _parts ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+list(SORT _parts)
+foreach(_p ${_parts})
+  include(${_p})
+endforeach()

@@ -1,1 +1,17 @@
-# model layer: the physics. Knows nothing of CAN, sockets or files beyond vehicle parameter text.
+# model layer: the physics. Knows nothing of CAN, sockets or the CLI.
+file(GLOB _vehicle_files ${PROJECT_SOURCE_DIR}/vehicles/*.ini)
+set(_vehicles_c ${CMAKE_CURRENT_BINARY_DIR}/vehicles_data.c)
+add_custom_command(OUTPUT ${_vehicles_c}
+  COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/vehicles -DOUT=${_vehicles_c} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${_vehicle_files} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  COMMENT "Embedding built-in vehicles")
+
+find_library(INIH_LIBRARY inih REQUIRED)
+
+add_library(airbrake_model STATIC
+  core.c params.c units.c effects.c vehicle.c response.c
+  effects/lining_wear.c effects/leak.c
+  ${_vehicles_c})
+target_include_directories(airbrake_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(airbrake_model PUBLIC ${INIH_LIBRARY} m)
+target_compile_definitions(airbrake_model PRIVATE _POSIX_C_SOURCE=200809L)

@@ -1,2 +1,10 @@
-add_executable(airbrake airbrake.c)
+# tools: the airbrake CLI (one program, subcommands) and benchmarks.
+add_library(airbrake_tools STATIC cli.c thesis.c)
+target_include_directories(airbrake_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(airbrake_tools PUBLIC airbrake_model)
+target_compile_definitions(airbrake_tools PRIVATE _POSIX_C_SOURCE=200809L)
+
+add_executable(airbrake airbrake.c cmd_model.c)
+target_link_libraries(airbrake PRIVATE airbrake_tools)
+target_compile_definitions(airbrake PRIVATE _POSIX_C_SOURCE=200809L)
 set_target_properties(airbrake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

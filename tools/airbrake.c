@@ -1,13 +1,34 @@
-/* airbrake: command-line front end. One subcommand per job. */
+/* airbrake: command-line front end.  One subcommand per job. */
 #include <stdio.h>
 #include <string.h>
 
+#include "commands.h"
+
+typedef struct command { const char *name; int (*run)(int, char **); const char *what; } command;
+
+static const command commands[] = {
+    {"sim", airbrake_cmd_sim, "simulate the standard application; trace CSV of all outputs"},
+    {"response", airbrake_cmd_response, "UNECE R13 response times per circuit"},
+    {"study", airbrake_cmd_study, "design study: response times of design points against a base vehicle"},
+    {"thesis", airbrake_cmd_thesis, "the thesis's numbers beside this model's"},
+    {"params", airbrake_cmd_params, "a vehicle's parameters with units and valid ranges"},
+    {"effects", airbrake_cmd_effects, "the physical effects that can be enabled"},
+};
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: airbrake COMMAND [options]   (airbrake COMMAND --help)\n\ncommands:\n");
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].what);
+}
+
 int main(int argc, char **argv)
 {
-    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
-        printf("usage: airbrake COMMAND [options]\n");
-        return argc < 2 ? 2 : 0;
-    }
+    if (argc < 2) { usage(stderr); return 2; }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) { usage(stdout); return 0; }
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (strcmp(argv[1], commands[i].name) == 0) return commands[i].run(argc - 1, argv + 1);
     fprintf(stderr, "airbrake: unknown command '%s'\n", argv[1]);
+    usage(stderr);
     return 2;
 }

@@ -4,6 +4,12 @@
 #ifndef AIRBRAKE_TOOLS_COMMANDS_H
 #define AIRBRAKE_TOOLS_COMMANDS_H
 
+int airbrake_cmd_sim(int argc, char **argv);       /* tools/cmd_model.c */
+int airbrake_cmd_response(int argc, char **argv);
+int airbrake_cmd_study(int argc, char **argv);
+int airbrake_cmd_thesis(int argc, char **argv);
+int airbrake_cmd_params(int argc, char **argv);
+int airbrake_cmd_effects(int argc, char **argv);
 int airbrake_cmd_dbc(int argc, char **argv);      /* dbc show | dbc decode (tools/cmd_dbc.c) */
 
 #endif

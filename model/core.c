@@ -1,0 +1,416 @@
+/* core.c — the air brake model: right-hand side, events, fixed-step solver.
+ * Equation numbers are those of the thesis (see model.h). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "effect.h"
+#include "params.h"
+
+#define PI 3.14159265358979323846
+/* Below 1 - PR = this, the orifice law is continued linearly to PR = 1: the
+ * exact law has an infinite slope there (thesis-notes; no result changes). */
+#define ORIFICE_LINEAR_BAND 1e-4
+
+/* ---- gas and orifice (eqs. 2.10-2.16) ----------------------------------- */
+
+typedef ab_gas gas;
+
+static void gas_init(gas *g, const ab_params *p)
+{
+    double gm = p->gamma;
+    g->rt = p->gas_constant_j_kgk * p->temperature_k;
+    g->cr = pow(2.0 / (gm + 1.0), gm / (gm - 1.0));
+    g->e1 = 2.0 / gm;
+    g->e2 = (gm + 1.0) / gm;
+    g->k_unchoked = sqrt(2.0 * gm / ((gm - 1.0) * g->rt));
+    g->k_choked = sqrt(gm / g->rt * pow(g->cr, g->e2));
+    double pr = 1.0 - ORIFICE_LINEAR_BAND;
+    g->band_f = sqrt(pow(pr, g->e1) - pow(pr, g->e2));
+}
+
+/* Mass flow from the higher to the lower pressure through a sharp-edged
+ * orifice of effective area cda = C_d A.  Positive from p_up to p_down. */
+double ab_orifice_flow(const ab_gas *g, double cda, double p_up, double p_down, int *choked)
+{
+    if (cda <= 0.0) return 0.0;
+    double hi = p_up, lo = p_down, sign = 1.0;
+    if (lo > hi) { hi = p_down; lo = p_up; sign = -1.0; }
+    if (hi <= 0.0) return 0.0;
+    double pr = lo / hi;
+    if (pr <= g->cr) {
+        if (choked) *choked = 1;
+        return sign * cda * hi * g->k_choked;                           /* eq. 2.11 */
+    }
+    double f;
+    if (1.0 - pr < ORIFICE_LINEAR_BAND) f = g->band_f * (1.0 - pr) / ORIFICE_LINEAR_BAND;
+    else f = sqrt(pow(pr, g->e1) - pow(pr, g->e2));                       /* eq. 2.10 */
+    return sign * cda * hi * g->k_unchoked * f;
+}
+
+/* ---- nodes ---------------------------------------------------------------- */
+
+typedef struct piston {
+    double count, mass, damping, spring, preload, load, area, stroke_max;
+} piston;
+
+static piston node_piston(const ab_params *p, int node)
+{
+    if (node == AB_NODE_CONTROL) {
+        const ab_relay_params *r = &p->relay;
+        return (piston){1, r->mass_kg, r->damping_ns_m, r->spring_n_m, r->preload_n, 0.0,
+                        r->piston_area_m2, r->stroke_max_m};
+    }
+    const ab_chamber_params *c = node == AB_NODE_FRONT ? &p->front : &p->rear;
+    return (piston){c->count, c->mass_kg, c->damping_ns_m, c->spring_n_m, c->preload_n, c->load_n,
+                    c->area_m2, c->stroke_max_m};
+}
+
+typedef struct eval {
+    ab_node_ctx c[AB_NODE_COUNT];
+    double w_total[AB_NODE_COUNT];      /* through the valve into the node, all chambers */
+    int choked[AB_NODE_COUNT];
+} eval;
+
+/* Everything the right-hand side, the events and the outputs need at (t, y). */
+static void evaluate(const ab_model *m, double t, const double *y, double *dydt_fx, eval *ev)
+{
+    const ab_params *p = &m->par;
+    const gas *g = &m->gas;
+    double pedal = m->in.pedal;
+
+    /* Valve areas: the thesis law.  FBV area proportional to the pedal
+     * (1 N -> A_v); the front orifice opens once the rear delivery (port 21,
+     * relay control) exceeds the predominance; the relay supply orifice
+     * opens while P_rv > P_th_rv (thesis-notes: no latch, no hysteresis). */
+    double cda_fbv = p->fbv.discharge_coeff * p->fbv.orifice_area_m2 * pedal;
+    double cda[AB_NODE_COUNT];
+    cda[AB_NODE_CONTROL] = cda_fbv;
+    cda[AB_NODE_FRONT] = m->valve_front_open ? cda_fbv : 0.0;
+    cda[AB_NODE_REAR] = m->valve_relay_open ? p->relay.discharge_coeff * p->relay.orifice_area_m2 : 0.0;
+    double supply[AB_NODE_COUNT] = {y[AB_Y_TANK_FRONT], y[AB_Y_TANK_REAR], y[AB_Y_TANK_REAR]};
+
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const double *yn = &y[n * AB_Y_PER_NODE];
+        piston pc = node_piston(p, n);
+        ab_node_ctx *c = &ev->c[n];
+        c->node = n;
+        c->t_s = t;
+        c->p = yn[AB_Y_P];
+        c->x = yn[AB_Y_X];
+        c->v = yn[AB_Y_V];
+        c->volume_m3 = m->node_v0[n] + pc.area * c->x;                   /* eqs. 2.19, 2.20, 2.24 */
+        c->dvolume_m3_s = pc.area * c->v;                                 /* eqs. 2.21, 2.22, 2.25 */
+        ev->choked[n] = 0;
+        ev->w_total[n] = ab_orifice_flow(g, cda[n], supply[n], c->p, &ev->choked[n]);
+        c->w_kg_s = ev->w_total[n] / pc.count;                            /* flow split per chamber */
+        c->force_n = 0.0;
+        c->polytropic_n = p->polytropic_n;
+        c->y = NULL;
+        c->dydt = NULL;
+    }
+    for (int i = 0; i < m->nfx; i++) {
+        const ab_effect_inst *e = &m->fx[i];
+        if (!e->def->node) continue;
+        for (int n = 0; n < AB_NODE_COUNT; n++) {
+            if (!ab_effect_on_node(e, n)) continue;
+            ab_node_ctx *c = &ev->c[n];
+            c->y = &y[e->y0];
+            c->dydt = dydt_fx ? &dydt_fx[e->y0] : NULL;
+            e->def->node(e, m, c);
+        }
+    }
+}
+
+/* Net force on the piston apart from damping (eqs. 2.3, 2.4, 2.8). */
+static double drive_force(const ab_model *m, const ab_node_ctx *c, const piston *pc, int with_load)
+{
+    return (c->p - m->p_back[c->node]) * pc->area - pc->spring * c->x - pc->preload
+           - (with_load ? pc->load : 0.0) + c->force_n;
+}
+
+void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
+{
+    for (int i = 0; i < m->ny; i++) dydt[i] = 0.0;
+    eval ev;
+    evaluate(m, t, y, dydt, &ev);
+    double rt = m->gas.rt;
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const ab_node_ctx *c = &ev.c[n];
+        piston pc = node_piston(&m->par, n);
+        double *d = &dydt[n * AB_Y_PER_NODE];
+        /* eqs. 2.17, 2.18, 2.23: dP/dt = n R T / V (w - P dV/dt / (R T)) */
+        d[AB_Y_P] = c->polytropic_n / c->volume_m3 * (rt * c->w_kg_s - c->p * c->dvolume_m3_s);
+        if (m->piston[n] == AB_PISTON_FREE) {
+            d[AB_Y_X] = c->v;
+            d[AB_Y_V] = (drive_force(m, c, &pc, 1) - pc.damping * c->v) / pc.mass;
+        } else {
+            d[AB_Y_X] = 0.0;
+            d[AB_Y_V] = 0.0;
+        }
+    }
+    /* Thesis: the tanks sit at the Boyle pressure from the start (eq. 2.26). */
+    dydt[AB_Y_TANK_FRONT] = 0.0;
+    dydt[AB_Y_TANK_REAR] = 0.0;
+}
+
+/* Events k = 2 node + j (pistons), then 6: front valve switch, 7: relay switch. */
+void ab_model_events(const ab_model *m, const double *y, double *g)
+{
+    eval ev;
+    evaluate(m, m->t_s, y, NULL, &ev);
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const ab_node_ctx *c = &ev.c[n];
+        piston pc = node_piston(&m->par, n);
+        switch (m->piston[n]) {
+        case AB_PISTON_SEATED:   /* leaves when the pressure force beats F_PL + F_load (eq. 2.5) */
+            g[2 * n] = -drive_force(m, c, &pc, 1);
+            g[2 * n + 1] = 1.0;
+            break;
+        case AB_PISTON_FREE:
+            g[2 * n] = c->x;                         /* back on the seat */
+            g[2 * n + 1] = pc.stroke_max - c->x;     /* at the hard stop */
+            break;
+        default:                 /* at the stop: leaves when the net force reverses */
+            g[2 * n] = drive_force(m, c, &pc, 1);
+            g[2 * n + 1] = 1.0;
+            break;
+        }
+    }
+    double p21 = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - m->p_zero;
+    double s1 = p21 - m->par.fbv.predominance_pa;
+    double s2 = p21 - m->par.relay.threshold_pa;
+    g[2 * AB_NODE_COUNT] = m->valve_front_open ? s1 : -s1;
+    g[2 * AB_NODE_COUNT + 1] = m->valve_relay_open ? s2 : -s2;
+}
+
+/* Moves a piston to a contact and keeps the node's gas mass: P V^n const. */
+static void clamp_piston(ab_model *m, int n, double *y, double x_new)
+{
+    double *yn = &y[n * AB_Y_PER_NODE];
+    piston pc = node_piston(&m->par, n);
+    double v_old = m->node_v0[n] + pc.area * yn[AB_Y_X];
+    double v_new = m->node_v0[n] + pc.area * x_new;
+    if (v_old > 0.0 && v_new > 0.0) yn[AB_Y_P] *= pow(v_old / v_new, m->par.polytropic_n);
+    yn[AB_Y_X] = x_new;
+    yn[AB_Y_V] = 0.0;
+}
+
+void ab_model_apply_event(ab_model *m, int k, double *y)
+{
+    m->events++;
+    if (k < 2 * AB_NODE_COUNT) {
+        int n = k / 2, j = k % 2;
+        piston pc = node_piston(&m->par, n);
+        if (m->piston[n] == AB_PISTON_FREE) {
+            if (j == 0) { clamp_piston(m, n, y, 0.0); m->piston[n] = AB_PISTON_SEATED; }
+            else { clamp_piston(m, n, y, pc.stroke_max); m->piston[n] = AB_PISTON_STOP; }
+        } else if (j == 0) {
+            m->piston[n] = AB_PISTON_FREE;
+        }
+    } else if (k == 2 * AB_NODE_COUNT) {
+        m->valve_front_open = !m->valve_front_open;
+    } else if (k == 2 * AB_NODE_COUNT + 1) {
+        m->valve_relay_open = !m->valve_relay_open;
+    }
+}
+
+/* ---- init ------------------------------------------------------------------ */
+
+const char *ab_mode_name(ab_mode mode)
+{
+    return mode == AB_MODE_THESIS ? "thesis" : "?";
+}
+
+int ab_mode_parse(const char *name, ab_mode *mode)
+{
+    if (strcmp(name, "thesis") == 0) { *mode = AB_MODE_THESIS; return 0; }
+    return -1;
+}
+
+int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects,
+                  int n_effects, char *err, size_t errlen)
+{
+    memset(m, 0, sizeof *m);
+    if (mode != AB_MODE_THESIS) { snprintf(err, errlen, "unknown mode %d (valid: thesis)", (int)mode); return -1; }
+    if (n_effects < 0 || n_effects > AB_MAX_EFFECTS) {
+        snprintf(err, errlen, "%d effects given (valid: 0 .. %d)", n_effects, AB_MAX_EFFECTS);
+        return -1;
+    }
+    if (ab_params_check(p, err, errlen)) return -1;
+    m->par = *p;
+    m->mode = mode;
+    m->ny = AB_Y_CORE;
+    for (int i = 0; i < n_effects; i++) {
+        ab_effect_inst *e = &m->fx[m->nfx];
+        *e = effects[i];
+        if (!e->def) { snprintf(err, errlen, "effect %d has no definition", i); return -1; }
+        if (e->def->n_states < 0 || e->def->n_states > AB_EFFECT_MAX_STATES) {
+            snprintf(err, errlen, "effect %s declares %d states (valid: 0 .. %d)", e->def->name,
+                     e->def->n_states, AB_EFFECT_MAX_STATES);
+            return -1;
+        }
+        for (int k = 0; k < e->def->n_params; k++) {
+            const ab_effect_param *q = &e->def->params[k];
+            if (!(e->p[k] >= q->min && e->p[k] <= q->max)) {
+                snprintf(err, errlen, "effect %s: %s = %g %s is out of range (valid: %g .. %g %s)", e->def->name,
+                         q->name, e->p[k], ab_dim_si(q->dim), q->min, q->max, ab_dim_si(q->dim));
+                return -1;
+            }
+        }
+        e->y0 = m->ny;
+        m->ny += e->def->n_states;
+        m->nfx++;
+        if (e->def->setup) {
+            char e2[256];
+            if (e->def->setup(e, &m->par, e2, sizeof e2)) {
+                snprintf(err, errlen, "effect %s: %s", e->def->name, e2);
+                return -1;
+            }
+        }
+    }
+    if (ab_params_check(&m->par, err, errlen)) return -1;
+
+    const ab_params *q = &m->par;
+    gas_init(&m->gas, q);
+    /* Thesis convention (thesis-notes): states start at 0 and read as gauge;
+     * the chamber back side is P_atm (eq. 2.3), the relay piston has none
+     * (eq. 2.8: P_rv A_rv). */
+    m->p_zero = 0.0;
+    m->p_back[AB_NODE_FRONT] = q->atm_pa;
+    m->p_back[AB_NODE_REAR] = q->atm_pa;
+    m->p_back[AB_NODE_CONTROL] = 0.0;
+    m->p_boyle = ab_params_boyle_pa(q);
+    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3;
+    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3;
+    m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3
+        + PI / 4 * q->control_line.diameter_m * q->control_line.diameter_m * q->control_line.length_m;
+
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        m->y[n * AB_Y_PER_NODE + AB_Y_P] = m->p_zero;
+        m->piston[n] = AB_PISTON_SEATED;
+    }
+    m->y[AB_Y_TANK_FRONT] = m->p_boyle;
+    m->y[AB_Y_TANK_REAR] = m->p_boyle;
+    for (int i = 0; i < m->nfx; i++)
+        if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
+    return 0;
+}
+
+/* ---- fixed-step solver -------------------------------------------------------- */
+
+static void rk4(const ab_model *m, double t, const double *y, double h, double *out)
+{
+    double k1[AB_MAX_STATES], k2[AB_MAX_STATES], k3[AB_MAX_STATES], k4[AB_MAX_STATES], tmp[AB_MAX_STATES];
+    int n = m->ny;
+    ab_model_rhs(m, t, y, k1);
+    for (int i = 0; i < n; i++) tmp[i] = y[i] + 0.5 * h * k1[i];
+    ab_model_rhs(m, t + 0.5 * h, tmp, k2);
+    for (int i = 0; i < n; i++) tmp[i] = y[i] + 0.5 * h * k2[i];
+    ab_model_rhs(m, t + 0.5 * h, tmp, k3);
+    for (int i = 0; i < n; i++) tmp[i] = y[i] + h * k3[i];
+    ab_model_rhs(m, t + h, tmp, k4);
+    for (int i = 0; i < n; i++) out[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+/* Integrates one sub-step of length h, locating events inside it. */
+static void substep(ab_model *m, double h)
+{
+    double remaining = h;
+    double g0[AB_N_EVENTS], g1[AB_N_EVENTS], y1[AB_MAX_STATES], ya[AB_MAX_STATES];
+    for (int nev = 0; remaining > 0.0; nev++) {
+        ab_model_events(m, m->y, g0);
+        /* A transition already due at the start (g < 0) happens now. */
+        int due = -1;
+        for (int k = 0; k < AB_N_EVENTS; k++)
+            if (g0[k] < 0.0) { due = k; break; }
+        if (due >= 0 && nev < AB_MAX_EVENTS_PER_SUBSTEP) {
+            ab_model_apply_event(m, due, m->y);
+            continue;
+        }
+        rk4(m, m->t_s, m->y, remaining, y1);
+        ab_model_events(m, y1, g1);
+        int first = -1;
+        double theta = 1.0;
+        for (int k = 0; k < AB_N_EVENTS; k++) {
+            if (g1[k] < 0.0 && g0[k] >= 0.0) {
+                double th = g0[k] / (g0[k] - g1[k]);
+                if (first < 0 || th < theta) { first = k; theta = th; }
+            }
+        }
+        if (first < 0 || nev >= AB_MAX_EVENTS_PER_SUBSTEP) {
+            memcpy(m->y, y1, sizeof(double) * (size_t)m->ny);
+            m->t_s += remaining;
+            break;
+        }
+        /* Illinois regula falsi on theta in [lo, hi]: g(lo) >= 0 > g(hi). */
+        double lo = 0.0, hi = 1.0, glo = g0[first], ghi = g1[first];
+        double yhi[AB_MAX_STATES];
+        memcpy(yhi, y1, sizeof(double) * (size_t)m->ny);
+        for (int it = 0; it < AB_EVENT_ITER && (hi - lo) * remaining > 1e-9; it++) {
+            double th = hi - ghi * (hi - lo) / (ghi - glo);
+            if (!(th > lo && th < hi)) th = 0.5 * (lo + hi);
+            rk4(m, m->t_s, m->y, th * remaining, ya);
+            double ga[AB_N_EVENTS];
+            ab_model_events(m, ya, ga);
+            if (ga[first] < 0.0) { hi = th; ghi = ga[first]; memcpy(yhi, ya, sizeof(double) * (size_t)m->ny); glo *= 0.5; }
+            else { lo = th; glo = ga[first]; ghi *= 0.5; }
+        }
+        memcpy(m->y, yhi, sizeof(double) * (size_t)m->ny);
+        m->t_s += hi * remaining;
+        remaining -= hi * remaining;
+        ab_model_apply_event(m, first, m->y);
+    }
+    m->substeps++;
+}
+
+int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
+{
+    if (!(dt_s > 0.0 && dt_s <= AB_MAX_DT_S)) return -1;
+    double pedal = in ? in->pedal : 0.0;
+    if (!isfinite(pedal) || pedal < 0.0) pedal = 0.0;
+    if (pedal > 1.0) pedal = 1.0;
+    m->in.pedal = pedal;
+    double t_end = m->t_s + dt_s;
+    int nsub = (int)ceil(dt_s / m->par.solver_substep_s - 1e-9);
+    if (nsub < 1) nsub = 1;
+    for (int i = 0; i < nsub; i++) {
+        double h = (t_end - m->t_s) / (double)(nsub - i);
+        substep(m, h);
+    }
+    m->t_s = t_end;
+    m->steps++;
+    return 0;
+}
+
+void ab_model_output(const ab_model *m, ab_output *o)
+{
+    eval ev;
+    evaluate(m, m->t_s, m->y, NULL, &ev);
+    memset(o, 0, sizeof *o);
+    double z = m->p_zero;
+    o->t_s = m->t_s;
+    o->p_front_pa = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
+    o->p_rear_pa = m->y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
+    o->p_control_pa = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
+    o->p_22_pa = o->p_front_pa;      /* no line model: the delivery port sees the chamber */
+    o->p_21_pa = o->p_control_pa;
+    o->p_tank_front_pa = m->y[AB_Y_TANK_FRONT] - z;
+    o->p_tank_rear_pa = m->y[AB_Y_TANK_REAR] - z;
+    o->x_front_m = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_X];
+    o->x_rear_m = m->y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_X];
+    o->x_relay_m = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_X];
+    o->w_front_kg_s = ev.c[AB_NODE_FRONT].w_kg_s;
+    o->w_rear_kg_s = ev.c[AB_NODE_REAR].w_kg_s;
+    o->w_control_kg_s = ev.c[AB_NODE_CONTROL].w_kg_s;
+    static const uint32_t seat[3] = {AB_FLAG_FRONT_SEATED, AB_FLAG_RELAY_SEATED, AB_FLAG_REAR_SEATED};
+    static const uint32_t stop[3] = {AB_FLAG_FRONT_STOP, AB_FLAG_RELAY_STOP, AB_FLAG_REAR_STOP};
+    static const uint32_t chk[3] = {AB_FLAG_FRONT_CHOKED, AB_FLAG_CONTROL_CHOKED, AB_FLAG_REAR_CHOKED};
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        if (m->piston[n] == AB_PISTON_SEATED) o->flags |= seat[n];
+        if (m->piston[n] == AB_PISTON_STOP) o->flags |= stop[n];
+        if (ev.choked[n]) o->flags |= chk[n];
+    }
+    if (m->valve_front_open) o->flags |= AB_FLAG_FRONT_VALVE_OPEN;
+    if (m->valve_relay_open) o->flags |= AB_FLAG_RELAY_VALVE_OPEN;
+}

@@ -1,0 +1,253 @@
+/* model.h — the air brake model: the manual of the physics layer.
+ *
+ * A dual-circuit service brake of a heavy vehicle, after the thesis
+ * "Modelling, analysis and experimental verification of pneumatic brake
+ * system" (Guleryuz, 2017; equation numbers below are the thesis's):
+ *
+ *   front:  tank -> foot brake valve (FBV) port 22 -> front chambers
+ *   rear:   tank -> FBV port 21 -> control line -> relay valve port 4
+ *           tank -> relay valve port 1 -> 2 -> rear chambers
+ *
+ * Three pneumatic nodes, each a volume closed by a spring-loaded piston:
+ *   front chamber   (eqs. 2.1, 2.3, 2.5, 2.17, 2.19, 2.21)
+ *   rear chamber    (eqs. 2.2, 2.4, 2.6, 2.18, 2.20, 2.22)
+ *   relay control   (eqs. 2.7-2.9, 2.23-2.25; volume includes the control line)
+ * fed through compressible sharp-edged orifices (eqs. 2.10-2.16), from
+ * supply tanks (eqs. 2.26-2.28).  A chamber node stands for `count`
+ * identical chambers in parallel: the orifice flow is shared equally.
+ *
+ * Units: SI everywhere inside (Pa, m, m^2, m^3, kg, N, s, K).  Pressures in
+ * ab_output are gauge.  Names carry units at this boundary.
+ *
+ * Use:
+ *   ab_params p;  ab_params_default(&p)  or  ab_vehicle_load(...)  (vehicle.h)
+ *   ab_model m;   if (ab_model_init(&m, &p, AB_MODE_THESIS, NULL, 0, err, sizeof err)) ...
+ *   for each 1 ms:  ab_input in = { .pedal = 1.0 };  ab_model_step(&m, &in, 1e-3);
+ *                   ab_model_output(&m, &out);
+ *
+ * ab_model is a plain struct of fixed size: no heap, ever.  ab_model_step is
+ * deterministic (same inputs, same bits), allocation-free and bounded in
+ * time: it integrates with classic RK4 on sub-steps of at most
+ * ab_params.solver_substep_s, and locates every switching event (seat, hard
+ * stop, valve switch) inside a sub-step by secant iteration, so contacts are
+ * inelastic and do not chatter.  The work per call is at most
+ * ceil(dt/substep) * (1 + AB_MAX_EVENTS_PER_SUBSTEP * AB_EVENT_ITER) RK4 steps.
+ */
+#ifndef AIRBRAKE_MODEL_H
+#define AIRBRAKE_MODEL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define AB_NAME_LEN 64
+#define AB_MAX_EFFECTS 8            /* effect instances per model */
+#define AB_EFFECT_MAX_PARAMS 6      /* named parameters per effect */
+#define AB_EFFECT_MAX_STATES 4      /* continuous states per effect instance */
+#define AB_MAX_DT_S 0.1             /* longest single ab_model_step */
+#define AB_MAX_EVENTS_PER_SUBSTEP 8
+#define AB_EVENT_ITER 4
+
+/* ---- parameters (a vehicle) --------------------------------------------- */
+
+/* Brake chamber (diaphragm + push rod), thesis Table 5.1 / 5.3. */
+typedef struct ab_chamber_params {
+    double count;          /* chambers on the axle, sharing the valve flow [-]  (n_f, n_r) */
+    double mass_kg;        /* diaphragm + push rod mass                         (m_f)      */
+    double damping_ns_m;   /* viscous friction                                  (b_f)      */
+    double spring_n_m;     /* return spring rate                                (k_f)      */
+    double preload_n;      /* return spring pre-load                            (F_PL_f)   */
+    double load_n;         /* foundation-brake reaction, present while x > 0    (F_load_f) */
+    double area_m2;        /* diaphragm area                                    (A_b_f)    */
+    double stroke_max_m;   /* hard stop                                         (x_max_f)  */
+    double volume0_m3;     /* volume at x = 0                                   (V_0_f)    */
+    double volume_max_m3;  /* volume at x = x_max, used by the Boyle balance    (V_max_f)  */
+} ab_chamber_params;
+
+/* Foot brake valve, dual circuit (Table 5.1). */
+typedef struct ab_fbv_params {
+    double orifice_area_m2;    /* area at full pedal (A_v; thesis: 1 N pedal -> 15 mm^2)   */
+    double discharge_coeff;    /* C_d                                                     */
+    double predominance_pa;    /* front opens once port 21 (relay control) exceeds it (P_FBV), gauge */
+    double actuation_time_s;   /* pedal actuation time of the standard application (t_delay) */
+} ab_fbv_params;
+
+/* Relay valve: piston (eqs. 2.7-2.9) and supply orifice (eqs. 2.15-2.16). */
+typedef struct ab_relay_params {
+    double mass_kg, damping_ns_m, spring_n_m, preload_n;  /* m_rv b_rv k_rv F_PL_rv */
+    double stroke_max_m;       /* x_max_rv */
+    double piston_area_m2;     /* A_rv */
+    double volume0_m3;         /* control chamber volume at x_rv = 0 (V_0_rv), control line excluded */
+    double orifice_area_m2;    /* A_v_rv */
+    double discharge_coeff;    /* C_d_rv */
+    double threshold_pa;       /* control pressure that opens the supply orifice (P_th_rv), gauge */
+} ab_relay_params;
+
+typedef struct ab_pipe_params {
+    double diameter_m;         /* inner diameter */
+    double length_m;           /* total length */
+} ab_pipe_params;
+
+/* Pipes of the layout that enter the Boyle balance (eq. 2.26). */
+enum { AB_PIPE_8X1, AB_PIPE_10X1, AB_PIPE_12X1_5, AB_PIPE_1_2IN, AB_PIPE_COUNT };
+
+typedef struct ab_params {
+    char name[AB_NAME_LEN];
+    char description[128];
+    double supply_pa;              /* compressor cut-in pressure, gauge (P_S_f = P_S_r) */
+    double tank_volume_front_m3;   /* V_S_f */
+    double tank_volume_rear_m3;    /* V_S_r */
+    ab_chamber_params front, rear;
+    ab_fbv_params fbv;
+    ab_relay_params relay;
+    ab_pipe_params control_line;   /* FBV port 21 -> relay port 4 (V_cl, eq. 2.24) */
+    ab_pipe_params pipes[AB_PIPE_COUNT];
+    double atm_pa;                 /* P_atm */
+    double gas_constant_j_kgk;     /* R */
+    double temperature_k;          /* T */
+    double gamma;                  /* ratio of specific heats */
+    double polytropic_n;           /* n in eqs. 2.17/2.18/2.23 (1 = isothermal) */
+    double solver_substep_s;       /* longest RK4 sub-step inside ab_model_step */
+} ab_params;
+
+/* Built-in defaults: vehicle 1 of the thesis ("serial"). */
+void ab_params_default(ab_params *p);
+
+/* Checks every parameter against its documented range and the cross-field
+ * rules (V_max >= V_0, ...).  Returns 0, or -1 with a message naming the
+ * parameter (section.key), its value and the valid range. */
+int ab_params_check(const ab_params *p, char *err, size_t errlen);
+
+/* Steady system pressure of the Boyle balance (eq. 2.26), in the same
+ * reading as supply_pa (gauge).  The thesis uses it as the constant
+ * upstream pressure P_st = P_S - dP (eqs. 2.27, 2.28). */
+double ab_params_boyle_pa(const ab_params *p);
+
+/* ---- modes --------------------------------------------------------------- */
+
+typedef enum ab_mode {
+    /* The thesis exactly as its M-files behave: pressure states start at 0
+     * and read as gauge, yet the orifice laws treat them as absolute;
+     * the relay piston force is P_rv*A_rv; the upstream pressure is the
+     * constant Boyle pressure P_st; valves open as switches (FBV area
+     * proportional to pedal; front open while P_rv > P_FBV; relay open while
+     * P_rv > P_th_rv); no exhaust. */
+    AB_MODE_THESIS = 0,
+} ab_mode;
+
+const char *ab_mode_name(ab_mode mode);
+/* "thesis" -> AB_MODE_THESIS.  Returns 0, or -1 (unknown name). */
+int ab_mode_parse(const char *name, ab_mode *mode);
+
+/* ---- inputs and outputs -------------------------------------------------- */
+
+typedef struct ab_input {
+    double pedal;          /* pedal application, 0 (released) .. 1 (full); clamped. */
+} ab_input;
+
+typedef struct ab_output {
+    double t_s;
+    double p_front_pa, p_rear_pa;          /* chamber pressures, gauge */
+    double p_22_pa, p_21_pa;               /* FBV delivery ports 22 (front) and 21 (rear), gauge */
+    double p_control_pa;                   /* relay control chamber (port 4), gauge */
+    double p_tank_front_pa, p_tank_rear_pa;/* supply (tank side of the valves), gauge */
+    double x_front_m, x_rear_m, x_relay_m; /* push-rod / piston strokes */
+    double w_front_kg_s;                   /* into one front chamber (w_f) */
+    double w_rear_kg_s;                    /* into one rear chamber (w_rv) */
+    double w_control_kg_s;                 /* FBV port 21 into the control line (w_r) */
+    uint32_t flags;                        /* AB_FLAG_* */
+} ab_output;
+
+enum {
+    AB_FLAG_FRONT_SEATED = 1u << 0, AB_FLAG_FRONT_STOP = 1u << 1,
+    AB_FLAG_REAR_SEATED = 1u << 2,  AB_FLAG_REAR_STOP = 1u << 3,
+    AB_FLAG_RELAY_SEATED = 1u << 4, AB_FLAG_RELAY_STOP = 1u << 5,
+    AB_FLAG_FRONT_VALVE_OPEN = 1u << 6, AB_FLAG_RELAY_VALVE_OPEN = 1u << 7,
+    AB_FLAG_FRONT_CHOKED = 1u << 8, AB_FLAG_REAR_CHOKED = 1u << 9,
+    AB_FLAG_CONTROL_CHOKED = 1u << 10,
+};
+
+/* ---- the model ------------------------------------------------------------ */
+
+/* Pneumatic nodes, each closed by a piston. */
+enum { AB_NODE_FRONT, AB_NODE_CONTROL, AB_NODE_REAR, AB_NODE_COUNT };
+/* Circuits, for effects: the front circuit has the front node; the rear
+ * circuit the control and rear nodes. */
+typedef enum ab_circuit { AB_CIRCUIT_FRONT = 1, AB_CIRCUIT_REAR = 2, AB_CIRCUIT_BOTH = 3 } ab_circuit;
+
+/* Piston contact modes (inelastic seat and hard stop). */
+enum { AB_PISTON_SEATED, AB_PISTON_FREE, AB_PISTON_STOP };
+
+/* State vector layout: per node [pressure, stroke, velocity], then the two
+ * tank pressures, then the states of effects. */
+enum {
+    AB_Y_P = 0, AB_Y_X = 1, AB_Y_V = 2, AB_Y_PER_NODE = 3,
+    AB_Y_TANK_FRONT = AB_NODE_COUNT * AB_Y_PER_NODE,
+    AB_Y_TANK_REAR,
+    AB_Y_CORE,
+    AB_MAX_STATES = AB_Y_CORE + AB_MAX_EFFECTS * AB_EFFECT_MAX_STATES,
+};
+
+struct ab_effect_def;
+
+/* One enabled effect: which, where, with what parameter values. */
+typedef struct ab_effect_inst {
+    const struct ab_effect_def *def;
+    ab_circuit circuit;
+    double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
+    int y0;                           /* index of its first state in ab_model.y */
+} ab_effect_inst;
+
+/* Gas constants derived from ab_params at init (eqs. 2.10-2.16). */
+typedef struct ab_gas {
+    double rt;            /* R T */
+    double cr;            /* critical pressure ratio, eq. 2.14 */
+    double k_unchoked;    /* sqrt(2 gamma / ((gamma - 1) R T)) */
+    double k_choked;      /* sqrt(gamma / (R T) * Cr^((gamma + 1) / gamma)) */
+    double e1, e2;        /* 2/gamma, (gamma+1)/gamma */
+    double band_f;        /* f(1 - band), see core.c */
+} ab_gas;
+
+typedef struct ab_model {
+    ab_params par;                 /* after effects' setup */
+    ab_mode mode;
+    ab_input in;
+    double t_s;
+    double y[AB_MAX_STATES];
+    int ny;
+    int piston[AB_NODE_COUNT];     /* AB_PISTON_* */
+    int valve_front_open, valve_relay_open;
+    ab_effect_inst fx[AB_MAX_EFFECTS];
+    int nfx;
+    /* derived constants */
+    ab_gas gas;
+    double p_zero;                 /* state value that reads 0 gauge */
+    double p_back[AB_NODE_COUNT];  /* pressure on the back of each piston */
+    double p_boyle;                /* state value of the Boyle pressure */
+    double node_v0[AB_NODE_COUNT]; /* dead volume at x = 0 per chamber */
+    uint64_t steps, substeps, events;
+} ab_model;
+
+/* Prepares a model: copies the parameters, lets each effect adjust them and
+ * add states, checks the result, sets the initial state (brakes released).
+ * Returns 0, or -1 with a message. */
+int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode,
+                  const ab_effect_inst *effects, int n_effects,
+                  char *err, size_t errlen);
+
+/* Advances model time by dt_s (0 < dt_s <= AB_MAX_DT_S) with the input held
+ * constant.  Returns 0, or -1 if dt_s is out of range (state unchanged). */
+int ab_model_step(ab_model *m, const ab_input *in, double dt_s);
+
+void ab_model_output(const ab_model *m, ab_output *out);
+
+/* ---- the model as an ODE with events, for reference integrators ---------- */
+
+#define AB_N_EVENTS (2 * AB_NODE_COUNT + 2)
+/* dy/dt at (t, y) in the current discrete mode (pistons, valve switches). */
+void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt);
+/* Event functions: a transition is due where g[k] falls below 0. */
+void ab_model_events(const ab_model *m, const double *y, double *g);
+/* Applies transition k (valid when g[k] < 0 or at its root) to the mode and y. */
+void ab_model_apply_event(ab_model *m, int k, double *y);
+
+#endif

@@ -1,0 +1,227 @@
+/* params.c — defaults (thesis vehicle 1), parameter table and checks. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "params.h"
+
+#define F(field) offsetof(ab_params, field)
+#define PI 3.14159265358979323846
+
+const ab_param_def ab_param_table[] = {
+    {"supply", "pressure", AB_DIM_PRESSURE, F(supply_pa), 1e5, 2e6, "compressor cut-in pressure, gauge (P_S)"},
+    {"supply", "tank_volume_front", AB_DIM_VOLUME, F(tank_volume_front_m3), 1e-3, 0.2, "front supply tank (V_S_f)"},
+    {"supply", "tank_volume_rear", AB_DIM_VOLUME, F(tank_volume_rear_m3), 1e-3, 0.2, "rear supply tank (V_S_r)"},
+#define CHAMBER(sec, f) \
+    {sec, "count", AB_DIM_COUNT, F(f.count), 1, 8, "chambers on the axle (n)"}, \
+    {sec, "mass", AB_DIM_MASS, F(f.mass_kg), 0.05, 20, "diaphragm + push rod mass (m)"}, \
+    {sec, "damping", AB_DIM_DAMPING, F(f.damping_ns_m), 0, 1000, "viscous friction (b)"}, \
+    {sec, "spring_rate", AB_DIM_STIFFNESS, F(f.spring_n_m), 0, 1e5, "return spring rate (k)"}, \
+    {sec, "preload", AB_DIM_FORCE, F(f.preload_n), 0, 5000, "return spring pre-load (F_PL)"}, \
+    {sec, "load", AB_DIM_FORCE, F(f.load_n), 0, 5000, "foundation-brake load while x > 0 (F_load)"}, \
+    {sec, "area", AB_DIM_AREA, F(f.area_m2), 1e-3, 0.05, "diaphragm area (A_b); Type 12 = 0.00774 m2, Type 24 = 0.0155 m2"}, \
+    {sec, "stroke_max", AB_DIM_LENGTH, F(f.stroke_max_m), 1e-3, 0.1, "push-rod hard stop (x_max)"}, \
+    {sec, "volume0", AB_DIM_VOLUME, F(f.volume0_m3), 1e-6, 5e-3, "chamber volume at x = 0 (V_0)"}, \
+    {sec, "volume_max", AB_DIM_VOLUME, F(f.volume_max_m3), 1e-6, 1e-2, "chamber volume at x_max (V_max, Boyle balance)"}
+    CHAMBER("front_chamber", front),
+    CHAMBER("rear_chamber", rear),
+#undef CHAMBER
+    {"fbv", "orifice_area", AB_DIM_AREA, F(fbv.orifice_area_m2), 1e-7, 1e-3, "orifice area at full pedal (A_v)"},
+    {"fbv", "discharge_coeff", AB_DIM_NONE, F(fbv.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d)"},
+    {"fbv", "predominance", AB_DIM_PRESSURE, F(fbv.predominance_pa), 0, 2e5, "front circuit lag behind port 21 (P_FBV), gauge"},
+    {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the standard test (t_delay)"},
+    {"relay", "mass", AB_DIM_MASS, F(relay.mass_kg), 1e-3, 2, "relay piston mass (m_rv)"},
+    {"relay", "damping", AB_DIM_DAMPING, F(relay.damping_ns_m), 0, 1000, "viscous friction (b_rv)"},
+    {"relay", "spring_rate", AB_DIM_STIFFNESS, F(relay.spring_n_m), 0, 1e5, "return spring rate (k_rv)"},
+    {"relay", "preload", AB_DIM_FORCE, F(relay.preload_n), 0, 1000, "return spring pre-load (F_PL_rv)"},
+    {"relay", "stroke_max", AB_DIM_LENGTH, F(relay.stroke_max_m), 1e-4, 0.02, "piston hard stop (x_max_rv)"},
+    {"relay", "piston_area", AB_DIM_AREA, F(relay.piston_area_m2), 1e-4, 0.05, "piston area (A_rv)"},
+    {"relay", "volume0", AB_DIM_VOLUME, F(relay.volume0_m3), 0, 1e-3, "control chamber volume at x_rv = 0 (V_0_rv)"},
+    {"relay", "orifice_area", AB_DIM_AREA, F(relay.orifice_area_m2), 1e-7, 1e-3, "supply orifice area (A_v_rv)"},
+    {"relay", "discharge_coeff", AB_DIM_NONE, F(relay.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d_rv)"},
+    {"relay", "threshold", AB_DIM_PRESSURE, F(relay.threshold_pa), 0, 2e6, "control pressure opening the supply orifice (P_th_rv), gauge"},
+    {"control_line", "diameter", AB_DIM_LENGTH, F(control_line.diameter_m), 1e-3, 0.05, "inner diameter (d_cl)"},
+    {"control_line", "length", AB_DIM_LENGTH, F(control_line.length_m), 0, 100, "length FBV port 21 -> relay port 4 (L_cl)"},
+#define PIPE(key, i, what) \
+    {"pipes", key "_diameter", AB_DIM_LENGTH, F(pipes[i].diameter_m), 1e-3, 0.05, "inner diameter, " what}, \
+    {"pipes", key "_length", AB_DIM_LENGTH, F(pipes[i].length_m), 0, 100, "total length, " what}
+    PIPE("d8x1", AB_PIPE_8X1, "tube 8x1 (d8, L8)"),
+    PIPE("d10x1", AB_PIPE_10X1, "tube 10x1 (d10, L10)"),
+    PIPE("d12x1_5", AB_PIPE_12X1_5, "tube 12x1.5 (d12, L12)"),
+    PIPE("hose_1_2in", AB_PIPE_1_2IN, "1/2 inch hose (d1_2, L1_2)"),
+#undef PIPE
+    {"ambient", "pressure", AB_DIM_PRESSURE, F(atm_pa), 5e4, 1.1e5, "atmospheric pressure (P_atm), absolute"},
+    {"ambient", "temperature", AB_DIM_TEMPERATURE, F(temperature_k), 200, 400, "air temperature (T)"},
+    {"gas", "gas_constant", AB_DIM_GAS_CONSTANT, F(gas_constant_j_kgk), 100, 1000, "specific gas constant (R)"},
+    {"gas", "gamma", AB_DIM_NONE, F(gamma), 1.01, 1.7, "ratio of specific heats"},
+    {"gas", "polytropic_n", AB_DIM_NONE, F(polytropic_n), 1.0, 1.7, "polytropic exponent of the chambers (n; 1 = isothermal)"},
+    {"solver", "substep", AB_DIM_TIME, F(solver_substep_s), 1e-6, 1e-3, "longest RK4 sub-step"},
+};
+const int ab_n_params = (int)(sizeof ab_param_table / sizeof ab_param_table[0]);
+
+void ab_params_default(ab_params *p)
+{
+    /* Vehicle 1 (serial production, wedge drum brakes): thesis Table 5.1 as
+     * run_air_brake.m sets it (see docs/thesis-notes: A_b = 0.00774 m2, the
+     * pipe lengths of the M-file). */
+    memset(p, 0, sizeof *p);
+    snprintf(p->name, sizeof p->name, "serial");
+    p->atm_pa = 1.0133e5;
+    p->supply_pa = 7.33 * p->atm_pa;            /* 7.427e5 Pa */
+    p->tank_volume_front_m3 = 18e-3;
+    p->tank_volume_rear_m3 = 18e-3;
+    ab_chamber_params c = {
+        .count = 4, .mass_kg = 1.5, .damping_ns_m = 12, .spring_n_m = 1250, .preload_n = 150,
+        .load_n = 90, .area_m2 = 0.00774, .stroke_max_m = 0.027, .volume0_m3 = 0.12e-3,
+        .volume_max_m3 = 0.30e-3,
+    };
+    p->front = c;
+    c.mass_kg = 2;
+    p->rear = c;
+    p->fbv = (ab_fbv_params){.orifice_area_m2 = 15e-6, .discharge_coeff = 0.7,
+                             .predominance_pa = 0.3 * p->atm_pa, .actuation_time_s = 0.04};
+    p->relay = (ab_relay_params){.mass_kg = 0.1, .damping_ns_m = 12, .spring_n_m = 1320,
+                                 .preload_n = 21.32, .stroke_max_m = 3.5e-3, .piston_area_m2 = 0.0056,
+                                 .volume0_m3 = 0, .orifice_area_m2 = 28e-6, .discharge_coeff = 0.7,
+                                 .threshold_pa = 6.5 * p->atm_pa};
+    p->control_line = (ab_pipe_params){0.006, 9.666};   /* Pdot_rv.m */
+    p->pipes[AB_PIPE_8X1] = (ab_pipe_params){0.006, 13.183};
+    p->pipes[AB_PIPE_10X1] = (ab_pipe_params){0.008, 5.436};
+    p->pipes[AB_PIPE_12X1_5] = (ab_pipe_params){0.009, 11.831};
+    p->pipes[AB_PIPE_1_2IN] = (ab_pipe_params){0.0125, 1.810};
+    p->gas_constant_j_kgk = 287;
+    p->temperature_k = 298;
+    p->gamma = 1.4;
+    p->polytropic_n = 1.0;
+    p->solver_substep_s = 0.25e-3;
+}
+
+const ab_param_def *ab_param_find(const char *section, const char *key)
+{
+    for (int i = 0; i < ab_n_params; i++)
+        if (strcmp(ab_param_table[i].section, section) == 0 && strcmp(ab_param_table[i].key, key) == 0)
+            return &ab_param_table[i];
+    return NULL;
+}
+
+const ab_param_def *ab_param_find_dotted(const char *dotted)
+{
+    const char *dot = strchr(dotted, '.');
+    if (!dot || dot == dotted) return NULL;
+    char sec[64];
+    size_t n = (size_t)(dot - dotted);
+    if (n >= sizeof sec) return NULL;
+    memcpy(sec, dotted, n);
+    sec[n] = '\0';
+    return ab_param_find(sec, dot + 1);
+}
+
+double *ab_param_ptr(ab_params *p, const ab_param_def *d) { return (double *)((char *)p + d->offset); }
+double ab_param_get(const ab_params *p, const ab_param_def *d) { return *(const double *)((const char *)p + d->offset); }
+
+void ab_param_section_keys(const char *section, char *buf, size_t len)
+{
+    size_t used = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < ab_n_params; i++) {
+        if (strcmp(ab_param_table[i].section, section) != 0) continue;
+        int w = snprintf(buf + used, len - used, "%s%s", used ? ", " : "", ab_param_table[i].key);
+        if (w < 0 || (size_t)w >= len - used) break;
+        used += (size_t)w;
+    }
+}
+
+static void fmt_range(const ab_param_def *d, char *buf, size_t len)
+{
+    snprintf(buf, len, "%g .. %g %s", d->min, d->max, ab_dim_si(d->dim));
+}
+
+int ab_param_set(ab_params *p, const char *assignment, char *err, size_t errlen)
+{
+    const char *eq = strchr(assignment, '=');
+    char key[96];
+    if (!eq || (size_t)(eq - assignment) >= sizeof key) {
+        snprintf(err, errlen, "'%s': expected section.key=value (e.g. front_chamber.area=0.0142 m2)", assignment);
+        return -1;
+    }
+    memcpy(key, assignment, (size_t)(eq - assignment));
+    key[eq - assignment] = '\0';
+    const ab_param_def *d = ab_param_find_dotted(key);
+    if (!d) {
+        char secs[512];
+        const char *dot = strchr(key, '.');
+        if (dot) {
+            char sec[64];
+            snprintf(sec, sizeof sec, "%.*s", (int)(dot - key), key);
+            ab_param_section_keys(sec, secs, sizeof secs);
+        } else {
+            secs[0] = '\0';
+        }
+        snprintf(err, errlen, "unknown parameter '%s'%s%s%s", key,
+                 secs[0] ? " (keys of this section: " : " (write section.key, see 'airbrake params')",
+                 secs, secs[0] ? ")" : "");
+        return -1;
+    }
+    double v;
+    char e2[256];
+    if (ab_parse_quantity(eq + 1, d->dim, &v, e2, sizeof e2)) {
+        snprintf(err, errlen, "%s: %s", key, e2);
+        return -1;
+    }
+    if (!(v >= d->min && v <= d->max)) {
+        char r[96];
+        fmt_range(d, r, sizeof r);
+        snprintf(err, errlen, "%s = %g %s is out of range (valid: %s)", key, v, ab_dim_si(d->dim), r);
+        return -1;
+    }
+    *ab_param_ptr(p, d) = v;
+    return 0;
+}
+
+int ab_params_check(const ab_params *p, char *err, size_t errlen)
+{
+    for (int i = 0; i < ab_n_params; i++) {
+        const ab_param_def *d = &ab_param_table[i];
+        double v = ab_param_get(p, d);
+        if (!(v >= d->min && v <= d->max) || (d->dim == AB_DIM_COUNT && v != floor(v))) {
+            char r[96];
+            fmt_range(d, r, sizeof r);
+            snprintf(err, errlen, "%s.%s = %g %s is out of range (valid: %s%s)", d->section, d->key, v,
+                     ab_dim_si(d->dim), r, d->dim == AB_DIM_COUNT ? ", whole number" : "");
+            return -1;
+        }
+    }
+    const ab_chamber_params *ch[2] = {&p->front, &p->rear};
+    const char *nm[2] = {"front_chamber", "rear_chamber"};
+    for (int i = 0; i < 2; i++) {
+        if (ch[i]->volume_max_m3 < ch[i]->volume0_m3) {
+            snprintf(err, errlen, "%s.volume_max = %g m3 is below %s.volume0 = %g m3 (valid: volume_max >= volume0)",
+                     nm[i], ch[i]->volume_max_m3, nm[i], ch[i]->volume0_m3);
+            return -1;
+        }
+    }
+    if (p->relay.volume0_m3 + PI / 4 * p->control_line.diameter_m * p->control_line.diameter_m * p->control_line.length_m < 1e-7) {
+        snprintf(err, errlen, "relay.volume0 + control line volume is %g m3; the control node needs at least 1e-7 m3 "
+                 "(give relay.volume0 or a control_line length)", p->relay.volume0_m3);
+        return -1;
+    }
+    if (p->supply_pa <= p->fbv.predominance_pa) {
+        snprintf(err, errlen, "fbv.predominance = %g Pa must be below supply.pressure = %g Pa",
+                 p->fbv.predominance_pa, p->supply_pa);
+        return -1;
+    }
+    return 0;
+}
+
+static double pipe_volume(const ab_pipe_params *q) { return PI / 4 * q->diameter_m * q->diameter_m * q->length_m; }
+
+double ab_params_boyle_pa(const ab_params *p)
+{
+    /* eq. 2.26: P_S_f V_S_f + P_S_r V_S_r = P_st (V_S_f + V_S_r + n_f V_max_f
+     * + n_r V_max_r + V_8 + V_10 + V_12 + V_1_2); the second "V12" of the
+     * printed equation is the 1/2" hose (thesis-notes). */
+    double vt = p->tank_volume_front_m3 + p->tank_volume_rear_m3;
+    double v = vt + p->front.count * p->front.volume_max_m3 + p->rear.count * p->rear.volume_max_m3;
+    for (int i = 0; i < AB_PIPE_COUNT; i++) v += pipe_volume(&p->pipes[i]);
+    return p->supply_pa * vt / v;
+}

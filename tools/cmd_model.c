@@ -1,0 +1,249 @@
+/* cmd_model.c — airbrake sim | response | study | thesis | params | effects. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+#include "params.h"
+#include "response.h"
+#include "thesis.h"
+#include "vehicle.h"
+
+static int parse_common(cli_model_opts *o, int argc, char **argv, const char *cmd, const char *usage_extra,
+                        const char **extra_opt, const char **extra_val)
+{
+    cli_model_defaults(o);
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            printf("usage: airbrake %s [options]\n%s%s", cmd, cli_model_usage, usage_extra ? usage_extra : "");
+            exit(0);
+        }
+        int rc = cli_model_option(o, argc, argv, &i, cmd);
+        if (rc < 0) return -1;
+        if (rc == 1) continue;
+        if (extra_opt && strcmp(argv[i], *extra_opt) == 0 && i + 1 < argc) { *extra_val = argv[++i]; continue; }
+        fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, argv[i], cmd);
+        return -1;
+    }
+    return cli_model_load(o, cmd);
+}
+
+/* ---- sim ---- */
+
+typedef struct csv_sink { FILE *f; double pedal_now; const ab_pedal *pd; } csv_sink;
+
+static void csv_row(void *user, const ab_output *o)
+{
+    csv_sink *s = user;
+    fprintf(s->f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%u\n", o->t_s,
+            ab_pedal_at(s->pd, o->t_s), o->p_front_pa / 1e5, o->p_rear_pa / 1e5, o->p_21_pa / 1e5, o->p_22_pa / 1e5,
+            o->p_control_pa / 1e5, o->p_tank_front_pa / 1e5, o->p_tank_rear_pa / 1e5, o->x_front_m * 1e3,
+            o->x_rear_m * 1e3, o->x_relay_m * 1e3, o->w_front_kg_s, o->w_rear_kg_s, o->w_control_kg_s, o->flags);
+}
+
+int airbrake_cmd_sim(int argc, char **argv)
+{
+    cli_model_opts o;
+    if (parse_common(&o, argc, argv, "sim", "  --out FILE            trace CSV ('-' = stdout) [required]\n", NULL, NULL)) return 2;
+    if (!o.out) { fprintf(stderr, "airbrake sim: --out FILE is required ('-' for stdout)\n"); return 2; }
+    FILE *f = strcmp(o.out, "-") == 0 ? stdout : fopen(o.out, "w");
+    if (!f) { perror(o.out); return 2; }
+    fprintf(f, "# airbrake sim: vehicle %s, mode %s, dt %g s; pressures gauge%s\n", o.par.name, ab_mode_name(o.mode),
+            o.dt_s, o.mode == AB_MODE_THESIS ? " (thesis convention: 0-based states)" : "");
+    fprintf(f, "t_s,pedal,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_control_bar,P_tank_f_bar,P_tank_r_bar,x_f_mm,x_r_mm,"
+               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,flags\n");
+    ab_pedal pd = ab_pedal_standard(&o.par);
+    csv_sink s = {.f = f, .pd = &pd};
+    ab_run_result r;
+    char err[512];
+    int rc = ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, csv_row, &s, &r, err, sizeof err);
+    if (f != stdout && fclose(f) != 0) { perror(o.out); return 2; }
+    if (rc) { fprintf(stderr, "airbrake sim: %s\n", err); return 2; }
+    if (f != stdout) fprintf(stderr, "airbrake sim: %lu steps to %s\n", r.steps + 1, o.out);
+    return 0;
+}
+
+/* ---- response ---- */
+
+static void print_circuit_json(const char *name, const ab_circuit_result *c, int last)
+{
+    printf("  \"%s\": {\"response_time_s\": ", name);
+    if (isnan(c->response_s)) printf("null, \"response_time_rounded_s\": null");
+    else printf("%.4f, \"response_time_rounded_s\": %.1f", c->response_s, c->response_rounded_s);
+    printf(", \"pass\": %s, \"p_final_bar\": %.4f}%s\n", c->pass ? "true" : "false", c->p_final_pa / 1e5,
+           last ? "" : ",");
+}
+
+static void print_effects(const cli_model_opts *o, FILE *f)
+{
+    for (int i = 0; i < o->nfx; i++) {
+        char b[256];
+        ab_effect_format(&o->fx[i], b, sizeof b);
+        fprintf(f, "%s%s", i ? ", " : "", b);
+    }
+}
+
+int airbrake_cmd_response(int argc, char **argv)
+{
+    cli_model_opts o;
+    if (parse_common(&o, argc, argv, "response", NULL, NULL, NULL)) return 2;
+    ab_pedal pd = ab_pedal_standard(&o.par);
+    ab_run_result r;
+    char err[512];
+    if (ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, NULL, NULL, &r, err, sizeof err)) {
+        fprintf(stderr, "airbrake response: %s\n", err);
+        return 2;
+    }
+    int pass = r.front.pass && r.rear.pass;
+    if (o.json) {
+        printf("{\n  \"vehicle\": \"%s\", \"mode\": \"%s\", \"dt_s\": %g,\n  \"effects\": \"", o.par.name,
+               ab_mode_name(o.mode), o.dt_s);
+        print_effects(&o, stdout);
+        printf("\",\n  \"threshold_bar\": %.4f, \"limit_s\": %.1f,\n", r.threshold_pa / 1e5, AB_R13_LIMIT_S);
+        print_circuit_json("front", &r.front, 0);
+        print_circuit_json("rear", &r.rear, 0);
+        printf("  \"pass\": %s\n}\n", pass ? "true" : "false");
+        return 0;
+    }
+    printf("UNECE R13 response time: %s (%s)%s\n", o.par.name, o.par.description[0] ? o.par.description : "-",
+           o.mode == AB_MODE_THESIS ? ", thesis convention" : "");
+    if (o.nfx) { printf("effects: "); print_effects(&o, stdout); printf("\n"); }
+    printf("pedal actuation starts at t = 0; FBV opens at %.3f s; threshold 75 %% of cut-in = %.3f bar\n",
+           pd.t_start_s, r.threshold_pa / 1e5);
+    printf("%-8s %12s %10s %10s %8s\n", "circuit", "response_s", "rounded_s", "limit_s", "R13");
+    const ab_circuit_result *c[2] = {&r.front, &r.rear};
+    const char *nm[2] = {"front", "rear"};
+    for (int i = 0; i < 2; i++) {
+        if (isnan(c[i]->response_s))
+            printf("%-8s %12s %10s %10.1f %8s   (final %.3f bar)\n", nm[i], "never", "-", AB_R13_LIMIT_S, "FAIL",
+                   c[i]->p_final_pa / 1e5);
+        else
+            printf("%-8s %12.4f %10.1f %10.1f %8s\n", nm[i], c[i]->response_s, c[i]->response_rounded_s,
+                   AB_R13_LIMIT_S, c[i]->pass ? "pass" : "FAIL");
+    }
+    printf("overall: %s\n", pass ? "pass" : "FAIL");
+    return 0;
+}
+
+/* ---- study ---- */
+
+int airbrake_cmd_study(int argc, char **argv)
+{
+    cli_model_opts o;
+    const char *opt = "--design-points", *dps = "DP1,DP2,DP3,DP4,DP5";
+    if (parse_common(&o, argc, argv, "study", "  --design-points A,B   vehicles compared with --vehicle [DP1,DP2,DP3,DP4,DP5]\n",
+                     &opt, &dps))
+        return 2;
+    char list[512];
+    snprintf(list, sizeof list, "%s", dps);
+    char err[1024];
+    ab_run_result base;
+    ab_pedal pd = ab_pedal_standard(&o.par);
+    if (ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, NULL, NULL, &base, err, sizeof err)) {
+        fprintf(stderr, "airbrake study: %s\n", err);
+        return 2;
+    }
+    if (o.json) printf("{\"base\": \"%s\", \"points\": [\n", o.par.name);
+    else {
+        printf("Design study against %s (thesis Table 5.6 layout); improvement = time saved / base time\n", o.par.name);
+        printf("%-12s %9s %9s %8s %9s %9s %8s\n", "design", "front_s", "improve", "R13", "rear_s", "improve", "R13");
+        printf("%-12s %9.3f %9s %8s %9.3f %9s %8s\n", o.par.name, base.front.response_s, "-",
+               base.front.pass ? "pass" : "FAIL", base.rear.response_s, "-", base.rear.pass ? "pass" : "FAIL");
+    }
+    char *save = NULL;
+    int first = 1;
+    for (char *dp = strtok_r(list, ",", &save); dp; dp = strtok_r(NULL, ",", &save)) {
+        ab_params p;
+        if (ab_vehicle_load(dp, &p, err, sizeof err)) { fprintf(stderr, "airbrake study: %s\n", err); return 2; }
+        for (int i = 0; i < o.nsets; i++)
+            if (ab_param_set(&p, o.sets[i], err, sizeof err)) { fprintf(stderr, "airbrake study: --set %s\n", err); return 2; }
+        ab_run_result r;
+        ab_pedal pdp = ab_pedal_standard(&p);
+        if (ab_run(&p, o.mode, o.fx, o.nfx, &pdp, o.dt_s, o.duration_s, NULL, NULL, &r, err, sizeof err)) {
+            fprintf(stderr, "airbrake study: %s: %s\n", dp, err);
+            return 2;
+        }
+        double gf = 100.0 * (base.front.response_s - r.front.response_s) / base.front.response_s;
+        double gr = 100.0 * (base.rear.response_s - r.rear.response_s) / base.rear.response_s;
+        if (o.json)
+            printf("%s  {\"design\": \"%s\", \"front\": {\"response_time_s\": %.4f, \"improvement_pct\": %.2f, \"pass\": %s},"
+                   " \"rear\": {\"response_time_s\": %.4f, \"improvement_pct\": %.2f, \"pass\": %s}}",
+                   first ? "" : ",\n", p.name, r.front.response_s, gf, r.front.pass ? "true" : "false",
+                   r.rear.response_s, gr, r.rear.pass ? "true" : "false");
+        else
+            printf("%-12s %9.3f %8.1f%% %8s %9.3f %8.1f%% %8s\n", p.name, r.front.response_s, gf,
+                   r.front.pass ? "pass" : "FAIL", r.rear.response_s, gr, r.rear.pass ? "pass" : "FAIL");
+        first = 0;
+    }
+    if (o.json) printf("\n]}\n");
+    return 0;
+}
+
+/* ---- thesis ---- */
+
+int airbrake_cmd_thesis(int argc, char **argv)
+{
+    double dt = 1e-3;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--dt") == 0 && i + 1 < argc) dt = atof(argv[++i]);
+        else if (strcmp(argv[i], "--mode") == 0 && i + 1 < argc && strcmp(argv[i + 1], "thesis") == 0) i++;
+        else { fprintf(stderr, "usage: airbrake thesis [--dt S] [--mode thesis]\n"); return 2; }
+    }
+    if (!(dt > 0 && dt <= AB_MAX_DT_S)) { fprintf(stderr, "airbrake thesis: --dt %g out of range\n", dt); return 2; }
+    thesis_row rows[THESIS_MAX_ROWS];
+    char err[512];
+    int n = thesis_compute(dt, rows, THESIS_MAX_ROWS, err, sizeof err);
+    if (n < 0) { fprintf(stderr, "airbrake thesis: %s\n", err); return 2; }
+    printf("Thesis numbers (thesis-notes.md) beside this model, thesis convention, fixed step %g s\n", dt);
+    printf("%-10s %-38s %10s %10s %10s %9s\n", "vehicle", "quantity", "thesis", "model", "diff", "measured");
+    for (int i = 0; i < n; i++) {
+        const thesis_row *r = &rows[i];
+        char meas[16] = "-";
+        if (!isnan(r->measured)) snprintf(meas, sizeof meas, "%.2f", r->measured);
+        if (r->kind == TK_FLOW)
+            printf("%-10s %-38s %10.6f %10.6f %+9.2f%% %9s\n", r->vehicle, r->what, r->thesis, r->model,
+                   100.0 * (r->model - r->thesis) / r->thesis, meas);
+        else
+            printf("%-10s %-38s %9.2fs %9.4fs %+9.4fs %9s\n", r->vehicle, r->what, r->thesis, r->model,
+                   r->model - r->thesis, meas);
+    }
+    printf("Response times: the thesis prints 0.01 s; \"reaches P_st\" and \"unchokes\" are read off its plots.\n");
+    return 0;
+}
+
+/* ---- params / effects ---- */
+
+int airbrake_cmd_params(int argc, char **argv)
+{
+    cli_model_opts o;
+    if (parse_common(&o, argc, argv, "params", NULL, NULL, NULL)) return 2;
+    printf("# vehicle %s: %s\n", o.par.name, o.par.description);
+    const char *sec = "";
+    for (int i = 0; i < ab_n_params; i++) {
+        const ab_param_def *d = &ab_param_table[i];
+        if (strcmp(sec, d->section) != 0) { sec = d->section; printf("\n[%s]\n", sec); }
+        printf("%-22s = %-12.6g %-10s ; %s (valid %g .. %g)\n", d->key, ab_param_get(&o.par, d), ab_dim_si(d->dim),
+               d->doc, d->min, d->max);
+    }
+    printf("\n# Boyle pressure P_st (eq. 2.26): %.6g Pa\n", ab_params_boyle_pa(&o.par));
+    return 0;
+}
+
+int airbrake_cmd_effects(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    printf("Effects (enable with --effect NAME[:circuit=front|rear|both,param=value,...]):\n");
+    for (int i = 0; i < ab_n_effects; i++) {
+        const ab_effect_def *d = ab_effects[i];
+        printf("\n%s — %s\n", d->name, d->summary);
+        for (int k = 0; k < d->n_params; k++) {
+            const ab_effect_param *q = &d->params[k];
+            printf("  %-14s default %-10g range %g .. %g %s: %s\n", q->name, q->def, q->min, q->max, ab_dim_si(q->dim),
+                   q->doc);
+        }
+    }
+    return 0;
+}

@@ -27,6 +27,24 @@ static void gas_init(gas *g, const ab_params *p)
     g->k_choked = sqrt(gm / g->rt * pow(g->cr, g->e2));
     double pr = 1.0 - ORIFICE_LINEAR_BAND;
     g->band_f = sqrt(pow(pr, g->e1) - pow(pr, g->e2));
+    double h = (1.0 - g->cr) / AB_ORIFICE_TAB;
+    g->tab_inv_h = 1.0 / h;
+    for (int i = 0; i <= AB_ORIFICE_TAB + 1; i++) {
+        double x = g->cr + h * i;
+        if (i >= AB_ORIFICE_TAB) g->tab[i] = sqrt(g->e2 - g->e1);      /* H(1) = sqrt((gamma-1)/gamma) */
+        else g->tab[i] = sqrt((pow(x, g->e1) - pow(x, g->e2)) / (1.0 - x));
+    }
+}
+
+/* f(PR) for Cr < PR < 1 - band, from the table. */
+static double orifice_f(const gas *g, double pr)
+{
+    double u = (pr - g->cr) * g->tab_inv_h;
+    int i = (int)u;
+    if (i < 0) i = 0;
+    if (i >= AB_ORIFICE_TAB) i = AB_ORIFICE_TAB - 1;
+    double fr = u - (double)i;
+    return sqrt(1.0 - pr) * (g->tab[i] + fr * (g->tab[i + 1] - g->tab[i]));
 }
 
 /* Mass flow from the higher to the lower pressure through a sharp-edged
@@ -44,15 +62,13 @@ double ab_orifice_flow(const ab_gas *g, double cda, double p_up, double p_down, 
     }
     double f;
     if (1.0 - pr < ORIFICE_LINEAR_BAND) f = g->band_f * (1.0 - pr) / ORIFICE_LINEAR_BAND;
-    else f = sqrt(pow(pr, g->e1) - pow(pr, g->e2));                       /* eq. 2.10 */
+    else f = orifice_f(g, pr);                                            /* eq. 2.10 */
     return sign * cda * hi * g->k_unchoked * f;
 }
 
 /* ---- nodes ---------------------------------------------------------------- */
 
-typedef struct piston {
-    double count, mass, damping, spring, preload, load, area, stroke_max;
-} piston;
+typedef ab_piston piston;
 
 static piston node_piston(const ab_params *p, int node)
 {
@@ -73,7 +89,7 @@ typedef struct eval {
 } eval;
 
 /* Everything the right-hand side, the events and the outputs need at (t, y). */
-static void evaluate(const ab_model *m, double t, const double *y, double *dydt_fx, eval *ev)
+static void evaluate(const ab_model *m, double t, const double *y, double *dydt_fx, int flows, eval *ev)
 {
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
@@ -92,18 +108,18 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
 
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         const double *yn = &y[n * AB_Y_PER_NODE];
-        piston pc = node_piston(p, n);
+        const piston *pc = &m->pc[n];
         ab_node_ctx *c = &ev->c[n];
         c->node = n;
         c->t_s = t;
         c->p = yn[AB_Y_P];
         c->x = yn[AB_Y_X];
         c->v = yn[AB_Y_V];
-        c->volume_m3 = m->node_v0[n] + pc.area * c->x;                   /* eqs. 2.19, 2.20, 2.24 */
-        c->dvolume_m3_s = pc.area * c->v;                                 /* eqs. 2.21, 2.22, 2.25 */
+        c->volume_m3 = m->node_v0[n] + pc->area * c->x;                  /* eqs. 2.19, 2.20, 2.24 */
+        c->dvolume_m3_s = pc->area * c->v;                                /* eqs. 2.21, 2.22, 2.25 */
         ev->choked[n] = 0;
-        ev->w_total[n] = ab_orifice_flow(g, cda[n], supply[n], c->p, &ev->choked[n]);
-        c->w_kg_s = ev->w_total[n] / pc.count;                            /* flow split per chamber */
+        ev->w_total[n] = flows ? ab_orifice_flow(g, cda[n], supply[n], c->p, &ev->choked[n]) : 0.0;
+        c->w_kg_s = ev->w_total[n] / pc->count;                           /* flow split per chamber */
         c->force_n = 0.0;
         c->polytropic_n = p->polytropic_n;
         c->y = NULL;
@@ -133,17 +149,17 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
 {
     for (int i = 0; i < m->ny; i++) dydt[i] = 0.0;
     eval ev;
-    evaluate(m, t, y, dydt, &ev);
+    evaluate(m, t, y, dydt, 1, &ev);
     double rt = m->gas.rt;
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         const ab_node_ctx *c = &ev.c[n];
-        piston pc = node_piston(&m->par, n);
+        const piston *pc = &m->pc[n];
         double *d = &dydt[n * AB_Y_PER_NODE];
         /* eqs. 2.17, 2.18, 2.23: dP/dt = n R T / V (w - P dV/dt / (R T)) */
         d[AB_Y_P] = c->polytropic_n / c->volume_m3 * (rt * c->w_kg_s - c->p * c->dvolume_m3_s);
         if (m->piston[n] == AB_PISTON_FREE) {
             d[AB_Y_X] = c->v;
-            d[AB_Y_V] = (drive_force(m, c, &pc, 1) - pc.damping * c->v) / pc.mass;
+            d[AB_Y_V] = (drive_force(m, c, pc, 1) - pc->damping * c->v) / pc->mass;
         } else {
             d[AB_Y_X] = 0.0;
             d[AB_Y_V] = 0.0;
@@ -158,21 +174,21 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
 void ab_model_events(const ab_model *m, const double *y, double *g)
 {
     eval ev;
-    evaluate(m, m->t_s, y, NULL, &ev);
+    evaluate(m, m->t_s, y, NULL, 0, &ev);
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         const ab_node_ctx *c = &ev.c[n];
-        piston pc = node_piston(&m->par, n);
+        const piston *pc = &m->pc[n];
         switch (m->piston[n]) {
         case AB_PISTON_SEATED:   /* leaves when the pressure force beats F_PL + F_load (eq. 2.5) */
-            g[2 * n] = -drive_force(m, c, &pc, 1);
+            g[2 * n] = -drive_force(m, c, pc, 1);
             g[2 * n + 1] = 1.0;
             break;
         case AB_PISTON_FREE:
             g[2 * n] = c->x;                         /* back on the seat */
-            g[2 * n + 1] = pc.stroke_max - c->x;     /* at the hard stop */
+            g[2 * n + 1] = pc->stroke_max - c->x;    /* at the hard stop */
             break;
         default:                 /* at the stop: leaves when the net force reverses */
-            g[2 * n] = drive_force(m, c, &pc, 1);
+            g[2 * n] = drive_force(m, c, pc, 1);
             g[2 * n + 1] = 1.0;
             break;
         }
@@ -188,9 +204,9 @@ void ab_model_events(const ab_model *m, const double *y, double *g)
 static void clamp_piston(ab_model *m, int n, double *y, double x_new)
 {
     double *yn = &y[n * AB_Y_PER_NODE];
-    piston pc = node_piston(&m->par, n);
-    double v_old = m->node_v0[n] + pc.area * yn[AB_Y_X];
-    double v_new = m->node_v0[n] + pc.area * x_new;
+    const piston *pc = &m->pc[n];
+    double v_old = m->node_v0[n] + pc->area * yn[AB_Y_X];
+    double v_new = m->node_v0[n] + pc->area * x_new;
     if (v_old > 0.0 && v_new > 0.0) yn[AB_Y_P] *= pow(v_old / v_new, m->par.polytropic_n);
     yn[AB_Y_X] = x_new;
     yn[AB_Y_V] = 0.0;
@@ -199,12 +215,12 @@ static void clamp_piston(ab_model *m, int n, double *y, double x_new)
 void ab_model_apply_event(ab_model *m, int k, double *y)
 {
     m->events++;
+    m->g_valid = 0;
     if (k < 2 * AB_NODE_COUNT) {
         int n = k / 2, j = k % 2;
-        piston pc = node_piston(&m->par, n);
         if (m->piston[n] == AB_PISTON_FREE) {
             if (j == 0) { clamp_piston(m, n, y, 0.0); m->piston[n] = AB_PISTON_SEATED; }
-            else { clamp_piston(m, n, y, pc.stroke_max); m->piston[n] = AB_PISTON_STOP; }
+            else { clamp_piston(m, n, y, m->pc[n].stroke_max); m->piston[n] = AB_PISTON_STOP; }
         } else if (j == 0) {
             m->piston[n] = AB_PISTON_FREE;
         }
@@ -214,6 +230,8 @@ void ab_model_apply_event(ab_model *m, int k, double *y)
         m->valve_relay_open = !m->valve_relay_open;
     }
 }
+
+static double stable_substep(const ab_model *m);
 
 /* ---- init ------------------------------------------------------------------ */
 
@@ -289,15 +307,49 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         m->y[n * AB_Y_PER_NODE + AB_Y_P] = m->p_zero;
         m->piston[n] = AB_PISTON_SEATED;
+        m->pc[n] = node_piston(q, n);
     }
     m->y[AB_Y_TANK_FRONT] = m->p_boyle;
     m->y[AB_Y_TANK_REAR] = m->p_boyle;
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
+    m->h_max = stable_substep(m);
+    if (m->h_max > q->solver_substep_s) m->h_max = q->solver_substep_s;
+    if (m->h_max < 1e-3 / AB_MAX_SUBSTEPS_PER_MS) {
+        snprintf(err, errlen, "parameters too stiff for a bounded real-time step: a stable RK4 sub-step would be "
+                 "%.3g us (valid: >= %.3g us); the smallest node volume, a light piston with heavy damping or a "
+                 "stiff spring causes it", m->h_max * 1e6, 1e3 / AB_MAX_SUBSTEPS_PER_MS);
+        return -1;
+    }
     return 0;
 }
 
 /* ---- fixed-step solver -------------------------------------------------------- */
+
+/* Largest eigenvalue magnitude per node, from the steepest parts of the
+ * model: the linear band of the orifice law (conductance dw/dP) against the
+ * smallest node volume, and the piston with its gas spring n P A^2 / V.
+ * RK4 is stable for |lambda h| < 2.78 on the real axis; use 2.0. */
+static double stable_substep(const ab_model *m)
+{
+    const ab_params *p = &m->par;
+    const gas *g = &m->gas;
+    double cda[AB_NODE_COUNT] = {p->fbv.discharge_coeff * p->fbv.orifice_area_m2,
+                                 p->fbv.discharge_coeff * p->fbv.orifice_area_m2,
+                                 p->relay.discharge_coeff * p->relay.orifice_area_m2};
+    double pmax = fabs(m->p_boyle) + p->atm_pa, h = 1.0;
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const piston *pc = &m->pc[n];
+        double v = m->node_v0[n];
+        double dwdp = cda[n] / pc->count * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+        double lp = p->polytropic_n * g->rt / v * dwdp;
+        double kgas = p->polytropic_n * pmax * pc->area * pc->area / v;
+        double lm = pc->damping / pc->mass + sqrt((pc->spring + kgas) / pc->mass);
+        double l = lp > lm ? lp : lm;
+        if (2.0 / l < h) h = 2.0 / l;
+    }
+    return h;
+}
 
 static void rk4(const ab_model *m, double t, const double *y, double h, double *out)
 {
@@ -319,7 +371,8 @@ static void substep(ab_model *m, double h)
     double remaining = h;
     double g0[AB_N_EVENTS], g1[AB_N_EVENTS], y1[AB_MAX_STATES], ya[AB_MAX_STATES];
     for (int nev = 0; remaining > 0.0; nev++) {
-        ab_model_events(m, m->y, g0);
+        if (m->g_valid) memcpy(g0, m->g_cache, sizeof g0);
+        else ab_model_events(m, m->y, g0);
         /* A transition already due at the start (g < 0) happens now. */
         int due = -1;
         for (int k = 0; k < AB_N_EVENTS; k++)
@@ -341,6 +394,8 @@ static void substep(ab_model *m, double h)
         if (first < 0 || nev >= AB_MAX_EVENTS_PER_SUBSTEP) {
             memcpy(m->y, y1, sizeof(double) * (size_t)m->ny);
             m->t_s += remaining;
+            memcpy(m->g_cache, g1, sizeof g1);
+            m->g_valid = 1;
             break;
         }
         /* Illinois regula falsi on theta in [lo, hi]: g(lo) >= 0 > g(hi). */
@@ -371,8 +426,9 @@ int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
     if (!isfinite(pedal) || pedal < 0.0) pedal = 0.0;
     if (pedal > 1.0) pedal = 1.0;
     m->in.pedal = pedal;
+    m->g_valid = 0;       /* the caller may have changed y or the effects' inputs */
     double t_end = m->t_s + dt_s;
-    int nsub = (int)ceil(dt_s / m->par.solver_substep_s - 1e-9);
+    int nsub = (int)ceil(dt_s / m->h_max - 1e-9);
     if (nsub < 1) nsub = 1;
     for (int i = 0; i < nsub; i++) {
         double h = (t_end - m->t_s) / (double)(nsub - i);
@@ -386,7 +442,7 @@ int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
 void ab_model_output(const ab_model *m, ab_output *o)
 {
     eval ev;
-    evaluate(m, m->t_s, m->y, NULL, &ev);
+    evaluate(m, m->t_s, m->y, NULL, 1, &ev);
     memset(o, 0, sizeof *o);
     double z = m->p_zero;
     o->t_s = m->t_s;

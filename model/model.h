@@ -28,10 +28,12 @@
  * ab_model is a plain struct of fixed size: no heap, ever.  ab_model_step is
  * deterministic (same inputs, same bits), allocation-free and bounded in
  * time: it integrates with classic RK4 on sub-steps of at most
- * ab_params.solver_substep_s, and locates every switching event (seat, hard
+ * ab_params.solver_substep_s (and shorter where the parameters are stiff:
+ * ab_model_init estimates the stable step and refuses parameter sets that
+ * would need more than AB_MAX_SUBSTEPS_PER_MS per millisecond), and locates every switching event (seat, hard
  * stop, valve switch) inside a sub-step by secant iteration, so contacts are
  * inelastic and do not chatter.  The work per call is at most
- * ceil(dt/substep) * (1 + AB_MAX_EVENTS_PER_SUBSTEP * AB_EVENT_ITER) RK4 steps.
+ * ceil(dt/h_max) * (1 + AB_MAX_EVENTS_PER_SUBSTEP * (1 + AB_EVENT_ITER)) RK4 steps.
  */
 #ifndef AIRBRAKE_MODEL_H
 #define AIRBRAKE_MODEL_H
@@ -46,6 +48,8 @@
 #define AB_MAX_DT_S 0.1             /* longest single ab_model_step */
 #define AB_MAX_EVENTS_PER_SUBSTEP 8
 #define AB_EVENT_ITER 4
+#define AB_MAX_SUBSTEPS_PER_MS 64  /* stiffer parameter sets are refused at init */
+#define AB_ORIFICE_TAB 256         /* intervals of the orifice-law table */
 
 /* ---- parameters (a vehicle) --------------------------------------------- */
 
@@ -174,6 +178,8 @@ enum { AB_NODE_FRONT, AB_NODE_CONTROL, AB_NODE_REAR, AB_NODE_COUNT };
  * circuit the control and rear nodes. */
 typedef enum ab_circuit { AB_CIRCUIT_FRONT = 1, AB_CIRCUIT_REAR = 2, AB_CIRCUIT_BOTH = 3 } ab_circuit;
 
+#define AB_N_EVENTS (2 * AB_NODE_COUNT + 2)   /* see ab_model_events */
+
 /* Piston contact modes (inelastic seat and hard stop). */
 enum { AB_PISTON_SEATED, AB_PISTON_FREE, AB_PISTON_STOP };
 
@@ -205,7 +211,16 @@ typedef struct ab_gas {
     double k_choked;      /* sqrt(gamma / (R T) * Cr^((gamma + 1) / gamma)) */
     double e1, e2;        /* 2/gamma, (gamma+1)/gamma */
     double band_f;        /* f(1 - band), see core.c */
+    /* f(PR) = sqrt(PR^e1 - PR^e2) = sqrt(1 - PR) H(PR); H is smooth on
+     * [Cr, 1] and tabulated for linear interpolation (relative error < 1e-6) */
+    double tab_inv_h;
+    double tab[AB_ORIFICE_TAB + 2];
 } ab_gas;
+
+/* A node's piston constants (chamber: eqs. 2.3-2.6; relay: 2.8-2.9). */
+typedef struct ab_piston {
+    double count, mass, damping, spring, preload, load, area, stroke_max;
+} ab_piston;
 
 typedef struct ab_model {
     ab_params par;                 /* after effects' setup */
@@ -224,6 +239,10 @@ typedef struct ab_model {
     double p_back[AB_NODE_COUNT];  /* pressure on the back of each piston */
     double p_boyle;                /* state value of the Boyle pressure */
     double node_v0[AB_NODE_COUNT]; /* dead volume at x = 0 per chamber */
+    ab_piston pc[AB_NODE_COUNT];
+    double h_max;                  /* stable RK4 sub-step for these parameters, s */
+    double g_cache[AB_N_EVENTS];   /* event functions at (t_s, y), when g_valid */
+    int g_valid;
     uint64_t steps, substeps, events;
 } ab_model;
 
@@ -242,7 +261,6 @@ void ab_model_output(const ab_model *m, ab_output *out);
 
 /* ---- the model as an ODE with events, for reference integrators ---------- */
 
-#define AB_N_EVENTS (2 * AB_NODE_COUNT + 2)
 /* dy/dt at (t, y) in the current discrete mode (pistons, valve switches). */
 void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt);
 /* Event functions: a transition is due where g[k] falls below 0. */

@@ -21,12 +21,12 @@ const ab_param_def ab_param_table[] = {
     {sec, "load", AB_DIM_FORCE, F(f.load_n), 0, 5000, "foundation-brake load while x > 0 (F_load)"}, \
     {sec, "area", AB_DIM_AREA, F(f.area_m2), 1e-3, 0.05, "diaphragm area (A_b); Type 12 = 0.00774 m2, Type 24 = 0.0155 m2"}, \
     {sec, "stroke_max", AB_DIM_LENGTH, F(f.stroke_max_m), 1e-3, 0.1, "push-rod hard stop (x_max)"}, \
-    {sec, "volume0", AB_DIM_VOLUME, F(f.volume0_m3), 1e-6, 5e-3, "chamber volume at x = 0 (V_0)"}, \
+    {sec, "volume0", AB_DIM_VOLUME, F(f.volume0_m3), 1e-5, 5e-3, "chamber volume at x = 0 (V_0)"}, \
     {sec, "volume_max", AB_DIM_VOLUME, F(f.volume_max_m3), 1e-6, 1e-2, "chamber volume at x_max (V_max, Boyle balance)"}
     CHAMBER("front_chamber", front),
     CHAMBER("rear_chamber", rear),
 #undef CHAMBER
-    {"fbv", "orifice_area", AB_DIM_AREA, F(fbv.orifice_area_m2), 1e-7, 1e-3, "orifice area at full pedal (A_v)"},
+    {"fbv", "orifice_area", AB_DIM_AREA, F(fbv.orifice_area_m2), 1e-6, 3e-4, "orifice area at full pedal (A_v)"},
     {"fbv", "discharge_coeff", AB_DIM_NONE, F(fbv.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d)"},
     {"fbv", "predominance", AB_DIM_PRESSURE, F(fbv.predominance_pa), 0, 2e5, "front circuit lag behind port 21 (P_FBV), gauge"},
     {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the standard test (t_delay)"},
@@ -37,11 +37,11 @@ const ab_param_def ab_param_table[] = {
     {"relay", "stroke_max", AB_DIM_LENGTH, F(relay.stroke_max_m), 1e-4, 0.02, "piston hard stop (x_max_rv)"},
     {"relay", "piston_area", AB_DIM_AREA, F(relay.piston_area_m2), 1e-4, 0.05, "piston area (A_rv)"},
     {"relay", "volume0", AB_DIM_VOLUME, F(relay.volume0_m3), 0, 1e-3, "control chamber volume at x_rv = 0 (V_0_rv)"},
-    {"relay", "orifice_area", AB_DIM_AREA, F(relay.orifice_area_m2), 1e-7, 1e-3, "supply orifice area (A_v_rv)"},
+    {"relay", "orifice_area", AB_DIM_AREA, F(relay.orifice_area_m2), 1e-6, 5e-4, "supply orifice area (A_v_rv)"},
     {"relay", "discharge_coeff", AB_DIM_NONE, F(relay.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d_rv)"},
     {"relay", "threshold", AB_DIM_PRESSURE, F(relay.threshold_pa), 0, 2e6, "control pressure opening the supply orifice (P_th_rv), gauge"},
-    {"control_line", "diameter", AB_DIM_LENGTH, F(control_line.diameter_m), 1e-3, 0.05, "inner diameter (d_cl)"},
-    {"control_line", "length", AB_DIM_LENGTH, F(control_line.length_m), 0, 100, "length FBV port 21 -> relay port 4 (L_cl)"},
+    {"control_line", "diameter", AB_DIM_LENGTH, F(control_line.diameter_m), 2e-3, 0.02, "inner diameter (d_cl)"},
+    {"control_line", "length", AB_DIM_LENGTH, F(control_line.length_m), 0.1, 50, "length FBV port 21 -> relay port 4 (L_cl)"},
 #define PIPE(key, i, what) \
     {"pipes", key "_diameter", AB_DIM_LENGTH, F(pipes[i].diameter_m), 1e-3, 0.05, "inner diameter, " what}, \
     {"pipes", key "_length", AB_DIM_LENGTH, F(pipes[i].length_m), 0, 100, "total length, " what}
@@ -93,7 +93,7 @@ void ab_params_default(ab_params *p)
     p->temperature_k = 298;
     p->gamma = 1.4;
     p->polytropic_n = 1.0;
-    p->solver_substep_s = 0.25e-3;
+    p->solver_substep_s = 1e-3;   /* one RK4 step per 1 kHz tick: test_reference shows < 0.1 ms, 2.4 mbar */
 }
 
 const ab_param_def *ab_param_find(const char *section, const char *key)

@@ -1,0 +1,4 @@
+# Benchmarks: print figures, not run by ctest.
+add_executable(bench_model bench_model.c)
+target_link_libraries(bench_model PRIVATE airbrake_model)
+set_target_properties(bench_model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

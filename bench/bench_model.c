@@ -1,0 +1,90 @@
+/* bench_model — cost of the model core.  Prints ns per 1 ms step and the
+ * real-time factor of a 2 s standard application (median of repeated runs),
+ * for the default sub-step and a 1 ms sub-step side by side, and the time
+ * of the full thesis design study (CD + DP1..DP5).  Figures, not a test. */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "model.h"
+#include "response.h"
+#include "vehicle.h"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+#define REPS 21
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp);
+    return v[n / 2];
+}
+
+/* One 2 s application stepped at 1 ms; returns wall seconds. */
+static double one_run(const ab_params *p)
+{
+    static ab_model m;
+    char err[256];
+    if (ab_model_init(&m, p, AB_MODE_THESIS, NULL, 0, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
+    ab_pedal pd = ab_pedal_standard(p);
+    ab_output o;
+    double t0 = now_s();
+    for (int i = 0; i < 2000; i++) {
+        ab_input in = {.pedal = ab_pedal_at(&pd, i * 1e-3)};
+        ab_model_step(&m, &in, 1e-3);
+        ab_model_output(&m, &o);
+    }
+    double t1 = now_s();
+    if (o.p_front_pa < 1e5) { fprintf(stderr, "bench: implausible result\n"); exit(1); }
+    return t1 - t0;
+}
+
+int main(void)
+{
+    char err[512];
+    ab_params p;
+    if (ab_vehicle_load("serial", &p, err, sizeof err)) { fprintf(stderr, "%s\n", err); return 1; }
+    ab_params p1 = p;
+    p1.solver_substep_s = 0.25e-3;
+    double a[REPS], b[REPS];
+    for (int r = 0; r < REPS; r++) {   /* interleaved, so both see the same machine load */
+        a[r] = one_run(&p);
+        b[r] = one_run(&p1);
+    }
+    double ma = median(a, REPS), mb = median(b, REPS);
+    printf("model step, vehicle serial, 2 s standard application at 1 kHz, median of %d runs:\n", REPS);
+    printf("  sub-step %.2f ms (default): %8.0f ns per 1 ms step, real-time factor %8.0f\n", p.solver_substep_s * 1e3,
+           ma / 2000 * 1e9, 2.0 / ma);
+    printf("  sub-step 0.25 ms          : %8.0f ns per 1 ms step, real-time factor %8.0f\n", mb / 2000 * 1e9, 2.0 / mb);
+    printf("  ratio default / 0.25 ms sub-step: %.2f\n", ma / mb);
+
+    const char *dps[] = {"prototype", "DP1", "DP2", "DP3", "DP4", "DP5"};
+    double st[REPS];
+    for (int r = 0; r < REPS; r++) {
+        double t0 = now_s();
+        for (int i = 0; i < 6; i++) {
+            ab_params q;
+            ab_run_result res;
+            if (ab_vehicle_load(dps[i], &q, err, sizeof err)) { fprintf(stderr, "%s\n", err); return 1; }
+            ab_pedal pd = ab_pedal_standard(&q);
+            if (ab_run(&q, AB_MODE_THESIS, NULL, 0, &pd, 1e-3, 2.0, NULL, NULL, &res, err, sizeof err)) return 1;
+        }
+        st[r] = now_s() - t0;
+    }
+    printf("design study (CD + DP1..DP5, 2 s each, 1 kHz, incl. loading vehicles): median %.2f ms\n",
+           median(st, REPS) * 1e3);
+    printf("goal: real-time factor >= 10000 on one core\n");
+    return 0;
+}

@@ -1,0 +1,12 @@
+find_library(SUNDIALS_CVODE sundials_cvode REQUIRED)
+find_library(SUNDIALS_NVECSERIAL sundials_nvecserial REQUIRED)
+add_library(ref_cvode STATIC ref_cvode.c)
+target_link_libraries(ref_cvode PUBLIC airbrake_model ${SUNDIALS_CVODE} ${SUNDIALS_NVECSERIAL})
+target_include_directories(ref_cvode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+airbrake_test(test_reference SOURCES test_reference.c LIBS ref_cvode)
+airbrake_test(test_thesis SOURCES test_thesis.c LIBS airbrake_tools)
+airbrake_test(test_vehicle SOURCES test_vehicle.c LIBS airbrake_model)
+airbrake_test(test_effects SOURCES test_effects.c LIBS airbrake_model)
+airbrake_test(test_step SOURCES test_step.c LIBS airbrake_model)
+target_link_options(test_step PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc)

@@ -1,0 +1,86 @@
+/* test_reference — the 1 kHz fixed-step solution against a CVODE reference
+ * of the same equations (events located by root finding).  Prints the error
+ * figures; asserts response times within 2 ms (issue 2) and pressures
+ * within 1 % of the supply pressure at every 1 ms sample. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <cmocka.h>
+
+#include "ref_cvode.h"
+#include "vehicle.h"
+
+#define REF_SAMPLE_S 1e-5
+#define DURATION_S 1.5
+#define NREF 150001 /* DURATION_S / REF_SAMPLE_S + 1 */
+#define NFIX 1501   /* DURATION_S / 1 ms + 1 */
+
+static ab_output ref[NREF], fix[NFIX];
+static int nfix;
+
+static void collect(void *user, const ab_output *o)
+{
+    (void)user;
+    if (nfix < NFIX) fix[nfix++] = *o;
+}
+
+static double crossing(const ab_output *s, int n, int which, double level)
+{
+    ab_crossing c;
+    ab_crossing_init(&c, level);
+    for (int i = 0; i < n; i++) ab_crossing_feed(&c, s[i].t_s, which == 0 ? s[i].p_front_pa : s[i].p_rear_pa);
+    return c.t_s;
+}
+
+static void compare(const char *vehicle)
+{
+    ab_params p;
+    char err[512];
+    assert_int_equal(ab_vehicle_load(vehicle, &p, err, sizeof err), 0);
+    ab_pedal pd = ab_pedal_standard(&p);
+    int nref = ref_cvode_run(&p, NULL, 0, &pd, REF_SAMPLE_S, DURATION_S, ref, NREF, err, sizeof err);
+    if (nref < 0) fail_msg("%s", err);
+    assert_int_equal(nref, NREF);
+    nfix = 0;
+    ab_run_result r;
+    assert_int_equal(ab_run(&p, AB_MODE_THESIS, NULL, 0, &pd, 1e-3, DURATION_S, collect, NULL, &r, err, sizeof err), 0);
+    assert_int_equal(nfix, NFIX);
+
+    double thr = 0.75 * p.supply_pa;
+    double ef = r.front.response_s - crossing(ref, nref, 0, thr);
+    double er = r.rear.response_s - crossing(ref, nref, 1, thr);
+    double maxe[3] = {0}, sum2[3] = {0}, tmax[3] = {0};
+    for (int i = 0; i < nfix; i++) {
+        const ab_output *a = &fix[i], *b = &ref[i * 100];
+        assert_true(fabs(a->t_s - b->t_s) < 1e-9);
+        double d[3] = {a->p_front_pa - b->p_front_pa, a->p_rear_pa - b->p_rear_pa, a->p_control_pa - b->p_control_pa};
+        for (int k = 0; k < 3; k++) {
+            sum2[k] += d[k] * d[k];
+            if (fabs(d[k]) > maxe[k]) { maxe[k] = fabs(d[k]); tmax[k] = a->t_s; }
+        }
+    }
+    printf("[reference] %-9s response error front %+.3f ms rear %+.3f ms (1 kHz RK4 minus CVODE)\n", vehicle,
+           ef * 1e3, er * 1e3);
+    const char *nm[3] = {"front", "rear", "control"};
+    for (int k = 0; k < 3; k++)
+        printf("[reference] %-9s %-7s pressure error max %.4f bar at %.3f s, rms %.5f bar\n", vehicle, nm[k],
+               maxe[k] / 1e5, tmax[k], sqrt(sum2[k] / nfix) / 1e5);
+    assert_true(fabs(ef) <= 2e-3);
+    assert_true(fabs(er) <= 2e-3);
+    for (int k = 0; k < 3; k++) assert_true(maxe[k] <= 0.01 * p.supply_pa);
+}
+
+static void test_serial(void **s) { (void)s; compare("serial"); }
+static void test_prototype(void **s) { (void)s; compare("prototype"); }
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_serial),
+        cmocka_unit_test(test_prototype),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,168 @@
+/* test_step — the 1 kHz contract of ab_model_step: no heap, bounded work,
+ * deterministic, no NaN/inf over the documented parameter ranges and any
+ * pedal input, no chatter at contacts. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "params.h"
+#include "response.h"
+#include "vehicle.h"
+
+/* Linked with -Wl,--wrap=malloc,... : every allocation made by the model
+ * code goes through these counters. */
+static long n_alloc;
+void *__real_malloc(size_t n);
+void *__real_calloc(size_t a, size_t b);
+void *__real_realloc(void *p, size_t n);
+void *__wrap_malloc(size_t n) { n_alloc++; return __real_malloc(n); }
+void *__wrap_calloc(size_t a, size_t b) { n_alloc++; return __real_calloc(a, b); }
+void *__wrap_realloc(void *p, size_t n) { n_alloc++; return __real_realloc(p, n); }
+
+static ab_model m, m2;
+static char err[512];
+
+static void test_no_alloc_bounded(void **s)
+{
+    (void)s;
+    ab_params p;
+    assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
+    ab_effect_inst fx[2];
+    assert_int_equal(ab_effect_parse("lining_wear:extra_stroke=2mm", &fx[0], err, sizeof err), 0);
+    assert_int_equal(ab_effect_parse("leak:area=0.1mm2", &fx[1], err, sizeof err), 0);
+    assert_int_equal(ab_model_init(&m, &p, AB_MODE_THESIS, fx, 2, err, sizeof err), 0);
+    long before = n_alloc;
+    uint64_t max_events = 0;
+    ab_output o;
+    for (int i = 0; i < 3000; i++) {
+        ab_input in = {.pedal = (i / 400) % 2 ? 1.0 : 0.3 * (i % 7)};
+        uint64_t e0 = m.events;
+        assert_int_equal(ab_model_step(&m, &in, 1e-3), 0);
+        ab_model_output(&m, &o);
+        if (m.events - e0 > max_events) max_events = m.events - e0;
+    }
+    assert_int_equal(n_alloc - before, 0);
+    /* the event loop is bounded per sub-step */
+    assert_true(max_events <= AB_MAX_EVENTS_PER_SUBSTEP);
+    printf("[step] 3000 steps, 0 allocations, at most %llu events in one step, %llu events total\n",
+           (unsigned long long)max_events, (unsigned long long)m.events);
+    /* out-of-range dt is refused and leaves the state alone */
+    double y0 = m.y[0];
+    ab_input in = {.pedal = 1};
+    assert_int_equal(ab_model_step(&m, &in, 0.0), -1);
+    assert_int_equal(ab_model_step(&m, &in, 0.5), -1);
+    assert_int_equal(ab_model_step(&m, &in, NAN), -1);
+    assert_true(m.y[0] == y0);
+}
+
+static void test_deterministic(void **s)
+{
+    (void)s;
+    ab_params p;
+    ab_params_default(&p);
+    assert_int_equal(ab_model_init(&m, &p, AB_MODE_THESIS, NULL, 0, err, sizeof err), 0);
+    assert_int_equal(ab_model_init(&m2, &p, AB_MODE_THESIS, NULL, 0, err, sizeof err), 0);
+    for (int i = 0; i < 1500; i++) {
+        ab_input in = {.pedal = i > 40 ? 1.0 : 0.0};
+        ab_model_step(&m, &in, 1e-3);
+        ab_model_step(&m2, &in, 1e-3);
+    }
+    assert_memory_equal(m.y, m2.y, sizeof m.y);
+}
+
+static void test_no_chatter(void **s)
+{
+    (void)s;
+    /* Held pedal: once at the hard stop, a chamber stays there: contacts
+     * are inelastic and located, so the event count stops growing. */
+    ab_params p;
+    ab_params_default(&p);
+    assert_int_equal(ab_model_init(&m, &p, AB_MODE_THESIS, NULL, 0, err, sizeof err), 0);
+    ab_input in = {.pedal = 1.0};
+    for (int i = 0; i < 1000; i++) ab_model_step(&m, &in, 1e-3);
+    uint64_t e = m.events;
+    for (int i = 0; i < 1000; i++) ab_model_step(&m, &in, 1e-3);
+    printf("[step] events in the first second %llu, in the second %llu\n", (unsigned long long)e,
+           (unsigned long long)(m.events - e));
+    assert_true(m.events - e == 0);
+    assert_true(e < 20);
+}
+
+static double rnd(uint64_t *st)
+{
+    *st ^= *st << 13;
+    *st ^= *st >> 7;
+    *st ^= *st << 17;
+    return (double)(*st >> 11) / 9007199254740992.0;
+}
+
+static void test_sweep(void **s)
+{
+    (void)s;
+    /* 300 random vehicles: every parameter drawn inside its documented
+     * range (log-uniform where the range spans decades), random pedal. */
+    uint64_t st = 0x9E3779B97F4A7C15ull;
+    int ran = 0, refused = 0;
+    double worst_over = 0;
+    for (int k = 0; k < 300; k++) {
+        ab_params p;
+        ab_params_default(&p);
+        for (int i = 0; i < ab_n_params; i++) {
+            const ab_param_def *d = &ab_param_table[i];
+            if (strcmp(d->section, "solver") == 0) continue;
+            double u = rnd(&st), v;
+            if (d->min > 0 && d->max / d->min > 100) v = d->min * pow(d->max / d->min, u);
+            else v = d->min + u * (d->max - d->min);
+            if (d->dim == AB_DIM_COUNT) v = floor(v);
+            *ab_param_ptr(&p, d) = v;
+        }
+        /* respect the cross-field rule volume_max >= volume0 */
+        if (p.front.volume_max_m3 < p.front.volume0_m3) p.front.volume_max_m3 = p.front.volume0_m3 * (1 + rnd(&st));
+        if (p.rear.volume_max_m3 < p.rear.volume0_m3) p.rear.volume_max_m3 = p.rear.volume0_m3 * (1 + rnd(&st));
+        if (p.supply_pa <= p.fbv.predominance_pa) p.fbv.predominance_pa = 0.5 * p.supply_pa;
+        if (ab_model_init(&m, &p, AB_MODE_THESIS, NULL, 0, err, sizeof err)) {
+            if (refused++ < 3) printf("[sweep] refused: %s\n", err);
+            assert_non_null(strstr(err, "too stiff"));   /* the only reason left */
+            continue;
+        }
+        ran++;
+        /* Upper bound: the supply, plus what a rebounding piston can add by
+         * compressing the node faster than the orifice vents it back (P
+         * above supply is physical then, and brief).  Lower bound: vacuum
+         * (state 0 in the thesis convention). */
+        double pmax = 1.10 * m.p_boyle + 1.0;
+        ab_output o;
+        for (int i = 0; i < 800; i++) {
+            ab_input in = {.pedal = rnd(&st) < 0.02 ? NAN : (rnd(&st) < 0.5 ? rnd(&st) * 1.2 : (i > 100))};
+            ab_model_step(&m, &in, 1e-3);
+            for (int j = 0; j < m.ny; j++)
+                if (!isfinite(m.y[j])) fail_msg("vehicle %d: state %d not finite at step %d", k, j, i);
+            ab_model_output(&m, &o);
+            if (!(o.p_front_pa >= -1.0 && o.p_front_pa <= pmax)) fail_msg("vehicle %d step %d: p_front %g pmax %g x %g mode %d pedal %g", k, i, o.p_front_pa, pmax, o.x_front_m, m.piston[0], m.in.pedal);
+            assert_true(o.p_rear_pa >= -1.0 && o.p_rear_pa <= pmax);
+            double over = (fmax(o.p_front_pa, fmax(o.p_rear_pa, o.p_control_pa)) - m.p_boyle) / m.p_boyle;
+            if (over > worst_over) worst_over = over;
+            assert_true(o.p_control_pa >= -1.0 && o.p_control_pa <= pmax);
+            assert_true(o.x_front_m >= 0.0 && o.x_front_m <= p.front.stroke_max_m + 1e-12);
+            assert_true(o.x_rear_m >= 0.0 && o.x_rear_m <= p.rear.stroke_max_m + 1e-12);
+        }
+    }
+    printf("[sweep] %d random vehicles ran 0.8 s each with random pedal; %d refused as too stiff; "
+           "largest transient above supply %.3f %%\n", ran, refused, 100 * worst_over);
+    assert_true(ran >= 150);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_no_chatter), cmocka_unit_test(test_sweep),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -8,6 +8,8 @@
 #define F(field) offsetof(ab_params, field)
 #define PI 3.14159265358979323846
 
+/* The macros below take field names, which cannot be parenthesised. */
+/* NOLINTBEGIN(bugprone-macro-parentheses) */
 const ab_param_def ab_param_table[] = {
     {"supply", "pressure", AB_DIM_PRESSURE, F(supply_pa), 1e5, 2e6, "compressor cut-in pressure, gauge (P_S)"},
     {"supply", "tank_volume_front", AB_DIM_VOLUME, F(tank_volume_front_m3), 1e-3, 0.2, "front supply tank (V_S_f)"},
@@ -50,6 +52,7 @@ const ab_param_def ab_param_table[] = {
     PIPE("d12x1_5", AB_PIPE_12X1_5, "tube 12x1.5 (d12, L12)"),
     PIPE("hose_1_2in", AB_PIPE_1_2IN, "1/2 inch hose (d1_2, L1_2)"),
 #undef PIPE
+/* NOLINTEND(bugprone-macro-parentheses) */
     {"ambient", "pressure", AB_DIM_PRESSURE, F(atm_pa), 5e4, 1.1e5, "atmospheric pressure (P_atm), absolute"},
     {"ambient", "temperature", AB_DIM_TEMPERATURE, F(temperature_k), 200, 400, "air temperature (T)"},
     {"gas", "gas_constant", AB_DIM_GAS_CONSTANT, F(gas_constant_j_kgk), 100, 1000, "specific gas constant (R)"},
@@ -116,8 +119,18 @@ const ab_param_def *ab_param_find_dotted(const char *dotted)
     return ab_param_find(sec, dot + 1);
 }
 
-double *ab_param_ptr(ab_params *p, const ab_param_def *d) { return (double *)((char *)p + d->offset); }
-double ab_param_get(const ab_params *p, const ab_param_def *d) { return *(const double *)((const char *)p + d->offset); }
+/* offset is offsetof() a double member, so the casts are exact. */
+double *ab_param_ptr(ab_params *p, const ab_param_def *d)
+{
+    // cppcheck-suppress invalidPointerCast
+    return (double *)(void *)((char *)p + d->offset);
+}
+
+double ab_param_get(const ab_params *p, const ab_param_def *d)
+{
+    // cppcheck-suppress invalidPointerCast
+    return *(const double *)(const void *)((const char *)p + d->offset);
+}
 
 void ab_param_section_keys(const char *section, char *buf, size_t len)
 {

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# cli_test — the airbrake command line as a user drives it: outputs, JSON
+# keys, exit codes and error messages for bad input.
+set -u
+ab=$1
+fail=0; n=0
+check() {  # check NAME EXPECTED_RC PATTERN -- command...
+  local name=$1 want=$2 pat=$3; shift 4
+  n=$((n+1))
+  out=$("$@" 2>&1); rc=$?
+  if [ "$rc" != "$want" ] || ! grep -qE -- "$pat" <<<"$out"; then
+    echo "FAIL $name: rc=$rc (want $want), pattern '$pat' in:"; echo "$out" | head -20; fail=$((fail+1))
+  else echo "ok   $name"; fi
+}
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+check response-default 0 'front +0\.58[0-9]+ +0\.6 +0\.6 +pass' -- "$ab" response
+check response-json 0 '"front": \{"response_time_s": 0\.7[0-9]+, "response_time_rounded_s": 0\.7, "pass": false' -- "$ab" response --vehicle prototype --json
+check response-json-rear 0 '"rear": \{"response_time_s": 0\.50' -- "$ab" response --vehicle prototype --json
+check study 0 'DP5 +0\.56[0-9] +2[0-9]\.[0-9]% +pass' -- "$ab" study --vehicle prototype
+check thesis 0 'DP5 +response time rear' -- "$ab" thesis
+check effect 0 'front +0\.8[0-9]+' -- "$ab" response --vehicle prototype --effect lining_wear:circuit=front,extra_stroke=6mm
+check set 0 'front +0\.[0-9]+' -- "$ab" response --vehicle prototype --set front_chamber.area=0.0129m2 --set front_chamber.volume0=0.2L --set front_chamber.volume_max=0.7L
+check sim 0 'steps to' -- "$ab" sim --out "$tmp/t.csv"
+check sim-header 0 '^t_s,pedal,P_f_bar,P_r_bar,P_21_bar,P_22_bar' -- sed -n 2p "$tmp/t.csv"
+check sim-rows 0 '^2003$' -- sh -c "wc -l < '$tmp/t.csv'"
+check bad-vehicle 2 "vehicle 'nosuch': not a built-in vehicle" -- "$ab" response --vehicle nosuch
+check bad-set 2 'unknown parameter .front_chamber.areaa.' -- "$ab" response --set front_chamber.areaa=1
+check bad-range 2 'front_chamber.area = 0.0774 m2 is out of range' -- "$ab" response --set front_chamber.area=0.0774m2
+check bad-effect 2 "unknown effect 'wear'" -- "$ab" response --effect wear
+check bad-mode 2 "--mode 'fancy'" -- "$ab" response --mode fancy
+check bad-dt 2 "--dt '0'" -- "$ab" response --dt 0
+check bad-option 2 "unknown option '--frobnicate'" -- "$ab" response --frobnicate
+check bad-command 2 "unknown command 'fly'" -- "$ab" fly
+printf '[vehicle]\nbase = serial\nname = t\n[relay]\nthreshold = 6.5 bra\n' > "$tmp/v.ini"
+check bad-file 2 "v.ini:5: relay.threshold: unit 'bra' is not a pressure unit" -- "$ab" response --vehicle "$tmp/v.ini"
+echo "$((n-fail)) passed, $fail failed"
+[ $fail -eq 0 ]

@@ -219,6 +219,14 @@ int can_sock_recv_batch(struct can_sock *s, struct can_rx_frame *out, size_t max
             errno = e;
             return -1;
         }
+        if (r == 0) {
+            /* no CAN datagram is empty: the peer of a socketpair has closed */
+            snprintf(s->err, sizeof s->err, "%s: recvmsg: peer closed the connection", s->ifname);
+            if (n > 0)
+                break;
+            errno = ENOTCONN;
+            return -1;
+        }
         int64_t ts_ns = parse_cmsgs(s, &mh);
         if (ts_ns == 0) {
             ts_ns = realtime_ns();
@@ -277,9 +285,10 @@ int can_sock_send(struct can_sock *s, const struct can_frame *frame)
         errno = EBADF;
         return -1;
     }
-    ssize_t r = send(s->fd, frame, CAN_MTU, MSG_DONTWAIT);
+    /* MSG_NOSIGNAL: a closed socketpair peer gives EPIPE, not SIGPIPE */
+    ssize_t r = send(s->fd, frame, CAN_MTU, MSG_DONTWAIT | MSG_NOSIGNAL);
     if (r < 0 && errno == EINTR)
-        r = send(s->fd, frame, CAN_MTU, MSG_DONTWAIT); /* one retry: bounded time */
+        r = send(s->fd, frame, CAN_MTU, MSG_DONTWAIT | MSG_NOSIGNAL); /* one retry: bounded */
     if (r == (ssize_t)CAN_MTU) {
         s->stats.tx_frames++;
         return 1;

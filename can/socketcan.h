@@ -228,7 +228,8 @@ int can_sock_open(struct can_sock *s, const struct can_sock_config *cfg);
  * datagrams are dropped and counted. At most max_frames +
  * CAN_SOCK_RX_EXTRA_MAX datagrams are read per call.
  * Returns the number of frames stored in out[0..] (0 when nothing is pending),
- * or -1 with errno set and s->err filled on a socket error (e.g. ENETDOWN).
+ * or -1 with errno set and s->err filled on a socket error (e.g. ENETDOWN;
+ * ENOTCONN when the peer of a can_transport_pair end has closed).
  * When an error occurs after some frames were stored, their count is
  * returned instead (no frame is lost); a lasting error recurs and is reported
  * by the next call. */
@@ -239,7 +240,8 @@ int can_sock_recv_batch(struct can_sock *s, struct can_rx_frame *out, size_t max
  * is full (ENOBUFS: the device TX queue, EAGAIN: the socket send buffer);
  * that is counted in tx_busy and the caller retries next cycle. Returns -1
  * with errno set and s->err filled otherwise: EINVAL (frame->len > 8, counted
- * in tx_invalid, or NULL arguments), ENETDOWN (interface down), ... */
+ * in tx_invalid, or NULL arguments), ENETDOWN (interface down), EPIPE (peer
+ * of a can_transport_pair end closed; never SIGPIPE), ... */
 int can_sock_send(struct can_sock *s, const struct can_frame *frame);
 
 /* Close the socket (idempotent; s->fd becomes -1). Counters stay readable. */

@@ -389,6 +389,7 @@ int can_link_query(const char *ifname, struct can_link_info *info)
 int can_link_restart_if_bus_off(const char *ifname, struct can_link_info *info)
 {
     struct can_link_info local;
+    memset(&local, 0, sizeof local);
     struct can_link_info *li = info != NULL ? info : &local;
     if (can_link_query(ifname, li) != 0)
         return -1;

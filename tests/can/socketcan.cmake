@@ -13,3 +13,28 @@ airbrake_test(test_socketcan_wrap SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_socketc
   LIBS airbrake_socketcan)
 target_link_options(test_socketcan_wrap PRIVATE ${_can_wraps})
 set_tests_properties(test_socketcan_wrap PROPERTIES TIMEOUT 60)
+
+# No heap in the receive/send paths: counts every malloc of the process, so it
+# cannot run under ASan (which replaces malloc itself).
+if(NOT AIRBRAKE_SANITIZE)
+  airbrake_test(test_can_noheap SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_can_noheap.c
+    LIBS airbrake_can_transport)
+  set_tests_properties(test_can_noheap PROPERTIES TIMEOUT 60 LABELS no-sanitize)
+endif()
+
+# canerr-inject command line: usage and argument errors (exit status checked
+# through sh, since PASS_REGULAR_EXPRESSION alone ignores it). Sending needs a
+# kernel with CAN and is left to the vcan bench.
+function(canerr_cli name args regex)
+  add_test(NAME ${name}
+    COMMAND sh -c "\"$0\" ${args} 2>&1; echo \"rc=$?\"" $<TARGET_FILE:canerr-inject>)
+  set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}" TIMEOUT 30)
+endfunction()
+canerr_cli(canerr_inject_help "-h" "Usage: canerr-inject \\[options\\] <ifname> <kind>.*rc=0")
+canerr_cli(canerr_inject_list "-l" "^bus-off\npassive\nwarning\nactive\nrestarted\nlostarb\nprot\ntrx\nack\ntx-timeout\nrx-overflow\nrc=0")
+canerr_cli(canerr_inject_no_args "" "need an interface and at least one kind.*rc=2")
+canerr_cli(canerr_inject_bad_count "-n 0 vcan0 bus-off" "bad count '-n 0': expected an integer 1..1000000\nrc=2")
+canerr_cli(canerr_inject_bad_gap "-g 5x vcan0 bus-off" "bad gap '-g 5x': expected milliseconds 0..60000\nrc=2")
+canerr_cli(canerr_inject_bad_bit "-a 256 vcan0 lostarb" "bad bit number '-a 256': expected 0..255\nrc=2")
+canerr_cli(canerr_inject_bad_kind "vcan0 bus-off busoff" "unknown kind 'busoff' \\(argument 3\\); valid: bus-off passive .*rx-overflow\nrc=2")
+canerr_cli(canerr_inject_no_iface "nosuchcan9 bus-off" "canerr-inject: nosuchcan9: no such network interface \\(if_nametoindex\\)\nrc=1")

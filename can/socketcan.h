@@ -185,7 +185,9 @@ struct can_sock_config {
     size_t n_filters;                 /* 0: keep the kernel default (receive all);
                                          at most CAN_SOCK_FILTERS_MAX */
     can_err_mask_t err_mask;          /* CAN_RAW_ERR_FILTER: error classes to
-                                         receive; 0 none, CAN_ERR_MASK all */
+                                         receive; 0 none, CAN_ERR_MASK all.
+                                         stats.err only counts what passes:
+                                         with 0 it stays zero. */
     bool deliver_error_frames;        /* also hand error frames to the caller
                                          (after decoding them); default: decode only */
 };
@@ -215,6 +217,10 @@ struct can_sock {
  * cfg->ifname, with cfg's filters and error mask; enable CAN_RAW_FD_FRAMES
  * (so FD frames can be recognised and rejected; refused on old kernels, then
  * fd_frames_visible = false), SO_TIMESTAMPNS and SO_RXQ_OVFL.
+ * Kernel defaults are kept for loopback: frames sent on this socket are not
+ * received back on it (CAN_RAW_RECV_OWN_MSGS off), other sockets of the host
+ * on the same interface do see them (CAN_RAW_LOOPBACK on).
+ * *s must not be open (it is overwritten: close it first).
  * Returns 0, or -1 with errno set and s->err describing the failure; on
  * failure s->fd is -1 and nothing is left open. Notable errnos:
  *   EAFNOSUPPORT  the kernel has no CAN (message says how to get vcan)
@@ -222,7 +228,9 @@ struct can_sock {
  *   EINVAL        bad config: NULL/empty/too long ifname, too many filters */
 int can_sock_open(struct can_sock *s, const struct can_sock_config *cfg);
 
-/* Receive every pending classic frame, up to max_frames, without blocking.
+/* Receive every pending classic frame, up to max_frames, without blocking
+ * (one non-blocking recvmsg per datagram; timestamps from the
+ * SCM_TIMESTAMPNS / SCM_TIMESTAMP control message).
  * Error frames update s->stats.err (and are also stored in out[] when
  * deliver_error_frames was set); FD frames, len > 8 frames and odd-sized
  * datagrams are dropped and counted. At most max_frames +

@@ -17,6 +17,17 @@
  * frames included: there is no CAN_RAW_ERR_FILTER), and timestamps come from
  * clock_gettime(CLOCK_REALTIME) at receive instead of SO_TIMESTAMPNS.
  *
+ * One cycle of the loop, typically:
+ *
+ *     struct can_rx_frame rx[32];
+ *     int n = can_transport_recv_batch(t, rx, 32);     // 0..32, or -1
+ *     if (n < 0) report(can_transport_error(t));
+ *     ... decode rx[0..n-1], step the model, encode ...
+ *     if (can_transport_send(t, &frame) == 0) retry_next_cycle(&frame);
+ *     if (can_transport_stats(t)->err.state == CAN_BUS_STATE_BUS_OFF)
+ *         wake_supervisor();  // which may call can_link_restart_if_bus_off(
+ *                             //     t->sock.ifname, &info) outside the cycle
+ *
  * Memory: a struct can_transport is caller-owned (static or stack); nothing is
  * allocated, ever. recv_batch and send keep the real-time contract of
  * socketcan.h (no heap, no blocking). Not thread-safe: one thread per
@@ -59,7 +70,8 @@ int can_transport_socketcan(struct can_transport *t, const struct can_sock_confi
 int can_transport_pair(struct can_transport *loop_end, struct can_transport *bench_end,
                        int sndbuf_bytes, bool deliver_error_frames);
 
-/* Dispatch helpers: the calls the loop makes. */
+/* Dispatch helpers: the calls the loop makes. `t` must have been constructed
+ * successfully (t->ops != NULL); only can_transport_close accepts any t. */
 static inline int can_transport_recv_batch(struct can_transport *t, struct can_rx_frame *out,
                                            size_t max_frames)
 {

@@ -38,3 +38,9 @@ canerr_cli(canerr_inject_bad_gap "-g 5x vcan0 bus-off" "bad gap '-g 5x': expecte
 canerr_cli(canerr_inject_bad_bit "-a 256 vcan0 lostarb" "bad bit number '-a 256': expected 0..255\nrc=2")
 canerr_cli(canerr_inject_bad_kind "vcan0 bus-off busoff" "unknown kind 'busoff' \\(argument 3\\); valid: bus-off passive .*rx-overflow\nrc=2")
 canerr_cli(canerr_inject_no_iface "nosuchcan9 bus-off" "canerr-inject: nosuchcan9: no such network interface \\(if_nametoindex\\)\nrc=1")
+
+# On a real vcan (qemu bench): the same socketcan.c without fakes. Exits 77
+# (ctest: Skipped, not Passed) where the kernel has no CAN or vcan0 is absent.
+airbrake_test(test_socketcan_vcan SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_socketcan_vcan.c
+  LIBS airbrake_socketcan)
+set_tests_properties(test_socketcan_vcan PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS vcan)

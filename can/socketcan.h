@@ -282,7 +282,9 @@ const char *can_link_state_name(int state);
  * interface exists, including when it has no CAN controller (vcan): that is
  * a normal answer with has_controller = false, not an error. Returns -1 with
  * errno = ENODEV (no such interface) or EINVAL (bad name, NULL info), with
- * info->description saying so. */
+ * info->description saying so.
+ * Note: on vcan, libsocketcan itself prints "no link data found" to stderr
+ * (its own fprintf, not ours); the answer is still as described above. */
 int can_link_query(const char *ifname, struct can_link_info *info);
 
 /* Query the link and, if it is a real controller in BUS-OFF, restart it with

@@ -138,14 +138,21 @@ typedef enum ab_mode {
     AB_MODE_THESIS = 0,
 } ab_mode;
 
+/* The mode the tools use unless told otherwise. */
+#define AB_MODE_DEFAULT AB_MODE_THESIS
+
 const char *ab_mode_name(ab_mode mode);
 /* "thesis" -> AB_MODE_THESIS.  Returns 0, or -1 (unknown name). */
 int ab_mode_parse(const char *name, ab_mode *mode);
 
 /* ---- inputs and outputs -------------------------------------------------- */
 
+typedef enum ab_pedal_source { AB_PEDAL_TRAVEL = 0, AB_PEDAL_FORCE = 1 } ab_pedal_source;
+
 typedef struct ab_input {
-    double pedal;          /* pedal application, 0 (released) .. 1 (full); clamped. */
+    double pedal;          /* pedal travel, 0 (released) .. 1 (full); clamped; non-finite = 0 */
+    double pedal_force_n;  /* pedal force, N, used when source == AB_PEDAL_FORCE */
+    ab_pedal_source source;/* which of the two drives the foot brake valve (default travel) */
 } ab_input;
 
 typedef struct ab_output {

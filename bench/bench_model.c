@@ -38,11 +38,12 @@ static double one_run(const ab_params *p)
     static ab_model m;
     char err[256];
     if (ab_model_init(&m, p, AB_MODE_THESIS, NULL, 0, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
-    ab_pedal pd = ab_pedal_standard(p);
+    static ab_pedal pd;
+    ab_pedal_standard(p, AB_MODE_THESIS, &pd);
     ab_output o;
     double t0 = now_s();
     for (int i = 0; i < 2000; i++) {
-        ab_input in = {.pedal = ab_pedal_at(&pd, i * 1e-3)};
+        ab_input in = ab_pedal_input(&pd, i * 1e-3);
         ab_model_step(&m, &in, 1e-3);
         ab_model_output(&m, &o);
     }
@@ -78,7 +79,8 @@ int main(void)
             ab_params q;
             ab_run_result res;
             if (ab_vehicle_load(dps[i], &q, err, sizeof err)) { fprintf(stderr, "%s\n", err); return 1; }
-            ab_pedal pd = ab_pedal_standard(&q);
+            static ab_pedal pd;
+        ab_pedal_standard(&q, AB_MODE_THESIS, &pd);
             if (ab_run(&q, AB_MODE_THESIS, NULL, 0, &pd, 1e-3, 2.0, NULL, NULL, &res, err, sizeof err)) return 1;
         }
         st[r] = now_s() - t0;

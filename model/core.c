@@ -84,26 +84,71 @@ static piston node_piston(const ab_params *p, int node)
 
 typedef struct eval {
     ab_node_ctx c[AB_NODE_COUNT];
-    double w_total[AB_NODE_COUNT];      /* through the valve into the node, all chambers */
+    double w_in[AB_NODE_COUNT];         /* from the tank through the inlet seat, all chambers */
+    double w_ex[AB_NODE_COUNT];         /* to atmosphere through the exhaust seat, all chambers */
+    double w_charge[2];                 /* compressor into the front / rear tank */
     int choked[AB_NODE_COUNT];
 } eval;
+
+static double sat01(double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u; }
+
+/* Pressure the foot brake valve is asked to deliver at port 21, gauge. */
+static double fbv_target(const ab_model *m)
+{
+    const ab_fbv_params *f = &m->par.fbv;
+    if (m->in.source == AB_PEDAL_FORCE) return ab_curve_eval(&f->force_curve, m->in.pedal_force_n);
+    return ab_curve_eval(&f->travel_curve, m->in.pedal);
+}
+
+/* Seat areas (C_d A) of the valves feeding each node: inlet from the tank,
+ * exhaust to atmosphere. */
+static void valve_areas(const ab_model *m, const double *y, double *in, double *ex)
+{
+    const ab_params *p = &m->par;
+    double cd = p->fbv.discharge_coeff, cdr = p->relay.discharge_coeff;
+    if (m->mode == AB_MODE_THESIS) {
+        /* The thesis law: FBV area proportional to the pedal (1 N -> A_v);
+         * the front opens once port 21 exceeds the predominance; the relay
+         * supply orifice opens while P_rv > P_th_rv (thesis-notes: no latch,
+         * no hysteresis); nothing exhausts. */
+        double a = cd * p->fbv.orifice_area_m2 * m->in.pedal;
+        in[AB_NODE_CONTROL] = a;
+        in[AB_NODE_FRONT] = m->valve_front_open ? a : 0.0;
+        in[AB_NODE_REAR] = m->valve_relay_open ? cdr * p->relay.orifice_area_m2 : 0.0;
+        ex[0] = ex[1] = ex[2] = 0.0;
+        return;
+    }
+    /* Graduating FBV: the pedal sets the port-21 target; the front (port
+     * 22) follows the rear by the predominance.  Balanced relay valve:
+     * delivery follows control - crack.  Each seat opens in proportion to
+     * its pressure error, fully at band_pa. */
+    double z = m->p_zero;
+    double p21 = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
+    double p22 = y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
+    double p2 = y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
+    double t21 = fbv_target(m);
+    double t22 = t21 - p->fbv.predominance_pa;
+    double e[AB_NODE_COUNT];
+    e[AB_NODE_CONTROL] = (t21 - p21) / p->fbv.band_pa;
+    e[AB_NODE_FRONT] = (t22 - p22) / p->fbv.band_pa;
+    e[AB_NODE_REAR] = (p21 - p->relay.crack_pa - p2) / p->relay.band_pa;
+    double amax_in[AB_NODE_COUNT] = {cd * p->fbv.orifice_area_m2, cd * p->fbv.orifice_area_m2,
+                                     cdr * p->relay.orifice_area_m2};
+    double amax_ex[AB_NODE_COUNT] = {cd * p->fbv.exhaust_area_m2, cd * p->fbv.exhaust_area_m2,
+                                     cdr * p->relay.exhaust_area_m2};
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        in[n] = amax_in[n] * sat01(e[n]);
+        ex[n] = amax_ex[n] * sat01(-e[n]);
+    }
+}
 
 /* Everything the right-hand side, the events and the outputs need at (t, y). */
 static void evaluate(const ab_model *m, double t, const double *y, double *dydt_fx, int flows, eval *ev)
 {
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
-    double pedal = m->in.pedal;
-
-    /* Valve areas: the thesis law.  FBV area proportional to the pedal
-     * (1 N -> A_v); the front orifice opens once the rear delivery (port 21,
-     * relay control) exceeds the predominance; the relay supply orifice
-     * opens while P_rv > P_th_rv (thesis-notes: no latch, no hysteresis). */
-    double cda_fbv = p->fbv.discharge_coeff * p->fbv.orifice_area_m2 * pedal;
-    double cda[AB_NODE_COUNT];
-    cda[AB_NODE_CONTROL] = cda_fbv;
-    cda[AB_NODE_FRONT] = m->valve_front_open ? cda_fbv : 0.0;
-    cda[AB_NODE_REAR] = m->valve_relay_open ? p->relay.discharge_coeff * p->relay.orifice_area_m2 : 0.0;
+    double a_in[AB_NODE_COUNT], a_ex[AB_NODE_COUNT];
+    if (flows) valve_areas(m, y, a_in, a_ex);
     double supply[AB_NODE_COUNT] = {y[AB_Y_TANK_FRONT], y[AB_Y_TANK_REAR], y[AB_Y_TANK_REAR]};
 
     for (int n = 0; n < AB_NODE_COUNT; n++) {
@@ -118,12 +163,22 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
         c->volume_m3 = m->node_v0[n] + pc->area * c->x;                  /* eqs. 2.19, 2.20, 2.24 */
         c->dvolume_m3_s = pc->area * c->v;                                /* eqs. 2.21, 2.22, 2.25 */
         ev->choked[n] = 0;
-        ev->w_total[n] = flows ? ab_orifice_flow(g, cda[n], supply[n], c->p, &ev->choked[n]) : 0.0;
-        c->w_kg_s = ev->w_total[n] / pc->count;                           /* flow split per chamber */
+        ev->w_in[n] = flows ? ab_orifice_flow(g, a_in[n], supply[n], c->p, &ev->choked[n]) : 0.0;
+        ev->w_ex[n] = flows && a_ex[n] > 0.0 ? ab_orifice_flow(g, a_ex[n], c->p, m->p_zero, NULL) : 0.0;
+        c->w_kg_s = (ev->w_in[n] - ev->w_ex[n]) / pc->count;              /* flow split per chamber */
+        c->w_vent_kg_s = 0.0;
         c->force_n = 0.0;
         c->polytropic_n = p->polytropic_n;
         c->y = NULL;
         c->dydt = NULL;
+    }
+    ev->w_charge[0] = ev->w_charge[1] = 0.0;
+    if (flows && m->compressor_on) {
+        /* protection valve: the lower tank takes the flow, shared smoothly
+         * within ~0.05 bar of equal pressure */
+        double share_f = 0.5 + 0.5 * tanh((y[AB_Y_TANK_REAR] - y[AB_Y_TANK_FRONT]) / 5e3);
+        ev->w_charge[0] = p->compressor.flow_kg_s * share_f;
+        ev->w_charge[1] = p->compressor.flow_kg_s * (1.0 - share_f);
     }
     for (int i = 0; i < m->nfx; i++) {
         const ab_effect_inst *e = &m->fx[i];
@@ -165,9 +220,21 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
             d[AB_Y_V] = 0.0;
         }
     }
-    /* Thesis: the tanks sit at the Boyle pressure from the start (eq. 2.26). */
-    dydt[AB_Y_TANK_FRONT] = 0.0;
-    dydt[AB_Y_TANK_REAR] = 0.0;
+    if (m->mode == AB_MODE_THESIS) {
+        /* The tanks sit at the Boyle pressure from the start (eq. 2.26). */
+        dydt[AB_Y_TANK_FRONT] = 0.0;
+        dydt[AB_Y_TANK_REAR] = 0.0;
+    } else {
+        /* Mass balance of isothermal tanks: dP/dt = R T / V (w_charge - w_out). */
+        const ab_params *p = &m->par;
+        dydt[AB_Y_TANK_FRONT] = rt / p->tank_volume_front_m3 * (ev.w_charge[0] - ev.w_in[AB_NODE_FRONT]);
+        dydt[AB_Y_TANK_REAR] = rt / p->tank_volume_rear_m3
+                               * (ev.w_charge[1] - ev.w_in[AB_NODE_CONTROL] - ev.w_in[AB_NODE_REAR]);
+    }
+    double vent = 0.0;
+    for (int n = 0; n < AB_NODE_COUNT; n++) vent += ev.w_ex[n] + ev.c[n].w_vent_kg_s * m->pc[n].count;
+    dydt[AB_Y_M_EXHAUST] = vent;
+    dydt[AB_Y_M_CHARGED] = ev.w_charge[0] + ev.w_charge[1];
 }
 
 /* Events k = 2 node + j (pistons), then 6: front valve switch, 7: relay switch. */
@@ -193,11 +260,20 @@ void ab_model_events(const ab_model *m, const double *y, double *g)
             break;
         }
     }
-    double p21 = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - m->p_zero;
-    double s1 = p21 - m->par.fbv.predominance_pa;
-    double s2 = p21 - m->par.relay.threshold_pa;
-    g[2 * AB_NODE_COUNT] = m->valve_front_open ? s1 : -s1;
-    g[2 * AB_NODE_COUNT + 1] = m->valve_relay_open ? s2 : -s2;
+    double *gv = &g[2 * AB_NODE_COUNT];
+    gv[0] = gv[1] = gv[2] = 1.0;
+    if (m->mode == AB_MODE_THESIS) {
+        double p21 = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - m->p_zero;
+        double s1 = p21 - m->par.fbv.predominance_pa;
+        double s2 = p21 - m->par.relay.threshold_pa;
+        gv[0] = m->valve_front_open ? s1 : -s1;
+        gv[1] = m->valve_relay_open ? s2 : -s2;
+    }
+    if (m->mode == AB_MODE_PHYSICAL && m->par.compressor.enabled != 0) {
+        /* governor on the lower tank, with cut-in / cut-out hysteresis */
+        double pt = fmin(y[AB_Y_TANK_FRONT], y[AB_Y_TANK_REAR]) - m->p_zero;
+        gv[2] = m->compressor_on ? m->par.compressor.cut_out_pa - pt : pt - m->par.supply_pa;
+    }
 }
 
 /* Moves a piston to a contact and keeps the node's gas mass: P V^n const. */
@@ -228,6 +304,8 @@ void ab_model_apply_event(ab_model *m, int k, double *y)
         m->valve_front_open = !m->valve_front_open;
     } else if (k == 2 * AB_NODE_COUNT + 1) {
         m->valve_relay_open = !m->valve_relay_open;
+    } else if (k == 2 * AB_NODE_COUNT + 2) {
+        m->compressor_on = !m->compressor_on;
     }
 }
 
@@ -237,12 +315,13 @@ static double stable_substep(const ab_model *m);
 
 const char *ab_mode_name(ab_mode mode)
 {
-    return mode == AB_MODE_THESIS ? "thesis" : "?";
+    return mode == AB_MODE_THESIS ? "thesis" : mode == AB_MODE_PHYSICAL ? "physical" : "?";
 }
 
 int ab_mode_parse(const char *name, ab_mode *mode)
 {
     if (strcmp(name, "thesis") == 0) { *mode = AB_MODE_THESIS; return 0; }
+    if (strcmp(name, "physical") == 0) { *mode = AB_MODE_PHYSICAL; return 0; }
     return -1;
 }
 
@@ -250,7 +329,10 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
                   int n_effects, char *err, size_t errlen)
 {
     memset(m, 0, sizeof *m);
-    if (mode != AB_MODE_THESIS) { snprintf(err, errlen, "unknown mode %d (valid: thesis)", (int)mode); return -1; }
+    if (mode != AB_MODE_THESIS && mode != AB_MODE_PHYSICAL) {
+        snprintf(err, errlen, "unknown mode %d (valid: thesis, physical)", (int)mode);
+        return -1;
+    }
     if (n_effects < 0 || n_effects > AB_MAX_EFFECTS) {
         snprintf(err, errlen, "%d effects given (valid: 0 .. %d)", n_effects, AB_MAX_EFFECTS);
         return -1;
@@ -291,14 +373,25 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
 
     const ab_params *q = &m->par;
     gas_init(&m->gas, q);
-    /* Thesis convention (thesis-notes): states start at 0 and read as gauge;
-     * the chamber back side is P_atm (eq. 2.3), the relay piston has none
-     * (eq. 2.8: P_rv A_rv). */
-    m->p_zero = 0.0;
     m->p_back[AB_NODE_FRONT] = q->atm_pa;
     m->p_back[AB_NODE_REAR] = q->atm_pa;
-    m->p_back[AB_NODE_CONTROL] = 0.0;
-    m->p_boyle = ab_params_boyle_pa(q);
+    double tank0;
+    if (mode == AB_MODE_THESIS) {
+        /* Thesis convention (thesis-notes): states start at 0 and read as
+         * gauge; the chamber back side is P_atm (eq. 2.3), the relay piston
+         * has none (eq. 2.8: P_rv A_rv); the tanks sit at P_st. */
+        m->p_zero = 0.0;
+        m->p_back[AB_NODE_CONTROL] = 0.0;
+        m->p_boyle = ab_params_boyle_pa(q);
+        tank0 = m->p_boyle;
+    } else {
+        /* Absolute pressures; atmosphere behind every piston; the tanks
+         * start at the compressor cut-in (R13 Annex 6 test condition). */
+        m->p_zero = q->atm_pa;
+        m->p_back[AB_NODE_CONTROL] = q->atm_pa;
+        tank0 = q->atm_pa + q->supply_pa;
+        m->p_boyle = q->atm_pa + fmax(q->supply_pa, q->compressor.enabled != 0 ? q->compressor.cut_out_pa : 0.0);
+    }
     m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3;
     m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3;
     m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3
@@ -309,8 +402,9 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         m->piston[n] = AB_PISTON_SEATED;
         m->pc[n] = node_piston(q, n);
     }
-    m->y[AB_Y_TANK_FRONT] = m->p_boyle;
-    m->y[AB_Y_TANK_REAR] = m->p_boyle;
+    m->y[AB_Y_TANK_FRONT] = tank0;
+    m->y[AB_Y_TANK_REAR] = tank0;
+    m->compressor_on = 0;
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
     m->h_max = stable_substep(m);
@@ -342,6 +436,15 @@ static double stable_substep(const ab_model *m)
         const piston *pc = &m->pc[n];
         double v = m->node_v0[n];
         double dwdp = cda[n] / pc->count * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+        if (m->mode == AB_MODE_PHYSICAL) {
+            /* the proportional seats: d(area)/dP = A / band */
+            double band = n == AB_NODE_REAR ? p->relay.band_pa : p->fbv.band_pa;
+            double aex = n == AB_NODE_REAR ? p->relay.discharge_coeff * p->relay.exhaust_area_m2
+                                           : p->fbv.discharge_coeff * p->fbv.exhaust_area_m2;
+            double amax = cda[n] > aex ? cda[n] : aex;
+            dwdp += amax / band * pmax * g->k_choked / pc->count;
+            if (aex > cda[n]) dwdp += (aex - cda[n]) / pc->count * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+        }
         double lp = p->polytropic_n * g->rt / v * dwdp;
         double kgas = p->polytropic_n * pmax * pc->area * pc->area / v;
         double lm = pc->damping / pc->mass + sqrt((pc->spring + kgas) / pc->mass);
@@ -422,9 +525,15 @@ static void substep(ab_model *m, double h)
 int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
 {
     if (!(dt_s > 0.0 && dt_s <= AB_MAX_DT_S)) return -1;
-    double pedal = in ? in->pedal : 0.0;
+    double pedal = in ? in->pedal : 0.0, force = in ? in->pedal_force_n : 0.0;
     if (!isfinite(pedal) || pedal < 0.0) pedal = 0.0;
     if (pedal > 1.0) pedal = 1.0;
+    if (!isfinite(force) || force < 0.0) force = 0.0;
+    m->in.source = in && in->source == AB_PEDAL_FORCE ? AB_PEDAL_FORCE : AB_PEDAL_TRAVEL;
+    m->in.pedal_force_n = force;
+    /* Thesis: the FBV area is proportional to the pedal force, 1 N -> A_v
+     * (section 5.1.1.1); the travel input reads as that unit force. */
+    if (m->in.source == AB_PEDAL_FORCE && m->mode == AB_MODE_THESIS) pedal = force > 1.0 ? 1.0 : force;
     m->in.pedal = pedal;
     m->g_valid = 0;       /* the caller may have changed y or the effects' inputs */
     double t_end = m->t_s + dt_s;
@@ -459,6 +568,13 @@ void ab_model_output(const ab_model *m, ab_output *o)
     o->w_front_kg_s = ev.c[AB_NODE_FRONT].w_kg_s;
     o->w_rear_kg_s = ev.c[AB_NODE_REAR].w_kg_s;
     o->w_control_kg_s = ev.c[AB_NODE_CONTROL].w_kg_s;
+    double mass = (m->y[AB_Y_TANK_FRONT] * m->par.tank_volume_front_m3 + m->y[AB_Y_TANK_REAR] * m->par.tank_volume_rear_m3);
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        mass += ev.c[n].p * ev.c[n].volume_m3 * m->pc[n].count;
+    o->m_air_kg = mass / m->gas.rt;
+    o->m_exhausted_kg = m->y[AB_Y_M_EXHAUST];
+    o->m_charged_kg = m->y[AB_Y_M_CHARGED];
+    if (m->compressor_on) o->flags |= AB_FLAG_COMPRESSOR_ON;
     static const uint32_t seat[3] = {AB_FLAG_FRONT_SEATED, AB_FLAG_RELAY_SEATED, AB_FLAG_REAR_SEATED};
     static const uint32_t stop[3] = {AB_FLAG_FRONT_STOP, AB_FLAG_RELAY_STOP, AB_FLAG_REAR_STOP};
     static const uint32_t chk[3] = {AB_FLAG_FRONT_CHOKED, AB_FLAG_CONTROL_CHOKED, AB_FLAG_REAR_CHOKED};

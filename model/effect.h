@@ -32,7 +32,7 @@
 typedef enum ab_dim {
     AB_DIM_NONE, AB_DIM_PRESSURE, AB_DIM_VOLUME, AB_DIM_AREA, AB_DIM_LENGTH,
     AB_DIM_MASS, AB_DIM_FORCE, AB_DIM_DAMPING, AB_DIM_STIFFNESS, AB_DIM_TIME,
-    AB_DIM_TEMPERATURE, AB_DIM_GAS_CONSTANT, AB_DIM_COUNT,
+    AB_DIM_TEMPERATURE, AB_DIM_GAS_CONSTANT, AB_DIM_COUNT, AB_DIM_MASS_FLOW,
 } ab_dim;
 
 typedef struct ab_effect_param {
@@ -50,6 +50,8 @@ typedef struct ab_node_ctx {
     double volume_m3;           /* in/out: volume of one chamber */
     double dvolume_m3_s;        /* in/out: its rate of change */
     double w_kg_s;              /* in/out: mass flow into one chamber */
+    double w_vent_kg_s;         /* in/out: of that, what an effect vents to atmosphere
+                                   (>= 0; for the air-mass account) */
     double force_n;             /* in/out: extra force on the piston (+ = apply) */
     double polytropic_n;        /* in/out */
     const double *y;            /* the effect's own states */

@@ -67,12 +67,28 @@ typedef struct ab_chamber_params {
     double volume_max_m3;  /* volume at x = x_max, used by the Boyle balance    (V_max_f)  */
 } ab_chamber_params;
 
+#define AB_CURVE_MAX 16
+
+/* A characteristic curve: y(x) piecewise linear through n points (x
+ * strictly increasing), held constant beyond its ends. */
+typedef struct ab_curve {
+    int n;
+    double x[AB_CURVE_MAX], y[AB_CURVE_MAX];
+} ab_curve;
+
+double ab_curve_eval(const ab_curve *c, double x);
+
 /* Foot brake valve, dual circuit (Table 5.1). */
 typedef struct ab_fbv_params {
-    double orifice_area_m2;    /* area at full pedal (A_v; thesis: 1 N pedal -> 15 mm^2)   */
+    double orifice_area_m2;    /* inlet area, fully open (A_v; thesis: 1 N pedal -> 15 mm^2) */
     double discharge_coeff;    /* C_d                                                     */
-    double predominance_pa;    /* front opens once port 21 (relay control) exceeds it (P_FBV), gauge */
-    double actuation_time_s;   /* pedal actuation time of the standard application (t_delay) */
+    double predominance_pa;    /* front delivery lags port 21 by this (P_FBV), gauge       */
+    double actuation_time_s;   /* pedal actuation time of the thesis's application (t_delay) */
+    /* physical mode only (not in the thesis): */
+    double exhaust_area_m2;    /* exhaust orifice area, fully open                         */
+    double band_pa;            /* proportional band: pressure error that opens a seat fully */
+    ab_curve travel_curve;     /* pedal travel [0..1] -> delivered pressure port 21 [Pa gauge] */
+    ab_curve force_curve;      /* pedal force [N] -> delivered pressure port 21 [Pa gauge]  */
 } ab_fbv_params;
 
 /* Relay valve: piston (eqs. 2.7-2.9) and supply orifice (eqs. 2.15-2.16). */
@@ -83,8 +99,21 @@ typedef struct ab_relay_params {
     double volume0_m3;         /* control chamber volume at x_rv = 0 (V_0_rv), control line excluded */
     double orifice_area_m2;    /* A_v_rv */
     double discharge_coeff;    /* C_d_rv */
-    double threshold_pa;       /* control pressure that opens the supply orifice (P_th_rv), gauge */
+    double threshold_pa;       /* control pressure that opens the supply orifice (P_th_rv), gauge; thesis mode */
+    /* physical mode only (not in the thesis): */
+    double crack_pa;           /* delivery = control - crack; below it the valve stays shut  */
+    double exhaust_area_m2;    /* exhaust orifice area, fully open                         */
+    double band_pa;            /* proportional band of the balanced valve                  */
 } ab_relay_params;
+
+/* Compressor with governor (physical mode): charges the tanks at flow_kg_s
+ * from cut-in (supply_pa) until cut-out, through a protection valve that
+ * feeds the lower tank first. */
+typedef struct ab_compressor_params {
+    double enabled;            /* 0 or 1 */
+    double cut_out_pa;         /* governor cut-out, gauge */
+    double flow_kg_s;          /* charging mass flow */
+} ab_compressor_params;
 
 typedef struct ab_pipe_params {
     double diameter_m;         /* inner diameter */
@@ -104,6 +133,7 @@ typedef struct ab_params {
     ab_fbv_params fbv;
     ab_relay_params relay;
     ab_pipe_params control_line;   /* FBV port 21 -> relay port 4 (V_cl, eq. 2.24) */
+    ab_compressor_params compressor;
     ab_pipe_params pipes[AB_PIPE_COUNT];
     double atm_pa;                 /* P_atm */
     double gas_constant_j_kgk;     /* R */
@@ -136,10 +166,20 @@ typedef enum ab_mode {
      * proportional to pedal; front open while P_rv > P_FBV; relay open while
      * P_rv > P_th_rv); no exhaust. */
     AB_MODE_THESIS = 0,
+    /* Physically consistent: absolute pressures inside (gauge at outputs),
+     * atmosphere at P_atm behind every piston and at every exhaust; tanks
+     * drain by their mass balance and an optional compressor recharges
+     * them; the FBV is a dual-circuit graduating valve (pedal -> delivered
+     * pressure by a characteristic curve, front = rear - predominance);
+     * the relay valve a balanced valve (delivery = control - crack); both
+     * open their inlet or exhaust seat in proportion to the pressure error
+     * (fully at band_pa).  Graduated application, hold, release,
+     * re-application all work. */
+    AB_MODE_PHYSICAL = 1,
 } ab_mode;
 
 /* The mode the tools use unless told otherwise. */
-#define AB_MODE_DEFAULT AB_MODE_THESIS
+#define AB_MODE_DEFAULT AB_MODE_PHYSICAL
 
 const char *ab_mode_name(ab_mode mode);
 /* "thesis" -> AB_MODE_THESIS.  Returns 0, or -1 (unknown name). */
@@ -165,6 +205,9 @@ typedef struct ab_output {
     double w_front_kg_s;                   /* into one front chamber (w_f) */
     double w_rear_kg_s;                    /* into one rear chamber (w_rv) */
     double w_control_kg_s;                 /* FBV port 21 into the control line (w_r) */
+    double m_air_kg;                       /* air in tanks, lines and chambers */
+    double m_exhausted_kg;                 /* air vented to atmosphere since init */
+    double m_charged_kg;                   /* air delivered by the compressor since init */
     uint32_t flags;                        /* AB_FLAG_* */
 } ab_output;
 
@@ -175,6 +218,7 @@ enum {
     AB_FLAG_FRONT_VALVE_OPEN = 1u << 6, AB_FLAG_RELAY_VALVE_OPEN = 1u << 7,
     AB_FLAG_FRONT_CHOKED = 1u << 8, AB_FLAG_REAR_CHOKED = 1u << 9,
     AB_FLAG_CONTROL_CHOKED = 1u << 10,
+    AB_FLAG_COMPRESSOR_ON = 1u << 11,
 };
 
 /* ---- the model ------------------------------------------------------------ */
@@ -185,7 +229,7 @@ enum { AB_NODE_FRONT, AB_NODE_CONTROL, AB_NODE_REAR, AB_NODE_COUNT };
  * circuit the control and rear nodes. */
 typedef enum ab_circuit { AB_CIRCUIT_FRONT = 1, AB_CIRCUIT_REAR = 2, AB_CIRCUIT_BOTH = 3 } ab_circuit;
 
-#define AB_N_EVENTS (2 * AB_NODE_COUNT + 2)   /* see ab_model_events */
+#define AB_N_EVENTS (2 * AB_NODE_COUNT + 3)   /* see ab_model_events */
 
 /* Piston contact modes (inelastic seat and hard stop). */
 enum { AB_PISTON_SEATED, AB_PISTON_FREE, AB_PISTON_STOP };
@@ -196,6 +240,8 @@ enum {
     AB_Y_P = 0, AB_Y_X = 1, AB_Y_V = 2, AB_Y_PER_NODE = 3,
     AB_Y_TANK_FRONT = AB_NODE_COUNT * AB_Y_PER_NODE,
     AB_Y_TANK_REAR,
+    AB_Y_M_EXHAUST,     /* kg vented (valve exhausts and effects' vents) */
+    AB_Y_M_CHARGED,     /* kg delivered by the compressor */
     AB_Y_CORE,
     AB_MAX_STATES = AB_Y_CORE + AB_MAX_EFFECTS * AB_EFFECT_MAX_STATES,
 };
@@ -237,14 +283,16 @@ typedef struct ab_model {
     double y[AB_MAX_STATES];
     int ny;
     int piston[AB_NODE_COUNT];     /* AB_PISTON_* */
-    int valve_front_open, valve_relay_open;
+    int valve_front_open, valve_relay_open;   /* thesis switches */
+    int compressor_on;
     ab_effect_inst fx[AB_MAX_EFFECTS];
     int nfx;
     /* derived constants */
     ab_gas gas;
     double p_zero;                 /* state value that reads 0 gauge */
     double p_back[AB_NODE_COUNT];  /* pressure on the back of each piston */
-    double p_boyle;                /* state value of the Boyle pressure */
+    double p_boyle;                /* thesis: state value of the Boyle pressure P_st;
+                                      physical: the highest supply pressure, absolute */
     double node_v0[AB_NODE_COUNT]; /* dead volume at x = 0 per chamber */
     ab_piston pc[AB_NODE_COUNT];
     double h_max;                  /* stable RK4 sub-step for these parameters, s */

@@ -31,7 +31,9 @@ const ab_param_def ab_param_table[] = {
     {"fbv", "orifice_area", AB_DIM_AREA, F(fbv.orifice_area_m2), 1e-6, 3e-4, "orifice area at full pedal (A_v)"},
     {"fbv", "discharge_coeff", AB_DIM_NONE, F(fbv.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d)"},
     {"fbv", "predominance", AB_DIM_PRESSURE, F(fbv.predominance_pa), 0, 2e5, "front circuit lag behind port 21 (P_FBV), gauge"},
-    {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the standard test (t_delay)"},
+    {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the thesis's application (t_delay)"},
+    {"fbv", "exhaust_area", AB_DIM_AREA, F(fbv.exhaust_area_m2), 1e-6, 3e-4, "exhaust area, fully open (physical mode)"},
+    {"fbv", "band", AB_DIM_PRESSURE, F(fbv.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
     {"relay", "mass", AB_DIM_MASS, F(relay.mass_kg), 1e-3, 2, "relay piston mass (m_rv)"},
     {"relay", "damping", AB_DIM_DAMPING, F(relay.damping_ns_m), 0, 1000, "viscous friction (b_rv)"},
     {"relay", "spring_rate", AB_DIM_STIFFNESS, F(relay.spring_n_m), 0, 1e5, "return spring rate (k_rv)"},
@@ -41,7 +43,10 @@ const ab_param_def ab_param_table[] = {
     {"relay", "volume0", AB_DIM_VOLUME, F(relay.volume0_m3), 0, 1e-3, "control chamber volume at x_rv = 0 (V_0_rv)"},
     {"relay", "orifice_area", AB_DIM_AREA, F(relay.orifice_area_m2), 1e-6, 5e-4, "supply orifice area (A_v_rv)"},
     {"relay", "discharge_coeff", AB_DIM_NONE, F(relay.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d_rv)"},
-    {"relay", "threshold", AB_DIM_PRESSURE, F(relay.threshold_pa), 0, 2e6, "control pressure opening the supply orifice (P_th_rv), gauge"},
+    {"relay", "threshold", AB_DIM_PRESSURE, F(relay.threshold_pa), 0, 2e6, "control pressure opening the supply orifice (P_th_rv), gauge (thesis mode)"},
+    {"relay", "crack", AB_DIM_PRESSURE, F(relay.crack_pa), 0, 1e5, "delivery = control - crack (physical mode)"},
+    {"relay", "exhaust_area", AB_DIM_AREA, F(relay.exhaust_area_m2), 1e-6, 5e-4, "exhaust area, fully open (physical mode)"},
+    {"relay", "band", AB_DIM_PRESSURE, F(relay.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
     {"control_line", "diameter", AB_DIM_LENGTH, F(control_line.diameter_m), 2e-3, 0.02, "inner diameter (d_cl)"},
     {"control_line", "length", AB_DIM_LENGTH, F(control_line.length_m), 0.1, 50, "length FBV port 21 -> relay port 4 (L_cl)"},
 #define PIPE(key, i, what) \
@@ -53,6 +58,9 @@ const ab_param_def ab_param_table[] = {
     PIPE("hose_1_2in", AB_PIPE_1_2IN, "1/2 inch hose (d1_2, L1_2)"),
 #undef PIPE
 /* NOLINTEND(bugprone-macro-parentheses) */
+    {"compressor", "enabled", AB_DIM_COUNT, F(compressor.enabled), 0, 1, "1: governor-controlled compressor charges the tanks (physical mode)"},
+    {"compressor", "cut_out", AB_DIM_PRESSURE, F(compressor.cut_out_pa), 1e5, 2e6, "governor cut-out, gauge (cut-in is supply.pressure)"},
+    {"compressor", "flow", AB_DIM_MASS_FLOW, F(compressor.flow_kg_s), 1e-4, 0.05, "charging mass flow (~0.005 kg/s = 250 L/min free air)"},
     {"ambient", "pressure", AB_DIM_PRESSURE, F(atm_pa), 5e4, 1.1e5, "atmospheric pressure (P_atm), absolute"},
     {"ambient", "temperature", AB_DIM_TEMPERATURE, F(temperature_k), 200, 400, "air temperature (T)"},
     {"gas", "gas_constant", AB_DIM_GAS_CONSTANT, F(gas_constant_j_kgk), 100, 1000, "specific gas constant (R)"},
@@ -82,11 +90,25 @@ void ab_params_default(ab_params *p)
     c.mass_kg = 2;
     p->rear = c;
     p->fbv = (ab_fbv_params){.orifice_area_m2 = 15e-6, .discharge_coeff = 0.7,
-                             .predominance_pa = 0.3 * p->atm_pa, .actuation_time_s = 0.04};
+                             .predominance_pa = 0.3 * p->atm_pa, .actuation_time_s = 0.04,
+                             .exhaust_area_m2 = 30e-6, .band_pa = 0.3e5};
+    /* Default characteristic of a dual-circuit FBV (typical of WABCO 461
+     * 315 / Knorr DX datasheets): free travel, then roughly linear; the
+     * last 10 % of travel opens the valve fully (target above any supply). */
+    static const double tx[] = {0, 0.05, 0.20, 0.50, 0.80, 0.90, 1.0};
+    static const double ty[] = {0, 0, 0.8e5, 3.5e5, 7.0e5, 8.5e5, 12e5};
+    static const double fx[] = {0, 50, 300, 600, 900, 1100};
+    static const double fy[] = {0, 0, 2e5, 5e5, 8e5, 12e5};
+    p->fbv.travel_curve.n = 7;
+    p->fbv.force_curve.n = 6;
+    for (int i = 0; i < 7; i++) { p->fbv.travel_curve.x[i] = tx[i]; p->fbv.travel_curve.y[i] = ty[i]; }
+    for (int i = 0; i < 6; i++) { p->fbv.force_curve.x[i] = fx[i]; p->fbv.force_curve.y[i] = fy[i]; }
     p->relay = (ab_relay_params){.mass_kg = 0.1, .damping_ns_m = 12, .spring_n_m = 1320,
                                  .preload_n = 21.32, .stroke_max_m = 3.5e-3, .piston_area_m2 = 0.0056,
                                  .volume0_m3 = 0, .orifice_area_m2 = 28e-6, .discharge_coeff = 0.7,
-                                 .threshold_pa = 6.5 * p->atm_pa};
+                                 .threshold_pa = 6.5 * p->atm_pa, .crack_pa = 0.1e5,
+                                 .exhaust_area_m2 = 56e-6, .band_pa = 0.3e5};
+    p->compressor = (ab_compressor_params){.enabled = 0, .cut_out_pa = 8.2e5, .flow_kg_s = 5e-3};
     p->control_line = (ab_pipe_params){0.006, 9.666};   /* Pdot_rv.m */
     p->pipes[AB_PIPE_8X1] = (ab_pipe_params){0.006, 13.183};
     p->pipes[AB_PIPE_10X1] = (ab_pipe_params){0.008, 5.436};
@@ -218,12 +240,46 @@ int ab_params_check(const ab_params *p, char *err, size_t errlen)
                  "(give relay.volume0 or a control_line length)", p->relay.volume0_m3);
         return -1;
     }
+    const ab_curve *cv[2] = {&p->fbv.travel_curve, &p->fbv.force_curve};
+    const char *cn[2] = {"fbv_curve.travel", "fbv_curve.force"};
+    for (int i = 0; i < 2; i++) {
+        if (cv[i]->n < 2 || cv[i]->n > AB_CURVE_MAX) {
+            snprintf(err, errlen, "%s has %d points (valid: 2 .. %d)", cn[i], cv[i]->n, AB_CURVE_MAX);
+            return -1;
+        }
+        for (int k = 0; k < cv[i]->n; k++) {
+            if (!isfinite(cv[i]->x[k]) || !isfinite(cv[i]->y[k]) || cv[i]->y[k] < 0 || cv[i]->y[k] > 2e6
+                || (k > 0 && (cv[i]->x[k] <= cv[i]->x[k - 1] || cv[i]->y[k] < cv[i]->y[k - 1]))) {
+                snprintf(err, errlen, "%s point %d (%g, %g Pa): the inputs must increase strictly and the pressures "
+                         "must not fall, within 0 .. 20 bar", cn[i], k + 1, cv[i]->x[k], cv[i]->y[k]);
+                return -1;
+            }
+        }
+    }
+    if (p->fbv.travel_curve.x[0] < 0 || p->fbv.travel_curve.x[p->fbv.travel_curve.n - 1] > 1.0) {
+        snprintf(err, errlen, "fbv_curve.travel spans %g .. %g %% (valid: within 0 .. 100 %%)",
+                 100 * p->fbv.travel_curve.x[0], 100 * p->fbv.travel_curve.x[p->fbv.travel_curve.n - 1]);
+        return -1;
+    }
+    if (p->compressor.enabled != 0 && p->compressor.cut_out_pa <= p->supply_pa) {
+        snprintf(err, errlen, "compressor.cut_out = %g Pa must be above the cut-in supply.pressure = %g Pa",
+                 p->compressor.cut_out_pa, p->supply_pa);
+        return -1;
+    }
     if (p->supply_pa <= p->fbv.predominance_pa) {
         snprintf(err, errlen, "fbv.predominance = %g Pa must be below supply.pressure = %g Pa",
                  p->fbv.predominance_pa, p->supply_pa);
         return -1;
     }
     return 0;
+}
+
+double ab_curve_eval(const ab_curve *c, double x)
+{
+    if (x <= c->x[0]) return c->y[0];
+    for (int i = 1; i < c->n; i++)
+        if (x < c->x[i]) return c->y[i - 1] + (c->y[i] - c->y[i - 1]) * (x - c->x[i - 1]) / (c->x[i] - c->x[i - 1]);
+    return c->y[c->n - 1];
 }
 
 static double pipe_volume(const ab_pipe_params *q) { return PI / 4 * q->diameter_m * q->diameter_m * q->length_m; }

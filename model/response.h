@@ -13,18 +13,43 @@
 
 #define AB_R13_LIMIT_S 0.6
 #define AB_R13_FRACTION 0.75
+#define AB_R13_ACTUATION_S 0.2      /* R13 Annex 6: actuation time of the test */
+#define AB_PEDAL_MAX 4096
 
-/* A pedal application: 0 until t_start_s, then a linear ramp over
- * t_ramp_s (0 = step) to `level` (0..1), held. */
+/* A pedal profile: piecewise linear through (t_s[i], v[i]), held beyond
+ * its ends; equal times make a step (the later value holds from then on).
+ * v is travel 0..1, or force in N when source == AB_PEDAL_FORCE. */
 typedef struct ab_pedal {
-    double t_start_s, t_ramp_s, level;
+    int n;
+    ab_pedal_source source;
+    double t_s[AB_PEDAL_MAX], v[AB_PEDAL_MAX];
 } ab_pedal;
 
 double ab_pedal_at(const ab_pedal *pd, double t_s);
+/* The model input at time t. */
+ab_input ab_pedal_input(const ab_pedal *pd, double t_s);
 
-/* The standard application of the thesis: actuation starts at t = 0 and
- * the FBV opens as a full step at fbv.actuation_time (thesis-notes). */
-ab_pedal ab_pedal_standard(const ab_params *p);
+/* The standard application of a mode:
+ *   thesis:   actuation starts at t = 0; the FBV opens as a full step at
+ *             fbv.actuation_time (thesis-notes);
+ *   physical: full travel in a linear ramp over 0.2 s from t = 0 (R13). */
+void ab_pedal_standard(const ab_params *p, ab_mode mode, ab_pedal *pd);
+
+/* Parses a profile (levels in % travel, or N with the unit N):
+ *   step[:at=S,level=L]                       (defaults at=0, level=100%)
+ *   ramp[:at=S,time=S,level=L,hold=S,release=S]   rise over time (0.2 s),
+ *                                              then, if hold is given, hold
+ *                                              and release over `release`
+ *   repeat:n=N[,on=S,off=S,time=S,level=L]    N applications: ramp up over
+ *                                              time, held for on, ramp down
+ *                                              over time, released for off
+ *   csv:FILE                                  header 't_s,pedal_pct' or
+ *                                              't_s,force_n'; '#' comments
+ * Returns 0, or -1 with a message naming the bad part. */
+int ab_pedal_parse(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen);
+
+/* Time of the first application (first rise above zero); 0 if none. */
+double ab_pedal_onset(const ab_pedal *pd);
 
 /* First time a sampled signal reaches a level, interpolated linearly
  * between samples.  NAN until it does. */
@@ -37,6 +62,7 @@ void ab_crossing_init(ab_crossing *c, double level);
 void ab_crossing_feed(ab_crossing *c, double t_s, double v);
 
 typedef struct ab_circuit_result {
+    double onset_s;            /* start of pedal actuation the times count from */
     double response_s;         /* to 75 % of cut-in; NAN if never reached */
     double response_rounded_s; /* R13 rounding to 0.1 s */
     int pass;                  /* rounded time <= 0.6 s */

@@ -28,6 +28,7 @@ static const unit units[] = {
     {AB_DIM_GAS_CONSTANT, "J/(kg*K)", 1.0, 0}, {AB_DIM_GAS_CONSTANT, "J/kg/K", 1.0, 0},
     {AB_DIM_GAS_CONSTANT, "N*m/(kg*K)", 1.0, 0},
     {AB_DIM_NONE, "-", 1.0, 0}, {AB_DIM_COUNT, "pcs", 1.0, 0},
+    {AB_DIM_MASS_FLOW, "kg/s", 1.0, 0}, {AB_DIM_MASS_FLOW, "g/s", 1e-3, 0},
 };
 enum { N_UNITS = sizeof units / sizeof units[0] };
 
@@ -54,6 +55,7 @@ const char *ab_dim_units(ab_dim dim)
     case AB_DIM_GAS_CONSTANT: return "J/(kg*K)";
     case AB_DIM_COUNT: return "a whole number (pcs)";
     case AB_DIM_NONE: return "a plain number";
+    case AB_DIM_MASS_FLOW: return "kg/s, g/s";
     }
     return "?";
 }

@@ -78,6 +78,7 @@ static int fail(ctx *c, const char *fmt, const char *a, const char *b, const cha
 }
 
 static int load(const char *name_or_path, ab_params *p, int depth, char *err, size_t errlen);
+static int curve_key(struct ctx *c, const char *name, const char *value);
 
 static int handler(void *user, const char *section, const char *name, const char *value)
 {
@@ -104,6 +105,7 @@ static int handler(void *user, const char *section, const char *name, const char
         }
         return fail(c, "unknown key vehicle.%s (valid: base, name, description)%s", name, "", NULL);
     }
+    if (strcmp(section, "fbv_curve") == 0) return curve_key(c, name, value);
     const ab_param_def *d = ab_param_find(section, name);
     if (!d) {
         char keys[600];
@@ -129,9 +131,75 @@ static int handler(void *user, const char *section, const char *name, const char
     return 1;
 }
 
+/* [fbv_curve]: travel = 0, 5, 20 %  with  pressure = 0, 0, 0.8 bar  (and/or
+ * force = 0, 50 N  with  force_pressure = 0, 0 bar).  A list's unit, if
+ * any, follows its last number. */
+static int parse_list(ctx *c, const char *name, const char *value, ab_dim dim, double *out, int *n)
+{
+    char buf[600];
+    if (strlen(value) >= sizeof buf) return fail(c, "fbv_curve.%s: list too long%s", name, "", NULL);
+    snprintf(buf, sizeof buf, "%s", value);
+    /* the unit is whatever follows the last number */
+    const char *unit = "";
+    char *last = strrchr(buf, ',');
+    char *tail = last ? last + 1 : buf;
+    char *endp = NULL;
+    (void)strtod(tail, &endp);
+    while (endp && *endp == ' ') endp++;
+    if (endp && *endp) unit = endp;
+    char unitbuf[32];
+    snprintf(unitbuf, sizeof unitbuf, "%s", unit);
+    if (endp && *endp) *endp = '\0';
+    int k = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (k >= AB_CURVE_MAX) return fail(c, "fbv_curve.%s: more than %s points", name, "16", NULL);
+        char q[96], e2[200];
+        snprintf(q, sizeof q, "%s %s", tok, unitbuf);
+        double v;
+        if (dim == AB_DIM_NONE && strcmp(unitbuf, "%") == 0) {
+            snprintf(q, sizeof q, "%s", tok);
+            if (ab_parse_quantity(q, AB_DIM_NONE, &v, e2, sizeof e2)) return fail(c, "fbv_curve.%s%s", name, "", e2);
+            v /= 100.0;
+        } else if (ab_parse_quantity(q, dim, &v, e2, sizeof e2)) {
+            return fail(c, "fbv_curve.%s%s", name, "", e2);
+        }
+        out[k++] = v;
+    }
+    *n = k;
+    return 1;
+}
+
+static int curve_key(ctx *c, const char *name, const char *value)
+{
+    ab_curve *tc = &c->p->fbv.travel_curve, *fc = &c->p->fbv.force_curve;
+    int n = 0, rc;
+    double v[AB_CURVE_MAX];
+    if (strcmp(name, "travel") == 0) {
+        if (!strchr(value, '%')) return fail(c, "fbv_curve.travel%s%s", "", "", "give the travel in % (e.g. 0, 5, 20, 100 %)");
+        rc = parse_list(c, name, value, AB_DIM_NONE, v, &n);
+        if (rc) { tc->n = n; memcpy(tc->x, v, sizeof v); }
+    } else if (strcmp(name, "pressure") == 0) {
+        rc = parse_list(c, name, value, AB_DIM_PRESSURE, v, &n);
+        if (rc && n != tc->n) return fail(c, "fbv_curve.pressure has a different number of points than %s%s", "travel (give travel first)", "", NULL);
+        if (rc) memcpy(tc->y, v, sizeof v);
+    } else if (strcmp(name, "force") == 0) {
+        rc = parse_list(c, name, value, AB_DIM_FORCE, v, &n);
+        if (rc) { fc->n = n; memcpy(fc->x, v, sizeof v); }
+    } else if (strcmp(name, "force_pressure") == 0) {
+        rc = parse_list(c, name, value, AB_DIM_PRESSURE, v, &n);
+        if (rc && n != fc->n) return fail(c, "fbv_curve.force_pressure has a different number of points than %s%s", "force (give force first)", "", NULL);
+        if (rc) memcpy(fc->y, v, sizeof v);
+    } else {
+        return fail(c, "unknown key fbv_curve.%s%s", name, "", "valid: travel, pressure, force, force_pressure");
+    }
+    return rc;
+}
+
 static int optional_section(const char *s)
 {
-    return strcmp(s, "ambient") == 0 || strcmp(s, "gas") == 0 || strcmp(s, "solver") == 0;
+    return strcmp(s, "ambient") == 0 || strcmp(s, "gas") == 0 || strcmp(s, "solver") == 0
+           || strcmp(s, "compressor") == 0;
 }
 
 static int parse(reader *rd, const char *source, ab_params *p, int depth, char *err, size_t errlen)

@@ -11,7 +11,9 @@
 
 const char cli_model_usage[] =
     "  --vehicle NAME|FILE   built-in vehicle (serial, prototype, DP1..DP5) or INI file [serial]\n"
-    "  --mode thesis         model convention [thesis]\n"
+    "  --mode physical|thesis  model convention [physical]; thesis = the thesis's M-files exactly\n"
+    "  --pedal SPEC          standard | step[:at=S,level=L] | ramp[:at=S,time=S,level=L,hold=S,release=S]\n"
+    "                        | repeat:n=N[,on=S,off=S,time=S,level=L] | csv:FILE   (L in %% or N) [standard]\n"
     "  --set SEC.KEY=VALUE   override a parameter, units allowed (e.g. front_chamber.area=0.0142m2)\n"
     "  --effect NAME[:p=v,...] enable an effect (see 'airbrake effects'), e.g. lining_wear:circuit=front,extra_stroke=4mm\n"
     "  --dt S                fixed step [0.001]\n"
@@ -22,7 +24,7 @@ void cli_model_defaults(cli_model_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->vehicle = AB_DEFAULT_VEHICLE;
-    o->mode = AB_MODE_THESIS;
+    o->mode = AB_MODE_DEFAULT;
     o->dt_s = 1e-3;
     o->duration_s = 2.0;
 }
@@ -44,7 +46,8 @@ int cli_model_option(cli_model_opts *o, int argc, char **argv, int *i, const cha
 {
     const char *a = argv[*i];
     if (strcmp(a, "--json") == 0) { o->json = 1; return 1; }
-    static const char *const with_value[] = {"--vehicle", "--mode", "--set", "--effect", "--dt", "--duration", "--out"};
+    static const char *const with_value[] = {"--vehicle", "--mode", "--set", "--effect", "--dt", "--duration", "--out",
+                                             "--pedal"};
     int known = 0;
     for (size_t k = 0; k < sizeof with_value / sizeof with_value[0]; k++)
         if (strcmp(a, with_value[k]) == 0) known = 1;
@@ -54,8 +57,14 @@ int cli_model_option(cli_model_opts *o, int argc, char **argv, int *i, const cha
     char err[512];
     if (strcmp(a, "--vehicle") == 0) o->vehicle = v;
     else if (strcmp(a, "--out") == 0) o->out = v;
+    else if (strcmp(a, "--pedal") == 0) o->pedal = v;
     else if (strcmp(a, "--mode") == 0) {
-        if (ab_mode_parse(v, &o->mode)) { fprintf(stderr, "airbrake %s: --mode '%s' (valid: thesis)\n", cmd, v); return -1; }
+        if (strcmp(v, "both") == 0 && strcmp(cmd, "response") == 0) o->both_modes = 1;
+        else if (ab_mode_parse(v, &o->mode)) {
+            fprintf(stderr, "airbrake %s: --mode '%s' (valid: physical, thesis%s)\n", cmd, v,
+                    strcmp(cmd, "response") == 0 ? ", both" : "");
+            return -1;
+        }
     } else if (strcmp(a, "--set") == 0) {
         if (o->nsets >= CLI_MAX_SETS) { fprintf(stderr, "airbrake %s: more than %d --set\n", cmd, CLI_MAX_SETS); return -1; }
         o->sets[o->nsets++] = v;

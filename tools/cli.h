@@ -18,6 +18,8 @@ typedef struct cli_model_opts {
     double duration_s;              /* --duration */
     int json;                       /* --json */
     const char *out;                /* --out FILE */
+    const char *pedal;              /* --pedal SPEC (response.h ab_pedal_parse) */
+    int both_modes;                 /* --mode both (response) */
     ab_params par;                  /* loaded and --set applied */
 } cli_model_opts;
 

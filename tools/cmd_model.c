@@ -32,29 +32,46 @@ static int parse_common(cli_model_opts *o, int argc, char **argv, const char *cm
 
 /* ---- sim ---- */
 
-typedef struct csv_sink { FILE *f; double pedal_now; const ab_pedal *pd; } csv_sink;
+typedef struct csv_sink { FILE *f; const ab_pedal *pd; } csv_sink;
+
+/* The profile of --pedal, or the mode's standard application. */
+static int get_pedal(const cli_model_opts *o, ab_mode mode, ab_pedal *pd, const char *cmd)
+{
+    char err[512];
+    if (!o->pedal) { ab_pedal_standard(&o->par, mode, pd); return 0; }
+    if (ab_pedal_parse(o->pedal, &o->par, mode, pd, err, sizeof err)) {
+        fprintf(stderr, "airbrake %s: --pedal: %s\n", cmd, err);
+        return -1;
+    }
+    return 0;
+}
 
 static void csv_row(void *user, const ab_output *o)
 {
     csv_sink *s = user;
-    fprintf(s->f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%u\n", o->t_s,
-            ab_pedal_at(s->pd, o->t_s), o->p_front_pa / 1e5, o->p_rear_pa / 1e5, o->p_21_pa / 1e5, o->p_22_pa / 1e5,
+    FILE *f = s->f;
+    double pv = ab_pedal_at(s->pd, o->t_s);
+    fprintf(f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%.7g,%u\n", o->t_s,
+            s->pd->source == AB_PEDAL_FORCE ? pv : 100.0 * pv, o->p_front_pa / 1e5, o->p_rear_pa / 1e5, o->p_21_pa / 1e5, o->p_22_pa / 1e5,
             o->p_control_pa / 1e5, o->p_tank_front_pa / 1e5, o->p_tank_rear_pa / 1e5, o->x_front_m * 1e3,
-            o->x_rear_m * 1e3, o->x_relay_m * 1e3, o->w_front_kg_s, o->w_rear_kg_s, o->w_control_kg_s, o->flags);
+            o->x_rear_m * 1e3, o->x_relay_m * 1e3, o->w_front_kg_s, o->w_rear_kg_s, o->w_control_kg_s, o->m_air_kg, o->flags);
 }
 
 int airbrake_cmd_sim(int argc, char **argv)
 {
     cli_model_opts o;
     if (parse_common(&o, argc, argv, "sim", "  --out FILE            trace CSV ('-' = stdout) [required]\n", NULL, NULL)) return 2;
+    if (o.both_modes) { fprintf(stderr, "airbrake sim: --mode both is for response\n"); return 2; }
     if (!o.out) { fprintf(stderr, "airbrake sim: --out FILE is required ('-' for stdout)\n"); return 2; }
     FILE *f = strcmp(o.out, "-") == 0 ? stdout : fopen(o.out, "w");
     if (!f) { perror(o.out); return 2; }
-    fprintf(f, "# airbrake sim: vehicle %s, mode %s, dt %g s; pressures gauge%s\n", o.par.name, ab_mode_name(o.mode),
-            o.dt_s, o.mode == AB_MODE_THESIS ? " (thesis convention: 0-based states)" : "");
-    fprintf(f, "t_s,pedal,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_control_bar,P_tank_f_bar,P_tank_r_bar,x_f_mm,x_r_mm,"
-               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,flags\n");
-    ab_pedal pd = ab_pedal_standard(&o.par);
+    fprintf(f, "# airbrake sim: vehicle %s, mode %s, dt %g s, pedal %s; pressures gauge%s\n", o.par.name,
+            ab_mode_name(o.mode), o.dt_s, o.pedal ? o.pedal : "standard",
+            o.mode == AB_MODE_THESIS ? " (thesis convention: 0-based states)" : "");
+    static ab_pedal pd;
+    if (get_pedal(&o, o.mode, &pd, "sim")) { if (f != stdout) fclose(f); return 2; }
+    fprintf(f, "t_s,%s,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_control_bar,P_tank_f_bar,P_tank_r_bar,x_f_mm,x_r_mm,"
+               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,m_air_kg,flags\n", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct");
     csv_sink s = {.f = f, .pd = &pd};
     ab_run_result r;
     char err[512];
@@ -85,45 +102,72 @@ static void print_effects(const cli_model_opts *o, FILE *f)
     }
 }
 
-int airbrake_cmd_response(int argc, char **argv)
+static int run_mode(const cli_model_opts *o, ab_mode mode, ab_run_result *r)
 {
-    cli_model_opts o;
-    if (parse_common(&o, argc, argv, "response", NULL, NULL, NULL)) return 2;
-    ab_pedal pd = ab_pedal_standard(&o.par);
-    ab_run_result r;
+    static ab_pedal pd;
     char err[512];
-    if (ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, NULL, NULL, &r, err, sizeof err)) {
+    if (get_pedal(o, mode, &pd, "response")) return -1;
+    if (ab_run(&o->par, mode, o->fx, o->nfx, &pd, o->dt_s, o->duration_s, NULL, NULL, r, err, sizeof err)) {
         fprintf(stderr, "airbrake response: %s\n", err);
-        return 2;
+        return -1;
     }
-    int pass = r.front.pass && r.rear.pass;
-    if (o.json) {
-        printf("{\n  \"vehicle\": \"%s\", \"mode\": \"%s\", \"dt_s\": %g,\n  \"effects\": \"", o.par.name,
-               ab_mode_name(o.mode), o.dt_s);
-        print_effects(&o, stdout);
-        printf("\",\n  \"threshold_bar\": %.4f, \"limit_s\": %.1f,\n", r.threshold_pa / 1e5, AB_R13_LIMIT_S);
-        print_circuit_json("front", &r.front, 0);
-        print_circuit_json("rear", &r.rear, 0);
-        printf("  \"pass\": %s\n}\n", pass ? "true" : "false");
-        return 0;
-    }
-    printf("UNECE R13 response time: %s (%s)%s\n", o.par.name, o.par.description[0] ? o.par.description : "-",
-           o.mode == AB_MODE_THESIS ? ", thesis convention" : "");
-    if (o.nfx) { printf("effects: "); print_effects(&o, stdout); printf("\n"); }
-    printf("pedal actuation starts at t = 0; FBV opens at %.3f s; threshold 75 %% of cut-in = %.3f bar\n",
-           pd.t_start_s, r.threshold_pa / 1e5);
-    printf("%-8s %12s %10s %10s %8s\n", "circuit", "response_s", "rounded_s", "limit_s", "R13");
-    const ab_circuit_result *c[2] = {&r.front, &r.rear};
+    return 0;
+}
+
+static void print_table(const cli_model_opts *o, ab_mode mode, const ab_run_result *r)
+{
+    printf("mode %s: %s; threshold 75 %% of cut-in = %.3f bar gauge\n", ab_mode_name(mode),
+           o->pedal ? o->pedal
+           : mode == AB_MODE_THESIS ? "pedal actuation from t = 0, FBV opens as a step at fbv.actuation_time"
+                                    : "full travel in a 0.2 s ramp from t = 0 (R13)",
+           r->threshold_pa / 1e5);
+    printf("%-8s %12s %10s %10s %8s %14s\n", "circuit", "response_s", "rounded_s", "limit_s", "R13", "final_bar");
+    const ab_circuit_result *c[2] = {&r->front, &r->rear};
     const char *nm[2] = {"front", "rear"};
     for (int i = 0; i < 2; i++) {
         if (isnan(c[i]->response_s))
-            printf("%-8s %12s %10s %10.1f %8s   (final %.3f bar)\n", nm[i], "never", "-", AB_R13_LIMIT_S, "FAIL",
+            printf("%-8s %12s %10s %10.1f %8s %14.3f\n", nm[i], "never", "-", AB_R13_LIMIT_S, "FAIL",
                    c[i]->p_final_pa / 1e5);
         else
-            printf("%-8s %12.4f %10.1f %10.1f %8s\n", nm[i], c[i]->response_s, c[i]->response_rounded_s,
-                   AB_R13_LIMIT_S, c[i]->pass ? "pass" : "FAIL");
+            printf("%-8s %12.4f %10.1f %10.1f %8s %14.3f\n", nm[i], c[i]->response_s, c[i]->response_rounded_s,
+                   AB_R13_LIMIT_S, c[i]->pass ? "pass" : "FAIL", c[i]->p_final_pa / 1e5);
     }
-    printf("overall: %s\n", pass ? "pass" : "FAIL");
+}
+
+int airbrake_cmd_response(int argc, char **argv)
+{
+    cli_model_opts o;
+    if (parse_common(&o, argc, argv, "response", "  --mode both           print the physical and the thesis mode side by side\n",
+                     NULL, NULL))
+        return 2;
+    ab_mode modes[2] = {o.mode, AB_MODE_THESIS};
+    int nmodes = o.both_modes ? 2 : 1;
+    if (o.both_modes) modes[0] = AB_MODE_PHYSICAL;
+    ab_run_result r[2];
+    for (int k = 0; k < nmodes; k++)
+        if (run_mode(&o, modes[k], &r[k])) return 2;
+    if (o.json) {
+        printf("{\n  \"vehicle\": \"%s\", \"dt_s\": %g,\n  \"effects\": \"", o.par.name, o.dt_s);
+        print_effects(&o, stdout);
+        printf("\",\n");
+        for (int k = 0; k < nmodes; k++) {
+            if (nmodes > 1) printf("  \"%s\": {\n", ab_mode_name(modes[k]));
+            else printf("  \"mode\": \"%s\",\n", ab_mode_name(modes[k]));
+            printf("  \"threshold_bar\": %.4f, \"limit_s\": %.1f,\n", r[k].threshold_pa / 1e5, AB_R13_LIMIT_S);
+            print_circuit_json("front", &r[k].front, 0);
+            print_circuit_json("rear", &r[k].rear, 0);
+            printf("  \"pass\": %s\n", r[k].front.pass && r[k].rear.pass ? "true" : "false");
+            if (nmodes > 1) printf("  }%s\n", k + 1 < nmodes ? "," : "");
+        }
+        printf("}\n");
+        return 0;
+    }
+    printf("UNECE R13 response time: %s (%s)\n", o.par.name, o.par.description[0] ? o.par.description : "-");
+    if (o.nfx) { printf("effects: "); print_effects(&o, stdout); printf("\n"); }
+    for (int k = 0; k < nmodes; k++) {
+        print_table(&o, modes[k], &r[k]);
+        printf("overall (%s): %s\n", ab_mode_name(modes[k]), r[k].front.pass && r[k].rear.pass ? "pass" : "FAIL");
+    }
     return 0;
 }
 
@@ -140,7 +184,8 @@ int airbrake_cmd_study(int argc, char **argv)
     snprintf(list, sizeof list, "%s", dps);
     char err[1024];
     ab_run_result base;
-    ab_pedal pd = ab_pedal_standard(&o.par);
+    static ab_pedal pd;
+    ab_pedal_standard(&o.par, o.mode, &pd);
     if (ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, NULL, NULL, &base, err, sizeof err)) {
         fprintf(stderr, "airbrake study: %s\n", err);
         return 2;
@@ -160,7 +205,8 @@ int airbrake_cmd_study(int argc, char **argv)
         for (int i = 0; i < o.nsets; i++)
             if (ab_param_set(&p, o.sets[i], err, sizeof err)) { fprintf(stderr, "airbrake study: --set %s\n", err); return 2; }
         ab_run_result r;
-        ab_pedal pdp = ab_pedal_standard(&p);
+        static ab_pedal pdp;
+        ab_pedal_standard(&p, o.mode, &pdp);
         if (ab_run(&p, o.mode, o.fx, o.nfx, &pdp, o.dt_s, o.duration_s, NULL, NULL, &r, err, sizeof err)) {
             fprintf(stderr, "airbrake study: %s: %s\n", dp, err);
             return 2;

@@ -39,7 +39,8 @@ int thesis_compute(double dt_s, thesis_row *rows, int max, char *err, unsigned l
         const expect *e = &responses[i];
         ab_params p;
         if (ab_vehicle_load(e->vehicle, &p, err, errlen)) return -1;
-        ab_pedal pd = ab_pedal_standard(&p);
+        static ab_pedal pd;
+        ab_pedal_standard(&p, AB_MODE_THESIS, &pd);
         ab_run_result r;
         if (ab_run(&p, AB_MODE_THESIS, NULL, 0, &pd, dt_s, 2.0, NULL, NULL, &r, err, errlen)) return -1;
         n = add(rows, n, max, "response time front", e->vehicle, TK_RESPONSE, e->front, e->meas_front, r.front.response_s);

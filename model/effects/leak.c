@@ -15,7 +15,9 @@ static void node(const ab_effect_inst *e, const ab_model *m, ab_node_ctx *c)
 {
     if (c->node == AB_NODE_CONTROL) return;      /* chambers only */
     /* atmosphere is m->p_zero in the mode's convention */
-    c->w_kg_s -= ab_orifice_flow(&m->gas, e->p[0], c->p, m->p_zero, NULL);
+    double w = ab_orifice_flow(&m->gas, e->p[0], c->p, m->p_zero, NULL);
+    c->w_kg_s -= w;
+    c->w_vent_kg_s += w;
 }
 
 const ab_effect_def ab_effect_leak = {

@@ -44,7 +44,11 @@ int ref_cvode_run(const ab_params *p, const ab_effect_inst *fx, int nfx, const a
 {
     static ab_model m;
     if (ab_model_init(&m, p, AB_MODE_THESIS, fx, nfx, err, errlen)) return -1;
-    if (pd->t_ramp_s > 0.0) { snprintf(err, errlen, "reference handles step pedals only"); return -1; }
+    for (int i = 1; i < pd->n; i++)
+        if (pd->t_s[i] > pd->t_s[i - 1] && pd->v[i] != pd->v[i - 1]) {
+            snprintf(err, errlen, "reference handles piecewise-constant (step) pedals only");
+            return -1;
+        }
     SUNContext ctx;
     if (SUNContext_Create(NULL, &ctx)) { snprintf(err, errlen, "SUNContext_Create failed"); return -1; }
     int ny = m.ny;
@@ -69,15 +73,17 @@ int ref_cvode_run(const ab_params *p, const ab_effect_inst *fx, int nfx, const a
     int dir[AB_N_EVENTS], found[AB_N_EVENTS];
     for (int i = 0; i < AB_N_EVENTS; i++) dir[i] = -1;
     if (ok) CVodeSetRootDirection(mem, dir);
-    m.in.pedal = ab_pedal_at(pd, 0.0);
+    m.in = ab_pedal_input(pd, 0.0);
     double t = 0.0;
     int nsamples = (int)lround(duration_s / sample_s) + 1;
     if (nsamples > max) nsamples = max;
     for (int i = 0; ok && i < nsamples; i++) {
         double tout = (double)i * sample_s;
         while (ok && t < tout - 1e-15) {
-            /* stop exactly at the pedal step: the input changes there */
-            double tstop = (t < pd->t_start_s - 1e-15 && tout > pd->t_start_s) ? pd->t_start_s : tout;
+            /* stop exactly at the pedal steps: the input changes there */
+            double tstop = tout;
+            for (int b = 0; b < pd->n; b++)
+                if (pd->t_s[b] > t + 1e-15 && pd->t_s[b] < tstop) tstop = pd->t_s[b];
             CVodeSetStopTime(mem, tstop);
             int rc = CVode(mem, tstop, y, &t, CV_NORMAL);
             if (rc < 0) { snprintf(err, errlen, "CVode failed (%d) at t = %g", rc, t); ok = 0; break; }
@@ -88,8 +94,9 @@ int ref_cvode_run(const ab_params *p, const ab_effect_inst *fx, int nfx, const a
                     if (found[k]) ab_model_apply_event(&m, k, yv);
                 reinit = 1;
             }
-            if (fabs(t - pd->t_start_s) < 1e-12 && m.in.pedal != ab_pedal_at(pd, t)) {
-                m.in.pedal = ab_pedal_at(pd, t);
+            ab_input now = ab_pedal_input(pd, t);
+            if (now.pedal != m.in.pedal || now.pedal_force_n != m.in.pedal_force_n) {
+                m.in = now;
                 reinit = 1;
             }
             if (reinit) {

@@ -24,7 +24,8 @@ static ab_run_result run(const char *vehicle, const char *spec)
         if (ab_effect_parse(spec, &e, err, sizeof err)) fail_msg("%s", err);
         n = 1;
     }
-    ab_pedal pd = ab_pedal_standard(&p);
+    static ab_pedal pd;
+        ab_pedal_standard(&p, AB_MODE_THESIS, &pd);
     ab_run_result r;
     if (ab_run(&p, AB_MODE_THESIS, &e, n, &pd, 1e-3, 2.0, NULL, NULL, &r, err, sizeof err)) fail_msg("%s", err);
     return r;

@@ -40,7 +40,8 @@ static void compare(const char *vehicle)
     ab_params p;
     char err[512];
     assert_int_equal(ab_vehicle_load(vehicle, &p, err, sizeof err), 0);
-    ab_pedal pd = ab_pedal_standard(&p);
+    static ab_pedal pd;
+        ab_pedal_standard(&p, AB_MODE_THESIS, &pd);
     int nref = ref_cvode_run(&p, NULL, 0, &pd, REF_SAMPLE_S, DURATION_S, ref, NREF, err, sizeof err);
     if (nref < 0) fail_msg("%s", err);
     assert_int_equal(nref, NREF);

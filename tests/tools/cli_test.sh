@@ -13,15 +13,27 @@ check() {  # check NAME EXPECTED_RC PATTERN -- command...
   else echo "ok   $name"; fi
 }
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-check response-default 0 'front +0\.58[0-9]+ +0\.6 +0\.6 +pass' -- "$ab" response
-check response-json 0 '"front": \{"response_time_s": 0\.7[0-9]+, "response_time_rounded_s": 0\.7, "pass": false' -- "$ab" response --vehicle prototype --json
-check response-json-rear 0 '"rear": \{"response_time_s": 0\.50' -- "$ab" response --vehicle prototype --json
-check study 0 'DP5 +0\.56[0-9] +2[0-9]\.[0-9]% +pass' -- "$ab" study --vehicle prototype
+check response-default 0 'mode physical: full travel in a 0.2 s ramp' -- "$ab" response
+check response-thesis 0 'front +0\.58[0-9]+ +0\.6 +0\.6 +pass' -- "$ab" response --mode thesis
+check response-json 0 '"front": \{"response_time_s": 0\.7[0-9]+, "response_time_rounded_s": 0\.7, "pass": false' -- "$ab" response --mode thesis --vehicle prototype --json
+check response-json-rear 0 '"rear": \{"response_time_s": 0\.50' -- "$ab" response --mode thesis --vehicle prototype --json
+check response-both 0 '"thesis": \{' -- "$ab" response --mode both --vehicle prototype --json
+check response-both-text 0 'overall \(thesis\)' -- "$ab" response --mode both
+check study 0 'DP5 +0\.56[0-9] +2[0-9]\.[0-9]% +pass' -- "$ab" study --mode thesis --vehicle prototype
+check study-physical 0 'DP5 ' -- "$ab" study --vehicle prototype
+check pedal-partial 0 'rear +never' -- "$ab" response --pedal ramp:level=40
+check pedal-force 0 'front +0\.[0-9]+' -- "$ab" response --pedal ramp:level=1200N
+printf 't_s,pedal_pct\n0,0\n0.1,0\n0.3,100\n' > "$tmp/p.csv"
+check pedal-csv 0 'rear +0\.[0-9]+' -- "$ab" response --pedal "csv:$tmp/p.csv"
+printf 't_s,pedal_pct\n0,0\n0.3,100\n0.2,0\n' > "$tmp/bad.csv"
+check pedal-csv-bad 2 'bad.csv:4:1: time 0.2 s goes back' -- "$ab" response --pedal "csv:$tmp/bad.csv"
+check pedal-bad 2 "pedal ramp has no key 'lvl'" -- "$ab" response --pedal ramp:lvl=3
+check pedal-bad-level 2 "pedal level = '150'" -- "$ab" response --pedal step:level=150
 check thesis 0 'DP5 +response time rear' -- "$ab" thesis
-check effect 0 'front +0\.8[0-9]+' -- "$ab" response --vehicle prototype --effect lining_wear:circuit=front,extra_stroke=6mm
+check effect 0 'front +0\.8[0-9]+' -- "$ab" response --mode thesis --vehicle prototype --effect lining_wear:circuit=front,extra_stroke=6mm
 check set 0 'front +0\.[0-9]+' -- "$ab" response --vehicle prototype --set front_chamber.area=0.0129m2 --set front_chamber.volume0=0.2L --set front_chamber.volume_max=0.7L
 check sim 0 'steps to' -- "$ab" sim --out "$tmp/t.csv"
-check sim-header 0 '^t_s,pedal,P_f_bar,P_r_bar,P_21_bar,P_22_bar' -- sed -n 2p "$tmp/t.csv"
+check sim-header 0 '^t_s,pedal_pct,P_f_bar,P_r_bar,P_21_bar,P_22_bar' -- sed -n 2p "$tmp/t.csv"
 check sim-rows 0 '^2003$' -- sh -c "wc -l < '$tmp/t.csv'"
 check bad-vehicle 2 "vehicle 'nosuch': not a built-in vehicle" -- "$ab" response --vehicle nosuch
 check bad-set 2 'unknown parameter .front_chamber.areaa.' -- "$ab" response --set front_chamber.areaa=1

@@ -1,0 +1,236 @@
+/* test_physical — the physically consistent mode (issue 3): air mass
+ * conservation, graduated application, release, tank drain by the Boyle
+ * balance, the compressor governor, and random pedal profiles. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "params.h"
+#include "response.h"
+#include "vehicle.h"
+
+static ab_model m;
+static char err[512];
+
+static void load(const char *name, ab_params *p)
+{
+    if (ab_vehicle_load(name, p, err, sizeof err)) fail_msg("%s", err);
+}
+
+static void init(const ab_params *p)
+{
+    if (ab_model_init(&m, p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err)) fail_msg("%s", err);
+}
+
+static void run(double pedal, double seconds, ab_output *o)
+{
+    ab_input in = {.pedal = pedal};
+    for (long i = 0; i < lround(seconds * 1e3); i++) ab_model_step(&m, &in, 1e-3);
+    ab_model_output(&m, o);
+}
+
+static void test_mass_conserved(void **s)
+{
+    (void)s;
+    for (int comp = 0; comp <= 1; comp++) {
+        ab_params p;
+        load("prototype", &p);
+        p.compressor.enabled = comp;
+        p.compressor.cut_out_pa = 9.7e5;
+        init(&p);
+        ab_output o;
+        ab_model_output(&m, &o);
+        double m0 = o.m_air_kg, worst = 0;
+        static const double levels[] = {1.0, 0.3, 0.0, 0.6, 0.6, 0.1, 1.0, 0.0, 0.45, 0.0};
+        for (int k = 0; k < 10; k++) {
+            for (int j = 0; j < 600; j++) {
+                run(levels[k], 1e-3, &o);
+                double bal = o.m_air_kg + o.m_exhausted_kg - o.m_charged_kg;
+                if (fabs(bal - m0) > worst) worst = fabs(bal - m0);
+            }
+        }
+        printf("[physical] compressor %s: air %.5f kg, vented %.5f kg, charged %.5f kg; worst imbalance %.2e of %.5f kg "
+               "(%.4f %%)\n", comp ? "on " : "off", o.m_air_kg, o.m_exhausted_kg, o.m_charged_kg, worst, m0,
+               100 * worst / m0);
+        assert_true(o.m_exhausted_kg > 0.01 * m0);   /* the sequence really vented air */
+        assert_true(worst <= 1e-3 * m0);
+    }
+}
+
+static void test_partial_settles(void **s)
+{
+    (void)s;
+    const char *veh[] = {"serial", "prototype"};
+    for (int v = 0; v < 2; v++) {
+        ab_params p;
+        load(veh[v], &p);
+        static const double travel[] = {0.10, 0.20, 0.35, 0.50, 0.65, 0.80};
+        for (int k = 0; k < 6; k++) {
+            init(&p);
+            ab_output o;
+            run(travel[k], 4.0, &o);
+            /* what the curve promises, up to what the tank still holds */
+            double curve = ab_curve_eval(&p.fbv.travel_curve, travel[k]);
+            double t21 = fmin(curve, o.p_tank_rear_pa);
+            double want22 = fmin(fmax(0.0, curve - p.fbv.predominance_pa), o.p_tank_front_pa);
+            double want2 = fmax(0.0, t21 - p.relay.crack_pa);
+            double tol = 0.02 * p.supply_pa;
+            printf("[physical] %-9s travel %2.0f%%: P21 %.3f (curve %.3f) P22 %.3f (%.3f) rear %.3f (%.3f) bar\n",
+                   veh[v], 100 * travel[k], o.p_21_pa / 1e5, t21 / 1e5, o.p_22_pa / 1e5, want22 / 1e5,
+                   o.p_rear_pa / 1e5, want2 / 1e5);
+            assert_true(fabs(o.p_21_pa - t21) <= tol);
+            assert_true(fabs(o.p_22_pa - want22) <= tol);
+            assert_true(fabs(o.p_front_pa - want22) <= tol);
+            assert_true(fabs(o.p_rear_pa - want2) <= tol);
+        }
+    }
+}
+
+static void test_release(void **s)
+{
+    (void)s;
+    const char *veh[] = {"serial", "prototype"};
+    for (int v = 0; v < 2; v++) {
+        ab_params p;
+        load(veh[v], &p);
+        init(&p);
+        ab_output o;
+        run(1.0, 2.0, &o);
+        assert_true(o.p_front_pa > 5e5 && o.p_rear_pa > 5e5);
+        assert_true(o.x_front_m > 0.9 * p.front.stroke_max_m);
+        run(0.0, 2.0, &o);
+        printf("[physical] %-9s 2 s after release: front %.4f rear %.4f control %.4f bar, strokes %.3f %.3f mm\n",
+               veh[v], o.p_front_pa / 1e5, o.p_rear_pa / 1e5, o.p_control_pa / 1e5, o.x_front_m * 1e3,
+               o.x_rear_m * 1e3);
+        assert_true(o.p_front_pa < 0.1e5 && o.p_rear_pa < 0.1e5 && o.p_control_pa < 0.1e5);
+        assert_true(o.x_front_m == 0.0 && o.x_rear_m == 0.0);
+        assert_true((o.flags & AB_FLAG_FRONT_SEATED) && (o.flags & AB_FLAG_REAR_SEATED));
+    }
+}
+
+/* Volume of one node's chamber(s) at x (all chambers). */
+static double vol(const ab_model *mm, int n, double x) { return (mm->node_v0[n] + mm->pc[n].area * x) * mm->pc[n].count; }
+
+static void test_ten_applications_boyle(void **s)
+{
+    (void)s;
+    ab_params p;
+    load("serial", &p);
+    init(&p);
+    double atm = p.atm_pa, crack = p.relay.crack_pa;
+    double pf = atm + p.supply_pa, pr = pf;   /* predicted absolute tank pressures */
+    double vt_f = p.tank_volume_front_m3, vt_r = p.tank_volume_rear_m3;
+    double vf0 = vol(&m, AB_NODE_FRONT, 0), vf1 = vol(&m, AB_NODE_FRONT, p.front.stroke_max_m);
+    double vc0 = vol(&m, AB_NODE_CONTROL, 0), vc1 = vol(&m, AB_NODE_CONTROL, p.relay.stroke_max_m);
+    double vr0 = vol(&m, AB_NODE_REAR, 0), vr1 = vol(&m, AB_NODE_REAR, p.rear.stroke_max_m);
+    ab_output o;
+    double worst = 0, prev = pf;
+    for (int k = 0; k < 10; k++) {
+        run(1.0, 6.0, &o);     /* long enough to equalise with the tanks */
+        run(0.0, 3.0, &o);
+        /* Boyle / mass balance, isothermal: the front chambers end at the
+         * tank pressure, the control line at the tank pressure, the rear
+         * chambers at tank - crack; all started at P_atm. */
+        pf = (pf * vt_f + atm * vf0) / (vt_f + vf1);
+        pr = (pr * vt_r + atm * (vc0 + vr0) + crack * vr1) / (vt_r + vc1 + vr1);
+        double ef = o.p_tank_front_pa + atm - pf, er = o.p_tank_rear_pa + atm - pr;
+        printf("[physical] application %2d: tanks %.4f / %.4f bar, Boyle %.4f / %.4f bar\n", k + 1,
+               o.p_tank_front_pa / 1e5, o.p_tank_rear_pa / 1e5, (pf - atm) / 1e5, (pr - atm) / 1e5);
+        worst = fmax(worst, fmax(fabs(ef), fabs(er)));
+        assert_true(o.p_tank_front_pa + atm < prev);    /* step by step down */
+        prev = o.p_tank_front_pa + atm;
+    }
+    printf("[physical] ten applications: worst deviation from the Boyle prediction %.4f bar\n", worst / 1e5);
+    assert_true(worst < 0.005e5);
+}
+
+static void test_compressor_governor(void **s)
+{
+    (void)s;
+    ab_params p;
+    load("serial", &p);
+    p.compressor.enabled = 1;
+    init(&p);
+    ab_output o;
+    double hi = -1, lo_after_recharge = 1e9;
+    int on_seen = 0;
+    for (int k = 0; k < 10; k++) {
+        for (int j = 0; j < 2000; j++) {   /* 2 s application */
+            run(1.0, 1e-3, &o);
+            hi = fmax(hi, fmax(o.p_tank_front_pa, o.p_tank_rear_pa));
+            on_seen |= (o.flags & AB_FLAG_COMPRESSOR_ON) != 0;
+        }
+        for (int j = 0; j < 8000; j++) {   /* 8 s released: time to recharge */
+            run(0.0, 1e-3, &o);
+            hi = fmax(hi, fmax(o.p_tank_front_pa, o.p_tank_rear_pa));
+        }
+        lo_after_recharge = fmin(lo_after_recharge, fmin(o.p_tank_front_pa, o.p_tank_rear_pa));
+    }
+    printf("[physical] governor cut-in %.3f cut-out %.3f bar: highest tank %.4f bar, lowest after recharge %.4f bar\n",
+           p.supply_pa / 1e5, p.compressor.cut_out_pa / 1e5, hi / 1e5, lo_after_recharge / 1e5);
+    assert_true(on_seen);
+    assert_true(hi <= p.compressor.cut_out_pa + 0.01e5);
+    assert_true(lo_after_recharge >= p.supply_pa - 0.01e5);
+}
+
+static double rnd(uint64_t *st)
+{
+    *st ^= *st << 13;
+    *st ^= *st >> 7;
+    *st ^= *st << 17;
+    return (double)(*st >> 11) / 9007199254740992.0;
+}
+
+static void test_random_pedals(void **s)
+{
+    (void)s;
+    /* 2000 seeded random pedal profiles (1 s each, a new level every
+     * 20-200 ms, some as forces), both vehicles, compressor on for half. */
+    uint64_t st = 12345;
+    const char *veh[] = {"serial", "prototype"};
+    double worst_over = 0;
+    long steps = 0;
+    for (int k = 0; k < 2000; k++) {
+        ab_params p;
+        load(veh[k % 2], &p);
+        p.compressor.enabled = (k / 2) % 2;
+        if (p.compressor.enabled) p.compressor.cut_out_pa = p.supply_pa + 0.8e5;
+        init(&p);
+        double pmax = m.p_boyle, next = 0;
+        ab_input in = {0};
+        for (int i = 0; i < 1000; i++, steps++) {
+            if (i >= next) {
+                next = i + 20 + 180 * rnd(&st);
+                in.source = rnd(&st) < 0.2 ? AB_PEDAL_FORCE : AB_PEDAL_TRAVEL;
+                in.pedal = rnd(&st) < 0.3 ? 0.0 : rnd(&st);
+                in.pedal_force_n = 1500 * rnd(&st);
+            }
+            ab_model_step(&m, &in, 1e-3);
+            for (int j = 0; j < m.ny; j++)
+                if (!isfinite(m.y[j])) fail_msg("profile %d: state %d not finite at %d ms", k, j, i);
+            for (int n = 0; n < AB_NODE_COUNT; n++) {
+                double pa = m.y[n * AB_Y_PER_NODE + AB_Y_P];
+                if (pa < 0.0) fail_msg("profile %d: node %d at %g Pa absolute", k, n, pa);
+                worst_over = fmax(worst_over, (pa - pmax) / pmax);
+            }
+        }
+    }
+    printf("[physical] %ld steps of random pedal: no NaN, no negative absolute pressure; highest node pressure "
+           "relative to the supply %+.2e\n", steps, worst_over);
+    assert_true(worst_over <= 1e-9);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mass_conserved), cmocka_unit_test(test_partial_settles),
+        cmocka_unit_test(test_release), cmocka_unit_test(test_ten_applications_boyle),
+        cmocka_unit_test(test_compressor_governor), cmocka_unit_test(test_random_pedals),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

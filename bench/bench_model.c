@@ -33,13 +33,13 @@ static double median(double *v, int n)
 }
 
 /* One 2 s application stepped at 1 ms; returns wall seconds. */
-static double one_run(const ab_params *p)
+static double one_run(const ab_params *p, ab_mode mode)
 {
     static ab_model m;
     char err[256];
-    if (ab_model_init(&m, p, AB_MODE_THESIS, NULL, 0, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
+    if (ab_model_init(&m, p, mode, NULL, 0, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
     static ab_pedal pd;
-    ab_pedal_standard(p, AB_MODE_THESIS, &pd);
+    ab_pedal_standard(p, mode, &pd);
     ab_output o;
     double t0 = now_s();
     for (int i = 0; i < 2000; i++) {
@@ -59,17 +59,20 @@ int main(void)
     if (ab_vehicle_load("serial", &p, err, sizeof err)) { fprintf(stderr, "%s\n", err); return 1; }
     ab_params p1 = p;
     p1.solver_substep_s = 0.25e-3;
-    double a[REPS], b[REPS];
-    for (int r = 0; r < REPS; r++) {   /* interleaved, so both see the same machine load */
-        a[r] = one_run(&p);
-        b[r] = one_run(&p1);
+    double a[REPS], b[REPS], c[REPS];
+    for (int r = 0; r < REPS; r++) {   /* interleaved, so all see the same machine load */
+        a[r] = one_run(&p, AB_MODE_PHYSICAL);
+        b[r] = one_run(&p, AB_MODE_THESIS);
+        c[r] = one_run(&p1, AB_MODE_THESIS);
     }
-    double ma = median(a, REPS), mb = median(b, REPS);
-    printf("model step, vehicle serial, 2 s standard application at 1 kHz, median of %d runs:\n", REPS);
-    printf("  sub-step %.2f ms (default): %8.0f ns per 1 ms step, real-time factor %8.0f\n", p.solver_substep_s * 1e3,
+    double ma = median(a, REPS), mb = median(b, REPS), mc = median(c, REPS);
+    printf("model step + output, vehicle serial, 2 s standard application at 1 kHz, median of %d runs:\n", REPS);
+    printf("  physical, sub-step %.2f ms : %6.0f ns per 1 ms step, real-time factor %6.0f\n", p.solver_substep_s * 1e3,
            ma / 2000 * 1e9, 2.0 / ma);
-    printf("  sub-step 0.25 ms          : %8.0f ns per 1 ms step, real-time factor %8.0f\n", mb / 2000 * 1e9, 2.0 / mb);
-    printf("  ratio default / 0.25 ms sub-step: %.2f\n", ma / mb);
+    printf("  thesis,   sub-step %.2f ms : %6.0f ns per 1 ms step, real-time factor %6.0f\n", p.solver_substep_s * 1e3,
+           mb / 2000 * 1e9, 2.0 / mb);
+    printf("  thesis,   sub-step 0.25 ms : %6.0f ns per 1 ms step, real-time factor %6.0f\n", mc / 2000 * 1e9, 2.0 / mc);
+    printf("  ratios: physical / thesis %.2f, thesis 0.25 ms / 1 ms sub-step %.2f\n", ma / mb, mc / mb);
 
     const char *dps[] = {"prototype", "DP1", "DP2", "DP3", "DP4", "DP5"};
     double st[REPS];

@@ -39,11 +39,11 @@ static void settle_modes(ab_model *m, double *y)
     }
 }
 
-int ref_cvode_run(const ab_params *p, const ab_effect_inst *fx, int nfx, const ab_pedal *pd, double sample_s,
+int ref_cvode_run(const ab_params *p, ab_mode mode, const ab_effect_inst *fx, int nfx, const ab_pedal *pd, double sample_s,
                   double duration_s, ab_output *out, int max, char *err, size_t errlen)
 {
     static ab_model m;
-    if (ab_model_init(&m, p, AB_MODE_THESIS, fx, nfx, err, errlen)) return -1;
+    if (ab_model_init(&m, p, mode, fx, nfx, err, errlen)) return -1;
     for (int i = 1; i < pd->n; i++)
         if (pd->t_s[i] > pd->t_s[i - 1] && pd->v[i] != pd->v[i - 1]) {
             snprintf(err, errlen, "reference handles piecewise-constant (step) pedals only");

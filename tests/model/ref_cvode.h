@@ -11,7 +11,7 @@
 /* Samples the standard application every sample_s up to duration_s into
  * out[0 .. n) (out[i] at t = i * sample_s).  Returns the number of samples,
  * or -1 with a message. */
-int ref_cvode_run(const ab_params *p, const ab_effect_inst *fx, int nfx, const ab_pedal *pd, double sample_s,
+int ref_cvode_run(const ab_params *p, ab_mode mode, const ab_effect_inst *fx, int nfx, const ab_pedal *pd, double sample_s,
                   double duration_s, ab_output *out, int max, char *err, size_t errlen);
 
 #endif

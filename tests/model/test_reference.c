@@ -1,5 +1,6 @@
 /* test_reference — the 1 kHz fixed-step solution against a CVODE reference
- * of the same equations (events located by root finding).  Prints the error
+ * of the same equations (events located by root finding), in both modes;
+ * the physical runs include a release.  Prints the error
  * figures; asserts response times within 2 ms (issue 2) and pressures
  * within 1 % of the supply pressure at every 1 ms sample. */
 #include <math.h>
@@ -35,24 +36,26 @@ static double crossing(const ab_output *s, int n, int which, double level)
     return c.t_s;
 }
 
-static void compare(const char *vehicle)
+static void compare(const char *vehicle, ab_mode mode)
 {
     ab_params p;
     char err[512];
     assert_int_equal(ab_vehicle_load(vehicle, &p, err, sizeof err), 0);
     static ab_pedal pd;
-        ab_pedal_standard(&p, AB_MODE_THESIS, &pd);
-    int nref = ref_cvode_run(&p, NULL, 0, &pd, REF_SAMPLE_S, DURATION_S, ref, NREF, err, sizeof err);
+    if (mode == AB_MODE_THESIS) ab_pedal_standard(&p, mode, &pd);
+    /* physical: full step at 40 ms, released as a step at 1.0 s */
+    else assert_int_equal(ab_pedal_parse("ramp:at=0.04,time=0,hold=0.96,release=0", &p, mode, &pd, err, sizeof err), 0);
+    int nref = ref_cvode_run(&p, mode, NULL, 0, &pd, REF_SAMPLE_S, DURATION_S, ref, NREF, err, sizeof err);
     if (nref < 0) fail_msg("%s", err);
     assert_int_equal(nref, NREF);
     nfix = 0;
     ab_run_result r;
-    assert_int_equal(ab_run(&p, AB_MODE_THESIS, NULL, 0, &pd, 1e-3, DURATION_S, collect, NULL, &r, err, sizeof err), 0);
+    assert_int_equal(ab_run(&p, mode, NULL, 0, &pd, 1e-3, DURATION_S, collect, NULL, &r, err, sizeof err), 0);
     assert_int_equal(nfix, NFIX);
 
     double thr = 0.75 * p.supply_pa;
-    double ef = r.front.response_s - crossing(ref, nref, 0, thr);
-    double er = r.rear.response_s - crossing(ref, nref, 1, thr);
+    double ef = r.front.response_s + r.front.onset_s - crossing(ref, nref, 0, thr);
+    double er = r.rear.response_s + r.rear.onset_s - crossing(ref, nref, 1, thr);
     double maxe[3] = {0}, sum2[3] = {0}, tmax[3] = {0};
     for (int i = 0; i < nfix; i++) {
         const ab_output *a = &fix[i], *b = &ref[i * 100];
@@ -63,25 +66,30 @@ static void compare(const char *vehicle)
             if (fabs(d[k]) > maxe[k]) { maxe[k] = fabs(d[k]); tmax[k] = a->t_s; }
         }
     }
-    printf("[reference] %-9s response error front %+.3f ms rear %+.3f ms (1 kHz RK4 minus CVODE)\n", vehicle,
-           ef * 1e3, er * 1e3);
+    printf("[reference] %-9s %-8s response error front %+.3f ms rear %+.3f ms (1 kHz RK4 minus CVODE)\n", vehicle,
+           ab_mode_name(mode), ef * 1e3, er * 1e3);
     const char *nm[3] = {"front", "rear", "control"};
     for (int k = 0; k < 3; k++)
-        printf("[reference] %-9s %-7s pressure error max %.4f bar at %.3f s, rms %.5f bar\n", vehicle, nm[k],
-               maxe[k] / 1e5, tmax[k], sqrt(sum2[k] / nfix) / 1e5);
+        printf("[reference] %-9s %-8s %-7s pressure error max %.3f mbar at %.3f s, rms %.3f mbar\n", vehicle,
+               ab_mode_name(mode), nm[k],
+               maxe[k] / 1e2, tmax[k], sqrt(sum2[k] / nfix) / 1e2);
     assert_true(fabs(ef) <= 2e-3);
     assert_true(fabs(er) <= 2e-3);
     for (int k = 0; k < 3; k++) assert_true(maxe[k] <= 0.01 * p.supply_pa);
 }
 
-static void test_serial(void **s) { (void)s; compare("serial"); }
-static void test_prototype(void **s) { (void)s; compare("prototype"); }
+static void test_serial(void **s) { (void)s; compare("serial", AB_MODE_THESIS); }
+static void test_prototype(void **s) { (void)s; compare("prototype", AB_MODE_THESIS); }
+static void test_serial_physical(void **s) { (void)s; compare("serial", AB_MODE_PHYSICAL); }
+static void test_prototype_physical(void **s) { (void)s; compare("prototype", AB_MODE_PHYSICAL); }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_serial),
         cmocka_unit_test(test_prototype),
+        cmocka_unit_test(test_serial_physical),
+        cmocka_unit_test(test_prototype_physical),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -126,7 +126,8 @@ static void test_sweep(void **s)
         if (p.front.volume_max_m3 < p.front.volume0_m3) p.front.volume_max_m3 = p.front.volume0_m3 * (1 + rnd(&st));
         if (p.rear.volume_max_m3 < p.rear.volume0_m3) p.rear.volume_max_m3 = p.rear.volume0_m3 * (1 + rnd(&st));
         if (p.supply_pa <= p.fbv.predominance_pa) p.fbv.predominance_pa = 0.5 * p.supply_pa;
-        if (ab_model_init(&m, &p, AB_MODE_THESIS, NULL, 0, err, sizeof err)) {
+        ab_mode mode = k % 2 ? AB_MODE_PHYSICAL : AB_MODE_THESIS;
+        if (ab_model_init(&m, &p, mode, NULL, 0, err, sizeof err)) {
             if (refused++ < 3) printf("[sweep] refused: %s\n", err);
             assert_non_null(strstr(err, "too stiff"));   /* the only reason left */
             continue;
@@ -144,16 +145,16 @@ static void test_sweep(void **s)
             for (int j = 0; j < m.ny; j++)
                 if (!isfinite(m.y[j])) fail_msg("vehicle %d: state %d not finite at step %d", k, j, i);
             ab_model_output(&m, &o);
-            if (!(o.p_front_pa >= -1.0 && o.p_front_pa <= pmax)) fail_msg("vehicle %d step %d: p_front %g pmax %g x %g mode %d pedal %g", k, i, o.p_front_pa, pmax, o.x_front_m, m.piston[0], m.in.pedal);
-            assert_true(o.p_rear_pa >= -1.0 && o.p_rear_pa <= pmax);
+            if (!(o.p_front_pa >= -1.0 - m.p_zero && o.p_front_pa <= pmax)) fail_msg("vehicle %d step %d: p_front %g pmax %g x %g mode %d pedal %g", k, i, o.p_front_pa, pmax, o.x_front_m, m.piston[0], m.in.pedal);
+            assert_true(o.p_rear_pa >= -1.0 - m.p_zero && o.p_rear_pa <= pmax);
             double over = (fmax(o.p_front_pa, fmax(o.p_rear_pa, o.p_control_pa)) - m.p_boyle) / m.p_boyle;
             if (over > worst_over) worst_over = over;
-            assert_true(o.p_control_pa >= -1.0 && o.p_control_pa <= pmax);
+            assert_true(o.p_control_pa >= -1.0 - m.p_zero && o.p_control_pa <= pmax);
             assert_true(o.x_front_m >= 0.0 && o.x_front_m <= p.front.stroke_max_m + 1e-12);
             assert_true(o.x_rear_m >= 0.0 && o.x_rear_m <= p.rear.stroke_max_m + 1e-12);
         }
     }
-    printf("[sweep] %d random vehicles ran 0.8 s each with random pedal; %d refused as too stiff; "
+    printf("[sweep] %d random vehicles (both modes) ran 0.8 s each with random pedal; %d refused as too stiff; "
            "largest transient above supply %.3f %%\n", ran, refused, 100 * worst_over);
     assert_true(ran >= 150);
 }

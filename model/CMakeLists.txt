@@ -10,7 +10,8 @@ find_library(INIH_LIBRARY inih REQUIRED)
 
 add_library(airbrake_model STATIC
   core.c params.c units.c effects.c vehicle.c response.c
-  effects/lining_wear.c effects/leak.c
+  effects/lining_wear.c effects/leak.c effects/line_volume.c effects/relay_crack.c
+  effects/polytropic.c effects/transport_delay.c effects/pipe_friction.c
   ${_vehicles_c})
 target_include_directories(airbrake_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_model PUBLIC ${INIH_LIBRARY} m)

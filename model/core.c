@@ -95,17 +95,18 @@ typedef struct eval {
 
 static double sat01(double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u; }
 
-/* Pressure the foot brake valve is asked to deliver at port 21, gauge. */
-static double fbv_target(const ab_model *m)
+/* Pressure the foot brake valve is asked to deliver for a command (travel
+ * 0..1 or force N, per m->in.source), gauge. */
+static double fbv_target(const ab_model *m, double command)
 {
     const ab_fbv_params *f = &m->par.fbv;
-    if (m->in.source == AB_PEDAL_FORCE) return ab_curve_eval(&f->force_curve, m->in.pedal_force_n);
-    return ab_curve_eval(&f->travel_curve, m->in.pedal);
+    if (m->in.source == AB_PEDAL_FORCE) return ab_curve_eval(&f->force_curve, command);
+    return ab_curve_eval(&f->travel_curve, command);
 }
 
 /* Seat areas (C_d A) of the valves feeding each node: inlet from the tank,
  * exhaust to atmosphere. */
-static void valve_areas(const ab_model *m, const double *y, double *in, double *ex)
+static void valve_areas(const ab_model *m, const double *port, const double *cmd, double *in, double *ex)
 {
     const ab_params *p = &m->par;
     double cd = p->fbv.discharge_coeff, cdr = p->relay.discharge_coeff;
@@ -114,9 +115,9 @@ static void valve_areas(const ab_model *m, const double *y, double *in, double *
          * the front opens once port 21 exceeds the predominance; the relay
          * supply orifice opens while P_rv > P_th_rv (thesis-notes: no latch,
          * no hysteresis); nothing exhausts. */
-        double a = cd * p->fbv.orifice_area_m2 * m->in.pedal;
-        in[AB_NODE_CONTROL] = a;
-        in[AB_NODE_FRONT] = m->valve_front_open ? a : 0.0;
+        double a = cd * p->fbv.orifice_area_m2;
+        in[AB_NODE_CONTROL] = a * cmd[1];
+        in[AB_NODE_FRONT] = m->valve_front_open ? a * cmd[0] : 0.0;
         in[AB_NODE_REAR] = m->valve_relay_open ? cdr * p->relay.orifice_area_m2 : 0.0;
         ex[0] = ex[1] = ex[2] = 0.0;
         return;
@@ -126,11 +127,11 @@ static void valve_areas(const ab_model *m, const double *y, double *in, double *
      * delivery follows control - crack.  Each seat opens in proportion to
      * its pressure error, fully at band_pa. */
     double z = m->p_zero;
-    double p21 = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
-    double p22 = y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
-    double p2 = y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
-    double t21 = fbv_target(m);
-    double t22 = t21 - p->fbv.predominance_pa;
+    double p21 = port[AB_NODE_CONTROL] - z;
+    double p22 = port[AB_NODE_FRONT] - z;
+    double p2 = port[AB_NODE_REAR] - z;
+    double t21 = fbv_target(m, cmd[1]);
+    double t22 = fbv_target(m, cmd[0]) - p->fbv.predominance_pa;
     double e[AB_NODE_COUNT];
     e[AB_NODE_CONTROL] = (t21 - p21) / p->fbv.band_pa;
     e[AB_NODE_FRONT] = (t22 - p22) / p->fbv.band_pa;
@@ -150,8 +151,26 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
 {
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
-    double a_in[AB_NODE_COUNT], a_ex[AB_NODE_COUNT];
-    if (flows) valve_areas(m, y, a_in, a_ex);
+    double a_in[AB_NODE_COUNT] = {0}, a_ex[AB_NODE_COUNT] = {0}, port[AB_NODE_COUNT];
+    for (int n = 0; n < AB_NODE_COUNT; n++) port[n] = y[n * AB_Y_PER_NODE + AB_Y_P];
+    if (flows) {
+        /* the command each circuit's valve sees: [0] front, [1] rear */
+        /* thesis: m->in.pedal already holds the unit pedal force (ab_model_step) */
+        double cmd0 = m->in.source == AB_PEDAL_FORCE && m->mode != AB_MODE_THESIS ? m->in.pedal_force_n : m->in.pedal;
+        double cmd[2] = {cmd0, cmd0};
+        for (int i = 0; i < m->nfx; i++) {
+            const ab_effect_inst *e = &m->fx[i];
+            for (int k = 0; k < 2; k++) {
+                ab_circuit cc = k == 0 ? AB_CIRCUIT_FRONT : AB_CIRCUIT_REAR;
+                if (e->def->command && (e->circuit & cc))
+                    e->def->command(e, m, cc, &y[e->y0], dydt_fx ? &dydt_fx[e->y0] : NULL, &cmd[k]);
+            }
+            if (e->def->port)
+                for (int n = 0; n < AB_NODE_COUNT; n++)
+                    if (ab_effect_on_node(e, n)) e->def->port(e, m, n, &y[e->y0], &port[n]);
+        }
+        valve_areas(m, port, cmd, a_in, a_ex);
+    }
     double supply[AB_NODE_COUNT] = {y[AB_Y_TANK_FRONT], y[AB_Y_TANK_REAR], y[AB_Y_TANK_REAR]};
 
     for (int n = 0; n < AB_NODE_COUNT; n++) {
@@ -166,9 +185,12 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
         c->volume_m3 = m->node_v0[n] + pc->area * c->x;                  /* eqs. 2.19, 2.20, 2.24 */
         c->dvolume_m3_s = pc->area * c->v;                                /* eqs. 2.21, 2.22, 2.25 */
         ev->choked[n] = 0;
-        ev->w_in[n] = flows ? ab_orifice_flow(g, a_in[n], supply[n], c->p, &ev->choked[n]) : 0.0;
-        ev->w_ex[n] = flows && a_ex[n] > 0.0 ? ab_orifice_flow(g, a_ex[n], c->p, m->p_zero, NULL) : 0.0;
-        c->w_kg_s = (ev->w_in[n] - ev->w_ex[n]) / pc->count;              /* flow split per chamber */
+        ev->w_in[n] = flows ? ab_orifice_flow(g, a_in[n], supply[n], port[n], &ev->choked[n]) : 0.0;
+        ev->w_ex[n] = flows && a_ex[n] > 0.0 ? ab_orifice_flow(g, a_ex[n], port[n], m->p_zero, NULL) : 0.0;
+        c->count = pc->count;
+        c->p_port = port[n];
+        c->w_valve_kg_s = ev->w_in[n] - ev->w_ex[n];
+        c->w_kg_s = c->w_valve_kg_s / pc->count;                          /* flow split per chamber */
         c->w_vent_kg_s = 0.0;
         c->force_n = 0.0;
         c->polytropic_n = p->polytropic_n;
@@ -395,8 +417,8 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         tank0 = q->atm_pa + q->supply_pa;
         m->p_boyle = q->atm_pa + fmax(q->supply_pa, q->compressor.enabled != 0 ? q->compressor.cut_out_pa : 0.0);
     }
-    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3;
-    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3;
+    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3 + q->line_volume_front_m3 / q->front.count;
+    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3 + q->line_volume_rear_m3 / q->rear.count;
     m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3
         + PI / 4 * q->control_line.diameter_m * q->control_line.diameter_m * q->control_line.length_m;
 
@@ -561,8 +583,8 @@ void ab_model_output(const ab_model *m, ab_output *o)
     o->p_front_pa = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
     o->p_rear_pa = m->y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
     o->p_control_pa = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
-    o->p_22_pa = o->p_front_pa;      /* no line model: the delivery port sees the chamber */
-    o->p_21_pa = o->p_control_pa;
+    o->p_22_pa = ev.c[AB_NODE_FRONT].p_port - z;     /* the chamber, unless an effect adds a line node */
+    o->p_21_pa = ev.c[AB_NODE_CONTROL].p_port - z;
     o->p_tank_front_pa = m->y[AB_Y_TANK_FRONT] - z;
     o->p_tank_rear_pa = m->y[AB_Y_TANK_REAR] - z;
     o->x_front_m = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_X];
@@ -575,6 +597,8 @@ void ab_model_output(const ab_model *m, ab_output *o)
     for (int n = 0; n < AB_NODE_COUNT; n++)
         mass += ev.c[n].p * ev.c[n].volume_m3 * m->pc[n].count;
     o->m_air_kg = mass / m->gas.rt;
+    for (int i = 0; i < m->nfx; i++)
+        if (m->fx[i].def->mass) o->m_air_kg += m->fx[i].def->mass(&m->fx[i], m, &m->y[m->fx[i].y0]);
     o->m_exhausted_kg = m->y[AB_Y_M_EXHAUST];
     o->m_charged_kg = m->y[AB_Y_M_CHARGED];
     if (m->compressor_on) o->flags |= AB_FLAG_COMPRESSOR_ON;

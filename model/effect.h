@@ -9,11 +9,18 @@
  *   setup(e, par)        once at ab_model_init: change vehicle parameters
  *                        (e.g. lining wear: longer stroke).
  *   init(e, m, y)        initial values of its own states, y = &m->y[e->y0].
+ *   command(e, m, circuit, y, dydt, value)
+ *                        the pedal command (travel 0..1 or force N) the
+ *                        circuit's valve sees; may delay it through states.
+ *   port(e, m, node, y, p) the pressure at the valve's delivery port for the
+ *                        node (default: the node's own pressure), e.g. a
+ *                        pipe node between valve and chamber.
  *   node(e, m, c)        inside the right-hand side, for every pneumatic node
  *                        of the circuit(s) it is enabled on: change the
  *                        node's volume, the flow into it, the force on its
  *                        piston or its polytropic exponent; read and write
  *                        its own state derivatives.
+ *   mass(e, m, y)        air held in its own states, kg (for the air account).
  *
  * The circuit an instance acts on is chosen by the user ("circuit=front");
  * parameters are per instance, so the same effect may be enabled on both
@@ -40,6 +47,7 @@ typedef struct ab_effect_param {
     ab_dim dim;
     double def, min, max;       /* SI */
     const char *doc;            /* meaning, with unit */
+    int fit;                    /* 1: fitted by `airbrake diagnose` / `fit`; 0: held at its value */
 } ab_effect_param;
 
 /* What a node hook sees and may change (per chamber of the node). */
@@ -49,6 +57,9 @@ typedef struct ab_node_ctx {
     double p, x, v;             /* node pressure (state units), stroke, velocity */
     double volume_m3;           /* in/out: volume of one chamber */
     double dvolume_m3_s;        /* in/out: its rate of change */
+    double count;               /* chambers of the node */
+    double p_port;              /* pressure at the valve's delivery port */
+    double w_valve_kg_s;        /* through the valve into the port, all chambers */
     double w_kg_s;              /* in/out: mass flow into one chamber */
     double w_vent_kg_s;         /* in/out: of that, what an effect vents to atmosphere
                                    (>= 0; for the air-mass account) */
@@ -67,6 +78,10 @@ typedef struct ab_effect_def {
     int (*setup)(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen);
     void (*init)(const ab_effect_inst *e, const ab_model *m, double *y);
     void (*node)(const ab_effect_inst *e, const ab_model *m, ab_node_ctx *c);
+    void (*command)(const ab_effect_inst *e, const ab_model *m, ab_circuit circuit, const double *y, double *dydt,
+                    double *value);
+    void (*port)(const ab_effect_inst *e, const ab_model *m, int node, const double *y, double *p);
+    double (*mass)(const ab_effect_inst *e, const ab_model *m, const double *y);
 } ab_effect_def;
 
 /* Mass flow through a sharp-edged orifice of effective area cda = C_d A

@@ -7,12 +7,17 @@
 
 #include "effect.h"
 
+extern const ab_effect_def ab_effect_pipe_friction;
+extern const ab_effect_def ab_effect_line_volume;
+extern const ab_effect_def ab_effect_transport_delay;
 extern const ab_effect_def ab_effect_lining_wear;
 extern const ab_effect_def ab_effect_leak;
+extern const ab_effect_def ab_effect_polytropic;
+extern const ab_effect_def ab_effect_relay_crack;
 
 const ab_effect_def *const ab_effects[] = {
-    &ab_effect_lining_wear,
-    &ab_effect_leak,
+    &ab_effect_pipe_friction, &ab_effect_line_volume, &ab_effect_transport_delay, &ab_effect_lining_wear,
+    &ab_effect_leak, &ab_effect_polytropic, &ab_effect_relay_crack,
 };
 const int ab_n_effects = (int)(sizeof ab_effects / sizeof ab_effects[0]);
 

@@ -44,7 +44,7 @@
 #define AB_NAME_LEN 64
 #define AB_MAX_EFFECTS 8            /* effect instances per model */
 #define AB_EFFECT_MAX_PARAMS 6      /* named parameters per effect */
-#define AB_EFFECT_MAX_STATES 4      /* continuous states per effect instance */
+#define AB_EFFECT_MAX_STATES 8      /* continuous states per effect instance */
 #define AB_MAX_DT_S 0.1             /* longest single ab_model_step */
 #define AB_MAX_EVENTS_PER_SUBSTEP 8
 #define AB_EVENT_ITER 4
@@ -134,6 +134,8 @@ typedef struct ab_params {
     ab_relay_params relay;
     ab_pipe_params control_line;   /* FBV port 21 -> relay port 4 (V_cl, eq. 2.24) */
     ab_compressor_params compressor;
+    double line_volume_front_m3;   /* delivery line lumped with the front chambers (effect line_volume) */
+    double line_volume_rear_m3;    /* ... with the rear chambers */
     ab_pipe_params pipes[AB_PIPE_COUNT];
     double atm_pa;                 /* P_atm */
     double gas_constant_j_kgk;     /* R */

@@ -8,7 +8,7 @@
 #include "../effect.h"
 
 static const ab_effect_param params[] = {
-    {"area", AB_DIM_AREA, 0.2e-6, 0.0, 2e-6, "effective leak area C_d*A per chamber, m2"},
+    {"area", AB_DIM_AREA, 0.2e-6, 0.0, 2e-6, "effective leak area C_d*A per chamber, m2", 1},
 };
 
 static void node(const ab_effect_inst *e, const ab_model *m, ab_node_ctx *c)

@@ -7,7 +7,7 @@
 #include "../effect.h"
 
 static const ab_effect_param params[] = {
-    {"extra_stroke", AB_DIM_LENGTH, 0.003, 0.0, 0.03, "added push-rod travel to the hard stop, m"},
+    {"extra_stroke", AB_DIM_LENGTH, 0.003, 0.0, 0.03, "added push-rod travel to the hard stop, m", 1},
 };
 
 static int setup(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen)

@@ -14,7 +14,10 @@
 
 static char err[512];
 
-static ab_run_result run(const char *vehicle, const char *spec)
+static ab_run_result run_mode(const char *vehicle, const char *spec, ab_mode mode);
+static ab_run_result run(const char *vehicle, const char *spec) { return run_mode(vehicle, spec, AB_MODE_THESIS); }
+
+static ab_run_result run_mode(const char *vehicle, const char *spec, ab_mode mode)
 {
     ab_params p;
     assert_int_equal(ab_vehicle_load(vehicle, &p, err, sizeof err), 0);
@@ -25,9 +28,9 @@ static ab_run_result run(const char *vehicle, const char *spec)
         n = 1;
     }
     static ab_pedal pd;
-        ab_pedal_standard(&p, AB_MODE_THESIS, &pd);
+    ab_pedal_standard(&p, mode, &pd);
     ab_run_result r;
-    if (ab_run(&p, AB_MODE_THESIS, &e, n, &pd, 1e-3, 2.0, NULL, NULL, &r, err, sizeof err)) fail_msg("%s", err);
+    if (ab_run(&p, mode, &e, n, &pd, 1e-3, 2.0, NULL, NULL, &r, err, sizeof err)) fail_msg("%s", err);
     return r;
 }
 
@@ -75,7 +78,7 @@ static void test_parse(void **s)
     ab_effect_format(&e, buf, sizeof buf);
     assert_string_equal(buf, "lining_wear:circuit=rear,extra_stroke=0.004");
     assert_int_equal(ab_effect_parse("nosuch", &e, err, sizeof err), -1);
-    assert_non_null(strstr(err, "valid: lining_wear, leak"));
+    assert_non_null(strstr(err, "valid: pipe_friction, line_volume, transport_delay, lining_wear, leak, polytropic, relay_crack"));
     assert_int_equal(ab_effect_parse("lining_wear:wear=3mm", &e, err, sizeof err), -1);
     assert_non_null(strstr(err, "extra_stroke"));
     assert_int_equal(ab_effect_parse("lining_wear:extra_stroke=3 bar", &e, err, sizeof err), -1);
@@ -85,10 +88,92 @@ static void test_parse(void **s)
     assert_int_equal(ab_effect_parse("lining_wear:extra_stroke", &e, err, sizeof err), -1);
 }
 
+/* Every registered effect, at its default size, on each circuit, in both
+ * modes: it must change the circuit it acts on in the direction its physics
+ * says (slower or lower for all but polytropic, whose heat of compression
+ * makes the pressure rise faster),
+ * and in the physical mode keep the air account (but polytropic, whose
+ * n != 1 makes P V = m R T no longer the mass). */
+static void test_every_effect(void **s)
+{
+    (void)s;
+    for (int i = 0; i < ab_n_effects; i++) {
+        const ab_effect_def *d = ab_effects[i];
+        for (int mode = 0; mode <= 1; mode++) {
+            for (int circ = 0; circ < 2; circ++) {
+                char spec[128];
+                snprintf(spec, sizeof spec, "%s:circuit=%s", d->name, circ ? "rear" : "front");
+                ab_effect_inst e;
+                if (ab_effect_parse(spec, &e, err, sizeof err)) fail_msg("%s", err);
+                ab_params p;
+                assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
+                static ab_model mm;
+                if (ab_model_init(&mm, &p, mode, &e, 1, err, sizeof err)) {
+                    /* only relay_crack refuses, and only on the front */
+                    assert_string_equal(d->name, "relay_crack");
+                    assert_int_equal(circ, 0);
+                    continue;
+                }
+                ab_run_result base = run_mode("prototype", NULL, mode), with = run_mode("prototype", spec, mode);
+                double b = circ ? base.rear.response_s : base.front.response_s;
+                double w = circ ? with.rear.response_s : with.front.response_s;
+                double pb = circ ? base.rear.p_final_pa : base.front.p_final_pa;
+                double pw = circ ? with.rear.p_final_pa : with.front.p_final_pa;
+                printf("[effects] %-8s %-34s response %.4f -> %.4f s, final %.3f -> %.3f bar\n", mode ? "physical" : "thesis",
+                       spec, b, w, pb / 1e5, pw / 1e5);
+                if (strcmp(d->name, "polytropic") == 0) assert_true(w < b - 1e-3);   /* heat of compression: faster */
+                else assert_true(w > b + 1e-3 || isnan(w) || pw < pb - 100.0);
+                if (mode == AB_MODE_PHYSICAL && strcmp(d->name, "polytropic") != 0) {
+                    ab_input in = {.pedal = 1.0};
+                    ab_output o;
+                    ab_model_output(&mm, &o);
+                    double m0 = o.m_air_kg;
+                    for (int k = 0; k < 3000; k++) {
+                        in.pedal = k < 1500 ? 1.0 : 0.0;
+                        ab_model_step(&mm, &in, 1e-3);
+                    }
+                    ab_model_output(&mm, &o);
+                    double bal = o.m_air_kg + o.m_exhausted_kg - o.m_charged_kg;
+                    if (fabs(bal - m0) > 1e-3 * m0) fail_msg("%s: air account off by %g kg of %g", spec, bal - m0, m0);
+                }
+            }
+        }
+    }
+}
+
+static void test_pipe_friction_port(void **s)
+{
+    (void)s;
+    /* with friction the valve's delivery port leads the chamber; with extra
+     * volume it does not: the measurement that tells them apart */
+    const char *specs[2] = {"pipe_friction:circuit=front,k_loss=100", "line_volume:circuit=front,volume=0.5L"};
+    double lead[2];
+    for (int k = 0; k < 2; k++) {
+        ab_effect_inst e;
+        assert_int_equal(ab_effect_parse(specs[k], &e, err, sizeof err), 0);
+        ab_params p;
+        assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
+        static ab_model mm;
+        assert_int_equal(ab_model_init(&mm, &p, AB_MODE_PHYSICAL, &e, 1, err, sizeof err), 0);
+        ab_input in = {.pedal = 1.0};
+        ab_output o;
+        lead[k] = 0;
+        for (int i = 0; i < 600; i++) {
+            ab_model_step(&mm, &in, 1e-3);
+            ab_model_output(&mm, &o);
+            if (o.p_22_pa - o.p_front_pa > lead[k]) lead[k] = o.p_22_pa - o.p_front_pa;
+        }
+        printf("[effects] %s: P_22 leads the chamber by up to %.3f bar\n", specs[k], lead[k] / 1e5);
+    }
+    assert_true(lead[0] > 0.3e5);
+    assert_true(lead[1] < 1.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lining_wear), cmocka_unit_test(test_leak), cmocka_unit_test(test_parse),
+        cmocka_unit_test(test_every_effect), cmocka_unit_test(test_pipe_friction_port),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

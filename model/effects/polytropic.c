@@ -1,0 +1,25 @@
+/* polytropic — fast filling is not isothermal: the air compressed into a
+ * chamber heats up, so its pressure responds with the exponent n of
+ * eqs. 2.17/2.18 (n = 1 isothermal, the thesis's assumption; n = 1.4
+ * adiabatic).  Brake chambers filling in ~0.3 s are in between:
+ * n = 1.2-1.3 is typical.  Acts on the chambers of the circuit (and the
+ * relay control chamber for the rear). */
+#include "../effect.h"
+
+static const ab_effect_param params[] = {
+    {"n", AB_DIM_NONE, 1.2, 1.0, 1.4, "polytropic exponent of the circuit's nodes, -", 1},
+};
+
+static void node(const ab_effect_inst *e, const ab_model *m, ab_node_ctx *c)
+{
+    (void)m;
+    c->polytropic_n = e->p[0];
+}
+
+const ab_effect_def ab_effect_polytropic = {
+    .name = "polytropic",
+    .summary = "heat of compression: dP/dt = n R T / V (w - P dV/dt / (R T)) with n in 1 .. 1.4",
+    .params = params,
+    .n_params = 1,
+    .node = node,
+};

@@ -1,2 +1,9 @@
 # dbc layer tests (and the candump log tests of can/canlog).
 airbrake_test(test_dbc_parse SOURCES test_dbc_parse.c LIBS airbrake_dbc)
+
+# Cross-check against canmatrix (independent implementation): our emitter
+# prints encodings/decodings, the script compares with canmatrix byte for byte.
+add_executable(xcheck_emit xcheck_emit.c)
+target_link_libraries(xcheck_emit PRIVATE airbrake_dbc)
+add_test(NAME dbc_xcheck_canmatrix
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_canmatrix.py $<TARGET_FILE:xcheck_emit>)

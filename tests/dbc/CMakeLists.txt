@@ -10,3 +10,11 @@ add_executable(xcheck_emit xcheck_emit.c)
 target_link_libraries(xcheck_emit PRIVATE airbrake_dbc)
 add_test(NAME dbc_xcheck_canmatrix
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_canmatrix.py $<TARGET_FILE:xcheck_emit>)
+
+# candump logs: unit tests, and a comparison with can-utils' own tools.
+airbrake_test(test_canlog SOURCES test_canlog.c LIBS airbrake_canlog)
+add_executable(canlog_tool canlog_tool.c)
+target_link_libraries(canlog_tool PRIVATE airbrake_canlog)
+add_test(NAME canlog_vs_canutils
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/canlog_canutils.py $<TARGET_FILE:canlog_tool>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/sample.log)

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# airbrake dbc decode: the CSV for data/airbrake.log must equal the expected
+# file, whose values were worked out by hand:
+#   EBC1 byte 2 = 0x64 = 100 * 0.4 %          -> 40
+#   HIL_Pressures1 0x6600 = 26112 * 0.025 kPa -> 652.8; 0x00C8 -> 5; 0x012C -> 7.5
+#   HIL_Strokes DLC 3: front 0x07D0 = 2000 * 0.005 mm -> 10, rear not received -> empty
+#   B 0xFA, 0x7D, 0x3F * 4 kPa                -> 1000, 500, 252
+#   ID 123 unknown and the RTR frame are skipped and counted on stderr.
+set -euo pipefail
+airbrake=$1 src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$src/tests/dbc/data/airbrake.log" --out "$tmp/o.csv" 2>"$tmp/err"
+cat "$tmp/err"
+diff -u "$src/tests/dbc/data/airbrake_decode.csv" "$tmp/o.csv"
+grep -q "4 rows (one per decoded frame), 1 frames with IDs not in .* skipped (123), 1 RTR/error frames skipped" "$tmp/err"
+grep -q "1 signal values absent" "$tmp/err"
+# bad input: a clean located error, exit status 2
+printf '(1.00000) can0 123#\n' >"$tmp/bad.log"
+set +e
+"$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$tmp/bad.log" >/dev/null 2>"$tmp/err2"
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || { echo "expected exit 2, got $rc"; exit 1; }
+grep -q "bad.log:1:4: expected exactly 6 decimals" "$tmp/err2" || { cat "$tmp/err2"; exit 1; }
+echo "cli_dbc: decode CSV matches, errors located"

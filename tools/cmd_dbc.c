@@ -1,0 +1,280 @@
+/* airbrake dbc: inspect a DBC file, decode candump logs with it.
+ *
+ *   airbrake dbc show FILE.dbc
+ *   airbrake dbc decode FILE.dbc LOG [--out CSV]
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "canlog.h"
+#include "commands.h"
+#include "dbc.h"
+
+static void print_usage(FILE *f)
+{
+    fprintf(f, "usage: airbrake dbc show FILE.dbc\n"
+               "       airbrake dbc decode FILE.dbc LOG [--out CSV]\n"
+               "\n"
+               "show    lists messages (ID, DLC, cycle time, send type), their signals\n"
+               "        (position, scaling, unit, range) and the bus load at 250 and 500 kbit/s.\n"
+               "decode  turns a candump -L log into CSV (stdout unless --out): one row per\n"
+               "        frame whose ID the DBC defines, one column per DBC signal (header\n"
+               "        'MESSAGE.SIGNAL [unit]'); cells of signals not in that frame stay empty.\n"
+               "        Frames with unknown IDs, RTR and error frames are counted, not written.\n");
+}
+
+static const char *bo_name(dbc_byte_order b) { return b == DBC_INTEL ? "Intel" : "Motorola"; }
+
+static const char *type_name(const dbc_signal *s)
+{
+    if (s->value_type == DBC_FLOAT32) {
+        return "float";
+    }
+    if (s->value_type == DBC_FLOAT64) {
+        return "double";
+    }
+    return s->is_signed ? "signed" : "unsigned";
+}
+
+static int cmd_show(const char *path)
+{
+    dbc_error err;
+    dbc_db *db = dbc_parse_file(path, &err);
+    if (!db) {
+        fprintf(stderr, "airbrake dbc: %s\n", err.text);
+        return 2;
+    }
+    size_t nsig = 0;
+    for (size_t i = 0; i < db->n_messages; i++) {
+        nsig += db->messages[i].n_signals;
+    }
+    printf("%s: %zu messages, %zu signals, version \"%s\"\n", path, db->n_messages, nsig, db->version);
+    for (size_t i = 0; i < db->n_warnings; i++) {
+        printf("warning: %s\n", db->warnings[i]);
+    }
+    for (size_t i = 0; i < db->n_messages; i++) {
+        const dbc_message *m = &db->messages[i];
+        printf("\n%s  ID 0x%0*X (%s", m->name, m->extended ? 8 : 3, (unsigned)m->id, m->extended ? "29-bit" : "11-bit");
+        if (m->extended) {
+            unsigned pf = (m->id >> 16) & 0xFFu;
+            unsigned pgn = (m->id >> 8) & 0x3FFFFu;
+            if (pf < 240u) {
+                pgn &= 0x3FF00u; /* PDU1: the low byte is a destination address */
+            }
+            printf(", J1939 PGN %u (0x%04X), priority %u, source 0x%02X", pgn, pgn, (unsigned)(m->id >> 26) & 7u,
+                   (unsigned)m->id & 0xFFu);
+        }
+        printf(")  DLC %u  ", m->dlc_bytes);
+        if (m->cycle_time_ms > 0) {
+            printf("cycle %d ms", m->cycle_time_ms);
+        } else {
+            printf("no cycle time");
+        }
+        printf("  send type %s  from %s\n", m->send_type[0] ? m->send_type : "-", m->transmitter[0] ? m->transmitter : "-");
+        for (size_t k = 0; k < m->n_signals; k++) {
+            const dbc_signal *s = &m->signals[k];
+            char mux[32] = "";
+            if (s->mux_role == DBC_MUX_SWITCH) {
+                (void)snprintf(mux, sizeof mux, " [multiplexor]");
+            } else if (s->mux_role == DBC_MUX_MULTIPLEXED) {
+                (void)snprintf(mux, sizeof mux, " [when mux=%llu]", (unsigned long long)s->mux_value);
+            }
+            char pos[48];
+            (void)snprintf(pos, sizeof pos, "%u|%u@%d%c", s->start_bit, s->length_bits,
+                           s->byte_order == DBC_INTEL ? 1 : 0, s->is_signed ? '-' : '+');
+            printf("  %-30s %-10s %-8s %-8s factor %.10g offset %.10g  range [%.10g, %.10g]", s->name, pos,
+                   bo_name(s->byte_order), type_name(s), s->factor, s->offset, s->min, s->max);
+            printf("  unit \"%s\"%s\n", s->unit, mux);
+        }
+    }
+    size_t unc = 0;
+    double d250 = dbc_bus_load(db, 250000.0, DBC_BITS_DAVIS, &unc);
+    double d500 = dbc_bus_load(db, 500000.0, DBC_BITS_DAVIS, NULL);
+    double c250 = dbc_bus_load(db, 250000.0, DBC_BITS_CANUTILS, NULL);
+    double c500 = dbc_bus_load(db, 500000.0, DBC_BITS_CANUTILS, NULL);
+    printf("\nbus load at 250 kbit/s: %.2f %% (worst-case stuffing, Davis et al. 2007), %.2f %% (can-utils "
+           "CFL_WORSTCASE)\n",
+           100.0 * d250, 100.0 * c250);
+    printf("bus load at 500 kbit/s: %.2f %% (worst-case stuffing, Davis et al. 2007), %.2f %% (can-utils "
+           "CFL_WORSTCASE)\n",
+           100.0 * d500, 100.0 * c500);
+    if (unc) {
+        printf("(%zu message%s without a cycle time or with more than 8 bytes not counted)\n", unc, unc == 1 ? "" : "s");
+    }
+    dbc_free(db);
+    return 0;
+}
+
+/* CSV cell: quoted when it contains a comma, quote or newline. */
+static void csv_cell(FILE *f, const char *s)
+{
+    if (!strpbrk(s, ",\"\n\r")) {
+        fputs(s, f);
+        return;
+    }
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"') {
+            fputc('"', f);
+        }
+        fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+static int cmd_decode(const char *dbc_path, const char *log_path, const char *out_path)
+{
+    dbc_error err;
+    dbc_db *db = dbc_parse_file(dbc_path, &err);
+    if (!db) {
+        fprintf(stderr, "airbrake dbc: %s\n", err.text);
+        return 2;
+    }
+    canlog_error lerr;
+    canlog_reader *r = canlog_open(log_path, &lerr);
+    if (!r) {
+        fprintf(stderr, "airbrake dbc: %s\n", lerr.text);
+        dbc_free(db);
+        return 2;
+    }
+    FILE *out = stdout;
+    if (out_path) {
+        out = fopen(out_path, "w");
+        if (!out) {
+            fprintf(stderr, "airbrake dbc: cannot write %s\n", out_path);
+            canlog_close(r);
+            dbc_free(db);
+            return 2;
+        }
+    }
+    /* column of the first signal of each message */
+    size_t *col0 = calloc(db->n_messages + 1, sizeof *col0);
+    size_t maxsig = 1;
+    if (!col0) {
+        fprintf(stderr, "airbrake dbc: out of memory\n");
+        canlog_close(r);
+        dbc_free(db);
+        if (out != stdout) {
+            (void)fclose(out);
+        }
+        return 2;
+    }
+    fputs("time_s,interface,id,message", out);
+    for (size_t i = 0; i < db->n_messages; i++) {
+        const dbc_message *m = &db->messages[i];
+        col0[i + 1] = col0[i] + m->n_signals;
+        if (m->n_signals > maxsig) {
+            maxsig = m->n_signals;
+        }
+        for (size_t k = 0; k < m->n_signals; k++) {
+            char h[2 * DBC_MAX_NAME_LEN + 64];
+            (void)snprintf(h, sizeof h, "%s.%s [%s]", m->name, m->signals[k].name, m->signals[k].unit);
+            fputc(',', out);
+            csv_cell(out, h);
+        }
+    }
+    fputc('\n', out);
+    const size_t ncols = col0[db->n_messages];
+    double *vals = malloc(maxsig * sizeof *vals);
+    uint8_t *present = malloc(maxsig);
+    unsigned long rows = 0, unknown = 0, special = 0, absent = 0;
+    uint32_t unknown_ids[8];
+    unsigned n_unknown_ids = 0;
+    int rc = 0, st;
+    canlog_frame f;
+    while (vals && present && (st = canlog_next(r, &f, &lerr)) != 0) {
+        if (st < 0) {
+            fprintf(stderr, "airbrake dbc: %s\n", lerr.text);
+            rc = 2;
+            break;
+        }
+        if (f.frame.can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG)) {
+            special++;
+            continue;
+        }
+        bool ext = (f.frame.can_id & CAN_EFF_FLAG) != 0;
+        uint32_t id = f.frame.can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
+        const dbc_message *m = dbc_find_message_by_id(db, id, ext);
+        if (!m) {
+            unknown++;
+            bool seen = false;
+            for (unsigned k = 0; k < n_unknown_ids; k++) {
+                seen = seen || unknown_ids[k] == f.frame.can_id;
+            }
+            if (!seen && n_unknown_ids < 8) {
+                unknown_ids[n_unknown_ids++] = f.frame.can_id;
+            }
+            continue;
+        }
+        size_t mi = (size_t)(m - db->messages);
+        (void)dbc_message_decode(m, f.frame.data, f.frame.len, vals, present);
+        fprintf(out, "%llu.%06u,%s,", (unsigned long long)f.ts_sec, (unsigned)f.ts_usec, f.ifname);
+        fprintf(out, ext ? "0x%08X," : "0x%03X,", (unsigned)id);
+        csv_cell(out, m->name);
+        for (size_t c = 0; c < ncols; c++) {
+            fputc(',', out);
+            if (c >= col0[mi] && c < col0[mi + 1]) {
+                size_t k = c - col0[mi];
+                if (present[k]) {
+                    fprintf(out, "%.12g", vals[k]);
+                } else {
+                    absent++;
+                }
+            }
+        }
+        fputc('\n', out);
+        rows++;
+    }
+    if (!vals || !present) {
+        fprintf(stderr, "airbrake dbc: out of memory\n");
+        rc = 2;
+    }
+    fprintf(stderr, "airbrake dbc: %lu rows (one per decoded frame), %lu frames with IDs not in %s skipped", rows,
+            unknown, dbc_path);
+    for (unsigned k = 0; k < n_unknown_ids; k++) {
+        bool e = (unknown_ids[k] & CAN_EFF_FLAG) != 0;
+        fprintf(stderr, "%s%0*X", k ? " " : " (", e ? 8 : 3, (unsigned)(unknown_ids[k] & (e ? CAN_EFF_MASK : CAN_SFF_MASK)));
+    }
+    fprintf(stderr, "%s, %lu RTR/error frames skipped, %u non-frame lines ignored, %lu signal values absent "
+                    "(frame shorter than the signal, or other multiplexor value)\n",
+            n_unknown_ids ? (unknown > n_unknown_ids ? " ...)" : ")") : "", special, canlog_skipped(r), absent);
+    free(vals);
+    free(present);
+    free(col0);
+    canlog_close(r);
+    dbc_free(db);
+    if (out != stdout && fclose(out) != 0) {
+        fprintf(stderr, "airbrake dbc: error writing %s\n", out_path);
+        rc = 2;
+    }
+    return rc;
+}
+
+int airbrake_cmd_dbc(int argc, char **argv)
+{
+    if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+        print_usage(stdout);
+        return 0;
+    }
+    if (argc == 3 && strcmp(argv[1], "show") == 0) {
+        return cmd_show(argv[2]);
+    }
+    if (argc >= 4 && strcmp(argv[1], "decode") == 0) {
+        const char *out = NULL;
+        for (int i = 4; i < argc; i++) {
+            if (strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
+                out = argv[++i];
+            } else {
+                fprintf(stderr, "airbrake dbc decode: unexpected argument '%s' (valid: --out CSV)\n", argv[i]);
+                return 2;
+            }
+        }
+        return cmd_decode(argv[2], argv[3], out);
+    }
+    if (argc >= 2) {
+        fprintf(stderr, "airbrake dbc: unknown or incomplete subcommand '%s' (valid: show, decode)\n", argv[1]);
+    }
+    print_usage(stderr);
+    return 2;
+}

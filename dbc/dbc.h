@@ -54,8 +54,8 @@ extern "C" {
 #define DBC_MAX_FRAME_BYTES 64u
 #define DBC_MAX_SIGNAL_BITS 64u
 #define DBC_MAX_NAME_LEN 1024u            /* identifiers longer than this are an error */
-#define DBC_MAX_STRING_LEN (1024u * 1024u) /* quoted strings (comments) */
-#define DBC_MAX_FILE_BYTES (64u * 1024u * 1024u)
+#define DBC_MAX_STRING_LEN 1048576u /* quoted strings (comments), 1 MiB */
+#define DBC_MAX_FILE_BYTES 67108864u /* 64 MiB */
 
 /* Where a parse or bind error happened and what was expected. `text` is the
  * complete human message, e.g.

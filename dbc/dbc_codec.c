@@ -236,7 +236,7 @@ dbc_status dbc_message_encode(const dbc_message *msg, const double *values, uint
     memset(data, 0, len);
     uint64_t mux_raw = 0;
     bool have_mux = false;
-    if (msg->mux_index >= 0) {
+    if (msg->mux_index >= 0 && (size_t)msg->mux_index < msg->n_signals && values) {
         const dbc_signal *ms = &msg->signals[msg->mux_index];
         if (dbc_signal_phys_to_raw(ms, values[msg->mux_index], &mux_raw, NULL) == DBC_EINVAL) {
             return DBC_EINVAL;

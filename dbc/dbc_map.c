@@ -84,6 +84,7 @@ static void merr(mp *p, unsigned line, unsigned col, const char *fmt, ...)
     char msg[400];
     va_list ap;
     va_start(ap, fmt);
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
     (void)vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     p->err->line = line;
@@ -318,18 +319,19 @@ dbc_map *dbc_map_parse_file(const char *path, const dbc_db *db, const dbc_quanti
     }
     size_t cap = 4096, n = 0;
     char *buf = malloc(cap);
-    while (buf) {
-        if (n == cap) {
-            char *t = cap < (16u << 20) ? realloc(buf, cap * 2) : NULL;
+    for (;;) {
+        if (buf && n == cap) {
+            char *t = cap < ((size_t)16 << 20) ? realloc(buf, cap * 2) : NULL;
             if (!t) {
                 free(buf);
-                buf = NULL;
-                break;
             }
             buf = t;
             cap *= 2;
         }
-        size_t r = fread(buf + n, 1, cap - n, f);
+        if (!buf) {
+            break;
+        }
+        size_t r = fread(&buf[n], 1, cap - n, f);
         n += r;
         if (r == 0) {
             break;

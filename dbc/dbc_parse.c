@@ -63,6 +63,7 @@ static void fail_at(parser *p, unsigned line, unsigned col, const char *fmt, ...
     char msg[400];
     va_list ap;
     va_start(ap, fmt);
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
     (void)vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     p->err->line = line;
@@ -83,6 +84,7 @@ static void warn(parser *p, unsigned line, unsigned col, const char *fmt, ...)
     char msg[400], full[512];
     va_list ap;
     va_start(ap, fmt);
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
     (void)vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     (void)snprintf(full, sizeof full, "%s:%u:%u: %s", p->name, line, col, msg);
@@ -1374,8 +1376,8 @@ dbc_db *dbc_parse_file(const char *path, dbc_error *err)
     }
     size_t cap = 65536, n = 0;
     char *buf = malloc(cap);
-    while (buf) {
-        if (n == cap) {
+    for (;;) {
+        if (buf && n == cap) {
             if (cap >= DBC_MAX_FILE_BYTES) {
                 free(buf);
                 (void)fclose(f);
@@ -1385,13 +1387,14 @@ dbc_db *dbc_parse_file(const char *path, dbc_error *err)
             char *t = realloc(buf, cap * 2);
             if (!t) {
                 free(buf);
-                buf = NULL;
-                break;
             }
             buf = t;
             cap *= 2;
         }
-        size_t r = fread(buf + n, 1, cap - n, f);
+        if (!buf) {
+            break;
+        }
+        size_t r = fread(&buf[n], 1, cap - n, f);
         n += r;
         if (r == 0) {
             break;

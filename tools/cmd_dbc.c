@@ -39,7 +39,7 @@ static const char *type_name(const dbc_signal *s)
 
 static int cmd_show(const char *path)
 {
-    dbc_error err;
+    dbc_error err = {0};
     dbc_db *db = dbc_parse_file(path, &err);
     if (!db) {
         fprintf(stderr, "airbrake dbc: %s\n", err.text);
@@ -125,13 +125,13 @@ static void csv_cell(FILE *f, const char *s)
 
 static int cmd_decode(const char *dbc_path, const char *log_path, const char *out_path)
 {
-    dbc_error err;
+    dbc_error err = {0};
     dbc_db *db = dbc_parse_file(dbc_path, &err);
     if (!db) {
         fprintf(stderr, "airbrake dbc: %s\n", err.text);
         return 2;
     }
-    canlog_error lerr;
+    canlog_error lerr = {0};
     canlog_reader *r = canlog_open(log_path, &lerr);
     if (!r) {
         fprintf(stderr, "airbrake dbc: %s\n", lerr.text);

@@ -12,3 +12,4 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
   ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -LE no-sanitize
 echo "== static analysis"
 bash tools/lint.sh
+bash tools/fuzz.sh 30

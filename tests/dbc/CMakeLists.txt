@@ -24,3 +24,8 @@ add_test(NAME cli_dbc_show COMMAND airbrake dbc show ${PROJECT_SOURCE_DIR}/dbc/a
 set_tests_properties(cli_dbc_show PROPERTIES
   PASS_REGULAR_EXPRESSION "bus load at 500 kbit/s: 17\\.98 % \\(worst-case stuffing, Davis et al\\. 2007\\), 17\\.31 %")
 add_test(NAME cli_dbc_decode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dbc.sh $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR})
+
+# Fuzz targets of the DBC and candump log parsers (tools/fuzz.sh builds them).
+if(AIRBRAKE_FUZZ)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fuzz ${PROJECT_BINARY_DIR}/tests/fuzz)
+endif()

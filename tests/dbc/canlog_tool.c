@@ -20,7 +20,7 @@ static unsigned rnd(unsigned n) /* xorshift64*, deterministic */
 int main(int argc, char **argv)
 {
     if (argc == 3 && strcmp(argv[1], "cat") == 0) {
-        canlog_error err;
+        canlog_error err = {0};
         canlog_reader *r = canlog_open(argv[2], &err);
         if (!r) {
             fprintf(stderr, "canlog_tool: %s\n", err.text);

@@ -22,10 +22,11 @@ static int setup(void **state)
     const char *top = getenv("AIRBRAKE_SOURCE_DIR");
     char path[4096];
     (void)snprintf(path, sizeof path, "%s/dbc/airbrake.dbc", top ? top : ".");
-    dbc_error err;
+    dbc_error err = {0};
     g_db = dbc_parse_file(path, &err);
     if (!g_db) {
         fail_msg("%s", err.text);
+        return -1;
     }
     return 0;
 }

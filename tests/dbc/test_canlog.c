@@ -22,7 +22,7 @@ static int parse(const char *s, canlog_frame *f, canlog_error *e)
 static void roundtrip(const char *s)
 {
     canlog_frame f;
-    canlog_error e;
+    canlog_error e = {0};
     if (parse(s, &f, &e) != 1) {
         fail_msg("%s: %s", s, e.text);
     }
@@ -36,7 +36,7 @@ static void test_kinds(void **state)
 {
     (void)state;
     canlog_frame f;
-    canlog_error e;
+    canlog_error e = {0};
     assert_int_equal(parse("(1607120998.528012) vcan0 0E7D3A28#0EE8651E732FBF64\n", &f, &e), 1);
     assert_true(f.ts_sec == 1607120998u);
     assert_int_equal(f.ts_usec, 528012);
@@ -140,7 +140,7 @@ static void test_bad_lines(void **state)
     (void)state;
     for (size_t i = 0; i < sizeof k_bad / sizeof k_bad[0]; i++) {
         canlog_frame f;
-        canlog_error e;
+        canlog_error e = {0};
         if (parse(k_bad[i].line, &f, &e) != -1) {
             fail_msg("case %zu accepted: %s", i, k_bad[i].line);
         }
@@ -165,7 +165,7 @@ static void test_reader(void **state)
     }
     fputs("\n(3.000000) can0 124#02", f); /* last line without newline */
     fclose(f);
-    canlog_error e;
+    canlog_error e = {0};
     canlog_reader *r = canlog_open(path, &e);
     assert_non_null(r);
     canlog_frame fr;

@@ -40,10 +40,11 @@ static dbc_db *g_db;
 static int setup(void **state)
 {
     (void)state;
-    dbc_error err;
+    dbc_error err = {0};
     g_db = dbc_parse_string(k_db, strlen(k_db), "codec.dbc", &err);
     if (!g_db) {
         fail_msg("%s", err.text);
+        return -1;
     }
     return 0;
 }
@@ -247,7 +248,7 @@ static void test_frame_bits(void **state)
     assert_int_equal(dbc_frame_bits(false, 0, DBC_BITS_DAVIS), 34 + 13 + 33 / 4);
     assert_int_equal(dbc_frame_bits(true, 9, DBC_BITS_DAVIS), 0);
     /* one 8-byte extended frame per ms on 500 kbit/s: 32 % (can-notes.md) */
-    dbc_error err;
+    dbc_error err = {0};
     const char *t = "BO_ 2147483649 A: 8 X\nBO_ 5 E: 8 X\nBA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 10000;\n"
                     "BA_ \"GenMsgCycleTime\" BO_ 2147483649 1;\n";
     dbc_db *db = dbc_parse_string(t, strlen(t), NULL, &err);

@@ -29,10 +29,11 @@ static int setup(void **state)
     const char *top = getenv("AIRBRAKE_SOURCE_DIR");
     char path[4096];
     (void)snprintf(path, sizeof path, "%s/dbc/airbrake.dbc", top ? top : ".");
-    dbc_error err;
+    dbc_error err = {0};
     g_db = dbc_parse_file(path, &err);
     if (!g_db) {
         fail_msg("%s", err.text);
+        return -1;
     }
     return 0;
 }
@@ -50,10 +51,11 @@ static void test_shipped_map(void **state)
     const char *top = getenv("AIRBRAKE_SOURCE_DIR");
     char path[4096];
     (void)snprintf(path, sizeof path, "%s/dbc/airbrake.map", top ? top : ".");
-    dbc_error err;
+    dbc_error err = {0};
     dbc_map *m = dbc_map_parse_file(path, g_db, k_in, N_IN, k_out, N_OUT, &err);
     if (!m) {
         fail_msg("%s", err.text);
+        return;
     }
     for (size_t i = 0; i < N_IN; i++) {
         if (!dbc_map_find(m, DBC_MAP_INPUT, i)) {
@@ -130,7 +132,7 @@ static void test_bad_maps(void **state)
 {
     (void)state;
     for (size_t i = 0; i < sizeof k_bad / sizeof k_bad[0]; i++) {
-        dbc_error err;
+        dbc_error err = {0};
         memset(&err, 0, sizeof err);
         dbc_map *m = dbc_map_parse_string(k_bad[i].text, strlen(k_bad[i].text), "m.map", g_db, k_in, N_IN, k_out,
                                           N_OUT, &err);
@@ -142,7 +144,7 @@ static void test_bad_maps(void **state)
             fail_msg("case %zu: error\n  '%s'\nlacks\n  '%s'", i, err.text, k_bad[i].want);
         }
     }
-    dbc_error err;
+    dbc_error err = {0};
     assert_null(dbc_map_parse_file("/nonexistent.map", g_db, k_in, N_IN, k_out, N_OUT, &err));
     assert_non_null(strstr(err.text, "/nonexistent.map"));
     /* comments and blank lines are fine; an empty map binds nothing */
@@ -150,6 +152,7 @@ static void test_bad_maps(void **state)
     dbc_map *m = dbc_map_parse_string(ok, strlen(ok), "ok.map", g_db, k_in, N_IN, k_out, N_OUT, &err);
     if (!m) {
         fail_msg("%s", err.text);
+        return;
     }
     assert_int_equal(m->n_bindings, 1);
     assert_int_equal(m->bindings[0].line, 5);

@@ -66,10 +66,11 @@ static dbc_db *parse(const char *text, dbc_error *err)
 static void test_sample(void **state)
 {
     (void)state;
-    dbc_error err;
+    dbc_error err = {0};
     dbc_db *db = parse(k_sample, &err);
     if (!db) {
         fail_msg("%s", err.text);
+        return;
     }
     assert_string_equal(db->version, "1.2");
     assert_int_equal(db->n_nodes, 3);
@@ -131,7 +132,7 @@ static void test_sample(void **state)
 static void test_unknown_keywords_skipped(void **state)
 {
     (void)state;
-    dbc_error err;
+    dbc_error err = {0};
     dbc_db *db = parse("BO_ 1 A: 1 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n"
                        "FOO_BAR 1 2 3 \"x;y\" ;\n"
                        "EV_ E: 0 [0|1] \"\" 0 1 DUMMY_NODE_VECTOR0 X;\n"
@@ -139,6 +140,7 @@ static void test_unknown_keywords_skipped(void **state)
                        &err);
     if (!db) {
         fail_msg("%s", err.text);
+        return;
     }
     assert_int_equal(db->n_messages, 2);
     assert_int_equal(db->n_warnings, 1);
@@ -187,7 +189,7 @@ static void test_bad_inputs(void **state)
 {
     (void)state;
     for (size_t i = 0; i < sizeof k_bad / sizeof k_bad[0]; i++) {
-        dbc_error err;
+        dbc_error err = {0};
         dbc_db *db = parse(k_bad[i].text, &err);
         if (db) {
             dbc_free(db);
@@ -206,7 +208,7 @@ static void test_truncations_never_crash(void **state)
     /* Every prefix of the sample either parses or fails with a located error. */
     size_t n = strlen(k_sample);
     for (size_t k = 0; k <= n; k++) {
-        dbc_error err;
+        dbc_error err = {0};
         memset(&err, 0, sizeof err);
         dbc_db *db = dbc_parse_string(k_sample, k, "t.dbc", &err);
         if (db) {
@@ -221,7 +223,7 @@ static void test_truncations_never_crash(void **state)
 static void test_garbage_and_overlong(void **state)
 {
     (void)state;
-    dbc_error err;
+    dbc_error err = {0};
     /* binary garbage */
     char bin[256];
     for (int i = 0; i < 256; i++) {
@@ -262,12 +264,13 @@ static void test_garbage_and_overlong(void **state)
 static void test_dangling_refs_are_warnings(void **state)
 {
     (void)state;
-    dbc_error err;
+    dbc_error err = {0};
     dbc_db *db = parse("BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n"
                        "CM_ SG_ 7 S \"nope\";\nCM_ SG_ 1 Q \"nope\";\nVAL_ 9 S 1 \"x\";\n",
                        &err);
     if (!db) {
         fail_msg("%s", err.text);
+        return;
     }
     assert_int_equal(db->n_warnings, 3);
     assert_non_null(strstr(db->warnings[0], "t.dbc:3:9: CM_ SG_ refers to message ID 7"));

@@ -36,7 +36,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: xcheck_emit FILE.dbc < cases\n");
         return 2;
     }
-    dbc_error err;
+    dbc_error err = {0};
     dbc_db *db = dbc_parse_file(argv[1], &err);
     if (!db) {
         fprintf(stderr, "xcheck_emit: %s\n", err.text);

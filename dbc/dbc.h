@@ -183,10 +183,15 @@ typedef struct dbc_db {
 
 /* Parse `path`. On success returns a database to release with dbc_free() and
  * leaves *err untouched; on failure returns NULL and fills *err (err may be
- * NULL). Fails on: unreadable file, syntax errors, signals that do not fit in
- * 64 bytes, lengths outside 1..64, float signals not 32/64 bits long,
- * duplicate message IDs or duplicate signal names within a message,
- * numbers that overflow. */
+ * NULL). Fails on: unreadable file, syntax errors, float signals not 32/64
+ * bits long, duplicate message IDs, numbers that overflow (factor, offset,
+ * IDs, bit positions).
+ * Warns (dbc_db.warnings) and goes on for: unknown keywords, references to
+ * undefined messages/signals/nodes/attributes, signals reaching past their
+ * message's DLC, min/max beyond the double range (taken as -+inf), a second
+ * signal of the same name in a message (the first is kept), and
+ * signals the codec cannot represent, which are skipped: length outside
+ * 1..64, position past byte 63, factor 0. */
 dbc_db *dbc_parse_file(const char *path, dbc_error *err);
 
 /* Same, from memory: `text` need not be NUL-terminated; `len` bytes are read.

@@ -272,6 +272,30 @@ static bool parse_double(parser *p, double *out, const char *what)
     return true;
 }
 
+/* A signal's minimum or maximum: beyond the double range it means "no limit"
+ * (real files carry e.g. 4.4E+481 for wide fields): +-inf and a warning. */
+static bool parse_limit(parser *p, double *out, const char *what)
+{
+    unsigned l = (skip_ws(p, false), p->line), c = p->col;
+    char buf[80];
+    if (!number_token(p, buf, sizeof buf, what)) {
+        return false;
+    }
+    char *end;
+    errno = 0;
+    double v = strtod(buf, &end);
+    if (*end != '\0' || end == buf || isnan(v)) {
+        fail_at(p, l, c, "expected %s (a decimal number such as 0.25 or -1e3), found '%s'", what, buf);
+        return false;
+    }
+    if (errno == ERANGE && fabs(v) > 1.0) {
+        v = v > 0 ? INFINITY : -INFINITY;
+        warn(p, l, c, "%s '%s' is out of the range of a double; taken as %s", what, buf, v > 0 ? "+inf" : "-inf");
+    }
+    *out = v;
+    return true;
+}
+
 /* Unsigned decimal integer <= max. */
 static bool parse_uint(parser *p, uint64_t *out, uint64_t max, const char *what)
 {
@@ -618,8 +642,10 @@ static void parse_sg(parser *p)
     if (!ident(p, &ns, &nn, "signal name")) {
         return;
     }
-    if (sig_in(m, ns, nn)) {
-        fail_at(p, nl, nc, "message '%s' already has a signal '%.*s'", m->name, (int)nn, ns);
+    if (sig_in(m, ns, nn)) { /* real files do this (names cut to 32 characters) */
+        warn(p, nl, nc, "message '%s' already has a signal '%.*s'; this second definition is skipped", m->name,
+             (int)(nn > 64 ? 64 : nn), ns);
+        skip_line(p);
         return;
     }
     dbc_mux_role role = DBC_MUX_NONE;
@@ -640,15 +666,11 @@ static void parse_sg(parser *p)
     }
     uint64_t start, len, bo;
     double factor, offset, mn, mx;
-    skip_ws(p, false);
-    unsigned pl = p->line, pc = p->col;
     if (!expect_char(p, ':', "after the signal name (or after M / m<N>)") ||
         !parse_uint(p, &start, 1000000, "start bit") || !expect_char(p, '|', "between start bit and length") ||
         !parse_uint(p, &len, 1000000, "length") || !expect_char(p, '@', "between length and byte order")) {
         return;
     }
-    skip_ws(p, false);
-    unsigned bol = p->line, boc = p->col;
     if (!parse_uint(p, &bo, 1, "byte order (0 = Motorola, 1 = Intel)")) {
         return;
     }
@@ -663,30 +685,30 @@ static void parse_sg(parser *p)
     if (!expect_char(p, '(', "before factor") || !parse_double(p, &factor, "factor") ||
         !expect_char(p, ',', "between factor and offset") || !parse_double(p, &offset, "offset") ||
         !expect_char(p, ')', "after offset") || !expect_char(p, '[', "before minimum") ||
-        !parse_double(p, &mn, "minimum") || !expect_char(p, '|', "between minimum and maximum") ||
-        !parse_double(p, &mx, "maximum") || !expect_char(p, ']', "after maximum")) {
+        !parse_limit(p, &mn, "minimum") || !expect_char(p, '|', "between minimum and maximum") ||
+        !parse_limit(p, &mx, "maximum") || !expect_char(p, ']', "after maximum")) {
         return;
     }
     char *unit = parse_string(p, "unit");
     if (!unit) {
         return;
     }
+    /* Signals the codec cannot represent are skipped with a warning, so that a
+     * real-world file with e.g. a 1600-bit text field still loads. */
+    unsigned need = 0;
+    char why[160] = "";
     if (len < 1 || len > DBC_MAX_SIGNAL_BITS) {
-        fail_at(p, pl, pc, "signal '%.*s': length %llu is not valid (1..64 bits)", (int)nn, ns, (unsigned long long)len);
-        free(unit);
-        return;
+        (void)snprintf(why, sizeof why, "length %llu is not supported (1..64 bits)", (unsigned long long)len);
+    } else if (factor == 0.0) {
+        (void)snprintf(why, sizeof why, "factor 0 cannot be inverted for encoding (any non-zero factor is valid)");
+    } else if ((need = layout_bytes((unsigned)start, (unsigned)len, bo ? DBC_INTEL : DBC_MOTOROLA)) == 0) {
+        (void)snprintf(why, sizeof why, "start bit %llu with length %llu (%s) runs past byte 63 of a frame",
+                       (unsigned long long)start, (unsigned long long)len, bo ? "Intel" : "Motorola");
     }
-    if (factor == 0.0) {
-        fail_at(p, pl, pc, "signal '%.*s': factor 0 cannot be inverted for encoding (any non-zero factor is valid)",
-                (int)nn, ns);
+    if (why[0]) {
+        warn(p, nl, nc, "signal '%.*s' of message '%s': %s; signal skipped", (int)(nn > 64 ? 64 : nn), ns, m->name, why);
         free(unit);
-        return;
-    }
-    unsigned need = layout_bytes((unsigned)start, (unsigned)len, bo ? DBC_INTEL : DBC_MOTOROLA);
-    if (need == 0) {
-        fail_at(p, bol, boc, "signal '%.*s': start bit %llu with length %llu (%s) runs past byte 63 of a frame",
-                (int)nn, ns, (unsigned long long)start, (unsigned long long)len, bo ? "Intel" : "Motorola");
-        free(unit);
+        skip_line(p);
         return;
     }
     if (!grow((void **)&m->signals, &m->n_signals, sizeof(dbc_signal))) {

@@ -9,7 +9,8 @@ airbrake_test(test_dbc_map SOURCES test_dbc_map.c LIBS airbrake_dbc)
 add_executable(xcheck_emit xcheck_emit.c)
 target_link_libraries(xcheck_emit PRIVATE airbrake_dbc)
 add_test(NAME dbc_xcheck_canmatrix
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_canmatrix.py $<TARGET_FILE:xcheck_emit>)
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_canmatrix.py $<TARGET_FILE:xcheck_emit>
+                 --dbc ${PROJECT_SOURCE_DIR}/dbc/airbrake.dbc --dbc /usr/lib/python3/dist-packages/canmatrix/j1939.dbc)
 
 # candump logs: unit tests, and a comparison with can-utils' own tools.
 airbrake_test(test_canlog SOURCES test_canlog.c LIBS airbrake_canlog)

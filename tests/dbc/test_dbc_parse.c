@@ -160,19 +160,12 @@ static const bad_case k_bad[] = {
     {"BO_ 1 A: 8 X\n SG_ S : 0 8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:2:12: expected '|' between start bit and length"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@2+ (1,0) [0|0] \"\" X\n", "t.dbc:2:14: byte order (0 = Motorola, 1 = Intel) is too large"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1* (1,0) [0|0] \"\" X\n", "expected '+' (unsigned) or '-' (signed)"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|65@1+ (1,0) [0|0] \"\" X\n", "length 65 is not valid (1..64 bits)"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|0@1+ (1,0) [0|0] \"\" X\n", "length 0 is not valid"},
-    {"BO_ 1 A: 8 X\n SG_ S : 510|8@1+ (1,0) [0|0] \"\" X\n", "runs past byte 63"},
-    {"BO_ 1 A: 8 X\n SG_ S : 3|8@0+ (1,0) [0|0] \"\" X\n SG_ T : 505|12@0+ (1,0) [0|0] \"\" X\n", "runs past byte 63"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (0,0) [0|0] \"\" X\n", "factor 0"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1e999,0) [0|0] \"\" X\n", "t.dbc:2:18: factor '1e999' is out of the range of a double"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"unit X\n", "t.dbc:2:29: unit: string opened here is not closed"},
     {"BO_ 99999999999 A: 8 X\n", "t.dbc:1:5: message ID is too large"},
     {"BO_ 2048 A: 8 X\n", "message ID 2048 is not valid"},
     {"BO_ 1 A: 65 X\n", "message length (bytes) is too large (at most 64)"},
     {"BO_ 1 A: 8 X\nBO_ 1 B: 8 X\n", "t.dbc:2:5: message 'B' has the same ID as message 'A' (line 1)"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ S : 8|8@1+ (1,0) [0|0] \"\" X\n",
-     "t.dbc:3:6: message 'A' already has a signal 'S'"},
     {" SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:1:5: SG_ outside a message"},
     {"BO_ 1 A: 8 X\n SG_ S m1 : 0|8@1+ (1,0) [0|0] \"\" X\n", "has m<N> signals but no multiplexor"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|16@1+ (1,0) [0|0] \"\" X\nSIG_VALTYPE_ 1 S : 1;\n",
@@ -278,6 +271,49 @@ static void test_dangling_refs_are_warnings(void **state)
     dbc_free(db);
 }
 
+/* Signals the codec cannot represent are skipped with a located warning; the
+ * rest of the file loads (real-world files have 1600-bit text fields). */
+static void test_skipped_signals(void **state)
+{
+    (void)state;
+    dbc_error err;
+    dbc_db *db = parse("BO_ 1 A: 8 X\n"
+                       " SG_ L65 : 0|65@1+ (1,0) [0|0] \"\" X\n"
+                       " SG_ L0 : 0|0@1+ (1,0) [0|0] \"\" X\n"
+                       " SG_ Past : 510|8@1+ (1,0) [0|0] \"\" X\n"
+                       " SG_ PastM : 505|12@0+ (1,0) [0|0] \"\" X\n"
+                       " SG_ F0 : 0|8@1+ (0,0) [0|0] \"\" X\n"
+                       " SG_ Ok : 0|8@1+ (1,0) [0|4.4E+481] \"\" X\n"
+                       " SG_ Ok : 8|8@1+ (1,0) [0|0] \"\" X\n"
+                       " SG_ Wide : 56|16@1+ (1,0) [0|0] \"\" X\n",
+                       &err);
+    if (!db) {
+        fail_msg("%s", err.text);
+        return;
+    }
+    const char *want[] = {
+        "t.dbc:2:6: signal 'L65' of message 'A': length 65 is not supported (1..64 bits); signal skipped",
+        "t.dbc:3:6: signal 'L0' of message 'A': length 0 is not supported",
+        "t.dbc:4:6: signal 'Past' of message 'A': start bit 510 with length 8 (Intel) runs past byte 63",
+        "t.dbc:5:6: signal 'PastM' of message 'A': start bit 505 with length 12 (Motorola) runs past byte 63",
+        "t.dbc:6:6: signal 'F0' of message 'A': factor 0 cannot be inverted",
+        "t.dbc:7:27: maximum '4.4E+481' is out of the range of a double; taken as +inf",
+        "t.dbc:8:6: message 'A' already has a signal 'Ok'; this second definition is skipped",
+        "t.dbc:9:6: signal 'Wide' reaches byte 8 but message 'A' is 8 bytes long",
+    };
+    assert_int_equal(db->n_warnings, sizeof want / sizeof want[0]);
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
+        if (!strstr(db->warnings[i], want[i])) {
+            fail_msg("warning %zu\n  '%s'\nlacks\n  '%s'", i, db->warnings[i], want[i]);
+        }
+    }
+    const dbc_message *m = dbc_find_message(db, "A");
+    assert_int_equal(m->n_signals, 2);
+    assert_int_equal(m->signals[0].start_bit, 0); /* the first 'Ok' is kept */
+    assert_true(m->signals[0].max > 1e308);
+    dbc_free(db);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -287,6 +323,7 @@ int main(void)
         cmocka_unit_test(test_truncations_never_crash),
         cmocka_unit_test(test_garbage_and_overlong),
         cmocka_unit_test(test_dangling_refs_are_warnings),
+        cmocka_unit_test(test_skipped_signals),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

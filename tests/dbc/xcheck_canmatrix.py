@@ -19,7 +19,13 @@ to our `xcheck_emit` program and compares:
      (multiplexing), raw values identical, physical values within the error
      bound of double arithmetic (see phys_bound), floats bit-identical.
 
-Usage: xcheck_canmatrix.py XCHECK_EMIT [--seed N] [--files N] [--messages N]
+With --dbc FILE (repeatable), also decodes random frames for every message of
+an existing DBC file with both implementations (a real-world file: Debian's
+canmatrix ships j1939.dbc) and compares every signal both decode; signals
+only one side decodes are counted and printed (we skip, with a warning,
+signals our codec cannot represent, e.g. 1600-bit text fields).
+
+Usage: xcheck_canmatrix.py XCHECK_EMIT [--seed N] [--files N] [--messages N] [--dbc FILE]
 Exit status 0 when every case agrees, 1 on any mismatch (first ones printed).
 
 Known canmatrix 0.9.5 behaviours this script works around, narrowly:
@@ -41,6 +47,7 @@ import decimal
 import math
 import os
 import random
+import re
 import struct
 import subprocess
 import sys
@@ -226,6 +233,7 @@ def main():
     ap.add_argument("--files", type=int, default=25)
     ap.add_argument("--messages", type=int, default=40)
     ap.add_argument("--keep", help="write the DBC files here and keep them")
+    ap.add_argument("--dbc", action="append", default=[], help="also cross-check decoding on this DBC file")
     args = ap.parse_args()
     rng = random.Random(args.seed)
     counts = {"E": 0, "R": 0, "M": 0, "D-frames": 0, "D-signals": 0}
@@ -380,7 +388,85 @@ def main():
                     err = abs(Decimal(ophys) - exact)
                     if err > Decimal(phys_bound(raw, Decimal(s.factor), Decimal(s.offset), exact)):
                         bad("%s: %s: %s phys ours %r exact %s (error %s)" % (path, inp, name, ophys, exact, err))
-    n_cases = sum(counts.values()) - counts["D-frames"]
+    for path in args.dbc:
+        # canmatrix renames signals and messages after their "System*LongSymbol"
+        # attributes; we keep the SG_/BO_ names. Give canmatrix a copy without
+        # those attributes so both sides use the same names (layout untouched).
+        text = open(path, encoding="latin-1").read().splitlines(True)
+        cm_path = os.path.join(tempfile.mkdtemp(), "cm.dbc")
+        with open(cm_path, "w", encoding="latin-1") as fh:
+            fh.writelines(l for l in text if not re.match(r'BA_ +"System(Signal|Message)LongSymbol"', l))
+        # A message with two SG_ of the same name is ambiguous: we keep the first
+        # (with a warning), canmatrix the last. Those names are not compared.
+        dups, cur, seen = set(), None, set()
+        for l in text:
+            mm = re.match(r"BO_ +\d+ +(\w+)", l)
+            if mm:
+                cur, seen = mm.group(1), set()
+            ms = re.match(r"\s+SG_ +(\w+)", l)
+            if ms and cur:
+                if ms.group(1) in seen:
+                    dups.add((cur, ms.group(1)))
+                seen.add(ms.group(1))
+        db = next(iter(canmatrix.formats.loadp(cm_path).values()))
+        cases = []
+        for cf in db.frames:
+            for _ in range(4):
+                frame = bytes(rng.getrandbits(8) for _ in range(cf.size))
+                try:
+                    dec = cf.decode(frame)
+                except Exception as e:  # canmatrix cannot decode this frame: not comparable
+                    counts.setdefault("real-undecodable", 0)
+                    counts["real-undecodable"] += 1
+                    continue
+                cases.append(("D %s %s" % (cf.name, frame.hex().upper()), dec, cf))
+        proc = subprocess.run([args.emit, path], input="\n".join(c[0] for c in cases) + "\n",
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            print(proc.stderr)
+            return 1
+        only_cm, only_us, nsig = set(), set(), 0
+        for (inp, dec, cf), got in zip(cases, proc.stdout.splitlines()):
+            parts = got.split()
+            ours = {parts[i]: (parts[i + 1], float(parts[i + 2])) for i in range(2, len(parts), 3)}
+            only_cm |= {(cf.name, n) for n in set(dec) - set(ours)}
+            nsig_dup = len([n for n in set(ours) & set(dec) if (cf.name, n) in dups])
+            counts["real-dup-skipped"] = counts.get("real-dup-skipped", 0) + nsig_dup
+            only_us |= {(cf.name, n) for n in set(ours) - set(dec)}
+            for name in set(ours) & set(dec):
+                if (cf.name, name) in dups:
+                    continue
+                ds, (oraw, ophys) = dec[name], ours[name]
+                sg = cf.signal_by_name(name)
+                nsig += 1
+                if sg.is_float:
+                    if not (float(ds.phys_value) == ophys or (math.isnan(ophys) and math.isnan(float(ds.phys_value)))):
+                        bad("%s: %s: %s phys ours %r canmatrix %r" % (path, inp, name, ophys, ds.phys_value))
+                    continue
+                raw = int(ds.raw_value)
+                if int(oraw[1:]) != raw:
+                    bad("%s: %s: %s raw ours %s canmatrix %d" % (path, inp, name, oraw, raw))
+                    continue
+                exact = Decimal(ds.phys_value)
+                if abs(Decimal(ophys) - exact) > Decimal(phys_bound(raw, Decimal(sg.factor), Decimal(sg.offset), exact)):
+                    bad("%s: %s: %s phys ours %r canmatrix %s" % (path, inp, name, ophys, exact))
+        counts["D-frames"] += len(cases)
+        counts["D-signals"] += nsig
+        print("xcheck: %s: %d messages, %d frames, %d signal decodes compared; signals only canmatrix decodes: %d %s; "
+              "only we decode: %d %s" % (path, len(db.frames), len(cases), nsig, len(only_cm), sorted(only_cm)[:6],
+                                         len(only_us), sorted(only_us)[:6]))
+        print("xcheck: %s: %d decodes of duplicate-name signals not compared (%d names)" % (
+            path, counts.get("real-dup-skipped", 0), len(dups)))
+        skipped = set((m, sg) for sg, m in re.findall(r"signal '(\w+)' of message '(\w+)': .*; signal skipped",
+                                                     proc.stderr))
+        if only_cm - skipped:
+            bad("%s: canmatrix decodes signals we neither decode nor warned about: %s" % (
+                path, sorted(only_cm - skipped)[:10]))
+        if only_us:
+            bad("%s: we decode signals canmatrix does not: %s" % (path, sorted(only_us)[:10]))
+    n_cases = sum(v for k, v in counts.items() if k not in ("D-frames", "real-undecodable", "real-dup-skipped"))
+    if counts.get("real-undecodable"):
+        print("xcheck: %d real-file frames canmatrix could not decode (not compared)" % counts["real-undecodable"])
     print("xcheck: seed %d, %d DBC files: %d encode (E), %d raw-insert (R), %d message-encode (M), "
           "%d frames decoded (%d signal decodes): %d cases" % (
               args.seed, args.files, counts["E"], counts["R"], counts["M"], counts["D-frames"],

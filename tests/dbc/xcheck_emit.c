@@ -5,6 +5,7 @@
  *   R <msg> <sig> <raw hex>     -> R <hex bytes>             dbc_raw_insert into zeroes
  *   D <msg> <hex bytes>         -> D <n> {<sig> s<int>|u<uint>|f <phys %.17g>}  dbc_message_decode
  *   M <msg> <phys> <phys> ...   -> M <hex bytes> <n saturated>           dbc_message_encode
+ * The parser's warnings go to stderr as "warning: ..." lines.
  * Errors go to stderr with exit status 2. */
 #define _POSIX_C_SOURCE 200809L /* strtok_r */
 #include <inttypes.h>
@@ -41,6 +42,9 @@ int main(int argc, char **argv)
     if (!db) {
         fprintf(stderr, "xcheck_emit: %s\n", err.text);
         return 2;
+    }
+    for (size_t i = 0; i < db->n_warnings; i++) {
+        fprintf(stderr, "warning: %s\n", db->warnings[i]);
     }
     static char line[1 << 16];
     unsigned long ln = 0;

@@ -242,10 +242,12 @@ typedef enum dbc_status {
  * all reachable through a double: use dbc_raw_insert for exact 64-bit work. */
 dbc_status dbc_signal_phys_to_raw(const dbc_signal *sig, double phys, uint64_t *raw_bits, unsigned *flags);
 
-/* Raw bit pattern -> physical value (sign-extends signed integers). */
+/* Raw bit pattern -> physical value (sign-extends signed integers). NaN for a
+ * NULL or malformed signal (length outside 1..64). */
 double dbc_signal_raw_to_phys(const dbc_signal *sig, uint64_t raw_bits);
 
-/* Raw signed/unsigned integer value of a raw bit pattern (sign-extended). */
+/* Raw signed/unsigned integer value of a raw bit pattern (sign-extended);
+ * 0 for a NULL or malformed signal. */
 int64_t dbc_signal_raw_as_int(const dbc_signal *sig, uint64_t raw_bits);
 
 /* Write the low length_bits of raw_bits into data[0..len_bytes) at the

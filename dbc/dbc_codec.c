@@ -82,6 +82,9 @@ dbc_status dbc_raw_extract(const dbc_signal *sig, const uint8_t *data, size_t le
 
 int64_t dbc_signal_raw_as_int(const dbc_signal *sig, uint64_t raw_bits)
 {
+    if (!sig_ok(sig)) {
+        return 0;
+    }
     const unsigned n = sig->length_bits;
     raw_bits &= mask_bits(n);
     if (sig->is_signed && n < 64u && ((raw_bits >> (n - 1u)) & 1u)) {
@@ -94,6 +97,9 @@ int64_t dbc_signal_raw_as_int(const dbc_signal *sig, uint64_t raw_bits)
 
 double dbc_signal_raw_to_phys(const dbc_signal *sig, uint64_t raw_bits)
 {
+    if (!sig_ok(sig)) {
+        return NAN;
+    }
     double raw;
     if (sig->value_type == DBC_FLOAT32) {
         uint32_t b = (uint32_t)raw_bits;

@@ -30,3 +30,7 @@ add_test(NAME cli_dbc_decode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dbc.sh
 if(AIRBRAKE_FUZZ)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fuzz ${PROJECT_BINARY_DIR}/tests/fuzz)
 endif()
+
+# Real-time contract: the codec and the log formatter never allocate.
+airbrake_test(test_rt_noalloc SOURCES test_rt_noalloc.c LIBS airbrake_dbc airbrake_canlog)
+target_link_options(test_rt_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)

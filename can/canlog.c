@@ -32,7 +32,11 @@ static void lerr(canlog_error *err, const char *src, unsigned line, size_t col0,
     va_end(ap);
     err->line = line;
     err->column = (unsigned)col0 + 1u;
-    (void)snprintf(err->text, sizeof err->text, "%s:%u:%u: %s", src ? src : "<line>", line, err->column, msg);
+    if (line == 0) {
+        (void)snprintf(err->text, sizeof err->text, "%s: %s", src ? src : "<line>", msg);
+    } else {
+        (void)snprintf(err->text, sizeof err->text, "%s:%u:%u: %s", src ? src : "<line>", line, err->column, msg);
+    }
 }
 
 static int hexval(char c)

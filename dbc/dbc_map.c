@@ -89,7 +89,11 @@ static void merr(mp *p, unsigned line, unsigned col, const char *fmt, ...)
     va_end(ap);
     p->err->line = line;
     p->err->column = col;
-    (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
+    if (line == 0) {
+        (void)snprintf(p->err->text, sizeof p->err->text, "%s: %s", p->name, msg);
+    } else {
+        (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
+    }
 }
 
 static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }

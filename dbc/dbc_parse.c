@@ -68,7 +68,11 @@ static void fail_at(parser *p, unsigned line, unsigned col, const char *fmt, ...
     va_end(ap);
     p->err->line = line;
     p->err->column = col;
-    (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
+    if (line == 0) { /* not tied to a place in the text (cannot open, out of memory) */
+        (void)snprintf(p->err->text, sizeof p->err->text, "%s: %s", p->name, msg);
+    } else {
+        (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
+    }
 }
 
 #define FAIL(p, ...) fail_at((p), (p)->line, (p)->col, __VA_ARGS__)

@@ -1,7 +1,7 @@
 /* airbrake dbc: inspect a DBC file, decode candump logs with it.
  *
  *   airbrake dbc show FILE.dbc
- *   airbrake dbc decode FILE.dbc LOG [--out CSV]
+ *   airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939]
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,14 +14,16 @@
 static void print_usage(FILE *f)
 {
     fprintf(f, "usage: airbrake dbc show FILE.dbc\n"
-               "       airbrake dbc decode FILE.dbc LOG [--out CSV]\n"
+               "       airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939]\n"
                "\n"
                "show    lists messages (ID, DLC, cycle time, send type), their signals\n"
                "        (position, scaling, unit, range) and the bus load at 250 and 500 kbit/s.\n"
                "decode  turns a candump -L log into CSV (stdout unless --out): one row per\n"
                "        frame whose ID the DBC defines, one column per DBC signal (header\n"
                "        'MESSAGE.SIGNAL [unit]'); cells of signals not in that frame stay empty.\n"
-               "        Frames with unknown IDs, RTR and error frames are counted, not written.\n");
+               "        Frames with unknown IDs, RTR and error frames are counted, not written.\n"
+               "        --j1939: a 29-bit frame without an exact ID match is matched by its PGN\n"
+               "        (priority and source address ignored) when exactly one message has it.\n");
 }
 
 static const char *bo_name(dbc_byte_order b) { return b == DBC_INTEL ? "Intel" : "Motorola"; }
@@ -106,6 +108,29 @@ static int cmd_show(const char *path)
     return 0;
 }
 
+/* J1939 PGN of a 29-bit ID: PDU1 (PF < 240) carries a destination address in PS. */
+static uint32_t j1939_pgn(uint32_t id)
+{
+    uint32_t pgn = (id >> 8) & 0x3FFFFu;
+    return ((pgn >> 8) & 0xFFu) < 240u ? pgn & 0x3FF00u : pgn;
+}
+
+/* The one extended message with this PGN, or NULL (none, or ambiguous). */
+static const dbc_message *find_by_pgn(const dbc_db *db, uint32_t id)
+{
+    const dbc_message *hit = NULL;
+    for (size_t i = 0; i < db->n_messages; i++) {
+        const dbc_message *m = &db->messages[i];
+        if (m->extended && j1939_pgn(m->id) == j1939_pgn(id)) {
+            if (hit) {
+                return NULL;
+            }
+            hit = m;
+        }
+    }
+    return hit;
+}
+
 /* CSV cell: quoted when it contains a comma, quote or newline. */
 static void csv_cell(FILE *f, const char *s)
 {
@@ -123,7 +148,7 @@ static void csv_cell(FILE *f, const char *s)
     fputc('"', f);
 }
 
-static int cmd_decode(const char *dbc_path, const char *log_path, const char *out_path)
+static int cmd_decode(const char *dbc_path, const char *log_path, const char *out_path, bool j1939)
 {
     dbc_error err = {0};
     dbc_db *db = dbc_parse_file(dbc_path, &err);
@@ -178,7 +203,7 @@ static int cmd_decode(const char *dbc_path, const char *log_path, const char *ou
     const size_t ncols = col0[db->n_messages];
     double *vals = malloc(maxsig * sizeof *vals);
     uint8_t *present = malloc(maxsig);
-    unsigned long rows = 0, unknown = 0, special = 0, absent = 0;
+    unsigned long rows = 0, unknown = 0, special = 0, absent = 0, by_pgn = 0;
     uint32_t unknown_ids[8];
     unsigned n_unknown_ids = 0;
     int rc = 0, st;
@@ -196,6 +221,10 @@ static int cmd_decode(const char *dbc_path, const char *log_path, const char *ou
         bool ext = (f.frame.can_id & CAN_EFF_FLAG) != 0;
         uint32_t id = f.frame.can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
         const dbc_message *m = dbc_find_message_by_id(db, id, ext);
+        if (!m && ext && j1939) {
+            m = find_by_pgn(db, id);
+            by_pgn += m != NULL;
+        }
         if (!m) {
             unknown++;
             bool seen = false;
@@ -230,8 +259,11 @@ static int cmd_decode(const char *dbc_path, const char *log_path, const char *ou
         fprintf(stderr, "airbrake dbc: out of memory\n");
         rc = 2;
     }
-    fprintf(stderr, "airbrake dbc: %lu rows (one per decoded frame), %lu frames with IDs not in %s skipped", rows,
-            unknown, dbc_path);
+    fprintf(stderr, "airbrake dbc: %lu rows (one per decoded frame", rows);
+    if (j1939) {
+        fprintf(stderr, "; %lu matched by J1939 PGN only", by_pgn);
+    }
+    fprintf(stderr, "), %lu frames with IDs not in %s skipped", unknown, dbc_path);
     for (unsigned k = 0; k < n_unknown_ids; k++) {
         bool e = (unknown_ids[k] & CAN_EFF_FLAG) != 0;
         fprintf(stderr, "%s%0*X", k ? " " : " (", e ? 8 : 3, (unsigned)(unknown_ids[k] & (e ? CAN_EFF_MASK : CAN_SFF_MASK)));
@@ -262,15 +294,18 @@ int airbrake_cmd_dbc(int argc, char **argv)
     }
     if (argc >= 4 && strcmp(argv[1], "decode") == 0) {
         const char *out = NULL;
+        bool j1939 = false;
         for (int i = 4; i < argc; i++) {
             if (strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
                 out = argv[++i];
+            } else if (strcmp(argv[i], "--j1939") == 0) {
+                j1939 = true;
             } else {
-                fprintf(stderr, "airbrake dbc decode: unexpected argument '%s' (valid: --out CSV)\n", argv[i]);
+                fprintf(stderr, "airbrake dbc decode: unexpected argument '%s' (valid: --out CSV, --j1939)\n", argv[i]);
                 return 2;
             }
         }
-        return cmd_decode(argv[2], argv[3], out);
+        return cmd_decode(argv[2], argv[3], out, j1939);
     }
     if (argc >= 2) {
         fprintf(stderr, "airbrake dbc: unknown or incomplete subcommand '%s' (valid: show, decode)\n", argv[1]);

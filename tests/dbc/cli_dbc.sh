@@ -15,6 +15,14 @@ cat "$tmp/err"
 diff -u "$src/tests/dbc/data/airbrake_decode.csv" "$tmp/o.csv"
 grep -q "4 rows (one per decoded frame), 1 frames with IDs not in .* skipped (123), 1 RTR/error frames skipped" "$tmp/err"
 grep -q "1 signal values absent" "$tmp/err"
+# --j1939: B from source address 0x81 instead of 0x80 matches by PGN; data page 1 (19FEFA22) does not
+printf '(1.000000) can0 18FEFA81#FA7D3F\n(1.000001) can0 19FEFA22#01\n' >"$tmp/pgn.log"
+"$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$tmp/pgn.log" --j1939 --out "$tmp/pgn.csv" 2>"$tmp/err3"
+grep -q "1 rows (one per decoded frame; 1 matched by J1939 PGN only), 1 frames with IDs not in .* skipped (19FEFA22)" "$tmp/err3" ||
+  { cat "$tmp/err3"; exit 1; }
+grep -q "^1.000000,can0,0x18FEFA81,B,.*,1000,500,252,,,$" "$tmp/pgn.csv" || { cat "$tmp/pgn.csv"; exit 1; }
+"$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$tmp/pgn.log" >/dev/null 2>"$tmp/err4"
+grep -q "0 rows" "$tmp/err4" || { cat "$tmp/err4"; exit 1; }
 # bad input: a clean located error, exit status 2
 printf '(1.00000) can0 123#\n' >"$tmp/bad.log"
 set +e

@@ -17,7 +17,7 @@
  * Supported DBC subset:
  *   VERSION, NS_ (skipped), BS_, BU_, BO_, SG_ (Intel @1 and Motorola @0,
  *   +/-, factor, offset, [min|max], unit, receivers, multiplexing M / m<N>;
- *   "m<N>M" extended multiplexing is read as m<N>), SIG_VALTYPE_ (1 = IEEE
+ *   "m<N>M" extended multiplexing is read as m<N>, with a warning), SIG_VALTYPE_ (1 = IEEE
  *   float, 2 = IEEE double), VAL_, VAL_TABLE_, CM_ (global, BU_, BO_, SG_),
  *   BA_DEF_, BA_DEF_DEF_, BA_ (any name; GenMsgCycleTime and GenMsgSendType
  *   are also resolved into dbc_message fields, BA_DEF_DEF_ defaults applied).

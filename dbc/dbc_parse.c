@@ -666,6 +666,10 @@ static void parse_sg(parser *p)
         role = DBC_MUX_MULTIPLEXED;
         if (peekc(p) == 'M') { /* extended multiplexing: read as m<N> */
             advance(p);
+            warn(p, nl, nc,
+                 "signal '%.*s' is marked m%lluM (extended multiplexing, not supported): it is read as m%llu, and "
+                 "signals it multiplexes are matched against the message's main multiplexor",
+                 (int)(nn > 64 ? 64 : nn), ns, (unsigned long long)muxv, (unsigned long long)muxv);
         }
     }
     uint64_t start, len, bo;

@@ -8,9 +8,14 @@ airbrake_test(test_dbc_map SOURCES test_dbc_map.c LIBS airbrake_dbc)
 # prints encodings/decodings, the script compares with canmatrix byte for byte.
 add_executable(xcheck_emit xcheck_emit.c)
 target_link_libraries(xcheck_emit PRIVATE airbrake_dbc)
+# Real-world file: the J1939 database Debian's python3-canmatrix ships.
+set(_j1939_dbc /usr/lib/python3/dist-packages/canmatrix/j1939.dbc)
+if(NOT EXISTS ${_j1939_dbc})
+  message(FATAL_ERROR "${_j1939_dbc} missing: install python3-canmatrix (.ci/packages)")
+endif()
 add_test(NAME dbc_xcheck_canmatrix
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_canmatrix.py $<TARGET_FILE:xcheck_emit>
-                 --dbc ${PROJECT_SOURCE_DIR}/dbc/airbrake.dbc --dbc /usr/lib/python3/dist-packages/canmatrix/j1939.dbc)
+                 --dbc ${PROJECT_SOURCE_DIR}/dbc/airbrake.dbc --dbc ${_j1939_dbc})
 
 # candump logs: unit tests, and a comparison with can-utils' own tools.
 airbrake_test(test_canlog SOURCES test_canlog.c LIBS airbrake_canlog)

@@ -13,6 +13,7 @@ static const command commands[] = {
     {"thesis", airbrake_cmd_thesis, "the thesis's numbers beside this model's"},
     {"params", airbrake_cmd_params, "a vehicle's parameters with units and valid ranges"},
     {"effects", airbrake_cmd_effects, "the physical effects that can be enabled"},
+    {"dbc", airbrake_cmd_dbc, "dbc show FILE | dbc decode FILE LOG: messages, bus load, decoded logs"},
 };
 
 static void usage(FILE *f)

@@ -28,7 +28,7 @@ static void lerr(canlog_error *err, const char *src, unsigned line, size_t col0,
     char msg[256];
     va_list ap;
     va_start(ap, fmt);
-    (void)vsnprintf(msg, sizeof msg, fmt, ap);
+    (void)vsnprintf(msg, sizeof msg, fmt, ap); // NOLINT(clang-analyzer-valist.Uninitialized): va_start is two lines up
     va_end(ap);
     err->line = line;
     err->column = (unsigned)col0 + 1u;

@@ -13,6 +13,7 @@ static const command commands[] = {
     {"thesis", airbrake_cmd_thesis, "the thesis's numbers beside this model's"},
     {"params", airbrake_cmd_params, "a vehicle's parameters with units and valid ranges"},
     {"effects", airbrake_cmd_effects, "the physical effects that can be enabled"},
+    {"dbc", airbrake_cmd_dbc, "show a DBC file; decode a candump log through it"},
 };
 
 static void usage(FILE *f)

@@ -14,6 +14,8 @@ static const command commands[] = {
     {"params", airbrake_cmd_params, "a vehicle's parameters with units and valid ranges"},
     {"effects", airbrake_cmd_effects, "the physical effects that can be enabled"},
     {"dbc", airbrake_cmd_dbc, "show a DBC file; decode a candump log through it"},
+    {"hil", airbrake_cmd_hil, "real-time HIL node: pedal from CAN, pressures to CAN at 1 kHz"},
+    {"replay", airbrake_cmd_replay, "the HIL node on a virtual clock over a candump log (--expect golden)"},
 };
 
 static void usage(FILE *f)

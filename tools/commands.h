@@ -11,5 +11,7 @@ int airbrake_cmd_thesis(int argc, char **argv);
 int airbrake_cmd_params(int argc, char **argv);
 int airbrake_cmd_effects(int argc, char **argv);
 int airbrake_cmd_dbc(int argc, char **argv);      /* dbc show | dbc decode (tools/cmd_dbc.c) */
+int airbrake_cmd_hil(int argc, char **argv);      /* real-time HIL node (tools/cmd_rt.c) */
+int airbrake_cmd_replay(int argc, char **argv);   /* offline replay of the node (tools/cmd_rt.c) */
 
 #endif

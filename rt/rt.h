@@ -1,0 +1,349 @@
+/* rt.h — the real-time HIL node: the manual of the rt layer.
+ *
+ * rt/ joins the three other layers and is the only one that does: it reads
+ * the pedal from CAN frames (can/), decodes it through a DBC and a map file
+ * (dbc/), steps the brake model (model/) and sends the pressures back as
+ * frames. The physics knows nothing of sockets, the CAN layer nothing of the
+ * physics.
+ *
+ * ---- One cycle: rt_node_cycle(node, transport, now_ns, wall_ns) ------------
+ *
+ * The whole behaviour of the node is this one function. The real-time loop
+ * (rt_start) calls it on CLOCK_MONOTONIC; replay (rt_replay) calls it on a
+ * virtual clock taken from a log's timestamps. Each call:
+ *
+ *   1. ticks: k = floor((now_ns - t0_ns) / period). Normally k is one more
+ *      than at the last call. When it is more than one more, the cycle is
+ *      late: one overrun is counted, the missed ticks are added to
+ *      `missed_ticks`, and the model is stepped for all the time that passed
+ *      (one ab_model_step of (k - k_last) periods, at most max_catchup_us;
+ *      time beyond that bound is dropped and counted in `dropped_model_us`).
+ *      Model time therefore tracks the clock: after the cycle of tick k the
+ *      model has been stepped to (k + 1) periods after t0.
+ *   2. input: every pending frame (can_transport_recv_batch, non-blocking,
+ *      at most RT_RX_BATCH frames per call and RT_RX_CALLS calls) is decoded.
+ *      Input messages are those with a signal bound in [inputs] of the map.
+ *      A frame is rejected and counted when it is RTR, an error frame, too
+ *      short for its signals (wrong DLC), out of a signal's [min|max] range,
+ *      or fails the message's checksum. Unknown IDs are counted; known
+ *      output IDs (our own frames looped back) are counted as ignored.
+ *      Rolling counter and checksum are checked when the input message has
+ *      signals whose names end in "Counter" / "Checksum": the checksum is the
+ *      sum of every other byte of the frame modulo 256 (airbrake.dbc:
+ *      "Sum of bytes 0..6 modulo 256"); a bad checksum rejects the frame; a
+ *      counter that is not last + 1 is counted in counter_errors but the
+ *      frame is used (it means frames were lost or repeated, not that the
+ *      data is wrong).
+ *   3. pedal: the input messages are sources in map-file order (airbrake.map:
+ *      HIL_PedalCmd, then EBC1). The first source that is not timed out
+ *      drives the model. A source times out when no valid frame of it was
+ *      accepted for input_timeout_us (default: three of its
+ *      GenMsgCycleTime; 100 ms when it has none). With every source timed
+ *      out (also at start, before the first frame) the pedal goes to the
+ *      fail-safe: RT_FAILSAFE_RELEASE (pedal 0, force 0) or RT_FAILSAFE_HOLD
+ *      (last accepted value), and the status says input timeout. The first
+ *      valid frame ends the timeout.
+ *      Which quantity drives the foot brake valve: cfg.pedal_source
+ *      (AB_PEDAL_TRAVEL: pedal_travel_pct / 100; AB_PEDAL_FORCE:
+ *      pedal_force_n); a source that has only the other one uses that.
+ *   4. step: ab_model_step(model, input, n * period) (see 1).
+ *   5. output: every output message (a signal bound in [outputs], plus the
+ *      status message) whose cycle time (GenMsgCycleTime) is due is encoded
+ *      from ab_model_output and sent, at most once per cycle: a late cycle
+ *      sends each due message once with fresh values, never a burst of stale
+ *      ones. A send the transport refuses as busy is retried next cycle (with
+ *      fresh values) and counted in tx_busy; send errors count tx_errors.
+ *      Messages without a cycle time are not sent (a warning at init).
+ *   6. account: compute time (the caller passes the clock), frames, errors.
+ *
+ * No heap, no lock, no blocking call and bounded work inside the cycle: the
+ * codec is bounded (dbc.h), the transport never blocks (transport.h), the
+ * model step is bounded (model.h). tests/rt/test_rt_noheap.c proves zero
+ * allocations while frames flow.
+ *
+ * ---- Status message ----------------------------------------------------------
+ *
+ * cfg.status_msg (default "HIL_Status") is filled by the node, its signals
+ * found by the end of their names: ModelRunning (1 while stepping),
+ * ModelFault (1 after ab_model_step failed; the model is not stepped again),
+ * InputTimeout, PedalSource (0 none, 1 + index of the source in use),
+ * OverrunCount (saturating), StepTimeMax (longest compute time in us since
+ * the last status frame), AliveCounter (+1 per status frame, wraps at the
+ * signal's range), Checksum (sum of the other bytes modulo 256). A missing
+ * signal is simply not written; a DBC without the message has no status.
+ *
+ * ---- The real-time loop (rt_start / rt_stop / rt_join) ------------------------
+ *
+ * rt_start() creates the cycle thread: SCHED_FIFO at cfg.prio (0: keep the
+ * normal policy), optional CPU affinity (cfg.cpu >= 0), mlockall(MCL_CURRENT
+ * | MCL_FUTURE), a pre-faulted stack; each cycle sleeps to an absolute
+ * deadline with clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME), measures
+ * the wake-up latency (now - deadline) and calls rt_node_cycle. Without the
+ * privilege for SCHED_FIFO or mlockall it warns once on stderr (before the
+ * first cycle) and runs anyway; rt_stats.sched_fifo / .mem_locked say what
+ * it got. After a late cycle the next deadline is the first tick after now.
+ * The loop ends within one period of rt_stop() (async-signal-safe, it only
+ * sets an atomic flag) or after cfg.duration_us.
+ *
+ * Recording (cfg.record != NULL): every frame received and sent is pushed by
+ * the cycle into a lock-free single-producer single-consumer ring of
+ * RT_RECORD_RING entries; a writer thread drains it into a candump log
+ * (canlog.h; direction suffix " R" received / " T" sent). The cycle never
+ * waits for the writer: if the ring is full the frame is counted in
+ * record_dropped (0 in every run we made; 16 k entries are ~30 s of the
+ * default traffic). record_pushed == record_written + record_dropped at the
+ * end.
+ *
+ * Statistics (rt_stats): wake-up latency and compute time histograms (1 us
+ * bins up to RT_HIST_US, then one overflow bin; exact maxima), overruns,
+ * frames in/out, decode errors by kind, error frames, send failures,
+ * input-to-output latency (from a pedal frame's receive timestamp to the
+ * send of the first output frame computed after it). rt_stats_snapshot()
+ * gets a consistent copy from another thread while the loop runs.
+ *
+ * ---- Replay (rt_replay) --------------------------------------------------------
+ *
+ * Reads a candump log of inputs, runs rt_node_cycle on a virtual clock (t0 =
+ * the first frame's timestamp, one tick per period, a frame is delivered at
+ * the first tick at or after its timestamp; frames marked " T" are skipped)
+ * as fast as possible, and writes every frame the node sends as a candump
+ * log stamped with the virtual time of its cycle. Same input, same output,
+ * byte for byte.
+ */
+#ifndef AIRBRAKE_RT_RT_H
+#define AIRBRAKE_RT_RT_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "canlog.h"
+#include "dbc.h"
+#include "dbc_map.h"
+#include "model.h"
+#include "transport.h"
+
+#define RT_DEFAULT_PERIOD_US 1000u
+#define RT_DEFAULT_PRIO 80
+#define RT_DEFAULT_MAX_CATCHUP_US 100000u  /* = AB_MAX_DT_S */
+#define RT_MAX_TX_MSGS 32         /* output messages of a node */
+#define RT_MAX_SOURCES 8          /* pedal input messages */
+#define RT_MAX_SIGNALS 64         /* signals of one message */
+#define RT_RX_BATCH 64            /* frames per receive call */
+#define RT_RX_CALLS 4             /* receive calls per cycle (bounds the work) */
+#define RT_HIST_US 20000u         /* histogram range, 1 us bins */
+#define RT_RECORD_RING 16384u     /* record ring entries (power of two) */
+
+typedef enum rt_failsafe { RT_FAILSAFE_RELEASE = 0, RT_FAILSAFE_HOLD = 1 } rt_failsafe;
+
+/* Model quantities the map file may name (dbc_map.h), with their SI units. */
+enum { RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N, RT_IN_COUNT };
+enum {
+    RT_OUT_P_FRONT, RT_OUT_P_REAR, RT_OUT_P_21, RT_OUT_P_22, RT_OUT_P_CONTROL,
+    RT_OUT_P_TANK_FRONT, RT_OUT_P_TANK_REAR, RT_OUT_X_FRONT, RT_OUT_X_REAR, RT_OUT_X_RELAY,
+    RT_OUT_T, RT_OUT_COUNT
+};
+extern const dbc_quantity rt_input_quantities[RT_IN_COUNT];
+extern const dbc_quantity rt_output_quantities[RT_OUT_COUNT];
+
+/* The default database and map (dbc/airbrake.dbc, dbc/airbrake.map), compiled
+ * in so that the node works from any directory. */
+extern const char rt_default_dbc_text[];
+extern const char rt_default_map_text[];
+
+typedef struct rt_config {
+    uint32_t period_us;          /* cycle period [RT_DEFAULT_PERIOD_US] */
+    int prio;                    /* SCHED_FIFO priority 1..99, 0 = normal policy [80] */
+    int cpu;                     /* CPU for the cycle thread, -1 = any [-1] */
+    uint64_t duration_us;        /* rt_start: stop after this long, 0 = until rt_stop [0] */
+    uint32_t input_timeout_us;   /* 0 = three cycle times of each source [0] */
+    rt_failsafe failsafe;        /* [RT_FAILSAFE_RELEASE] */
+    ab_pedal_source pedal_source;/* [AB_PEDAL_TRAVEL] */
+    uint32_t max_catchup_us;     /* longest model step of a late cycle [RT_DEFAULT_MAX_CATCHUP_US] */
+    const char *status_msg;      /* status message name ["HIL_Status"]; "" = none */
+    FILE *record;                /* candump log of every frame, NULL = none */
+    const char *record_ifname;   /* interface name written in the record ["vcan0"] */
+} rt_config;
+
+void rt_config_defaults(rt_config *c);
+
+typedef struct rt_hist {
+    uint32_t bin[RT_HIST_US + 1];  /* bin[i]: i us; bin[RT_HIST_US]: >= RT_HIST_US */
+    uint64_t n;
+    uint64_t max_ns;
+    double sum_ns;
+} rt_hist;
+
+/* Value at quantile q (0..1) in us (upper edge of the bin), from the histogram. */
+double rt_hist_quantile_us(const rt_hist *h, double q);
+
+typedef struct rt_stats {
+    uint64_t cycles;            /* calls of rt_node_cycle */
+    uint64_t ticks;             /* periods of model time stepped */
+    uint64_t overruns;          /* late cycles (more than one tick since the last) */
+    uint64_t missed_ticks;      /* ticks without their own cycle */
+    uint64_t dropped_model_us;  /* model time not stepped because of max_catchup_us */
+    uint64_t rx_frames;         /* frames handed to the node by the transport */
+    uint64_t rx_accepted;       /* input frames used */
+    uint64_t rx_unknown_id;     /* IDs not in the DBC */
+    uint64_t rx_ignored;        /* known IDs that are not inputs (e.g. our outputs) */
+    uint64_t rx_rtr;            /* RTR frames */
+    uint64_t rx_err_frames;     /* error frames (transport's decode + delivered ones) */
+    uint64_t rx_dlc_errors;     /* input frames too short for their signals */
+    uint64_t rx_range_errors;   /* input values outside the signal's [min|max] */
+    uint64_t rx_checksum_errors;
+    uint64_t counter_errors;    /* rolling counter not last + 1 (frame still used) */
+    uint64_t rx_transport_errors; /* recv_batch returned -1 */
+    uint64_t input_timeouts;    /* transitions into input timeout */
+    uint64_t tx_frames;         /* frames the transport accepted */
+    uint64_t tx_busy;           /* refused as busy: retried next cycle */
+    uint64_t tx_errors;         /* send errors */
+    uint64_t tx_saturated;      /* frames with a value clamped by the codec */
+    uint64_t tp_dlc_rejected;   /* transport: classic frames with len > 8 dropped */
+    uint64_t tp_fd_rejected;    /* transport: CAN FD frames dropped */
+    uint64_t tp_bad_size;       /* transport: odd-sized datagrams */
+    uint64_t tp_kernel_drops;   /* transport: kernel receive-queue drops */
+    uint64_t record_pushed, record_written, record_dropped;
+    bool sched_fifo, mem_locked, cpu_pinned;
+    bool input_timeout;         /* now */
+    bool model_fault;
+    int pedal_source_index;     /* -1 none (timed out), else index of the source */
+    rt_hist latency;            /* wake-up latency: now - deadline */
+    rt_hist compute;            /* cycle compute time */
+    rt_hist in_out;             /* pedal frame receive -> first output frame after it */
+} rt_stats;
+
+/* A tx message of the node, resolved at init. */
+typedef struct rt_tx_msg {
+    const dbc_message *msg;
+    uint32_t cycle_ticks;        /* GenMsgCycleTime in periods (>= 1) */
+    uint64_t next_due_tick;
+    int8_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
+    double si_per_unit[RT_MAX_SIGNALS];
+    bool is_status;
+} rt_tx_msg;
+
+typedef struct rt_source {
+    const dbc_message *msg;
+    long sig[RT_IN_COUNT];       /* signal index per input quantity, -1 if none */
+    double si_per_unit[RT_IN_COUNT];
+    long counter_sig, checksum_sig;
+    uint64_t timeout_ticks;
+    int64_t last_tick;           /* tick of the last accepted frame, -1 never */
+    int64_t last_counter;        /* -1 none yet */
+    double value[RT_IN_COUNT];   /* last accepted values (SI); NAN if absent */
+} rt_source;
+
+typedef struct rt_status_sigs {
+    long running, fault, timeout, source, overruns, step_max, alive, checksum;
+} rt_status_sigs;
+
+/* One record entry: a frame and when / which way it went. */
+typedef struct rt_record_entry {
+    int64_t ts_ns;               /* CLOCK_REALTIME (or virtual) ns */
+    struct can_frame frame;
+    char dir;                    /* 'R' received, 'T' sent */
+} rt_record_entry;
+
+typedef struct rt_node {
+    rt_config cfg;
+    const dbc_db *db;
+    const dbc_map *map;
+    ab_model model;
+    ab_input input;
+    int n_tx;
+    rt_tx_msg tx[RT_MAX_TX_MSGS];
+    int n_src;
+    rt_source src[RT_MAX_SOURCES];
+    const dbc_message *status;
+    rt_status_sigs st;
+    uint64_t alive;
+    uint64_t step_max_ns;        /* since the last status frame */
+    int64_t period_ns;
+    int64_t t0_ns;               /* clock value of tick 0 */
+    int64_t k_last;              /* tick of the last cycle, -1 before the first */
+    int64_t in_pending_ts_ns;    /* rx timestamp of a pedal frame not yet answered, 0 none */
+    double pedal_hold[RT_IN_COUNT];
+    bool real_clock;             /* stamp sends with CLOCK_REALTIME (rt_start sets it) */
+    struct can_rx_frame rx[RT_RX_BATCH];
+    rt_stats stats;
+    /* record ring (SPSC: the cycle pushes, the writer pops) */
+    rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */
+    _Atomic uint64_t ring_head, ring_tail;
+    _Atomic uint64_t rec_written, rec_errors;
+    char *rec_buf;               /* stdio buffer of cfg.record (setvbuf at init) */
+    /* loop control */
+    atomic_bool stop;
+    atomic_bool running;
+    atomic_int snapshot_req;     /* 1 requested, 2 ready */
+    rt_stats *snapshot;          /* allocated at init */
+    pthread_t thread, writer;
+    bool thread_started, writer_started;
+    char warn[256];
+} rt_node;
+
+/* Bind a node: resolve the map's bindings into input sources and output
+ * messages, initialise the model with `params` and `mode`. db and map must
+ * outlive the node. Allocates (the record ring and the stats snapshot); call
+ * before the loop. Returns 0, or -1 with a message in err. Warnings (output
+ * messages without a cycle time) go to node->warn. */
+int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_map *map,
+                 const ab_params *params, ab_mode mode, const ab_effect_inst *fx, int n_fx,
+                 char *err, size_t errlen);
+void rt_node_free(rt_node *n);
+
+/* Set the clock value of tick 0 (rt_start does this; replay uses the first
+ * frame's time). */
+void rt_node_set_t0(rt_node *n, int64_t t0_ns);
+
+/* One cycle at clock value now_ns (on the clock of t0). wall_ns stamps the
+ * frames sent in the record (CLOCK_REALTIME for the real loop, the virtual
+ * time for replay). Returns the number of ticks stepped (>= 1). The caller
+ * measures latency/compute; rt_node_account adds them to the stats. */
+int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t wall_ns);
+void rt_node_account(rt_node *n, int64_t latency_ns, int64_t compute_ns);
+
+/* Load a database and map: from files, or the defaults when a path is NULL.
+ * Returns 0, or -1 with a message. Release with dbc_map_free / dbc_free. */
+int rt_load_dbc(const char *dbc_path, const char *map_path, dbc_db **db, dbc_map **map, char *err,
+                size_t errlen);
+
+/* ---- the real-time loop ---- */
+int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen);
+void rt_stop(rt_node *n);            /* async-signal-safe */
+bool rt_running(const rt_node *n);
+/* Wait for the loop and the record writer to end; flushes the record. */
+void rt_join(rt_node *n);
+/* Consistent copy of the stats while the loop runs (waits at most ~100 ms
+ * for the next cycle; copies directly when the loop is not running). */
+void rt_stats_snapshot(rt_node *n, rt_stats *out);
+
+/* Human-readable summary and JSON of the stats. */
+void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us);
+int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us);
+
+/* ---- replay ---- */
+typedef struct rt_replay_result {
+    uint64_t frames_in, frames_out, ticks;
+} rt_replay_result;
+
+/* Run the node over the frames of `in` (a candump log path) on the virtual
+ * clock and write its frames to `out` (NULL: not written). `tail_us`: keep
+ * running this long after the last input frame. The node must be freshly
+ * initialised. Returns 0, or -1 with a message. */
+int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay_result *res, char *err,
+              size_t errlen);
+
+/* Compare two candump logs signal by signal through db: the k-th frame of
+ * each message ID in `got` against the k-th in `expected`. tolerance_spec:
+ * NULL/"" exact; "VALUE" for every signal; "SIG=VALUE,MSG.SIG=VALUE,VALUE"
+ * per signal (physical units of the DBC) with an optional default. Frames
+ * whose timestamps differ by more than time_tol_us also mismatch. Prints the
+ * first and the largest deviation to `report`. Returns 0 equal within
+ * tolerance, 1 mismatch, -1 error (message in err). */
+int rt_compare_logs(const dbc_db *db, const char *got, const char *expected, const char *tolerance_spec,
+                    uint64_t time_tol_us, FILE *report, char *err, size_t errlen);
+
+#endif

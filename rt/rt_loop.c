@@ -1,0 +1,245 @@
+/* rt_loop.c — the real-time loop around rt_node_cycle: SCHED_FIFO thread on
+ * absolute CLOCK_MONOTONIC deadlines, mlockall, pre-faulted stack, optional
+ * affinity; the record writer thread; stats snapshots (rt.h). */
+#include <errno.h>
+#include <pthread.h>
+#include <sched.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include "rt.h"
+
+#define RT_STACK_BYTES (256u * 1024u)
+#define RT_PREFAULT_BYTES (64u * 1024u)
+
+static int64_t clock_ns(clockid_t c)
+{
+    struct timespec ts;
+    clock_gettime(c, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static struct timespec to_ts(int64_t ns)
+{
+    struct timespec ts = {(time_t)(ns / 1000000000), (long)(ns % 1000000000)};
+    return ts;
+}
+
+typedef struct loop_arg {
+    rt_node *n;
+    struct can_transport *t;
+} loop_arg;
+
+static loop_arg g_arg;   /* one loop per node; kept static so start allocates nothing more */
+
+__attribute__((noinline)) static void prefault_stack(void)
+{
+    volatile unsigned char buf[RT_PREFAULT_BYTES];
+    for (size_t i = 0; i < sizeof buf; i += 4096)
+        buf[i] = 0;
+    buf[sizeof buf - 1] = 0;
+}
+
+static void publish_snapshot(rt_node *n)
+{
+    if (atomic_load_explicit(&n->snapshot_req, memory_order_acquire) == 1) {
+        *n->snapshot = n->stats;
+        n->snapshot->record_written = atomic_load(&n->rec_written);
+        atomic_store_explicit(&n->snapshot_req, 2, memory_order_release);
+    }
+}
+
+static void *loop_main(void *p)
+{
+    loop_arg *a = p;
+    rt_node *n = a->n;
+    prefault_stack();
+    int64_t period = n->period_ns;
+    int64_t t0 = clock_ns(CLOCK_MONOTONIC) + period;
+    rt_node_set_t0(n, t0);
+    uint64_t max_cycles = n->cfg.duration_us ? n->cfg.duration_us * 1000u / (uint64_t)period : 0;
+    int64_t deadline = t0;
+    atomic_store(&n->running, true);
+    while (!atomic_load_explicit(&n->stop, memory_order_relaxed)) {
+        struct timespec dl = to_ts(deadline);
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &dl, NULL) == EINTR) {
+        }
+        int64_t wake = clock_ns(CLOCK_MONOTONIC);
+        int64_t wall = clock_ns(CLOCK_REALTIME);
+        rt_node_cycle(n, a->t, wake, wall);
+        int64_t done = clock_ns(CLOCK_MONOTONIC);
+        rt_node_account(n, wake - deadline, done - wake);
+        publish_snapshot(n);
+        if (max_cycles && n->stats.ticks >= max_cycles)
+            break;
+        /* the next tick after the one just run; after a late cycle that is
+         * the first tick after now, so no burst of catch-up cycles */
+        deadline = n->t0_ns + (n->k_last + 1) * period;
+    }
+    atomic_store(&n->running, false);
+    return NULL;
+}
+
+static void *writer_main(void *p)
+{
+    rt_node *n = p;
+    canlog_frame lf;
+    memset(&lf, 0, sizeof lf);
+    snprintf(lf.ifname, sizeof lf.ifname, "%s", n->cfg.record_ifname ? n->cfg.record_ifname : "vcan0");
+    for (;;) {
+        uint64_t tail = atomic_load_explicit(&n->ring_tail, memory_order_relaxed);
+        uint64_t head = atomic_load_explicit(&n->ring_head, memory_order_acquire);
+        if (tail == head) {
+            if (!atomic_load(&n->running) && atomic_load(&n->stop)) {
+                /* the loop has ended: one last look, then done */
+                if (atomic_load_explicit(&n->ring_head, memory_order_acquire) == tail)
+                    break;
+                continue;
+            }
+            struct timespec d = {0, 2000000};
+            nanosleep(&d, NULL);
+            continue;
+        }
+        const rt_record_entry *e = &n->ring[tail & (RT_RECORD_RING - 1)];
+        int64_t ts = e->ts_ns < 0 ? 0 : e->ts_ns;
+        lf.ts_sec = (uint64_t)(ts / 1000000000);
+        lf.ts_usec = (uint32_t)((ts % 1000000000) / 1000);
+        lf.dir = e->dir;
+        memset(&lf.frame, 0, sizeof lf.frame);
+        lf.frame.can_id = e->frame.can_id;
+        lf.frame.len = e->frame.len > CAN_MAX_DLEN ? CAN_MAX_DLEN : e->frame.len;
+        memcpy(lf.frame.data, e->frame.data, lf.frame.len);
+        if (lf.frame.can_id & CAN_RTR_FLAG)
+            lf.frame.len = 0;
+        atomic_store_explicit(&n->ring_tail, tail + 1, memory_order_release);
+        if (canlog_write(n->cfg.record, &lf) == 0)
+            atomic_fetch_add(&n->rec_written, 1);
+        else
+            atomic_fetch_add(&n->rec_errors, 1);
+    }
+    fflush(n->cfg.record);
+    return NULL;
+}
+
+int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
+{
+    if (n->thread_started) {
+        snprintf(err, errlen, "loop already started");
+        return -1;
+    }
+    n->real_clock = true;
+    atomic_store(&n->stop, false);
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+        n->stats.mem_locked = true;
+    } else {
+        fprintf(stderr, "airbrake hil: warning: mlockall: %s (running with pageable memory)\n", strerror(errno));
+    }
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+    pthread_attr_setstacksize(&attr, RT_STACK_BYTES);
+    cpu_set_t set;
+    if (n->cfg.cpu >= 0) {
+        CPU_ZERO(&set);
+        CPU_SET(n->cfg.cpu, &set);
+        if (pthread_attr_setaffinity_np(&attr, sizeof set, &set) == 0)
+            n->stats.cpu_pinned = true;
+    }
+    g_arg.n = n;
+    g_arg.t = t;
+    int rc = EPERM;
+    if (n->cfg.prio > 0) {
+        struct sched_param sp = {.sched_priority = n->cfg.prio};
+        pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
+        pthread_attr_setschedpolicy(&attr, SCHED_FIFO);
+        pthread_attr_setschedparam(&attr, &sp);
+        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+        if (rc == 0) {
+            n->stats.sched_fifo = true;
+        } else {
+            fprintf(stderr, "airbrake hil: warning: SCHED_FIFO priority %d: %s (running with the normal policy)\n",
+                    n->cfg.prio, strerror(rc));
+        }
+    }
+    if (rc != 0) {
+        pthread_attr_setinheritsched(&attr, PTHREAD_INHERIT_SCHED);
+        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+    }
+    if (rc != 0 && n->stats.cpu_pinned) {
+        fprintf(stderr, "airbrake hil: warning: CPU %d: %s (running unpinned)\n", n->cfg.cpu, strerror(rc));
+        n->stats.cpu_pinned = false;
+        pthread_attr_destroy(&attr);
+        pthread_attr_init(&attr);
+        pthread_attr_setstacksize(&attr, RT_STACK_BYTES);
+        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+    }
+    pthread_attr_destroy(&attr);
+    if (rc != 0) {
+        snprintf(err, errlen, "pthread_create: %s", strerror(rc));
+        return -1;
+    }
+    n->thread_started = true;
+    if (n->cfg.record != NULL) {
+        rc = pthread_create(&n->writer, NULL, writer_main, n);
+        if (rc != 0) {
+            rt_stop(n);
+            pthread_join(n->thread, NULL);
+            n->thread_started = false;
+            snprintf(err, errlen, "pthread_create (record writer): %s", strerror(rc));
+            return -1;
+        }
+        n->writer_started = true;
+    }
+    /* the loop has set t0 and is running once `running` is set */
+    while (!atomic_load(&n->running) && !atomic_load(&n->stop)) {
+        struct timespec d = {0, 100000};
+        nanosleep(&d, NULL);
+    }
+    return 0;
+}
+
+void rt_stop(rt_node *n)
+{
+    atomic_store(&n->stop, true);
+}
+
+bool rt_running(const rt_node *n)
+{
+    return atomic_load(&n->running);
+}
+
+void rt_join(rt_node *n)
+{
+    if (n->thread_started) {
+        pthread_join(n->thread, NULL);
+        n->thread_started = false;
+    }
+    atomic_store(&n->stop, true);
+    if (n->writer_started) {
+        pthread_join(n->writer, NULL);
+        n->writer_started = false;
+    }
+    n->stats.record_written = atomic_load(&n->rec_written);
+}
+
+void rt_stats_snapshot(rt_node *n, rt_stats *out)
+{
+    if (n->thread_started && atomic_load(&n->running)) {
+        atomic_store_explicit(&n->snapshot_req, 1, memory_order_release);
+        for (int i = 0; i < 1000; i++) {
+            if (atomic_load_explicit(&n->snapshot_req, memory_order_acquire) == 2) {
+                *out = *n->snapshot;
+                atomic_store(&n->snapshot_req, 0);
+                return;
+            }
+            struct timespec d = {0, 100000};
+            nanosleep(&d, NULL);
+        }
+        atomic_store(&n->snapshot_req, 0);
+    }
+    if (n->thread_started)
+        rt_join(n);   /* the loop ended meanwhile: its stats are final */
+    *out = n->stats;
+    out->record_written = atomic_load(&n->rec_written);
+}

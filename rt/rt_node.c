@@ -1,0 +1,593 @@
+/* rt_node.c — binding a DBC + map to the model, and the one cycle function
+ * (rt.h is the manual). Everything after rt_node_init is allocation-free. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "rt.h"
+
+const dbc_quantity rt_input_quantities[RT_IN_COUNT] = {
+    [RT_IN_PEDAL_TRAVEL_PCT] = {"pedal_travel_pct", "%"},
+    [RT_IN_PEDAL_FORCE_N] = {"pedal_force_n", "N"},
+};
+
+const dbc_quantity rt_output_quantities[RT_OUT_COUNT] = {
+    [RT_OUT_P_FRONT] = {"p_front_pa", "Pa"},         [RT_OUT_P_REAR] = {"p_rear_pa", "Pa"},
+    [RT_OUT_P_21] = {"p_21_pa", "Pa"},               [RT_OUT_P_22] = {"p_22_pa", "Pa"},
+    [RT_OUT_P_CONTROL] = {"p_control_pa", "Pa"},     [RT_OUT_P_TANK_FRONT] = {"p_tank_front_pa", "Pa"},
+    [RT_OUT_P_TANK_REAR] = {"p_tank_rear_pa", "Pa"}, [RT_OUT_X_FRONT] = {"x_front_m", "m"},
+    [RT_OUT_X_REAR] = {"x_rear_m", "m"},             [RT_OUT_X_RELAY] = {"x_relay_m", "m"},
+    [RT_OUT_T] = {"t_s", "s"},
+};
+
+void rt_config_defaults(rt_config *c)
+{
+    memset(c, 0, sizeof *c);
+    c->period_us = RT_DEFAULT_PERIOD_US;
+    c->prio = RT_DEFAULT_PRIO;
+    c->cpu = -1;
+    c->failsafe = RT_FAILSAFE_RELEASE;
+    c->pedal_source = AB_PEDAL_TRAVEL;
+    c->max_catchup_us = RT_DEFAULT_MAX_CATCHUP_US;
+    c->status_msg = "HIL_Status";
+    c->record_ifname = "vcan0";
+}
+
+static double out_value(const ab_output *o, int q)
+{
+    switch (q) {
+    case RT_OUT_P_FRONT: return o->p_front_pa;
+    case RT_OUT_P_REAR: return o->p_rear_pa;
+    case RT_OUT_P_21: return o->p_21_pa;
+    case RT_OUT_P_22: return o->p_22_pa;
+    case RT_OUT_P_CONTROL: return o->p_control_pa;
+    case RT_OUT_P_TANK_FRONT: return o->p_tank_front_pa;
+    case RT_OUT_P_TANK_REAR: return o->p_tank_rear_pa;
+    case RT_OUT_X_FRONT: return o->x_front_m;
+    case RT_OUT_X_REAR: return o->x_rear_m;
+    case RT_OUT_X_RELAY: return o->x_relay_m;
+    case RT_OUT_T: return o->t_s;
+    default: return 0.0;
+    }
+}
+
+static bool ends_with(const char *s, const char *suffix)
+{
+    size_t a = strlen(s), b = strlen(suffix);
+    return a >= b && strcmp(s + a - b, suffix) == 0;
+}
+
+static long find_suffix(const dbc_message *m, const char *suffix)
+{
+    for (size_t i = 0; i < m->n_signals; i++)
+        if (ends_with(m->signals[i].name, suffix))
+            return (long)i;
+    return -1;
+}
+
+/* Sum of the bytes of data[0..len) that the checksum signal does not touch. */
+static unsigned checksum_of(const dbc_signal *cks, const uint8_t *data, size_t len)
+{
+    uint8_t mask[DBC_MAX_FRAME_BYTES] = {0};
+    (void)dbc_raw_insert(cks, ~(uint64_t)0, mask, len);
+    unsigned sum = 0;
+    for (size_t i = 0; i < len; i++)
+        if (mask[i] == 0)
+            sum += data[i];
+    return sum & 0xFFu;
+}
+
+static int find_tx(rt_node *n, const dbc_message *m)
+{
+    for (int i = 0; i < n->n_tx; i++)
+        if (n->tx[i].msg == m)
+            return i;
+    return -1;
+}
+
+static int add_tx(rt_node *n, const dbc_message *m, char *err, size_t errlen)
+{
+    int i = find_tx(n, m);
+    if (i >= 0)
+        return i;
+    if (n->n_tx >= RT_MAX_TX_MSGS) {
+        snprintf(err, errlen, "more than %d output messages", RT_MAX_TX_MSGS);
+        return -1;
+    }
+    if (m->n_signals > RT_MAX_SIGNALS || m->dlc_bytes > 8) {
+        snprintf(err, errlen, "output message %s: %zu signals, %u bytes (at most %d signals, 8 bytes)", m->name,
+                 m->n_signals, m->dlc_bytes, RT_MAX_SIGNALS);
+        return -1;
+    }
+    rt_tx_msg *t = &n->tx[n->n_tx];
+    memset(t, 0, sizeof *t);
+    t->msg = m;
+    for (size_t s = 0; s < RT_MAX_SIGNALS; s++)
+        t->quantity[s] = -1;
+    uint64_t cyc_us = (uint64_t)(m->cycle_time_ms > 0 ? m->cycle_time_ms : 0) * 1000u;
+    t->cycle_ticks = (uint32_t)((cyc_us + n->cfg.period_us / 2) / n->cfg.period_us);
+    if (cyc_us > 0 && t->cycle_ticks == 0)
+        t->cycle_ticks = 1;
+    return n->n_tx++;
+}
+
+static int add_source(rt_node *n, const dbc_message *m, char *err, size_t errlen)
+{
+    for (int i = 0; i < n->n_src; i++)
+        if (n->src[i].msg == m)
+            return i;
+    if (n->n_src >= RT_MAX_SOURCES) {
+        snprintf(err, errlen, "more than %d pedal input messages", RT_MAX_SOURCES);
+        return -1;
+    }
+    if (m->n_signals > RT_MAX_SIGNALS) {
+        snprintf(err, errlen, "input message %s: %zu signals (at most %d)", m->name, m->n_signals, RT_MAX_SIGNALS);
+        return -1;
+    }
+    rt_source *s = &n->src[n->n_src];
+    memset(s, 0, sizeof *s);
+    s->msg = m;
+    for (int q = 0; q < RT_IN_COUNT; q++) {
+        s->sig[q] = -1;
+        s->value[q] = NAN;
+    }
+    s->counter_sig = find_suffix(m, "Counter");
+    s->checksum_sig = find_suffix(m, "Checksum");
+    uint64_t to_us = n->cfg.input_timeout_us;
+    if (to_us == 0)
+        to_us = m->cycle_time_ms > 0 ? 3u * (uint64_t)m->cycle_time_ms * 1000u : 100000u;
+    s->timeout_ticks = (to_us + n->cfg.period_us - 1) / n->cfg.period_us;
+    s->last_tick = -1;
+    s->last_counter = -1;
+    return n->n_src++;
+}
+
+int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_map *map,
+                 const ab_params *params, ab_mode mode, const ab_effect_inst *fx, int n_fx,
+                 char *err, size_t errlen)
+{
+    memset(n, 0, sizeof *n);
+    n->cfg = *cfg;
+    n->db = db;
+    n->map = map;
+    if (cfg->period_us < 50 || cfg->period_us > 100000) {
+        snprintf(err, errlen, "period %u us: valid 50 .. 100000 us", cfg->period_us);
+        return -1;
+    }
+    if (cfg->max_catchup_us < cfg->period_us || cfg->max_catchup_us > (uint32_t)(AB_MAX_DT_S * 1e6 + 0.5)) {
+        snprintf(err, errlen, "max catch-up %u us: valid %u .. %u us", cfg->max_catchup_us, cfg->period_us,
+                 (unsigned)(AB_MAX_DT_S * 1e6 + 0.5));
+        return -1;
+    }
+    if (ab_model_init(&n->model, params, mode, fx, n_fx, err, errlen) != 0)
+        return -1;
+    n->period_ns = (int64_t)cfg->period_us * 1000;
+    n->k_last = -1;
+    n->stats.pedal_source_index = -1;
+    n->stats.input_timeout = true;
+
+    for (size_t i = 0; i < map->n_bindings; i++) {
+        const dbc_binding *b = &map->bindings[i];
+        if (b->dir == DBC_MAP_INPUT) {
+            int s = add_source(n, b->msg, err, errlen);
+            if (s < 0)
+                return -1;
+            if (n->src[s].sig[b->quantity] < 0) {
+                n->src[s].sig[b->quantity] = (long)b->signal_index;
+                n->src[s].si_per_unit[b->quantity] = b->si_per_unit;
+            }
+        } else {
+            int t = add_tx(n, b->msg, err, errlen);
+            if (t < 0)
+                return -1;
+            n->tx[t].quantity[b->signal_index] = (int8_t)b->quantity;
+            n->tx[t].si_per_unit[b->signal_index] = b->si_per_unit;
+        }
+    }
+    if (cfg->status_msg != NULL && cfg->status_msg[0] != '\0') {
+        const dbc_message *m = dbc_find_message(db, cfg->status_msg);
+        if (m != NULL) {
+            int t = add_tx(n, m, err, errlen);
+            if (t < 0)
+                return -1;
+            n->tx[t].is_status = true;
+            n->status = m;
+            n->st = (rt_status_sigs){find_suffix(m, "ModelRunning"), find_suffix(m, "ModelFault"),
+                                     find_suffix(m, "InputTimeout"), find_suffix(m, "PedalSource"),
+                                     find_suffix(m, "OverrunCount"), find_suffix(m, "StepTimeMax"),
+                                     find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum")};
+        }
+    }
+    for (int i = 0; i < n->n_tx; i++) {
+        if (n->tx[i].cycle_ticks == 0) {
+            size_t l = strlen(n->warn);
+            snprintf(n->warn + l, sizeof n->warn - l, "%soutput message %s has no GenMsgCycleTime: not sent",
+                     l ? "; " : "", n->tx[i].msg->name);
+        }
+    }
+    if (cfg->record != NULL) {
+        n->ring = calloc(RT_RECORD_RING, sizeof *n->ring);
+        n->rec_buf = malloc(1u << 16);
+        if (n->ring == NULL || n->rec_buf == NULL) {
+            snprintf(err, errlen, "out of memory for the record ring");
+            rt_node_free(n);
+            return -1;
+        }
+        /* stdio would allocate its buffer at the first write, in the writer
+         * thread, after start: give it one now. */
+        setvbuf(cfg->record, n->rec_buf, _IOFBF, 1u << 16);
+    }
+    n->snapshot = calloc(1, sizeof *n->snapshot);
+    if (n->snapshot == NULL) {
+        snprintf(err, errlen, "out of memory for the stats snapshot");
+        rt_node_free(n);
+        return -1;
+    }
+    atomic_init(&n->stop, false);
+    atomic_init(&n->running, false);
+    atomic_init(&n->snapshot_req, 0);
+    atomic_init(&n->ring_head, 0);
+    atomic_init(&n->ring_tail, 0);
+    atomic_init(&n->rec_written, 0);
+    atomic_init(&n->rec_errors, 0);
+    return 0;
+}
+
+void rt_node_free(rt_node *n)
+{
+    free(n->ring);
+    n->ring = NULL;
+    free(n->snapshot);
+    n->snapshot = NULL;
+    /* rec_buf belongs to cfg.record's stdio buffer: the caller must fclose the
+     * record before rt_node_free (rt_join flushes it). */
+    free(n->rec_buf);
+    n->rec_buf = NULL;
+}
+
+void rt_node_set_t0(rt_node *n, int64_t t0_ns)
+{
+    n->t0_ns = t0_ns;
+    n->k_last = -1;
+}
+
+/* ---- record ring (producer side) ---- */
+
+static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char dir)
+{
+    if (n->ring == NULL)
+        return;
+    uint64_t head = atomic_load_explicit(&n->ring_head, memory_order_relaxed);
+    uint64_t tail = atomic_load_explicit(&n->ring_tail, memory_order_acquire);
+    n->stats.record_pushed++;
+    if (head - tail >= RT_RECORD_RING) {
+        n->stats.record_dropped++;
+        return;
+    }
+    rt_record_entry *e = &n->ring[head & (RT_RECORD_RING - 1)];
+    e->ts_ns = ts_ns;
+    e->frame = *f;
+    e->dir = dir;
+    atomic_store_explicit(&n->ring_head, head + 1, memory_order_release);
+}
+
+/* ---- input ---- */
+
+static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
+{
+    const struct can_frame *f = &rx->frame;
+    n->stats.rx_frames++;
+    record(n, f, rx->ts_ns, 'R');
+    if (f->can_id & CAN_ERR_FLAG) {
+        return;   /* counted by the transport's error decoder (rx_err_frames) */
+    }
+    bool ext = (f->can_id & CAN_EFF_FLAG) != 0;
+    uint32_t id = f->can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
+    if (f->can_id & CAN_RTR_FLAG) {
+        n->stats.rx_rtr++;
+        return;
+    }
+    const dbc_message *m = dbc_find_message_by_id(n->db, id, ext);
+    if (m == NULL) {
+        n->stats.rx_unknown_id++;
+        return;
+    }
+    rt_source *s = NULL;
+    for (int i = 0; i < n->n_src; i++)
+        if (n->src[i].msg == m)
+            s = &n->src[i];
+    if (s == NULL) {
+        n->stats.rx_ignored++;
+        return;
+    }
+    if (f->len != m->dlc_bytes || f->len > CAN_MAX_DLEN) {
+        n->stats.rx_dlc_errors++;
+        return;
+    }
+    double v[RT_MAX_SIGNALS];
+    uint8_t present[RT_MAX_SIGNALS];
+    if (dbc_message_decode(m, f->data, f->len, v, present) < 0) {
+        n->stats.rx_dlc_errors++;
+        return;
+    }
+    if (s->checksum_sig >= 0) {
+        uint64_t raw = 0;
+        const dbc_signal *cs = &m->signals[s->checksum_sig];
+        if (dbc_raw_extract(cs, f->data, f->len, &raw) != DBC_OK || raw != checksum_of(cs, f->data, f->len)) {
+            n->stats.rx_checksum_errors++;
+            return;
+        }
+    }
+    for (int q = 0; q < RT_IN_COUNT; q++) {
+        long si = s->sig[q];
+        if (si < 0)
+            continue;
+        const dbc_signal *sg = &m->signals[si];
+        if (!present[si] || !isfinite(v[si])) {
+            n->stats.rx_dlc_errors++;
+            return;
+        }
+        if (sg->min < sg->max && (v[si] < sg->min || v[si] > sg->max)) {
+            n->stats.rx_range_errors++;
+            return;
+        }
+    }
+    if (s->counter_sig >= 0 && present[s->counter_sig]) {
+        const dbc_signal *cs = &m->signals[s->counter_sig];
+        uint64_t raw = 0;
+        (void)dbc_raw_extract(cs, f->data, f->len, &raw);
+        uint64_t mod = cs->length_bits >= 63 ? 0 : (1ull << cs->length_bits);
+        if (s->last_counter >= 0 && mod != 0 && raw != ((uint64_t)s->last_counter + 1) % mod)
+            n->stats.counter_errors++;
+        s->last_counter = (int64_t)raw;
+    }
+    for (int q = 0; q < RT_IN_COUNT; q++)
+        if (s->sig[q] >= 0)
+            s->value[q] = v[s->sig[q]] * s->si_per_unit[q];
+    s->last_tick = k;
+    n->stats.rx_accepted++;
+    if (n->in_pending_ts_ns == 0)
+        n->in_pending_ts_ns = rx->ts_ns;
+}
+
+static void choose_input(rt_node *n, int64_t k)
+{
+    int active = -1;
+    for (int i = 0; i < n->n_src && active < 0; i++) {
+        const rt_source *s = &n->src[i];
+        if (s->last_tick >= 0 && (uint64_t)(k - s->last_tick) <= s->timeout_ticks)
+            active = i;
+    }
+    bool timeout = active < 0;
+    if (timeout && !n->stats.input_timeout)
+        n->stats.input_timeouts++;
+    n->stats.input_timeout = timeout;
+    n->stats.pedal_source_index = active;
+    double travel, force;
+    if (timeout) {
+        if (n->cfg.failsafe == RT_FAILSAFE_HOLD) {
+            travel = n->pedal_hold[RT_IN_PEDAL_TRAVEL_PCT];
+            force = n->pedal_hold[RT_IN_PEDAL_FORCE_N];
+        } else {
+            travel = 0.0;
+            force = 0.0;
+        }
+    } else {
+        const rt_source *s = &n->src[active];
+        travel = s->value[RT_IN_PEDAL_TRAVEL_PCT];
+        force = s->value[RT_IN_PEDAL_FORCE_N];
+        if (isnan(travel))
+            travel = 0.0;
+        if (isnan(force))
+            force = 0.0;
+        n->pedal_hold[RT_IN_PEDAL_TRAVEL_PCT] = travel;
+        n->pedal_hold[RT_IN_PEDAL_FORCE_N] = force;
+    }
+    ab_pedal_source src = n->cfg.pedal_source;
+    if (!timeout) {
+        const rt_source *s = &n->src[active];
+        if (src == AB_PEDAL_FORCE && s->sig[RT_IN_PEDAL_FORCE_N] < 0)
+            src = AB_PEDAL_TRAVEL;
+        else if (src == AB_PEDAL_TRAVEL && s->sig[RT_IN_PEDAL_TRAVEL_PCT] < 0 && s->sig[RT_IN_PEDAL_FORCE_N] >= 0)
+            src = AB_PEDAL_FORCE;
+    }
+    n->input.pedal = travel / 100.0;
+    n->input.pedal_force_n = force;
+    n->input.source = src;
+}
+
+/* ---- output ---- */
+
+static void fill_status(rt_node *n, const dbc_message *m, double *v)
+{
+    const rt_status_sigs *st = &n->st;
+    if (st->running >= 0)
+        v[st->running] = n->stats.model_fault ? 0.0 : 1.0;
+    if (st->fault >= 0)
+        v[st->fault] = n->stats.model_fault ? 1.0 : 0.0;
+    if (st->timeout >= 0)
+        v[st->timeout] = n->stats.input_timeout ? 1.0 : 0.0;
+    if (st->source >= 0)
+        v[st->source] = n->stats.pedal_source_index < 0 ? 0.0 : (double)(n->stats.pedal_source_index + 1);
+    if (st->overruns >= 0)
+        v[st->overruns] = (double)n->stats.overruns;   /* the codec saturates */
+    if (st->step_max >= 0)
+        v[st->step_max] = (double)((n->step_max_ns + 999) / 1000);
+    if (st->alive >= 0) {
+        unsigned bits = m->signals[st->alive].length_bits;
+        uint64_t mod = bits >= 63 ? 0 : (1ull << bits);
+        v[st->alive] = (double)(mod ? n->alive % mod : n->alive);
+    }
+}
+
+static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wall_ns)
+{
+    ab_output o;
+    ab_model_output(&n->model, &o);
+    for (int i = 0; i < n->n_tx; i++) {
+        rt_tx_msg *x = &n->tx[i];
+        if (x->cycle_ticks == 0 || (uint64_t)k < x->next_due_tick)
+            continue;
+        const dbc_message *m = x->msg;
+        double v[RT_MAX_SIGNALS];
+        for (size_t s = 0; s < m->n_signals; s++) {
+            int q = x->quantity[s];
+            v[s] = q >= 0 ? out_value(&o, q) / x->si_per_unit[s] : 0.0;
+        }
+        if (x->is_status)
+            fill_status(n, m, v);
+        struct can_frame f;
+        memset(&f, 0, sizeof f);
+        size_t len = 0, nsat = 0;
+        dbc_status rc = dbc_message_encode(m, v, f.data, sizeof f.data, &len, &nsat);
+        if (rc == DBC_EINVAL) {
+            n->stats.tx_errors++;
+        } else {
+            if (nsat > 0)
+                n->stats.tx_saturated++;
+            if (x->is_status && n->st.checksum >= 0) {
+                const dbc_signal *cs = &m->signals[n->st.checksum];
+                (void)dbc_raw_insert(cs, checksum_of(cs, f.data, len), f.data, len);
+            }
+            f.can_id = m->id | (m->extended ? CAN_EFF_FLAG : 0u);
+            f.len = (uint8_t)len;
+            int r = can_transport_send(t, &f);
+            if (r == 0) {
+                n->stats.tx_busy++;
+                continue;   /* retry next cycle, with fresh values */
+            }
+            if (r < 0) {
+                n->stats.tx_errors++;
+            } else {
+                n->stats.tx_frames++;
+                record(n, &f, wall_ns, 'T');
+                if (x->is_status) {
+                    n->alive++;
+                    n->step_max_ns = 0;
+                }
+                if (n->in_pending_ts_ns != 0) {
+                    int64_t now = wall_ns;
+                    if (n->real_clock) {
+                        struct timespec ts;
+                        clock_gettime(CLOCK_REALTIME, &ts);
+                        now = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+                    }
+                    int64_t d = now - n->in_pending_ts_ns;
+                    rt_hist *h = &n->stats.in_out;
+                    uint64_t us = d > 0 ? (uint64_t)d / 1000u : 0;
+                    h->bin[us < RT_HIST_US ? us : RT_HIST_US]++;
+                    h->n++;
+                    h->sum_ns += (double)(d > 0 ? d : 0);
+                    if (d > 0 && (uint64_t)d > h->max_ns)
+                        h->max_ns = (uint64_t)d;
+                    n->in_pending_ts_ns = 0;
+                }
+            }
+        }
+        /* next due tick after k, keeping the message's phase: a late cycle
+         * sends it once, not once per missed period */
+        uint64_t c = x->cycle_ticks;
+        x->next_due_tick += ((uint64_t)k - x->next_due_tick) / c * c + c;
+    }
+}
+
+int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t wall_ns)
+{
+    int64_t k = now_ns >= n->t0_ns ? (now_ns - n->t0_ns) / n->period_ns : 0;
+    if (k <= n->k_last)
+        k = n->k_last + 1;
+    int64_t steps = k - n->k_last;
+    if (n->k_last >= 0 && steps > 1) {
+        n->stats.overruns++;
+        n->stats.missed_ticks += (uint64_t)(steps - 1);
+    }
+    n->k_last = k;
+    n->stats.cycles++;
+
+    /* 1. every pending frame, bounded */
+    for (int call = 0; call < RT_RX_CALLS; call++) {
+        int r = can_transport_recv_batch(t, n->rx, RT_RX_BATCH);
+        if (r < 0) {
+            n->stats.rx_transport_errors++;
+            break;
+        }
+        for (int i = 0; i < r; i++)
+            input_frame(n, &n->rx[i], k);
+        if (r < (int)RT_RX_BATCH)
+            break;
+    }
+    const struct can_io_stats *ts = can_transport_stats(t);
+    n->stats.rx_err_frames = ts->rx_err_frames;
+    n->stats.tp_dlc_rejected = ts->dlc_rejected;
+    n->stats.tp_fd_rejected = ts->fd_rejected;
+    n->stats.tp_bad_size = ts->bad_size;
+    n->stats.tp_kernel_drops = ts->rx_kernel_drops;
+
+    /* 2. the pedal, or its fail-safe */
+    choose_input(n, k);
+
+    /* 3. the model, for the time that passed (bounded) */
+    if (!n->stats.model_fault) {
+        uint64_t max_ticks = n->cfg.max_catchup_us / n->cfg.period_us;
+        uint64_t dt_ticks = (uint64_t)steps;
+        if (dt_ticks > max_ticks) {
+            n->stats.dropped_model_us += (dt_ticks - max_ticks) * n->cfg.period_us;
+            dt_ticks = max_ticks;
+        }
+        if (ab_model_step(&n->model, &n->input, (double)dt_ticks * (double)n->cfg.period_us * 1e-6) != 0)
+            n->stats.model_fault = true;
+        else
+            n->stats.ticks += dt_ticks;
+    }
+
+    /* 4. the messages that are due, once each */
+    send_due(n, t, k, wall_ns);
+    return (int)steps;
+}
+
+static void hist_add(rt_hist *h, int64_t ns)
+{
+    if (ns < 0)
+        ns = 0;
+    uint64_t us = (uint64_t)ns / 1000u;
+    h->bin[us < RT_HIST_US ? us : RT_HIST_US]++;
+    h->n++;
+    h->sum_ns += (double)ns;
+    if ((uint64_t)ns > h->max_ns)
+        h->max_ns = (uint64_t)ns;
+}
+
+void rt_node_account(rt_node *n, int64_t latency_ns, int64_t compute_ns)
+{
+    hist_add(&n->stats.latency, latency_ns);
+    hist_add(&n->stats.compute, compute_ns);
+    if (compute_ns > 0 && (uint64_t)compute_ns > n->step_max_ns)
+        n->step_max_ns = (uint64_t)compute_ns;
+}
+
+int rt_load_dbc(const char *dbc_path, const char *map_path, dbc_db **db, dbc_map **map, char *err,
+                size_t errlen)
+{
+    dbc_error e;
+    *db = dbc_path ? dbc_parse_file(dbc_path, &e)
+                   : dbc_parse_string(rt_default_dbc_text, strlen(rt_default_dbc_text), "dbc/airbrake.dbc (built in)", &e);
+    if (*db == NULL) {
+        snprintf(err, errlen, "%s", e.text);
+        return -1;
+    }
+    *map = map_path ? dbc_map_parse_file(map_path, *db, rt_input_quantities, RT_IN_COUNT, rt_output_quantities,
+                                         RT_OUT_COUNT, &e)
+                    : dbc_map_parse_string(rt_default_map_text, strlen(rt_default_map_text),
+                                           "dbc/airbrake.map (built in)", *db, rt_input_quantities, RT_IN_COUNT,
+                                           rt_output_quantities, RT_OUT_COUNT, &e);
+    if (*map == NULL) {
+        snprintf(err, errlen, "%s", e.text);
+        dbc_free(*db);
+        *db = NULL;
+        return -1;
+    }
+    return 0;
+}

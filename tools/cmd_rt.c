@@ -1,0 +1,353 @@
+/* cmd_rt.c — airbrake hil | replay: the real-time HIL node and its offline
+ * replay (rt/rt.h is the manual). */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+#include "commands.h"
+#include "rt.h"
+
+static const char rt_usage[] =
+    "  --dbc FILE            CAN database [dbc/airbrake.dbc, built in]\n"
+    "  --map FILE            map of DBC signals to model quantities [dbc/airbrake.map, built in]\n"
+    "  --period-us N         cycle period [1000]\n"
+    "  --input-timeout-ms N  pedal input timeout [3 cycle times of each pedal message]\n"
+    "  --failsafe release|hold  pedal on input timeout [release]\n"
+    "  --pedal travel|force  which pedal quantity drives the foot brake valve [travel]\n"
+    "  --status-msg NAME     status message filled by the loop [HIL_Status]\n";
+
+typedef struct rt_opts {
+    cli_model_opts m;
+    rt_config cfg;
+    const char *iface, *dbc, *map, *record, *stats_json, *in, *out, *expect, *tolerance;
+    double duration_s, tail_s;
+} rt_opts;
+
+static int num(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
+{
+    char *end = NULL;
+    errno = 0;
+    double x = strtod(s, &end);
+    if (end == s || *end != '\0' || errno || !isfinite(x) || x < lo || x > hi) {
+        fprintf(stderr, "airbrake %s: %s '%s': expected a number in %g .. %g\n", cmd, opt, s, lo, hi);
+        return -1;
+    }
+    *v = x;
+    return 0;
+}
+
+/* Options common to hil and replay, plus the command's own (names listed in
+ * `own`, stored through `dst`). Returns 0, 1 (--help printed), -1. */
+static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char *usage, const char *const *own,
+                 const char **const *dst)
+{
+    memset(o, 0, sizeof *o);
+    cli_model_defaults(&o->m);
+    o->m.mode = AB_MODE_DEFAULT;
+    rt_config_defaults(&o->cfg);
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            printf("%s%s%s", usage, cli_model_usage, rt_usage);
+            return 1;
+        }
+        bool matched = false;
+        for (int k = 0; own[k] != NULL; k++) {
+            if (strcmp(a, own[k]) == 0) {
+                if (i + 1 >= argc) {
+                    fprintf(stderr, "airbrake %s: %s needs a value\n", cmd, a);
+                    return -1;
+                }
+                *dst[k] = argv[++i];
+                matched = true;
+            }
+        }
+        if (matched)
+            continue;
+        static const char *const with_value[] = {"--dbc", "--map", "--period-us", "--input-timeout-ms",
+                                                 "--failsafe", "--pedal", "--status-msg", NULL};
+        int idx = -1;
+        for (int k = 0; with_value[k] != NULL; k++)
+            if (strcmp(a, with_value[k]) == 0)
+                idx = k;
+        if (idx >= 0) {
+            if (i + 1 >= argc) {
+                fprintf(stderr, "airbrake %s: %s needs a value\n", cmd, a);
+                return -1;
+            }
+            const char *v = argv[++i];
+            double x;
+            switch (idx) {
+            case 0: o->dbc = v; break;
+            case 1: o->map = v; break;
+            case 2:
+                if (num(cmd, a, v, 50, 100000, &x)) return -1;
+                o->cfg.period_us = (uint32_t)x;
+                break;
+            case 3:
+                if (num(cmd, a, v, 1, 60000, &x)) return -1;
+                o->cfg.input_timeout_us = (uint32_t)(x * 1000.0);
+                break;
+            case 4:
+                if (strcmp(v, "release") == 0) o->cfg.failsafe = RT_FAILSAFE_RELEASE;
+                else if (strcmp(v, "hold") == 0) o->cfg.failsafe = RT_FAILSAFE_HOLD;
+                else { fprintf(stderr, "airbrake %s: --failsafe '%s' (valid: release, hold)\n", cmd, v); return -1; }
+                break;
+            case 5:
+                if (strcmp(v, "travel") == 0) o->cfg.pedal_source = AB_PEDAL_TRAVEL;
+                else if (strcmp(v, "force") == 0) o->cfg.pedal_source = AB_PEDAL_FORCE;
+                else { fprintf(stderr, "airbrake %s: --pedal '%s' (valid: travel, force)\n", cmd, v); return -1; }
+                break;
+            default: o->cfg.status_msg = v; break;
+            }
+            continue;
+        }
+        if (strcmp(a, "--duration") == 0 || strcmp(a, "--dt") == 0 || strcmp(a, "--out") == 0 ||
+            strcmp(a, "--json") == 0) {
+            fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, a, cmd);
+            return -1;
+        }
+        int rc = cli_model_option(&o->m, argc, argv, &i, cmd);
+        if (rc < 0)
+            return -1;
+        if (rc == 1)
+            continue;
+        fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, a, cmd);
+        return -1;
+    }
+    return 0;
+}
+
+static int setup(rt_opts *o, const char *cmd, rt_node *n, dbc_db **db, dbc_map **map)
+{
+    if (cli_model_load(&o->m, cmd))
+        return -1;
+    char err[1024];
+    if (rt_load_dbc(o->dbc, o->map, db, map, err, sizeof err)) {
+        fprintf(stderr, "airbrake %s: %s\n", cmd, err);
+        return -1;
+    }
+    if (rt_node_init(n, &o->cfg, *db, *map, &o->m.par, o->m.mode, o->m.fx, o->m.nfx, err, sizeof err)) {
+        fprintf(stderr, "airbrake %s: %s\n", cmd, err);
+        dbc_map_free(*map);
+        dbc_free(*db);
+        return -1;
+    }
+    if (n->warn[0])
+        fprintf(stderr, "airbrake %s: warning: %s\n", cmd, n->warn);
+    return 0;
+}
+
+/* ---- hil ---- */
+
+static rt_node g_node;   /* large (histograms): static, not on the stack */
+
+int airbrake_cmd_hil(int argc, char **argv)
+{
+    rt_opts o;
+    const char *prio = NULL, *cpu = NULL, *dur = NULL;
+    static const char *const own[] = {"--iface", "--record", "--stats-json", "--prio", "--cpu", "--duration", NULL};
+    const char **const dst[] = {&o.iface, &o.record, &o.stats_json, &prio, &cpu, &dur};
+    static const char usage[] =
+        "usage: airbrake hil --iface IFACE [options]\n"
+        "  the real-time HIL node: pedal from CAN, pressures to CAN, every period\n"
+        "  --iface IFACE         SocketCAN interface, e.g. vcan0 [required]\n"
+        "  --prio N              SCHED_FIFO priority 1..99, 0 = normal policy [80]\n"
+        "  --cpu N               pin the cycle thread to CPU N [any]\n"
+        "  --record FILE         candump log of every frame received and sent\n"
+        "  --stats-json FILE     statistics as JSON at exit\n"
+        "  --duration S          stop after S seconds [until SIGINT/SIGTERM]\n"
+        "  SIGUSR1 prints the statistics; SIGINT/SIGTERM end the loop within one period.\n";
+    int pr = parse(&o, argc, argv, "hil", usage, own, dst);
+    if (pr)
+        return pr > 0 ? 0 : 2;
+    double x;
+    if (prio) {
+        if (num("hil", "--prio", prio, 0, 99, &x)) return 2;
+        o.cfg.prio = (int)x;
+    }
+    if (cpu) {
+        if (num("hil", "--cpu", cpu, 0, 1023, &x)) return 2;
+        o.cfg.cpu = (int)x;
+    }
+    if (dur) {
+        if (num("hil", "--duration", dur, 0.001, 1e7, &x)) return 2;
+        o.cfg.duration_us = (uint64_t)(x * 1e6);
+    }
+    if (o.iface == NULL) {
+        fprintf(stderr, "airbrake hil: --iface IFACE is required (e.g. vcan0)\n");
+        return 2;
+    }
+    o.cfg.record_ifname = o.iface;
+    FILE *rec = NULL;
+    if (o.record) {
+        rec = fopen(o.record, "w");
+        if (!rec) {
+            fprintf(stderr, "airbrake hil: --record %s: %s\n", o.record, strerror(errno));
+            return 2;
+        }
+        o.cfg.record = rec;
+    }
+    dbc_db *db = NULL;
+    dbc_map *map = NULL;
+    rt_node *n = &g_node;
+    if (setup(&o, "hil", n, &db, &map)) {
+        if (rec) fclose(rec);
+        return 2;
+    }
+    struct can_transport t;
+    memset(&t, 0, sizeof t);
+    struct can_sock_config sc;
+    memset(&sc, 0, sizeof sc);
+    sc.ifname = o.iface;
+    sc.err_mask = CAN_ERR_MASK;
+    int rc = 2;
+    if (can_transport_socketcan(&t, &sc) != 0) {
+        fprintf(stderr, "airbrake hil: %s\n", can_transport_error(&t));
+        goto out;
+    }
+    /* signals are handled here, by sigwait, never in the cycle thread */
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGUSR1);
+    pthread_sigmask(SIG_BLOCK, &set, NULL);
+    char err[512];
+    if (rt_start(n, &t, err, sizeof err)) {
+        fprintf(stderr, "airbrake hil: %s\n", err);
+        can_transport_close(&t);
+        goto out;
+    }
+    fprintf(stderr, "airbrake hil: running on %s, period %u us, vehicle %s, mode %s (SIGUSR1: stats, SIGINT: stop)\n",
+            o.iface, o.cfg.period_us, o.m.par.name, ab_mode_name(o.m.mode));
+    rt_stats *s = malloc(sizeof *s);
+    if (s == NULL) {
+        rt_stop(n);
+        rt_join(n);
+        can_transport_close(&t);
+        goto out;
+    }
+    while (rt_running(n)) {
+        struct timespec to = {0, 50000000};
+        int sig = sigtimedwait(&set, NULL, &to);
+        if (sig == SIGUSR1) {
+            rt_stats_snapshot(n, s);
+            rt_stats_print(stderr, s, o.cfg.period_us);
+        } else if (sig == SIGINT || sig == SIGTERM) {
+            rt_stop(n);
+        }
+    }
+    rt_join(n);
+    can_transport_close(&t);
+    *s = n->stats;
+    rt_stats_print(stderr, s, o.cfg.period_us);
+    rc = 0;
+    if (o.stats_json) {
+        FILE *f = fopen(o.stats_json, "w");
+        if (!f || rt_stats_json(f, s, o.cfg.period_us) != 0 || fclose(f) != 0) {
+            fprintf(stderr, "airbrake hil: --stats-json %s: %s\n", o.stats_json, strerror(errno));
+            rc = 2;
+        }
+    }
+    free(s);
+out:
+    if (rec && fclose(rec) != 0) {
+        fprintf(stderr, "airbrake hil: --record %s: %s\n", o.record, strerror(errno));
+        rc = 2;
+    }
+    rt_node_free(n);
+    dbc_map_free(map);
+    dbc_free(db);
+    return rc;
+}
+
+/* ---- replay ---- */
+
+int airbrake_cmd_replay(int argc, char **argv)
+{
+    rt_opts o;
+    const char *tail = NULL, *time_tol = NULL;
+    static const char *const own[] = {"--in", "--out", "--expect", "--tolerance", "--tail", "--time-tolerance-us",
+                                      "--stats-json", NULL};
+    const char **const dst[] = {&o.in, &o.out, &o.expect, &o.tolerance, &tail, &time_tol, &o.stats_json};
+    static const char usage[] =
+        "usage: airbrake replay --in INPUTS.log --out OUT.log [--expect GOLDEN.log [--tolerance T]] [options]\n"
+        "  runs the HIL node's cycle on a virtual clock from the log's timestamps, as fast as possible;\n"
+        "  the same input gives the same output, byte for byte\n"
+        "  --in FILE             candump log of inputs (frames marked ' T' are skipped) [required]\n"
+        "  --out FILE            candump log of every frame the node sends [required]\n"
+        "  --tail S              keep running S seconds after the last input frame [0]\n"
+        "  --expect FILE         compare --out with FILE signal by signal (decoded through the DBC);\n"
+        "                        prints the first and the largest deviation; exit status 1 on mismatch\n"
+        "  --tolerance T         VALUE (every signal) or SIGNAL=VALUE,MSG.SIGNAL=VALUE,...[,VALUE],\n"
+        "                        in the signal's DBC unit [0: exact]\n"
+        "  --time-tolerance-us N allowed timestamp difference [0]\n"
+        "  --stats-json FILE     statistics as JSON\n";
+    int pr = parse(&o, argc, argv, "replay", usage, own, dst);
+    if (pr)
+        return pr > 0 ? 0 : 2;
+    if (!o.in || !o.out) {
+        fprintf(stderr, "airbrake replay: --in FILE and --out FILE are required\n");
+        return 2;
+    }
+    double x = 0;
+    if (tail && num("replay", "--tail", tail, 0, 3600, &x)) return 2;
+    uint64_t tail_us = (uint64_t)(x * 1e6);
+    double tt = 0;
+    if (time_tol && num("replay", "--time-tolerance-us", time_tol, 0, 1e9, &tt)) return 2;
+    o.cfg.prio = 0;
+    dbc_db *db = NULL;
+    dbc_map *map = NULL;
+    rt_node *n = &g_node;
+    if (setup(&o, "replay", n, &db, &map))
+        return 2;
+    int rc = 2;
+    char err[1024];
+    FILE *out = fopen(o.out, "w");
+    if (!out) {
+        fprintf(stderr, "airbrake replay: --out %s: %s\n", o.out, strerror(errno));
+        goto done;
+    }
+    rt_replay_result res;
+    int r = rt_replay(n, o.in, out, tail_us, &res, err, sizeof err);
+    if (fclose(out) != 0 && r == 0) {
+        snprintf(err, sizeof err, "--out %s: %s", o.out, strerror(errno));
+        r = -1;
+    }
+    if (r != 0) {
+        fprintf(stderr, "airbrake replay: %s\n", err);
+        goto done;
+    }
+    fprintf(stderr, "airbrake replay: %llu input frames, %llu ticks of %u us, %llu frames to %s\n",
+            (unsigned long long)res.frames_in, (unsigned long long)res.ticks, o.cfg.period_us,
+            (unsigned long long)res.frames_out, o.out);
+    rc = 0;
+    if (o.stats_json) {
+        FILE *f = fopen(o.stats_json, "w");
+        if (!f || rt_stats_json(f, &n->stats, o.cfg.period_us) != 0 || fclose(f) != 0) {
+            fprintf(stderr, "airbrake replay: --stats-json %s: %s\n", o.stats_json, strerror(errno));
+            rc = 2;
+            goto done;
+        }
+    }
+    if (o.expect) {
+        int c = rt_compare_logs(db, o.out, o.expect, o.tolerance, (uint64_t)tt, stdout, err, sizeof err);
+        if (c < 0) {
+            fprintf(stderr, "airbrake replay: %s\n", err);
+            rc = 2;
+        } else {
+            rc = c;
+        }
+    }
+done:
+    rt_node_free(n);
+    dbc_map_free(map);
+    dbc_free(db);
+    return rc;
+}

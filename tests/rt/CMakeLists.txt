@@ -1,0 +1,20 @@
+# rt layer tests: the cycle on a virtual clock, the real-time loop over the
+# socketpair test transport, replay, and no heap after start.
+airbrake_test(test_rt_cycle SOURCES test_rt_cycle.c LIBS airbrake_rt)
+airbrake_test(test_rt_replay SOURCES test_rt_replay.c LIBS airbrake_rt)
+airbrake_test(test_rt_loop SOURCES test_rt_loop.c LIBS airbrake_rt)
+set_tests_properties(test_rt_cycle test_rt_replay test_rt_loop PROPERTIES TIMEOUT 60)
+
+# Counts every malloc of the process, so it cannot run under ASan.
+if(NOT AIRBRAKE_SANITIZE)
+  airbrake_test(test_rt_noheap SOURCES test_rt_noheap.c LIBS airbrake_rt)
+  set_tests_properties(test_rt_noheap PROPERTIES TIMEOUT 60 LABELS no-sanitize)
+endif()
+
+# The commands: replay twice byte-identical, --expect pass/fail with exit
+# status, and hil's error when the interface cannot be opened.
+add_test(NAME cli_rt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_rt.sh $<TARGET_FILE:airbrake>)
+set_tests_properties(cli_rt PROPERTIES TIMEOUT 60)
+foreach(t test_rt_cycle test_rt_replay test_rt_loop)
+  target_compile_definitions(${t} PRIVATE _GNU_SOURCE)
+endforeach()

@@ -1,0 +1,436 @@
+/* rt_node_cycle on a virtual clock over the socketpair test transport: the
+ * test plays the bench on the other end and calls the cycle itself, so every
+ * tick is deterministic. Pressures against an independent model run, DBC
+ * cycle times, input timeout and fail-safe, overrun/catch-up accounting, bad
+ * input. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <sys/socket.h>
+
+#include "rt_test.h"
+
+#define P_NS 1000000  /* 1 ms */
+#define T0 ((int64_t)5000000000)
+
+static rt_node node;
+static struct can_transport loop_end, bench_end;
+static ab_params par;
+
+static int setup(void **state)
+{
+    (void)state;
+    t_load(NULL, 0);
+    t_params(&par);
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    t_unload();
+    return 0;
+}
+
+static void start(const rt_config *cfg)
+{
+    char err[256];
+    assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
+    int rc = rt_node_init(&node, cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err);
+    if (rc != 0)
+        fail_msg("%s", err);
+    rt_node_set_t0(&node, T0);
+}
+
+static void stop(void)
+{
+    rt_node_free(&node);
+    can_transport_close(&loop_end);
+    can_transport_close(&bench_end);
+}
+
+static void bench_send(struct can_frame f)
+{
+    assert_int_equal(can_transport_send(&bench_end, &f), 1);
+}
+
+typedef struct seen {
+    int n, pressures1, pressures2, strokes, status, b, air1;
+    double p_front_kpa, p_rear_kpa;   /* last HIL_Pressures1 */
+    double timeout, source, alive;    /* last HIL_Status */
+    int bad_status_checksum;
+} seen;
+
+static void bench_drain(seen *s)
+{
+    struct can_rx_frame rx[64];
+    int r;
+    while ((r = can_transport_recv_batch(&bench_end, rx, 64)) > 0) {
+        for (int i = 0; i < r; i++) {
+            const struct can_frame *f = &rx[i].frame;
+            s->n++;
+            if (t_is(f, "HIL_Pressures1")) {
+                s->pressures1++;
+                s->p_front_kpa = t_sig(f, "HIL_Pressures1", "ChamberPressFront");
+                s->p_rear_kpa = t_sig(f, "HIL_Pressures1", "ChamberPressRear");
+            } else if (t_is(f, "HIL_Pressures2")) {
+                s->pressures2++;
+            } else if (t_is(f, "HIL_Strokes")) {
+                s->strokes++;
+            } else if (t_is(f, "HIL_Status")) {
+                s->status++;
+                s->timeout = t_sig(f, "HIL_Status", "Status_InputTimeout");
+                s->source = t_sig(f, "HIL_Status", "Status_PedalSource");
+                s->alive = t_sig(f, "HIL_Status", "Status_AliveCounter");
+                unsigned sum = 0;
+                for (int b = 0; b < 7; b++)
+                    sum += f->data[b];
+                if ((sum & 0xFFu) != f->data[7])
+                    s->bad_status_checksum++;
+            } else if (t_is(f, "B")) {
+                s->b++;
+            } else if (t_is(f, "AIR1")) {
+                s->air1++;
+            }
+        }
+    }
+}
+
+static int64_t tick_ns(int64_t k) { return T0 + k * P_NS; }
+
+/* Full pedal, then release: the pressures the loop sends are those of an
+ * independent ab_model run with the same input at the same ticks (within one
+ * bit, 25 Pa), they rise after the full pedal, and after the release they do
+ * what the mode does (thesis: no exhaust, they hold; a mode with exhaust:
+ * they fall) — never rise further. */
+static void test_pressures_follow_the_model(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    ab_model ref;
+    char err[256];
+    assert_int_equal(ab_model_init(&ref, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err), 0);
+    seen s = {0};
+    unsigned ctr = 0;
+    double p_at_release = 0, ref_at_release = 0, max_diff_pa = 0, max_after = 0;
+    int checked = 0;
+    for (int64_t k = 0; k < 1500; k++) {
+        double travel = (k >= 100 && k < 800) ? 100.0 : 0.0;
+        if (k % 10 == 0)
+            bench_send(t_pedal(travel, 0, ctr++));
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        /* the reference sees the pedal from the tick its frame was sent */
+        ab_input in = {.pedal = (k >= 100 && k < 800) ? 1.0 : 0.0};
+        assert_int_equal(ab_model_step(&ref, &in, 1e-3), 0);
+        int before = s.pressures1;
+        bench_drain(&s);
+        if (s.pressures1 > before) {
+            ab_output o;
+            ab_model_output(&ref, &o);
+            double d = fabs(s.p_front_kpa * 1e3 - o.p_front_pa);
+            double d2 = fabs(s.p_rear_kpa * 1e3 - o.p_rear_pa);
+            if (d2 > d)
+                d = d2;
+            if (d > max_diff_pa)
+                max_diff_pa = d;
+            checked++;
+            if (k == 800) {   /* the first frame computed with the released pedal */
+                p_at_release = s.p_front_kpa;
+                ref_at_release = o.p_front_pa;
+            }
+            if (k > 800 && s.p_front_kpa > max_after)
+                max_after = s.p_front_kpa;
+        }
+        if (k == 99)
+            assert_true(s.p_front_kpa < 1e-9);
+        if (k == 400)
+            assert_true(s.p_front_kpa > 100.0); /* kPa, 0.3 s after full pedal */
+    }
+    print_message("checked %d pressure frames: largest |loop - model| %.2f Pa\n", checked, max_diff_pa);
+    assert_int_equal(checked, 300);
+    assert_true(max_diff_pa <= 12.5 + 1e-6); /* half a bit of 25 Pa: the codec rounds */
+    assert_true(p_at_release > 300.0);
+    ab_output o;
+    ab_model_output(&ref, &o);
+    print_message("front chamber: %.3f kPa at the release, at most %.3f kPa after it, %.3f kPa at the end "
+                  "(mode %s)\n", p_at_release, max_after, s.p_front_kpa, ab_mode_name(AB_MODE_DEFAULT));
+    assert_true(max_after <= p_at_release + 0.025);   /* never rises after the release */
+    if (o.p_front_pa < ref_at_release - 1000.0)
+        assert_true(s.p_front_kpa < p_at_release - 1.0); /* the mode exhausts: so does the loop */
+    assert_false(node.stats.model_fault);
+    assert_int_equal(node.stats.rx_accepted, 150);
+    stop();
+}
+
+/* GenMsgCycleTime of the default DBC: 5, 10, 10, 20, 1000, 1000 ms. */
+static void test_cycle_times(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    seen s = {0};
+    for (int64_t k = 0; k < 1000; k++) {
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        bench_drain(&s);
+    }
+    assert_int_equal(s.pressures1, 200);
+    assert_int_equal(s.pressures2, 100);
+    assert_int_equal(s.strokes, 100);
+    assert_int_equal(s.status, 50);
+    assert_int_equal(s.b, 1);
+    assert_int_equal(s.air1, 1);
+    assert_int_equal(s.bad_status_checksum, 0);
+    assert_int_equal(node.stats.tx_frames, 452);
+    assert_int_equal(node.stats.tx_busy + node.stats.tx_errors, 0);
+    stop();
+}
+
+static void timeout_case(rt_failsafe fs)
+{
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.failsafe = fs;
+    start(&cfg);
+    seen s = {0};
+    unsigned ctr = 0;
+    int64_t k = 0;
+    /* 200 ms of 60 % pedal every 10 ms */
+    for (; k < 200; k++) {
+        if (k % 10 == 0)
+            bench_send(t_pedal(60.0, 0, ctr++));
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        bench_drain(&s);
+    }
+    assert_false(node.stats.input_timeout);
+    assert_int_equal((int)s.timeout, 0);
+    assert_int_equal((int)s.source, 1);
+    assert_true(fabs(node.input.pedal - 0.6) < 1e-12);
+    /* the last frame was at tick 190; the default timeout is 3 x 10 ms */
+    for (; k < 221; k++) {
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        if (k <= 220)
+            assert_false(node.stats.input_timeout);
+    }
+    rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k)); /* tick 221: 31 ms without a frame */
+    k++;
+    assert_true(node.stats.input_timeout);
+    assert_int_equal(node.stats.input_timeouts, 1);
+    assert_true(fabs(node.input.pedal - (fs == RT_FAILSAFE_HOLD ? 0.6 : 0.0)) < 1e-12);
+    for (; k < 300; k++) {
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        bench_drain(&s);
+    }
+    assert_int_equal((int)s.timeout, 1); /* the status says so */
+    assert_int_equal((int)s.source, 0);
+    /* frames back: normal operation from the first one */
+    bench_send(t_pedal(20.0, 0, ctr++));
+    rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    k++;
+    assert_false(node.stats.input_timeout);
+    assert_true(fabs(node.input.pedal - 0.2) < 1e-12);
+    for (; k < 340; k++) {
+        if (k % 10 == 0)
+            bench_send(t_pedal(20.0, 0, ctr++));
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        bench_drain(&s);
+    }
+    assert_int_equal((int)s.timeout, 0);
+    assert_int_equal((int)s.source, 1);
+    assert_int_equal(node.stats.input_timeouts, 1);
+    assert_int_equal(node.stats.counter_errors, 0);
+    stop();
+}
+
+static void test_timeout_release(void **state)
+{
+    (void)state;
+    timeout_case(RT_FAILSAFE_RELEASE);
+}
+
+static void test_timeout_hold(void **state)
+{
+    (void)state;
+    timeout_case(RT_FAILSAFE_HOLD);
+}
+
+/* A late cycle: the clock jumps 5 periods. One overrun, 4 missed ticks, the
+ * model stepped for the 5 ms that passed, each due message sent once. A
+ * jump beyond max_catchup_us steps only the bound and counts the rest. */
+static void test_overrun_catchup(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    seen s = {0};
+    int64_t k = 0;
+    bench_send(t_pedal(100.0, 0, 0));
+    for (; k < 50; k++) {
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        bench_drain(&s);
+    }
+    ab_output o;
+    ab_model_output(&node.model, &o);
+    assert_true(fabs(o.t_s - 0.050) < 1e-9);   /* (k + 1) periods after tick 0 */
+    assert_int_equal(node.stats.overruns, 0);
+    /* tick 50 never happens; the next wake-up is late, 0.3 ms after tick 54 */
+    seen late = {0};
+    assert_int_equal(rt_node_cycle(&node, &loop_end, tick_ns(54) + 300000, tick_ns(54)), 5);
+    bench_drain(&late);
+    ab_model_output(&node.model, &o);
+    assert_true(fabs(o.t_s - 0.055) < 1e-9);
+    assert_int_equal(node.stats.overruns, 1);
+    assert_int_equal(node.stats.missed_ticks, 4);
+    assert_int_equal(node.stats.ticks, 55);
+    /* due in 50..54: Pressures1 (every 5), Pressures2/Strokes (at 50): once each, no burst */
+    assert_int_equal(late.pressures1, 1);
+    assert_int_equal(late.pressures2, 1);
+    assert_int_equal(late.strokes, 1);
+    assert_true(late.n <= node.n_tx);
+    /* back on time: no further overrun, the messages keep their phase */
+    seen after = {0};
+    for (k = 55; k < 60; k++) {
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        bench_drain(&after);
+    }
+    assert_int_equal(node.stats.overruns, 1);
+    assert_int_equal(after.pressures1, 1); /* at tick 55 */
+    /* a 500 ms stall: the model steps the 100 ms bound, 400 ms are dropped */
+    assert_int_equal(rt_node_cycle(&node, &loop_end, tick_ns(559), tick_ns(559)), 500);
+    assert_int_equal(node.stats.overruns, 2);
+    assert_int_equal(node.stats.dropped_model_us, 400000);
+    ab_model_output(&node.model, &o);
+    assert_true(fabs(o.t_s - (0.060 + 0.100)) < 1e-9);
+    assert_false(node.stats.model_fault);
+    stop();
+}
+
+static void raw_send(const void *buf, size_t len)
+{
+    assert_int_equal(send(bench_end.sock.fd, buf, len, MSG_DONTWAIT), (ssize_t)len);
+}
+
+/* Frames with wrong DLC, unknown IDs, RTR, out-of-range values, bad checksums,
+ * error frames, FD and oversized frames: none crashes, none moves the pedal,
+ * each is counted where it belongs. */
+static void test_bad_input(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    int64_t k = 0;
+    struct can_frame f;
+
+    f = t_pedal(100.0, 0, 0); f.len = 4;                    /* wrong DLC */
+    bench_send(f);
+    f = t_pedal(100.0, 0, 0); f.len = 0;
+    bench_send(f);
+    f = t_pedal(100.0, 0, 0); f.can_id = 0x123;              /* unknown 11-bit ID */
+    bench_send(f);
+    f = t_pedal(100.0, 0, 0); f.can_id ^= 0x7;               /* unknown 29-bit ID */
+    bench_send(f);
+    f = t_pedal(100.0, 0, 0); f.can_id |= CAN_RTR_FLAG;      /* RTR */
+    bench_send(f);
+    f = t_pedal(100.0, 0, 0); f.data[2] = 0xFF; f.data[3] = 0xFF; /* travel 163.8 % > 100 */
+    {
+        unsigned sum = 0;
+        for (int i = 0; i < 7; i++) sum += f.data[i];
+        f.data[7] = (uint8_t)sum;
+    }
+    bench_send(f);
+    f = t_pedal(100.0, 0, 0); f.data[7] ^= 0x55;             /* bad checksum */
+    bench_send(f);
+    const dbc_message *ebc1 = t_msg("EBC1");
+    f = t_frame_of(ebc1); f.data[1] = 0xFE;                  /* J1939 "error" 101.6 % */
+    bench_send(f);
+    f = t_frame_of(t_msg("HIL_Pressures1"));                 /* our own output looped back */
+    bench_send(f);
+    struct can_frame e;
+    assert_int_equal(can_err_frame_build(CAN_ERRK_BUSOFF, 0, &e), 0);
+    bench_send(e);                                           /* error frame */
+    struct can_frame big = t_pedal(100.0, 0, 0); big.len = 12; /* len > 8 */
+    raw_send(&big, sizeof big);
+    struct canfd_frame fd;
+    memset(&fd, 0, sizeof fd);
+    fd.can_id = t_msg("HIL_PedalCmd")->id | CAN_EFF_FLAG;
+    fd.len = 16;
+    raw_send(&fd, CANFD_MTU);                                /* CAN FD */
+    unsigned char junk[5] = {1, 2, 3, 4, 5};
+    raw_send(junk, sizeof junk);                             /* odd-sized datagram */
+    for (; k < 20; k++)
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    const rt_stats *st = &node.stats;
+    assert_int_equal(st->rx_dlc_errors, 2);
+    assert_int_equal(st->rx_unknown_id, 2);
+    assert_int_equal(st->rx_rtr, 1);
+    assert_int_equal(st->rx_range_errors, 2);
+    assert_int_equal(st->rx_checksum_errors, 1);
+    assert_int_equal(st->rx_ignored, 1);
+    assert_int_equal(st->rx_err_frames, 1);
+    assert_int_equal(st->tp_dlc_rejected, 1);
+    assert_int_equal(st->tp_fd_rejected, 1);
+    assert_int_equal(st->tp_bad_size, 1);
+    assert_int_equal(st->rx_accepted, 0);
+    assert_true(st->input_timeout);
+    assert_true(node.input.pedal == 0.0);
+
+    /* counter: 0, 1, 3 (skip), 3 (repeat) -> two counter errors, frames used */
+    bench_send(t_pedal(10.0, 0, 0));
+    bench_send(t_pedal(10.0, 0, 1));
+    bench_send(t_pedal(10.0, 0, 3));
+    bench_send(t_pedal(30.0, 0, 3));
+    rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    k++;
+    assert_int_equal(st->counter_errors, 2);
+    assert_int_equal(st->rx_accepted, 4);
+    assert_true(fabs(node.input.pedal - 0.3) < 1e-12);
+    assert_false(st->model_fault);
+    stop();
+}
+
+/* The force input: with --pedal force the model gets pedal_force_n. */
+static void test_force_source(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.pedal_source = AB_PEDAL_FORCE;
+    start(&cfg);
+    bench_send(t_pedal(40.0, 250.0, 0));
+    rt_node_cycle(&node, &loop_end, tick_ns(0), tick_ns(0));
+    assert_int_equal(node.input.source, AB_PEDAL_FORCE);
+    assert_true(fabs(node.input.pedal_force_n - 250.0) < 1e-9);
+    assert_true(fabs(node.input.pedal - 0.4) < 1e-12);
+    /* EBC1 has travel only: it drives by travel */
+    stop();
+    start(&cfg);
+    struct can_frame f = t_frame_of(t_msg("EBC1"));
+    f.data[1] = 125; /* 50 % */
+    bench_send(f);
+    rt_node_cycle(&node, &loop_end, tick_ns(0), tick_ns(0));
+    assert_int_equal(node.stats.pedal_source_index, 1);
+    assert_int_equal(node.input.source, AB_PEDAL_TRAVEL);
+    assert_true(fabs(node.input.pedal - 0.5) < 1e-12);
+    stop();
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_pressures_follow_the_model),
+        cmocka_unit_test(test_cycle_times),
+        cmocka_unit_test(test_timeout_release),
+        cmocka_unit_test(test_timeout_hold),
+        cmocka_unit_test(test_overrun_catchup),
+        cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_force_source),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

@@ -1,0 +1,140 @@
+/* Zero heap allocations after rt_start while frames flow: the cycle thread,
+ * the record writer and the bench (this thread) together. malloc, calloc,
+ * realloc and free of the whole process (glibc included) are replaced by
+ * counting forwarders to glibc's __libc_* allocator, as in
+ * tests/can/test_can_noheap.c. Not built with ASan, which brings its own
+ * malloc. */
+#define _GNU_SOURCE
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <unistd.h>
+
+#include "rt_test.h"
+
+void *__libc_malloc(size_t n);
+void *__libc_calloc(size_t n, size_t size);
+void *__libc_realloc(void *p, size_t n);
+void __libc_free(void *p);
+
+static _Atomic int armed;
+static _Atomic unsigned long allocations;
+
+void *malloc(size_t n)
+{
+    if (armed)
+        allocations++;
+    return __libc_malloc(n);
+}
+
+void *calloc(size_t n, size_t size)
+{
+    if (armed)
+        allocations++;
+    return __libc_calloc(n, size);
+}
+
+void *realloc(void *p, size_t n)
+{
+    if (armed)
+        allocations++;
+    return __libc_realloc(p, n);
+}
+
+void free(void *p)
+{
+    __libc_free(p);
+}
+
+static rt_node node;
+
+/* The counter itself must work, or the test below proves nothing. */
+static void test_counter_sees_allocations(void **state)
+{
+    (void)state;
+    allocations = 0;
+    armed = 1;
+    void *volatile p = malloc(32);
+    armed = 0;
+    free(p);
+    assert_int_equal(allocations, 1);
+}
+
+static void test_loop_allocates_nothing(void **state)
+{
+    (void)state;
+    t_load(NULL, 0);
+    ab_params par;
+    t_params(&par);
+    FILE *rec = tmpfile();
+    assert_non_null(rec);
+    struct can_transport loop_end, bench_end;
+    assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.record = rec;
+    char err[256];
+    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    if (rt_start(&node, &loop_end, err, sizeof err) != 0)
+        fail_msg("%s", err);
+
+    struct can_frame bad = t_pedal(50.0, 0, 0);
+    bad.len = 3;
+    struct can_frame e;
+    can_err_frame_build(CAN_ERRK_PASSIVE, 0, &e);
+    struct can_rx_frame rx[64];
+    uint64_t got = 0;
+    allocations = 0;
+    armed = 1;
+    int64_t start = t_now_ns(CLOCK_MONOTONIC);
+    unsigned ctr = 0;
+    while (t_now_ns(CLOCK_MONOTONIC) - start < 400000000) {
+        struct can_frame f = t_pedal(ctr & 64 ? 100.0 : 0.0, 0, ctr);
+        ctr++;
+        can_transport_send(&bench_end, &f);
+        can_transport_send(&bench_end, &bad);
+        can_transport_send(&bench_end, &e);
+        for (int k = 0; k < 10; k++) {
+            int r = can_transport_recv_batch(&bench_end, rx, 64);
+            if (r > 0)
+                got += (uint64_t)r;
+            t_sleep_ns(1000000);
+        }
+    }
+    rt_stats snap;
+    rt_stats_snapshot(&node, &snap);   /* SIGUSR1's path: no heap either */
+    armed = 0;
+    rt_stop(&node);
+    rt_join(&node);
+    const rt_stats *st = &node.stats;
+    print_message("%lu allocations; %llu frames in (%llu accepted), %llu out, %llu received by the bench, "
+                  "%llu recorded\n", (unsigned long)allocations, (unsigned long long)st->rx_frames,
+                  (unsigned long long)st->rx_accepted, (unsigned long long)st->tx_frames, (unsigned long long)got,
+                  (unsigned long long)st->record_written);
+    assert_int_equal(allocations, 0);
+    assert_true(st->rx_accepted >= 30);
+    assert_true(st->rx_dlc_errors >= 30);
+    assert_true(st->rx_err_frames >= 30);
+    assert_true(st->tx_frames >= 150);
+    assert_true(got >= 150);
+    assert_true(snap.cycles > 0);
+    assert_int_equal(st->record_written, st->record_pushed);
+    fclose(rec);          /* before rt_node_free: the record's stdio buffer is the node's */
+    rt_node_free(&node);
+    can_transport_close(&loop_end);
+    can_transport_close(&bench_end);
+    t_unload();
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_counter_sees_allocations),
+        cmocka_unit_test(test_loop_allocates_nothing),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -17,7 +17,7 @@
  * Supported DBC subset:
  *   VERSION, NS_ (skipped), BS_, BU_, BO_, SG_ (Intel @1 and Motorola @0,
  *   +/-, factor, offset, [min|max], unit, receivers, multiplexing M / m<N>;
- *   "m<N>M" extended multiplexing is read as m<N>), SIG_VALTYPE_ (1 = IEEE
+ *   "m<N>M" extended multiplexing is read as m<N>, with a warning), SIG_VALTYPE_ (1 = IEEE
  *   float, 2 = IEEE double), VAL_, VAL_TABLE_, CM_ (global, BU_, BO_, SG_),
  *   BA_DEF_, BA_DEF_DEF_, BA_ (any name; GenMsgCycleTime and GenMsgSendType
  *   are also resolved into dbc_message fields, BA_DEF_DEF_ defaults applied).
@@ -54,8 +54,8 @@ extern "C" {
 #define DBC_MAX_FRAME_BYTES 64u
 #define DBC_MAX_SIGNAL_BITS 64u
 #define DBC_MAX_NAME_LEN 1024u            /* identifiers longer than this are an error */
-#define DBC_MAX_STRING_LEN (1024u * 1024u) /* quoted strings (comments) */
-#define DBC_MAX_FILE_BYTES (64u * 1024u * 1024u)
+#define DBC_MAX_STRING_LEN 1048576u /* quoted strings (comments), 1 MiB */
+#define DBC_MAX_FILE_BYTES 67108864u /* 64 MiB */
 
 /* Where a parse or bind error happened and what was expected. `text` is the
  * complete human message, e.g.
@@ -183,10 +183,15 @@ typedef struct dbc_db {
 
 /* Parse `path`. On success returns a database to release with dbc_free() and
  * leaves *err untouched; on failure returns NULL and fills *err (err may be
- * NULL). Fails on: unreadable file, syntax errors, signals that do not fit in
- * 64 bytes, lengths outside 1..64, float signals not 32/64 bits long,
- * duplicate message IDs or duplicate signal names within a message,
- * numbers that overflow. */
+ * NULL). Fails on: unreadable file, syntax errors, float signals not 32/64
+ * bits long, duplicate message IDs, numbers that overflow (factor, offset,
+ * IDs, bit positions).
+ * Warns (dbc_db.warnings) and goes on for: unknown keywords, references to
+ * undefined messages/signals/nodes/attributes, signals reaching past their
+ * message's DLC, min/max beyond the double range (taken as -+inf), a second
+ * signal of the same name in a message (the first is kept), and
+ * signals the codec cannot represent, which are skipped: length outside
+ * 1..64, position past byte 63, factor 0. */
 dbc_db *dbc_parse_file(const char *path, dbc_error *err);
 
 /* Same, from memory: `text` need not be NUL-terminated; `len` bytes are read.
@@ -237,10 +242,12 @@ typedef enum dbc_status {
  * all reachable through a double: use dbc_raw_insert for exact 64-bit work. */
 dbc_status dbc_signal_phys_to_raw(const dbc_signal *sig, double phys, uint64_t *raw_bits, unsigned *flags);
 
-/* Raw bit pattern -> physical value (sign-extends signed integers). */
+/* Raw bit pattern -> physical value (sign-extends signed integers). NaN for a
+ * NULL or malformed signal (length outside 1..64). */
 double dbc_signal_raw_to_phys(const dbc_signal *sig, uint64_t raw_bits);
 
-/* Raw signed/unsigned integer value of a raw bit pattern (sign-extended). */
+/* Raw signed/unsigned integer value of a raw bit pattern (sign-extended);
+ * 0 for a NULL or malformed signal. */
 int64_t dbc_signal_raw_as_int(const dbc_signal *sig, uint64_t raw_bits);
 
 /* Write the low length_bits of raw_bits into data[0..len_bytes) at the

@@ -84,11 +84,16 @@ static void merr(mp *p, unsigned line, unsigned col, const char *fmt, ...)
     char msg[400];
     va_list ap;
     va_start(ap, fmt);
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
     (void)vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     p->err->line = line;
     p->err->column = col;
-    (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
+    if (line == 0) {
+        (void)snprintf(p->err->text, sizeof p->err->text, "%s: %s", p->name, msg);
+    } else {
+        (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
+    }
 }
 
 static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
@@ -318,18 +323,19 @@ dbc_map *dbc_map_parse_file(const char *path, const dbc_db *db, const dbc_quanti
     }
     size_t cap = 4096, n = 0;
     char *buf = malloc(cap);
-    while (buf) {
-        if (n == cap) {
-            char *t = cap < (16u << 20) ? realloc(buf, cap * 2) : NULL;
+    for (;;) {
+        if (buf && n == cap) {
+            char *t = cap < ((size_t)16 << 20) ? realloc(buf, cap * 2) : NULL;
             if (!t) {
                 free(buf);
-                buf = NULL;
-                break;
             }
             buf = t;
             cap *= 2;
         }
-        size_t r = fread(buf + n, 1, cap - n, f);
+        if (!buf) {
+            break;
+        }
+        size_t r = fread(&buf[n], 1, cap - n, f);
         n += r;
         if (r == 0) {
             break;

@@ -8,8 +8,14 @@ airbrake_test(test_dbc_map SOURCES test_dbc_map.c LIBS airbrake_dbc)
 # prints encodings/decodings, the script compares with canmatrix byte for byte.
 add_executable(xcheck_emit xcheck_emit.c)
 target_link_libraries(xcheck_emit PRIVATE airbrake_dbc)
+# Real-world file: the J1939 database Debian's python3-canmatrix ships.
+set(_j1939_dbc /usr/lib/python3/dist-packages/canmatrix/j1939.dbc)
+if(NOT EXISTS ${_j1939_dbc})
+  message(FATAL_ERROR "${_j1939_dbc} missing: install python3-canmatrix (.ci/packages)")
+endif()
 add_test(NAME dbc_xcheck_canmatrix
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_canmatrix.py $<TARGET_FILE:xcheck_emit>)
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_canmatrix.py $<TARGET_FILE:xcheck_emit>
+                 --dbc ${PROJECT_SOURCE_DIR}/dbc/airbrake.dbc --dbc ${_j1939_dbc})
 
 # candump logs: unit tests, and a comparison with can-utils' own tools.
 airbrake_test(test_canlog SOURCES test_canlog.c LIBS airbrake_canlog)
@@ -24,3 +30,12 @@ add_test(NAME cli_dbc_show COMMAND airbrake dbc show ${PROJECT_SOURCE_DIR}/dbc/a
 set_tests_properties(cli_dbc_show PROPERTIES
   PASS_REGULAR_EXPRESSION "bus load at 500 kbit/s: 17\\.98 % \\(worst-case stuffing, Davis et al\\. 2007\\), 17\\.31 %")
 add_test(NAME cli_dbc_decode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dbc.sh $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR})
+
+# Fuzz targets of the DBC and candump log parsers (tools/fuzz.sh builds them).
+if(AIRBRAKE_FUZZ)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fuzz ${PROJECT_BINARY_DIR}/tests/fuzz)
+endif()
+
+# Real-time contract: the codec and the log formatter never allocate.
+airbrake_test(test_rt_noalloc SOURCES test_rt_noalloc.c LIBS airbrake_dbc airbrake_canlog)
+target_link_options(test_rt_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)

@@ -5,6 +5,7 @@
  *   R <msg> <sig> <raw hex>     -> R <hex bytes>             dbc_raw_insert into zeroes
  *   D <msg> <hex bytes>         -> D <n> {<sig> s<int>|u<uint>|f <phys %.17g>}  dbc_message_decode
  *   M <msg> <phys> <phys> ...   -> M <hex bytes> <n saturated>           dbc_message_encode
+ * The parser's warnings go to stderr as "warning: ..." lines.
  * Errors go to stderr with exit status 2. */
 #define _POSIX_C_SOURCE 200809L /* strtok_r */
 #include <inttypes.h>
@@ -36,11 +37,14 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: xcheck_emit FILE.dbc < cases\n");
         return 2;
     }
-    dbc_error err;
+    dbc_error err = {0};
     dbc_db *db = dbc_parse_file(argv[1], &err);
     if (!db) {
         fprintf(stderr, "xcheck_emit: %s\n", err.text);
         return 2;
+    }
+    for (size_t i = 0; i < db->n_warnings; i++) {
+        fprintf(stderr, "warning: %s\n", db->warnings[i]);
     }
     static char line[1 << 16];
     unsigned long ln = 0;

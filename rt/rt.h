@@ -220,7 +220,7 @@ typedef struct rt_tx_msg {
     const dbc_message *msg;
     uint32_t cycle_ticks;        /* GenMsgCycleTime in periods (>= 1) */
     uint64_t next_due_tick;
-    int8_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
+    int16_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
 } rt_tx_msg;

@@ -183,7 +183,7 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
             int t = add_tx(n, b->msg, err, errlen);
             if (t < 0)
                 return -1;
-            n->tx[t].quantity[b->signal_index] = (int8_t)b->quantity;
+            n->tx[t].quantity[b->signal_index] = (int16_t)b->quantity;
             n->tx[t].si_per_unit[b->signal_index] = b->si_per_unit;
         }
     }
@@ -415,7 +415,7 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
     if (st->overruns >= 0)
         v[st->overruns] = (double)n->stats.overruns;   /* the codec saturates */
     if (st->step_max >= 0)
-        v[st->step_max] = (double)((n->step_max_ns + 999) / 1000);
+        v[st->step_max] = ceil((double)n->step_max_ns / 1000.0);
     if (st->alive >= 0) {
         unsigned bits = m->signals[st->alive].length_bits;
         uint64_t mod = bits >= 63 ? 0 : (1ull << bits);

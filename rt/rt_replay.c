@@ -136,7 +136,7 @@ int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay
     log_frames lf;
     if (read_log(in, &lf, err, errlen) != 0)
         return -1;
-    if (lf.n == 0) {
+    if (lf.n == 0 || lf.f == NULL) {
         snprintf(err, errlen, "%s: no frames", in);
         free(lf.f);
         return -1;

@@ -35,9 +35,7 @@ static inline void t_load(const char *msg_id_dec, int cycle_ms)
         abort();
     const char *semi = strchr(p, ';');
     size_t head = (size_t)(p - rt_default_dbc_text) + strlen(key);
-    memcpy(text, rt_default_dbc_text, head);
-    int w = snprintf(text + head, 32, "%d", cycle_ms);
-    strcpy(text + head + (size_t)w, semi);
+    snprintf(text, len + 64, "%.*s%d%s", (int)head, rt_default_dbc_text, cycle_ms, semi);
     dbc_error e;
     t_db = dbc_parse_string(text, strlen(text), "test.dbc", &e);
     free(text);

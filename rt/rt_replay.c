@@ -57,6 +57,14 @@ static int read_log(const char *path, log_frames *out, char *err, size_t errlen)
         out->f[out->n++] = f;
     }
     canlog_close(r);
+    if (out->f == NULL) {   /* an empty log: still a valid (empty) array */
+        out->f = malloc(sizeof *out->f);
+        if (out->f == NULL) {
+            snprintf(err, errlen, "%s: out of memory", path);
+            return -1;
+        }
+        out->cap = 1;
+    }
     return 0;
 }
 

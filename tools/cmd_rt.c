@@ -150,6 +150,7 @@ static rt_node g_node;   /* large (histograms): static, not on the stack */
 int airbrake_cmd_hil(int argc, char **argv)
 {
     rt_opts o;
+    memset(&o, 0, sizeof o);
     const char *prio = NULL, *cpu = NULL, *dur = NULL;
     static const char *const own[] = {"--iface", "--record", "--stats-json", "--prio", "--cpu", "--duration", NULL};
     const char **const dst[] = {&o.iface, &o.record, &o.stats_json, &prio, &cpu, &dur};
@@ -272,6 +273,7 @@ out:
 int airbrake_cmd_replay(int argc, char **argv)
 {
     rt_opts o;
+    memset(&o, 0, sizeof o);
     const char *tail = NULL, *time_tol = NULL;
     static const char *const own[] = {"--in", "--out", "--expect", "--tolerance", "--tail", "--time-tolerance-us",
                                       "--stats-json", NULL};

@@ -2,3 +2,7 @@
 add_executable(bench_model bench_model.c)
 target_link_libraries(bench_model PRIVATE airbrake_model)
 set_target_properties(bench_model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_executable(bench_rt bench_rt.c)
+target_link_libraries(bench_rt PRIVATE airbrake_rt)
+set_target_properties(bench_rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

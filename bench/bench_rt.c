@@ -1,0 +1,331 @@
+/* bench_rt: figures of the real-time HIL node (not a test; prints numbers).
+ *
+ *   bench_rt jitter SECONDS PRIO [CPU]   the loop over the socketpair test
+ *       transport with a bench thread sending the pedal every 10 ms and
+ *       draining the outputs: wake-up latency and compute time per cycle
+ *       (p50/p99/p99.9/max), overruns, resident memory while running.
+ *       tools/bench_rt.sh runs cyclictest beside it.
+ *   bench_rt cost CYCLES                 compute time of rt_node_cycle alone
+ *       (virtual clock, default DBC, pedal every 10 cycles, all outputs).
+ *   bench_rt inout TRIALS PRIO [CYCLE_MS] pedal frame sent by the bench ->
+ *       first HIL_Pressures1 frame at the bench that shows a pressure,
+ *       each trial a fresh node at rest; CYCLE_MS overrides the
+ *       GenMsgCycleTime of HIL_Pressures1 (default DBC: 5).
+ */
+#define _GNU_SOURCE
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "rt.h"
+#include "vehicle.h"
+
+static dbc_db *db;
+static dbc_map *map;
+static ab_params par;
+static rt_node node;
+
+static int64_t now_ns(clockid_t c)
+{
+    struct timespec ts;
+    clock_gettime(c, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static void sleep_ns(int64_t ns)
+{
+    struct timespec d = {(time_t)(ns / 1000000000), (long)(ns % 1000000000)};
+    nanosleep(&d, NULL);
+}
+
+static void load(int p1_cycle_ms)
+{
+    char err[512];
+    if (p1_cycle_ms <= 0) {
+        if (rt_load_dbc(NULL, NULL, &db, &map, err, sizeof err) != 0) {
+            fprintf(stderr, "%s\n", err);
+            exit(1);
+        }
+    } else {
+        const char *key = "BA_ \"GenMsgCycleTime\" BO_ 2365530240 ";
+        const char *p = strstr(rt_default_dbc_text, key);
+        const char *semi = p ? strchr(p, ';') : NULL;
+        if (semi == NULL)
+            exit(1);
+        size_t len = strlen(rt_default_dbc_text) + 64;
+        char *text = malloc(len);
+        if (text == NULL)
+            exit(1);
+        snprintf(text, len, "%.*s%d%s", (int)(p - rt_default_dbc_text + (long)strlen(key)), rt_default_dbc_text,
+                 p1_cycle_ms, semi);
+        dbc_error e;
+        db = dbc_parse_string(text, strlen(text), "bench.dbc", &e);
+        free(text);
+        if (db == NULL) {
+            fprintf(stderr, "%s\n", e.text);
+            exit(1);
+        }
+        map = dbc_map_parse_string(rt_default_map_text, strlen(rt_default_map_text), "map", db, rt_input_quantities,
+                                   RT_IN_COUNT, rt_output_quantities, RT_OUT_COUNT, &e);
+        if (map == NULL) {
+            fprintf(stderr, "%s\n", e.text);
+            exit(1);
+        }
+    }
+    if (ab_vehicle_load(AB_DEFAULT_VEHICLE, &par, err, sizeof err) != 0)
+        exit(1);
+}
+
+static struct can_frame pedal(double travel_pct, unsigned ctr)
+{
+    const dbc_message *m = dbc_find_message(db, "HIL_PedalCmd");
+    struct can_frame f;
+    memset(&f, 0, sizeof f);
+    f.can_id = m->id | CAN_EFF_FLAG;
+    f.len = 8;
+    dbc_signal_encode(dbc_find_signal(m, "PedalTravel"), travel_pct, f.data, 8, NULL);
+    dbc_signal_encode(dbc_find_signal(m, "PedalCmd_Counter"), (double)(ctr & 15u), f.data, 8, NULL);
+    unsigned s = 0;
+    for (int i = 0; i < 7; i++)
+        s += f.data[i];
+    f.data[7] = (uint8_t)s;
+    return f;
+}
+
+static long status_kb(const char *key)
+{
+    FILE *f = fopen("/proc/self/status", "r");
+    if (!f)
+        return -1;
+    char line[256];
+    long v = -1;
+    size_t kl = strlen(key);
+    while (fgets(line, sizeof line, f))
+        if (strncmp(line, key, kl) == 0)
+            v = strtol(line + kl, NULL, 10);
+    fclose(f);
+    return v;
+}
+
+static void init_node(rt_config *cfg)
+{
+    char err[256];
+    if (rt_node_init(&node, cfg, db, map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0) {
+        fprintf(stderr, "%s\n", err);
+        exit(1);
+    }
+}
+
+static void print_hist(const char *name, const rt_hist *h)
+{
+    printf("%-24s n %8llu  p50 %5.0f  p99 %5.0f  p99.9 %5.0f  max %8.1f us\n", name, (unsigned long long)h->n,
+           rt_hist_quantile_us(h, 0.5), rt_hist_quantile_us(h, 0.99), rt_hist_quantile_us(h, 0.999),
+           (double)h->max_ns / 1e3);
+}
+
+static int jitter(double seconds, int prio, int cpu)
+{
+    load(0);
+    struct can_transport loop_end, bench_end;
+    if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
+        return 1;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.prio = prio;
+    cfg.cpu = cpu;
+    cfg.duration_us = (uint64_t)(seconds * 1e6);
+    init_node(&cfg);
+    char err[256];
+    if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
+        fprintf(stderr, "%s\n", err);
+        return 1;
+    }
+    struct can_rx_frame rx[64];
+    unsigned ctr = 0;
+    uint64_t got = 0;
+    long rss_max = 0, hwm = 0;
+    int64_t t0 = now_ns(CLOCK_MONOTONIC), next = t0;
+    while (rt_running(&node)) {
+        int64_t t = now_ns(CLOCK_MONOTONIC);
+        if (t >= next) {
+            /* 1 s full pedal, 1 s released, ... */
+            struct can_frame f = pedal(((t - t0) / 1000000000) % 2 ? 0.0 : 100.0, ctr++);
+            can_transport_send(&bench_end, &f);
+            next += 10000000;
+            if (ctr % 100 == 0) {
+                long r = status_kb("VmRSS:");
+                if (r > rss_max)
+                    rss_max = r;
+            }
+        }
+        int r;
+        while ((r = can_transport_recv_batch(&bench_end, rx, 64)) > 0)
+            got += (uint64_t)r;
+        sleep_ns(1000000);
+    }
+    rt_join(&node);
+    hwm = status_kb("VmHWM:");
+    const rt_stats *s = &node.stats;
+    printf("jitter: %.0f s, period 1000 us, SCHED_FIFO %s prio %d, CPU %s, memory %s\n", seconds,
+           s->sched_fifo ? "yes" : "NO", prio, s->cpu_pinned ? "pinned" : "any", s->mem_locked ? "locked" : "NOT locked");
+    print_hist("wake-up latency", &s->latency);
+    print_hist("compute per cycle", &s->compute);
+    printf("overruns %llu, frames in %llu, out %llu (bench got %llu), tx busy %llu\n",
+           (unsigned long long)s->overruns, (unsigned long long)s->rx_frames, (unsigned long long)s->tx_frames,
+           (unsigned long long)got, (unsigned long long)s->tx_busy);
+    printf("resident memory while running: VmRSS max %ld kB, VmHWM %ld kB (node + bench thread, one process)\n",
+           rss_max, hwm);
+    /* machine-readable line for tools/bench_rt.sh */
+    printf("LAT %.0f %.0f %.0f %.1f\n", rt_hist_quantile_us(&s->latency, 0.5), rt_hist_quantile_us(&s->latency, 0.99),
+           rt_hist_quantile_us(&s->latency, 0.999), (double)s->latency.max_ns / 1e3);
+    rt_node_free(&node);
+    can_transport_close(&loop_end);
+    can_transport_close(&bench_end);
+    return 0;
+}
+
+static int cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+static int cost(long cycles)
+{
+    load(0);
+    struct can_transport loop_end, bench_end;
+    if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
+        return 1;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    init_node(&cfg);
+    rt_node_set_t0(&node, 0);
+    int64_t *t = malloc((size_t)cycles * sizeof *t);
+    if (t == NULL)
+        return 1;
+    struct can_rx_frame rx[64];
+    unsigned ctr = 0;
+    for (long k = 0; k < cycles; k++) {
+        if (k % 10 == 0) {
+            struct can_frame f = pedal((k / 1000) % 2 ? 0.0 : 100.0, ctr++);
+            can_transport_send(&bench_end, &f);
+        }
+        int64_t a = now_ns(CLOCK_MONOTONIC);
+        rt_node_cycle(&node, &loop_end, (int64_t)k * 1000000, (int64_t)k * 1000000);
+        int64_t b = now_ns(CLOCK_MONOTONIC);
+        t[k] = b - a;
+        while (can_transport_recv_batch(&bench_end, rx, 64) > 0) {
+        }
+    }
+    qsort(t, (size_t)cycles, sizeof *t, cmp_i64);
+    double sum = 0;
+    for (long k = 0; k < cycles; k++)
+        sum += (double)t[k];
+    printf("cost: %ld cycles of rt_node_cycle (default DBC: 6 output messages, pedal every 10 cycles)\n", cycles);
+    printf("  compute per cycle: p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us\n",
+           (double)t[cycles / 2] / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
+           (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3);
+    printf("  frames out %llu, in %llu\n", (unsigned long long)node.stats.tx_frames,
+           (unsigned long long)node.stats.rx_accepted);
+    free(t);
+    rt_node_free(&node);
+    can_transport_close(&loop_end);
+    can_transport_close(&bench_end);
+    return 0;
+}
+
+static int inout(int trials, int prio, int p1_cycle_ms)
+{
+    load(p1_cycle_ms);
+    const dbc_message *p1 = dbc_find_message(db, "HIL_Pressures1");
+    const dbc_signal *s21 = dbc_find_signal(p1, "FBVDeliveryPress21");
+    int64_t *lat = malloc((size_t)trials * sizeof *lat);
+    rt_hist *node_hist = calloc(1, sizeof *node_hist);
+    if (lat == NULL || node_hist == NULL)
+        return 1;
+    int ok = 0;
+    uint64_t overruns = 0;
+    double lat_p99_max = 0;
+    srand(12345);
+    for (int tr = 0; tr < trials; tr++) {
+        struct can_transport loop_end, bench_end;
+        if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
+            return 1;
+        rt_config cfg;
+        rt_config_defaults(&cfg);
+        cfg.prio = prio;
+        init_node(&cfg);
+        char err[256];
+        if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
+            fprintf(stderr, "%s\n", err);
+            return 1;
+        }
+        struct can_rx_frame rx[64];
+        sleep_ns(20000000 + (int64_t)(rand() % 10000) * 1000); /* a random phase of the period and of the message cycles */
+        while (can_transport_recv_batch(&bench_end, rx, 64) > 0) {
+        }
+        struct can_frame f = pedal(100.0, 0);
+        int64_t sent = now_ns(CLOCK_REALTIME);
+        can_transport_send(&bench_end, &f);
+        int64_t seen = 0;
+        while (seen == 0 && now_ns(CLOCK_REALTIME) - sent < 100000000) {
+            int r = can_transport_recv_batch(&bench_end, rx, 64);
+            for (int i = 0; i < r && seen == 0; i++) {
+                double v = 0;
+                if ((rx[i].frame.can_id & CAN_EFF_MASK) == p1->id &&
+                    dbc_signal_decode(s21, rx[i].frame.data, rx[i].frame.len, &v) == DBC_OK && v > 0)
+                    seen = rx[i].ts_ns;
+            }
+            if (seen == 0) {
+                /* busy-poll briefly: the bench's own latency should not be measured */
+                struct timespec d = {0, 20000};
+                nanosleep(&d, NULL);
+            }
+        }
+        rt_stop(&node);
+        rt_join(&node);
+        overruns += node.stats.overruns;
+        double p99 = rt_hist_quantile_us(&node.stats.latency, 0.99);
+        if (p99 > lat_p99_max)
+            lat_p99_max = p99;
+        for (uint32_t i = 0; i <= RT_HIST_US; i++)
+            node_hist->bin[i] += node.stats.in_out.bin[i];
+        node_hist->n += node.stats.in_out.n;
+        if (node.stats.in_out.max_ns > node_hist->max_ns)
+            node_hist->max_ns = node.stats.in_out.max_ns;
+        if (seen)
+            lat[ok++] = seen - sent;
+        rt_node_free(&node);
+        can_transport_close(&loop_end);
+        can_transport_close(&bench_end);
+    }
+    qsort(lat, (size_t)ok, sizeof *lat, cmp_i64);
+    printf("inout: HIL_Pressures1 every %d ms, period 1000 us, %d trials (%d answered), SCHED_FIFO prio %d\n",
+           p1_cycle_ms > 0 ? p1_cycle_ms : 5, trials, ok, prio);
+    if (ok > 0)
+        printf("  bench: pedal frame sent -> first HIL_Pressures1 with p21 > 0 received: p50 %.0f us, p99 %.0f us, "
+               "max %.0f us (min %.0f us)\n",
+               (double)lat[ok / 2] / 1e3, (double)lat[(int)(ok * 0.99)] / 1e3, (double)lat[ok - 1] / 1e3,
+               (double)lat[0] / 1e3);
+    print_hist("  node: pedal rx -> first frame sent", node_hist);
+    printf("  wake-up latency p99 (worst trial) %.0f us, overruns %llu\n", lat_p99_max, (unsigned long long)overruns);
+    free(lat);
+    free(node_hist);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc >= 3 && strcmp(argv[1], "jitter") == 0)
+        return jitter(atof(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : -1);
+    if (argc >= 3 && strcmp(argv[1], "cost") == 0)
+        return cost(atol(argv[2]));
+    if (argc >= 3 && strcmp(argv[1], "inout") == 0)
+        return inout(atoi(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : 0);
+    fprintf(stderr, "usage: bench_rt jitter SECONDS [PRIO [CPU]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
+    return 2;
+}

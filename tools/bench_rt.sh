@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Figures of the real-time HIL node (not CI): loop jitter beside cyclictest
+# (same period, priority, duration, in one run), cycle cost, input-to-output
+# latency, resident memory. Needs root for SCHED_FIFO and rt-tests
+# (apt-get install rt-tests) for cyclictest.
+#   bash tools/bench_rt.sh [SECONDS] [PRIO]
+set -euo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+cd "$top"
+secs=${1:-30}
+prio=${2:-80}
+b=build/bench_rt
+[ -x "$b" ] || { echo "bench_rt: build first (cmake --build build)" >&2; exit 1; }
+command -v cyclictest >/dev/null || { echo "bench_rt: cyclictest not found (apt-get install rt-tests)" >&2; exit 1; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+echo "== jitter: our loop and cyclictest side by side, ${secs} s, period 1000 us, SCHED_FIFO ${prio} ($(nproc) CPUs, $(uname -r))"
+cyclictest -m -q -t1 -p "$prio" -i 1000 -D "${secs}s" -h 20000 > "$tmp/ct.txt" 2>&1 &
+ct=$!
+"$b" jitter "$secs" "$prio" | tee "$tmp/ours.txt"
+wait $ct
+python3 - "$tmp/ct.txt" "$tmp/ours.txt" <<'PY'
+import sys
+hist, over, mx = {}, 0, None
+for line in open(sys.argv[1]):
+    p = line.split()
+    if len(p) == 2 and p[0].isdigit():
+        hist[int(p[0])] = int(p[1])
+    elif line.startswith("# Histogram Overflows:"):
+        over = int(p[3])
+    elif line.startswith("# Max Latencies:"):
+        mx = int(p[3])
+n = sum(hist.values()) + over
+def q(x):
+    need, c = x * n, 0
+    for k in sorted(hist):
+        c += hist[k]
+        if c >= need:
+            return k
+    return float("inf")
+ours = [l for l in open(sys.argv[2]) if l.startswith("LAT ")][0].split()[1:]
+o = [float(v) for v in ours]
+c = [q(0.5), q(0.99), q(0.999), mx]
+print("cyclictest               n %8d  p50 %5d  p99 %5d  p99.9 %5d  max %8s us" % (n, c[0], c[1], c[2], mx))
+for name, a, b in zip(["p50", "p99", "p99.9", "max"], o, c):
+    r = a / b if b else float("inf")
+    print("  %-6s ours %7.1f us  cyclictest %7.1f us  ratio %.2f" % (name, a, b, r))
+r99 = o[1] / c[1] if c[1] else float("inf")
+print("goal: our p99 within 1.2x of cyclictest's: %s (ratio %.2f)" % ("met" if r99 <= 1.2 else "NOT met", r99))
+PY
+
+echo "== cycle cost (virtual clock, default DBC, full rate)"
+"$b" cost 200000
+echo "== input-to-output latency, default DBC (HIL_Pressures1 every 5 ms)"
+"$b" inout 200 "$prio"
+echo "== input-to-output latency, HIL_Pressures1 every 1 ms"
+"$b" inout 200 "$prio" 1

@@ -1,0 +1,604 @@
+#!/usr/bin/env python3
+"""Host-side checks of the vcan bench's recordings (run.sh calls this).
+
+  check.py --build BUILD --out OUT [--plot] SCENARIO...
+
+OUT/results/NAME/ holds what tools/bench/guest.sh recorded. Every recording
+is decoded through the DBC by `airbrake dbc decode` (dbc/airbrake.dbc); the
+references come from the offline tools of the same build: `airbrake response`
+and `airbrake sim` on the pedal profile's CSV (pedal.py), `airbrake replay` on
+the pedal log.
+
+Timing tolerance (tol_t). The bench differs from the offline model only in
+time: a pedal frame reaches the node later than its schedule (canplayer and
+the kernel under emulation), the node reads it at its next cycle (wake-up
+latency), and the output frames are stamped when sent. Model time tracks the
+clock (rt.h: a late cycle steps the model for all the time that passed), so
+the values are those of a slightly time-shifted input. tol_t is computed from
+what each run measured:
+    tol_t = 1 ms (tick) + p99 pedal lateness (record) + p99.9 wake-up latency (stats)
+          + 5 ms (HIL_Pressures1 cycle: a late cycle sends once, the next comes 5 ms on)
+and is capped at TOL_T_MAX_S: a run that jittery cannot be judged and fails.
+Pressures are compared in a window: a bench value at time t must lie within
+the reference's range over [t - tol_t, t + tol_t], widened by TOL_P_KPA.
+"""
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+
+TOL_T_MAX_S = 0.030
+# Codec quantisation 0.025 kPa, plus the model's own difference between one
+# step of n ms (a late cycle) and n steps of 1 ms (tests/rt: < 0.1 kPa).
+TOL_P_KPA = 0.5
+OUT_PERIOD_S = 0.005   # HIL_Pressures1 GenMsgCycleTime
+STATUS_PERIOD_S = 0.020  # HIL_Status GenMsgCycleTime
+PEDAL_PERIOD_S = 0.010
+PEDAL_ID = 0x0CFF10F9
+MARK_ID = 0x7FE
+P1 = "HIL_Pressures1"
+ST = "HIL_Status"
+LINE = re.compile(r"^\((\d+\.\d+)\) (\S+) ([0-9A-Fa-f]+)(##?)([0-9A-Fa-f]*|R)( [RT])?$")
+
+failures = []
+figures = []
+
+
+def ok(cond, what):
+    print("  %s %s" % ("ok  " if cond else "FAIL", what))
+    if not cond:
+        failures.append(what)
+    return cond
+
+
+def fig(name, value):
+    figures.append((name, value))
+
+
+def raw_frames(path):
+    """(t, id, data_hex, kind, dir) of every line of a candump -L log."""
+    out = []
+    with open(path) as f:
+        for line in f:
+            m = LINE.match(line.rstrip("\n"))
+            if not m:
+                continue
+            kind = "fd" if m.group(4) == "##" else ("rtr" if m.group(5) == "R" else "can")
+            out.append((float(m.group(1)), int(m.group(3), 16), m.group(5), kind,
+                        (m.group(6) or "").strip()))
+    return out
+
+
+class Tools:
+    def __init__(self, build, top):
+        self.airbrake = os.path.join(build, "airbrake")
+        self.dbc = os.path.join(top, "dbc", "airbrake.dbc")
+
+    def run(self, *args):
+        r = subprocess.run([self.airbrake] + list(args), capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError("airbrake %s: exit %d: %s" % (" ".join(args), r.returncode, r.stderr.strip()))
+        return r.stdout
+
+    def decode(self, log):
+        """rows: (t, message, {'SIG': value}) through `airbrake dbc decode`."""
+        text = self.run("dbc", "decode", self.dbc, log)
+        rd = csv.reader(io.StringIO(text))
+        head = next(rd)
+        names = [h.split(" [")[0] for h in head]
+        rows = []
+        for r in rd:
+            msg = r[3]
+            vals = {}
+            for i in range(4, len(r)):
+                if r[i] != "" and names[i].startswith(msg + "."):
+                    vals[names[i][len(msg) + 1:]] = float(r[i])
+            rows.append((float(r[0]), msg, vals))
+        return rows
+
+    def sim(self, pedal_csv, out_csv):
+        self.run("sim", "--pedal", "csv:" + pedal_csv, "--duration", "4.5", "--out", out_csv)
+        t, f, r, ped = [], [], [], []
+        with open(out_csv) as fh:
+            rows = [l for l in fh if not l.startswith("#")]
+        for row in csv.DictReader(rows):
+            t.append(float(row["t_s"]))
+            ped.append(float(row["pedal_pct"]))
+            f.append(float(row["P_f_bar"]) * 100.0)
+            r.append(float(row["P_r_bar"]) * 100.0)
+        return t, f, r, ped
+
+    def response(self, pedal_csv):
+        return json.loads(self.run("response", "--pedal", "csv:" + pedal_csv, "--json"))
+
+
+class Run:
+    def __init__(self, out, name, tools):
+        self.name = name
+        self.d = os.path.join(out, "results", name)
+        self.tools = tools
+        self.rc = {}
+        with open(os.path.join(self.d, "rc")) as f:
+            for line in f:
+                p = line.split()
+                if len(p) >= 2:
+                    self.rc.setdefault(p[0], []).append(p[1:])
+        self.marks = []
+        with open(os.path.join(self.d, "marks")) as f:
+            for line in f:
+                p = line.split()
+                self.marks.append((p[0], int(p[1])))
+        self.stats = None
+        sp = os.path.join(self.d, "stats.json")
+        if os.path.exists(sp):
+            with open(sp) as f:
+                self.stats = json.load(f)
+        self.hil_log = os.path.join(self.d, "hil.log")
+        self.bus_log = os.path.join(self.d, "bus.log")
+        self.raw = raw_frames(self.hil_log) if os.path.exists(self.hil_log) else []
+        self.bus = raw_frames(self.bus_log) if os.path.exists(self.bus_log) else []
+        self.rows = tools.decode(self.hil_log) if os.path.exists(self.hil_log) else []
+
+    def mark_time(self, name):
+        idx = [i for n, i in self.marks if n == name]
+        if not idx:
+            raise KeyError("no mark %s" % name)
+        data = "%02X" % idx[0]
+        for src in (self.raw, self.bus):
+            for t, fid, d, _, _ in src:
+                if fid == MARK_ID and d == data:
+                    return t
+        raise KeyError("mark %s (7FE#%s) not on the bus" % (name, data))
+
+    def markers_seen_by_node(self):
+        return sum(1 for _, fid, _, _, dr in self.raw if fid == MARK_ID and dr == "R")
+
+    def pedal_rx(self):
+        """(t, travel %) of the pedal frames the node received and accepted in principle."""
+        return [(t, v["PedalTravel"]) for t, m, v in self.rows if m == "HIL_PedalCmd" and "PedalTravel" in v]
+
+    def series(self, msg, sig):
+        return [(t, v[sig]) for t, m, v in self.rows if m == msg and sig in v]
+
+    def hil_exit_ok(self):
+        return self.rc.get("hil") == [["0"]]
+
+
+def onset(pedal):
+    for t, p in pedal:
+        if p > 0:
+            return t
+    raise ValueError("no pedal frame with travel > 0 in the recording")
+
+
+def lateness_p99(pedal, t_on, sched_first=0.0):
+    """p99 of how late pressed pedal frames arrived relative to their 10 ms
+    schedule counted from the onset frame (s)."""
+    late = []
+    k = 0
+    for t, p in pedal:
+        if t < t_on:
+            continue
+        late.append((t - t_on) - k * PEDAL_PERIOD_S)
+        k += 1
+    late = sorted(late)
+    if not late:
+        return 0.0
+    return max(0.0, late[min(len(late) - 1, int(0.99 * len(late)))])
+
+
+def tol_time(run, t_on, pedal):
+    lat = run.stats["latency"]["p999_us"] * 1e-6
+    pl = lateness_p99(pedal, t_on)
+    tol = 0.001 + pl + lat + OUT_PERIOD_S
+    print("  tol_t = 1 ms + pedal lateness p99 %.1f ms + wake-up p99.9 %.1f ms + %.0f ms = %.1f ms (cap %.0f ms)"
+          % (pl * 1e3, lat * 1e3, OUT_PERIOD_S * 1e3, tol * 1e3, TOL_T_MAX_S * 1e3))
+    fig("%s.tol_t_ms" % run.name, round(tol * 1e3, 1))
+    ok(tol <= TOL_T_MAX_S, "%s: timing tolerance %.1f ms within the %.0f ms the bench can judge"
+       % (run.name, tol * 1e3, TOL_T_MAX_S * 1e3))
+    return min(tol, TOL_T_MAX_S)
+
+
+def crossing(series, t_from, level):
+    """First time (linear interpolation between frames) series rises to level after t_from."""
+    prev = None
+    for t, v in series:
+        if t < t_from:
+            prev = (t, v)
+            continue
+        if v >= level:
+            if prev is None or prev[1] >= level:
+                return t
+            t0, v0 = prev
+            return t0 + (level - v0) * (t - t0) / (v - v0)
+        prev = (t, v)
+    return None
+
+
+def falling(series, t_from, level):
+    prev = None
+    for t, v in series:
+        if t < t_from:
+            prev = (t, v)
+            continue
+        if v <= level:
+            if prev is None or prev[1] <= level:
+                return t
+            t0, v0 = prev
+            return t0 + (v0 - level) * (t - t0) / (v0 - v)
+        prev = (t, v)
+    return None
+
+
+def ref_window(rt, rv, t, tol):
+    """min, max of the reference (rt ascending, dt 1 ms) over [t - tol, t + tol]."""
+    import bisect
+    i0 = max(0, bisect.bisect_left(rt, t - tol) - 1)
+    i1 = min(len(rt), bisect.bisect_right(rt, t + tol) + 1)
+    seg = rv[i0:i1]
+    return min(seg), max(seg)
+
+
+def compare_curve(label, bench, t_on, rt, rv, tol_t, t_max):
+    """Every bench frame within the reference's window; returns worst excess (kPa)."""
+    worst, worst_t, n = 0.0, None, 0
+    maxdev = 0.0
+    for t, v in bench:
+        x = t - t_on
+        if x < -0.2 or x > t_max:
+            continue
+        lo, hi = ref_window(rt, rv, x, tol_t)
+        ex = max(lo - TOL_P_KPA - v, v - hi - TOL_P_KPA, 0.0)
+        n += 1
+        if ex > worst:
+            worst, worst_t = ex, x
+        mid = interp(rt, rv, x)
+        maxdev = max(maxdev, abs(v - mid))
+    ok(n > 0 and worst == 0.0,
+       "%s: %d frames within the reference +-%.1f ms, +-%.1f kPa (worst excess %.2f kPa%s; largest plain difference %.1f kPa)"
+       % (label, n, tol_t * 1e3, TOL_P_KPA, worst, "" if worst_t is None else " at t=%.3f s" % worst_t, maxdev))
+    return worst
+
+
+def interp(rt, rv, x):
+    import bisect
+    i = bisect.bisect_left(rt, x)
+    if i <= 0:
+        return rv[0]
+    if i >= len(rt):
+        return rv[-1]
+    t0, t1 = rt[i - 1], rt[i]
+    return rv[i - 1] + (rv[i] - rv[i - 1]) * (x - t0) / (t1 - t0) if t1 > t0 else rv[i]
+
+
+def mean_between(series, a, b):
+    v = [p for t, p in series if a <= t <= b]
+    return sum(v) / len(v) if v else float("nan")
+
+
+def intervals(ts):
+    d = sorted(b - a for a, b in zip(ts, ts[1:]))
+    if not d:
+        return {"n": 0}
+    q = lambda x: d[min(len(d) - 1, int(x * len(d)))]
+    return {"n": len(d), "p50_ms": q(0.5) * 1e3, "p99_ms": q(0.99) * 1e3, "max_ms": d[-1] * 1e3}
+
+
+def stats_line(run):
+    s = run.stats
+    print("  node: %d cycles, %d overruns (%d missed ticks), wake-up p50 %d / p99 %d / p99.9 %d / max %.0f us, "
+          "compute p99 %d us, pedal->frame p50 %d / p99 %d us"
+          % (s["cycles"], s["overruns"], s["missed_ticks"], s["latency"]["p50_us"], s["latency"]["p99_us"],
+             s["latency"]["p999_us"], s["latency"]["max_us"], s["compute"]["p99_us"],
+             s["input_to_output"]["p50_us"], s["input_to_output"]["p99_us"]))
+    fig("%s.wakeup_p99_us" % run.name, s["latency"]["p99_us"])
+    fig("%s.wakeup_max_us" % run.name, round(s["latency"]["max_us"]))
+    fig("%s.overruns" % run.name, s["overruns"])
+
+
+def common(run):
+    ok(run.hil_exit_ok(), "%s: airbrake hil exited 0 after SIGTERM (got %s)" % (run.name, run.rc.get("hil")))
+    ok(run.stats is not None, "%s: stats JSON written" % run.name)
+    if run.stats is None:
+        return False
+    stats_line(run)
+    s = run.stats
+    ok(s["record_dropped"] == 0 and s["record_pushed"] == s["record_written"],
+       "%s: recording complete (%d pushed, %d written, %d dropped)"
+       % (run.name, s["record_pushed"], s["record_written"], s["record_dropped"]))
+    ok(s["dropped_model_us"] == 0 and not s["model_fault"],
+       "%s: model time tracked the clock (dropped %d us, fault %s)" % (run.name, s["dropped_model_us"], s["model_fault"]))
+    return True
+
+
+# ---------------------------------------------------------------- scenarios
+
+def check_apply(run, tools, out, plot):
+    if not common(run):
+        return
+    pedal = run.pedal_rx()
+    t_on = onset(pedal)
+    pcsv = os.path.join(out, "apply.csv")
+    resp = tools.response(pcsv)
+    st, sf, sr, sped = tools.sim(pcsv, os.path.join(out, "apply.sim.csv"))
+    thr = resp["threshold_bar"] * 100.0
+    front = run.series(P1, "ChamberPressFront")
+    rear = run.series(P1, "ChamberPressRear")
+    tol = tol_time(run, t_on, pedal)
+    res = {}
+    for name, ser, key in (("front", front, "front"), ("rear", rear, "rear")):
+        tb = crossing(ser, t_on, thr)
+        ts = resp[key]["response_time_s"]
+        if not ok(tb is not None, "apply: %s reaches %.1f kPa (75 %% of cut-in) on the bus" % (name, thr)):
+            continue
+        rb = tb - t_on
+        res[name] = (rb, ts)
+        fig("apply.%s_response_bench_s" % name, round(rb, 4))
+        fig("apply.%s_response_offline_s" % name, round(ts, 4))
+        ok(abs(rb - ts) <= tol, "apply: %s response time %.4f s on the bench, %.4f s offline (difference %+.1f ms, tolerance %.1f ms)"
+           % (name, rb, ts, (rb - ts) * 1e3, tol * 1e3))
+    # settled: last 0.5 s of the hold (hold ends 2.2 s after onset)
+    a, b = 1.6, 2.1
+    for name, ser, sv in (("front", front, sf), ("rear", rear, sr)):
+        mb = mean_between([(t - t_on, v) for t, v in ser], a, b)
+        ms = mean_between(list(zip(st, sv)), a, b)
+        fig("apply.%s_settled_kpa" % name, round(mb, 2))
+        ok(abs(mb - ms) <= TOL_P_KPA, "apply: %s settled %.2f kPa on the bench, %.2f kPa offline (mean over %.1f-%.1f s; tolerance %.1f kPa)"
+           % (name, mb, ms, a, b, TOL_P_KPA))
+    # the whole curve, application and release
+    compare_curve("apply: front over application and release", front, t_on, st, sf, tol, 3.9)
+    compare_curve("apply: rear over application and release", rear, t_on, st, sr, tol, 3.9)
+    # release: back down
+    for name, ser, sv in (("front", front, sf), ("rear", rear, sr)):
+        settled = mean_between([(t - t_on, v) for t, v in ser], a, b)
+        tb = falling(ser, t_on + 2.2, 0.1 * settled)
+        tsim = falling(list(zip(st, sv)), 2.2, 0.1 * settled)
+        end = [v for t, v in ser if t - t_on > 3.7]
+        if ok(tb is not None and tsim is not None, "apply: %s falls below 10 %% of settled after release" % name):
+            ok(abs((tb - t_on) - tsim) <= tol, "apply: %s release to 10 %% at %.4f s on the bench, %.4f s offline (tolerance %.1f ms)"
+               % (name, tb - t_on, tsim, tol * 1e3))
+            fig("apply.%s_release10_bench_s" % name, round(tb - t_on - 2.2, 4))
+        ok(end and max(end) < 0.02 * settled, "apply: %s %.2f kPa at the end (< 2 %% of settled)" % (name, max(end) if end else float("nan")))
+    if plot:
+        show_plot(front, rear, t_on, st, sf, sr, pedal, thr, res)
+
+
+def show_plot(front, rear, t_on, st, sf, sr, pedal, thr, res):
+    print()
+    print("Chamber pressures on CAN (HIL_Pressures1, decoded through dbc/airbrake.dbc) beside the offline model")
+    print("t = 0 at the first pedal frame > 0 %; every 100 ms (kPa gauge)")
+    print("   t_s  pedal_%   front_bus  front_offline   rear_bus  rear_offline")
+    fr = [(t - t_on, v) for t, v in front]
+    rr = [(t - t_on, v) for t, v in rear]
+    pp = [(t - t_on, v) for t, v in pedal]
+
+    def at(ser, x):
+        best = min(ser, key=lambda tv: abs(tv[0] - x))
+        return best[1]
+    for k in range(-1, 40):
+        x = k * 0.1
+        print("%6.2f  %7.1f   %9.1f  %13.1f  %9.1f  %12.1f" % (x, at(pp, x), at(fr, x), interp(st, sf, x), at(rr, x), interp(st, sr, x)))
+    W, H = 64, 16
+    pmax = max(max(v for _, v in fr), max(v for _, v in rr), 1.0)
+    grid = [[" "] * W for _ in range(H)]
+    tspan = 4.0
+    for x, v in fr:
+        if 0 <= x < tspan:
+            grid[H - 1 - min(H - 1, int(v / pmax * (H - 1) + 0.5))][int(x / tspan * W)] = "F"
+    for x, v in rr:
+        if 0 <= x < tspan:
+            c = int(x / tspan * W)
+            r = H - 1 - min(H - 1, int(v / pmax * (H - 1) + 0.5))
+            grid[r][c] = "*" if grid[r][c] == "F" else "R"
+    yt = H - 1 - int(thr / pmax * (H - 1) + 0.5)
+    for c in range(W):
+        if grid[yt][c] == " ":
+            grid[yt][c] = "-"
+    print()
+    print("F front, R rear, * both; ---- 75 %% of cut-in (%.0f kPa); x: 0..%.0f s" % (thr, tspan))
+    for i, row in enumerate(grid):
+        lab = pmax * (H - 1 - i) / (H - 1)
+        print("%6.0f |%s" % (lab, "".join(row)))
+    print("       +" + "-" * W)
+    print("        0" + " " * (W // 2 - 2) + "%.0f" % (tspan / 2) + " " * (W // 2 - 2) + "%.0f s" % tspan)
+    print()
+    print("Response time (pedal onset to 75 %% of cut-in, UNECE R13 limit 0.6 s):")
+    for name in ("front", "rear"):
+        if name in res:
+            rb, rs = res[name]
+            print("  %-5s bench %.3f s (R13 rounded %.1f s, %s)   offline model %.3f s   difference %+.1f ms"
+                  % (name, rb, round(rb + 1e-9, 1), "pass" if round(rb + 1e-9, 1) <= 0.6 else "FAIL", rs, (rb - rs) * 1e3))
+
+
+def check_timeout(run, tools, out, plot):
+    if not common(run):
+        return
+    tmo = 0.050
+    pedal = [(t, p) for t, p in run.pedal_rx()]
+    t_stopmark = run.mark_time("frames_stopped")
+    t_backmark = run.mark_time("frames_back")
+    t_last = max(t for t, _ in pedal if t < t_stopmark)
+    t_back = min(t for t, _ in pedal if t > t_backmark)
+    status = run.series(ST, "Status_InputTimeout")
+    src = run.series(ST, "Status_PedalSource")
+    front = run.series(P1, "ChamberPressFront")
+    lat = run.stats["latency"]["p999_us"] * 1e-6
+    t_first = pedal[0][0]
+    # no timeout while frames flow (from 2 status periods after the first frame)
+    flowing = [v for t, v in status if t_first + 2 * STATUS_PERIOD_S < t < t_last]
+    ok(flowing and max(flowing) == 0, "timeout: InputTimeout 0 in all %d status frames while pedal frames flow" % len(flowing))
+    first_on = next((t for t, v in status if t > t_last and v == 1), None)
+    if ok(first_on is not None, "timeout: status reports InputTimeout after the pedal frames stop"):
+        d = first_on - t_last
+        hi = tmo + STATUS_PERIOD_S + lat + 0.001
+        fig("timeout.reported_after_ms", round(d * 1e3, 1))
+        ok(tmo - 0.002 <= d <= hi, "timeout: reported %.1f ms after the last frame (configured %.0f ms; allowed %.0f..%.1f ms = timeout + status period %.0f ms + wake-up p99.9 %.1f ms)"
+           % (d * 1e3, tmo * 1e3, (tmo - 0.002) * 1e3, hi * 1e3, STATUS_PERIOD_S * 1e3, lat * 1e3))
+    during = [v for t, v in status if t_last + tmo + STATUS_PERIOD_S + lat + 0.002 < t < t_back]
+    ok(during and min(during) == 1, "timeout: InputTimeout stays 1 in all %d status frames without pedal frames" % len(during))
+    srcd = [v for t, v in src if t_last + tmo + STATUS_PERIOD_S + lat + 0.002 < t < t_back]
+    ok(srcd and max(srcd) == 0, "timeout: PedalSource 0 (none) while timed out")
+    held = mean_between(front, t_last - 0.5, t_last)
+    low = mean_between(front, t_back - 0.1, t_back)
+    fig("timeout.front_held_kpa", round(held, 1))
+    fig("timeout.front_failsafe_kpa", round(low, 1))
+    ok(held > 300 and low < 0.05 * held, "timeout: fail-safe release: front %.1f kPa held, %.1f kPa 0.9 s into the timeout" % (held, low))
+    first_off = next((t for t, v in status if t > t_back and v == 0), None)
+    if ok(first_off is not None, "timeout: InputTimeout clears when frames come back"):
+        d = first_off - t_back
+        hi = STATUS_PERIOD_S + lat + 0.002
+        fig("timeout.cleared_after_ms", round(d * 1e3, 1))
+        ok(d <= hi, "timeout: cleared %.1f ms after the first frame back (allowed %.1f ms = status period + wake-up p99.9 + 2 ms)" % (d * 1e3, hi * 1e3))
+    srcb = [v for t, v in src if t_back + 0.05 < t < t_back + 1.4]
+    ok(srcb and min(srcb) == 1 and max(srcb) == 1, "timeout: PedalSource 1 (HIL_PedalCmd) again after frames are back")
+    again = mean_between(front, t_back + 1.0, t_back + 1.4)
+    ok(abs(again - held) <= 2 * TOL_P_KPA, "timeout: front back to %.1f kPa (held %.1f kPa before the timeout)" % (again, held))
+    ok(run.stats["input_timeouts"] == 2, "timeout: stats count 2 timeouts (mid-run and after the last frame), got %d" % run.stats["input_timeouts"])
+
+
+def check_badtraffic(run, tools, out, plot):
+    if not common(run):
+        return
+    s = run.stats
+    sent = {}
+    with open(os.path.join(run.d, "sent")) as f:
+        for line in f:
+            k, v = line.split()
+            sent[k] = int(v)
+    ok(run.rc.get("cangen") == [["0"]], "badtraffic: cangen flood ran (exit %s)" % run.rc.get("cangen"))
+    pedal_sent = sum(1 for l in open(os.path.join(out, "steady.log")) if l.startswith("("))
+    marks = run.markers_seen_by_node()
+    drops = s["transport_kernel_drops"]
+    print("  sent: %s; %d pedal frames, %d marker frames seen; kernel receive-queue drops %d"
+          % (", ".join("%s %d" % kv for kv in sent.items()), pedal_sent, marks, drops))
+    fig("badtraffic.kernel_drops", drops)
+    for kind, key in (("dlc", "rx_dlc_errors"), ("rtr", "rx_rtr"), ("range", "rx_range_errors"),
+                      ("checksum", "rx_checksum_errors"), ("fd", "transport_fd_rejected"), ("err", "rx_err_frames")):
+        ok(s[key] == sent[kind], "badtraffic: %s = %d, %d sent" % (key, s[key], sent[kind]))
+    exp_unknown = sent["unknown"] + sent["flood"] + marks
+    got = s["rx_unknown_id"]
+    lost_pedal = pedal_sent - s["rx_accepted"]
+    ok(got <= exp_unknown and got + drops == exp_unknown + lost_pedal,
+       "badtraffic: rx_unknown_id %d + kernel drops %d = %d unknown + %d flood + %d markers + %d pedal frames lost"
+       % (got, drops, sent["unknown"], sent["flood"], marks, lost_pedal))
+    ok(lost_pedal <= drops, "badtraffic: %d of %d pedal frames accepted (%d lost, all in kernel drops)" % (s["rx_accepted"], pedal_sent, lost_pedal))
+    ok(s["input_timeouts"] == 1 and s["counter_errors"] == lost_pedal,
+       "badtraffic: no input timeout during the traffic (1 after the log ends), counter errors %d" % s["counter_errors"])
+    # outputs stay correct: front/rear during the bad traffic and the flood against the offline model at 50 %
+    pedal = run.pedal_rx()
+    t_on = onset(pedal)
+    st, sf, sr, _ = tools.sim(os.path.join(out, "steady.csv"), os.path.join(out, "steady.sim.csv"))
+    tol = tol_time(run, t_on, pedal)
+    t_b, t_fe = run.mark_time("bad_start"), run.mark_time("flood_end")
+    for name, sig, sv in (("front", "ChamberPressFront", sf), ("rear", "ChamberPressRear", sr)):
+        ser = [(t, v) for t, v in run.series(P1, sig) if t_b <= t <= t_fe]
+        compare_curve("badtraffic: %s during bad traffic and flood" % name, ser, t_on, st, sv, tol, 10)
+    # period
+    tx = [t for t, fid, _, _, dr in run.raw if dr == "T" and fid == 0x0CFF2080]
+    t_fs = run.mark_time("flood_start")
+    quiet = intervals([t for t in tx if t_on < t < t_b])
+    flood = intervals([t for t in tx if t_fs <= t <= t_fe])
+    print("  HIL_Pressures1 intervals: quiet p50 %.2f / p99 %.2f / max %.2f ms (n %d); flood (%.2f s) p50 %.2f / p99 %.2f / max %.2f ms (n %d)"
+          % (quiet["p50_ms"], quiet["p99_ms"], quiet["max_ms"], quiet["n"], t_fe - t_fs,
+             flood.get("p50_ms", 0), flood.get("p99_ms", 0), flood.get("max_ms", 0), flood["n"]))
+    fig("badtraffic.flood_s", round(t_fe - t_fs, 2))
+    fig("badtraffic.flood_rate_fps", round(sent["flood"] / max(t_fe - t_fs, 1e-6)))
+    fig("badtraffic.p1_interval_flood_p50_ms", round(flood.get("p50_ms", 0), 2))
+    fig("badtraffic.p1_interval_flood_max_ms", round(flood.get("max_ms", 0), 2))
+    ok(flood["n"] > 0 and abs(flood["p50_ms"] - 5.0) <= 0.5,
+       "badtraffic: HIL_Pressures1 keeps its 5 ms period during the flood (median %.2f ms)" % flood.get("p50_ms", 0))
+    span = tx[-1] - tx[0]
+    expected = span / OUT_PERIOD_S + 1
+    ok(len(tx) >= 0.9 * expected, "badtraffic: %d HIL_Pressures1 frames in %.2f s (%.1f %% of one per 5 ms; a late cycle sends once)"
+       % (len(tx), span, 100.0 * len(tx) / expected))
+
+
+def check_replay(run, tools, out, plot):
+    if not common(run):
+        return
+    pedal = run.pedal_rx()
+    t_on = onset(pedal)
+    tol = tol_time(run, t_on, pedal)
+    inlog = os.path.join(out, "replay.log")
+    for label, src in (("the pedal log canplayer played", inlog), ("the frames the node received (its record)", run.hil_log)):
+        off = os.path.join(out, "replay.offline.%s.log" % ("log" if src == inlog else "record"))
+        tools.run("replay", "--in", src, "--out", off, "--tail", "0.5")
+        rows = tools.decode(off)
+        # onset of the offline run: the first pressed pedal frame of its input
+        in_rows = tools.decode(src)
+        o_on = onset([(t, v["PedalTravel"]) for t, m, v in in_rows if m == "HIL_PedalCmd" and "PedalTravel" in v])
+        for sig in ("ChamberPressFront", "ChamberPressRear"):
+            ref = [(t - o_on, v[sig]) for t, m, v in rows if m == P1 and sig in v]
+            rt = [a for a, _ in ref]
+            rv = [b for _, b in ref]
+            compare_curve("replay: %s, bench vs airbrake replay of %s" % (sig, label), run.series(P1, sig), t_on, rt, rv, tol, 3.3)
+
+
+def check_shutdown(run, tools, out, plot):
+    if not common(run):
+        return
+    s = run.stats
+    t_term, t_exit = run.mark_time("hil_sigterm"), run.mark_time("hil_exited")
+    fig("shutdown.sigterm_to_exit_ms", round((t_exit - t_term) * 1e3, 1))
+    ok(t_exit - t_term < 0.5, "shutdown: exited %.1f ms after SIGTERM" % ((t_exit - t_term) * 1e3))
+    err = open(os.path.join(run.d, "hil.err")).read()
+    ok("cycles of" in err and "record:" in err, "shutdown: final statistics printed on stderr")
+    lines = open(run.hil_log).read().split("\n")
+    ok(lines[-1] == "" and len(lines) - 1 == len(run.raw), "shutdown: every record line complete (%d lines, last ends in newline)" % len(run.raw))
+    nT = sum(1 for r in run.raw if r[4] == "T")
+    nR = sum(1 for r in run.raw if r[4] == "R")
+    ok(nT == s["tx_frames"] and nR == s["rx_frames"] and len(run.raw) == s["record_written"],
+       "shutdown: record has %d sent = tx_frames %d, %d received = rx_frames %d" % (nT, s["tx_frames"], nR, s["rx_frames"]))
+    hil_ids = {0x0CFF2080, 0x0CFF2180, 0x0CFF2280, 0x10FF2F80, 0x18FEFA80, 0x18FEAE80}
+    busT = [(fid, d) for t, fid, d, _, _ in run.bus if fid in hil_ids and t < t_exit]
+    recT = [(fid, d) for _, fid, d, _, dr in run.raw if dr == "T"]
+    ok(busT and recT and busT == recT[-len(busT):],
+       "shutdown: the node's last %d frames on the bus (candump) equal the record's last %d, in order" % (len(busT), len(busT)))
+    after = [1 for t, fid, _, _, _ in run.bus if fid in hil_ids and t > t_exit]
+    ok(not after, "shutdown: no frame from the node after it exited")
+
+
+def check_socketcan(run, tools, out, plot):
+    rc = run.rc.get("test_socketcan_vcan")
+    txt = open(os.path.join(run.d, "test.out")).read()
+    m = re.search(r"\[  PASSED  \] (\d+) test", txt)
+    ok(rc == [["0"]] and m is not None and "SKIPPED" not in txt,
+       "socketcan: test_socketcan_vcan passed on real vcan (exit %s, %s tests passed)" % (rc, m.group(1) if m else 0))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--plot", action="store_true")
+    ap.add_argument("scenarios", nargs="+")
+    a = ap.parse_args()
+    top = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    tools = Tools(a.build, top)
+    for name in a.scenarios:
+        print("-- %s" % name)
+        try:
+            run = Run(a.out, name, tools)
+            wall = run.rc.get("wall")
+            if wall:
+                fig("%s.wall_s" % name, round(float(wall[0][1]) - float(wall[0][0]), 2))
+            globals()["check_" + name](run, tools, a.out, a.plot)
+        except Exception as e:  # a missing file or mark is a failed check, not a crash
+            ok(False, "%s: could not check: %s: %s" % (name, type(e).__name__, e))
+    with open(os.path.join(a.out, "figures.json"), "w") as f:
+        json.dump(dict(figures), f, indent=1)
+    print("figures: %s" % os.path.join(a.out, "figures.json"))
+    if failures:
+        print("%d check(s) FAILED" % len(failures))
+        return 1
+    print("all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,10 @@
+# A full brake application and release from a pedal log (data/apply.log,
+# pedal.py profile APPLY in run.sh): the node's pressures against the offline
+# model of the same pedal (check.py apply).
+hil_start || exit 1
+dump_start
+sleep 0.3
+play "$DATA/apply.log"
+sleep 0.3
+dump_stop
+hil_stop

@@ -70,13 +70,16 @@ dump_stop() {
   kill -INT $DUMP_PID 2>/dev/null
   wait $DUMP_PID 2>/dev/null
 }
-# play LOG: canplayer with the log's own timing (frames go out on $IFACE).
+# play LOG: canplayer with the log's own timing (frames go out on $IFACE),
+# SCHED_FIFO 70 (below the node's 80) when chrt is there, so that the pedal
+# frames keep their schedule as well as the machine allows.
+if command -v chrt > /dev/null 2>&1 && chrt -f 1 true 2> /dev/null; then RT="chrt -f 70"; else RT=""; fi
 play() {
-  canplayer -I "$1" "vcan0=$IFACE" 2>> "$D/canplayer.err"
+  $RT canplayer -I "$1" "vcan0=$IFACE" 2>> "$D/canplayer.err"
   note canplayer $?
 }
 
-echo "bench: $(uname -sr), $(nproc 2>/dev/null || echo '?') CPUs, iface $IFACE"
+echo "bench: $(uname -sr), $(nproc 2>/dev/null || echo '?') CPUs, iface $IFACE, canplayer ${RT:-SCHED_OTHER}"
 failed=0
 for s in "$@"; do
   D=$OUT/$s

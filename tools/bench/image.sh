@@ -2,7 +2,7 @@
 # Builds (once) the base of the bench's emulated machine, from Debian packages
 # only, into the cache:
 #   $CACHE/vmlinuz          the kernel of Debian's linux-image-amd64 (apt-get download + dpkg-deb -x)
-#   $CACHE/base.cpio.gz     initramfs: busybox-static, can-utils, iproute2's ip,
+#   $CACHE/base.cpio.gz     initramfs: busybox-static, can-utils, iproute2's ip, util-linux's chrt,
 #                           their shared libraries (per ldd) and the kernel modules
 #                           can, can-raw, can-dev, vcan, virtio_pci, virtio_blk (+ dependencies)
 #   $CACHE/kernel-version   the package it came from
@@ -10,14 +10,17 @@
 # cpio archive on every run (the kernel unpacks concatenated archives), so a
 # rebuild of airbrake never rebuilds this image.
 #   bash tools/bench/image.sh [--print-cache]
-# Cache: $AIRBRAKE_BENCH_CACHE or ~/.cache/airbrake-bench. Delete it to rebuild.
+# Cache: $AIRBRAKE_BENCH_CACHE or ~/.cache/airbrake-bench, then v<IMAGE_VERSION>/.
+# Delete it to rebuild.
 set -euo pipefail
-cache=${AIRBRAKE_BENCH_CACHE:-$HOME/.cache/airbrake-bench}
+# Bump IMAGE_VERSION when the contents below change: a new cache directory.
+IMAGE_VERSION=2
+cache=${AIRBRAKE_BENCH_CACHE:-$HOME/.cache/airbrake-bench}/v$IMAGE_VERSION
 if [ "${1:-}" = "--print-cache" ]; then echo "$cache"; exit 0; fi
 if [ -s "$cache/base.cpio.gz" ] && [ -s "$cache/vmlinuz" ]; then
   exit 0
 fi
-for t in cpio busybox candump ip dpkg-deb apt-get; do
+for t in cpio busybox candump ip chrt dpkg-deb apt-get; do
   command -v "$t" >/dev/null || { echo "bench image: '$t' missing (bash tools/setup.sh installs .ci/packages)" >&2; exit 1; }
 done
 [ -x /bin/busybox ] || { echo "bench image: /bin/busybox missing (apt-get install busybox-static)" >&2; exit 1; }

@@ -35,6 +35,8 @@ while [ $# -gt 0 ]; do
     *) scen+=("$1"); shift ;;
   esac
 done
+out=$(realpath -m "$out")
+build=$(realpath -m "$build")
 all=(apply timeout badtraffic replay shutdown socketcan)
 main=0
 [ ${#scen[@]} -eq 0 ] && scen=(all)
@@ -67,11 +69,12 @@ $P 'hold:level=0,time=0.5/ramp:to=100,time=0.2/hold:level=100,time=2/ramp:to=0,t
   --log "$stage/bench/data/apply.log" --csv "$out/apply.csv" > "$out/apply.pedal"
 $P 'hold:level=0,time=0.3/ramp:to=60,time=0.2/hold:level=60,time=1.5' --log "$stage/bench/data/timeout_a.log" >/dev/null
 $P 'hold:level=60,time=1.5/ramp:to=0,time=0.3/hold:level=0,time=0.5' --log "$stage/bench/data/timeout_b.log" >/dev/null
-$P 'hold:level=0,time=0.3/ramp:to=50,time=0.2/hold:level=50,time=5.5' \
+$P 'hold:level=0,time=0.3/ramp:to=50,time=0.2/hold:level=50,time=8.5' \
   --log "$stage/bench/data/steady.log" --csv "$out/steady.csv" >/dev/null
 $P 'hold:level=50,time=3' --log "$stage/bench/data/steady_short.log" >/dev/null
 $P 'hold:level=0,time=0.3/ramp:to=40,time=0.3/hold:level=40,time=1/ramp:to=80,time=0.2/hold:level=80,time=1/ramp:to=0,time=0.4/hold:level=0,time=1' \
   --log "$stage/bench/data/replay.log" >/dev/null
+python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.counts"
 cp "$stage/bench/data/"*.log "$out/"
 
 host_vcan() {  # 0 when this kernel gives us a vcan0 we may use
@@ -129,10 +132,10 @@ EOF
   rm -f "$out/disk.img"
   truncate -s 512M "$out/disk.img"
   list=$(IFS=,; echo "${scen[*]}")
-  echo "bench: booting the emulated machine (qemu, tcg, 2 CPUs) for: ${scen[*]}"
+  echo "bench: booting the emulated machine (qemu, tcg, ${AIRBRAKE_BENCH_SMP:-2} CPUs) for: ${scen[*]}"
   Tb=$(tnow)
   set +e
-  timeout 280 qemu-system-x86_64 -accel tcg,thread=multi -smp 2 -m 768 -no-reboot \
+  timeout 280 qemu-system-x86_64 -accel tcg,thread=multi -smp "${AIRBRAKE_BENCH_SMP:-2}" -m 768 -no-reboot \
     -display none -monitor none -serial "file:$out/console.log" \
     -kernel "$cache/vmlinuz" -initrd "$out/initrd.gz" \
     -drive "file=$out/disk.img,format=raw,if=virtio" \

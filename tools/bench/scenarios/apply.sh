@@ -1,7 +1,9 @@
 # A full brake application and release from a pedal log (data/apply.log,
 # pedal.py profile APPLY in run.sh): the node's pressures against the offline
 # model of the same pedal (check.py apply).
-hil_start || exit 1
+# --input-timeout-ms 500: canplayer under emulation delivers pedal frames up to
+# tens of ms late; the fail-safe is the timeout scenario's subject, not this one's.
+hil_start --input-timeout-ms 500 || exit 1
 dump_start
 sleep 0.3
 play "$DATA/apply.log"

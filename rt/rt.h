@@ -279,6 +279,9 @@ typedef struct rt_node {
     atomic_bool running;
     atomic_int snapshot_req;     /* 1 requested, 2 ready */
     rt_stats *snapshot;          /* allocated at init */
+    rt_stats *snapshot2;         /* rt_supervise's copy, allocated at init */
+    _Atomic int64_t stop_req_ns;  /* CLOCK_MONOTONIC of the first rt_stop, 0 none */
+    int64_t stop_to_end_ns;       /* from rt_stop to the loop's end, -1 if not stopped */
     pthread_t thread, writer;
     bool thread_started, writer_started;
     char warn[256];
@@ -313,6 +316,14 @@ int rt_load_dbc(const char *dbc_path, const char *map_path, dbc_db **db, dbc_map
 /* ---- the real-time loop ---- */
 int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen);
 void rt_stop(rt_node *n);            /* async-signal-safe */
+/* Block SIGINT, SIGTERM and SIGUSR1 in the calling thread (and in the
+ * threads it creates afterwards): call before rt_start, so that the signals
+ * go to rt_supervise's sigtimedwait and never interrupt the cycle thread. */
+void rt_block_signals(void);
+/* Until the loop ends: SIGUSR1 prints the stats to `report`; SIGINT or
+ * SIGTERM stop the loop (it ends within one period: stop_to_end_ns).
+ * Returns the signal that stopped it, or 0 when it ended by duration. */
+int rt_supervise(rt_node *n, FILE *report);
 bool rt_running(const rt_node *n);
 /* Wait for the loop and the record writer to end; flushes the record. */
 void rt_join(rt_node *n);

@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <pthread.h>
 #include <sched.h>
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -78,6 +79,8 @@ static void *loop_main(void *p)
          * the first tick after now, so no burst of catch-up cycles */
         deadline = n->t0_ns + (n->k_last + 1) * period;
     }
+    int64_t req = atomic_load(&n->stop_req_ns);
+    n->stop_to_end_ns = req ? clock_ns(CLOCK_MONOTONIC) - req : -1;
     atomic_store(&n->running, false);
     return NULL;
 }
@@ -131,6 +134,8 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
     }
     n->real_clock = true;
     atomic_store(&n->stop, false);
+    atomic_store(&n->stop_req_ns, 0);
+    n->stop_to_end_ns = -1;
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
         n->stats.mem_locked = true;
     } else {
@@ -201,7 +206,45 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
 
 void rt_stop(rt_node *n)
 {
+    int64_t zero = 0;
+    (void)atomic_compare_exchange_strong(&n->stop_req_ns, &zero, clock_ns(CLOCK_MONOTONIC));
     atomic_store(&n->stop, true);
+}
+
+static void rt_signal_set(sigset_t *set)
+{
+    sigemptyset(set);
+    sigaddset(set, SIGINT);
+    sigaddset(set, SIGTERM);
+    sigaddset(set, SIGUSR1);
+}
+
+void rt_block_signals(void)
+{
+    sigset_t set;
+    rt_signal_set(&set);
+    pthread_sigmask(SIG_BLOCK, &set, NULL);
+}
+
+int rt_supervise(rt_node *n, FILE *report)
+{
+    sigset_t set;
+    rt_signal_set(&set);
+    rt_stats *s = n->snapshot2;
+    int stopped_by = 0;
+    while (rt_running(n)) {
+        struct timespec to = {0, 20000000};
+        int sig = sigtimedwait(&set, NULL, &to);
+        if (sig == SIGUSR1) {
+            rt_stats_snapshot(n, s);
+            rt_stats_print(report, s, n->cfg.period_us);
+            fflush(report);
+        } else if (sig == SIGINT || sig == SIGTERM) {
+            rt_stop(n);
+            stopped_by = sig;
+        }
+    }
+    return stopped_by;
 }
 
 bool rt_running(const rt_node *n)

@@ -221,7 +221,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         setvbuf(cfg->record, n->rec_buf, _IOFBF, 1u << 16);
     }
     n->snapshot = calloc(1, sizeof *n->snapshot);
-    if (n->snapshot == NULL) {
+    n->snapshot2 = calloc(1, sizeof *n->snapshot2);
+    if (n->snapshot == NULL || n->snapshot2 == NULL) {
         snprintf(err, errlen, "out of memory for the stats snapshot");
         rt_node_free(n);
         return -1;
@@ -233,6 +234,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
     atomic_init(&n->ring_tail, 0);
     atomic_init(&n->rec_written, 0);
     atomic_init(&n->rec_errors, 0);
+    atomic_init(&n->stop_req_ns, 0);
+    n->stop_to_end_ns = -1;
     return 0;
 }
 
@@ -242,6 +245,8 @@ void rt_node_free(rt_node *n)
     n->ring = NULL;
     free(n->snapshot);
     n->snapshot = NULL;
+    free(n->snapshot2);
+    n->snapshot2 = NULL;
     /* rec_buf belongs to cfg.record's stdio buffer: the caller must fclose the
      * record before rt_node_free (rt_join flushes it). */
     free(n->rec_buf);

@@ -2,7 +2,6 @@
  * replay (rt/rt.h is the manual). */
 #include <errno.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -212,13 +211,8 @@ int airbrake_cmd_hil(int argc, char **argv)
         fprintf(stderr, "airbrake hil: %s\n", can_transport_error(&t));
         goto out;
     }
-    /* signals are handled here, by sigwait, never in the cycle thread */
-    sigset_t set;
-    sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    sigaddset(&set, SIGTERM);
-    sigaddset(&set, SIGUSR1);
-    pthread_sigmask(SIG_BLOCK, &set, NULL);
+    /* signals are handled by rt_supervise (sigtimedwait), never in the cycle thread */
+    rt_block_signals();
     char err[512];
     if (rt_start(n, &t, err, sizeof err)) {
         fprintf(stderr, "airbrake hil: %s\n", err);
@@ -234,16 +228,7 @@ int airbrake_cmd_hil(int argc, char **argv)
         can_transport_close(&t);
         goto out;
     }
-    while (rt_running(n)) {
-        struct timespec to = {0, 50000000};
-        int sig = sigtimedwait(&set, NULL, &to);
-        if (sig == SIGUSR1) {
-            rt_stats_snapshot(n, s);
-            rt_stats_print(stderr, s, o.cfg.period_us);
-        } else if (sig == SIGINT || sig == SIGTERM) {
-            rt_stop(n);
-        }
-    }
+    (void)rt_supervise(n, stderr);
     rt_join(n);
     can_transport_close(&t);
     *s = n->stats;

@@ -22,6 +22,9 @@ PY
 "$ab" replay --in "$d/pedal.log" --out "$d/b.log" 2>/dev/null || fail "replay b"
 cmp "$d/a.log" "$d/b.log" || fail "two replays differ"
 [ "$(wc -l < "$d/a.log")" -gt 400 ] || fail "too few output frames"
+"$ab" replay --in "$d/pedal.log" --out "$d/s.log" --stats-json "$d/s.json" 2>/dev/null || fail "replay --stats-json"
+python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); assert s["rx_accepted"] == 100 and s["tx_frames"] > 400 and s["overruns"] == 0, s' "$d/s.json" \
+  || fail "stats JSON"
 
 # identical golden: exit 0
 "$ab" replay --in "$d/pedal.log" --out "$d/c.log" --expect "$d/a.log" > "$d/ok.txt" 2>/dev/null || fail "--expect identical"

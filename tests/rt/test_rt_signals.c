@@ -77,11 +77,42 @@ static void test_sigterm(void **state)
     run(SIGTERM);
 }
 
+/* A SCHED_FIFO request the kernel refuses (priority 100 is out of range, as
+ * EPERM would be without the privilege): one warning, and the loop runs with
+ * the normal policy. */
+static void test_runs_without_fifo(void **state)
+{
+    (void)state;
+    t_load(NULL, 0);
+    ab_params par;
+    t_params(&par);
+    struct can_transport loop_end, bench_end;
+    assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.prio = 100;
+    cfg.duration_us = 50000;
+    char err[256];
+    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    if (rt_start(&node, &loop_end, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    rt_join(&node);
+    assert_false(node.stats.sched_fifo);
+    assert_true(node.stats.cycles >= 45);
+    assert_true(node.stats.tx_frames > 0);
+    rt_node_free(&node);
+    can_transport_close(&loop_end);
+    can_transport_close(&bench_end);
+    t_unload();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sigint),
         cmocka_unit_test(test_sigterm),
+        cmocka_unit_test(test_runs_without_fifo),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

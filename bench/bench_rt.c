@@ -226,8 +226,10 @@ static int cost(long cycles)
     for (long k = 0; k < cycles; k++)
         sum += (double)t[k];
     printf("cost: %ld cycles of rt_node_cycle (default DBC: 6 output messages, pedal every 10 cycles)\n", cycles);
+    size_t i50 = (size_t)cycles / 2u;
+    int64_t t50 = t[i50];
     printf("  compute per cycle: p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us\n",
-           (double)t[cycles / 2] / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
+           (double)t50 / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
            (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3);
     printf("  frames out %llu, in %llu\n", (unsigned long long)node.stats.tx_frames,
            (unsigned long long)node.stats.rx_accepted);
@@ -245,16 +247,22 @@ static int inout(int trials, int prio, int p1_cycle_ms)
     const dbc_signal *s21 = dbc_find_signal(p1, "FBVDeliveryPress21");
     int64_t *lat = malloc((size_t)trials * sizeof *lat);
     rt_hist *node_hist = calloc(1, sizeof *node_hist);
-    if (lat == NULL || node_hist == NULL)
+    if (lat == NULL || node_hist == NULL) {
+        free(lat);
+        free(node_hist);
         return 1;
+    }
     int ok = 0;
     uint64_t overruns = 0;
     double lat_p99_max = 0;
     srand(12345);
     for (int tr = 0; tr < trials; tr++) {
         struct can_transport loop_end, bench_end;
-        if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
+        if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0) {
+            free(lat);
+            free(node_hist);
             return 1;
+        }
         rt_config cfg;
         rt_config_defaults(&cfg);
         cfg.prio = prio;
@@ -262,6 +270,8 @@ static int inout(int trials, int prio, int p1_cycle_ms)
         char err[256];
         if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
             fprintf(stderr, "%s\n", err);
+            free(lat);
+            free(node_hist);
             return 1;
         }
         struct can_rx_frame rx[64];
@@ -306,10 +316,12 @@ static int inout(int trials, int prio, int p1_cycle_ms)
     qsort(lat, (size_t)ok, sizeof *lat, cmp_i64);
     printf("inout: HIL_Pressures1 every %d ms, period 1000 us, %d trials (%d answered), SCHED_FIFO prio %d\n",
            p1_cycle_ms > 0 ? p1_cycle_ms : 5, trials, ok, prio);
+    size_t i50 = (size_t)ok / 2u;
+    int64_t lat50 = ok > 0 ? lat[i50] : 0;
     if (ok > 0)
         printf("  bench: pedal frame sent -> first HIL_Pressures1 with p21 > 0 received: p50 %.0f us, p99 %.0f us, "
                "max %.0f us (min %.0f us)\n",
-               (double)lat[ok / 2] / 1e3, (double)lat[(int)(ok * 0.99)] / 1e3, (double)lat[ok - 1] / 1e3,
+               (double)lat50 / 1e3, (double)lat[(int)(ok * 0.99)] / 1e3, (double)lat[ok - 1] / 1e3,
                (double)lat[0] / 1e3);
     print_hist("  node: pedal rx -> first frame sent", node_hist);
     printf("  wake-up latency p99 (worst trial) %.0f us, overruns %llu\n", lat_p99_max, (unsigned long long)overruns);

@@ -4,7 +4,8 @@
 # latency, resident memory. Needs root for SCHED_FIFO and rt-tests
 # (apt-get install rt-tests) for cyclictest.
 #   bash tools/bench_rt.sh [SECONDS] [PRIO] [pin]
-# With "pin", cyclictest runs on CPU 0 and our loop on CPU 1 (else both float).
+# With "pin", cyclictest runs on CPU 0 and our loop on CPU 1, "pinswap" the
+# other way round (to tell the loop's cost from one CPU's noise); else both float.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
@@ -13,13 +14,14 @@ prio=${2:-80}
 pin=${3:-}
 ct_aff=(); our_cpu=-1
 if [ "$pin" = pin ]; then ct_aff=(-a 0); our_cpu=1; fi
+if [ "$pin" = pinswap ]; then ct_aff=(-a 1); our_cpu=0; fi
 b=build/bench_rt
 [ -x "$b" ] || { echo "bench_rt: build first (cmake --build build)" >&2; exit 1; }
 command -v cyclictest >/dev/null || { echo "bench_rt: cyclictest not found (apt-get install rt-tests)" >&2; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-echo "== jitter: our loop and cyclictest side by side, ${secs} s, period 1000 us, SCHED_FIFO ${prio}${pin:+, pinned: cyclictest CPU 0, ours CPU 1} ($(nproc) CPUs, $(uname -r))"
+echo "== jitter: our loop and cyclictest side by side, ${secs} s, period 1000 us, SCHED_FIFO ${prio}${pin:+, $pin: cyclictest CPU ${ct_aff[1]:-any}, ours CPU $our_cpu} ($(nproc) CPUs, $(uname -r))"
 cyclictest -m -q -t1 -p "$prio" -i 1000 -D "${secs}s" -h 20000 "${ct_aff[@]}" > "$tmp/ct.txt" 2>&1 &
 ct=$!
 "$b" jitter "$secs" "$prio" "$our_cpu" | tee "$tmp/ours.txt"

@@ -52,7 +52,17 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            printf("%s%s%s", usage, cli_model_usage, rt_usage);
+            /* the shared model options, without those of the offline simulations */
+            printf("%s", usage);
+            for (const char *l = cli_model_usage; *l;) {
+                const char *e = strchr(l, '\n');
+                size_t len = e ? (size_t)(e - l + 1) : strlen(l);
+                if (strncmp(l, "  --dt ", 7) != 0 && strncmp(l, "  --duration ", 13) != 0 &&
+                    strncmp(l, "  --json ", 9) != 0)
+                    printf("%.*s", (int)len, l);
+                l += len;
+            }
+            printf("%s", rt_usage);
             return 1;
         }
         bool matched = false;

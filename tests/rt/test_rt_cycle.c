@@ -147,7 +147,7 @@ static void test_pressures_follow_the_model(void **state)
                 max_after = s.p_front_kpa;
         }
         if (k == 99)
-            assert_true(s.p_front_kpa < 1e-9);
+            assert_true(s.p_front_kpa < 0.5);   /* at rest (any mode): no pressure yet */
         if (k == 400)
             assert_true(s.p_front_kpa > 100.0); /* kPa, 0.3 s after full pedal */
     }

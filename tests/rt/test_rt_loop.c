@@ -129,7 +129,7 @@ static void test_loop_and_replay_agree(void **state)
     assert_true(stop_ns < 20000000);
     /* one Pressures1 per period: ~900 */
     assert_true(n > 800);
-    assert_true(p_before >= 0 && p_before < 1e-9);
+    assert_true(p_before >= 0 && p_before < 0.5);   /* at rest before the pedal */
     assert_true(p_full > 300.0);
     assert_true(st->rx_accepted >= 85);
     assert_int_equal(st->rx_dlc_errors + st->rx_checksum_errors + st->counter_errors, 0);

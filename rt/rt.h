@@ -277,6 +277,8 @@ typedef struct rt_node {
     /* loop control */
     atomic_bool stop;
     atomic_bool running;
+    atomic_bool started;         /* set once by the cycle thread when it has set t0 */
+    struct can_transport *tp;    /* the loop's transport (rt_start) */
     atomic_int snapshot_req;     /* 1 requested, 2 ready */
     rt_stats *snapshot;          /* allocated at init */
     rt_stats *snapshot2;         /* rt_supervise's copy, allocated at init */

@@ -28,13 +28,6 @@ static struct timespec to_ts(int64_t ns)
     return ts;
 }
 
-typedef struct loop_arg {
-    rt_node *n;
-    struct can_transport *t;
-} loop_arg;
-
-static loop_arg g_arg;   /* one loop per node; kept static so start allocates nothing more */
-
 __attribute__((noinline)) static void prefault_stack(void)
 {
     volatile unsigned char buf[RT_PREFAULT_BYTES];
@@ -54,27 +47,27 @@ static void publish_snapshot(rt_node *n)
 
 static void *loop_main(void *p)
 {
-    loop_arg *a = p;
-    rt_node *n = a->n;
+    rt_node *n = p;
     prefault_stack();
     int64_t period = n->period_ns;
     int64_t t0 = clock_ns(CLOCK_MONOTONIC) + period;
     rt_node_set_t0(n, t0);
-    uint64_t max_cycles = n->cfg.duration_us ? n->cfg.duration_us * 1000u / (uint64_t)period : 0;
+    uint64_t max_ticks = n->cfg.duration_us ? n->cfg.duration_us * 1000u / (uint64_t)period : 0;
     int64_t deadline = t0;
     atomic_store(&n->running, true);
+    atomic_store(&n->started, true);
     while (!atomic_load_explicit(&n->stop, memory_order_relaxed)) {
         struct timespec dl = to_ts(deadline);
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &dl, NULL) == EINTR) {
         }
         int64_t wake = clock_ns(CLOCK_MONOTONIC);
         int64_t wall = clock_ns(CLOCK_REALTIME);
-        rt_node_cycle(n, a->t, wake, wall);
+        rt_node_cycle(n, n->tp, wake, wall);
         int64_t done = clock_ns(CLOCK_MONOTONIC);
         rt_node_account(n, wake - deadline, done - wake);
         publish_snapshot(n);
-        if (max_cycles && n->stats.ticks >= max_cycles)
-            break;
+        if (max_ticks && (uint64_t)(n->k_last + 1) >= max_ticks)
+            break;   /* wall time, whatever a bounded catch-up stepped */
         /* the next tick after the one just run; after a late cycle that is
          * the first tick after now, so no burst of catch-up cycles */
         deadline = n->t0_ns + (n->k_last + 1) * period;
@@ -151,15 +144,15 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
         if (pthread_attr_setaffinity_np(&attr, sizeof set, &set) == 0)
             n->stats.cpu_pinned = true;
     }
-    g_arg.n = n;
-    g_arg.t = t;
+    n->tp = t;
+    atomic_store(&n->started, false);
     int rc = EPERM;
     if (n->cfg.prio > 0) {
         struct sched_param sp = {.sched_priority = n->cfg.prio};
         pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
         pthread_attr_setschedpolicy(&attr, SCHED_FIFO);
         pthread_attr_setschedparam(&attr, &sp);
-        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+        rc = pthread_create(&n->thread, &attr, loop_main, n);
         if (rc == 0) {
             n->stats.sched_fifo = true;
         } else {
@@ -169,7 +162,7 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
     }
     if (rc != 0) {
         pthread_attr_setinheritsched(&attr, PTHREAD_INHERIT_SCHED);
-        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+        rc = pthread_create(&n->thread, &attr, loop_main, n);
     }
     if (rc != 0 && n->stats.cpu_pinned) {
         fprintf(stderr, "airbrake hil: warning: CPU %d: %s (running unpinned)\n", n->cfg.cpu, strerror(rc));
@@ -177,7 +170,7 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
         pthread_attr_destroy(&attr);
         pthread_attr_init(&attr);
         pthread_attr_setstacksize(&attr, RT_STACK_BYTES);
-        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+        rc = pthread_create(&n->thread, &attr, loop_main, n);
     }
     pthread_attr_destroy(&attr);
     if (rc != 0) {
@@ -197,7 +190,7 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
         n->writer_started = true;
     }
     /* the loop has set t0 and is running once `running` is set */
-    while (!atomic_load(&n->running) && !atomic_load(&n->stop)) {
+    while (!atomic_load(&n->started) && !atomic_load(&n->stop)) {
         struct timespec d = {0, 100000};
         nanosleep(&d, NULL);
     }

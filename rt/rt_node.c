@@ -229,6 +229,7 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
     }
     atomic_init(&n->stop, false);
     atomic_init(&n->running, false);
+    atomic_init(&n->started, false);
     atomic_init(&n->snapshot_req, 0);
     atomic_init(&n->ring_head, 0);
     atomic_init(&n->ring_tail, 0);

@@ -166,6 +166,12 @@ int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay
     for (size_t i = 0; i < lf.n; i++)
         if (frame_ns(&lf.f[i]) > last)
             last = frame_ns(&lf.f[i]);
+    if (last - t0 > (int64_t)864000 * 1000000000) {
+        snprintf(err, errlen, "%s: the frames' timestamps span %.0f s (more than 10 days): not a log of one run?", in,
+                 (double)(last - t0) / 1e9);
+        free(lf.f);
+        return -1;
+    }
     int64_t end = last + (int64_t)tail_us * 1000;
     rt_node_set_t0(n, t0);
     n->real_clock = false;

@@ -62,6 +62,7 @@ typedef struct seen {
     double p_front_kpa, p_rear_kpa;   /* last HIL_Pressures1 */
     double timeout, source, alive;    /* last HIL_Status */
     int bad_status_checksum;
+    int alive_errors;                 /* AliveCounter not last + 1 (mod 16) */
 } seen;
 
 static void bench_drain(seen *s)
@@ -84,7 +85,10 @@ static void bench_drain(seen *s)
                 s->status++;
                 s->timeout = t_sig(f, "HIL_Status", "Status_InputTimeout");
                 s->source = t_sig(f, "HIL_Status", "Status_PedalSource");
-                s->alive = t_sig(f, "HIL_Status", "Status_AliveCounter");
+                double a = t_sig(f, "HIL_Status", "Status_AliveCounter");
+                if (s->status > 1 && (int)a != ((int)s->alive + 1) % 16)
+                    s->alive_errors++;
+                s->alive = a;
                 unsigned sum = 0;
                 for (int b = 0; b < 7; b++)
                     sum += f->data[b];
@@ -186,6 +190,8 @@ static void test_cycle_times(void **state)
     assert_int_equal(s.b, 1);
     assert_int_equal(s.air1, 1);
     assert_int_equal(s.bad_status_checksum, 0);
+    assert_int_equal(s.alive_errors, 0);
+    assert_int_equal((int)s.alive, 49 % 16);   /* 50 status frames: 0 .. 49, wrapping at 16 */
     assert_int_equal(node.stats.tx_frames, 452);
     assert_int_equal(node.stats.tx_busy + node.stats.tx_errors, 0);
     stop();
@@ -395,6 +401,66 @@ static void test_bad_input(void **state)
     stop();
 }
 
+/* 50 000 random frames (IDs of the DBC and others, any length, any bytes,
+ * RTR and extended flags): no crash (ASan/UBSan build), every frame counted
+ * exactly once in one of the node's rx counters. */
+static uint64_t xs(uint64_t *x)
+{
+    *x ^= *x << 13;
+    *x ^= *x >> 7;
+    *x ^= *x << 17;
+    return *x;
+}
+
+static void test_random_frames(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    uint64_t x = 0x9E3779B97F4A7C15ull;
+    int64_t k = 0;
+    for (int i = 0; i < 50000; i++) {
+        struct can_frame f;
+        memset(&f, 0, sizeof f);
+        const dbc_message *m = &t_db->messages[xs(&x) % t_db->n_messages];
+        uint64_t r = xs(&x);
+        f.can_id = r % 4 == 0 ? (uint32_t)(xs(&x) & CAN_SFF_MASK)
+                              : (m->id | CAN_EFF_FLAG) ^ (r % 16 == 1 ? 1u : 0u);
+        if (xs(&x) % 8 == 0)
+            f.can_id |= CAN_RTR_FLAG;
+        f.len = (uint8_t)(xs(&x) % 10 == 0 ? xs(&x) % 8 : 8);
+        uint64_t d = xs(&x);
+        memcpy(f.data, &d, 8);
+        if (m == dbc_find_message(t_db, "HIL_PedalCmd") && xs(&x) % 2 == 0) {
+            unsigned sum = 0;   /* half of them with a valid checksum */
+            for (int b = 0; b < 7; b++)
+                sum += f.data[b];
+            f.data[7] = (uint8_t)sum;
+        }
+        bench_send(f);
+        if (i % 16 == 15) {
+            rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+            k++;
+            seen s = {0};
+            bench_drain(&s);
+        }
+    }
+    rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    const rt_stats *st = &node.stats;
+    uint64_t counted = st->rx_accepted + st->rx_unknown_id + st->rx_ignored + st->rx_rtr + st->rx_dlc_errors +
+                       st->rx_range_errors + st->rx_checksum_errors;
+    print_message("50000 random frames: accepted %llu, unknown %llu, ignored %llu, rtr %llu, dlc %llu, range %llu, "
+                  "checksum %llu\n", (unsigned long long)st->rx_accepted, (unsigned long long)st->rx_unknown_id,
+                  (unsigned long long)st->rx_ignored, (unsigned long long)st->rx_rtr,
+                  (unsigned long long)st->rx_dlc_errors, (unsigned long long)st->rx_range_errors,
+                  (unsigned long long)st->rx_checksum_errors);
+    assert_int_equal(st->rx_frames, 50000);
+    assert_int_equal(counted, 50000);
+    assert_false(st->model_fault);
+    stop();
+}
+
 /* The force input: with --pedal force the model gets pedal_force_n. */
 static void test_force_source(void **state)
 {
@@ -430,6 +496,7 @@ int main(void)
         cmocka_unit_test(test_timeout_hold),
         cmocka_unit_test(test_overrun_catchup),
         cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_random_frames),
         cmocka_unit_test(test_force_source),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -1,6 +1,6 @@
 /* bench_rt: figures of the real-time HIL node (not a test; prints numbers).
  *
- *   bench_rt jitter SECONDS PRIO [CPU]   the loop over the socketpair test
+ *   bench_rt jitter SECONDS PRIO [CPU [record]]   the loop over the socketpair test
  *       transport with a bench thread sending the pedal every 10 ms and
  *       draining the outputs: wake-up latency and compute time per cycle
  *       (p50/p99/p99.9/max), overruns, resident memory while running.
@@ -127,7 +127,7 @@ static void print_hist(const char *name, const rt_hist *h)
            (double)h->max_ns / 1e3);
 }
 
-static int jitter(double seconds, int prio, int cpu)
+static int jitter(double seconds, int prio, int cpu, bool with_record)
 {
     load(0);
     struct can_transport loop_end, bench_end;
@@ -138,6 +138,8 @@ static int jitter(double seconds, int prio, int cpu)
     cfg.prio = prio;
     cfg.cpu = cpu;
     cfg.duration_us = (uint64_t)(seconds * 1e6);
+    FILE *rec = with_record ? tmpfile() : NULL;
+    cfg.record = rec;
     init_node(&cfg);
     char err[256];
     if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
@@ -177,11 +179,16 @@ static int jitter(double seconds, int prio, int cpu)
     printf("overruns %llu, frames in %llu, out %llu (bench got %llu), tx busy %llu\n",
            (unsigned long long)s->overruns, (unsigned long long)s->rx_frames, (unsigned long long)s->tx_frames,
            (unsigned long long)got, (unsigned long long)s->tx_busy);
-    printf("resident memory while running: VmRSS max %ld kB, VmHWM %ld kB (node + bench thread, one process)\n",
-           rss_max, hwm);
+    printf("resident memory while running: VmRSS max %ld kB, VmHWM %ld kB (node + bench thread, one process%s)\n",
+           rss_max, hwm, rec ? ", recording" : "");
+    if (rec)
+        printf("record: %llu frames passed, %llu written, %llu dropped\n", (unsigned long long)s->record_pushed,
+               (unsigned long long)s->record_written, (unsigned long long)s->record_dropped);
     /* machine-readable line for tools/bench_rt.sh */
     printf("LAT %.0f %.0f %.0f %.1f\n", rt_hist_quantile_us(&s->latency, 0.5), rt_hist_quantile_us(&s->latency, 0.99),
            rt_hist_quantile_us(&s->latency, 0.999), (double)s->latency.max_ns / 1e3);
+    if (rec)
+        fclose(rec);
     rt_node_free(&node);
     can_transport_close(&loop_end);
     can_transport_close(&bench_end);
@@ -333,11 +340,12 @@ static int inout(int trials, int prio, int p1_cycle_ms)
 int main(int argc, char **argv)
 {
     if (argc >= 3 && strcmp(argv[1], "jitter") == 0)
-        return jitter(atof(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : -1);
+        return jitter(atof(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : -1,
+                      argc > 5 && strcmp(argv[5], "record") == 0);
     if (argc >= 3 && strcmp(argv[1], "cost") == 0)
         return cost(atol(argv[2]));
     if (argc >= 3 && strcmp(argv[1], "inout") == 0)
         return inout(atoi(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : 0);
-    fprintf(stderr, "usage: bench_rt jitter SECONDS [PRIO [CPU]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
+    fprintf(stderr, "usage: bench_rt jitter SECONDS [PRIO [CPU [record]]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
     return 2;
 }

@@ -14,6 +14,9 @@
 
 #define RT_STACK_BYTES (256u * 1024u)
 #define RT_PREFAULT_BYTES (64u * 1024u)
+/* The writer's stack: small, since mlockall(MCL_FUTURE) makes every page of
+ * a new thread's stack resident (glibc's default would be 8 MB). */
+#define RT_WRITER_STACK_BYTES (128u * 1024u)
 
 static int64_t clock_ns(clockid_t c)
 {
@@ -179,7 +182,11 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
     }
     n->thread_started = true;
     if (n->cfg.record != NULL) {
-        rc = pthread_create(&n->writer, NULL, writer_main, n);
+        pthread_attr_t wa;
+        pthread_attr_init(&wa);
+        pthread_attr_setstacksize(&wa, RT_WRITER_STACK_BYTES);
+        rc = pthread_create(&n->writer, &wa, writer_main, n);
+        pthread_attr_destroy(&wa);
         if (rc != 0) {
             rt_stop(n);
             pthread_join(n->thread, NULL);

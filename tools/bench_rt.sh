@@ -56,6 +56,8 @@ r99 = o[1] / c[1] if c[1] else float("inf")
 print("goal: our p99 within 1.2x of cyclictest's: %s (ratio %.2f)" % ("met" if r99 <= 1.2 else "NOT met", r99))
 PY
 
+echo "== resident memory with --record (5 s)"
+"$b" jitter 5 "$prio" -1 record | grep -E "resident|record:"
 echo "== cycle cost (virtual clock, default DBC, full rate)"
 "$b" cost 200000
 echo "== input-to-output latency, default DBC (HIL_Pressures1 every 5 ms)"

@@ -108,7 +108,20 @@
  * the first tick at or after its timestamp; frames marked " T" are skipped)
  * as fast as possible, and writes every frame the node sends as a candump
  * log stamped with the virtual time of its cycle. Same input, same output,
- * byte for byte.
+ * byte for byte. On the virtual clock there is no wake-up latency and no
+ * compute time: Status_StepTimeMax and Status_OverrunCount are 0 in replay.
+ * A real-time run and the replay of its record agree within one period of
+ * time skew: each input frame is seen at the same tick or one tick apart
+ * (tests/rt/test_rt_loop.c measures it).
+ *
+ * ---- Latency from pedal to pressures ----------------------------------------
+ *
+ * A pedal frame is used by the next cycle (at most one period plus the
+ * wake-up latency after its arrival); the first frame that carries the
+ * result is the next output message due, so with the default DBC
+ * (HIL_Pressures1 every 5 ms) the pressures follow the pedal up to 5 ms
+ * later by design of the DBC, not of the loop. bench/bench_rt.c measures
+ * both cases.
  */
 #ifndef AIRBRAKE_RT_RT_H
 #define AIRBRAKE_RT_RT_H
@@ -315,7 +328,10 @@ void rt_node_account(rt_node *n, int64_t latency_ns, int64_t compute_ns);
 int rt_load_dbc(const char *dbc_path, const char *map_path, dbc_db **db, dbc_map **map, char *err,
                 size_t errlen);
 
-/* ---- the real-time loop ---- */
+/* ---- the real-time loop ----
+ * Overrun: a cycle that wakes so late that one or more ticks had no cycle of
+ * their own (see 1. above). A late wake-up that still falls within its own
+ * period is not an overrun; it shows in the latency histogram. */
 int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen);
 void rt_stop(rt_node *n);            /* async-signal-safe */
 /* Block SIGINT, SIGTERM and SIGUSR1 in the calling thread (and in the

@@ -6,6 +6,7 @@
 #   bash tools/bench_rt.sh [SECONDS] [PRIO] [pin]
 # With "pin", cyclictest runs on CPU 0 and our loop on CPU 1, "pinswap" the
 # other way round (to tell the loop's cost from one CPU's noise); else both float.
+# BENCH_RT_JITTER_ONLY=1 stops after the jitter comparison.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
@@ -56,6 +57,7 @@ r99 = o[1] / c[1] if c[1] else float("inf")
 print("goal: our p99 within 1.2x of cyclictest's: %s (ratio %.2f)" % ("met" if r99 <= 1.2 else "NOT met", r99))
 PY
 
+[ "${BENCH_RT_JITTER_ONLY:-}" = 1 ] && exit 0
 echo "== resident memory with --record (5 s)"
 "$b" jitter 5 "$prio" -1 record | grep -E "resident|record:"
 echo "== cycle cost (virtual clock, default DBC, full rate)"

@@ -28,6 +28,7 @@ static void lerr(canlog_error *err, const char *src, unsigned line, size_t col0,
     char msg[256];
     va_list ap;
     va_start(ap, fmt);
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
     (void)vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     err->line = line;

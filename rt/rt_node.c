@@ -506,7 +506,7 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
     if (k <= n->k_last)
         k = n->k_last + 1;
     int64_t steps = k - n->k_last;
-    if (n->k_last >= 0 && steps > 1) {
+    if (steps > 1) {   /* also a first cycle later than tick 0 */
         n->stats.overruns++;
         n->stats.missed_ticks += (uint64_t)(steps - 1);
     }

@@ -1,6 +1,6 @@
 /* bench_rt: figures of the real-time HIL node (not a test; prints numbers).
  *
- *   bench_rt jitter SECONDS PRIO [CPU]   the loop over the socketpair test
+ *   bench_rt jitter SECONDS PRIO [CPU [record]]   the loop over the socketpair test
  *       transport with a bench thread sending the pedal every 10 ms and
  *       draining the outputs: wake-up latency and compute time per cycle
  *       (p50/p99/p99.9/max), overruns, resident memory while running.
@@ -127,7 +127,7 @@ static void print_hist(const char *name, const rt_hist *h)
            (double)h->max_ns / 1e3);
 }
 
-static int jitter(double seconds, int prio, int cpu)
+static int jitter(double seconds, int prio, int cpu, bool with_record)
 {
     load(0);
     struct can_transport loop_end, bench_end;
@@ -138,6 +138,8 @@ static int jitter(double seconds, int prio, int cpu)
     cfg.prio = prio;
     cfg.cpu = cpu;
     cfg.duration_us = (uint64_t)(seconds * 1e6);
+    FILE *rec = with_record ? tmpfile() : NULL;
+    cfg.record = rec;
     init_node(&cfg);
     char err[256];
     if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
@@ -177,11 +179,16 @@ static int jitter(double seconds, int prio, int cpu)
     printf("overruns %llu, frames in %llu, out %llu (bench got %llu), tx busy %llu\n",
            (unsigned long long)s->overruns, (unsigned long long)s->rx_frames, (unsigned long long)s->tx_frames,
            (unsigned long long)got, (unsigned long long)s->tx_busy);
-    printf("resident memory while running: VmRSS max %ld kB, VmHWM %ld kB (node + bench thread, one process)\n",
-           rss_max, hwm);
+    printf("resident memory while running: VmRSS max %ld kB, VmHWM %ld kB (node + bench thread, one process%s)\n",
+           rss_max, hwm, rec ? ", recording" : "");
+    if (rec)
+        printf("record: %llu frames passed, %llu written, %llu dropped\n", (unsigned long long)s->record_pushed,
+               (unsigned long long)s->record_written, (unsigned long long)s->record_dropped);
     /* machine-readable line for tools/bench_rt.sh */
     printf("LAT %.0f %.0f %.0f %.1f\n", rt_hist_quantile_us(&s->latency, 0.5), rt_hist_quantile_us(&s->latency, 0.99),
            rt_hist_quantile_us(&s->latency, 0.999), (double)s->latency.max_ns / 1e3);
+    if (rec)
+        fclose(rec);
     rt_node_free(&node);
     can_transport_close(&loop_end);
     can_transport_close(&bench_end);
@@ -226,8 +233,10 @@ static int cost(long cycles)
     for (long k = 0; k < cycles; k++)
         sum += (double)t[k];
     printf("cost: %ld cycles of rt_node_cycle (default DBC: 6 output messages, pedal every 10 cycles)\n", cycles);
+    size_t i50 = (size_t)cycles / 2u;
+    int64_t t50 = t[i50];
     printf("  compute per cycle: p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us\n",
-           (double)t[cycles / 2] / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
+           (double)t50 / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
            (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3);
     printf("  frames out %llu, in %llu\n", (unsigned long long)node.stats.tx_frames,
            (unsigned long long)node.stats.rx_accepted);
@@ -245,16 +254,22 @@ static int inout(int trials, int prio, int p1_cycle_ms)
     const dbc_signal *s21 = dbc_find_signal(p1, "FBVDeliveryPress21");
     int64_t *lat = malloc((size_t)trials * sizeof *lat);
     rt_hist *node_hist = calloc(1, sizeof *node_hist);
-    if (lat == NULL || node_hist == NULL)
+    if (lat == NULL || node_hist == NULL) {
+        free(lat);
+        free(node_hist);
         return 1;
+    }
     int ok = 0;
     uint64_t overruns = 0;
     double lat_p99_max = 0;
     srand(12345);
     for (int tr = 0; tr < trials; tr++) {
         struct can_transport loop_end, bench_end;
-        if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
+        if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0) {
+            free(lat);
+            free(node_hist);
             return 1;
+        }
         rt_config cfg;
         rt_config_defaults(&cfg);
         cfg.prio = prio;
@@ -262,6 +277,8 @@ static int inout(int trials, int prio, int p1_cycle_ms)
         char err[256];
         if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
             fprintf(stderr, "%s\n", err);
+            free(lat);
+            free(node_hist);
             return 1;
         }
         struct can_rx_frame rx[64];
@@ -306,10 +323,12 @@ static int inout(int trials, int prio, int p1_cycle_ms)
     qsort(lat, (size_t)ok, sizeof *lat, cmp_i64);
     printf("inout: HIL_Pressures1 every %d ms, period 1000 us, %d trials (%d answered), SCHED_FIFO prio %d\n",
            p1_cycle_ms > 0 ? p1_cycle_ms : 5, trials, ok, prio);
+    size_t i50 = (size_t)ok / 2u;
+    int64_t lat50 = ok > 0 ? lat[i50] : 0;
     if (ok > 0)
         printf("  bench: pedal frame sent -> first HIL_Pressures1 with p21 > 0 received: p50 %.0f us, p99 %.0f us, "
                "max %.0f us (min %.0f us)\n",
-               (double)lat[ok / 2] / 1e3, (double)lat[(int)(ok * 0.99)] / 1e3, (double)lat[ok - 1] / 1e3,
+               (double)lat50 / 1e3, (double)lat[(int)(ok * 0.99)] / 1e3, (double)lat[ok - 1] / 1e3,
                (double)lat[0] / 1e3);
     print_hist("  node: pedal rx -> first frame sent", node_hist);
     printf("  wake-up latency p99 (worst trial) %.0f us, overruns %llu\n", lat_p99_max, (unsigned long long)overruns);
@@ -321,11 +340,12 @@ static int inout(int trials, int prio, int p1_cycle_ms)
 int main(int argc, char **argv)
 {
     if (argc >= 3 && strcmp(argv[1], "jitter") == 0)
-        return jitter(atof(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : -1);
+        return jitter(atof(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : -1,
+                      argc > 5 && strcmp(argv[5], "record") == 0);
     if (argc >= 3 && strcmp(argv[1], "cost") == 0)
         return cost(atol(argv[2]));
     if (argc >= 3 && strcmp(argv[1], "inout") == 0)
         return inout(atoi(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : 0);
-    fprintf(stderr, "usage: bench_rt jitter SECONDS [PRIO [CPU]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
+    fprintf(stderr, "usage: bench_rt jitter SECONDS [PRIO [CPU [record]]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
     return 2;
 }

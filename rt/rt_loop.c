@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <pthread.h>
 #include <sched.h>
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -13,6 +14,9 @@
 
 #define RT_STACK_BYTES (256u * 1024u)
 #define RT_PREFAULT_BYTES (64u * 1024u)
+/* The writer's stack: small, since mlockall(MCL_FUTURE) makes every page of
+ * a new thread's stack resident (glibc's default would be 8 MB). */
+#define RT_WRITER_STACK_BYTES (128u * 1024u)
 
 static int64_t clock_ns(clockid_t c)
 {
@@ -26,13 +30,6 @@ static struct timespec to_ts(int64_t ns)
     struct timespec ts = {(time_t)(ns / 1000000000), (long)(ns % 1000000000)};
     return ts;
 }
-
-typedef struct loop_arg {
-    rt_node *n;
-    struct can_transport *t;
-} loop_arg;
-
-static loop_arg g_arg;   /* one loop per node; kept static so start allocates nothing more */
 
 __attribute__((noinline)) static void prefault_stack(void)
 {
@@ -53,31 +50,33 @@ static void publish_snapshot(rt_node *n)
 
 static void *loop_main(void *p)
 {
-    loop_arg *a = p;
-    rt_node *n = a->n;
+    rt_node *n = p;
     prefault_stack();
     int64_t period = n->period_ns;
     int64_t t0 = clock_ns(CLOCK_MONOTONIC) + period;
     rt_node_set_t0(n, t0);
-    uint64_t max_cycles = n->cfg.duration_us ? n->cfg.duration_us * 1000u / (uint64_t)period : 0;
+    uint64_t max_ticks = n->cfg.duration_us ? n->cfg.duration_us * 1000u / (uint64_t)period : 0;
     int64_t deadline = t0;
     atomic_store(&n->running, true);
+    atomic_store(&n->started, true);
     while (!atomic_load_explicit(&n->stop, memory_order_relaxed)) {
         struct timespec dl = to_ts(deadline);
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &dl, NULL) == EINTR) {
         }
         int64_t wake = clock_ns(CLOCK_MONOTONIC);
         int64_t wall = clock_ns(CLOCK_REALTIME);
-        rt_node_cycle(n, a->t, wake, wall);
+        rt_node_cycle(n, n->tp, wake, wall);
         int64_t done = clock_ns(CLOCK_MONOTONIC);
         rt_node_account(n, wake - deadline, done - wake);
         publish_snapshot(n);
-        if (max_cycles && n->stats.ticks >= max_cycles)
-            break;
+        if (max_ticks && (uint64_t)(n->k_last + 1) >= max_ticks)
+            break;   /* wall time, whatever a bounded catch-up stepped */
         /* the next tick after the one just run; after a late cycle that is
          * the first tick after now, so no burst of catch-up cycles */
         deadline = n->t0_ns + (n->k_last + 1) * period;
     }
+    int64_t req = atomic_load(&n->stop_req_ns);
+    n->stop_to_end_ns = req ? clock_ns(CLOCK_MONOTONIC) - req : -1;
     atomic_store(&n->running, false);
     return NULL;
 }
@@ -131,6 +130,8 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
     }
     n->real_clock = true;
     atomic_store(&n->stop, false);
+    atomic_store(&n->stop_req_ns, 0);
+    n->stop_to_end_ns = -1;
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
         n->stats.mem_locked = true;
     } else {
@@ -146,15 +147,15 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
         if (pthread_attr_setaffinity_np(&attr, sizeof set, &set) == 0)
             n->stats.cpu_pinned = true;
     }
-    g_arg.n = n;
-    g_arg.t = t;
+    n->tp = t;
+    atomic_store(&n->started, false);
     int rc = EPERM;
     if (n->cfg.prio > 0) {
         struct sched_param sp = {.sched_priority = n->cfg.prio};
         pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
         pthread_attr_setschedpolicy(&attr, SCHED_FIFO);
         pthread_attr_setschedparam(&attr, &sp);
-        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+        rc = pthread_create(&n->thread, &attr, loop_main, n);
         if (rc == 0) {
             n->stats.sched_fifo = true;
         } else {
@@ -164,7 +165,7 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
     }
     if (rc != 0) {
         pthread_attr_setinheritsched(&attr, PTHREAD_INHERIT_SCHED);
-        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+        rc = pthread_create(&n->thread, &attr, loop_main, n);
     }
     if (rc != 0 && n->stats.cpu_pinned) {
         fprintf(stderr, "airbrake hil: warning: CPU %d: %s (running unpinned)\n", n->cfg.cpu, strerror(rc));
@@ -172,7 +173,7 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
         pthread_attr_destroy(&attr);
         pthread_attr_init(&attr);
         pthread_attr_setstacksize(&attr, RT_STACK_BYTES);
-        rc = pthread_create(&n->thread, &attr, loop_main, &g_arg);
+        rc = pthread_create(&n->thread, &attr, loop_main, n);
     }
     pthread_attr_destroy(&attr);
     if (rc != 0) {
@@ -181,7 +182,11 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
     }
     n->thread_started = true;
     if (n->cfg.record != NULL) {
-        rc = pthread_create(&n->writer, NULL, writer_main, n);
+        pthread_attr_t wa;
+        pthread_attr_init(&wa);
+        pthread_attr_setstacksize(&wa, RT_WRITER_STACK_BYTES);
+        rc = pthread_create(&n->writer, &wa, writer_main, n);
+        pthread_attr_destroy(&wa);
         if (rc != 0) {
             rt_stop(n);
             pthread_join(n->thread, NULL);
@@ -192,7 +197,7 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
         n->writer_started = true;
     }
     /* the loop has set t0 and is running once `running` is set */
-    while (!atomic_load(&n->running) && !atomic_load(&n->stop)) {
+    while (!atomic_load(&n->started) && !atomic_load(&n->stop)) {
         struct timespec d = {0, 100000};
         nanosleep(&d, NULL);
     }
@@ -201,7 +206,45 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
 
 void rt_stop(rt_node *n)
 {
+    int64_t zero = 0;
+    (void)atomic_compare_exchange_strong(&n->stop_req_ns, &zero, clock_ns(CLOCK_MONOTONIC));
     atomic_store(&n->stop, true);
+}
+
+static void rt_signal_set(sigset_t *set)
+{
+    sigemptyset(set);
+    sigaddset(set, SIGINT);
+    sigaddset(set, SIGTERM);
+    sigaddset(set, SIGUSR1);
+}
+
+void rt_block_signals(void)
+{
+    sigset_t set;
+    rt_signal_set(&set);
+    pthread_sigmask(SIG_BLOCK, &set, NULL);
+}
+
+int rt_supervise(rt_node *n, FILE *report)
+{
+    sigset_t set;
+    rt_signal_set(&set);
+    rt_stats *s = n->snapshot2;
+    int stopped_by = 0;
+    while (rt_running(n)) {
+        struct timespec to = {0, 20000000};
+        int sig = sigtimedwait(&set, NULL, &to);
+        if (sig == SIGUSR1) {
+            rt_stats_snapshot(n, s);
+            rt_stats_print(report, s, n->cfg.period_us);
+            fflush(report);
+        } else if (sig == SIGINT || sig == SIGTERM) {
+            rt_stop(n);
+            stopped_by = sig;
+        }
+    }
+    return stopped_by;
 }
 
 bool rt_running(const rt_node *n)

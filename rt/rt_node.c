@@ -221,18 +221,22 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         setvbuf(cfg->record, n->rec_buf, _IOFBF, 1u << 16);
     }
     n->snapshot = calloc(1, sizeof *n->snapshot);
-    if (n->snapshot == NULL) {
+    n->snapshot2 = calloc(1, sizeof *n->snapshot2);
+    if (n->snapshot == NULL || n->snapshot2 == NULL) {
         snprintf(err, errlen, "out of memory for the stats snapshot");
         rt_node_free(n);
         return -1;
     }
     atomic_init(&n->stop, false);
     atomic_init(&n->running, false);
+    atomic_init(&n->started, false);
     atomic_init(&n->snapshot_req, 0);
     atomic_init(&n->ring_head, 0);
     atomic_init(&n->ring_tail, 0);
     atomic_init(&n->rec_written, 0);
     atomic_init(&n->rec_errors, 0);
+    atomic_init(&n->stop_req_ns, 0);
+    n->stop_to_end_ns = -1;
     return 0;
 }
 
@@ -242,6 +246,8 @@ void rt_node_free(rt_node *n)
     n->ring = NULL;
     free(n->snapshot);
     n->snapshot = NULL;
+    free(n->snapshot2);
+    n->snapshot2 = NULL;
     /* rec_buf belongs to cfg.record's stdio buffer: the caller must fclose the
      * record before rt_node_free (rt_join flushes it). */
     free(n->rec_buf);
@@ -500,7 +506,7 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
     if (k <= n->k_last)
         k = n->k_last + 1;
     int64_t steps = k - n->k_last;
-    if (n->k_last >= 0 && steps > 1) {
+    if (steps > 1) {   /* also a first cycle later than tick 0 */
         n->stats.overruns++;
         n->stats.missed_ticks += (uint64_t)(steps - 1);
     }

@@ -2,7 +2,6 @@
  * replay (rt/rt.h is the manual). */
 #include <errno.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,7 +52,17 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            printf("%s%s%s", usage, cli_model_usage, rt_usage);
+            /* the shared model options, without those of the offline simulations */
+            printf("%s", usage);
+            for (const char *l = cli_model_usage; *l;) {
+                const char *e = strchr(l, '\n');
+                size_t len = e ? (size_t)(e - l + 1) : strlen(l);
+                if (strncmp(l, "  --dt ", 7) != 0 && strncmp(l, "  --duration ", 13) != 0 &&
+                    strncmp(l, "  --json ", 9) != 0)
+                    printf("%.*s", (int)len, l);
+                l += len;
+            }
+            printf("%s", rt_usage);
             return 1;
         }
         bool matched = false;
@@ -212,13 +221,8 @@ int airbrake_cmd_hil(int argc, char **argv)
         fprintf(stderr, "airbrake hil: %s\n", can_transport_error(&t));
         goto out;
     }
-    /* signals are handled here, by sigwait, never in the cycle thread */
-    sigset_t set;
-    sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    sigaddset(&set, SIGTERM);
-    sigaddset(&set, SIGUSR1);
-    pthread_sigmask(SIG_BLOCK, &set, NULL);
+    /* signals are handled by rt_supervise (sigtimedwait), never in the cycle thread */
+    rt_block_signals();
     char err[512];
     if (rt_start(n, &t, err, sizeof err)) {
         fprintf(stderr, "airbrake hil: %s\n", err);
@@ -234,16 +238,7 @@ int airbrake_cmd_hil(int argc, char **argv)
         can_transport_close(&t);
         goto out;
     }
-    while (rt_running(n)) {
-        struct timespec to = {0, 50000000};
-        int sig = sigtimedwait(&set, NULL, &to);
-        if (sig == SIGUSR1) {
-            rt_stats_snapshot(n, s);
-            rt_stats_print(stderr, s, o.cfg.period_us);
-        } else if (sig == SIGINT || sig == SIGTERM) {
-            rt_stop(n);
-        }
-    }
+    (void)rt_supervise(n, stderr);
     rt_join(n);
     can_transport_close(&t);
     *s = n->stats;

@@ -52,19 +52,33 @@ STATUS_PERIOD_S = 0.020  # HIL_Status GenMsgCycleTime
 PEDAL_PERIOD_S = 0.010
 PEDAL_ID = 0x0CFF10F9
 MARK_ID = 0x7FE
+RT_HIST_US = 20000  # rt.h: latency histogram range; beyond it one overflow bin
 P1 = "HIL_Pressures1"
 ST = "HIL_Status"
 LINE = re.compile(r"^\((\d+\.\d+)\) (\S+) ([0-9A-Fa-f]+)(##?)([0-9A-Fa-f]*|R)( [RT])?$")
 
-failures = []
+failures = []   # (scenario, what, timing): timing = the check depends on tol_t
 figures = []
+unbounded = set()  # scenarios whose run was too jittery for tol_t (the gate failed)
+CUR = [""]
 
 
-def ok(cond, what):
+def ok(cond, what, timing=False):
     print("  %s %s" % ("ok  " if cond else "FAIL", what))
     if not cond:
-        failures.append(what)
+        failures.append((CUR[0], what, timing))
     return cond
+
+
+def verdict(name):
+    """pass; fail; or unjudgeable: the run's timing could not be bounded and
+    every failed check is one that depends on that bound (run.sh runs it again)."""
+    f = [x for x in failures if x[0] == name]
+    if not f:
+        return "pass"
+    if name in unbounded and all(x[2] for x in f):
+        return "unjudgeable"
+    return "fail"
 
 
 def fig(name, value):
@@ -221,13 +235,20 @@ def tol_time(run, t_on, pedal, received=False):
     computed from the frames the node received (their kernel timestamps), so
     that the pedal lateness is already in the reference."""
     lat = run.stats["latency"]["p99_us"] * 1e-6
+    if run.stats["latency"]["p99_us"] >= RT_HIST_US:
+        # p99 in the node's overflow bin: only known to be >= 20 ms
+        unbounded.add(run.name)
+        ok(False, "%s: wake-up latency p99 beyond the node's %d us histogram: the bench cannot bound the timing"
+           % (run.name, RT_HIST_US), timing=True)
     pl = 0.0 if received else lateness_p99(pedal, t_on)
     tol = 0.001 + pl + 2 * lat
     print("  tol_t = 1 ms + pedal lateness %.1f ms%s + 2 x wake-up p99 %.1f ms = %.1f ms (cap %.0f ms)"
           % (pl * 1e3, " (reference from the received frames)" if received else "", lat * 1e3, tol * 1e3, TOL_T_MAX_S * 1e3))
     fig("%s.tol_t_ms" % run.name, round(tol * 1e3, 1))
+    if tol > TOL_T_MAX_S:
+        unbounded.add(run.name)
     ok(tol <= TOL_T_MAX_S, "%s: timing tolerance %.1f ms within the %.0f ms the bench can judge"
-       % (run.name, tol * 1e3, TOL_T_MAX_S * 1e3))
+       % (run.name, tol * 1e3, TOL_T_MAX_S * 1e3), timing=True)
     return min(tol, TOL_T_MAX_S)
 
 
@@ -288,7 +309,7 @@ def compare_curve(label, bench, t_on, rt, rv, tol_t, t_max, tol_p=TOL_P_KPA):
             worst, worst_t = ex, x
         mid = interp(rt, rv, x)
         maxdev = max(maxdev, abs(v - mid))
-    ok(n > 0 and worst == 0.0,
+    ok(n > 0 and worst == 0.0, timing=True, what=
        "%s: %d frames within the reference +-%.1f ms, +-%.1f kPa (worst excess %.2f kPa%s; largest plain difference %.1f kPa)"
        % (label, n, tol_t * 1e3, tol_p, worst, "" if worst_t is None else " at t=%.3f s" % worst_t, maxdev))
     return worst
@@ -395,7 +416,7 @@ def check_apply(run, tools, out, plot):
             fig("apply.%s_response_bench_s" % name, round(rb, 4))
             fig("apply.%s_response_offline_%s_s" % (name, key), round(ts, 4))
             ok(abs(rb - ts) <= tol, "apply: %s response time %.4f s on the bench, %.4f s offline (difference %+.1f ms, tolerance %.1f ms)"
-               % (name, rb, ts, (rb - ts) * 1e3, tol * 1e3))
+               % (name, rb, ts, (rb - ts) * 1e3, tol * 1e3), timing=True)
         tp = TOL_P_KPA if received else TOL_P_PROFILE_KPA
         compare_curve("apply: front over application and release", front, t_on, st, sf, tol, 3.9, tp)
         compare_curve("apply: rear over application and release", rear, t_on, st, sr, tol, 3.9, tp)
@@ -417,7 +438,7 @@ def check_apply(run, tools, out, plot):
         end = [v for t, v in ser if t - t_on > 3.7]
         if ok(tb is not None and tsim is not None, "apply: %s falls below 10 %% of settled after release" % name):
             ok(abs((tb - t_on) - tsim) <= tol, "apply: %s release to 10 %% at %.4f s on the bench, %.4f s offline (tolerance %.1f ms)"
-               % (name, tb - t_on, tsim, tol * 1e3))
+               % (name, tb - t_on, tsim, tol * 1e3), timing=True)
             fig("apply.%s_release10_bench_s" % name, round(tb - t_on - 2.2, 4))
         ok(end and max(end) < 0.02 * settled, "apply: %s %.2f kPa at the end (< 2 %% of settled)" % (name, max(end) if end else float("nan")))
     if plot:
@@ -664,6 +685,7 @@ def main():
     tools = Tools(a.build, top)
     for name in a.scenarios:
         print("-- %s" % name)
+        CUR[0] = name
         try:
             run = Run(a.out, name, tools)
             wall = run.rc.get("wall")
@@ -674,6 +696,10 @@ def main():
             ok(False, "%s: could not check: %s: %s" % (name, type(e).__name__, e))
     with open(os.path.join(a.out, "figures.json"), "w") as f:
         json.dump(dict(figures), f, indent=1)
+    with open(os.path.join(a.out, "verdict.json"), "w") as f:
+        json.dump({n: verdict(n) for n in a.scenarios}, f, indent=1)
+    for n in a.scenarios:
+        print("verdict %-10s %s" % (n, verdict(n)))
     print("figures: %s" % os.path.join(a.out, "figures.json"))
     if failures:
         print("%d check(s) FAILED" % len(failures))

@@ -86,77 +86,123 @@ host_vcan() {  # 0 when this kernel gives us a vcan0 we may use
   ip link set vcan0 mtu 72 && ip link set up vcan0
 }
 
-rc=0
-if host_vcan; then
-  echo "bench: this kernel has vcan: running on the host's vcan0 ($(uname -r))"
-  echo "where host" > "$out/where"
-  T1=$(tnow)
-  sh "$stage/bench/guest.sh" "$stage/bench" "$out/results" "${scen[@]}" | tee "$out/console.log" || rc=$?
-  echo "bench: scenarios ran in $(elapsed "$T1") s"
-else
-  command -v qemu-system-x86_64 >/dev/null || { echo "bench: no vcan here and qemu-system-x86_64 missing (apt-get install qemu-system-x86)" >&2; exit 2; }
+# run_scenarios DEST SCENARIO...: runs them where vcan0 is, recordings into
+# DEST/results. Returns 0 when they ran (the bench machine's own exit status
+# is in DEST/guest_rc), 2 when the bench could not run.
+run_scenarios() {
+  local dest=$1
+  shift
+  mkdir -p "$dest"
+  if host_vcan; then
+    echo "bench: this kernel has vcan: running on the host's vcan0 ($(uname -r))"
+    echo "where host $(uname -r)" > "$dest/where"
+    local T1
+    T1=$(tnow)
+    set +e
+    sh "$stage/bench/guest.sh" "$stage/bench" "$dest/results" "$@" | tee "$dest/console.log"
+    echo "${PIPESTATUS[0]}" > "$dest/guest_rc"
+    set -e
+    echo "bench: scenarios ran in $(elapsed "$T1") s"
+    return 0
+  fi
+  command -v qemu-system-x86_64 >/dev/null || { echo "bench: no vcan here and qemu-system-x86_64 missing (apt-get install qemu-system-x86)" >&2; return 2; }
+  local cache Ti Tb qrc list
   cache=$(bash "$here/image.sh" --print-cache)
   Ti=$(tnow)
-  bash "$here/image.sh"
+  bash "$here/image.sh" || return 2
   echo "bench: image ready in $(elapsed "$Ti") s ($(cat "$cache/kernel-version"), cache $cache)"
-  echo "where vm $(cat "$cache/kernel-version")" > "$out/where"
-  # the project's archive: binaries, their libraries (ldd), the scenarios, /init
-  r="$stage"
-  mkdir -p "$r/lib/x86_64-linux-gnu" "$r/lib64"
-  for b in "${bins[@]}"; do
-    ldd "$b" | grep -o '/[^ ]*' | while read -r lib; do
-      [ -f "$lib" ] || continue
-      case "$lib" in /lib64/*) cp -L "$lib" "$r/lib64/" ;; *) cp -L "$lib" "$r/lib/x86_64-linux-gnu/" ;; esac
+  echo "where vm $(cat "$cache/kernel-version")" > "$dest/where"
+  if [ ! -s "$out/project.cpio.gz" ]; then
+    # the project's archive: binaries, their libraries (ldd), the scenarios, /init
+    local r="$stage"
+    mkdir -p "$r/lib/x86_64-linux-gnu" "$r/lib64"
+    for b in "${bins[@]}"; do
+      ldd "$b" | grep -o '/[^ ]*' | while read -r lib; do
+        [ -f "$lib" ] || continue
+        case "$lib" in /lib64/*) cp -L "$lib" "$r/lib64/" ;; *) cp -L "$lib" "$r/lib/x86_64-linux-gnu/" ;; esac
+      done
     done
-  done
-  cat > "$r/init" <<'EOF'
-#!/bin/busybox sh
-/bin/busybox --install -s /bin
-mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
-for m in $(cat /mod/order); do insmod /mod/$m || echo "BENCH: insmod $m failed"; done
-/usr/sbin/ip link add dev vcan0 type vcan && /usr/sbin/ip link set vcan0 mtu 72 && /usr/sbin/ip link set up vcan0 || echo "BENCH: no vcan0"
-scen=$(sed -n 's/.*bench.scenarios=\([^ ]*\).*/\1/p' /proc/cmdline | tr , ' ')
-echo "BENCH-BOOTED $(cut -d' ' -f1 /proc/uptime)"
-mkdir -p /out/results
-# shellcheck disable=SC2086
-sh /bench/guest.sh /bench /out/results $scen
-echo "BENCH-RC $?"
-cp /proc/cpuinfo /out/cpuinfo 2>/dev/null
-(cd /out && tar -cf /dev/vda .) && echo "BENCH-TAR ok" || echo "BENCH-TAR failed"
-sync
-poweroff -f
-EOF
-  chmod +x "$r/init"
-  (cd "$r" && find init bench lib lib64 | cpio -o -H newc --quiet | gzip -1 > "$out/project.cpio.gz")
-  cat "$cache/base.cpio.gz" "$out/project.cpio.gz" > "$out/initrd.gz"
-  rm -f "$out/disk.img"
-  truncate -s 512M "$out/disk.img"
-  list=$(IFS=,; echo "${scen[*]}")
-  echo "bench: booting the emulated machine (qemu, tcg, ${AIRBRAKE_BENCH_SMP:-2} CPUs) for: ${scen[*]}"
+    cp "$here/init.sh" "$r/init"
+    chmod +x "$r/init"
+    (cd "$r" && find init bench lib lib64 | cpio -o -H newc --quiet | gzip -1 > "$out/project.cpio.gz")
+  fi
+  cat "$cache/base.cpio.gz" "$out/project.cpio.gz" > "$dest/initrd.gz"
+  rm -f "$dest/disk.img"
+  truncate -s 512M "$dest/disk.img"
+  list=$(IFS=,; echo "$*")
+  echo "bench: booting the emulated machine (qemu, tcg, ${AIRBRAKE_BENCH_SMP:-2} CPUs) for: $*"
   Tb=$(tnow)
   set +e
   timeout 280 qemu-system-x86_64 -accel tcg,thread=multi -smp "${AIRBRAKE_BENCH_SMP:-2}" -m 768 -no-reboot \
-    -display none -monitor none -serial "file:$out/console.log" \
-    -kernel "$cache/vmlinuz" -initrd "$out/initrd.gz" \
-    -drive "file=$out/disk.img,format=raw,if=virtio" \
-    -append "console=ttyS0 quiet panic=-1 bench.scenarios=$list" > "$out/qemu.out" 2>&1
+    -display none -monitor none -serial "file:$dest/console.log" \
+    -kernel "$cache/vmlinuz" -initrd "$dest/initrd.gz" \
+    -drive "file=$dest/disk.img,format=raw,if=virtio" \
+    -append "console=ttyS0 quiet panic=-1 bench.scenarios=$list" > "$dest/qemu.out" 2>&1
   qrc=$?
   set -e
-  echo "bench: machine ran $(elapsed "$Tb") s (boot to scenarios: $(sed -n 's/^BENCH-BOOTED \([0-9.]*\).*/\1/p' "$out/console.log" | tr -d '\r') s guest uptime)"
-  if [ $qrc -ne 0 ]; then echo "bench: qemu exited $qrc (124 = timeout 280 s)"; cat "$out/qemu.out"; tail -30 "$out/console.log"; exit 2; fi
-  grep -q 'BENCH-TAR ok' "$out/console.log" || { echo "bench: the machine did not write its results:"; tail -40 "$out/console.log"; exit 2; }
-  mkdir -p "$out/vm"
-  tar -xf "$out/disk.img" -C "$out/vm"
-  mv "$out/vm/results" "$out/results"
-  rm -f "$out/disk.img" "$out/initrd.gz"
-  tr -d '\r' < "$out/console.log" | sed -n '/=== BENCH-SCENARIO /,$p' | grep -v '^BENCH-TAR\|reboot: Power' || true
-  grc=$(sed -n 's/^BENCH-RC \([0-9]*\).*/\1/p' "$out/console.log" | tr -d '\r')
-  [ "$grc" = 0 ] || rc=1
-fi
+  echo "bench: machine ran $(elapsed "$Tb") s (kernel start to the bench's /init: $(sed -n 's/^BENCH-BOOTED \([0-9.]*\).*/\1/p' "$dest/console.log" | tr -d '\r') s of guest uptime)"
+  if [ $qrc -ne 0 ]; then
+    echo "bench: qemu exited $qrc (124 = timeout 280 s)"; cat "$dest/qemu.out"; tail -30 "$dest/console.log"; return 2
+  fi
+  grep -q 'BENCH-TAR ok' "$dest/console.log" || { echo "bench: the machine did not write its results:"; tail -40 "$dest/console.log"; return 2; }
+  mkdir -p "$dest/vm"
+  tar -xf "$dest/disk.img" -C "$dest/vm"
+  mv "$dest/vm/results" "$dest/results"
+  rm -rf "$dest/disk.img" "$dest/initrd.gz" "$dest/vm"
+  tr -d '\r' < "$dest/console.log" | sed -n '/=== BENCH-SCENARIO /,$p' | grep -v '^BENCH-TAR\|reboot: Power' || true
+  sed -n 's/^BENCH-RC \([0-9]*\).*/\1/p' "$dest/console.log" | tr -d '\r' > "$dest/guest_rc"
+  return 0
+}
 
+# check DIR SCENARIO...: the host's checks of DIR/results (check.py)
+check() {
+  local dir=$1
+  shift
+  local args=()
+  [ "$main" = 1 ] && args+=(--plot)
+  if [ "$dir" != "$out" ]; then cp "$out"/*.log "$out"/*.csv "$dir/"; fi
+  python3 "$here/check.py" --build "$build" --out "$dir" "${args[@]}" "$@"
+}
+verdicts() {  # verdicts DIR KIND SCENARIO...: the scenarios check.py judged KIND
+  local dir=$1 kind=$2
+  shift 2
+  python3 -c 'import json, sys
+v = json.load(open(sys.argv[1]))
+print("\n".join(k for k in sys.argv[3:] if v.get(k) == sys.argv[2]))' "$dir/verdict.json" "$kind" "$@" | grep . || true
+}
+
+rc=0
+run_scenarios "$out" "${scen[@]}" || exit 2
 echo "== checks (host)"
-args=()
-[ "$main" = 1 ] && args+=(--plot)
-python3 "$here/check.py" --build "$build" --out "$out" "${args[@]}" "${scen[@]}" || rc=1
+check "$out" "${scen[@]}" || rc=1
+[ "$(cat "$out/guest_rc")" = 0 ] || { echo "bench: a scenario failed on the bench machine (see $out/console.log)"; rc=1; }
+# A run the machine was too loaded to judge (check.py's verdict 'unjudgeable':
+# its timing beyond what the checks can bound) is run once more, in a fresh
+# boot; that run's checks decide. Both runs stay in OUT (OUT/retry).
+mapfile -t again < <(verdicts "$out" unjudgeable "${scen[@]}")
+mapfile -t failed < <(verdicts "$out" fail "${scen[@]}")
+if [ $rc = 1 ] && [ ${#again[@]} -gt 0 ]; then
+  echo "bench: the machine was too loaded to judge ${again[*]}: once more"
+  rc=0
+  [ ${#failed[@]} = 0 ] && [ "$(cat "$out/guest_rc")" = 0 ] || rc=1
+  run_scenarios "$out/retry" "${again[@]}" || exit 2
+  echo "== checks (host), second run of ${again[*]}"
+  check "$out/retry" "${again[@]}" || rc=1
+  [ "$(cat "$out/retry/guest_rc")" = 0 ] || rc=1
+fi
+if [ $rc = 0 ] && [ "${scen[*]}" = "${all[*]}" ]; then
+  echo "== the checks can fail: mutants of these recordings (mutants.py)"
+  src="$out"
+  [ ${#again[@]} -gt 0 ] && src="$out/retry"
+  # the mutants need one passing run of each scenario: merge the retry's over the first
+  if [ "$src" != "$out" ]; then
+    mkdir -p "$out/passing/results"
+    cp -r "$out"/results/* "$out/passing/results/"
+    cp -r "$out"/retry/results/* "$out/passing/results/"
+    cp "$out"/*.log "$out"/*.csv "$out/passing/"
+    src="$out/passing"
+  fi
+  python3 "$here/mutants.py" --build "$build" --out "$src" || rc=1
+fi
 echo "bench: total $(elapsed "$T0") s, $([ $rc = 0 ] && echo PASS || echo FAIL)"
 exit $rc

@@ -24,7 +24,7 @@ the time that passed), so the bench's values are those of a time-shifted input:
   - 1 ms, the tick.
 tol_t is capped at TOL_T_MAX_S: a run that jittery cannot be judged and fails.
 Pressures are compared in a window: a bench value at time t must lie within
-the reference's range over [t - tol_t, t + tol_t], widened by TOL_P_KPA.
+the reference's range over [t - tol_t, t + tol_t], widened by TOL_P_CURVE_KPA.
 """
 import argparse
 import csv
@@ -42,11 +42,16 @@ TOL_T_MAX_S = 0.050
 # Codec quantisation 0.025 kPa, plus the model's own difference between one
 # step of n ms (a late cycle) and n steps of 1 ms (tests/rt: < 0.1 kPa).
 TOL_P_KPA = 0.5
-# Against the pedal profile as scheduled (not as received), the input's steps
-# land at other times; that changes the amplitude of the valves' transients
-# in the first 0.1 s, not only their timing (seen: up to 1 kPa on a 45 kPa
-# overshoot). 2 kPa is 0.3 % of the settled chamber pressure.
-TOL_P_PROFILE_KPA = 2.0
+# Whole curves (application and release) are compared with a wider pressure
+# tolerance: the first 0.1 s of an application is the valves' transient (the
+# front chamber overshoots to about 45 kPa at 0.045 s), and its amplitude
+# depends on how the pedal's steps are spaced, not only on when they come. On
+# the bench each step takes effect up to one wake-up latency after its kernel
+# timestamp (a late cycle steps the model over the missed time with the new
+# value), so even against the received frames the transient differs a little:
+# up to 2.4 kPa seen (wake-up p99 8 ms). 3 kPa is 0.45 % of the settled
+# chamber pressure. Settled pressures keep TOL_P_KPA.
+TOL_P_CURVE_KPA = 3.0
 OUT_PERIOD_S = 0.005   # HIL_Pressures1 GenMsgCycleTime
 STATUS_PERIOD_S = 0.020  # HIL_Status GenMsgCycleTime
 PEDAL_PERIOD_S = 0.010
@@ -294,7 +299,7 @@ def ref_window(rt, rv, t, tol):
     return min(seg), max(seg)
 
 
-def compare_curve(label, bench, t_on, rt, rv, tol_t, t_max, tol_p=TOL_P_KPA):
+def compare_curve(label, bench, t_on, rt, rv, tol_t, t_max, tol_p=TOL_P_CURVE_KPA):
     """Every bench frame within the reference's window; returns worst excess (kPa)."""
     worst, worst_t, n = 0.0, None, 0
     maxdev = 0.0
@@ -417,7 +422,7 @@ def check_apply(run, tools, out, plot):
             fig("apply.%s_response_offline_%s_s" % (name, key), round(ts, 4))
             ok(abs(rb - ts) <= tol, "apply: %s response time %.4f s on the bench, %.4f s offline (difference %+.1f ms, tolerance %.1f ms)"
                % (name, rb, ts, (rb - ts) * 1e3, tol * 1e3), timing=True)
-        tp = TOL_P_KPA if received else TOL_P_PROFILE_KPA
+        tp = TOL_P_CURVE_KPA
         compare_curve("apply: front over application and release", front, t_on, st, sf, tol, 3.9, tp)
         compare_curve("apply: rear over application and release", rear, t_on, st, sr, tol, 3.9, tp)
     resp, st, sf, sr, tol = ref["profile"]
@@ -633,7 +638,7 @@ def check_replay(run, tools, out, plot):
             rt = [a for a, _ in ref]
             rv = [b for _, b in ref]
             compare_curve("replay: %s, bench vs airbrake replay of %s" % (sig, label), run.series(P1, sig), t_on, rt, rv, tol, 3.3,
-                          TOL_P_KPA if src != inlog else TOL_P_PROFILE_KPA)
+                          TOL_P_CURVE_KPA)
 
 
 def check_shutdown(run, tools, out, plot):

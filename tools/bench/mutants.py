@@ -83,7 +83,7 @@ def rc_edit(name, value):
     return fn
 
 
-# (scenario, what breaks, edit of the scenario's directory, text the failing check contains)
+# (scenario, what breaks, edit of the scenario's directory, text a failing check contains; '|' = or)
 MUTANTS = [
     ("apply", "pressures on CAN 60 ms late", lambda d: edit_log(os.path.join(d, "hil.log"), shift_p1(0.060)), "response time"),
     ("apply", "front chamber pressure 1 % high", lambda d: edit_log(os.path.join(d, "hil.log"), scale_front(1.01)), "front settled"),
@@ -91,7 +91,7 @@ MUTANTS = [
     ("badtraffic", "one wrong-DLC frame not counted", stats_edit("rx_dlc_errors", -1), "rx_dlc_errors"),
     ("badtraffic", "an error frame counted twice", stats_edit("rx_err_frames", 1), "rx_err_frames"),
     ("replay", "pressures on CAN 60 ms early", lambda d: edit_log(os.path.join(d, "hil.log"), shift_p1(-0.060)), "replay:"),
-    ("shutdown", "record cut short", truncate_record, "record"),
+    ("shutdown", "record cut short", truncate_record, "record|hil.log"),
     ("shutdown", "non-zero exit after SIGTERM", rc_edit("hil", "1"), "exited 0"),
     ("socketcan", "test_socketcan_vcan skipped (77)", rc_edit("test_socketcan_vcan", "77"), "test_socketcan_vcan"),
 ]
@@ -121,7 +121,7 @@ def main():
         r = subprocess.run([sys.executable, os.path.join(HERE, "check.py"), "--build", a.build, "--out", m, scen],
                            capture_output=True, text=True)
         fails = [l for l in r.stdout.splitlines() if l.strip().startswith("FAIL")]
-        caught = r.returncode == 1 and any(expect in l for l in fails)
+        caught = r.returncode == 1 and any(e in l for l in fails for e in expect.split("|"))
         print("  %s mutant %-10s %-40s %s" % ("ok  " if caught else "FAIL", scen, what,
                                                 "caught: " + fails[0].strip()[5:][:90] if caught else "NOT caught (exit %d)" % r.returncode))
         bad += 0 if caught else 1

@@ -77,13 +77,18 @@ $P 'hold:level=0,time=0.3/ramp:to=40,time=0.3/hold:level=40,time=1/ramp:to=80,ti
 python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.counts"
 cp "$stage/bench/data/"*.log "$out/"
 
-host_vcan() {  # 0 when this kernel gives us a vcan0 we may use
+host_vcan() {  # 0 when this kernel gives us a vcan0 (up, MTU 72 for CAN FD) we may use
   [ "$force_vm" = 0 ] || return 1
-  if ip link show vcan0 >/dev/null 2>&1; then return 0; fi
-  [ "$(id -u)" = 0 ] || return 1
-  modprobe vcan 2>/dev/null || true
-  ip link add dev vcan0 type vcan 2>/dev/null || return 1
-  ip link set vcan0 mtu 72 && ip link set up vcan0
+  if ! ip link show vcan0 >/dev/null 2>&1; then
+    [ "$(id -u)" = 0 ] || return 1
+    modprobe vcan 2>/dev/null || true
+    ip link add dev vcan0 type vcan 2>/dev/null || return 1
+  fi
+  if ! ip link show vcan0 | grep -q 'mtu 72'; then
+    [ "$(id -u)" = 0 ] || { echo "bench: vcan0 needs MTU 72 (CAN FD): ip link set vcan0 mtu 72" >&2; return 1; }
+    ip link set vcan0 down && ip link set vcan0 mtu 72 || return 1
+  fi
+  ip link show vcan0 | grep -q ',UP' || ip link set up vcan0
 }
 
 # run_scenarios DEST SCENARIO...: runs them where vcan0 is, recordings into

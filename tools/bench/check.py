@@ -14,9 +14,9 @@ time. Model time tracks the clock (rt.h: a late cycle steps the model for all
 the time that passed), so the bench's values are those of a time-shifted input:
   - a pedal frame reaches the node off its schedule (canplayer and the
     kernel under emulation), measured on the kernel receive timestamps in
-    the node's record: the onset frame's lateness against the others plus
-    the p99 spread of the others (lateness_p99; 0 when the reference itself
-    was computed from the received frames);
+    the node's record: p99 spread of the pressed frames around the
+    schedule's origin on the bus (schedule_origin; 0 when the reference
+    itself was computed from the received frames);
   - the node reads the frame at its next cycle, up to one wake-up latency
     late, and an output frame is stamped when its cycle ran, up to one wake-up
     latency after the model time of its values: 2 x p99 wake-up latency
@@ -216,45 +216,50 @@ def onset(pedal):
     raise ValueError("no pedal frame with travel > 0 in the recording")
 
 
-def lateness_p99(pedal, t_on):
-    """How far the pressed pedal frames' arrival strays from their 10 ms
-    schedule, as it shifts a curve measured from the onset frame (s):
-    d_k = (t_k - t_onset) - k x 10 ms; the onset frame's own lateness against
-    the others is |median(d)|, their spread p99 |d - median(d)|; the sum."""
+def schedule_origin(pedal, t_on):
+    """Where the pedal profile's t = 0 lies on the bus clock, and how far the
+    pressed frames stray from it (s). The k-th pressed frame was scheduled at
+    origin + k x 10 ms; d_k = t_k - k x 10 ms; origin = median(d), spread =
+    p99 |d - origin|. Robust to a late (or early) first frame, which would
+    shift every time measured from it."""
     d = []
     k = 0
     for t, p in pedal:
         if t < t_on:
             continue
-        d.append((t - t_on) - k * PEDAL_PERIOD_S)
+        d.append(t - k * PEDAL_PERIOD_S)
         k += 1
     if not d:
-        return 0.0
-    med = sorted(d)[len(d) // 2]
-    e = sorted(abs(x - med) for x in d)
-    return abs(med) + e[min(len(e) - 1, int(0.99 * len(e)))]
+        return t_on, 0.0
+    origin = sorted(d)[len(d) // 2]
+    e = sorted(abs(x - origin) for x in d)
+    return origin, e[min(len(e) - 1, int(0.99 * len(e)))]
 
 
 def tol_time(run, t_on, pedal, received=False):
-    """tol_t of the module's docstring; received=True when the reference was
-    computed from the frames the node received (their kernel timestamps), so
-    that the pedal lateness is already in the reference."""
+    """(tol_t, t0): tol_t of the module's docstring and the bench time that
+    is t = 0 of the reference. received=True: the reference was computed from
+    the frames the node received, t = 0 at the first pressed one (t_on), and
+    their lateness is already in it. Otherwise the reference is the profile
+    as scheduled: t = 0 at the schedule's origin on the bus (schedule_origin)
+    and the frames' spread around it enters tol_t."""
     lat = run.stats["latency"]["p99_us"] * 1e-6
     if run.stats["latency"]["p99_us"] >= RT_HIST_US:
         # p99 in the node's overflow bin: only known to be >= 20 ms
         unbounded.add(run.name)
         ok(False, "%s: wake-up latency p99 beyond the node's %d us histogram: the bench cannot bound the timing"
            % (run.name, RT_HIST_US), timing=True)
-    pl = 0.0 if received else lateness_p99(pedal, t_on)
+    t0, pl = (t_on, 0.0) if received else schedule_origin(pedal, t_on)
     tol = 0.001 + pl + 2 * lat
-    print("  tol_t = 1 ms + pedal lateness %.1f ms%s + 2 x wake-up p99 %.1f ms = %.1f ms (cap %.0f ms)"
-          % (pl * 1e3, " (reference from the received frames)" if received else "", lat * 1e3, tol * 1e3, TOL_T_MAX_S * 1e3))
+    print("  tol_t = 1 ms + pedal frames' p99 spread %.1f ms%s + 2 x wake-up p99 %.1f ms = %.1f ms (cap %.0f ms)%s"
+          % (pl * 1e3, " (reference from the received frames)" if received else "", lat * 1e3, tol * 1e3, TOL_T_MAX_S * 1e3,
+             "" if received else "; t = 0 at the schedule's origin, %+.1f ms from the first pressed frame" % ((t0 - t_on) * 1e3)))
     fig("%s.tol_t_ms" % run.name, round(tol * 1e3, 1))
     if tol > TOL_T_MAX_S:
         unbounded.add(run.name)
     ok(tol <= TOL_T_MAX_S, "%s: timing tolerance %.1f ms within the %.0f ms the bench can judge"
        % (run.name, tol * 1e3, TOL_T_MAX_S * 1e3), timing=True)
-    return min(tol, TOL_T_MAX_S)
+    return min(tol, TOL_T_MAX_S), t0
 
 
 def crossing(series, t_from, level):
@@ -407,25 +412,25 @@ def check_apply(run, tools, out, plot):
     staircase_csv(pedal, t_on, rcsv)
     for key, pcsv, received in (("profile", os.path.join(out, "apply.csv"), False), ("received", rcsv, True)):
         print("  reference: the pedal %s" % ("profile as scheduled" if not received else "as the node received it"))
-        tol = tol_time(run, t_on, pedal, received=received)
+        tol, t0 = tol_time(run, t_on, pedal, received=received)
         resp = tools.response(pcsv)
         st, sf, sr, _ = tools.sim(pcsv, os.path.join(out, "apply.sim.%s.csv" % key))
-        ref[key] = (resp, st, sf, sr, tol)
         thr = resp["threshold_bar"] * 100.0
         for name, ser in (("front", front), ("rear", rear)):
-            tb = crossing(ser, t_on, thr)
+            tb = crossing(ser, t0, thr)
             ts = resp[name]["response_time_s"]
             if not ok(tb is not None, "apply: %s reaches %.1f kPa (75 %% of cut-in) on the bus" % (name, thr)):
                 continue
-            rb = tb - t_on
-            fig("apply.%s_response_bench_s" % name, round(rb, 4))
+            rb = tb - t0
+            fig("apply.%s_response_bench_%s_s" % (name, key), round(rb, 4))
             fig("apply.%s_response_offline_%s_s" % (name, key), round(ts, 4))
             ok(abs(rb - ts) <= tol, "apply: %s response time %.4f s on the bench, %.4f s offline (difference %+.1f ms, tolerance %.1f ms)"
                % (name, rb, ts, (rb - ts) * 1e3, tol * 1e3), timing=True)
         tp = TOL_P_CURVE_KPA
-        compare_curve("apply: front over application and release", front, t_on, st, sf, tol, 3.9, tp)
-        compare_curve("apply: rear over application and release", rear, t_on, st, sr, tol, 3.9, tp)
-    resp, st, sf, sr, tol = ref["profile"]
+        compare_curve("apply: front over application and release", front, t0, st, sf, tol, 3.9, tp)
+        compare_curve("apply: rear over application and release", rear, t0, st, sr, tol, 3.9, tp)
+        ref[key] = (resp, st, sf, sr, tol, t0)
+    resp, st, sf, sr, tol, t_on = ref["profile"]
     thr = resp["threshold_bar"] * 100.0
     # settled: last 0.5 s of the hold (hold ends 2.2 s after onset)
     a, b = 1.6, 2.1
@@ -448,17 +453,19 @@ def check_apply(run, tools, out, plot):
         ok(end and max(end) < 0.02 * settled, "apply: %s %.2f kPa at the end (< 2 %% of settled)" % (name, max(end) if end else float("nan")))
     if plot:
         res = {}
-        for name, ser in (("front", front), ("rear", rear)):
-            tb = crossing(ser, t_on, thr)
-            if tb is not None:
-                res[name] = (tb - t_on, resp[name]["response_time_s"])
+        for key in ("profile", "received"):
+            r_, _, _, _, _, t0 = ref[key]
+            for name, ser in (("front", front), ("rear", rear)):
+                tb = crossing(ser, t0, thr)
+                if tb is not None:
+                    res[(key, name)] = (tb - t0, r_[name]["response_time_s"])
         show_plot(front, rear, t_on, st, sf, sr, pedal, thr, res)
 
 
 def show_plot(front, rear, t_on, st, sf, sr, pedal, thr, res):
     print()
     print("Chamber pressures on CAN (HIL_Pressures1, decoded through dbc/airbrake.dbc) beside the offline model")
-    print("t = 0 at the first pedal frame > 0 %; every 100 ms (kPa gauge)")
+    print("t = 0 at the pedal profile's start on the bus (see check.py schedule_origin); every 100 ms (kPa gauge)")
     print("   t_s  pedal_%   front_bus  front_offline   rear_bus  rear_offline")
     fr = [(t - t_on, v) for t, v in front]
     rr = [(t - t_on, v) for t, v in rear]
@@ -494,12 +501,16 @@ def show_plot(front, rear, t_on, st, sf, sr, pedal, thr, res):
     print("       +" + "-" * W)
     print("        0" + " " * (W // 2 - 2) + "%.0f" % (tspan / 2) + " " * (W // 2 - 2) + "%.0f s" % tspan)
     print()
-    print("Response time (pedal onset to 75 % of cut-in, UNECE R13 limit 0.6 s):")
-    for name in ("front", "rear"):
-        if name in res:
-            rb, rs = res[name]
-            print("  %-5s bench %.3f s (R13 rounded %.1f s, %s)   offline model %.3f s   difference %+.1f ms"
-                  % (name, rb, round(rb + 1e-9, 1), "pass" if round(rb + 1e-9, 1) <= 0.6 else "FAIL", rs, (rb - rs) * 1e3))
+    print("Response time (pedal onset to 75 % of cut-in, UNECE R13 limit 0.6 s; R13 rounds to 0.1 s):")
+    for key, what in (("profile", "onset = the pedal profile's start on the bus; offline model of the profile"),
+                      ("received", "onset = the first pedal frame > 0 % on the bus; offline model of the frames as received")):
+        print("  %s:" % what)
+        for name in ("front", "rear"):
+            if (key, name) in res:
+                rb, rs = res[(key, name)]
+                r13 = round(rb + 1e-9, 1)
+                print("    %-5s bench %.3f s (rounded %.1f s, %s)   offline %.3f s   difference %+.1f ms"
+                      % (name, rb, r13, "pass" if r13 <= 0.6 else "FAIL", rs, (rb - rs) * 1e3))
 
 
 def check_timeout(run, tools, out, plot):
@@ -584,7 +595,7 @@ def check_badtraffic(run, tools, out, plot):
     rcsv = os.path.join(out, "steady.received.csv")
     staircase_csv(pedal, t_on, rcsv)
     st, sf, sr, _ = tools.sim(rcsv, os.path.join(out, "steady.sim.csv"), pedal[-1][0] - t_on + 0.5)
-    tol = tol_time(run, t_on, pedal, received=True)
+    tol, _ = tol_time(run, t_on, pedal, received=True)
     t_b, t_fe = run.mark_time("bad_start"), run.mark_time("flood_end")
     for name, sig, sv in (("front", "ChamberPressFront", sf), ("rear", "ChamberPressRear", sr)):
         ser = [(t, v) for t, v in run.series(P1, sig) if t_b <= t <= t_fe]
@@ -626,7 +637,7 @@ def check_replay(run, tools, out, plot):
     t_on = onset(pedal)
     inlog = os.path.join(out, "replay.log")
     for label, src in (("the pedal log canplayer played", inlog), ("the frames the node received (its record)", run.hil_log)):
-        tol = tol_time(run, t_on, pedal, received=(src != inlog))
+        tol, t0 = tol_time(run, t_on, pedal, received=(src != inlog))
         off = os.path.join(out, "replay.offline.%s.log" % ("log" if src == inlog else "record"))
         tools.run("replay", "--in", src, "--out", off, "--tail", "0.5", "--input-timeout-ms", "500")  # as scenarios/replay.sh
         rows = tools.decode(off)
@@ -637,7 +648,7 @@ def check_replay(run, tools, out, plot):
             ref = [(t - o_on, v[sig]) for t, m, v in rows if m == P1 and sig in v]
             rt = [a for a, _ in ref]
             rv = [b for _, b in ref]
-            compare_curve("replay: %s, bench vs airbrake replay of %s" % (sig, label), run.series(P1, sig), t_on, rt, rv, tol, 3.3,
+            compare_curve("replay: %s, bench vs airbrake replay of %s" % (sig, label), run.series(P1, sig), t0, rt, rv, tol, 3.3,
                           TOL_P_CURVE_KPA)
 
 

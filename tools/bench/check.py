@@ -254,7 +254,7 @@ def tol_time(run, t_on, pedal, received=False):
     print("  tol_t = 1 ms + pedal frames' p99 spread %.1f ms%s + 2 x wake-up p99 %.1f ms = %.1f ms (cap %.0f ms)%s"
           % (pl * 1e3, " (reference from the received frames)" if received else "", lat * 1e3, tol * 1e3, TOL_T_MAX_S * 1e3,
              "" if received else "; t = 0 at the schedule's origin, %+.1f ms from the first pressed frame" % ((t0 - t_on) * 1e3)))
-    fig("%s.tol_t_ms" % run.name, round(tol * 1e3, 1))
+    fig("%s.tol_t_%s_ms" % (run.name, "received" if received else "profile"), round(tol * 1e3, 1))
     if tol > TOL_T_MAX_S:
         unbounded.add(run.name)
     ok(tol <= TOL_T_MAX_S, "%s: timing tolerance %.1f ms within the %.0f ms the bench can judge"

@@ -138,7 +138,7 @@ run_scenarios() {
   echo "bench: booting the emulated machine (qemu, tcg, ${AIRBRAKE_BENCH_SMP:-2} CPUs) for: $*"
   Tb=$(tnow)
   set +e
-  timeout 280 qemu-system-x86_64 -accel tcg,thread=multi -smp "${AIRBRAKE_BENCH_SMP:-2}" -m 768 -no-reboot \
+  timeout 150 qemu-system-x86_64 -accel tcg,thread=multi -smp "${AIRBRAKE_BENCH_SMP:-2}" -m 768 -no-reboot \
     -display none -monitor none -serial "file:$dest/console.log" \
     -kernel "$cache/vmlinuz" -initrd "$dest/initrd.gz" \
     -drive "file=$dest/disk.img,format=raw,if=virtio" \
@@ -147,7 +147,7 @@ run_scenarios() {
   set -e
   echo "bench: machine ran $(elapsed "$Tb") s (kernel start to the bench's /init: $(sed -n 's/^BENCH-BOOTED \([0-9.]*\).*/\1/p' "$dest/console.log" | tr -d '\r') s of guest uptime)"
   if [ $qrc -ne 0 ]; then
-    echo "bench: qemu exited $qrc (124 = timeout 280 s)"; cat "$dest/qemu.out"; tail -30 "$dest/console.log"; return 2
+    echo "bench: qemu exited $qrc (124 = timeout 150 s; a normal run of every scenario takes 45-65 s)"; cat "$dest/qemu.out"; tail -30 "$dest/console.log"; return 2
   fi
   grep -q 'BENCH-TAR ok' "$dest/console.log" || { echo "bench: the machine did not write its results:"; tail -40 "$dest/console.log"; return 2; }
   mkdir -p "$dest/vm"

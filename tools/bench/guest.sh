@@ -18,6 +18,7 @@ BENCH=$1
 OUT=$2
 shift 2
 BIN=$BENCH/bin
+# shellcheck disable=SC2034  # used by the scenarios this file sources
 DATA=$BENCH/data
 AIRBRAKE=$BIN/airbrake
 IFACE=${BENCH_IFACE:-vcan0}

@@ -1,4 +1,5 @@
 #!/bin/busybox sh
+# shellcheck shell=dash
 # /init of the bench's emulated machine (run.sh puts it in the initramfs):
 # CAN modules, vcan0 (MTU 72: CAN FD frames too), the scenarios named on the
 # kernel command line (bench.scenarios=a,b,c), then everything recorded as a

@@ -90,10 +90,10 @@ static void test_loop_allocates_nothing(void **state)
     uint64_t got = 0;
     allocations = 0;
     armed = 1;
-    int64_t start = t_now_ns(CLOCK_MONOTONIC);
     unsigned ctr = 0;
-    while (t_now_ns(CLOCK_MONOTONIC) - start < 400000000) {
-        struct can_frame f = t_pedal(ctr & 64 ? 100.0 : 0.0, 0, ctr);
+    const unsigned n_pedal = 40;
+    for (unsigned i = 0; i < n_pedal; i++) {   /* ~10 ms per round: at least 400 cycles */
+        struct can_frame f = t_pedal(ctr & 8 ? 100.0 : 0.0, 0, ctr);
         ctr++;
         can_transport_send(&bench_end, &f);
         can_transport_send(&bench_end, &bad);
@@ -105,6 +105,7 @@ static void test_loop_allocates_nothing(void **state)
             t_sleep_ns(1000000);
         }
     }
+    t_sleep_ns(20000000);   /* the loop takes the last frames */
     rt_stats snap;
     rt_stats_snapshot(&node, &snap);   /* SIGUSR1's path: no heap either */
     armed = 0;
@@ -116,10 +117,11 @@ static void test_loop_allocates_nothing(void **state)
                   (unsigned long long)st->rx_accepted, (unsigned long long)st->tx_frames, (unsigned long long)got,
                   (unsigned long long)st->record_written);
     assert_int_equal(allocations, 0);
-    assert_true(st->rx_accepted >= 30);
-    assert_true(st->rx_dlc_errors >= 30);
-    assert_true(st->rx_err_frames >= 30);
-    assert_true(st->tx_frames >= 150);
+    assert_int_equal(st->rx_accepted, n_pedal);
+    assert_int_equal(st->rx_dlc_errors, n_pedal);
+    assert_int_equal(st->rx_err_frames, n_pedal);
+    assert_true(st->cycles >= 400);
+    assert_true(st->tx_frames >= 180);
     assert_true(got >= 150);
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);

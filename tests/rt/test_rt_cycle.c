@@ -461,6 +461,42 @@ static void test_random_frames(void **state)
     stop();
 }
 
+/* A full transmit buffer: the send is refused as busy, counted, and the
+ * message goes out in the next cycle with fresh values (no frame is lost
+ * for good, none is sent twice). */
+static void test_tx_busy_retried(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    char err[256];
+    assert_int_equal(can_transport_pair(&loop_end, &bench_end, 1, false), 0);  /* the kernel's minimum */
+    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    rt_node_set_t0(&node, T0);
+    int64_t k = 0;
+    while (node.stats.tx_busy == 0 && k < 5000) {   /* the bench does not read: the buffer fills */
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        k++;
+    }
+    assert_true(node.stats.tx_busy > 0);
+    uint64_t sent = node.stats.tx_frames, busy = node.stats.tx_busy;
+    seen s = {0};
+    bench_drain(&s);                                 /* room again */
+    assert_int_equal((uint64_t)s.n, sent);
+    rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    k++;
+    seen s2 = {0};
+    bench_drain(&s2);
+    assert_true(s2.n >= 1);                          /* the refused message went out */
+    assert_int_equal(s2.pressures1, 1);              /* (HIL_Pressures1, due at tick 5, refused) */
+    assert_int_equal(node.stats.tx_busy, busy);
+    assert_int_equal(node.stats.tx_errors, 0);
+    print_message("buffer full after %llu frames; %llu busy refusals, then %d frames in the next cycle\n",
+                  (unsigned long long)sent, (unsigned long long)busy, s2.n);
+    stop();
+}
+
 /* The force input: with --pedal force the model gets pedal_force_n. */
 static void test_force_source(void **state)
 {
@@ -497,6 +533,7 @@ int main(void)
         cmocka_unit_test(test_overrun_catchup),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_random_frames),
+        cmocka_unit_test(test_tx_busy_retried),
         cmocka_unit_test(test_force_source),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -57,6 +57,7 @@ STATUS_PERIOD_S = 0.020  # HIL_Status GenMsgCycleTime
 PEDAL_PERIOD_S = 0.010
 PEDAL_ID = 0x0CFF10F9
 MARK_ID = 0x7FE
+RT_DEFAULT_MAX_CATCHUP_S = 0.100  # rt.h RT_DEFAULT_MAX_CATCHUP_US: a later wake-up drops model time
 RT_HIST_US = 20000  # rt.h: latency histogram range; beyond it one overflow bin
 P1 = "HIL_Pressures1"
 ST = "HIL_Status"
@@ -361,9 +362,13 @@ def stats_line(run):
     fig("%s.overruns" % run.name, s["overruns"])
 
 
-def common(run, timeouts):
-    """Checks every node run gets; timeouts: the input timeouts the scenario
-    causes (1: the pedal log ends before SIGTERM)."""
+def common(run, timeouts, tmo_s=0.5, intended=None):
+    """Checks every node run gets. timeouts: the input timeouts the scenario
+    causes (1: the pedal log ends before SIGTERM); tmo_s: the node's
+    --input-timeout-ms; intended: (t_from, t_to) of a gap the scenario makes.
+    A gap in the bench's own pedal frames (canplayer starved by the machine)
+    that comes within the node's wake-up max of tmo_s makes a timeout
+    legitimately possible: the run's timing is then unbounded (see verdict)."""
     ok(run.hil_exit_ok(), "%s: airbrake hil exited 0 after SIGTERM (got %s)" % (run.name, run.rc.get("hil")))
     ok(run.stats is not None, "%s: stats JSON written" % run.name)
     if run.stats is None:
@@ -373,9 +378,26 @@ def common(run, timeouts):
     ok(s["record_dropped"] == 0 and s["record_pushed"] == s["record_written"],
        "%s: recording complete (%d pushed, %d written, %d dropped)"
        % (run.name, s["record_pushed"], s["record_written"], s["record_dropped"]))
+    stalled = s["latency"]["max_us"] * 1e-6 > RT_DEFAULT_MAX_CATCHUP_S
+    if stalled:
+        unbounded.add(run.name)
     ok(s["dropped_model_us"] == 0 and not s["model_fault"],
-       "%s: model time tracked the clock (dropped %d us, fault %s)" % (run.name, s["dropped_model_us"], s["model_fault"]))
-    ok(s["input_timeouts"] == timeouts, "%s: %d input timeout(s), %d expected" % (run.name, s["input_timeouts"], timeouts))
+       "%s: model time tracked the clock (dropped %d us, fault %s; longest wake-up %.0f ms, catch-up limit %.0f ms)"
+       % (run.name, s["dropped_model_us"], s["model_fault"], s["latency"]["max_us"] / 1e3, RT_DEFAULT_MAX_CATCHUP_S * 1e3),
+       timing=stalled)
+    ts = [t for t, _ in run.pedal_rx()]
+    margin = s["latency"]["max_us"] * 1e-6 + 0.001
+    gaps = [(b - a, a) for a, b in zip(ts, ts[1:])
+            if not (intended and a <= intended[0] and b >= intended[1])]
+    worst = max(gaps) if gaps else (0.0, 0.0)
+    fig("%s.pedal_gap_max_ms" % run.name, round(worst[0] * 1e3, 1))
+    irregular = worst[0] >= tmo_s - margin
+    if irregular:
+        unbounded.add(run.name)
+        print("  note: the bench's pedal frames had a %.0f ms gap (node timeout %.0f ms, wake-up max %.0f ms): "
+              "a timeout there is the node doing its job" % (worst[0] * 1e3, tmo_s * 1e3, margin * 1e3))
+    ok(s["input_timeouts"] == timeouts, "%s: %d input timeout(s), %d expected (longest unplanned gap between pedal frames %.0f ms)"
+       % (run.name, s["input_timeouts"], timeouts, worst[0] * 1e3), timing=irregular)
     return True
 
 
@@ -514,12 +536,12 @@ def show_plot(front, rear, t_on, st, sf, sr, pedal, thr, res):
 
 
 def check_timeout(run, tools, out, plot):
-    if not common(run, 2):
-        return
     tmo = 0.100  # scenarios/timeout.sh: --input-timeout-ms 100
-    pedal = [(t, p) for t, p in run.pedal_rx()]
     t_stopmark = run.mark_time("frames_stopped")
     t_backmark = run.mark_time("frames_back")
+    if not common(run, 2, tmo, (t_stopmark, t_backmark)):
+        return
+    pedal = [(t, p) for t, p in run.pedal_rx()]
     t_last = max(t for t, _ in pedal if t < t_stopmark)
     t_back = min(t for t, _ in pedal if t > t_backmark)
     status = run.series(ST, "Status_InputTimeout")
@@ -529,7 +551,8 @@ def check_timeout(run, tools, out, plot):
     t_first = pedal[0][0]
     # no timeout while frames flow (from 2 status periods after the first frame)
     flowing = [v for t, v in status if t_first + 2 * STATUS_PERIOD_S < t < t_last]
-    ok(flowing and max(flowing) == 0, "timeout: InputTimeout 0 in all %d status frames while pedal frames flow" % len(flowing))
+    ok(flowing and max(flowing) == 0, "timeout: InputTimeout 0 in all %d status frames while pedal frames flow" % len(flowing),
+       timing=run.name in unbounded)
     first_on = next((t for t, v in status if t > t_last and v == 1), None)
     if ok(first_on is not None, "timeout: status reports InputTimeout after the pedal frames stop"):
         d = first_on - t_last

@@ -14,9 +14,9 @@ time. Model time tracks the clock (rt.h: a late cycle steps the model for all
 the time that passed), so the bench's values are those of a time-shifted input:
   - a pedal frame reaches the node off its schedule (canplayer and the
     kernel under emulation), measured on the kernel receive timestamps in
-    the node's record: p99 spread of the pressed frames around the
-    schedule's origin on the bus (schedule_origin; 0 when the reference
-    itself was computed from the received frames);
+    the node's record: p99 spread, around the schedule's origin on the bus,
+    of the frames that change the pedal value (schedule_origin; 0 when the
+    reference itself was computed from the received frames);
   - the node reads the frame at its next cycle, up to one wake-up latency
     late, and an output frame is stamped when its cycle ran, up to one wake-up
     latency after the model time of its values: 2 x p99 wake-up latency
@@ -219,22 +219,29 @@ def onset(pedal):
 
 def schedule_origin(pedal, t_on):
     """Where the pedal profile's t = 0 lies on the bus clock, and how far the
-    pressed frames stray from it (s). The k-th pressed frame was scheduled at
-    origin + k x 10 ms; d_k = t_k - k x 10 ms; origin = median(d), spread =
-    p99 |d - origin|. Robust to a late (or early) first frame, which would
-    shift every time measured from it."""
-    d = []
+    frames that change the pedal stray from their schedule (s). The k-th
+    pressed frame was scheduled at origin + k x 10 ms; d_k = t_k - k x 10 ms;
+    origin = median(d) (robust to a late or early first frame, which would
+    shift every time measured from it); spread = p99 |d_k - origin| over the
+    frames whose value differs from the one before: a late frame that repeats
+    the last value changes nothing the model sees."""
+    d, changes = [], []
     k = 0
+    prev = None
     for t, p in pedal:
         if t < t_on:
+            prev = p
             continue
         d.append(t - k * PEDAL_PERIOD_S)
+        if p != prev:
+            changes.append(d[-1])
+        prev = p
         k += 1
     if not d:
         return t_on, 0.0
     origin = sorted(d)[len(d) // 2]
-    e = sorted(abs(x - origin) for x in d)
-    return origin, e[min(len(e) - 1, int(0.99 * len(e)))]
+    e = sorted(abs(x - origin) for x in changes)
+    return origin, (e[min(len(e) - 1, int(0.99 * len(e)))] if e else 0.0)
 
 
 def tol_time(run, t_on, pedal, received=False):
@@ -252,7 +259,7 @@ def tol_time(run, t_on, pedal, received=False):
            % (run.name, RT_HIST_US), timing=True)
     t0, pl = (t_on, 0.0) if received else schedule_origin(pedal, t_on)
     tol = 0.001 + pl + 2 * lat
-    print("  tol_t = 1 ms + pedal frames' p99 spread %.1f ms%s + 2 x wake-up p99 %.1f ms = %.1f ms (cap %.0f ms)%s"
+    print("  tol_t = 1 ms + p99 spread of the pedal changes %.1f ms%s + 2 x wake-up p99 %.1f ms = %.1f ms (cap %.0f ms)%s"
           % (pl * 1e3, " (reference from the received frames)" if received else "", lat * 1e3, tol * 1e3, TOL_T_MAX_S * 1e3,
              "" if received else "; t = 0 at the schedule's origin, %+.1f ms from the first pressed frame" % ((t0 - t_on) * 1e3)))
     fig("%s.tol_t_%s_ms" % (run.name, "received" if received else "profile"), round(tol * 1e3, 1))

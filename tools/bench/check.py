@@ -371,7 +371,7 @@ def stats_line(run):
 
 def common(run, timeouts, tmo_s=0.5, intended=None):
     """Checks every node run gets. timeouts: the input timeouts the scenario
-    causes (1: the pedal log ends before SIGTERM); tmo_s: the node's
+    causes while its pedal log plays (the one after its end is added here); tmo_s: the node's
     --input-timeout-ms; intended: (t_from, t_to) of a gap the scenario makes.
     A gap in the bench's own pedal frames (canplayer starved by the machine)
     that comes within the node's wake-up max of tmo_s makes a timeout
@@ -403,8 +403,18 @@ def common(run, timeouts, tmo_s=0.5, intended=None):
         unbounded.add(run.name)
         print("  note: the bench's pedal frames had a %.0f ms gap (node timeout %.0f ms, wake-up max %.0f ms): "
               "a timeout there is the node doing its job" % (worst[0] * 1e3, tmo_s * 1e3, margin * 1e3))
-    ok(s["input_timeouts"] == timeouts, "%s: %d input timeout(s), %d expected (longest unplanned gap between pedal frames %.0f ms)"
-       % (run.name, s["input_timeouts"], timeouts, worst[0] * 1e3), timing=irregular)
+    # after the last pedal frame the node times out once more if it ran on
+    # long enough (its last frame sent tells how long); within the wake-up
+    # margin of tmo_s either is right
+    last_tx = max((t for t, _, _, _, dr in run.raw if dr == "T"), default=0.0)
+    tail = last_tx - ts[-1] if ts else 0.0
+    lo = timeouts + (1 if tail > tmo_s + margin else 0)
+    hi = timeouts + (1 if tail >= tmo_s - margin else 0)
+    ok(lo <= s["input_timeouts"] <= hi,
+       "%s: %d input timeout(s), %s expected (%d planned; node ran %.0f ms after the last pedal frame, timeout %.0f ms; "
+       "longest unplanned gap between pedal frames %.0f ms)"
+       % (run.name, s["input_timeouts"], str(lo) if lo == hi else "%d..%d" % (lo, hi), timeouts, tail * 1e3, tmo_s * 1e3,
+          worst[0] * 1e3), timing=irregular)
     return True
 
 
@@ -428,7 +438,7 @@ def staircase_csv(pedal, t_on, path):
 
 
 def check_apply(run, tools, out, plot):
-    if not common(run, 1):
+    if not common(run, 0):
         return
     pedal = run.pedal_rx()
     t_on = onset(pedal)
@@ -546,7 +556,7 @@ def check_timeout(run, tools, out, plot):
     tmo = 0.100  # scenarios/timeout.sh: --input-timeout-ms 100
     t_stopmark = run.mark_time("frames_stopped")
     t_backmark = run.mark_time("frames_back")
-    if not common(run, 2, tmo, (t_stopmark, t_backmark)):
+    if not common(run, 1, tmo, (t_stopmark, t_backmark)):
         return
     pedal = [(t, p) for t, p in run.pedal_rx()]
     t_last = max(t for t, _ in pedal if t < t_stopmark)
@@ -589,7 +599,7 @@ def check_timeout(run, tools, out, plot):
 
 
 def check_badtraffic(run, tools, out, plot):
-    if not common(run, 1):
+    if not common(run, 0):
         return
     s = run.stats
     sent = {}
@@ -661,7 +671,7 @@ def check_badtraffic(run, tools, out, plot):
 
 
 def check_replay(run, tools, out, plot):
-    if not common(run, 1):
+    if not common(run, 0):
         return
     pedal = run.pedal_rx()
     t_on = onset(pedal)

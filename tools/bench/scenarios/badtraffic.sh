@@ -30,6 +30,6 @@ mark flood_end
 echo "flood 20000" >> "$D/sent"
 wait $PLAY_PID
 note canplayer $?
-sleep 0.3
+sleep 0.7  # past the 500 ms input timeout: the node times out once after the log (check.py expects it)
 dump_stop
 hil_stop

@@ -5,6 +5,6 @@
 hil_start --input-timeout-ms 500 || exit 1
 dump_start
 play "$DATA/replay.log"
-sleep 0.3
+sleep 0.7  # past the 500 ms input timeout: the node times out once after the log (check.py expects it)
 dump_stop
 hil_stop

@@ -1,5 +1,6 @@
 /* Map file parser and unit binder (see dbc_map.h). */
 #include "dbc_map.h"
+#include "dbc_internal.h"
 
 #include <errno.h>
 #include <stdarg.h>
@@ -78,22 +79,10 @@ static void merr(mp *p, unsigned line, unsigned col, const char *fmt, ...)
         return;
     }
     p->failed = true;
-    if (!p->err) {
-        return;
-    }
-    char msg[400];
     va_list ap;
     va_start(ap, fmt);
-    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
-    (void)vsnprintf(msg, sizeof msg, fmt, ap);
+    dbc_error_vset(p->err, p->name, line, col, fmt, ap);
     va_end(ap);
-    p->err->line = line;
-    p->err->column = col;
-    if (line == 0) {
-        (void)snprintf(p->err->text, sizeof p->err->text, "%s: %s", p->name, msg);
-    } else {
-        (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
-    }
 }
 
 static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }

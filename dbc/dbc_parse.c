@@ -1,6 +1,7 @@
 /* DBC parser: a hand-written cursor over the text; every error names
  * file:line:column and what was expected. See dbc.h for the grammar subset. */
 #include "dbc.h"
+#include "dbc_internal.h"
 
 #include <errno.h>
 #include <math.h>
@@ -51,28 +52,33 @@ static bool grow(void **arr, size_t *n, size_t sz)
     return true;
 }
 
+void dbc_error_vset(dbc_error *err, const char *name, unsigned line, unsigned col, const char *fmt, va_list ap)
+{
+    if (!err) {
+        return;
+    }
+    char msg[400];
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, the caller started ap */
+    (void)vsnprintf(msg, sizeof msg, fmt, ap);
+    err->line = line;
+    err->column = col;
+    if (line == 0) { /* not tied to a place in the text (cannot open, out of memory) */
+        (void)snprintf(err->text, sizeof err->text, "%s: %s", name, msg);
+    } else {
+        (void)snprintf(err->text, sizeof err->text, "%s:%u:%u: %s", name, line, col, msg);
+    }
+}
+
 static void fail_at(parser *p, unsigned line, unsigned col, const char *fmt, ...)
 {
     if (p->failed) {
         return;
     }
     p->failed = true;
-    if (!p->err) {
-        return;
-    }
-    char msg[400];
     va_list ap;
     va_start(ap, fmt);
-    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
-    (void)vsnprintf(msg, sizeof msg, fmt, ap);
+    dbc_error_vset(p->err, p->name, line, col, fmt, ap);
     va_end(ap);
-    p->err->line = line;
-    p->err->column = col;
-    if (line == 0) { /* not tied to a place in the text (cannot open, out of memory) */
-        (void)snprintf(p->err->text, sizeof p->err->text, "%s: %s", p->name, msg);
-    } else {
-        (void)snprintf(p->err->text, sizeof p->err->text, "%s:%u:%u: %s", p->name, line, col, msg);
-    }
 }
 
 #define FAIL(p, ...) fail_at((p), (p)->line, (p)->col, __VA_ARGS__)

@@ -8,10 +8,11 @@ add_custom_command(OUTPUT ${_vehicles_c}
 
 find_library(INIH_LIBRARY inih REQUIRED)
 
+# every effects/*.c is built: a new effect is its file plus one line in effects.c
+file(GLOB _effect_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/effects/*.c)
 add_library(airbrake_model STATIC
   core.c params.c units.c effects.c vehicle.c response.c
-  effects/lining_wear.c effects/leak.c effects/line_volume.c effects/relay_crack.c
-  effects/polytropic.c effects/transport_delay.c effects/pipe_friction.c
+  ${_effect_sources}
   ${_vehicles_c})
 target_include_directories(airbrake_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_model PUBLIC ${INIH_LIBRARY} m)

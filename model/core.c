@@ -106,7 +106,8 @@ static double fbv_target(const ab_model *m, double command)
 
 /* Seat areas (C_d A) of the valves feeding each node: inlet from the tank,
  * exhaust to atmosphere. */
-static void valve_areas(const ab_model *m, const double *port, const double *cmd, double *in, double *ex)
+static void valve_areas(const ab_model *m, const double *y, const double *port, const double *cmd, double *in,
+                        double *ex)
 {
     const ab_params *p = &m->par;
     double cd = p->fbv.discharge_coeff, cdr = p->relay.discharge_coeff;
@@ -144,6 +145,10 @@ static void valve_areas(const ab_model *m, const double *port, const double *cmd
         in[n] = amax_in[n] * sat01(e[n]);
         ex[n] = amax_ex[n] * sat01(-e[n]);
     }
+    /* The relay piston (eqs. 2.7-2.9) lifts the supply seat as it travels:
+     * the inlet opens with its stroke. */
+    const double *yc = &y[AB_NODE_CONTROL * AB_Y_PER_NODE];
+    in[AB_NODE_REAR] *= sat01(yc[AB_Y_X] / p->relay.stroke_max_m);
 }
 
 /* Everything the right-hand side, the events and the outputs need at (t, y). */
@@ -169,7 +174,7 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
                 for (int n = 0; n < AB_NODE_COUNT; n++)
                     if (ab_effect_on_node(e, n)) e->def->port(e, m, n, &y[e->y0], &port[n]);
         }
-        valve_areas(m, port, cmd, a_in, a_ex);
+        valve_areas(m, y, port, cmd, a_in, a_ex);
     }
     double supply[AB_NODE_COUNT] = {y[AB_Y_TANK_FRONT], y[AB_Y_TANK_REAR], y[AB_Y_TANK_REAR]};
 
@@ -334,7 +339,7 @@ void ab_model_apply_event(ab_model *m, int k, double *y)
     }
 }
 
-static double stable_substep(const ab_model *m);
+static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic);
 
 /* ---- init ------------------------------------------------------------------ */
 
@@ -358,17 +363,20 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         snprintf(err, errlen, "unknown mode %d (valid: thesis, physical)", (int)mode);
         return -1;
     }
-    if (n_effects < 0 || n_effects > AB_MAX_EFFECTS) {
-        snprintf(err, errlen, "%d effects given (valid: 0 .. %d)", n_effects, AB_MAX_EFFECTS);
+    /* the vehicle's own effects ([effects] of its file) come first */
+    int n_total = n_effects + p->n_effects;
+    if (n_effects < 0 || p->n_effects < 0 || n_total > AB_MAX_EFFECTS) {
+        snprintf(err, errlen, "%d effects from the vehicle and %d given: at most %d in all", p->n_effects, n_effects,
+                 AB_MAX_EFFECTS);
         return -1;
     }
     if (ab_params_check(p, err, errlen)) return -1;
     m->par = *p;
     m->mode = mode;
     m->ny = AB_Y_CORE;
-    for (int i = 0; i < n_effects; i++) {
+    for (int i = 0; i < n_total; i++) {
         ab_effect_inst *e = &m->fx[m->nfx];
-        *e = effects[i];
+        *e = i < p->n_effects ? p->effects[i] : effects[i - p->n_effects];
         if (!e->def) { snprintf(err, errlen, "effect %d has no definition", i); return -1; }
         if (e->def->n_states < 0 || e->def->n_states > AB_EFFECT_MAX_STATES) {
             snprintf(err, errlen, "effect %s declares %d states (valid: 0 .. %d)", e->def->name,
@@ -409,6 +417,12 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         m->p_back[AB_NODE_CONTROL] = 0.0;
         m->p_boyle = ab_params_boyle_pa(q);
         tank0 = m->p_boyle;
+        if (q->relay.threshold_pa >= m->p_boyle) {
+            snprintf(err, errlen, "relay.threshold = %g Pa (with any relay_crack) is not below the Boyle pressure P_st "
+                     "= %g Pa: in the thesis mode the relay valve would never open (valid: below P_st)",
+                     q->relay.threshold_pa, m->p_boyle);
+            return -1;
+        }
     } else {
         /* Absolute pressures; atmosphere behind every piston; the tanks
          * start at the compressor cut-in (R13 Annex 6 test condition). */
@@ -417,10 +431,25 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         tank0 = q->atm_pa + q->supply_pa;
         m->p_boyle = q->atm_pa + fmax(q->supply_pa, q->compressor.enabled != 0 ? q->compressor.cut_out_pa : 0.0);
     }
-    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3 + q->line_volume_front_m3 / q->front.count;
-    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3 + q->line_volume_rear_m3 / q->rear.count;
-    m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3
-        + PI / 4 * q->control_line.diameter_m * q->control_line.diameter_m * q->control_line.length_m;
+    double v_cl = PI / 4 * q->control_line.diameter_m * q->control_line.diameter_m * q->control_line.length_m;
+    double pipes_front = 0.0, pipes_rear = 0.0;
+    if (mode == AB_MODE_PHYSICAL) {
+        /* The delivery pipes fill with the chambers.  The thesis gives total
+         * lengths per tube size, not per circuit, and its 8x1 total includes
+         * the control line (modelled as part of the relay control node): so
+         * the rest of [pipes] is lumped with the chambers, pipes.front_share
+         * of it on the front axle.  (The thesis mode uses [pipes] only in
+         * the Boyle balance, eq. 2.26, as its M-files do.) */
+        double v = ab_params_pipe_volume_m3(q);
+        double v8 = PI / 4 * q->pipes[AB_PIPE_8X1].diameter_m * q->pipes[AB_PIPE_8X1].diameter_m
+                    * q->pipes[AB_PIPE_8X1].length_m;
+        v -= fmin(v_cl, v8);
+        pipes_front = q->pipe_front_share * v;
+        pipes_rear = (1.0 - q->pipe_front_share) * v;
+    }
+    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3 + (q->line_volume_front_m3 + pipes_front) / q->front.count;
+    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3 + (q->line_volume_rear_m3 + pipes_rear) / q->rear.count;
+    m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3 + v_cl;
 
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         m->y[n * AB_Y_PER_NODE + AB_Y_P] = m->p_zero;
@@ -432,12 +461,22 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
     m->compressor_on = 0;
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
-    m->h_max = stable_substep(m);
+    int worst = 0, pneu = 0;
+    m->h_max = stable_substep(m, &worst, &pneu);
     if (m->h_max > q->solver_substep_s) m->h_max = q->solver_substep_s;
     if (m->h_max < 1e-3 / AB_MAX_SUBSTEPS_PER_MS) {
-        snprintf(err, errlen, "parameters too stiff for a bounded real-time step: a stable RK4 sub-step would be "
-                 "%.3g us (valid: >= %.3g us); the smallest node volume, a light piston with heavy damping or a "
-                 "stiff spring causes it", m->h_max * 1e6, 1e3 / AB_MAX_SUBSTEPS_PER_MS);
+        static const char *const sec[AB_NODE_COUNT] = {"front_chamber", "relay", "rear_chamber"};
+        static const char *const what[AB_NODE_COUNT] = {"front chambers", "relay control node", "rear chambers"};
+        const char *fix = !pneu ? (worst == AB_NODE_CONTROL ? "raise %s.mass, or lower its damping / spring_rate / piston_area"
+                                                            : "raise %s.mass, or lower its damping / spring_rate / area")
+                          : worst == AB_NODE_CONTROL ? "raise relay.volume0 or control_line.length/diameter, or lower fbv.orifice_area"
+                          : worst == AB_NODE_FRONT ? "raise front_chamber.volume0, or lower fbv.orifice_area / exhaust_area"
+                          : "raise rear_chamber.volume0, or lower relay.orifice_area / exhaust_area";
+        char fixbuf[160];
+        snprintf(fixbuf, sizeof fixbuf, fix, sec[worst]);
+        snprintf(err, errlen, "parameters too stiff for a bounded real-time step: the %s (%s) would need an RK4 "
+                 "sub-step of %.3g us (valid: >= %.3g us): %s", what[worst], pneu ? "orifice against its volume"
+                 : "piston mass against its damping and springs", m->h_max * 1e6, 1e3 / AB_MAX_SUBSTEPS_PER_MS, fixbuf);
         return -1;
     }
     return 0;
@@ -449,7 +488,7 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
  * model: the linear band of the orifice law (conductance dw/dP) against the
  * smallest node volume, and the piston with its gas spring n P A^2 / V.
  * RK4 is stable for |lambda h| < 2.78 on the real axis; use 2.0. */
-static double stable_substep(const ab_model *m)
+static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic)
 {
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
@@ -474,7 +513,7 @@ static double stable_substep(const ab_model *m)
         double kgas = p->polytropic_n * pmax * pc->area * pc->area / v;
         double lm = pc->damping / pc->mass + sqrt((pc->spring + kgas) / pc->mass);
         double l = lp > lm ? lp : lm;
-        if (2.0 / l < h) h = 2.0 / l;
+        if (2.0 / l < h) { h = 2.0 / l; *worst_node = n; *pneumatic = lp > lm; }
     }
     return h;
 }

@@ -53,6 +53,23 @@
 
 /* ---- parameters (a vehicle) --------------------------------------------- */
 
+/* Circuits, for effects: the front circuit has the front node; the rear
+ * circuit the control and rear nodes. */
+typedef enum ab_circuit { AB_CIRCUIT_FRONT = 1, AB_CIRCUIT_REAR = 2, AB_CIRCUIT_BOTH = 3 } ab_circuit;
+
+#define AB_N_EVENTS (2 * AB_NODE_COUNT + 3)   /* see ab_model_events */
+
+struct ab_effect_def;
+
+/* One enabled effect: which, where, with what parameter values. */
+typedef struct ab_effect_inst {
+    const struct ab_effect_def *def;
+    ab_circuit circuit;
+    double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
+    int y0;                           /* index of its first state in ab_model.y */
+} ab_effect_inst;
+
+
 /* Brake chamber (diaphragm + push rod), thesis Table 5.1 / 5.3. */
 typedef struct ab_chamber_params {
     double count;          /* chambers on the axle, sharing the valve flow [-]  (n_f, n_r) */
@@ -136,7 +153,11 @@ typedef struct ab_params {
     ab_compressor_params compressor;
     double line_volume_front_m3;   /* delivery line lumped with the front chambers (effect line_volume) */
     double line_volume_rear_m3;    /* ... with the rear chambers */
+    ab_effect_inst effects[AB_MAX_EFFECTS];   /* enabled by the vehicle file ([effects]) */
+    int n_effects;
     ab_pipe_params pipes[AB_PIPE_COUNT];
+    double pipe_front_share;       /* physical mode: share of the [pipes] volume (less the
+                                      control line) lumped with the front chambers */
     double atm_pa;                 /* P_atm */
     double gas_constant_j_kgk;     /* R */
     double temperature_k;          /* T */
@@ -157,6 +178,9 @@ int ab_params_check(const ab_params *p, char *err, size_t errlen);
  * reading as supply_pa (gauge).  The thesis uses it as the constant
  * upstream pressure P_st = P_S - dP (eqs. 2.27, 2.28). */
 double ab_params_boyle_pa(const ab_params *p);
+
+/* Total volume of the [pipes] of the layout, m^3. */
+double ab_params_pipe_volume_m3(const ab_params *p);
 
 /* ---- modes --------------------------------------------------------------- */
 
@@ -227,12 +251,6 @@ enum {
 
 /* Pneumatic nodes, each closed by a piston. */
 enum { AB_NODE_FRONT, AB_NODE_CONTROL, AB_NODE_REAR, AB_NODE_COUNT };
-/* Circuits, for effects: the front circuit has the front node; the rear
- * circuit the control and rear nodes. */
-typedef enum ab_circuit { AB_CIRCUIT_FRONT = 1, AB_CIRCUIT_REAR = 2, AB_CIRCUIT_BOTH = 3 } ab_circuit;
-
-#define AB_N_EVENTS (2 * AB_NODE_COUNT + 3)   /* see ab_model_events */
-
 /* Piston contact modes (inelastic seat and hard stop). */
 enum { AB_PISTON_SEATED, AB_PISTON_FREE, AB_PISTON_STOP };
 
@@ -247,16 +265,6 @@ enum {
     AB_Y_CORE,
     AB_MAX_STATES = AB_Y_CORE + AB_MAX_EFFECTS * AB_EFFECT_MAX_STATES,
 };
-
-struct ab_effect_def;
-
-/* One enabled effect: which, where, with what parameter values. */
-typedef struct ab_effect_inst {
-    const struct ab_effect_def *def;
-    ab_circuit circuit;
-    double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
-    int y0;                           /* index of its first state in ab_model.y */
-} ab_effect_inst;
 
 /* Gas constants derived from ab_params at init (eqs. 2.10-2.16). */
 typedef struct ab_gas {

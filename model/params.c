@@ -34,8 +34,8 @@ const ab_param_def ab_param_table[] = {
     {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the thesis's application (t_delay)"},
     {"fbv", "exhaust_area", AB_DIM_AREA, F(fbv.exhaust_area_m2), 1e-6, 3e-4, "exhaust area, fully open (physical mode)"},
     {"fbv", "band", AB_DIM_PRESSURE, F(fbv.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
-    {"relay", "mass", AB_DIM_MASS, F(relay.mass_kg), 1e-3, 2, "relay piston mass (m_rv)"},
-    {"relay", "damping", AB_DIM_DAMPING, F(relay.damping_ns_m), 0, 1000, "viscous friction (b_rv)"},
+    {"relay", "mass", AB_DIM_MASS, F(relay.mass_kg), 0.02, 2, "relay piston mass (m_rv)"},
+    {"relay", "damping", AB_DIM_DAMPING, F(relay.damping_ns_m), 0, 200, "viscous friction (b_rv)"},
     {"relay", "spring_rate", AB_DIM_STIFFNESS, F(relay.spring_n_m), 0, 1e5, "return spring rate (k_rv)"},
     {"relay", "preload", AB_DIM_FORCE, F(relay.preload_n), 0, 1000, "return spring pre-load (F_PL_rv)"},
     {"relay", "stroke_max", AB_DIM_LENGTH, F(relay.stroke_max_m), 1e-4, 0.02, "piston hard stop (x_max_rv)"},
@@ -48,7 +48,7 @@ const ab_param_def ab_param_table[] = {
     {"relay", "exhaust_area", AB_DIM_AREA, F(relay.exhaust_area_m2), 1e-6, 5e-4, "exhaust area, fully open (physical mode)"},
     {"relay", "band", AB_DIM_PRESSURE, F(relay.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
     {"control_line", "diameter", AB_DIM_LENGTH, F(control_line.diameter_m), 2e-3, 0.02, "inner diameter (d_cl)"},
-    {"control_line", "length", AB_DIM_LENGTH, F(control_line.length_m), 0.1, 50, "length FBV port 21 -> relay port 4 (L_cl)"},
+    {"control_line", "length", AB_DIM_LENGTH, F(control_line.length_m), 1.0, 50, "length FBV port 21 -> relay port 4 (L_cl)"},
 #define PIPE(key, i, what) \
     {"pipes", key "_diameter", AB_DIM_LENGTH, F(pipes[i].diameter_m), 1e-3, 0.05, "inner diameter, " what}, \
     {"pipes", key "_length", AB_DIM_LENGTH, F(pipes[i].length_m), 0, 100, "total length, " what}
@@ -57,6 +57,7 @@ const ab_param_def ab_param_table[] = {
     PIPE("d12x1_5", AB_PIPE_12X1_5, "tube 12x1.5 (d12, L12)"),
     PIPE("hose_1_2in", AB_PIPE_1_2IN, "1/2 inch hose (d1_2, L1_2)"),
 #undef PIPE
+    {"pipes", "front_share", AB_DIM_NONE, F(pipe_front_share), 0, 1, "physical mode: share of the pipe volume (less the control line) filled with the front chambers"},
 /* NOLINTEND(bugprone-macro-parentheses) */
     {"compressor", "enabled", AB_DIM_COUNT, F(compressor.enabled), 0, 1, "1: governor-controlled compressor charges the tanks (physical mode)"},
     {"compressor", "cut_out", AB_DIM_PRESSURE, F(compressor.cut_out_pa), 1e5, 2e6, "governor cut-out, gauge (cut-in is supply.pressure)"},
@@ -65,7 +66,7 @@ const ab_param_def ab_param_table[] = {
     {"ambient", "temperature", AB_DIM_TEMPERATURE, F(temperature_k), 200, 400, "air temperature (T)"},
     {"gas", "gas_constant", AB_DIM_GAS_CONSTANT, F(gas_constant_j_kgk), 100, 1000, "specific gas constant (R)"},
     {"gas", "gamma", AB_DIM_NONE, F(gamma), 1.01, 1.7, "ratio of specific heats"},
-    {"gas", "polytropic_n", AB_DIM_NONE, F(polytropic_n), 1.0, 1.7, "polytropic exponent of the chambers (n; 1 = isothermal)"},
+    {"gas", "polytropic_n", AB_DIM_NONE, F(polytropic_n), 1.0, 1.4, "polytropic exponent of the chambers (n; 1 = isothermal, 1.4 = adiabatic)"},
     {"solver", "substep", AB_DIM_TIME, F(solver_substep_s), 1e-6, 1e-3, "longest RK4 sub-step"},
 };
 const int ab_n_params = (int)(sizeof ab_param_table / sizeof ab_param_table[0]);
@@ -114,6 +115,7 @@ void ab_params_default(ab_params *p)
     p->pipes[AB_PIPE_10X1] = (ab_pipe_params){0.008, 5.436};
     p->pipes[AB_PIPE_12X1_5] = (ab_pipe_params){0.009, 11.831};
     p->pipes[AB_PIPE_1_2IN] = (ab_pipe_params){0.0125, 1.810};
+    p->pipe_front_share = 0.5;
     p->gas_constant_j_kgk = 287;
     p->temperature_k = 298;
     p->gamma = 1.4;
@@ -284,13 +286,20 @@ double ab_curve_eval(const ab_curve *c, double x)
 
 static double pipe_volume(const ab_pipe_params *q) { return PI / 4 * q->diameter_m * q->diameter_m * q->length_m; }
 
+double ab_params_pipe_volume_m3(const ab_params *p)
+{
+    double v = 0;
+    for (int i = 0; i < AB_PIPE_COUNT; i++) v += pipe_volume(&p->pipes[i]);
+    return v;
+}
+
 double ab_params_boyle_pa(const ab_params *p)
 {
     /* eq. 2.26: P_S_f V_S_f + P_S_r V_S_r = P_st (V_S_f + V_S_r + n_f V_max_f
      * + n_r V_max_r + V_8 + V_10 + V_12 + V_1_2); the second "V12" of the
      * printed equation is the 1/2" hose (thesis-notes). */
     double vt = p->tank_volume_front_m3 + p->tank_volume_rear_m3;
-    double v = vt + p->front.count * p->front.volume_max_m3 + p->rear.count * p->rear.volume_max_m3;
-    for (int i = 0; i < AB_PIPE_COUNT; i++) v += pipe_volume(&p->pipes[i]);
+    double v = vt + p->front.count * p->front.volume_max_m3 + p->rear.count * p->rear.volume_max_m3
+               + ab_params_pipe_volume_m3(p);
     return p->supply_pa * vt / v;
 }

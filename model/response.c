@@ -54,6 +54,7 @@ void ab_pedal_standard(const ab_params *p, ab_mode mode, ab_pedal *pd)
     } else {
         pt(pd, AB_R13_ACTUATION_S, 1.0);
     }
+    pd->t_actuation_s = 0.0;
 }
 
 static int kv_number(const char *what, const char *v, double lo, double hi, double *out, char *err, size_t errlen)
@@ -105,8 +106,10 @@ static int read_csv(const char *path, ab_pedal *pd, char *err, size_t errlen)
         while (*s == ' ' || *s == '\t') s++;
         if (*s == '#' || *s == '\n' || *s == '\r' || *s == '\0') continue;
         if (!header) {
-            if (strncmp(s, "t_s,pedal_pct", 13) == 0) pd->source = AB_PEDAL_TRAVEL;
-            else if (strncmp(s, "t_s,force_n", 11) == 0 || strncmp(s, "t_s,force_N", 11) == 0) pd->source = AB_PEDAL_FORCE;
+            size_t hl = strcspn(s, "\r\n");
+            if (hl == 13 && strncmp(s, "t_s,pedal_pct", 13) == 0) pd->source = AB_PEDAL_TRAVEL;
+            else if (hl == 11 && (strncmp(s, "t_s,force_n", 11) == 0 || strncmp(s, "t_s,force_N", 11) == 0))
+                pd->source = AB_PEDAL_FORCE;
             else {
                 snprintf(err, errlen, "%s:%d:1: expected the header 't_s,pedal_pct' or 't_s,force_n'", path, lineno);
                 fclose(f);
@@ -117,8 +120,8 @@ static int read_csv(const char *path, ab_pedal *pd, char *err, size_t errlen)
         }
         char *end = NULL;
         double t = strtod(s, &end);
-        if (end == s || *end != ',' || !isfinite(t)) {
-            snprintf(err, errlen, "%s:%d:1: expected a time in seconds", path, lineno);
+        if (end == s || *end != ',' || !isfinite(t) || t < 0) {
+            snprintf(err, errlen, "%s:%d:1: expected a time in seconds, >= 0", path, lineno);
             fclose(f);
             return -1;
         }
@@ -126,7 +129,8 @@ static int read_csv(const char *path, ab_pedal *pd, char *err, size_t errlen)
         double v = strtod(s2, &end);
         while (*end == ' ' || *end == '\r' || *end == '\n') end++;
         if (end == s2 || *end != '\0' || !isfinite(v)) {
-            snprintf(err, errlen, "%s:%d:%d: expected a pedal value", path, lineno, (int)(s2 - line) + 1);
+            snprintf(err, errlen, "%s:%d:%d: expected a pedal value and the end of the line (two columns: t_s, value)",
+                     path, lineno, (int)(s2 - line) + 1);
             fclose(f);
             return -1;
         }
@@ -155,10 +159,21 @@ static int read_csv(const char *path, ab_pedal *pd, char *err, size_t errlen)
     return 0;
 }
 
+static int parse_profile(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen);
+
 int ab_pedal_parse(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen)
 {
     if (strcmp(spec, "standard") == 0) { ab_pedal_standard(p, mode, pd); return 0; }
-    if (strncmp(spec, "csv:", 4) == 0) return read_csv(spec + 4, pd, err, errlen);
+    int rc = strncmp(spec, "csv:", 4) == 0 ? read_csv(spec + 4, pd, err, errlen)
+                                           : parse_profile(spec, p, mode, pd, err, errlen);
+    if (rc == 0) pd->t_actuation_s = ab_pedal_onset(pd);
+    return rc;
+}
+
+static int parse_profile(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen)
+{
+    (void)p;
+    (void)mode;
     char buf[256];
     if (strlen(spec) >= sizeof buf) { snprintf(err, errlen, "pedal spec too long"); return -1; }
     snprintf(buf, sizeof buf, "%s", spec);
@@ -186,7 +201,10 @@ int ab_pedal_parse(const char *spec, const ab_params *p, ab_mode mode, ab_pedal 
         else if (k_ramp && strcmp(key, "release") == 0) rc = kv_number(key, val, 0, 60, &release, err, errlen);
         else if (k_rep && strcmp(key, "on") == 0) rc = kv_number(key, val, 0, 3600, &on, err, errlen);
         else if (k_rep && strcmp(key, "off") == 0) rc = kv_number(key, val, 0, 3600, &off, err, errlen);
-        else if (k_rep && strcmp(key, "n") == 0) rc = kv_number(key, val, 1, 500, &n, err, errlen);
+        else if (k_rep && strcmp(key, "n") == 0) {
+            rc = kv_number(key, val, 1, 500, &n, err, errlen);
+            if (rc == 0 && n != floor(n)) { snprintf(err, errlen, "pedal n = '%s' (valid: a whole number 1 .. 500)", val); rc = -1; }
+        }
         else {
             snprintf(err, errlen, "pedal %s has no key '%s' (valid: %s)", kind, key,
                      k_step ? "at, level" : k_ramp ? "at, time, level, hold, release" : "n, on, off, time, level, at");
@@ -290,9 +308,7 @@ int ab_run(const ab_params *p, ab_mode mode, const ab_effect_inst *fx, int nfx, 
     if (ab_model_init(mp, p, mode, fx, nfx, err, errlen)) return -1;
     r->threshold_pa = AB_R13_FRACTION * mp->par.supply_pa;
     double settle_level = 0.999 * (mp->p_boyle - mp->p_zero);
-    /* Thesis: times count from t = 0, the start of actuation, though the
-     * valve opens at t_delay.  Otherwise from the first pedal movement. */
-    double onset = mode == AB_MODE_THESIS ? 0.0 : ab_pedal_onset(pedal);
+    double onset = pedal->t_actuation_s;
     tracker k[3];
     for (int i = 0; i < 3; i++) {
         k[i] = (tracker){.stop_s = NAN, .unchoke_s = NAN};

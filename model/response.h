@@ -22,6 +22,7 @@
 typedef struct ab_pedal {
     int n;
     ab_pedal_source source;
+    double t_actuation_s;      /* start of pedal actuation: response times count from here */
     double t_s[AB_PEDAL_MAX], v[AB_PEDAL_MAX];
 } ab_pedal;
 
@@ -48,7 +49,9 @@ void ab_pedal_standard(const ab_params *p, ab_mode mode, ab_pedal *pd);
  * Returns 0, or -1 with a message naming the bad part. */
 int ab_pedal_parse(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen);
 
-/* Time of the first application (first rise above zero); 0 if none. */
+/* Time of the first application (first rise above zero); 0 if none.
+ * ab_pedal_parse sets t_actuation_s to it; the thesis's standard
+ * application sets 0 (its FBV opens t_delay after actuation starts). */
 double ab_pedal_onset(const ab_pedal *pd);
 
 /* First time a sampled signal reaches a level, interpolated linearly

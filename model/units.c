@@ -94,11 +94,11 @@ int ab_parse_quantity(const char *text, ab_dim dim, double *si, char *err, size_
             return 0;
         }
     }
-    snprintf(err, errlen, "unit '%s' is not a %s unit (valid: %s, or none for %s)", u,
+    snprintf(err, errlen, "unit '%s' is not a unit of %s (valid: %s, or none for %s)", u,
              dim == AB_DIM_PRESSURE ? "pressure" : dim == AB_DIM_VOLUME ? "volume"
              : dim == AB_DIM_AREA ? "area" : dim == AB_DIM_LENGTH ? "length"
              : dim == AB_DIM_MASS ? "mass" : dim == AB_DIM_FORCE ? "force"
-             : dim == AB_DIM_TIME ? "time" : "valid",
+             : dim == AB_DIM_TIME ? "time" : dim == AB_DIM_MASS_FLOW ? "mass flow" : "this quantity",
              ab_dim_units(dim), ab_dim_si(dim));
     return -1;
 }

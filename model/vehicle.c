@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "params.h"
 #include "vehicle.h"
@@ -31,6 +32,7 @@ typedef struct ctx {
     int nkeys;            /* keys seen so far in this file */
     unsigned char seen[256];  /* per ab_param_table row */
     int has_base;
+    int curve_seen[4];        /* travel, pressure, force, force_pressure */
     int failed;
     char *err;
     size_t errlen;
@@ -90,7 +92,17 @@ static int handler(void *user, const char *section, const char *name, const char
             if (c->nkeys != 1) return fail(c, "vehicle.base must be the first key of the file", "", "", NULL);
             char e2[512];
             if (c->depth >= MAX_DEPTH) return fail(c, "vehicle.base = %s: bases nest deeper than %s", value, "4", NULL);
-            if (load(value, c->p, c->depth + 1, e2, sizeof e2)) return fail(c, "vehicle.base = %s%s", value, "", e2);
+            /* a relative path is relative to the file that names it */
+            char path[1024];
+            const char *slash = strrchr(c->source, '/');
+            int builtin = 0;
+            for (int i = 0; i < ab_builtin_vehicle_count; i++)
+                if (strcmp(ab_builtin_vehicle_names[i], value) == 0) builtin = 1;
+            if (!builtin && value[0] != '/' && slash && c->rd->f)
+                snprintf(path, sizeof path, "%.*s/%s", (int)(slash - c->source), c->source, value);
+            else
+                snprintf(path, sizeof path, "%s", value);
+            if (load(path, c->p, c->depth + 1, e2, sizeof e2)) return fail(c, "vehicle.base = %s%s", value, "", e2);
             c->has_base = 1;
             return 1;
         }
@@ -106,14 +118,25 @@ static int handler(void *user, const char *section, const char *name, const char
         return fail(c, "unknown key vehicle.%s (valid: base, name, description)%s", name, "", NULL);
     }
     if (strcmp(section, "fbv_curve") == 0) return curve_key(c, name, value);
+    if (strcmp(section, "effects") == 0) {
+        if (strcmp(name, "effect") != 0) return fail(c, "unknown key effects.%s (valid: effect = NAME:param=value,...)%s", name, "", NULL);
+        if (c->p->n_effects >= AB_MAX_EFFECTS) return fail(c, "more than %s effects%s", "8", "", NULL);
+        char e2[300];
+        if (ab_effect_parse(value, &c->p->effects[c->p->n_effects], e2, sizeof e2)) return fail(c, "effects.effect%s%s", "", "", e2);
+        c->p->n_effects++;
+        return 1;
+    }
     const ab_param_def *d = ab_param_find(section, name);
     if (!d) {
         char keys[600];
         ab_param_section_keys(section, keys, sizeof keys);
         if (!keys[0])
             return fail(c, "unknown section [%s]%s", section, "",
-                        "valid: vehicle, supply, front_chamber, rear_chamber, fbv, relay, control_line, pipes, ambient, gas, solver");
-        return fail(c, "unknown key %s.%s", section, name, keys);
+                        "valid: vehicle, supply, front_chamber, rear_chamber, fbv, fbv_curve, relay, control_line, pipes, "
+                        "compressor, ambient, gas, solver, effects");
+        char why[700];
+        snprintf(why, sizeof why, "valid: %s", keys);
+        return fail(c, "unknown key %s.%s", section, name, why);
     }
     int row = (int)(d - ab_param_table);
     if (c->seen[row]) return fail(c, "%s.%s is given twice", section, name, NULL);
@@ -175,6 +198,14 @@ static int curve_key(ctx *c, const char *name, const char *value)
     ab_curve *tc = &c->p->fbv.travel_curve, *fc = &c->p->fbv.force_curve;
     int n = 0, rc;
     double v[AB_CURVE_MAX];
+    static const char *const keys[4] = {"travel", "pressure", "force", "force_pressure"};
+    for (int k = 0; k < 4; k++) {
+        if (strcmp(name, keys[k]) != 0) continue;
+        if (c->curve_seen[k]) return fail(c, "fbv_curve.%s is given twice%s", name, "", NULL);
+        c->curve_seen[k] = 1;
+        if ((k == 1 && !c->curve_seen[0]) || (k == 3 && !c->curve_seen[2]))
+            return fail(c, "fbv_curve.%s needs fbv_curve.%s first", name, keys[k - 1], NULL);
+    }
     if (strcmp(name, "travel") == 0) {
         if (!strchr(value, '%')) return fail(c, "fbv_curve.travel%s%s", "", "", "give the travel in % (e.g. 0, 5, 20, 100 %)");
         rc = parse_list(c, name, value, AB_DIM_NONE, v, &n);
@@ -222,6 +253,11 @@ static int parse(reader *rd, const char *source, ab_params *p, int depth, char *
         snprintf(err, errlen, "%s: cannot parse (inih error %d)", source, rc);
         return -1;
     }
+    if (c.curve_seen[0] != c.curve_seen[1] || c.curve_seen[2] != c.curve_seen[3]) {
+        snprintf(err, errlen, "%s: [fbv_curve] must give %s together (a curve is replaced whole, never mixed "
+                 "with the default)", source, c.curve_seen[0] != c.curve_seen[1] ? "travel and pressure" : "force and force_pressure");
+        return -1;
+    }
     if (!c.has_base) {
         for (int i = 0; i < ab_n_params; i++) {
             const ab_param_def *d = &ab_param_table[i];
@@ -259,6 +295,11 @@ static int load(const char *name_or_path, ab_params *p, int depth, char *err, si
             snprintf(src, sizeof src, "vehicles/%s.ini", name_or_path);
             return parse(&rd, src, p, depth, err, errlen);
         }
+    }
+    struct stat sb;
+    if (stat(name_or_path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        snprintf(err, errlen, "vehicle '%s' is a directory (give a built-in name or an INI file)", name_or_path);
+        return -1;
     }
     FILE *f = fopen(name_or_path, "r");
     if (!f) {

@@ -13,7 +13,7 @@ const char cli_model_usage[] =
     "  --vehicle NAME|FILE   built-in vehicle (serial, prototype, DP1..DP5) or INI file [serial]\n"
     "  --mode physical|thesis  model convention [physical]; thesis = the thesis's M-files exactly\n"
     "  --pedal SPEC          standard | step[:at=S,level=L] | ramp[:at=S,time=S,level=L,hold=S,release=S]\n"
-    "                        | repeat:n=N[,on=S,off=S,time=S,level=L] | csv:FILE   (L in %% or N) [standard]\n"
+    "                        | repeat:n=N[,on=S,off=S,time=S,level=L] | csv:FILE   (L in % or N) [standard]\n"
     "  --set SEC.KEY=VALUE   override a parameter, units allowed (e.g. front_chamber.area=0.0142m2)\n"
     "  --effect NAME[:p=v,...] enable an effect (see 'airbrake effects'), e.g. lining_wear:circuit=front,extra_stroke=4mm\n"
     "  --dt S                fixed step [0.001]\n"

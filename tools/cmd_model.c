@@ -1,4 +1,5 @@
 /* cmd_model.c — airbrake sim | response | study | thesis | params | effects. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,10 +52,11 @@ static void csv_row(void *user, const ab_output *o)
     csv_sink *s = user;
     FILE *f = s->f;
     double pv = ab_pedal_at(s->pd, o->t_s);
-    fprintf(f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%.7g,%u\n", o->t_s,
+    fprintf(f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%u\n", o->t_s,
             s->pd->source == AB_PEDAL_FORCE ? pv : 100.0 * pv, o->p_front_pa / 1e5, o->p_rear_pa / 1e5, o->p_21_pa / 1e5, o->p_22_pa / 1e5,
             o->p_control_pa / 1e5, o->p_tank_front_pa / 1e5, o->p_tank_rear_pa / 1e5, o->x_front_m * 1e3,
-            o->x_rear_m * 1e3, o->x_relay_m * 1e3, o->w_front_kg_s, o->w_rear_kg_s, o->w_control_kg_s, o->m_air_kg, o->flags);
+            o->x_rear_m * 1e3, o->x_relay_m * 1e3, o->w_front_kg_s, o->w_rear_kg_s, o->w_control_kg_s, o->m_air_kg,
+            o->m_exhausted_kg, o->m_charged_kg, o->flags);
 }
 
 int airbrake_cmd_sim(int argc, char **argv)
@@ -64,19 +66,23 @@ int airbrake_cmd_sim(int argc, char **argv)
     if (o.both_modes) { fprintf(stderr, "airbrake sim: --mode both is for response\n"); return 2; }
     if (!o.out) { fprintf(stderr, "airbrake sim: --out FILE is required ('-' for stdout)\n"); return 2; }
     FILE *f = strcmp(o.out, "-") == 0 ? stdout : fopen(o.out, "w");
-    if (!f) { perror(o.out); return 2; }
-    fprintf(f, "# airbrake sim: vehicle %s, mode %s, dt %g s, pedal %s; pressures gauge%s\n", o.par.name,
-            ab_mode_name(o.mode), o.dt_s, o.pedal ? o.pedal : "standard",
+    if (!f) { fprintf(stderr, "airbrake sim: cannot write %s: %s\n", o.out, strerror(errno)); return 2; }
+    char pspec[256];
+    snprintf(pspec, sizeof pspec, "%s", o.pedal ? o.pedal : "standard");
+    for (char *q = pspec; *q; q++)
+        if (*q == ',') *q = ';';   /* keep the comment line free of the separator */
+    fprintf(f, "# airbrake sim: vehicle %s; mode %s; dt %g s; pedal %s; pressures gauge%s\n", o.par.name,
+            ab_mode_name(o.mode), o.dt_s, pspec,
             o.mode == AB_MODE_THESIS ? " (thesis convention: 0-based states)" : "");
     static ab_pedal pd;
     if (get_pedal(&o, o.mode, &pd, "sim")) { if (f != stdout) fclose(f); return 2; }
     fprintf(f, "t_s,%s,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_control_bar,P_tank_f_bar,P_tank_r_bar,x_f_mm,x_r_mm,"
-               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,m_air_kg,flags\n", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct");
+               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,m_air_kg,m_vented_kg,m_charged_kg,flags\n", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct");
     csv_sink s = {.f = f, .pd = &pd};
     ab_run_result r;
     char err[512];
     int rc = ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, csv_row, &s, &r, err, sizeof err);
-    if (f != stdout && fclose(f) != 0) { perror(o.out); return 2; }
+    if (f != stdout && fclose(f) != 0) { fprintf(stderr, "airbrake sim: writing %s: %s\n", o.out, strerror(errno)); return 2; }
     if (rc) { fprintf(stderr, "airbrake sim: %s\n", err); return 2; }
     if (f != stdout) fprintf(stderr, "airbrake sim: %lu steps to %s\n", r.steps + 1, o.out);
     return 0;
@@ -183,9 +189,21 @@ int airbrake_cmd_study(int argc, char **argv)
     char list[512];
     snprintf(list, sizeof list, "%s", dps);
     char err[1024];
+    /* check every design point before printing anything */
+    {
+        char chk[512];
+        snprintf(chk, sizeof chk, "%s", dps);
+        char *sv = NULL;
+        int n = 0;
+        for (char *dp = strtok_r(chk, ",", &sv); dp; dp = strtok_r(NULL, ",", &sv), n++) {
+            ab_params q;
+            if (ab_vehicle_load(dp, &q, err, sizeof err)) { fprintf(stderr, "airbrake study: --design-points: %s\n", err); return 2; }
+        }
+        if (n == 0) { fprintf(stderr, "airbrake study: --design-points is empty (e.g. DP1,DP2)\n"); return 2; }
+    }
     ab_run_result base;
     static ab_pedal pd;
-    ab_pedal_standard(&o.par, o.mode, &pd);
+    if (get_pedal(&o, o.mode, &pd, "study")) return 2;
     if (ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, NULL, NULL, &base, err, sizeof err)) {
         fprintf(stderr, "airbrake study: %s\n", err);
         return 2;
@@ -206,7 +224,8 @@ int airbrake_cmd_study(int argc, char **argv)
             if (ab_param_set(&p, o.sets[i], err, sizeof err)) { fprintf(stderr, "airbrake study: --set %s\n", err); return 2; }
         ab_run_result r;
         static ab_pedal pdp;
-        ab_pedal_standard(&p, o.mode, &pdp);
+        if (get_pedal(&o, o.mode, &pdp, "study")) return 2;
+        if (!o.pedal) ab_pedal_standard(&p, o.mode, &pdp);   /* the thesis's t_delay is per vehicle */
         if (ab_run(&p, o.mode, o.fx, o.nfx, &pdp, o.dt_s, o.duration_s, NULL, NULL, &r, err, sizeof err)) {
             fprintf(stderr, "airbrake study: %s: %s\n", dp, err);
             return 2;
@@ -273,7 +292,25 @@ int airbrake_cmd_params(int argc, char **argv)
         printf("%-22s = %-12.6g %-10s ; %s (valid %g .. %g)\n", d->key, ab_param_get(&o.par, d), ab_dim_si(d->dim),
                d->doc, d->min, d->max);
     }
-    printf("\n# Boyle pressure P_st (eq. 2.26): %.6g Pa\n", ab_params_boyle_pa(&o.par));
+    const ab_curve *cv[2] = {&o.par.fbv.travel_curve, &o.par.fbv.force_curve};
+    printf("\n[fbv_curve]                ; physical mode: pedal -> port-21 pressure (gauge)\n");
+    for (int k = 0; k < 2; k++) {
+        printf("%s = ", k ? "force" : "travel");
+        for (int i = 0; i < cv[k]->n; i++) printf("%s%g", i ? ", " : "", k ? cv[k]->x[i] : 100 * cv[k]->x[i]);
+        printf(" %s\n%s = ", k ? "N" : "%", k ? "force_pressure" : "pressure");
+        for (int i = 0; i < cv[k]->n; i++) printf("%s%g", i ? ", " : "", cv[k]->y[i] / 1e5);
+        printf(" bar\n");
+    }
+    if (o.par.n_effects) {
+        printf("\n[effects]\n");
+        for (int i = 0; i < o.par.n_effects; i++) {
+            char b[256];
+            ab_effect_format(&o.par.effects[i], b, sizeof b);
+            printf("effect = %s\n", b);
+        }
+    }
+    printf("\n# Boyle pressure P_st (eq. 2.26): %.6g Pa; pipe volume %.4g L\n", ab_params_boyle_pa(&o.par),
+           1e3 * ab_params_pipe_volume_m3(&o.par));
     return 0;
 }
 

@@ -3,7 +3,11 @@
  * eqs. 2.17/2.18 (n = 1 isothermal, the thesis's assumption; n = 1.4
  * adiabatic).  Brake chambers filling in ~0.3 s are in between:
  * n = 1.2-1.3 is typical.  Acts on the chambers of the circuit (and the
- * relay control chamber for the rear). */
+ * relay control chamber for the rear).
+ * Limits: there is no temperature state and no heat transfer back to T, so
+ * the gas never cools during a hold, and P V / (R T) is no longer the air
+ * mass (the air account of ab_output holds for n = 1 only).  Use it for the
+ * fast transient it describes. */
 #include "../effect.h"
 
 static const ab_effect_param params[] = {

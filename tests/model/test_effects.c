@@ -102,7 +102,9 @@ static void test_every_effect(void **s)
         for (int mode = 0; mode <= 1; mode++) {
             for (int circ = 0; circ < 2; circ++) {
                 char spec[128];
-                snprintf(spec, sizeof spec, "%s:circuit=%s", d->name, circ ? "rear" : "front");
+                /* the thesis's P_th_rv sits 0.08 bar below P_st: a larger crack is refused there */
+                snprintf(spec, sizeof spec, "%s:circuit=%s%s", d->name, circ ? "rear" : "front",
+                         strcmp(d->name, "relay_crack") == 0 && mode == AB_MODE_THESIS ? ",crack=0.05bar" : "");
                 ab_effect_inst e;
                 if (ab_effect_parse(spec, &e, err, sizeof err)) fail_msg("%s", err);
                 ab_params p;
@@ -122,7 +124,7 @@ static void test_every_effect(void **s)
                 printf("[effects] %-8s %-34s response %.4f -> %.4f s, final %.3f -> %.3f bar\n", mode ? "physical" : "thesis",
                        spec, b, w, pb / 1e5, pw / 1e5);
                 if (strcmp(d->name, "polytropic") == 0) assert_true(w < b - 1e-3);   /* heat of compression: faster */
-                else assert_true(w > b + 1e-3 || isnan(w) || pw < pb - 100.0);
+                else assert_true(w > b + 1e-3 || pw < pb - 100.0);
                 if (mode == AB_MODE_PHYSICAL && strcmp(d->name, "polytropic") != 0) {
                     ab_input in = {.pedal = 1.0};
                     ab_output o;
@@ -139,6 +141,19 @@ static void test_every_effect(void **s)
             }
         }
     }
+}
+
+static void test_relay_crack_refused_in_thesis(void **s)
+{
+    (void)s;
+    ab_effect_inst e;
+    assert_int_equal(ab_effect_parse("relay_crack:circuit=rear,crack=0.2bar", &e, err, sizeof err), 0);
+    ab_params p;
+    assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
+    static ab_model mm;
+    assert_int_equal(ab_model_init(&mm, &p, AB_MODE_THESIS, &e, 1, err, sizeof err), -1);
+    assert_non_null(strstr(err, "would never open"));
+    assert_int_equal(ab_model_init(&mm, &p, AB_MODE_PHYSICAL, &e, 1, err, sizeof err), 0);
 }
 
 static void test_pipe_friction_port(void **s)
@@ -174,6 +189,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lining_wear), cmocka_unit_test(test_leak), cmocka_unit_test(test_parse),
         cmocka_unit_test(test_every_effect), cmocka_unit_test(test_pipe_friction_port),
+        cmocka_unit_test(test_relay_crack_refused_in_thesis),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

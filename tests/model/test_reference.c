@@ -75,7 +75,10 @@ static void compare(const char *vehicle, ab_mode mode)
                maxe[k] / 1e2, tmax[k], sqrt(sum2[k] / nfix) / 1e2);
     assert_true(fabs(ef) <= 2e-3);
     assert_true(fabs(er) <= 2e-3);
-    for (int k = 0; k < 3; k++) assert_true(maxe[k] <= 0.01 * p.supply_pa);
+    /* 10 mbar: under half the 25 mbar accuracy of the thesis's 0-10 bar
+     * sensors (Keller PR-23, 0.25 % FS), so the step never matters against a
+     * measurement; observed here up to 2.4 mbar */
+    for (int k = 0; k < 3; k++) assert_true(maxe[k] <= 10e2);
 }
 
 static void test_serial(void **s) { (void)s; compare("serial", AB_MODE_THESIS); }

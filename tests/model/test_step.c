@@ -127,9 +127,12 @@ static void test_sweep(void **s)
         if (p.rear.volume_max_m3 < p.rear.volume0_m3) p.rear.volume_max_m3 = p.rear.volume0_m3 * (1 + rnd(&st));
         if (p.supply_pa <= p.fbv.predominance_pa) p.fbv.predominance_pa = 0.5 * p.supply_pa;
         ab_mode mode = k % 2 ? AB_MODE_PHYSICAL : AB_MODE_THESIS;
+        /* the thesis's relay threshold is a fraction of its P_st (section 5.1.1.1) */
+        if (mode == AB_MODE_THESIS) p.relay.threshold_pa = rnd(&st) * ab_params_boyle_pa(&p);
         if (ab_model_init(&m, &p, mode, NULL, 0, err, sizeof err)) {
             if (refused++ < 3) printf("[sweep] refused: %s\n", err);
-            assert_non_null(strstr(err, "too stiff"));   /* the only reason left */
+            /* the only reasons left: stiffness, or a thesis relay that can never open */
+            assert_true(strstr(err, "too stiff") != NULL || strstr(err, "would never open") != NULL);
             continue;
         }
         ran++;
@@ -154,9 +157,9 @@ static void test_sweep(void **s)
             assert_true(o.x_rear_m >= 0.0 && o.x_rear_m <= p.rear.stroke_max_m + 1e-12);
         }
     }
-    printf("[sweep] %d random vehicles (both modes) ran 0.8 s each with random pedal; %d refused as too stiff; "
+    printf("[sweep] %d random vehicles (both modes) ran 0.8 s each with random pedal; %d refused (too stiff, or a thesis relay threshold above P_st); "
            "largest transient above supply %.3f %%\n", ran, refused, 100 * worst_over);
-    assert_true(ran >= 150);
+    assert_true(ran >= 280);
 }
 
 int main(void)

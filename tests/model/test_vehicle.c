@@ -58,7 +58,7 @@ static void test_errors(void **s)
     bad(WITH("[front_chamber]\nareaa = 1 m2\n"), "t.ini:5", "unknown key front_chamber.areaa");
     bad(WITH("[front_chamber]\nareaa = 1 m2\n"), "stroke_max", NULL);            /* lists the valid keys */
     bad(WITH("[front_chamber]\narea = 0.0774 m2\n"), "t.ini:5", "out of range (valid: 0.001 .. 0.05 m2)");
-    bad(WITH("[front_chamber]\narea = 15 bar\n"), "unit 'bar' is not a area unit", "mm2");
+    bad(WITH("[front_chamber]\narea = 15 bar\n"), "unit 'bar' is not a unit of area", "mm2");
     bad(WITH("[front_chamber]\narea = abc\n"), "not a finite number", NULL);
     bad(WITH("[front_chamber]\narea = 1e999\n"), "not a finite number", NULL);
     bad(WITH("[front_chamber]\narea = \n"), "empty value", NULL);
@@ -89,6 +89,42 @@ static void test_errors(void **s)
         ab_params p;
         (void)ab_vehicle_parse(junk, "junk", &p, err, sizeof err);
     }
+}
+
+static void test_curve_and_effects(void **s)
+{
+    (void)s;
+    ab_params p;
+    const char *ok = "[vehicle]\nbase = serial\nname = x\n[fbv_curve]\ntravel = 0, 10, 100 %\npressure = 0, 0.5, 9 bar\n"
+                     "force = 0, 1000 N\nforce_pressure = 0, 9 bar\n[effects]\neffect = lining_wear:circuit=front,extra_stroke=2mm\n"
+                     "effect = leak:area=0.1mm2\n";
+    if (ab_vehicle_parse(ok, "t.ini", &p, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(p.fbv.travel_curve.n, 3);
+    assert_true(fabs(p.fbv.travel_curve.x[1] - 0.10) < 1e-15 && fabs(p.fbv.travel_curve.y[2] - 9e5) < 1e-9);
+    assert_int_equal(p.fbv.force_curve.n, 2);
+    assert_int_equal(p.n_effects, 2);
+    assert_string_equal(p.effects[0].def->name, "lining_wear");
+    assert_true(fabs(p.effects[0].p[0] - 0.002) < 1e-15);
+    /* the vehicle's effects act: the front takes longer with its worn linings */
+    static ab_model mm;
+    assert_int_equal(ab_model_init(&mm, &p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err), 0);
+    assert_int_equal(mm.nfx, 2);
+    assert_true(fabs(mm.par.front.stroke_max_m - 0.029) < 1e-12);
+    /* a base's effects are inherited */
+    const char *hdr = "[vehicle]\nbase = serial\nname = x\n";
+    char buf[1024];
+#define WITH(body) (snprintf(buf, sizeof buf, "%s%s", hdr, body), buf)
+    bad(WITH("[fbv_curve]\ntravel = 0, 50, 100 %\n"), "travel and pressure", "never mixed");
+    bad(WITH("[fbv_curve]\npressure = 0, 1 bar\n"), "needs fbv_curve.travel first", NULL);
+    bad(WITH("[fbv_curve]\ntravel = 0, 100 %\npressure = 0, 1 bar\npressure = 0, 2 bar\n"), "t.ini:7", "given twice");
+    bad(WITH("[fbv_curve]\ntravel = 0, 100\npressure = 0, 1 bar\n"), "give the travel in %", NULL);
+    bad(WITH("[fbv_curve]\ntravel = 0, 100 %\npressure = 0, 1, 2 bar\n"), "different number of points", NULL);
+    bad(WITH("[fbv_curve]\ntravel = 0, 60, 50 %\npressure = 0, 1, 2 bar\n"), "must increase strictly", NULL);
+    bad(WITH("[fbv_curve]\ntravel = 0, 100 %\npressure = 0, 5 kg\n"), "not a unit of pressure", NULL);
+    bad(WITH("[fbv_curve]\nslope = 3\n"), "unknown key fbv_curve.slope", "valid: travel");
+    bad(WITH("[effects]\neffect = wear\n"), "t.ini:5", "unknown effect 'wear'");
+    bad(WITH("[effects]\nfx = leak\n"), "unknown key effects.fx", NULL);
+#undef WITH
 }
 
 static void test_inherit_name(void **s)
@@ -134,6 +170,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_builtins), cmocka_unit_test(test_errors), cmocka_unit_test(test_inherit_name),
+        cmocka_unit_test(test_curve_and_effects),
         cmocka_unit_test(test_set_and_units), cmocka_unit_test(test_missing_file),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -44,6 +44,6 @@ check bad-dt 2 "--dt '0'" -- "$ab" response --dt 0
 check bad-option 2 "unknown option '--frobnicate'" -- "$ab" response --frobnicate
 check bad-command 2 "unknown command 'fly'" -- "$ab" fly
 printf '[vehicle]\nbase = serial\nname = t\n[relay]\nthreshold = 6.5 bra\n' > "$tmp/v.ini"
-check bad-file 2 "v.ini:5: relay.threshold: unit 'bra' is not a pressure unit" -- "$ab" response --vehicle "$tmp/v.ini"
+check bad-file 2 "v.ini:5: relay.threshold: unit 'bra' is not a unit of pressure" -- "$ab" response --vehicle "$tmp/v.ini"
 echo "$((n-fail)) passed, $fail failed"
 [ $fail -eq 0 ]

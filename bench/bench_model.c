@@ -52,6 +52,30 @@ static double one_run(const ab_params *p, ab_mode mode)
     return t1 - t0;
 }
 
+/* Per-step wall time of one mode over REPS runs: p50, p99, max (ns). */
+static void step_distribution(const ab_params *p, ab_mode mode)
+{
+    static double ns[REPS * 2000];
+    static ab_model m;
+    static ab_pedal pd;
+    char err[256];
+    int k = 0;
+    ab_pedal_standard(p, mode, &pd);
+    for (int r = 0; r < REPS; r++) {
+        if (ab_model_init(&m, p, mode, NULL, 0, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
+        for (int i = 0; i < 2000; i++) {
+            ab_input in = ab_pedal_input(&pd, i * 1e-3);
+            double t0 = now_s();
+            ab_model_step(&m, &in, 1e-3);
+            ns[k++] = (now_s() - t0) * 1e9;
+        }
+    }
+    qsort(ns, (size_t)k, sizeof ns[0], cmp);
+    printf("  %-8s step alone, per call over %d calls: p50 %5.0f ns, p99 %5.0f ns, p99.9 %6.0f ns, max %7.0f ns"
+           " (timer overhead and any preemption included)\n", ab_mode_name(mode), k, ns[k / 2], ns[(int)(k * 0.99)], ns[(int)(k * 0.999)],
+           ns[k - 1]);
+}
+
 int main(void)
 {
     char err[512];
@@ -73,6 +97,8 @@ int main(void)
            mb / 2000 * 1e9, 2.0 / mb);
     printf("  thesis,   sub-step 0.25 ms : %6.0f ns per 1 ms step, real-time factor %6.0f\n", mc / 2000 * 1e9, 2.0 / mc);
     printf("  ratios: physical / thesis %.2f, thesis 0.25 ms / 1 ms sub-step %.2f\n", ma / mb, mc / mb);
+    step_distribution(&p, AB_MODE_PHYSICAL);
+    step_distribution(&p, AB_MODE_THESIS);
 
     const char *dps[] = {"prototype", "DP1", "DP2", "DP3", "DP4", "DP5"};
     double st[REPS];

@@ -89,9 +89,19 @@ typedef struct ab_effect_def {
  * *choked (if given) when sonic.  For effects that add flow paths. */
 double ab_orifice_flow(const ab_gas *g, double cda, double p_up, double p_down, int *choked);
 
-/* The registry (model/effects.c). */
+/* The registry (model/effects.c): the built-in effects ... */
 extern const ab_effect_def *const ab_effects[];
 extern const int ab_n_effects;
+/* ... and effects a program registers at start-up, before it makes any
+ * model (a fixed table of AB_MAX_REGISTERED_EFFECTS, no heap; not
+ * thread-safe: register from main, then only read).  The definition must
+ * outlive the program's use of it (a `static const` object).  0, or -1 with
+ * a message (bad definition, duplicate name, table full).  docs/effects.md. */
+#define AB_MAX_REGISTERED_EFFECTS 16
+int ab_effect_register(const ab_effect_def *d, char *err, size_t errlen);
+/* All effects, built-in first: i in 0 .. ab_effect_count() - 1. */
+int ab_effect_count(void);
+const ab_effect_def *ab_effect_at(int i);
 const ab_effect_def *ab_effect_find(const char *name);
 
 /* Parses "NAME:param=value,param=value,circuit=front|rear|both" (units

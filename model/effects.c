@@ -21,11 +21,53 @@ const ab_effect_def *const ab_effects[] = {
 };
 const int ab_n_effects = (int)(sizeof ab_effects / sizeof ab_effects[0]);
 
+/* Effects registered at run time (ab_effect_register), after the built-ins. */
+static const ab_effect_def *registered[AB_MAX_REGISTERED_EFFECTS];
+static int n_registered;
+
+int ab_effect_count(void) { return ab_n_effects + n_registered; }
+
+const ab_effect_def *ab_effect_at(int i)
+{
+    if (i < 0 || i >= ab_effect_count()) return NULL;
+    return i < ab_n_effects ? ab_effects[i] : registered[i - ab_n_effects];
+}
+
 const ab_effect_def *ab_effect_find(const char *name)
 {
-    for (int i = 0; i < ab_n_effects; i++)
-        if (strcmp(ab_effects[i]->name, name) == 0) return ab_effects[i];
+    for (int i = 0; i < ab_effect_count(); i++)
+        if (strcmp(ab_effect_at(i)->name, name) == 0) return ab_effect_at(i);
     return NULL;
+}
+
+int ab_effect_register(const ab_effect_def *d, char *err, size_t errlen)
+{
+    if (!d || !d->name || !d->name[0] || strchr(d->name, ':') || strchr(d->name, ',')) {
+        snprintf(err, errlen, "effect without a valid name (letters, digits, '_')");
+        return -1;
+    }
+    if (ab_effect_find(d->name)) { snprintf(err, errlen, "effect '%s' is already registered", d->name); return -1; }
+    if (d->n_params < 0 || d->n_params > AB_EFFECT_MAX_PARAMS || (d->n_params && !d->params)) {
+        snprintf(err, errlen, "effect %s: %d parameters (valid: 0 .. %d)", d->name, d->n_params, AB_EFFECT_MAX_PARAMS);
+        return -1;
+    }
+    if (d->n_states < 0 || d->n_states > AB_EFFECT_MAX_STATES) {
+        snprintf(err, errlen, "effect %s: %d states (valid: 0 .. %d)", d->name, d->n_states, AB_EFFECT_MAX_STATES);
+        return -1;
+    }
+    for (int i = 0; i < d->n_params; i++) {
+        const ab_effect_param *q = &d->params[i];
+        if (!q->name || !(q->min <= q->def && q->def <= q->max)) {
+            snprintf(err, errlen, "effect %s: parameter %d: default outside [min, max]", d->name, i);
+            return -1;
+        }
+    }
+    if (n_registered >= AB_MAX_REGISTERED_EFFECTS) {
+        snprintf(err, errlen, "effect %s: registry full (%d run-time effects)", d->name, AB_MAX_REGISTERED_EFFECTS);
+        return -1;
+    }
+    registered[n_registered++] = d;
+    return 0;
 }
 
 int ab_effect_on_node(const ab_effect_inst *e, int node)
@@ -38,8 +80,8 @@ static void list_effects(char *buf, size_t len)
 {
     size_t used = 0;
     buf[0] = '\0';
-    for (int i = 0; i < ab_n_effects; i++) {
-        int w = snprintf(buf + used, len - used, "%s%s", i ? ", " : "", ab_effects[i]->name);
+    for (int i = 0; i < ab_effect_count(); i++) {
+        int w = snprintf(buf + used, len - used, "%s%s", i ? ", " : "", ab_effect_at(i)->name);
         if (w < 0 || (size_t)w >= len - used) return;
         used += (size_t)w;
     }

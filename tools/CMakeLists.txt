@@ -1,11 +1,21 @@
 # tools: the airbrake CLI (one program, subcommands) and benchmarks.
+find_library(NLOPT_LIBRARY nlopt REQUIRED)
 add_library(airbrake_tools STATIC cli.c thesis.c)
 target_include_directories(airbrake_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_tools PUBLIC airbrake_model)
 target_compile_definitions(airbrake_tools PRIVATE _POSIX_C_SOURCE=200809L)
 
-add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c)
+# measurements (CSV, candump + DBC) and the model against them
+add_library(airbrake_diag STATIC measure.c diag.c report.c)
+target_include_directories(airbrake_diag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(airbrake_diag PUBLIC airbrake_model airbrake_dbc airbrake_canlog ${NLOPT_LIBRARY} m)
+target_compile_definitions(airbrake_diag PRIVATE _POSIX_C_SOURCE=200809L)
+if(NOT AIRBRAKE_SANITIZE)
+  target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose
+endif()
+
+add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c cmd_diag.c)
 target_include_directories(airbrake PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(airbrake PRIVATE airbrake_tools airbrake_dbc airbrake_canlog)
-target_compile_definitions(airbrake PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(airbrake PRIVATE airbrake_tools airbrake_diag airbrake_dbc airbrake_canlog)
+target_compile_definitions(airbrake PRIVATE _POSIX_C_SOURCE=200809L AIRBRAKE_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")
 set_target_properties(airbrake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

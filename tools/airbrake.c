@@ -13,6 +13,10 @@ static const command commands[] = {
     {"thesis", airbrake_cmd_thesis, "the thesis's numbers beside this model's"},
     {"params", airbrake_cmd_params, "a vehicle's parameters with units and valid ranges"},
     {"effects", airbrake_cmd_effects, "the physical effects that can be enabled"},
+    {"compare", airbrake_cmd_compare, "model against a measurement: errors per channel and phase, HTML report"},
+    {"diagnose", airbrake_cmd_diagnose, "which missing effect explains a measurement, fitted and ranked"},
+    {"fit", airbrake_cmd_fit, "fit vehicle parameters (e.g. fbv.orifice_area) to a measurement"},
+    {"synth", airbrake_cmd_synth, "measurement-like CSV from the model with hidden effects, noise, DAQ sampling"},
     {"dbc", airbrake_cmd_dbc, "dbc show FILE | dbc decode FILE LOG: messages, bus load, decoded logs"},
 };
 

@@ -282,8 +282,8 @@ int airbrake_cmd_effects(int argc, char **argv)
     (void)argc;
     (void)argv;
     printf("Effects (enable with --effect NAME[:circuit=front|rear|both,param=value,...]):\n");
-    for (int i = 0; i < ab_n_effects; i++) {
-        const ab_effect_def *d = ab_effects[i];
+    for (int i = 0; i < ab_effect_count(); i++) {
+        const ab_effect_def *d = ab_effect_at(i);
         printf("\n%s — %s\n", d->name, d->summary);
         for (int k = 0; k < d->n_params; k++) {
             const ab_effect_param *q = &d->params[k];

@@ -11,5 +11,9 @@ int airbrake_cmd_thesis(int argc, char **argv);
 int airbrake_cmd_params(int argc, char **argv);
 int airbrake_cmd_effects(int argc, char **argv);
 int airbrake_cmd_dbc(int argc, char **argv);      /* dbc show | dbc decode (tools/cmd_dbc.c) */
+int airbrake_cmd_compare(int argc, char **argv);  /* tools/cmd_diag.c */
+int airbrake_cmd_diagnose(int argc, char **argv);
+int airbrake_cmd_fit(int argc, char **argv);
+int airbrake_cmd_synth(int argc, char **argv);
 
 #endif

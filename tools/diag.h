@@ -1,0 +1,185 @@
+/* diag.h — the model against a measurement: residuals, where they are,
+ * fitting, and which missing effect explains them.
+ *
+ * Time alignment.  The model starts from release at model time tau = 0 with
+ * the pedal profile (physical mode: the R13 0.2 s ramp); measurement time
+ * t = t0 + tau.  t0 is --t0 when given; otherwise it is found from the data
+ * for every simulation: the earliest-rising pressure channel (the "anchor",
+ * tank channels excluded) crosses `level` above its pre-trigger baseline at
+ * t_anchor, the model crosses the same level on the same channel at
+ * tau_anchor, and t0 = t_anchor - tau_anchor.  level = max(0.2 bar, 6 x the
+ * channel's noise).  So a delay common to every measured channel is read as
+ * a later trigger: without a pedal channel it cannot be told from one.  A
+ * delay on one circuit is seen (the other circuit anchors).
+ *
+ * The model is stepped at dt (1 ms) and interpolated linearly to every
+ * sample time of every channel; before t0 it is at rest.  Residual =
+ * measured - model, pooled over all samples of all channels (Pa), so RMSE
+ * is in pressure units and every sample counts once.
+ *
+ * Phases (per circuit, from the model's own flags and flows on the base
+ * run — no effects — so before and after are cut the same way):
+ *   dead      before the first flow into the circuit's chambers (incl. pre-trigger)
+ *   filling   flow, push rod not yet at its hard stop (seated build-up + stroke)
+ *   choked    at the hard stop, valve flow still choked
+ *   approach  at the stop, unchoked, pressure still > 2 % (min 0.05 bar) from its end value
+ *   settled   within that band to the end
+ * P_21 and P_tank_r follow the rear circuit, P_22 and P_tank_f the front.
+ *
+ * Fitting: bounded derivative-free (NLopt).  One parameter: a 9-point grid
+ * over [min, max] (logarithmic when min > 0 and max/min >= 20), then COBYLA
+ * from the best point; several: BOBYQA from the start values.  Ranking: BIC
+ * of the pooled Gaussian residual, N ln(RSS/N) + k ln N (k = parameters
+ * fitted); an effect counts ("significant") when it lowers BIC by more than
+ * 10 and the RMSE by more than 5 %.  No significant effect: the model is
+ * adequate.  Two effects are "ambiguous" when the runner-up, fitted, leaves
+ * an RMSE within 5 % of the best one's: both explain the data to about the
+ * noise.
+ */
+#ifndef AIRBRAKE_TOOLS_DIAG_H
+#define AIRBRAKE_TOOLS_DIAG_H
+
+#include <stdint.h>
+
+#include "effect.h"
+#include "measure.h"
+#include "params.h"
+#include "response.h"
+
+enum { DIAG_PH_DEAD, DIAG_PH_FILL, DIAG_PH_CHOKED, DIAG_PH_APPROACH, DIAG_PH_SETTLED, DIAG_PH_N };
+const char *diag_phase_name(int ph);          /* "dead", "filling", ... */
+const char *diag_phase_words(int ph);         /* "dead time before flow", ... */
+
+#define DIAG_LEVEL_MIN_PA 0.2e5
+#define DIAG_SIGNIFICANT_DBIC (-10.0)
+#define DIAG_SIGNIFICANT_RMSE 0.95
+#define DIAG_AMBIGUOUS_RMSE 1.05
+
+typedef struct diag_problem {
+    /* inputs (set before diag_prepare) */
+    ab_params par;
+    ab_mode mode;
+    ab_pedal pedal;
+    double dt_s;                     /* model step, 1e-3 */
+    const measurement *m;
+    double t0_fixed_s;               /* NAN: find from the data */
+    /* derived by diag_prepare */
+    double baseline_pa[MEAS_NCH];    /* pre-trigger level of each channel */
+    double noise_pa[MEAS_NCH];       /* white-noise estimate (second differences, MAD) */
+    double noise_all_pa;             /* pooled */
+    int anchor;                      /* channel that anchors t0 */
+    double level_pa, t_anchor_s;
+    double t_first_s, t_last_s;
+    size_t n_total;
+    double base_t0_s;                /* t0 of the base run */
+    double phase_t_s[2][DIAG_PH_N];  /* [front, rear]: start of each phase, measurement time */
+    uint8_t *phase[MEAS_NCH];        /* per sample */
+    size_t cap;                      /* trace buffer (model steps) */
+    double *tr[MEAS_NCH];
+    uint32_t *flags;
+    double *w[2];
+    double *x[2];
+    size_t ntr;                      /* steps in the last run + 1 */
+    long evals;                      /* simulations so far */
+} diag_problem;
+
+typedef struct diag_result {
+    int ok;                          /* 0: the model refused these parameters */
+    double t0_s;
+    double rss_pa2, rss_ch[MEAS_NCH], rss_ph[DIAG_PH_N];
+    size_t n, n_ch[MEAS_NCH], n_ph[DIAG_PH_N];
+    double rss_ch_ph[MEAS_NCH][DIAG_PH_N];
+} diag_result;
+
+/* Checks the measurement, finds baselines, noise, the anchor and the
+ * phases.  0, or -1 with a message. */
+int diag_prepare(diag_problem *P, char *err, size_t errlen);
+void diag_release(diag_problem *P);
+
+/* One simulation against the measurement.  yhat[k] (if given and channel k
+ * present) receives the model at every sample of channel k. */
+int diag_eval(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, int nfx, diag_result *r,
+              double *const *yhat, char *err, size_t errlen);
+
+double diag_rmse_pa(const diag_result *r);
+
+/* Per channel metrics of a model curve yhat against channel k. */
+typedef struct diag_metrics {
+    double rmse_pa, max_err_pa, max_err_t_s, fit_pct;
+    double t75_meas_s, t75_model_s, t75_err_s;   /* from t0 to 75 % of cut-in; NAN if not reached */
+    double settled_meas_pa, settled_model_pa, settled_err_pa;   /* mean over the last 10 % of the record */
+    double ljung_box_q;              /* 20 lags */
+    int white;                       /* Q below the chi-square 99 % point (37.57) */
+    double r1;                       /* lag-1 autocorrelation */
+} diag_metrics;
+void diag_channel_metrics(const diag_problem *P, int k, const double *yhat, double t0_s, diag_metrics *out);
+/* Autocorrelation of a sequence at lags 0..nlag (r[0] = 1). */
+void diag_autocorr(const double *e, size_t n, int nlag, double *r);
+
+/* What is fitted: an effect parameter or a vehicle parameter. */
+typedef struct diag_target {
+    const ab_param_def *vp;          /* vehicle parameter, or NULL */
+    int fx_i, fx_p;                  /* effect instance and its parameter */
+    double lo, hi;
+    int logscale;
+} diag_target;
+
+/* Fits targets (values in par / fx are the start and receive the best).
+ * best gets the best result.  0, or -1 with a message. */
+int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
+             diag_result *best, char *err, size_t errlen);
+
+#define DIAG_MAX_CAND 64
+
+typedef struct diag_rank {
+    ab_effect_inst fx;               /* fitted */
+    int k;                           /* parameters fitted */
+    diag_result after;
+    double dbic, rmse_before_pa, rmse_after_pa;
+    int significant;
+    int phase;                       /* where it removes most error */
+    long evals;
+} diag_rank;
+
+typedef void (*diag_progress_fn)(void *user, int done, int total, const char *what);
+
+typedef struct diag_report {
+    diag_result base;
+    int n;
+    diag_rank r[DIAG_MAX_CAND];      /* best first */
+    int adequate;
+    int ambiguous;                   /* r[0] and r[amb_with] explain it about equally */
+    int amb_with;
+    int sep_channel;                 /* channel that tells the two apart most; -1 */
+    double sep_rms_pa;
+    int sep_measured;
+    const char *hint;                /* physics of the pair, or NULL */
+    double seconds;
+    long evals;
+} diag_report;
+
+/* Every registered effect with a fitted parameter, on every circuit it
+ * can act on.  Returns how many. */
+int diag_candidates(const ab_params *par, ab_mode mode, ab_effect_inst *out, int max);
+int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen);
+
+
+/* ---- synthetic measurements (airbrake synth, tests) ---- */
+
+/* The model with chosen effects, then what a DAQ does to it: the model is
+ * stepped at dt_s (0.25 ms) and sampled at rate_hz from a recording that
+ * starts pretrigger_s before the pedal; each sample gets Gaussian noise of
+ * noise_pa (rms) and is rounded to quant_pa.  seed makes it repeatable
+ * (splitmix64 + Box-Muller).  channels: bit k = channel k (0 = all). */
+typedef struct diag_synth_opts {
+    double rate_hz, noise_pa, quant_pa, pretrigger_s, duration_s, dt_s;
+    uint64_t seed;
+    unsigned channels;
+} diag_synth_opts;
+void diag_synth_defaults(diag_synth_opts *o);   /* 2 kHz, 0.01 bar, 0.005 bar, 0.137 s, 2 s, 0.25 ms, seed 1 */
+int diag_synth(const ab_params *par, ab_mode mode, const ab_effect_inst *fx, int nfx, const ab_pedal *pd,
+               const diag_synth_opts *o, measurement *m, char *err, size_t errlen);
+/* Writes a measurement as CSV (t_s, P_*_bar), the inverse of meas_read_csv. */
+int diag_write_csv(const measurement *m, const char *path, const char *comment, char *err, size_t errlen);
+
+#endif

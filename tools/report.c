@@ -1,0 +1,184 @@
+/* report.c — HTML + gnuplot SVG report (see report.h). */
+#include "report.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char *const ph_color[DIAG_PH_N] = {"#eeeeee", "#fff2cc", "#f8cecc", "#dae8fc", "#d5e8d4"};
+
+static void html_escape(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        if (*s == '<') fputs("&lt;", f);
+        else if (*s == '>') fputs("&gt;", f);
+        else if (*s == '&') fputs("&amp;", f);
+        else fputc(*s, f);
+    }
+}
+
+/* One channel's SVG into svg_path. */
+static int plot_channel(const diag_problem *P, int k, const report_side *b, const report_side *a, const char *svg_path,
+                        char *err, size_t errlen)
+{
+    const meas_channel *c = &P->m->ch[k];
+    char script[] = "/tmp/airbrake-plot-XXXXXX";
+    int fd = mkstemp(script);
+    if (fd < 0) { snprintf(err, errlen, "report: cannot create a temporary file"); return -1; }
+    FILE *g = fdopen(fd, "w");
+    if (!g) { close(fd); unlink(script); snprintf(err, errlen, "report: cannot write a temporary file"); return -1; }
+    size_t step = c->n > 2500 ? (c->n + 2499) / 2500 : 1;
+    fprintf(g, "$d << EOD\n");
+    for (size_t i = 0; i < c->n; i += step) {
+        fprintf(g, "%.6f %.5f %.5f %.5f", c->t_s[i], c->p_pa[i] / 1e5, b->yhat[k][i] / 1e5, (c->p_pa[i] - b->yhat[k][i]) / 1e5);
+        if (a) fprintf(g, " %.5f %.5f", a->yhat[k][i] / 1e5, (c->p_pa[i] - a->yhat[k][i]) / 1e5);
+        fprintf(g, "\n");
+    }
+    fprintf(g, "EOD\n");
+    fprintf(g, "set terminal svg size 980,560 dynamic font 'DejaVu Sans,12' background '#ffffff'\n");
+    fprintf(g, "set output '%s'\n", svg_path);
+    fprintf(g, "set multiplot layout 2,1 title '%s (%s)'\n", meas_ch_name(k), c->column);
+    fprintf(g, "set grid; set key top left opaque box; set xrange [%.6f:%.6f]\n", c->t_s[0], c->t_s[c->n - 1]);
+    fprintf(g, "set ylabel 'pressure, bar gauge'; set format x ''\n");
+    fprintf(g, "set lmargin 10; set rmargin 3\n");
+    fprintf(g, "plot $d using 1:2 with points pt 7 ps 0.15 lc rgb '#555555' title 'measured', "
+               "$d using 1:3 with lines lw 2 lc rgb '#1f77b4' title '%s'", b->label);
+    if (a) fprintf(g, ", $d using 1:5 with lines lw 2 lc rgb '#d62728' title '%s'", a->label);
+    fprintf(g, "\n");
+    /* phases shaded behind the residual */
+    int ci = meas_ch_circuit(k) == AB_CIRCUIT_FRONT ? 0 : 1;
+    fprintf(g, "set format x '%%g'; set xlabel 'time, s'; set ylabel 'residual (measured - model), bar'\n");
+    int obj = 1;
+    for (int ph = 0; ph < DIAG_PH_N; ph++) {
+        double t1 = ph == 0 ? c->t_s[0] : P->phase_t_s[ci][ph];
+        double t2 = ph + 1 < DIAG_PH_N ? P->phase_t_s[ci][ph + 1] : c->t_s[c->n - 1];
+        if (t1 < c->t_s[0]) t1 = c->t_s[0];
+        if (t2 > c->t_s[c->n - 1]) t2 = c->t_s[c->n - 1];
+        if (!(t2 > t1)) continue;
+        fprintf(g, "set object %d rect from %.6f, graph 0 to %.6f, graph 1 fc rgb '%s' fs solid 1.0 noborder behind\n", obj++,
+                t1, t2, ph_color[ph]);
+        fprintf(g, "set label %d '%s' at %.6f, graph 0.94 font ',10'\n", obj, diag_phase_name(ph), t1 + 0.004);
+    }
+    fprintf(g, "plot $d using 1:4 with lines lw 1 lc rgb '#1f77b4' title '%s'", b->label);
+    if (a) fprintf(g, ", $d using 1:6 with lines lw 1 lc rgb '#d62728' title '%s'", a->label);
+    fprintf(g, ", 0 with lines lc rgb '#000000' notitle\nunset multiplot\n");
+    fclose(g);
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "gnuplot '%s' 2>&1", script);
+    FILE *p = popen(cmd, "r");
+    char out[512] = "";
+    size_t no = p ? fread(out, 1, sizeof out - 1, p) : 0;
+    out[no] = '\0';
+    int rc = p ? pclose(p) : -1;
+    unlink(script);
+    if (rc != 0) {
+        snprintf(err, errlen, "report: gnuplot failed (install gnuplot-nox): %s", out[0] ? out : "not found");
+        return -1;
+    }
+    return 0;
+}
+
+static void embed(FILE *f, const char *path)
+{
+    FILE *s = fopen(path, "r");
+    if (!s) return;
+    char buf[8192];
+    size_t n;
+    int skip_head = 1;
+    while ((n = fread(buf, 1, sizeof buf - 1, s)) > 0) {
+        buf[n] = '\0';
+        char *b = buf;
+        if (skip_head) {   /* drop the XML prolog and DOCTYPE: inline SVG */
+            char *svg = strstr(b, "<svg");
+            if (svg) { b = svg; skip_head = 0; }
+            else continue;
+        }
+        fputs(b, f);
+    }
+    fclose(s);
+}
+
+static void cell_num(FILE *f, double v, const char *fmt)
+{
+    if (isnan(v)) fputs("<td>—</td>", f);
+    else { fputs("<td>", f); fprintf(f, fmt, v); fputs("</td>", f); }
+}
+
+static void metrics_rows(FILE *f, const diag_problem *P, const report_side *s)
+{
+    for (int k = 0; k < MEAS_NCH; k++) {
+        if (!P->m->ch[k].present) continue;
+        const diag_metrics *m = &s->met[k];
+        fprintf(f, "<tr><td>%s</td><td>%s</td>", meas_ch_name(k), s->label);
+        cell_num(f, m->rmse_pa / 1e5, "%.4f");
+        cell_num(f, m->max_err_pa / 1e5, "%+.3f");
+        cell_num(f, m->max_err_t_s, "%.3f");
+        cell_num(f, m->fit_pct, "%.1f");
+        cell_num(f, m->t75_meas_s, "%.3f");
+        cell_num(f, m->t75_model_s, "%.3f");
+        cell_num(f, m->t75_err_s * 1e3, "%+.1f");
+        cell_num(f, m->settled_err_pa / 1e5, "%+.4f");
+        fprintf(f, "<td>%s (Q = %.0f)</td></tr>\n", m->white ? "white: noise" : "structured", m->ljung_box_q);
+    }
+}
+
+int report_write(const char *path, const diag_problem *P, const char *title, const char *summary,
+                 const report_side *before, const report_side *after, char *err, size_t errlen)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) { snprintf(err, errlen, "%s: cannot write", path); return -1; }
+    fprintf(f, "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>");
+    html_escape(f, title);
+    fprintf(f, "</title>\n<style>body{font-family:'DejaVu Sans',sans-serif;max-width:1020px;margin:20px auto;color:#222}"
+               "table{border-collapse:collapse;margin:8px 0 18px;font-size:13px}td,th{border:1px solid #bbb;padding:3px 7px;"
+               "text-align:right}th{background:#f0f0f0}td:first-child,td:nth-child(2){text-align:left}"
+               ".sum{background:#f7f7f7;border-left:4px solid #1f77b4;padding:8px 12px}svg{width:100%%;height:auto}"
+               ".sw{display:inline-block;width:12px;height:12px;border:1px solid #999;margin:0 4px 0 10px}</style></head><body>\n<h1>");
+    html_escape(f, title);
+    fprintf(f, "</h1>\n<p class='sum'>");
+    html_escape(f, summary);
+    fprintf(f, "</p>\n<h2>Per channel</h2>\n<table><tr><th>channel</th><th>model</th><th>RMSE bar</th><th>largest error bar</th>"
+               "<th>at s</th><th>fit %%</th><th>t75 measured s</th><th>t75 model s</th><th>t75 error ms</th>"
+               "<th>settled error bar</th><th>residual</th></tr>\n");
+    metrics_rows(f, P, before);
+    if (after) metrics_rows(f, P, after);
+    fprintf(f, "</table>\n<p>fit %% = 100 (1 - ||y - y&#770;|| / ||y - mean(y)||); t75 = time from the start of actuation "
+               "(t0 = %.4f s) to 75 %% of the cut-in pressure (R13); settled = mean of the last 10 %% of the record; "
+               "residual whiteness: Ljung-Box over 20 lags against the chi-square 99 %% point 37.6.</p>\n",
+            before->res.t0_s);
+    fprintf(f, "<h2>Where the error is (phases of the base model)</h2>\n<table><tr><th>phase</th><th>samples</th>");
+    const report_side *sides[2] = {before, after};
+    for (int s = 0; s < 2 && sides[s]; s++) fprintf(f, "<th>RMSE bar, %s</th><th>share of squared error, %s</th>", sides[s]->label, sides[s]->label);
+    fprintf(f, "</tr>\n");
+    for (int ph = 0; ph < DIAG_PH_N; ph++) {
+        fprintf(f, "<tr><td><span class='sw' style='background:%s'></span>%s</td><td>%zu</td>", ph_color[ph],
+                diag_phase_words(ph), before->res.n_ph[ph]);
+        for (int s = 0; s < 2 && sides[s]; s++) {
+            const diag_result *r = &sides[s]->res;
+            cell_num(f, r->n_ph[ph] ? sqrt(r->rss_ph[ph] / (double)r->n_ph[ph]) / 1e5 : NAN, "%.4f");
+            cell_num(f, r->rss_pa2 > 0 ? 100.0 * r->rss_ph[ph] / r->rss_pa2 : NAN, "%.1f");
+        }
+        fprintf(f, "</tr>\n");
+    }
+    fprintf(f, "</table>\n<h2>Measured against the model</h2>\n");
+    char svg[] = "/tmp/airbrake-svg-XXXXXX";
+    int fd = mkstemp(svg);
+    if (fd < 0) { fclose(f); snprintf(err, errlen, "report: cannot create a temporary file"); return -1; }
+    close(fd);
+    int rc = 0;
+    for (int k = 0; k < MEAS_NCH && rc == 0; k++) {
+        if (!P->m->ch[k].present) continue;
+        rc = plot_channel(P, k, before, after, svg, err, errlen);
+        if (rc == 0) { fprintf(f, "<div>\n"); embed(f, svg); fprintf(f, "</div>\n"); }
+    }
+    unlink(svg);
+    fprintf(f, "<p>Plots: gnuplot; measured samples grey, the model blue%s. Phases shaded in the residual plots: ",
+            after ? ", the model with effects red" : "");
+    for (int ph = 0; ph < DIAG_PH_N; ph++)
+        fprintf(f, "<span class='sw' style='background:%s'></span>%s", ph_color[ph], diag_phase_words(ph));
+    fprintf(f, ".</p>\n</body></html>\n");
+    if (fclose(f) != 0 && rc == 0) { snprintf(err, errlen, "%s: write error", path); rc = -1; }
+    return rc;
+}

@@ -463,7 +463,9 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
     meas_channel *per = calloc(nb ? nb : 1, sizeof *per);   /* one series per binding */
     size_t *cap = calloc(nb ? nb : 1, sizeof *cap);
     int rc = 0, st;
-    double t0 = NAN;
+    uint64_t sec0 = 0;
+    uint32_t usec0 = 0;
+    int have_t0 = 0;
     canlog_frame fr;
     if (!per || !cap) { snprintf(err, errlen, "%s: out of memory", log_path); rc = -1; }
     while (rc == 0 && (st = canlog_next(r, &fr, &le)) != 0) {
@@ -473,9 +475,9 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
         uint32_t id = fr.frame.can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
         const dbc_message *msg = dbc_find_message_by_id(db, id, ext);
         if (!msg) continue;
-        double t = (double)fr.ts_sec + 1e-6 * fr.ts_usec;
-        if (isnan(t0)) t0 = t;
-        t -= t0;
+        /* relative to the first frame in integers: epoch seconds in a double lose the microseconds */
+        if (!have_t0) { sec0 = fr.ts_sec; usec0 = fr.ts_usec; have_t0 = 1; }
+        double t = (double)(int64_t)(fr.ts_sec - sec0) + 1e-6 * ((double)fr.ts_usec - (double)usec0);
         for (size_t b = 0; b < nb; b++) {
             const dbc_binding *bd = &map->bindings[b];
             if (bd->dir != DBC_MAP_OUTPUT || bd->msg != msg || bd->quantity >= MEAS_NCH) continue;

@@ -1,1 +1,7 @@
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:airbrake>)
+
+airbrake_test(test_measure SOURCES test_measure.c LIBS airbrake_diag)
+airbrake_test(test_diagnose SOURCES test_diagnose.c LIBS airbrake_diag)
+add_test(NAME test_diagnose_matrix COMMAND test_diagnose matrix)
+set_tests_properties(test_diagnose_matrix PROPERTIES LABELS no-sanitize)
+airbrake_test(test_effect_guide SOURCES test_effect_guide.c LIBS airbrake_diag)

@@ -449,6 +449,7 @@ int airbrake_cmd_fit(int argc, char **argv)
     if (parse(&o, argc, argv, "fit", "  --param SEC.KEY       a vehicle parameter to fit (airbrake params), repeatable\n")) return 2;
     if (!o.nparams) { fprintf(stderr, "airbrake fit: --param SEC.KEY is required (e.g. fbv.orifice_area)\n"); return 2; }
     diag_target tg[16];
+    memset(tg, 0, sizeof tg);
     for (int i = 0; i < o.nparams; i++) {
         const ab_param_def *d = ab_param_find_dotted(o.params[i]);
         if (!d) { fprintf(stderr, "airbrake fit: --param '%s': unknown parameter (see airbrake params)\n", o.params[i]); return 2; }
@@ -473,6 +474,7 @@ int airbrake_cmd_fit(int argc, char **argv)
                 diag_rmse_pa(&r0) / 1e5, diag_rmse_pa(&r1) / 1e5);
     for (int i = 0; i < o.nparams; i++) {
         const ab_param_def *d = tg[i].vp;
+        if (!d) continue;
         double v0 = ab_param_get(&P->par, d), v1 = ab_param_get(&par, d);
         int at_bound = fabs(v1 - tg[i].lo) <= 1e-6 * fabs(tg[i].lo) + 1e-300 || fabs(v1 - tg[i].hi) <= 1e-6 * fabs(tg[i].hi);
         if (o.m.json) printf("%s\"%s.%s\": {\"before\": %.6g, \"after\": %.6g, \"unit\": \"%s\", \"at_bound\": %s}", i ? ", " : "",
@@ -483,7 +485,8 @@ int airbrake_cmd_fit(int argc, char **argv)
     if (o.m.json) printf("}}\n");
     else {
         printf("use: --set");
-        for (int i = 0; i < o.nparams; i++) printf(" %s.%s=%.6g", tg[i].vp->section, tg[i].vp->key, ab_param_get(&par, tg[i].vp));
+        for (int i = 0; i < o.nparams; i++)
+            if (tg[i].vp) printf(" %s.%s=%.6g", tg[i].vp->section, tg[i].vp->key, ab_param_get(&par, tg[i].vp));
         printf("\n");
     }
     diag_release(P);

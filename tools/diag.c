@@ -213,7 +213,7 @@ int diag_prepare(diag_problem *P, char *err, size_t errlen)
     const uint32_t chokef[2] = {AB_FLAG_FRONT_CHOKED, AB_FLAG_REAR_CHOKED};
     const int pk[2] = {MEAS_FRONT, MEAS_REAR};
     for (int c = 0; c < 2; c++) {
-        size_t n = P->ntr, iflow = n, istop = n, iun = n, iset = n;
+        size_t n = P->ntr, iflow = n, istop = n, iun = n, iset = 0;
         for (size_t i = 0; i < n; i++)
             if (fabs(P->w[c][i]) > 1e-6) { iflow = i; break; }
         for (size_t i = iflow; i < n; i++)
@@ -221,7 +221,6 @@ int diag_prepare(diag_problem *P, char *err, size_t errlen)
         for (size_t i = istop; i < n; i++)
             if (!(P->flags[i] & chokef[c])) { iun = i; break; }
         double pend = P->tr[pk[c]][n - 1], tol = fmax(0.02 * fabs(pend), 0.05e5);
-        iset = 0;
         for (size_t i = n; i-- > 0;)
             if (fabs(P->tr[pk[c]][i] - pend) > tol) { iset = i + 1; break; }
         if (iset < iflow) iset = iflow;
@@ -273,6 +272,7 @@ void diag_channel_metrics(const diag_problem *P, int k, const double *yhat, doub
     const meas_channel *c = &P->m->ch[k];
     memset(out, 0, sizeof *out);
     size_t n = c->n;
+    if (n < 2) return;   /* the reader guarantees >= 2 samples */
     double mean = 0, ss = 0, sd = 0, mx = -1;
     for (size_t i = 0; i < n; i++) mean += c->p_pa[i];
     mean /= (double)n;
@@ -490,7 +490,8 @@ int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, 
     memset(rep, 0, sizeof *rep);
     rep->sep_channel = -1;
     if (diag_eval(P, &P->par, NULL, 0, &rep->base, NULL, err, errlen)) return -1;
-    ab_effect_inst cand[DIAG_MAX_CAND];
+    ab_effect_inst *cand = malloc(DIAG_MAX_CAND * sizeof *cand);
+    if (!cand) { snprintf(err, errlen, "out of memory"); return -1; }
     int nc = diag_candidates(&P->par, P->mode, cand, DIAG_MAX_CAND);
     double bic0 = bic(&rep->base, 0), rmse0 = diag_rmse_pa(&rep->base);
     for (int i = 0; i < nc; i++) {
@@ -525,6 +526,7 @@ int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, 
         }
         rep->n++;
     }
+    free(cand);
     if (progress) progress(user, nc, nc, "done");
     qsort(rep->r, (size_t)rep->n, sizeof rep->r[0], cmp_rank);
     rep->adequate = rep->n == 0 || !rep->r[0].significant;

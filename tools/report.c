@@ -37,16 +37,16 @@ static int plot_channel(const diag_problem *P, int k, const report_side *b, cons
         fprintf(g, "\n");
     }
     fprintf(g, "EOD\n");
-    fprintf(g, "set terminal svg size 980,560 dynamic font 'DejaVu Sans,12' background '#ffffff'\n");
+    fprintf(g, "set terminal svg size 980,560 dynamic noenhanced font 'DejaVu Sans,12' background '#ffffff'\n");
     fprintf(g, "set output '%s'\n", svg_path);
     fprintf(g, "set multiplot layout 2,1 title '%s (%s)'\n", meas_ch_name(k), c->column);
     fprintf(g, "set grid; set key top left opaque box; set xrange [%.6f:%.6f]\n", c->t_s[0], c->t_s[c->n - 1]);
     fprintf(g, "set ylabel 'pressure, bar gauge'; set format x ''\n");
     fprintf(g, "set lmargin 10; set rmargin 3\n");
-    fprintf(g, "plot $d using 1:2 with points pt 7 ps 0.15 lc rgb '#555555' title 'measured', "
-               "$d using 1:3 with lines lw 2 lc rgb '#1f77b4' title '%s'", b->label);
-    if (a) fprintf(g, ", $d using 1:5 with lines lw 2 lc rgb '#d62728' title '%s'", a->label);
-    fprintf(g, "\n");
+    fprintf(g, "plot $d using 1:3 with lines lw 2 lc rgb '#1f77b4' title '%s'", b->label);
+    if (a) fprintf(g, ", $d using 1:5 with lines lw 2 dt 2 lc rgb '#d62728' title '%s'", a->label);
+    fprintf(g, ", $d using 1:2 with points pt 7 ps 0.25 lc rgb '#333333' title 'measured'\n");
+    fprintf(g, "set key bottom right opaque box\n");
     /* phases shaded behind the residual */
     int ci = meas_ch_circuit(k) == AB_CIRCUIT_FRONT ? 0 : 1;
     fprintf(g, "set format x '%%g'; set xlabel 'time, s'; set ylabel 'residual (measured - model), bar'\n");

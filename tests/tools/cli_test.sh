@@ -45,5 +45,33 @@ check bad-option 2 "unknown option '--frobnicate'" -- "$ab" response --frobnicat
 check bad-command 2 "unknown command 'fly'" -- "$ab" fly
 printf '[vehicle]\nbase = serial\nname = t\n[relay]\nthreshold = 6.5 bra\n' > "$tmp/v.ini"
 check bad-file 2 "v.ini:5: relay.threshold: unit 'bra' is not a pressure unit" -- "$ab" response --vehicle "$tmp/v.ini"
+check synth 0 'pre-trigger 0\.[0-9]+ s' -- "$ab" synth --effect line_volume:circuit=front,volume=0.5L --seed 4 --out "$tmp/m.csv"
+check synth-header 0 '^t_s,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_tank_f_bar,P_tank_r_bar$' -- sed -n 2p "$tmp/m.csv"
+check synth-hidden 1 '^0$' -- grep -c line_volume "$tmp/m.csv"
+check compare 0 'most of its error .* unchoked approach' -- "$ab" compare --measured "$tmp/m.csv"
+check compare-effect 0 '"with_effects": \{"rmse_bar": 0\.01[0-9]+' -- "$ab" compare --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.5L --json
+"$ab" diagnose --measured "$tmp/m.csv" > "$tmp/d.txt" 2>&1
+"$ab" diagnose --measured "$tmp/m.csv" --json > "$tmp/d.json" 2>&1
+check diagnose 0 'Missing effect: line_volume on the front circuit, volume=0\.[45][0-9]* L' -- cat "$tmp/d.txt"
+check diagnose-cmd 0 'airbrake compare --vehicle serial --measured .*m.csv --effect line_volume:circuit=front,volume=0\.000' -- cat "$tmp/d.txt"
+check diagnose-json 0 '"adequate": false.*"ranking": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
+check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "params": \{"volume": 0\.000[45][0-9]*\}, "rmse_bar_before": 0\.[0-9]+, "rmse_bar_after": 0\.01' -- cat "$tmp/d.json"
+"$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null
+check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
+check fit 0 'fbv.orifice_area: 1\.5e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.orifice_area
+check compare-t0 0 't0 = 0\.1000 s \(--t0\)' -- "$ab" compare --measured "$tmp/b.csv" --t0 0.1
+printf 'time;Druck vorne [kPa]\n0;0\n0,5;1,0\n' > "$tmp/c.csv"
+check compare-channel 2 'no chamber or delivery pressure rises' -- "$ab" compare --measured "$tmp/c.csv" --channel front="Druck vorne [kPa]"
+printf 't,P_f_bar\n0,0\n0.1,nan\n' > "$tmp/nan.csv"
+check measured-nan 2 'nan.csv:3: column 2 .P_f_bar.: not a finite number' -- "$ab" compare --measured "$tmp/nan.csv"
+printf 't,P_f_bar\n0,0\n0.1\n' > "$tmp/tr.csv"
+check measured-truncated 2 'tr.csv:3: 1 fields, the header has 2' -- "$ab" diagnose --measured "$tmp/tr.csv"
+printf 't,P_f [bra]\n0,0\n' > "$tmp/u.csv"
+check measured-unit 2 "u.csv:1: column 2 'P_f \[bra\]': unknown pressure unit" -- "$ab" compare --measured "$tmp/u.csv"
+check measured-missing 2 'measured FILE is required' -- "$ab" compare
+if command -v gnuplot >/dev/null; then
+  check report 0 'report .*r.html' -- "$ab" compare --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.5L --report "$tmp/r.html"
+  check report-svg 0 '^[3-9]|^1[0-9]' -- sh -c "grep -c '<svg' '$tmp/r.html'"
+fi
 echo "$((n-fail)) passed, $fail failed"
 [ $fail -eq 0 ]

@@ -9,8 +9,8 @@
  *     otherwise);
  *   - the RMSE falls by at least 60 % with it added.
  * With no hidden effect diagnose must say the model is adequate.
- * `test_diagnose quick` runs three cases (ASan build); `matrix` all (plain
- * build only, label no-sanitize). */
+ * `test_diagnose` alone runs one case (also in the ASan build); `matrix`
+ * all of them and the adequacy checks (plain build only, label no-sanitize). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -76,6 +76,7 @@ static void check_hidden(const hidden *h, unsigned seed)
            rep.ambiguous ? " AMBIGUOUS with " : "", rep.ambiguous ? rep.r[rep.amb_with].fx.def->name : "");
     assert_false(rep.adequate);
     assert_non_null(r);
+    if (!r) return;
     if (at == 1) assert_true(rep.ambiguous && rep.amb_with == 1);   /* second only when flagged honestly */
     int k = 0;
     while (!truth.def->params[k].fit) k++;
@@ -124,7 +125,6 @@ static void test_quick(void **s)
 {
     (void)s;
     check_hidden(&cases[1], 2);
-    check_hidden(&cases[13], 14);
 }
 
 static void test_adequate(void **s)
@@ -152,7 +152,7 @@ static void test_pipe_friction_no_port(void **s)
 
 int main(int argc, char **argv)
 {
-    const struct CMUnitTest quick[] = {cmocka_unit_test(test_quick), cmocka_unit_test(test_adequate)};
+    const struct CMUnitTest quick[] = {cmocka_unit_test(test_quick)};
     const struct CMUnitTest matrix[] = {cmocka_unit_test(test_matrix), cmocka_unit_test(test_adequate),
                                         cmocka_unit_test(test_pipe_friction_no_port)};
     if (argc > 1 && strcmp(argv[1], "matrix") == 0) return cmocka_run_group_tests(matrix, NULL, NULL);

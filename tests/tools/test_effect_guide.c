@@ -74,6 +74,7 @@ static void test_guide(void **s)
     for (int i = 0; i < rep.n; i++)
         if (rep.r[i].fx.def == &ab_effect_return_spring && rep.r[i].fx.circuit == AB_CIRCUIT_FRONT) { at = i; break; }
     assert_true(at >= 0);
+    if (at < 0) return;
     const diag_rank *r = &rep.r[at];
     printf("  return_spring front 400 N hidden: rank %d of %d, fitted %.1f N, RMSE %.4f -> %.4f bar (best: %s)\n", at + 1,
            rep.n, r->fx.p[0], r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5, rep.r[0].fx.def->name);

@@ -9,21 +9,10 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_util.h"
 #include "diag.h"
 #include "vehicle.h"
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 static diag_problem P;
 static diag_report rep;
@@ -49,15 +38,15 @@ int main(void)
         P.m = &m;
         double t[5];
         for (int r = 0; r < 5; r++) {
-            double t0 = now_s();
+            double t0 = bench_now_s();
             if (diag_prepare(&P, err, sizeof err) || diag_diagnose(&P, &rep, NULL, NULL, err, sizeof err)) {
                 fprintf(stderr, "%s\n", err);
                 return 1;
             }
-            t[r] = now_s() - t0;
+            t[r] = bench_now_s() - t0;
             diag_release(&P);
         }
-        qsort(t, 5, sizeof t[0], cmp);
+        qsort(t, 5, sizeof t[0], bench_cmp_double);
         printf("diagnose %-9s: %zu samples (6 channels x %zu), %d candidates, %ld simulations: median %.3f s (min %.3f, max %.3f); "
                "found %s; goal < 2 s\n", veh[v], meas_samples(&m), m.ch[0].n, rep.n, rep.evals, t[2], t[0], t[4],
                rep.n ? rep.r[0].fx.def->name : "-");

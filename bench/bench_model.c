@@ -7,30 +7,14 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "bench_util.h"
 #include "model.h"
 #include "response.h"
 #include "vehicle.h"
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 #define REPS 21
 
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return v[n / 2];
-}
 
 /* One 2 s application stepped at 1 ms; returns wall seconds. */
 static double one_run(const ab_params *p, ab_mode mode)
@@ -41,13 +25,13 @@ static double one_run(const ab_params *p, ab_mode mode)
     static ab_pedal pd;
     ab_pedal_standard(p, mode, &pd);
     ab_output o;
-    double t0 = now_s();
+    double t0 = bench_now_s();
     for (int i = 0; i < 2000; i++) {
         ab_input in = ab_pedal_input(&pd, i * 1e-3);
         ab_model_step(&m, &in, 1e-3);
         ab_model_output(&m, &o);
     }
-    double t1 = now_s();
+    double t1 = bench_now_s();
     if (o.p_front_pa < 1e5) { fprintf(stderr, "bench: implausible result\n"); exit(1); }
     return t1 - t0;
 }
@@ -65,12 +49,12 @@ static void step_distribution(const ab_params *p, ab_mode mode)
         if (ab_model_init(&m, p, mode, NULL, 0, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
         for (int i = 0; i < 2000; i++) {
             ab_input in = ab_pedal_input(&pd, i * 1e-3);
-            double t0 = now_s();
+            double t0 = bench_now_s();
             ab_model_step(&m, &in, 1e-3);
-            ns[k++] = (now_s() - t0) * 1e9;
+            ns[k++] = (bench_now_s() - t0) * 1e9;
         }
     }
-    qsort(ns, (size_t)k, sizeof ns[0], cmp);
+    qsort(ns, (size_t)k, sizeof ns[0], bench_cmp_double);
     printf("  %-8s step alone, per call over %d calls: p50 %5.0f ns, p99 %5.0f ns, p99.9 %6.0f ns, max %7.0f ns"
            " (timer overhead and any preemption included)\n", ab_mode_name(mode), k, ns[k / 2], ns[(int)(k * 0.99)], ns[(int)(k * 0.999)],
            ns[k - 1]);
@@ -89,7 +73,7 @@ int main(void)
         b[r] = one_run(&p, AB_MODE_THESIS);
         c[r] = one_run(&p1, AB_MODE_THESIS);
     }
-    double ma = median(a, REPS), mb = median(b, REPS), mc = median(c, REPS);
+    double ma = bench_median(a, REPS), mb = bench_median(b, REPS), mc = bench_median(c, REPS);
     printf("model step + output, vehicle serial, 2 s standard application at 1 kHz, median of %d runs:\n", REPS);
     printf("  physical, sub-step %.2f ms : %6.0f ns per 1 ms step, real-time factor %6.0f\n", p.solver_substep_s * 1e3,
            ma / 2000 * 1e9, 2.0 / ma);
@@ -103,7 +87,7 @@ int main(void)
     const char *dps[] = {"prototype", "DP1", "DP2", "DP3", "DP4", "DP5"};
     double st[REPS];
     for (int r = 0; r < REPS; r++) {
-        double t0 = now_s();
+        double t0 = bench_now_s();
         for (int i = 0; i < 6; i++) {
             ab_params q;
             ab_run_result res;
@@ -112,10 +96,10 @@ int main(void)
         ab_pedal_standard(&q, AB_MODE_THESIS, &pd);
             if (ab_run(&q, AB_MODE_THESIS, NULL, 0, &pd, 1e-3, 2.0, NULL, NULL, &res, err, sizeof err)) return 1;
         }
-        st[r] = now_s() - t0;
+        st[r] = bench_now_s() - t0;
     }
     printf("design study (CD + DP1..DP5, 2 s each, 1 kHz, incl. loading vehicles): median %.2f ms\n",
-           median(st, REPS) * 1e3);
+           bench_median(st, REPS) * 1e3);
     printf("goal: real-time factor >= 10000 on one core\n");
     return 0;
 }

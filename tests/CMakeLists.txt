@@ -13,6 +13,12 @@ function(airbrake_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "AIRBRAKE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
+# Counts the whole process's heap allocations (the real-time contract tests).
+if(NOT AIRBRAKE_SANITIZE)
+  add_library(alloc_count STATIC common/alloc_count.c)
+  target_include_directories(alloc_count PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+endif()
+
 foreach(sub model dbc can rt tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})

@@ -29,7 +29,7 @@ void cli_model_defaults(cli_model_opts *o)
     o->duration_s = 2.0;
 }
 
-static int number(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
+int cli_number(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
 {
     char *end = NULL;
     errno = 0;
@@ -73,9 +73,9 @@ int cli_model_option(cli_model_opts *o, int argc, char **argv, int *i, const cha
         if (ab_effect_parse(v, &o->fx[o->nfx], err, sizeof err)) { fprintf(stderr, "airbrake %s: --effect: %s\n", cmd, err); return -1; }
         o->nfx++;
     } else if (strcmp(a, "--dt") == 0) {
-        if (number(cmd, a, v, 1e-6, AB_MAX_DT_S, &o->dt_s)) return -1;
+        if (cli_number(cmd, a, v, 1e-6, AB_MAX_DT_S, &o->dt_s)) return -1;
     } else if (strcmp(a, "--duration") == 0) {
-        if (number(cmd, a, v, 1e-3, 3600, &o->duration_s)) return -1;
+        if (cli_number(cmd, a, v, 1e-3, 3600, &o->duration_s)) return -1;
     }
     return 1;
 }

@@ -32,6 +32,10 @@ void cli_model_defaults(cli_model_opts *o);
 /* Loads the vehicle and applies --set.  0, or -1 (error printed). */
 int cli_model_load(cli_model_opts *o, const char *cmd);
 
+/* Parses a number option value in [lo, hi]; prints
+ * "airbrake CMD: OPT 'S': expected a number in LO .. HI" and returns -1 if not. */
+int cli_number(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v);
+
 /* The common options' help text. */
 extern const char cli_model_usage[];
 

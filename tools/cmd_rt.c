@@ -27,19 +27,6 @@ typedef struct rt_opts {
     double duration_s, tail_s;
 } rt_opts;
 
-static int num(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
-{
-    char *end = NULL;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (end == s || *end != '\0' || errno || !isfinite(x) || x < lo || x > hi) {
-        fprintf(stderr, "airbrake %s: %s '%s': expected a number in %g .. %g\n", cmd, opt, s, lo, hi);
-        return -1;
-    }
-    *v = x;
-    return 0;
-}
-
 /* Options common to hil and replay, plus the command's own (names listed in
  * `own`, stored through `dst`). Returns 0, 1 (--help printed), -1. */
 static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char *usage, const char *const *own,
@@ -95,11 +82,11 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
             case 0: o->dbc = v; break;
             case 1: o->map = v; break;
             case 2:
-                if (num(cmd, a, v, 50, 100000, &x)) return -1;
+                if (cli_number(cmd, a, v, 50, 100000, &x)) return -1;
                 o->cfg.period_us = (uint32_t)x;
                 break;
             case 3:
-                if (num(cmd, a, v, 1, 60000, &x)) return -1;
+                if (cli_number(cmd, a, v, 1, 60000, &x)) return -1;
                 o->cfg.input_timeout_us = (uint32_t)(x * 1000.0);
                 break;
             case 4:
@@ -178,15 +165,15 @@ int airbrake_cmd_hil(int argc, char **argv)
         return pr > 0 ? 0 : 2;
     double x;
     if (prio) {
-        if (num("hil", "--prio", prio, 0, 99, &x)) return 2;
+        if (cli_number("hil", "--prio", prio, 0, 99, &x)) return 2;
         o.cfg.prio = (int)x;
     }
     if (cpu) {
-        if (num("hil", "--cpu", cpu, 0, 1023, &x)) return 2;
+        if (cli_number("hil", "--cpu", cpu, 0, 1023, &x)) return 2;
         o.cfg.cpu = (int)x;
     }
     if (dur) {
-        if (num("hil", "--duration", dur, 0.001, 1e7, &x)) return 2;
+        if (cli_number("hil", "--duration", dur, 0.001, 1e7, &x)) return 2;
         o.cfg.duration_us = (uint64_t)(x * 1e6);
     }
     if (o.iface == NULL) {
@@ -294,10 +281,10 @@ int airbrake_cmd_replay(int argc, char **argv)
         return 2;
     }
     double x = 0;
-    if (tail && num("replay", "--tail", tail, 0, 3600, &x)) return 2;
+    if (tail && cli_number("replay", "--tail", tail, 0, 3600, &x)) return 2;
     uint64_t tail_us = (uint64_t)(x * 1e6);
     double tt = 0;
-    if (time_tol && num("replay", "--time-tolerance-us", time_tol, 0, 1e9, &tt)) return 2;
+    if (time_tol && cli_number("replay", "--time-tolerance-us", time_tol, 0, 1e9, &tt)) return 2;
     o.cfg.prio = 0;
     dbc_db *db = NULL;
     dbc_map *map = NULL;

@@ -18,7 +18,7 @@ set_tests_properties(test_socketcan_wrap PROPERTIES TIMEOUT 60)
 # cannot run under ASan (which replaces malloc itself).
 if(NOT AIRBRAKE_SANITIZE)
   airbrake_test(test_can_noheap SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_can_noheap.c
-    LIBS airbrake_can_transport)
+    LIBS airbrake_can_transport alloc_count)
   set_tests_properties(test_can_noheap PROPERTIES TIMEOUT 60 LABELS no-sanitize)
 endif()
 

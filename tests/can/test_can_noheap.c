@@ -12,6 +12,10 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <stdlib.h>
+
+#include "alloc_count.h"
+
 #include <errno.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -19,39 +23,6 @@
 
 #include "transport.h"
 
-void *__libc_malloc(size_t n);
-void *__libc_calloc(size_t n, size_t size);
-void *__libc_realloc(void *p, size_t n);
-void __libc_free(void *p);
-
-static volatile int armed;
-static volatile unsigned long allocations;
-
-void *malloc(size_t n)
-{
-    if (armed)
-        allocations++;
-    return __libc_malloc(n);
-}
-
-void *calloc(size_t n, size_t size)
-{
-    if (armed)
-        allocations++;
-    return __libc_calloc(n, size);
-}
-
-void *realloc(void *p, size_t n)
-{
-    if (armed)
-        allocations++;
-    return __libc_realloc(p, n);
-}
-
-void free(void *p)
-{
-    __libc_free(p);
-}
 
 static struct can_transport loop_end, bench_end;
 
@@ -59,12 +30,11 @@ static struct can_transport loop_end, bench_end;
 static void test_counter_sees_allocations(void **state)
 {
     (void)state;
-    allocations = 0;
-    armed = 1;
+    alloc_count_arm(1);
     void *volatile p = malloc(32);
-    armed = 0;
+    alloc_count_arm(0);
     free(p);
-    assert_int_equal(allocations, 1);
+    assert_int_equal(alloc_count(), 1);
 }
 
 static void test_recv_send_allocate_nothing(void **state)
@@ -85,8 +55,7 @@ static void test_recv_send_allocate_nothing(void **state)
     memset(&fd, 0, sizeof fd);
     struct can_rx_frame in[16];
 
-    allocations = 0;
-    armed = 1;
+    alloc_count_arm(1);
     for (int cycle = 0; cycle < 1000; cycle++) {
         int ok = can_transport_send(&bench_end, &f);
         ok &= can_transport_send(&bench_end, &e);
@@ -94,16 +63,16 @@ static void test_recv_send_allocate_nothing(void **state)
         ok &= can_transport_recv_batch(&loop_end, in, 16) == 1;
         ok &= can_transport_recv_batch(&loop_end, in, 16) == 0; /* empty */
         if (!ok) {
-            armed = 0;
+            alloc_count_arm(0);
             fail_msg("cycle %d: %s", cycle, can_transport_error(&loop_end));
         }
     }
     int sent = 0;
     while (can_transport_send(&loop_end, &f) == 1 && sent < 100000) /* until full */
         sent++;
-    armed = 0;
+    alloc_count_arm(0);
 
-    assert_int_equal(allocations, 0);
+    assert_int_equal(alloc_count(), 0);
     const struct can_io_stats *st = can_transport_stats(&loop_end);
     assert_int_equal(st->rx_frames, 1000);
     assert_int_equal(st->fd_rejected, 1000);

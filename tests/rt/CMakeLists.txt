@@ -8,7 +8,7 @@ set_tests_properties(test_rt_cycle test_rt_replay test_rt_loop test_rt_signals P
 
 # Counts every malloc of the process, so it cannot run under ASan.
 if(NOT AIRBRAKE_SANITIZE)
-  airbrake_test(test_rt_noheap SOURCES test_rt_noheap.c LIBS airbrake_rt)
+  airbrake_test(test_rt_noheap SOURCES test_rt_noheap.c LIBS airbrake_rt alloc_count)
   set_tests_properties(test_rt_noheap PROPERTIES TIMEOUT 60 LABELS no-sanitize)
 endif()
 

@@ -1,8 +1,6 @@
 /* Zero heap allocations after rt_start while frames flow: the cycle thread,
  * the record writer and the bench (this thread) together. malloc, calloc,
- * realloc and free of the whole process (glibc included) are replaced by
- * counting forwarders to glibc's __libc_* allocator, as in
- * tests/can/test_can_noheap.c. Not built with ASan, which brings its own
+ * realloc and free of the whole process (glibc included) are counted by tests/common/alloc_count. Not built with ASan, which brings its own
  * malloc. */
 #define _GNU_SOURCE
 #include <setjmp.h>
@@ -11,43 +9,14 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <stdlib.h>
+
+#include "alloc_count.h"
+
 #include <unistd.h>
 
 #include "rt_test.h"
 
-void *__libc_malloc(size_t n);
-void *__libc_calloc(size_t n, size_t size);
-void *__libc_realloc(void *p, size_t n);
-void __libc_free(void *p);
-
-static _Atomic int armed;
-static _Atomic unsigned long allocations;
-
-void *malloc(size_t n)
-{
-    if (armed)
-        allocations++;
-    return __libc_malloc(n);
-}
-
-void *calloc(size_t n, size_t size)
-{
-    if (armed)
-        allocations++;
-    return __libc_calloc(n, size);
-}
-
-void *realloc(void *p, size_t n)
-{
-    if (armed)
-        allocations++;
-    return __libc_realloc(p, n);
-}
-
-void free(void *p)
-{
-    __libc_free(p);
-}
 
 static rt_node node;
 
@@ -55,12 +24,11 @@ static rt_node node;
 static void test_counter_sees_allocations(void **state)
 {
     (void)state;
-    allocations = 0;
-    armed = 1;
+    alloc_count_arm(1);
     void *volatile p = malloc(32);
-    armed = 0;
+    alloc_count_arm(0);
     free(p);
-    assert_int_equal(allocations, 1);
+    assert_int_equal(alloc_count(), 1);
 }
 
 static void test_loop_allocates_nothing(void **state)
@@ -88,8 +56,7 @@ static void test_loop_allocates_nothing(void **state)
     can_err_frame_build(CAN_ERRK_PASSIVE, 0, &e);
     struct can_rx_frame rx[64];
     uint64_t got = 0;
-    allocations = 0;
-    armed = 1;
+    alloc_count_arm(1);
     unsigned ctr = 0;
     const unsigned n_pedal = 40;
     for (unsigned i = 0; i < n_pedal; i++) {   /* ~10 ms per round: at least 400 cycles */
@@ -108,15 +75,15 @@ static void test_loop_allocates_nothing(void **state)
     t_sleep_ns(20000000);   /* the loop takes the last frames */
     rt_stats snap;
     rt_stats_snapshot(&node, &snap);   /* SIGUSR1's path: no heap either */
-    armed = 0;
+    alloc_count_arm(0);
     rt_stop(&node);
     rt_join(&node);
     const rt_stats *st = &node.stats;
     print_message("%lu allocations; %llu frames in (%llu accepted), %llu out, %llu received by the bench, "
-                  "%llu recorded\n", (unsigned long)allocations, (unsigned long long)st->rx_frames,
+                  "%llu recorded\n", alloc_count(), (unsigned long long)st->rx_frames,
                   (unsigned long long)st->rx_accepted, (unsigned long long)st->tx_frames, (unsigned long long)got,
                   (unsigned long long)st->record_written);
-    assert_int_equal(allocations, 0);
+    assert_int_equal(alloc_count(), 0);
     assert_int_equal(st->rx_accepted, n_pedal);
     assert_int_equal(st->rx_dlc_errors, n_pedal);
     assert_int_equal(st->rx_err_frames, n_pedal);

@@ -13,7 +13,7 @@ const char cli_model_usage[] =
     "  --vehicle NAME|FILE   built-in vehicle (serial, prototype, DP1..DP5) or INI file [serial]\n"
     "  --mode physical|thesis  model convention [physical]; thesis = the thesis's M-files exactly\n"
     "  --pedal SPEC          standard | step[:at=S,level=L] | ramp[:at=S,time=S,level=L,hold=S,release=S]\n"
-    "                        | repeat:n=N[,on=S,off=S,time=S,level=L] | csv:FILE   (L in %% or N) [standard]\n"
+    "                        | repeat:n=N[,on=S,off=S,time=S,level=L] | csv:FILE   (L in % or N) [standard]\n"
     "  --set SEC.KEY=VALUE   override a parameter, units allowed (e.g. front_chamber.area=0.0142m2)\n"
     "  --effect NAME[:p=v,...] enable an effect (see 'airbrake effects'), e.g. lining_wear:circuit=front,extra_stroke=4mm\n"
     "  --dt S                fixed step [0.001]\n"
@@ -29,7 +29,7 @@ void cli_model_defaults(cli_model_opts *o)
     o->duration_s = 2.0;
 }
 
-static int number(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
+int cli_number(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
 {
     char *end = NULL;
     errno = 0;
@@ -73,9 +73,9 @@ int cli_model_option(cli_model_opts *o, int argc, char **argv, int *i, const cha
         if (ab_effect_parse(v, &o->fx[o->nfx], err, sizeof err)) { fprintf(stderr, "airbrake %s: --effect: %s\n", cmd, err); return -1; }
         o->nfx++;
     } else if (strcmp(a, "--dt") == 0) {
-        if (number(cmd, a, v, 1e-6, AB_MAX_DT_S, &o->dt_s)) return -1;
+        if (cli_number(cmd, a, v, 1e-6, AB_MAX_DT_S, &o->dt_s)) return -1;
     } else if (strcmp(a, "--duration") == 0) {
-        if (number(cmd, a, v, 1e-3, 3600, &o->duration_s)) return -1;
+        if (cli_number(cmd, a, v, 1e-3, 3600, &o->duration_s)) return -1;
     }
     return 1;
 }

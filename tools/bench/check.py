@@ -548,8 +548,8 @@ def show_plot(front, rear, t_on, st, sf, sr, pedal, thr, res):
             if (key, name) in res:
                 rb, rs = res[(key, name)]
                 r13 = round(rb + 1e-9, 1)
-                print("    %-5s bench %.3f s (rounded %.1f s, %s)   offline %.3f s   difference %+.1f ms"
-                      % (name, rb, r13, "pass" if r13 <= 0.6 else "FAIL", rs, (rb - rs) * 1e3))
+                print("    %-5s bench %.3f s (rounded %.1f s: R13 %s)   offline %.3f s   difference %+.1f ms"
+                      % (name, rb, r13, "pass" if r13 <= 0.6 else "fail, over 0.6 s", rs, (rb - rs) * 1e3))
 
 
 def check_timeout(run, tools, out, plot):

@@ -310,29 +310,12 @@ dbc_map *dbc_map_parse_file(const char *path, const dbc_db *db, const dbc_quanti
         merr(&p, 0, 0, "cannot open: %s", path ? strerror(errno) : "no file name");
         return NULL;
     }
-    size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
-    for (;;) {
-        if (buf && n == cap) {
-            char *t = cap < ((size_t)16 << 20) ? realloc(buf, cap * 2) : NULL;
-            if (!t) {
-                free(buf);
-            }
-            buf = t;
-            cap *= 2;
-        }
-        if (!buf) {
-            break;
-        }
-        size_t r = fread(&buf[n], 1, cap - n, f);
-        n += r;
-        if (r == 0) {
-            break;
-        }
-    }
-    (void)fclose(f);
+    size_t n = 0;
+    const char *why = NULL;
+    char why_buf[64];
+    char *buf = dbc_slurp(f, (size_t)16 << 20, &n, &why, why_buf, sizeof why_buf);
     if (!buf) {
-        merr(&p, 0, 0, "out of memory or file larger than 16 MiB");
+        merr(&p, 0, 0, "%s", why);
         return NULL;
     }
     dbc_map *m = dbc_map_parse_string(buf, n, path, db, inputs, n_inputs, outputs, n_outputs, err);

@@ -52,6 +52,46 @@ static bool grow(void **arr, size_t *n, size_t sz)
     return true;
 }
 
+char *dbc_slurp(FILE *f, size_t max_bytes, size_t *len, const char **why, char *why_buf, size_t why_len)
+{
+    size_t cap = 65536, n = 0;
+    char *buf = malloc(cap);
+    for (;;) {
+        if (buf && n == cap) {
+            if (cap >= max_bytes) {
+                free(buf);
+                (void)fclose(f);
+                (void)snprintf(why_buf, why_len, "file is larger than %zu bytes", max_bytes);
+                *why = why_buf;
+                return NULL;
+            }
+            char *t = realloc(buf, cap * 2);
+            if (!t) {
+                free(buf);
+            }
+            buf = t;
+            cap *= 2;
+        }
+        if (!buf) {
+            break;
+        }
+        size_t r = fread(&buf[n], 1, cap - n, f);
+        n += r;
+        if (r == 0) {
+            break;
+        }
+    }
+    bool rerr = ferror(f) != 0;
+    (void)fclose(f);
+    if (!buf || rerr) {
+        free(buf);
+        *why = rerr ? "read error" : "out of memory";
+        return NULL;
+    }
+    *len = n;
+    return buf;
+}
+
 void dbc_error_vset(dbc_error *err, const char *name, unsigned line, unsigned col, const char *fmt, va_list ap)
 {
     if (!err) {
@@ -1410,37 +1450,12 @@ dbc_db *dbc_parse_file(const char *path, dbc_error *err)
         fail_at(&p, 0, 0, "cannot open: %s", strerror(errno));
         return NULL;
     }
-    size_t cap = 65536, n = 0;
-    char *buf = malloc(cap);
-    for (;;) {
-        if (buf && n == cap) {
-            if (cap >= DBC_MAX_FILE_BYTES) {
-                free(buf);
-                (void)fclose(f);
-                fail_at(&p, 0, 0, "file is larger than %u bytes", DBC_MAX_FILE_BYTES);
-                return NULL;
-            }
-            char *t = realloc(buf, cap * 2);
-            if (!t) {
-                free(buf);
-            }
-            buf = t;
-            cap *= 2;
-        }
-        if (!buf) {
-            break;
-        }
-        size_t r = fread(&buf[n], 1, cap - n, f);
-        n += r;
-        if (r == 0) {
-            break;
-        }
-    }
-    bool rerr = ferror(f) != 0;
-    (void)fclose(f);
-    if (!buf || rerr) {
-        free(buf);
-        fail_at(&p, 0, 0, rerr ? "read error" : "out of memory");
+    size_t n = 0;
+    const char *why = NULL;
+    char why_buf[64];
+    char *buf = dbc_slurp(f, DBC_MAX_FILE_BYTES, &n, &why, why_buf, sizeof why_buf);
+    if (!buf) {
+        fail_at(&p, 0, 0, "%s", why);
         return NULL;
     }
     dbc_db *db = dbc_parse_string(buf, n, path, err);

@@ -300,31 +300,10 @@ static bool number_token(parser *p, char *buf, size_t n, const char *what)
     return true;
 }
 
-static bool parse_double(parser *p, double *out, const char *what)
-{
-    unsigned l = (skip_ws(p, false), p->line), c = p->col;
-    char buf[80];
-    if (!number_token(p, buf, sizeof buf, what)) {
-        return false;
-    }
-    char *end;
-    errno = 0;
-    double v = strtod(buf, &end);
-    if (*end != '\0' || end == buf) {
-        fail_at(p, l, c, "expected %s (a decimal number such as 0.25 or -1e3), found '%s'", what, buf);
-        return false;
-    }
-    if (!isfinite(v) || (errno == ERANGE && fabs(v) > 1.0)) {
-        fail_at(p, l, c, "%s '%s' is out of the range of a double", what, buf);
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
-/* A signal's minimum or maximum: beyond the double range it means "no limit"
- * (real files carry e.g. 4.4E+481 for wide fields): +-inf and a warning. */
-static bool parse_limit(parser *p, double *out, const char *what)
+/* A decimal number.  Beyond the double range it is an error, unless
+ * `limit`: a signal's minimum or maximum, where it means "no limit" (real
+ * files carry e.g. 4.4E+481 for wide fields): +-inf and a warning. */
+static bool parse_number(parser *p, double *out, const char *what, bool limit)
 {
     unsigned l = (skip_ws(p, false), p->line), c = p->col;
     char buf[80];
@@ -338,13 +317,20 @@ static bool parse_limit(parser *p, double *out, const char *what)
         fail_at(p, l, c, "expected %s (a decimal number such as 0.25 or -1e3), found '%s'", what, buf);
         return false;
     }
-    if (errno == ERANGE && fabs(v) > 1.0) {
+    if (!isfinite(v) || (errno == ERANGE && fabs(v) > 1.0)) {
+        if (!limit) {
+            fail_at(p, l, c, "%s '%s' is out of the range of a double", what, buf);
+            return false;
+        }
         v = v > 0 ? INFINITY : -INFINITY;
         warn(p, l, c, "%s '%s' is out of the range of a double; taken as %s", what, buf, v > 0 ? "+inf" : "-inf");
     }
     *out = v;
     return true;
 }
+
+static bool parse_double(parser *p, double *out, const char *what) { return parse_number(p, out, what, false); }
+static bool parse_limit(parser *p, double *out, const char *what) { return parse_number(p, out, what, true); }
 
 /* Unsigned decimal integer <= max. */
 static bool parse_uint(parser *p, uint64_t *out, uint64_t max, const char *what)

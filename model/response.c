@@ -159,21 +159,19 @@ static int read_csv(const char *path, ab_pedal *pd, char *err, size_t errlen)
     return 0;
 }
 
-static int parse_profile(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen);
+static int parse_profile(const char *spec, ab_pedal *pd, char *err, size_t errlen);
 
 int ab_pedal_parse(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen)
 {
     if (strcmp(spec, "standard") == 0) { ab_pedal_standard(p, mode, pd); return 0; }
     int rc = strncmp(spec, "csv:", 4) == 0 ? read_csv(spec + 4, pd, err, errlen)
-                                           : parse_profile(spec, p, mode, pd, err, errlen);
+                                           : parse_profile(spec, pd, err, errlen);
     if (rc == 0) pd->t_actuation_s = ab_pedal_onset(pd);
     return rc;
 }
 
-static int parse_profile(const char *spec, const ab_params *p, ab_mode mode, ab_pedal *pd, char *err, size_t errlen)
+static int parse_profile(const char *spec, ab_pedal *pd, char *err, size_t errlen)
 {
-    (void)p;
-    (void)mode;
     char buf[256];
     if (strlen(spec) >= sizeof buf) { snprintf(err, errlen, "pedal spec too long"); return -1; }
     snprintf(buf, sizeof buf, "%s", spec);

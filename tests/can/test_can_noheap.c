@@ -30,11 +30,7 @@ static struct can_transport loop_end, bench_end;
 static void test_counter_sees_allocations(void **state)
 {
     (void)state;
-    alloc_count_arm(1);
-    void *volatile p = malloc(32);
-    alloc_count_arm(0);
-    free(p);
-    assert_int_equal(alloc_count(), 1);
+    assert_true(alloc_count_works());
 }
 
 static void test_recv_send_allocate_nothing(void **state)

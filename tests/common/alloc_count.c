@@ -1,6 +1,7 @@
 /* alloc_count.c — see alloc_count.h. */
 #define _GNU_SOURCE
 #include <stddef.h>
+#include <stdlib.h>
 
 #include "alloc_count.h"
 
@@ -39,3 +40,12 @@ void *realloc(void *p, size_t n)
 }
 
 void free(void *p) { __libc_free(p); }
+
+int alloc_count_works(void)
+{
+    alloc_count_arm(1);
+    void *volatile p = malloc(32);
+    alloc_count_arm(0);
+    free(p);
+    return alloc_count() == 1;
+}

@@ -12,4 +12,8 @@ void alloc_count_arm(int on);
 /* Allocations (malloc, calloc, realloc) counted since the last arm. */
 unsigned long alloc_count(void);
 
+/* 1 if the counter sees one malloc made while armed (the interposition
+ * works in this executable), else 0: run it first, or a zero proves nothing. */
+int alloc_count_works(void);
+
 #endif

@@ -12,31 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dbc.h"
+#include "dbc_fixture.h"
 
-static dbc_db *g_db;
-
-static int setup(void **state)
-{
-    (void)state;
-    const char *top = getenv("AIRBRAKE_SOURCE_DIR");
-    char path[4096];
-    (void)snprintf(path, sizeof path, "%s/dbc/airbrake.dbc", top ? top : ".");
-    dbc_error err = {0};
-    g_db = dbc_parse_file(path, &err);
-    if (!g_db) {
-        fail_msg("%s", err.text);
-        return -1;
-    }
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    dbc_free(g_db);
-    return 0;
-}
 
 static const dbc_message *msg(const char *name)
 {
@@ -137,5 +114,5 @@ int main(void)
         cmocka_unit_test(test_j1939),
         cmocka_unit_test(test_bus_load),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, setup_default_dbc, teardown_dbc);
 }

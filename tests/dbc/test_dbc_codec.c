@@ -9,7 +9,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "dbc.h"
+#include "dbc_fixture.h"
 
 static const char k_db[] =
     "BO_ 2565865982 EBC1: 8 X\n"
@@ -35,25 +35,11 @@ static const char k_db[] =
     " SG_ C : 56|8@1+ (1,0) [0|0] \"\" X\n"
     "SIG_VALTYPE_ 4 F32 : 1;\nSIG_VALTYPE_ 4 F64M : 1;\nSIG_VALTYPE_ 5 F64 : 2;\n";
 
-static dbc_db *g_db;
-
 static int setup(void **state)
 {
     (void)state;
     dbc_error err = {0};
-    g_db = dbc_parse_string(k_db, strlen(k_db), "codec.dbc", &err);
-    if (!g_db) {
-        fail_msg("%s", err.text);
-        return -1;
-    }
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    dbc_free(g_db);
-    return 0;
+    return fixture_keep(dbc_parse_string(k_db, strlen(k_db), "codec.dbc", &err), &err);
 }
 
 static const dbc_signal *sig(const char *m, const char *s)
@@ -267,5 +253,5 @@ int main(void)
         cmocka_unit_test(test_floats),        cmocka_unit_test(test_dlc),      cmocka_unit_test(test_mux),
         cmocka_unit_test(test_frame_bits),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, setup, teardown_dbc);
 }

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dbc_fixture.h"
 #include "dbc_map.h"
 
 static const dbc_quantity k_in[] = {{"pedal_travel_pct", "%"}, {"pedal_force_n", "N"}};
@@ -21,29 +22,6 @@ static const dbc_quantity k_out[] = {
 #define N_IN (sizeof k_in / sizeof k_in[0])
 #define N_OUT (sizeof k_out / sizeof k_out[0])
 
-static dbc_db *g_db;
-
-static int setup(void **state)
-{
-    (void)state;
-    const char *top = getenv("AIRBRAKE_SOURCE_DIR");
-    char path[4096];
-    (void)snprintf(path, sizeof path, "%s/dbc/airbrake.dbc", top ? top : ".");
-    dbc_error err = {0};
-    g_db = dbc_parse_file(path, &err);
-    if (!g_db) {
-        fail_msg("%s", err.text);
-        return -1;
-    }
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    dbc_free(g_db);
-    return 0;
-}
 
 static void test_shipped_map(void **state)
 {
@@ -166,5 +144,5 @@ int main(void)
         cmocka_unit_test(test_units),
         cmocka_unit_test(test_bad_maps),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, setup_default_dbc, teardown_dbc);
 }

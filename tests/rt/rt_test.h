@@ -120,6 +120,21 @@ static inline void t_sleep_ns(int64_t ns)
     nanosleep(&d, NULL);
 }
 
+/* rt_node_init on the loaded DBC and map in the default mode, failing the test with its message. */
+static inline void t_node_init(rt_node *n, const rt_config *cfg, const ab_params *par)
+{
+    char err[256];
+    if (rt_node_init(n, cfg, t_db, t_map, par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
+        fail_msg("%s", err);
+}
+
+static inline void t_node_start(rt_node *n, struct can_transport *loop_end)
+{
+    char err[256];
+    if (rt_start(n, loop_end, err, sizeof err) != 0)
+        fail_msg("%s", err);
+}
+
 static inline void t_params(ab_params *p)
 {
     char err[256];

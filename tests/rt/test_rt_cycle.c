@@ -469,10 +469,8 @@ static void test_tx_busy_retried(void **state)
     (void)state;
     rt_config cfg;
     rt_config_defaults(&cfg);
-    char err[256];
     assert_int_equal(can_transport_pair(&loop_end, &bench_end, 1, false), 0);  /* the kernel's minimum */
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_init(&node, &cfg, &par);
     rt_node_set_t0(&node, T0);
     int64_t k = 0;
     while (node.stats.tx_busy == 0 && k < 5000) {   /* the bench does not read: the buffer fills */

@@ -73,10 +73,8 @@ static void test_loop_and_replay_agree(void **state)
     rt_config_defaults(&cfg);
     cfg.record = rec;
     char err[256];
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
-    if (rt_start(&node, &loop_end, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_init(&node, &cfg, &par);
+    t_node_start(&node, &loop_end);
 
     /* bench: 100 ms released, 500 ms full pedal, 300 ms released */
     int n = 0;
@@ -157,8 +155,7 @@ static void test_loop_and_replay_agree(void **state)
     FILE *out = fdopen(ofd, "w");
     rt_config vcfg;
     rt_config_defaults(&vcfg);
-    if (rt_node_init(&vnode, &vcfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_init(&vnode, &vcfg, &par);
     rt_replay_result res;
     if (rt_replay(&vnode, rec_path, out, 0, &res, err, sizeof err) != 0)
         fail_msg("%s", err);

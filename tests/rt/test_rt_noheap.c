@@ -24,11 +24,7 @@ static rt_node node;
 static void test_counter_sees_allocations(void **state)
 {
     (void)state;
-    alloc_count_arm(1);
-    void *volatile p = malloc(32);
-    alloc_count_arm(0);
-    free(p);
-    assert_int_equal(alloc_count(), 1);
+    assert_true(alloc_count_works());
 }
 
 static void test_loop_allocates_nothing(void **state)
@@ -44,11 +40,8 @@ static void test_loop_allocates_nothing(void **state)
     rt_config cfg;
     rt_config_defaults(&cfg);
     cfg.record = rec;
-    char err[256];
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
-    if (rt_start(&node, &loop_end, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_init(&node, &cfg, &par);
+    t_node_start(&node, &loop_end);
 
     struct can_frame bad = t_pedal(50.0, 0, 0);
     bad.len = 3;

@@ -79,8 +79,7 @@ static void run(const char *out_path)
     rt_config cfg;
     rt_config_defaults(&cfg);
     char err[256];
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_init(&node, &cfg, &par);
     FILE *o = fopen(out_path, "w");
     assert_non_null(o);
     rt_replay_result res;

@@ -33,12 +33,9 @@ static void run(int sig)
     assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
     rt_config cfg;
     rt_config_defaults(&cfg);
-    char err[256];
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_init(&node, &cfg, &par);
     rt_block_signals();
-    if (rt_start(&node, &loop_end, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_start(&node, &loop_end);
     pthread_t k;
     assert_int_equal(pthread_create(&k, NULL, killer, &sig), 0);
     FILE *rep = tmpfile();
@@ -92,11 +89,8 @@ static void test_runs_without_fifo(void **state)
     rt_config_defaults(&cfg);
     cfg.prio = 100;
     cfg.duration_us = 50000;
-    char err[256];
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
-    if (rt_start(&node, &loop_end, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    t_node_init(&node, &cfg, &par);
+    t_node_start(&node, &loop_end);
     rt_join(&node);
     assert_false(node.stats.sched_fifo);
     /* every tick of the 50 ms ran, or was counted as missed (normal policy on a loaded machine) */

@@ -30,9 +30,11 @@ of this file, not of model/effects/*.c:
   relay_opening_pa    absolute relay opening pressure (thesis: replaces
                       P_th_rv, earlier or later; physical: the crack).
   leak_cda_m2[c]      an orifice C_d A to atmosphere from every chamber of c
-                      (eqs. 2.10-2.13 with P_atm downstream, both ways;
-                      the thesis convention reads states as absolute there,
-                      so atmosphere is P_atm in state units).
+                      (eqs. 2.10-2.13 with P_atm downstream; the thesis
+                      convention reads states as absolute there, so
+                      atmosphere is P_atm in state units, and air leaks
+                      out only while P > P_atm: below it the 0-based state
+                      is the convention's "at rest").
   extra_stroke_m[c]   worn linings: x_max += s; the chamber volume at the
                       stop grows by A_b s (V_max in the Boyle balance too).
   extra_volume_m3[c]  extra delivery-line volume of circuit c, shared by its
@@ -256,6 +258,8 @@ def boyle_pst(veh, fx=None):
 # the hybrid ODE
 
 SEATED, FREE, STOP = 0, 1, 2
+X_EPS = 1e-12             # m, see ThesisModel.events
+F_EPS = 1e-9              # N
 
 
 class Piston:
@@ -356,7 +360,9 @@ class ThesisModel:
                 w_p = g.pipe(L, D, f, pp, p)
                 dy[ip] = g.rt / cd["v_port"] * (w_v - w_p) * cd["n_poly"]
                 w_in = w_p / cd["n"]
-            if cd["leak"] > 0.0:
+            if cd["leak"] > 0.0 and p > self.patm:
+                # outflow only: below P_atm the 0-based state is the convention's
+                # "at rest", and an inflow into its vacuum would be an artefact
                 w_in -= g.orifice(cd["leak"], p, self.patm)
             self._chamber(y, dy, i0, cd, w_in, mode["pist"][0 if c == "front" else 2])
         # relay control node
@@ -390,14 +396,18 @@ class ThesisModel:
         ev = []
         for k, (pist, i0, _) in enumerate(self._pistons()):
             pm = mode["pist"][k]
+            # The contact events sit a hair (X_EPS, F_EPS) beyond the contact, so
+            # that an event is never found at the start of the segment that the
+            # previous one began (solve_ivp takes a zero there for a root).
             if pm == SEATED:
                 # leaves the seat when the pressure force exceeds F_PL + F_load
-                ev.append((lambda y, pist=pist, i0=i0: pist.force(y[i0], 0.0, 0.0), 1, ("pist", k, FREE)))
+                ev.append((lambda y, pist=pist, i0=i0: pist.force(y[i0], 0.0, 0.0) - F_EPS, 1, ("pist", k, FREE)))
             elif pm == FREE:
-                ev.append((lambda y, i0=i0: y[i0 + 1], -1, ("pist", k, SEATED)))
-                ev.append((lambda y, i0=i0, pist=pist: y[i0 + 1] - pist.xmax, 1, ("pist", k, STOP)))
+                ev.append((lambda y, i0=i0: y[i0 + 1] + X_EPS, -1, ("pist", k, SEATED)))
+                ev.append((lambda y, i0=i0, pist=pist: y[i0 + 1] - pist.xmax - X_EPS, 1, ("pist", k, STOP)))
             else:
-                ev.append((lambda y, pist=pist, i0=i0: pist.force(y[i0], pist.xmax, 0.0), -1, ("pist", k, FREE)))
+                ev.append((lambda y, pist=pist, i0=i0: pist.force(y[i0], pist.xmax, 0.0) + F_EPS, -1,
+                           ("pist", k, FREE)))
         ev.append((lambda y: y[3] - self.p_pred, -1 if mode["front_open"] else 1, ("front_open", None, None)))
         ev.append((lambda y: y[3] - self.p_th, -1 if mode["relay_open"] else 1, ("relay_open", None, None)))
         return ev

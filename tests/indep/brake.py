@@ -478,7 +478,7 @@ class Trajectory:
         return self.model.outputs(self.states(t))
 
 
-def simulate(model, t_end=2.0, rtol=1e-8, max_step=2e-3, max_events=500):
+def simulate(model, t_end=2.0, rtol=1e-8, max_step=2e-3, max_events=500, method="LSODA"):
     """Integrates the hybrid system to t_end.  Returns a Trajectory."""
     y, mode = model.initial()
     t = 0.0
@@ -505,7 +505,7 @@ def simulate(model, t_end=2.0, rtol=1e-8, max_step=2e-3, max_events=500):
             t = t_next
             model.at_breakpoint(t, y, mode)
             continue
-        sol = solve_ivp(lambda tt, yy: model.rhs(tt, yy, mode), (t, t_next), y, method="RK45",
+        sol = solve_ivp(lambda tt, yy: model.rhs(tt, yy, mode), (t, t_next), y, method=method,
                         rtol=rtol, atol=atol, max_step=max_step, events=funcs, dense_output=True)
         if sol.status < 0:
             raise RuntimeError(f"integration failed at t={t}: {sol.message}")

@@ -39,6 +39,9 @@ manifest.json (stable; "format": 1):
                     sensor_gain / sensor_cal, channel_skew, relay_opening)
        "cli"        the --effect spec for the first registry alternative that
                     ships today (null if none does), true values
+   "common_delay"   true when the hidden effects only delay every channel alike
+                    (indistinguishable from the trigger without a pedal column:
+                    the tool should say so; "adequate" is then accepted)
    "expect"         {"verdict": [acceptable verdicts],
                      "effects": [[registry names accepted for hidden[0]], ...]}
                     (effects required when the verdict is "explained")
@@ -237,7 +240,7 @@ PAIRS = [
 # which DAQ profile a single effect is recorded with (the effect must be
 # visible on the channels the profile records)
 SINGLE_PROFILE = {
-    "dead_time_front": "A", "dead_time_rear": "B", "relay_early": "C", "relay_late": "A", "leak_front": "E",
+    "dead_time_front": "A", "dead_time_rear": "A", "relay_early": "C", "relay_late": "A", "leak_front": "E",
     "lining_wear_front": "D", "line_volume_front": "B", "pipe_front": "A", "polytropic_front": "E",
     "sensor_lag": "A", "sensor_offset_f": "B", "sensor_gain_r": "A", "channel_skew": "B",
 }
@@ -247,11 +250,12 @@ def build_cases(quick=False):
     cases = []
     seed = 1000
 
-    def add(cid, vehicle, hs, kind, size, profile, diagnose_mode="thesis", **daq_over):
+    def add(cid, vehicle, hs, kind, size, profile, diagnose_mode="thesis", common_delay=False, **daq_over):
         nonlocal seed
         seed += 1
         cases.append(dict(id=cid, vehicle=vehicle, hidden=hs, kind=kind, size=size, profile=profile,
-                          daq_over=daq_over, mode="thesis", diagnose_mode=diagnose_mode, seed=seed))
+                          daq_over=daq_over, mode="thesis", diagnose_mode=diagnose_mode, seed=seed,
+                          common_delay=common_delay))
 
     for v in ("serial", "prototype"):
         add(f"{v}_none_A", v, [], "none", "none", "A")
@@ -267,6 +271,11 @@ def build_cases(quick=False):
                 continue
             add(f"{v}_{name}", v, [h], "single", "realistic", SINGLE_PROFILE[name])
     if not quick:
+        # thesis convention: the front valve waits for P_rv > P_FBV, so a dead
+        # time of the rear command delays both circuits alike -- a common
+        # delay, which without a pedal channel is the trigger (issue 11)
+        add("serial_dead_time_rear_nopedal", "serial", [hidden("dead_time", "rear", delay_s=0.040)], "single",
+            "realistic", "B", common_delay=True)
         for i, (name, h) in enumerate(singles("serial", "near_noise")):
             v = "serial" if i % 2 == 0 else "prototype"
             h = singles(v, "near_noise")[i][1]
@@ -325,13 +334,13 @@ def generate(case, outdir):
         verdict = ["unexplained"]
     elif case["kind"] == "none":
         verdict = ["adequate"]
-    elif case["size"] == "near_noise":
+    elif case["size"] == "near_noise" or case["common_delay"]:
         verdict = ["adequate", "explained"]
     else:
         verdict = ["explained"]
     return dict(id=case["id"], file=fname, vehicle=vehicle, mode=case["mode"], diagnose_mode=case["diagnose_mode"],
                 kind=case["kind"], size=case["size"], hidden=hs,
-                expect=dict(verdict=verdict, effects=expect_fx),
+                expect=dict(verdict=verdict, effects=expect_fx), common_delay=case["common_delay"],
                 effect_rms_bar=float(np.sqrt(np.mean(diffs ** 2))), effect_max_bar=float(np.max(np.abs(diffs))),
                 noise_bar=d.noise_bar, rate_hz=d.rate_hz, daq=d.describe(), seed=case["seed"])
 

@@ -646,8 +646,14 @@ if __name__ == "__main__":
         w = selfcheck()
         sys.exit(0 if w < 0.010 else 1)
     if "--compare-binary" in sys.argv:
+        # [--binary PATH] [--max-mbar X]: exit 1 if any channel differs by more
+        binp = sys.argv[sys.argv.index("--binary") + 1] if "--binary" in sys.argv else None
+        lim = float(sys.argv[sys.argv.index("--max-mbar") + 1]) if "--max-mbar" in sys.argv else None
+        worst = 0.0
         for veh in ("serial", "prototype"):
             for dt in ("0.001", "0.0001"):
-                compare_binary(veh, dt)
-        sys.exit(0)
+                r = compare_binary(veh, dt, binary=binp)
+                worst = max(worst, max(v[0] for v in r.values()))
+        print(f"largest difference {1e3 * worst:.2f} mbar" + (f" (limit {lim} mbar)" if lim else ""))
+        sys.exit(1 if lim is not None and 1e3 * worst > lim else 0)
     print(__doc__)

@@ -328,14 +328,17 @@ class ThesisModel:
     def breakpoints(self):
         return sorted(set(self.t_open.values()))
 
+    def inputs_constant(self, t0, t1):
+        """The commands are steps at the breakpoints: constant between them."""
+        return True
+
     def at_breakpoint(self, t, y, mode):
         for c in CIRCUITS:
             if t >= self.t_open[c] - 1e-12:
                 mode["fbv"][c] = True
 
     def _pistons(self):
-        return [(self.ch["front"]["pist"], 0, self.ch["front"]["pist"].p_back),
-                (self.relay, 3, 0.0), (self.ch["rear"]["pist"], 6, 0.0)]
+        return [(self.ch["front"]["pist"], 0, None), (self.relay, 3, None), (self.ch["rear"]["pist"], 6, None)]
 
     def rhs(self, t, y, mode):
         g = self.gas
@@ -393,6 +396,12 @@ class ThesisModel:
 
     # --- events: list of (function(y) -> value, direction, handler)
     def events(self, mode):
+        ev = self.piston_events(mode)
+        ev.append((lambda y: y[3] - self.p_pred, -1 if mode["front_open"] else 1, ("front_open", None, None)))
+        ev.append((lambda y: y[3] - self.p_th, -1 if mode["relay_open"] else 1, ("relay_open", None, None)))
+        return ev
+
+    def piston_events(self, mode):
         ev = []
         for k, (pist, i0, _) in enumerate(self._pistons()):
             pm = mode["pist"][k]
@@ -408,8 +417,6 @@ class ThesisModel:
             else:
                 ev.append((lambda y, pist=pist, i0=i0: pist.force(y[i0], pist.xmax, 0.0) + F_EPS, -1,
                            ("pist", k, FREE)))
-        ev.append((lambda y: y[3] - self.p_pred, -1 if mode["front_open"] else 1, ("front_open", None, None)))
-        ev.append((lambda y: y[3] - self.p_th, -1 if mode["relay_open"] else 1, ("relay_open", None, None)))
         return ev
 
     def apply(self, tag, y, mode):
@@ -500,7 +507,7 @@ def simulate(model, t_end=2.0, rtol=1e-8, max_step=2e-3, max_events=500, method=
             funcs.append(g)
         # a quiescent state (nothing moves, no flow) needs no integration
         d0 = np.asarray(model.rhs(t, y, mode))
-        if not np.any(d0):
+        if not np.any(d0) and model.inputs_constant(t, t_next):
             segs.append((t, t_next, None, y.copy()))
             t = t_next
             model.at_breakpoint(t, y, mode)

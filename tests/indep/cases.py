@@ -20,7 +20,8 @@ manifest.json (stable; "format": 1):
    "file"           the CSV, relative to the manifest
    "vehicle"        serial | prototype  (built-in vehicle; serial = vehicle 1)
    "mode"           the structure that made the data: "thesis" (the thesis
-                    convention of brake.py) [| "physical" later]
+                    convention of brake.py) | "physical" (physical.py)
+   "structure"      one line saying what that structure is
    "diagnose_mode"  the mode to run `airbrake diagnose --mode` in
    "kind"           none | single | pair | mismatch
    "size"           none | realistic | near_noise (of the hidden effects)
@@ -41,7 +42,8 @@ manifest.json (stable; "format": 1):
                     ships today (null if none does), true values
    "common_delay"   true when the hidden effects only delay every channel alike
                     (indistinguishable from the trigger without a pedal column:
-                    the tool should say so; "adequate" is then accepted)
+                    the tool should say so; "adequate" is then accepted; with a
+                    pedal column "explained" is expected)
    "expect"         {"verdict": [acceptable verdicts],
                      "effects": [[registry names accepted for hidden[0]], ...]}
                     (effects required when the verdict is "explained")
@@ -71,6 +73,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import brake  # noqa: E402
 import daq as daqm  # noqa: E402
+import physical  # noqa: E402
 
 # ---------------------------------------------------------------------------
 # DAQ profiles (habits of different acquisition systems)
@@ -100,25 +103,27 @@ def make_daq(profile, **over):
 # ---------------------------------------------------------------------------
 # hidden effects: physical description -> brake.Effects / daq.Chain + registry
 
-def _veh_threshold(vehicle):
-    return brake.load_vehicle(vehicle)["relay"]["threshold"]
+def _veh_threshold(vehicle, mode="thesis"):
+    """The relay opening of the vehicle: P_th_rv (thesis) or the crack (physical)."""
+    r = brake.load_vehicle(vehicle)["relay"]
+    return r["threshold"] if mode == "thesis" else r["crack"]
 
 
 def hidden(effect, circuit=None, channels=None, **values):
     return dict(effect=effect, circuit=circuit, channels=list(channels) if channels else None, values=values)
 
 
-def registry_for(h, vehicle):
+def registry_for(h, vehicle, mode):
     """Alternatives in our registry, and the shipped --effect spec."""
     e, c, v = h["effect"], h["circuit"], h["values"]
     if e == "dead_time":
         alts = [dict(effect="transport_delay", circuit=c, params=dict(tau=v["delay_s"]))]
     elif e == "relay_opening":
-        p_th = _veh_threshold(vehicle)
+        p_th = _veh_threshold(vehicle, mode)
         alts = [dict(effect="relay_opening", circuit="rear", params=dict(opening=v["opening_pa"]))]
         if v["opening_pa"] > p_th:
             alts.insert(0, dict(effect="relay_crack", circuit="rear", params=dict(crack=v["opening_pa"] - p_th)))
-        alts.append(dict(param="relay.threshold", value=v["opening_pa"]))
+        alts.append(dict(param="relay.threshold" if mode == "thesis" else "relay.crack", value=v["opening_pa"]))
     elif e == "leak":
         alts = [dict(effect="leak", circuit=c, params=dict(area=v["cda_m2"]))]
     elif e == "lining_wear":
@@ -198,19 +203,26 @@ CHAMBERS = ("P_f", "P_r")
 ALLP = ("P_f", "P_r", "P_21", "P_22")
 
 
-def singles(vehicle, size):
+def singles(vehicle, size, mode="thesis"):
     """One hidden effect each, at a realistic or a near-noise size."""
     r = size == "realistic"
-    p_th = _veh_threshold(vehicle)
+    p_th = _veh_threshold(vehicle, mode)
+    if mode == "physical":
+        # the balanced relay valve's crack pressure (0.1 bar): later 0.4 bar,
+        # earlier 0.02 bar (near noise: 0.15 bar)
+        early, late = (0.02e5 if r else 0.07e5), (0.4e5 if r else 0.15e5)
+    else:
+        # thesis: P_th_rv just below P_st; "opens at 0.5 bar, not 6.6" (issue 11)
+        early, late = (0.5e5 if r else p_th - 0.1e5), p_th + (0.06e5 if r else 0.02e5)
     s = [
         ("dead_time_front", hidden("dead_time", "front", delay_s=0.030 if r else 0.008)),
         ("dead_time_rear", hidden("dead_time", "rear", delay_s=0.040 if r else 0.002)),
-        ("relay_early", hidden("relay_opening", "rear", opening_pa=0.5e5 if r else p_th - 0.1e5)),
-        ("relay_late", hidden("relay_opening", "rear", opening_pa=p_th + (0.06e5 if r else 0.02e5))),
+        ("relay_early", hidden("relay_opening", "rear", opening_pa=early)),
+        ("relay_late", hidden("relay_opening", "rear", opening_pa=late)),
         ("leak_front", hidden("leak", "front", cda_m2=4e-7 if r else 4e-8)),
         ("lining_wear_front", hidden("lining_wear", "front", extra_stroke_m=0.006 if r else 0.0005)),
         ("line_volume_front", hidden("line_volume", "front", volume_m3=0.0003 if r else 0.00003)),
-        ("pipe_front", hidden("pipe_darcy", "front", length_m=5.0 if r else 0.5, diameter_m=0.008 if r else 0.009,
+        ("pipe_front", hidden("pipe_darcy", "front", length_m=5.0 if r else 0.3, diameter_m=0.008 if r else 0.009,
                               friction_factor=0.03)),
         ("polytropic_front", hidden("polytropic", "front", n=1.3 if r else 1.015)),
         ("sensor_lag", hidden("sensor_lag", channels=ALLP, tau_s=0.030 if r else 0.0015)),
@@ -250,11 +262,12 @@ def build_cases(quick=False):
     cases = []
     seed = 1000
 
-    def add(cid, vehicle, hs, kind, size, profile, diagnose_mode="thesis", common_delay=False, **daq_over):
+    def add(cid, vehicle, hs, kind, size, profile, diagnose_mode="thesis", common_delay=False, mode="thesis",
+            **daq_over):
         nonlocal seed
         seed += 1
         cases.append(dict(id=cid, vehicle=vehicle, hidden=hs, kind=kind, size=size, profile=profile,
-                          daq_over=daq_over, mode="thesis", diagnose_mode=diagnose_mode, seed=seed,
+                          daq_over=daq_over, mode=mode, diagnose_mode=diagnose_mode, seed=seed,
                           common_delay=common_delay))
 
     for v in ("serial", "prototype"):
@@ -269,7 +282,8 @@ def build_cases(quick=False):
                 continue
             if quick and v == "prototype" and name != "lining_wear_front":
                 continue
-            add(f"{v}_{name}", v, [h], "single", "realistic", SINGLE_PROFILE[name])
+            add(f"{v}_{name}", v, [h], "single", "realistic", SINGLE_PROFILE[name],
+                common_delay=(name == "dead_time_rear"))
     if not quick:
         # thesis convention: the front valve waits for P_rv > P_FBV, so a dead
         # time of the rear command delays both circuits alike -- a common
@@ -290,6 +304,39 @@ def build_cases(quick=False):
         if not quick:
             add(f"{v}_mismatch_lining_wear_front", v, [hidden("lining_wear", "front", extra_stroke_m=0.006)],
                 "mismatch", "realistic", "B", diagnose_mode="physical")
+    # the physical mode (physical.py: the structure of README at a4cecc1,
+    # pipes lumped with the chambers, no delivery lines)
+    P = dict(mode="physical", diagnose_mode="physical")
+    for v in ("serial", "prototype"):
+        if quick and v == "prototype":
+            continue
+        add(f"phys_{v}_none_A", v, [], "none", "none", "A", **P)
+        if not quick:
+            add(f"phys_{v}_none_B", v, [], "none", "none", "B", **P)
+    proto = ("dead_time_rear", "relay_late", "lining_wear_front", "leak_front", "sensor_lag", "channel_skew")
+    for v in ("serial", "prototype"):
+        for name, h in singles(v, "realistic", "physical"):
+            if v == "prototype" and name not in proto:
+                continue
+            if quick and (v == "prototype" or name not in ("lining_wear_front", "relay_early")):
+                continue
+            # the physical relay can open at most 0.1 bar earlier (crack 0.1 -> 0): record it quietly
+            prof = "A" if name == "relay_early" else SINGLE_PROFILE[name]
+            add(f"phys_{v}_{name}", v, [h], "single", "realistic", prof, **P)
+    if not quick:
+        for i, (name, h) in enumerate(singles("serial", "near_noise", "physical")):
+            if name in ("dead_time_front", "relay_early", "leak_front", "lining_wear_front", "sensor_lag"):
+                add(f"phys_serial_{name}_small", "serial", [h], "single", "near_noise", "A", **P)
+        add("phys_serial_pair_lining_wear_front+leak_rear", "serial",
+            [hidden("lining_wear", "front", extra_stroke_m=0.006), hidden("leak", "rear", cda_m2=4e-7)],
+            "pair", "realistic", "A", **P)
+        add("phys_prototype_pair_dead_time_rear+sensor_offset_f", "prototype",
+            [hidden("dead_time", "rear", delay_s=0.040), hidden("sensor_offset", channels=("P_f",), offset_pa=0.1e5)],
+            "pair", "realistic", "B", **P)
+    for v in ("serial", "prototype"):
+        if quick and v == "prototype":
+            continue
+        add(f"phys_{v}_mismatch_none", v, [], "mismatch", "none", "A", mode="physical", diagnose_mode="thesis")
     return cases
 
 
@@ -299,9 +346,16 @@ def build_cases(quick=False):
 _BASE = {}
 
 
-def _trajectory(vehicle, fx, t_end):
+STRUCTURE = {
+    "thesis": "thesis convention (brake.ThesisModel; thesis-notes.md)",
+    "physical": "physical mode as README at a4cecc1 (physical.PhysicalModel): [pipes] lumped with the "
+                "chambers, no delivery lines; R13 ramp pedal, full travel over 0.2 s from t = 0, held",
+}
+
+
+def _trajectory(vehicle, fx, t_end, mode):
     veh = brake.load_vehicle(vehicle)
-    model = brake.ThesisModel(veh, fx)
+    model = brake.ThesisModel(veh, fx) if mode == "thesis" else physical.PhysicalModel(veh, fx)
     return model, brake.simulate(model, t_end=t_end)
 
 
@@ -310,12 +364,12 @@ def generate(case, outdir):
     d = make_daq(case["profile"], **case["daq_over"])
     fx, chain = apply_hidden(case["hidden"], vehicle)
     t_end = d.duration_s + 0.05
-    model, tr = _trajectory(vehicle, fx, t_end)
+    model, tr = _trajectory(vehicle, fx, t_end, case["mode"])
     ts, samp = daqm.measured(tr.outputs, chain, d)
     # the effects' own size: the same recording without them, noise-free
-    key = (vehicle, d.pretrigger_s, d.duration_s, d.rate_hz)
+    key = (vehicle, case["mode"], d.pretrigger_s, d.duration_s, d.rate_hz)
     if key not in _BASE:
-        m0, tr0 = _trajectory(vehicle, brake.Effects(), t_end)
+        m0, tr0 = _trajectory(vehicle, brake.Effects(), t_end, case["mode"])
         _BASE[key] = daqm.measured(tr0.outputs, daqm.Chain(), daqm.Daq(**{**d.__dict__, "channels": daqm.CHANNELS}))
     base = _BASE[key][1]
     diffs = np.concatenate([samp[c] - base[c] for c in d.channels]) / 1e5
@@ -327,18 +381,19 @@ def generate(case, outdir):
     hs = []
     expect_fx = []
     for h in case["hidden"]:
-        alts, cli = registry_for(h, vehicle)
+        alts, cli = registry_for(h, vehicle, case["mode"])
         hs.append(dict(h, registry=alts, cli=cli))
         expect_fx.append(sorted({a.get("effect") or a.get("param") for a in alts}))
     if case["kind"] == "mismatch":
         verdict = ["unexplained"]
     elif case["kind"] == "none":
         verdict = ["adequate"]
-    elif case["size"] == "near_noise" or case["common_delay"]:
+    elif case["size"] == "near_noise" or (case["common_delay"] and not d.pedal):
         verdict = ["adequate", "explained"]
     else:
         verdict = ["explained"]
-    return dict(id=case["id"], file=fname, vehicle=vehicle, mode=case["mode"], diagnose_mode=case["diagnose_mode"],
+    return dict(id=case["id"], file=fname, vehicle=vehicle, mode=case["mode"], structure=STRUCTURE[case["mode"]],
+                diagnose_mode=case["diagnose_mode"],
                 kind=case["kind"], size=case["size"], hidden=hs,
                 expect=dict(verdict=verdict, effects=expect_fx), common_delay=case["common_delay"],
                 effect_rms_bar=float(np.sqrt(np.mean(diffs ** 2))), effect_max_bar=float(np.max(np.abs(diffs))),

@@ -70,7 +70,10 @@ def main():
             specs = [h["cli"] for h in c["hidden"] if h["cli"]]
             true = None
             if specs and len(specs) == len(c["hidden"]):
-                true = compare(a.binary, c, path, specs)["with_effects"]["rmse_bar"]
+                try:
+                    true = compare(a.binary, c, path, specs)["with_effects"]["rmse_bar"]
+                except RuntimeError as err:      # e.g. a true value outside the shipped range
+                    print(f"{c['id']}: {err}")
             if sorted(chans) != sorted(c["daq"]["channels"]):
                 fails.append(f"{c['id']}: channels {sorted(chans)} != {sorted(c['daq']['channels'])}")
             if abs(est / n - 1.0) > 0.25:

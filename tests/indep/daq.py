@@ -80,25 +80,28 @@ def lag_filter(t, u, tau):
 
 def measured(truth_fn, chain, daq, dt_fine=2e-5):
     """truth_fn(t_model array) -> {channel: Pa gauge}.  Returns (t_model of the
-    samples, {channel: Pa as read by the sensor, before noise}, fine t, fine)."""
-    t0 = -daq.pretrigger_s - max(0.0, chain.skew_s) - 0.01
-    t1 = daq.duration_s + 0.01
-    tf = np.arange(t0, t1 + dt_fine, dt_fine)
-    tru = truth_fn(tf)
-    out = {}
-    for ch in daq.channels:
-        u = np.asarray(tru[ch], dtype=float)
-        tau = chain.lag_s.get(ch, 0.0)
-        if tau > 0:
-            u = lag_filter(tf, u, tau)
-        u = chain.gain.get(ch, 1.0) * u + chain.offset_pa.get(ch, 0.0)
-        out[ch] = u
+    samples, {channel: Pa as the sensor reads it, before noise and ADC}).
+    A lagged channel is filtered on a fine grid of dt_fine and interpolated."""
     n = int(round((daq.pretrigger_s + daq.duration_s) * daq.rate_hz)) + 1
     ts = -daq.pretrigger_s + np.arange(n) / daq.rate_hz
+    lagged = [ch for ch in daq.channels if chain.lag_s.get(ch, 0.0) > 0]
+    fine = None
+    if lagged:
+        t0 = -daq.pretrigger_s - max(0.0, chain.skew_s) - 0.01
+        tf = np.arange(t0, daq.duration_s + 0.01 + dt_fine, dt_fine)
+        fine = (tf, truth_fn(tf))
+    direct = truth_fn(ts)
+    shifted = truth_fn(ts - chain.skew_s) if chain.skew_s else direct
     samp = {}
     for ch in daq.channels:
         tt = ts - chain.skew_s if ch in PORTS else ts
-        samp[ch] = np.interp(tt, tf, out[ch])
+        if ch in lagged:
+            tf, tru = fine
+            u = lag_filter(tf, np.asarray(tru[ch], dtype=float), chain.lag_s[ch])
+            u = np.interp(tt, tf, u)
+        else:
+            u = np.asarray((shifted if ch in PORTS else direct)[ch], dtype=float)
+        samp[ch] = chain.gain.get(ch, 1.0) * u + chain.offset_pa.get(ch, 0.0)
     return ts, samp
 
 

@@ -48,6 +48,21 @@ class Pedal:
             k.append(self.at + self.rise + self.hold + (self.release or 0.0))
         return k
 
+    def scalar(self, t):
+        """The same for one float (the right-hand side calls it)."""
+        if self.rise > 0:
+            up = min(max((t - self.at) / self.rise, 0.0), 1.0)
+        else:
+            up = 1.0 if t >= self.at else 0.0
+        v = self.level * up
+        if self.hold is not None:
+            t_rel = self.at + self.rise + self.hold
+            if self.release:
+                v *= 1.0 - min(max((t - t_rel) / self.release, 0.0), 1.0)
+            elif t >= t_rel:
+                v = 0.0
+        return v
+
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         up = np.clip((t - self.at) / self.rise, 0.0, 1.0) if self.rise > 0 else (t >= self.at).astype(float)
@@ -128,8 +143,14 @@ class PhysicalModel(brake.ThesisModel):
 
     def target21(self, t, c):
         """Port-21 target pressure, absolute, from the pedal the circuit's valve sees."""
-        u = float(self.pedal_fn(t - self.fx.dead_time_s[c]))
-        return float(np.interp(u, self.curve[0], self.curve[1])) + self.patm
+        u = self.pedal_fn.scalar(t - self.fx.dead_time_s[c])
+        xs, ys = self.curve
+        if u <= xs[0]:
+            return ys[0] + self.patm
+        for i in range(1, len(xs)):
+            if u <= xs[i]:
+                return ys[i - 1] + (ys[i] - ys[i - 1]) * (u - xs[i - 1]) / (xs[i] - xs[i - 1]) + self.patm
+        return ys[-1] + self.patm
 
     @staticmethod
     def _open(e, band):

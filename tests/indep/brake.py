@@ -226,13 +226,21 @@ class Gas:
         return -cda * p2 * self.psi(p1 / p2)
 
     def pipe(self, L, D, f, p1, p2):
-        """Isothermal compressible pipe flow p1 -> p2 (Darcy), never choking."""
+        """Isothermal compressible pipe flow p1 -> p2 (Darcy-Weisbach, the
+        kinetic term neglected), never choking:
+            P1^2 - P2^2 = f (L / D) R T (w / A)^2.
+        f = max(64 / Re, f_turb): laminar below, f_turb above; f_turb is the
+        given constant, or with f = None Blasius' 0.316 Re^-0.25 (smooth
+        tube), Re = (w / A) D / mu."""
         d2 = p1 * p1 - p2 * p2
         if d2 == 0.0:
             return 0.0
         ap = math.pi * D * D / 4.0
         mag = abs(d2)
-        w_turb = ap * math.sqrt(D * mag / (f * L * self.rt))
+        if f is None:
+            w_turb = ap * (mag * D * (D / MU_AIR) ** 0.25 / (0.316 * L * self.rt)) ** (1.0 / 1.75)
+        else:
+            w_turb = ap * math.sqrt(D * mag / (f * L * self.rt))
         w_lam = ap * D * D * mag / (64.0 * MU_AIR * L * self.rt)
         w = min(w_turb, w_lam)
         return w if d2 > 0 else -w

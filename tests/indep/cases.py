@@ -8,6 +8,11 @@ CLI (stable):
     --quick       a subset for development (every kind of case once)
     --only SUBSTR only the cases whose id contains SUBSTR
     --list        prints the case ids and exits
+    --physical-lines lumped|pipes
+                  the structure of the phys_* cases: "lumped" (default; the
+                  physical mode of README at a4cecc1) or "pipes" (delivery
+                  lines as Darcy pipes, issue 10; physical.py's own default
+                  geometry, which a calibrated vehicle file may not share)
   Deterministic: the same arguments give the same files (fixed seeds).
   Exit 0, or 1 with a message.
 
@@ -258,6 +263,9 @@ SINGLE_PROFILE = {
 }
 
 
+PHYSICAL_LINES = ["lumped"]          # --physical-lines
+
+
 def build_cases(quick=False):
     cases = []
     seed = 1000
@@ -320,6 +328,8 @@ def build_cases(quick=False):
                 continue
             if quick and (v == "prototype" or name not in ("lining_wear_front", "relay_early")):
                 continue
+            if name == "pipe_front" and PHYSICAL_LINES[0] == "pipes":
+                continue                # the lines are pipes already
             # the physical relay can open at most 0.1 bar earlier (crack 0.1 -> 0): record it quietly
             prof = "A" if name == "relay_early" else SINGLE_PROFILE[name]
             add(f"phys_{v}_{name}", v, [h], "single", "realistic", prof, **P)
@@ -355,7 +365,10 @@ STRUCTURE = {
 
 def _trajectory(vehicle, fx, t_end, mode):
     veh = brake.load_vehicle(vehicle)
-    model = brake.ThesisModel(veh, fx) if mode == "thesis" else physical.PhysicalModel(veh, fx)
+    if mode == "thesis":
+        model = brake.ThesisModel(veh, fx)
+    else:
+        model = physical.PhysicalModel(veh, fx, lines=PHYSICAL_LINES[0])
     return model, brake.simulate(model, t_end=t_end)
 
 
@@ -406,7 +419,13 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="a subset for development")
     ap.add_argument("--only", default=None, help="only case ids containing this")
     ap.add_argument("--list", action="store_true", help="list the case ids")
+    ap.add_argument("--physical-lines", choices=("lumped", "pipes"), default="lumped",
+                    help="structure of the phys_* cases")
     a = ap.parse_args(argv)
+    PHYSICAL_LINES[0] = a.physical_lines
+    if a.physical_lines == "pipes":
+        STRUCTURE["physical"] = ("physical mode with delivery lines as Darcy pipes (physical.PhysicalModel, "
+                                 "lines='pipes', its default geometry); R13 ramp pedal")
     cases = build_cases(a.quick)
     if a.only:
         cases = [c for c in cases if a.only in c["id"]]

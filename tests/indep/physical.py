@@ -19,9 +19,18 @@ of model/model.h; not from the C code.
   - chambers start at atmosphere and retract under their return springs;
   - tanks start at the cut-in pressure and drain by their mass balance
     (isothermal); no compressor;
-  - the [pipes] volume less the control line fills with the chambers,
-    pipes.front_share of it on the front axle (README); option
-    `lines=False` leaves it out.
+  - lines="lumped" (default, README at a4cecc1): the [pipes] volume less
+    the control line fills with the chambers, pipes.front_share of it on
+    the front axle; lines="none" leaves it out; lines="pipes" (the
+    structure issue 10 asks for): delivery lines as pipes, one lumped
+    segment each (half its volume at the valve, half at the far end),
+    isothermal Darcy flow with laminar/Blasius friction (Gas.pipe, f=None):
+    FBV port 22 -> front chambers, relay delivery -> rear chambers, FBV
+    port 21 -> relay control (the control line); P_21 and P_22 are then
+    read at the valve.  Geometry: `line_geometry` {front|rear|control:
+    (length m, inner diameter m)}; default: the control line of the
+    vehicle, and the [pipes] volume less the control line split by
+    front_share into 8 mm lines of equal volume (an assumption, stated).
 The hidden effects of brake.Effects act as in the thesis mode; the relay
 opening pressure (relay_opening_pa) is here the crack pressure, gauge.
 """
@@ -82,7 +91,7 @@ class PhysicalModel(brake.ThesisModel):
 
     mode = "physical"
 
-    def __init__(self, veh, fx=None, pedal=None, lines=True, curve=None):
+    def __init__(self, veh, fx=None, pedal=None, lines="lumped", curve=None, line_geometry=None):
         fx = fx or Effects()
         super().__init__(veh, fx)
         self.pedal_fn = pedal or Pedal()
@@ -96,12 +105,37 @@ class PhysicalModel(brake.ThesisModel):
         self.relay = Piston(rl["m"], rl["b"], rl["k"], rl["fpl"], 0.0, rl["area"], rl["xmax"], patm)
         for c in CIRCUITS:
             self.ch[c]["pist"].p_back = patm
-        if lines:
-            dcl, lcl = veh["control_line"]
-            v_p = sum(tube_volume(d, L) for d, L in veh["pipes"]) - tube_volume(dcl, lcl)
-            share = {"front": veh["front_share"], "rear": 1.0 - veh["front_share"]}
+        if lines is True:
+            lines = "lumped"
+        if lines not in ("lumped", "none", "pipes"):
+            raise ValueError(f"lines: '{lines}' (valid: lumped, none, pipes)")
+        self.lines = lines
+        dcl, lcl = veh["control_line"]
+        v_p = sum(tube_volume(d, L) for d, L in veh["pipes"]) - tube_volume(dcl, lcl)
+        share = {"front": veh["front_share"], "rear": 1.0 - veh["front_share"]}
+        self.control_pipe = None
+        if lines == "lumped":
             for c in CIRCUITS:
                 self.ch[c]["v0"] += share[c] * v_p / veh[c]["count"]
+        elif lines == "pipes":
+            d8 = 0.008
+            geo = {c: (share[c] * v_p / tube_volume(d8, 1.0), d8) for c in CIRCUITS}
+            geo["control"] = (lcl, dcl)
+            geo.update(line_geometry or {})
+            self.line_geometry = geo
+            for c in CIRCUITS:
+                if fx.pipe[c] is not None:
+                    raise ValueError("lines='pipes' and a pipe_darcy effect on the same circuit")
+                L, D = geo[c]
+                self.ch[c]["pipe"] = (L, D, None)
+                vp = tube_volume(D, L)
+                self.ch[c]["v_port"] = vp / 2.0
+                self.ch[c]["v0"] += vp / 2.0 / veh[c]["count"]
+            L, D = geo["control"]
+            self.control_pipe = (L, D, None)
+            vc = tube_volume(D, L)
+            self.v_rv0 = rl["v0"] + vc / 2.0        # the relay end of the control line
+            self.v_port21 = vc / 2.0                # the valve end
         self.v_tank = {"front": veh["v_tank_f"], "rear": veh["v_tank_r"]}
         self.p_tank0 = veh["p_supply"] + patm
         # states 9, 10: tanks; ports after them
@@ -111,6 +145,10 @@ class PhysicalModel(brake.ThesisModel):
             if self.ch[c]["pipe"] is not None:
                 self.i_port[c] = n
                 n += 1
+        self.i_21 = None
+        if self.control_pipe is not None:
+            self.i_21 = n
+            n += 1
         self.ny = n
 
     def initial(self):
@@ -120,6 +158,8 @@ class PhysicalModel(brake.ThesisModel):
         y[9] = y[10] = self.p_tank0
         for c, i in self.i_port.items():
             y[i] = self.patm
+        if self.i_21 is not None:
+            y[self.i_21] = self.patm
         mode = dict(pist=[SEATED, SEATED, SEATED])
         return y, mode
 
@@ -163,9 +203,15 @@ class PhysicalModel(brake.ThesisModel):
         ptf, ptr = y[9], y[10]
         pc = y[3]
         # FBV upper circuit: rear tank -> port 21 -> control line and relay control
-        e21 = self.target21(t, "rear") - pc
-        w21_in = g.orifice(self.cda_fbv * self._open(e21, self.band_fbv), ptr, pc)
-        w21_ex = g.orifice(self.cda_fbv_exh * self._open(-e21, self.band_fbv), pc, patm)
+        p21 = y[self.i_21] if self.i_21 is not None else pc
+        e21 = self.target21(t, "rear") - p21
+        w21_in = g.orifice(self.cda_fbv * self._open(e21, self.band_fbv), ptr, p21)
+        w21_ex = g.orifice(self.cda_fbv_exh * self._open(-e21, self.band_fbv), p21, patm)
+        w_c = w21_in - w21_ex                      # into the control node
+        if self.i_21 is not None:
+            L, D, f = self.control_pipe
+            w_c = g.pipe(L, D, f, p21, pc)
+            dy[self.i_21] = self.n_rv * g.rt / self.v_port21 * ((w21_in - w21_ex) - w_c)
         w_tank = {"front": 0.0, "rear": w21_in}
         # FBV lower circuit (front) and relay valve (rear), each into its node
         for c, i0 in (("front", 0), ("rear", 6)):
@@ -204,7 +250,7 @@ class PhysicalModel(brake.ThesisModel):
         if mode["pist"][1] == FREE:
             dy[4], dy[5] = v, pist.force(pc, x, v) / pist.m
         vol = self.v_rv0 + pist.area * x
-        dy[3] = self.n_rv * g.rt / vol * ((w21_in - w21_ex) - pc * pist.area * dy[4] / g.rt)
+        dy[3] = self.n_rv * g.rt / vol * (w_c - pc * pist.area * dy[4] / g.rt)
         # tanks drain (isothermal)
         dy[9] = -g.rt / self.v_tank["front"] * w_tank["front"]
         dy[10] = -g.rt / self.v_tank["rear"] * w_tank["rear"]
@@ -214,14 +260,15 @@ class PhysicalModel(brake.ThesisModel):
         patm = self.patm
         pf, pc, pr = y[0], y[3], y[6]
         p22 = y[self.i_port["front"]] if "front" in self.i_port else pf
-        return dict(P_f=pf - patm, P_r=pr - patm, P_21=pc - patm, P_22=p22 - patm, P_tank_f=y[9] - patm,
+        p21 = y[self.i_21] if self.i_21 is not None else pc
+        return dict(P_f=pf - patm, P_r=pr - patm, P_21=p21 - patm, P_22=p22 - patm, P_tank_f=y[9] - patm,
                     P_tank_r=y[10] - patm, x_f=y[1], x_r=y[7], x_rv=y[4])
 
     def pedal(self, t):
         return self.pedal_fn(t)
 
 
-def compare_binary(vehicle="serial", dt="0.0001", pedal_spec=None, pedal=None, lines=True, quiet=False):
+def compare_binary(vehicle="serial", dt="0.0001", pedal_spec=None, pedal=None, lines="lumped", quiet=False):
     """Max |difference| per channel against `airbrake sim` (physical mode), bar."""
     import os
     import subprocess
@@ -253,6 +300,28 @@ def compare_binary(vehicle="serial", dt="0.0001", pedal_spec=None, pedal=None, l
     return res, rt
 
 
+def line_timings(vehicle, lines="pipes", line_geometry=None):
+    """R13 times and the port-21/22 75 %-of-final times (issue 10's targets)."""
+    veh = brake.load_vehicle(vehicle)
+    m = PhysicalModel(veh, lines=lines, line_geometry=line_geometry)
+    tr = brake.simulate(m, t_end=2.0)
+    t = np.arange(0.0, 2.0, 1e-4)
+    o = tr.outputs(t)
+    thr = 0.75 * veh["p_supply"]
+    res = dict(front=brake.crossing_time(t, o["P_f"], thr), rear=brake.crossing_time(t, o["P_r"], thr))
+    for ch in ("P_21", "P_22"):
+        res[ch + "_75"] = brake.crossing_time(t, o[ch], 0.75 * o[ch][-1])
+    return res
+
+
 if __name__ == "__main__":
+    import sys
+    if "--lines" in sys.argv:
+        for v in ("serial", "prototype"):
+            for ln in ("lumped", "pipes"):
+                r = line_timings(v, ln)
+                print(f"{v:10s} lines={ln:7s} R13 front {r['front']:.3f} rear {r['rear']:.3f} s; "
+                      f"port 21 at 75 % {r['P_21_75']:.3f} s, port 22 {r['P_22_75']:.3f} s")
+        sys.exit(0)
     for v in ("serial", "prototype"):
         compare_binary(v)

@@ -37,7 +37,7 @@ opening pressure (relay_opening_pa) is here the crack pressure, gauge.
 import numpy as np
 
 import brake
-from brake import CIRCUITS, FREE, SEATED, Effects, Gas, Piston, tube_volume
+from brake import CIRCUITS, FREE, SEATED, Effects, Piston, tube_volume
 
 # `airbrake params` [fbv_curve] default (README: "a typical default")
 DEFAULT_TRAVEL = ([0.0, 0.05, 0.20, 0.50, 0.80, 0.90, 1.00], [0.0, 0.0, 0.8e5, 3.5e5, 7e5, 8.5e5, 12e5])

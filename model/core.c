@@ -69,6 +69,61 @@ double ab_orifice_flow(const ab_gas *g, double cda, double p_up, double p_down, 
     return sign * cda * hi * g->k_unchoked * f;
 }
 
+/* ---- delivery lines ------------------------------------------------------- */
+
+/* Dynamic viscosity of air, Sutherland's law (mu_0 = 1.716e-5 Pa s at
+ * 273.15 K, S = 110.4 K; White, Viscous Fluid Flow, Table 1-2). */
+static double air_viscosity(double t_k)
+{
+    return 1.716e-5 * pow(t_k / 273.15, 1.5) * (273.15 + 110.4) / (t_k + 110.4);
+}
+
+/* Phi(Re) = Re^2 (f(Re) l/d + K) and s = dln Phi / dln Re, with f the
+ * blend of laminar 64/Re and Blasius 0.3164 Re^-1/4 (a 4-norm: within
+ * 2 % of the laminar law below Re 600 and of Blasius above Re 3000). */
+static double pipe_phi(const ab_pipe_piece *q, double re, double *slope)
+{
+    double fl = 64.0 / re, ft = 0.3164 / sqrt(sqrt(re));
+    double fl4 = fl * fl * fl * fl, ft4 = ft * ft * ft * ft, sum = fl4 + ft4;
+    double f = sqrt(sqrt(sum));
+    double fr = f * q->l_over_d, F = fr + q->k;
+    if (slope) *slope = 2.0 - fr * (fl4 + 0.25 * ft4) / sum / F;
+    return re * re * F;
+}
+
+/* Isothermal compressible pipe flow (friction dominated, the acceleration
+ * term 2 ln(P1/P2) neglected against f l/d + K):
+ *   P1^2 - P2^2 = R T G^2 (f l/d + K),   G = m_dot / A,   Re = G d / mu,
+ * i.e. Phi(Re) = (P1^2 - P2^2) d^2 / (R T mu^2).  Phi is convex and
+ * increasing, so Newton from the upper bound min(laminar, Blasius, K-only
+ * solutions) decreases monotonically to the root; the bound is within a
+ * factor 3 of it, and AB_LINE_NEWTON_ITER steps reach < 1e-6 (test_step).
+ * With `capped`, the flow is min(law, cap * dP): the law is concave in dP,
+ * so the cap only acts near dP = 0, where its laminar slope would make the
+ * line too stiff for the sub-step. */
+double ab_pipe_flow(const ab_pipe_piece *q, double p1, double p2, int capped)
+{
+    double sign = 1.0;
+    if (p2 > p1) { double t = p1; p1 = p2; p2 = t; sign = -1.0; }
+    double dp = p1 - p2;
+    if (!(dp > 0.0) || p2 < 0.0) return 0.0;
+    double target = (p1 + p2) * dp * q->q_scale;
+    if (capped) {
+        double re_cap = q->cap_kg_s_pa * dp / q->w_per_re;
+        if (re_cap <= 0.0) return 0.0;
+        if (pipe_phi(q, re_cap, NULL) <= target) return sign * q->cap_kg_s_pa * dp;
+    }
+    double re = target / (64.0 * q->l_over_d);                         /* laminar */
+    double re_t = pow(target / (0.3164 * q->l_over_d), 4.0 / 7.0);     /* Blasius */
+    if (re_t < re) re = re_t;
+    if (q->k > 0.0 && sqrt(target / q->k) < re) re = sqrt(target / q->k);
+    for (int it = 0; it < AB_LINE_NEWTON_ITER; it++) {
+        double s1, phi = pipe_phi(q, re, &s1);
+        re -= (phi - target) * re / (phi * s1);
+    }
+    return sign * re * q->w_per_re;
+}
+
 /* ---- nodes ---------------------------------------------------------------- */
 
 typedef ab_piston piston;
@@ -90,6 +145,7 @@ typedef struct eval {
     double w_in[AB_NODE_COUNT];         /* from the tank through the inlet seat, all chambers */
     double w_ex[AB_NODE_COUNT];         /* to atmosphere through the exhaust seat, all chambers */
     double w_charge[2];                 /* compressor into the front / rear tank */
+    double w_line[AB_NODE_COUNT][AB_LINE_MAX_SEGMENTS];   /* piece i of each line, node i -> i+1 */
     int choked[AB_NODE_COUNT];
 } eval;
 
@@ -131,12 +187,15 @@ static void valve_areas(const ab_model *m, const double *y, const double *port, 
     double p21 = port[AB_NODE_CONTROL] - z;
     double p22 = port[AB_NODE_FRONT] - z;
     double p2 = port[AB_NODE_REAR] - z;
+    /* the relay balances its delivery against its own control chamber
+     * (port 4), at the far end of the control line */
+    double p4 = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
     double t21 = fbv_target(m, cmd[1]);
     double t22 = fbv_target(m, cmd[0]) - p->fbv.predominance_pa;
     double e[AB_NODE_COUNT];
     e[AB_NODE_CONTROL] = (t21 - p21) / p->fbv.band_pa;
     e[AB_NODE_FRONT] = (t22 - p22) / p->fbv.band_pa;
-    e[AB_NODE_REAR] = (p21 - p->relay.crack_pa - p2) / p->relay.band_pa;
+    e[AB_NODE_REAR] = (p4 - p->relay.crack_pa - p2) / p->relay.band_pa;
     double amax_in[AB_NODE_COUNT] = {cd * p->fbv.orifice_area_m2, cd * p->fbv.orifice_area_m2,
                                      cdr * p->relay.orifice_area_m2};
     double amax_ex[AB_NODE_COUNT] = {cd * p->fbv.exhaust_area_m2, cd * p->fbv.exhaust_area_m2,
@@ -157,7 +216,8 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
     double a_in[AB_NODE_COUNT] = {0}, a_ex[AB_NODE_COUNT] = {0}, port[AB_NODE_COUNT];
-    for (int n = 0; n < AB_NODE_COUNT; n++) port[n] = y[n * AB_Y_PER_NODE + AB_Y_P];
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        port[n] = m->line[n].on ? y[m->line[n].y0] : y[n * AB_Y_PER_NODE + AB_Y_P];
     if (flows) {
         /* the command each circuit's valve sees: [0] front, [1] rear */
         /* thesis: m->in.pedal already holds the unit pedal force (ab_model_step) */
@@ -195,6 +255,15 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
         c->count = pc->count;
         c->p_port = port[n];
         c->w_valve_kg_s = ev->w_in[n] - ev->w_ex[n];
+        const ab_line *ln = &m->line[n];
+        if (ln->on) {
+            /* the valve feeds the line; the line's last piece feeds the chambers */
+            for (int i = 0; i < ln->n; i++) {
+                double pd = i + 1 < ln->n ? y[ln->y0 + i + 1] : c->p;
+                ev->w_line[n][i] = flows ? ab_pipe_flow(&ln->piece[i], y[ln->y0 + i], pd, 1) : 0.0;
+            }
+            c->w_valve_kg_s = ev->w_line[n][ln->n - 1];
+        }
         c->w_kg_s = c->w_valve_kg_s / pc->count;                          /* flow split per chamber */
         c->w_vent_kg_s = 0.0;
         c->force_n = 0.0;
@@ -260,6 +329,16 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
         dydt[AB_Y_TANK_FRONT] = rt / p->tank_volume_front_m3 * (ev.w_charge[0] - ev.w_in[AB_NODE_FRONT]);
         dydt[AB_Y_TANK_REAR] = rt / p->tank_volume_rear_m3
                                * (ev.w_charge[1] - ev.w_in[AB_NODE_CONTROL] - ev.w_in[AB_NODE_REAR]);
+    }
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const ab_line *ln = &m->line[n];
+        if (!ln->on) continue;
+        /* isothermal line nodes: dP_i/dt = R T / V_i (w_{i-1} - w_i) */
+        double w_prev = ev.w_in[n] - ev.w_ex[n];
+        for (int i = 0; i < ln->n; i++) {
+            dydt[ln->y0 + i] = rt / ln->v_m3[i] * (w_prev - ev.w_line[n][i]);
+            w_prev = ev.w_line[n][i];
+        }
     }
     double vent = 0.0;
     for (int n = 0; n < AB_NODE_COUNT; n++) vent += ev.w_ex[n] + ev.c[n].w_vent_kg_s * m->pc[n].count;
@@ -340,6 +419,36 @@ void ab_model_apply_event(ab_model *m, int k, double *y)
 }
 
 static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic);
+
+/* Cuts the line feeding node n into its pieces (model.h): node 0 holds half
+ * a piece and the valve's delivery chamber, inner nodes a piece, and the
+ * last half piece is lumped with the chamber node; extra volume (effects)
+ * is spread the same way.  States follow those of the effects.  Returns
+ * the volume lumped with the node (all chambers). */
+static double line_setup(ab_model *m, int n, const ab_line_params *lp)
+{
+    const ab_params *q = &m->par;
+    ab_line *ln = &m->line[n];
+    ln->n = (int)lp->segments;
+    ln->y0 = m->ny;
+    m->ny += ln->n;
+    double area = PI / 4 * lp->diameter_m * lp->diameter_m * lp->count;
+    double v_piece = (area * lp->length_m + lp->extra_volume_m3) / ln->n;
+    double mu = air_viscosity(q->temperature_k);
+    for (int i = 0; i < ln->n; i++) {
+        ln->v_m3[i] = i == 0 ? 0.5 * v_piece : v_piece;
+        ab_pipe_piece *pp = &ln->piece[i];
+        pp->area_m2 = area;
+        pp->d_m = lp->diameter_m;
+        pp->l_over_d = lp->length_m / ln->n / lp->diameter_m;
+        pp->k = (lp->k_minor + lp->k_extra) / ln->n;
+        pp->q_scale = lp->diameter_m * lp->diameter_m / (m->gas.rt * mu * mu);
+        pp->w_per_re = mu * area / lp->diameter_m;
+        pp->cap_kg_s_pa = 0.0;
+    }
+    ln->v_m3[0] += n == AB_NODE_REAR ? q->relay.port_volume_m3 : q->fbv.port_volume_m3;
+    return 0.5 * v_piece;
+}
 
 /* ---- init ------------------------------------------------------------------ */
 
@@ -432,24 +541,21 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         m->p_boyle = q->atm_pa + fmax(q->supply_pa, q->compressor.enabled != 0 ? q->compressor.cut_out_pa : 0.0);
     }
     double v_cl = PI / 4 * q->control_line.diameter_m * q->control_line.diameter_m * q->control_line.length_m;
-    double pipes_front = 0.0, pipes_rear = 0.0;
-    if (mode == AB_MODE_PHYSICAL) {
-        /* The delivery pipes fill with the chambers.  The thesis gives total
-         * lengths per tube size, not per circuit, and its 8x1 total includes
-         * the control line (modelled as part of the relay control node): so
-         * the rest of [pipes] is lumped with the chambers, pipes.front_share
-         * of it on the front axle.  (The thesis mode uses [pipes] only in
-         * the Boyle balance, eq. 2.26, as its M-files do.) */
-        double v = ab_params_pipe_volume_m3(q);
-        double v8 = PI / 4 * q->pipes[AB_PIPE_8X1].diameter_m * q->pipes[AB_PIPE_8X1].diameter_m
-                    * q->pipes[AB_PIPE_8X1].length_m;
-        v -= fmin(v_cl, v8);
-        pipes_front = q->pipe_front_share * v;
-        pipes_rear = (1.0 - q->pipe_front_share) * v;
+    /* The thesis mode lumps the control line with the relay node (eq. 2.24)
+     * and has no other lines, unless an effect adds friction to one
+     * (pipe_friction); the physical mode has all three (model.h). */
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        m->line[n].on = mode == AB_MODE_PHYSICAL || ab_params_line(q, n)->k_extra > 0.0;
+    double lumped[AB_NODE_COUNT];
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const ab_line_params *lp = ab_params_line(q, n);
+        lumped[n] = lp->extra_volume_m3;
+        if (m->line[n].on) lumped[n] = line_setup(m, n, lp);
+        else if (n == AB_NODE_CONTROL) lumped[n] = v_cl;
     }
-    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3 + (q->line_volume_front_m3 + pipes_front) / q->front.count;
-    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3 + (q->line_volume_rear_m3 + pipes_rear) / q->rear.count;
-    m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3 + v_cl;
+    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3 + lumped[AB_NODE_FRONT] / q->front.count;
+    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3 + lumped[AB_NODE_REAR] / q->rear.count;
+    m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3 + lumped[AB_NODE_CONTROL];
 
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         m->y[n * AB_Y_PER_NODE + AB_Y_P] = m->p_zero;
@@ -458,12 +564,32 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
     }
     m->y[AB_Y_TANK_FRONT] = tank0;
     m->y[AB_Y_TANK_REAR] = tank0;
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        for (int i = 0; m->line[n].on && i < m->line[n].n; i++) m->y[m->line[n].y0 + i] = m->p_zero;
     m->compressor_on = 0;
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
     int worst = 0, pneu = 0;
     m->h_max = stable_substep(m, &worst, &pneu);
     if (m->h_max > q->solver_substep_s) m->h_max = q->solver_substep_s;
+    int any_line = 0;
+    for (int n = 0; n < AB_NODE_COUNT; n++) any_line |= m->line[n].on;
+    if (any_line) {
+        /* The lines' conductance cap (ab_pipe_flow) makes them stable at
+         * line_substep_s: by Gershgorin, node i with volume V_i and two
+         * pieces of conductance <= c has |lambda| <= 2 R T (2 c) / V_i; with
+         * c = min(V_ends) / (2 R T h) that is 2 / h, inside RK4's 2.78. */
+        double h = q->line_substep_s;
+        if (m->h_max > h) m->h_max = h;
+        for (int n = 0; n < AB_NODE_COUNT; n++) {
+            ab_line *ln = &m->line[n];
+            for (int i = 0; ln->on && i < ln->n; i++) {
+                double v_down = i + 1 < ln->n ? ln->v_m3[i + 1] : m->node_v0[n] * m->pc[n].count;
+                double v = fmin(ln->v_m3[i], v_down);
+                ln->piece[i].cap_kg_s_pa = v / (2.0 * m->gas.rt * h);
+            }
+        }
+    }
     if (m->h_max < 1e-3 / AB_MAX_SUBSTEPS_PER_MS) {
         static const char *const sec[AB_NODE_COUNT] = {"front_chamber", "relay", "rear_chamber"};
         static const char *const what[AB_NODE_COUNT] = {"front chambers", "relay control node", "rear chambers"};
@@ -499,17 +625,19 @@ static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic)
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         const piston *pc = &m->pc[n];
         double v = m->node_v0[n];
-        double dwdp = cda[n] / pc->count * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+        /* the valve delivers into its line's first node, if it has a line */
+        double cnt = m->line[n].on ? 1.0 : pc->count, v_port = m->line[n].on ? m->line[n].v_m3[0] : v;
+        double dwdp = cda[n] / cnt * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
         if (m->mode == AB_MODE_PHYSICAL) {
             /* the proportional seats: d(area)/dP = A / band */
             double band = n == AB_NODE_REAR ? p->relay.band_pa : p->fbv.band_pa;
             double aex = n == AB_NODE_REAR ? p->relay.discharge_coeff * p->relay.exhaust_area_m2
                                            : p->fbv.discharge_coeff * p->fbv.exhaust_area_m2;
             double amax = cda[n] > aex ? cda[n] : aex;
-            dwdp += amax / band * pmax * g->k_choked / pc->count;
-            if (aex > cda[n]) dwdp += (aex - cda[n]) / pc->count * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+            dwdp += amax / band * pmax * g->k_choked / cnt;
+            if (aex > cda[n]) dwdp += (aex - cda[n]) / cnt * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
         }
-        double lp = p->polytropic_n * g->rt / v * dwdp;
+        double lp = (m->line[n].on ? 1.0 : p->polytropic_n) * g->rt / v_port * dwdp;
         double kgas = p->polytropic_n * pmax * pc->area * pc->area / v;
         double lm = pc->damping / pc->mass + sqrt((pc->spring + kgas) / pc->mass);
         double l = lp > lm ? lp : lm;
@@ -622,7 +750,7 @@ void ab_model_output(const ab_model *m, ab_output *o)
     o->p_front_pa = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
     o->p_rear_pa = m->y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
     o->p_control_pa = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
-    o->p_22_pa = ev.c[AB_NODE_FRONT].p_port - z;     /* the chamber, unless an effect adds a line node */
+    o->p_22_pa = ev.c[AB_NODE_FRONT].p_port - z;     /* at the valve: the front line's first node */
     o->p_21_pa = ev.c[AB_NODE_CONTROL].p_port - z;
     o->p_tank_front_pa = m->y[AB_Y_TANK_FRONT] - z;
     o->p_tank_rear_pa = m->y[AB_Y_TANK_REAR] - z;
@@ -631,10 +759,13 @@ void ab_model_output(const ab_model *m, ab_output *o)
     o->x_relay_m = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_X];
     o->w_front_kg_s = ev.c[AB_NODE_FRONT].w_kg_s;
     o->w_rear_kg_s = ev.c[AB_NODE_REAR].w_kg_s;
-    o->w_control_kg_s = ev.c[AB_NODE_CONTROL].w_kg_s;
+    o->w_control_kg_s = m->line[AB_NODE_CONTROL].on ? ev.w_in[AB_NODE_CONTROL] - ev.w_ex[AB_NODE_CONTROL]
+                                                    : ev.c[AB_NODE_CONTROL].w_kg_s;
     double mass = (m->y[AB_Y_TANK_FRONT] * m->par.tank_volume_front_m3 + m->y[AB_Y_TANK_REAR] * m->par.tank_volume_rear_m3);
     for (int n = 0; n < AB_NODE_COUNT; n++)
         mass += ev.c[n].p * ev.c[n].volume_m3 * m->pc[n].count;
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        for (int i = 0; m->line[n].on && i < m->line[n].n; i++) mass += m->y[m->line[n].y0 + i] * m->line[n].v_m3[i];
     o->m_air_kg = mass / m->gas.rt;
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->mass) o->m_air_kg += m->fx[i].def->mass(&m->fx[i], m, &m->y[m->fx[i].y0]);

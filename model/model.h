@@ -4,9 +4,9 @@
  * "Modelling, analysis and experimental verification of pneumatic brake
  * system" (Guleryuz, 2017; equation numbers below are the thesis's):
  *
- *   front:  tank -> foot brake valve (FBV) port 22 -> front chambers
+ *   front:  tank -> foot brake valve (FBV) port 22 -> front line -> front chambers
  *   rear:   tank -> FBV port 21 -> control line -> relay valve port 4
- *           tank -> relay valve port 1 -> 2 -> rear chambers
+ *           tank -> relay valve port 1 -> 2 -> rear line -> rear chambers
  *
  * Three pneumatic nodes, each a volume closed by a spring-loaded piston:
  *   front chamber   (eqs. 2.1, 2.3, 2.5, 2.17, 2.19, 2.21)
@@ -15,6 +15,26 @@
  * fed through compressible sharp-edged orifices (eqs. 2.10-2.16), from
  * supply tanks (eqs. 2.26-2.28).  A chamber node stands for `count`
  * identical chambers in parallel: the orifice flow is shared equally.
+ *
+ * Delivery lines (physical mode; not in the thesis, whose M-files lump the
+ * control line with the relay node and use the other pipes only in the
+ * Boyle balance): each of the three lines (front: port 22 -> front
+ * chambers, control: port 21 -> relay port 4, rear: relay port 2 -> rear
+ * chambers) is `count` identical pipes of length L and inner diameter d,
+ * cut into `segments` equal pieces: a ladder of pressure nodes (the valve
+ * end holds half a segment plus the valve's own delivery chamber, inner
+ * nodes a whole segment, the last half segment is lumped with the chamber
+ * node) joined by isothermal compressible Darcy-Weisbach pipe flow
+ *     P1^2 - P2^2 = R T (m_dot / A)^2 (f l / d + K)
+ * with f from the Reynolds number (laminar 64/Re and Blasius 0.3164
+ * Re^-1/4, blended f = (f_lam^4 + f_turb^4)^(1/4)) and the minor losses K
+ * of the fittings shared equally by the pieces.  The valve then delivers
+ * into the line's first node: P_22 / P_21 are the pressures at the valve,
+ * where the thesis's sensors sat (section 4.1).  The lines are isothermal
+ * (thin tubes exchange heat with their walls within milliseconds).  Their
+ * conductance near zero flow (laminar, Re below ~1000) is capped at what
+ * the sub-step solver.line_substep integrates stably (see core.c): that
+ * changes flows only within a few ten Pa of equilibrium.
  *
  * Units: SI everywhere inside (Pa, m, m^2, m^3, kg, N, s, K).  Pressures in
  * ab_output are gauge.  Names carry units at this boundary.
@@ -50,6 +70,8 @@
 #define AB_EVENT_ITER 4
 #define AB_MAX_SUBSTEPS_PER_MS 64  /* stiffer parameter sets are refused at init */
 #define AB_ORIFICE_TAB 256         /* intervals of the orifice-law table */
+#define AB_LINE_MAX_SEGMENTS 8     /* pressure nodes per delivery line */
+#define AB_LINE_NEWTON_ITER 4      /* Newton steps of the pipe-flow law (converged to < 1e-6, test_step) */
 
 /* ---- parameters (a vehicle) --------------------------------------------- */
 
@@ -104,6 +126,7 @@ typedef struct ab_fbv_params {
     /* physical mode only (not in the thesis): */
     double exhaust_area_m2;    /* exhaust orifice area, fully open                         */
     double band_pa;            /* proportional band: pressure error that opens a seat fully */
+    double port_volume_m3;     /* delivery chamber of each port inside the valve (line's first node) */
     ab_curve travel_curve;     /* pedal travel [0..1] -> delivered pressure port 21 [Pa gauge] */
     ab_curve force_curve;      /* pedal force [N] -> delivered pressure port 21 [Pa gauge]  */
 } ab_fbv_params;
@@ -121,6 +144,7 @@ typedef struct ab_relay_params {
     double crack_pa;           /* delivery = control - crack; below it the valve stays shut  */
     double exhaust_area_m2;    /* exhaust orifice area, fully open                         */
     double band_pa;            /* proportional band of the balanced valve                  */
+    double port_volume_m3;     /* delivery chamber (port 2) inside the valve (rear line's first node) */
 } ab_relay_params;
 
 /* Compressor with governor (physical mode): charges the tanks at flow_kg_s
@@ -137,6 +161,18 @@ typedef struct ab_pipe_params {
     double length_m;           /* total length */
 } ab_pipe_params;
 
+/* A delivery line (physical mode, see the top of this file). */
+typedef struct ab_line_params {
+    double diameter_m;         /* inner diameter */
+    double length_m;           /* length of one pipe */
+    double count;              /* identical pipes in parallel */
+    double k_minor;            /* minor losses of the fittings, whole line (dp = K rho v^2 / 2) */
+    double segments;           /* pressure nodes along the line, 1 .. AB_LINE_MAX_SEGMENTS */
+    /* set by effects' setup, not by vehicle files: */
+    double extra_volume_m3;    /* more volume along the line (line_volume), all pipes */
+    double k_extra;            /* more minor losses (pipe_friction); > 0 also puts the line in the thesis mode */
+} ab_line_params;
+
 /* Pipes of the layout that enter the Boyle balance (eq. 2.26). */
 enum { AB_PIPE_8X1, AB_PIPE_10X1, AB_PIPE_12X1_5, AB_PIPE_1_2IN, AB_PIPE_COUNT };
 
@@ -149,22 +185,25 @@ typedef struct ab_params {
     ab_chamber_params front, rear;
     ab_fbv_params fbv;
     ab_relay_params relay;
-    ab_pipe_params control_line;   /* FBV port 21 -> relay port 4 (V_cl, eq. 2.24) */
+    ab_line_params control_line;   /* FBV port 21 -> relay port 4 (V_cl, eq. 2.24; thesis: lumped) */
+    ab_line_params front_line;     /* FBV port 22 -> front chambers (physical mode) */
+    ab_line_params rear_line;      /* relay port 2 -> rear chambers (physical mode) */
     ab_compressor_params compressor;
-    double line_volume_front_m3;   /* delivery line lumped with the front chambers (effect line_volume) */
-    double line_volume_rear_m3;    /* ... with the rear chambers */
     ab_effect_inst effects[AB_MAX_EFFECTS];   /* enabled by the vehicle file ([effects]) */
     int n_effects;
-    ab_pipe_params pipes[AB_PIPE_COUNT];
-    double pipe_front_share;       /* physical mode: share of the [pipes] volume (less the
-                                      control line) lumped with the front chambers */
+    ab_pipe_params pipes[AB_PIPE_COUNT];   /* totals of the layout: the thesis mode's Boyle balance */
     double atm_pa;                 /* P_atm */
     double gas_constant_j_kgk;     /* R */
     double temperature_k;          /* T */
     double gamma;                  /* ratio of specific heats */
     double polytropic_n;           /* n in eqs. 2.17/2.18/2.23 (1 = isothermal) */
     double solver_substep_s;       /* longest RK4 sub-step inside ab_model_step */
+    double line_substep_s;         /* physical mode: sub-step the delivery lines are made stable for */
 } ab_params;
+
+/* The line feeding a node (AB_NODE_*): front_line, control_line, rear_line. */
+const ab_line_params *ab_params_line(const ab_params *p, int node);
+ab_line_params *ab_params_line_mut(ab_params *p, int node);
 
 /* Built-in defaults: vehicle 1 of the thesis ("serial"). */
 void ab_params_default(ab_params *p);
@@ -263,8 +302,33 @@ enum {
     AB_Y_M_EXHAUST,     /* kg vented (valve exhausts and effects' vents) */
     AB_Y_M_CHARGED,     /* kg delivered by the compressor */
     AB_Y_CORE,
-    AB_MAX_STATES = AB_Y_CORE + AB_MAX_EFFECTS * AB_EFFECT_MAX_STATES,
+    /* then the effects' states, then the line nodes (valve end first) */
+    AB_MAX_STATES = AB_Y_CORE + AB_MAX_EFFECTS * AB_EFFECT_MAX_STATES + AB_NODE_COUNT * AB_LINE_MAX_SEGMENTS,
 };
+
+/* One pipe piece of a line, constants of its flow law (core.c). */
+typedef struct ab_pipe_piece {
+    double area_m2;       /* flow area of all parallel pipes */
+    double d_m;           /* inner diameter */
+    double l_over_d;      /* length of the piece / d */
+    double k;             /* minor loss of the piece */
+    double q_scale;       /* d^2 / (R T mu^2): (P1^2 - P2^2) q_scale = Re^2 (f l/d + K) */
+    double w_per_re;      /* mu A / d: mass flow per unit Reynolds number */
+    double cap_kg_s_pa;   /* conductance cap (stability at line_substep_s) */
+} ab_pipe_piece;
+
+/* A delivery line of the model. */
+typedef struct ab_line {
+    int on;               /* 0: the node's valve delivers into the node itself */
+    int n;                /* pressure nodes (= pieces) */
+    int y0;               /* index of node 0 (the valve end) in ab_model.y */
+    double v_m3[AB_LINE_MAX_SEGMENTS];      /* volume of each node, all pipes */
+    ab_pipe_piece piece[AB_LINE_MAX_SEGMENTS]; /* piece i: node i -> node i+1 (the last: -> chambers) */
+} ab_line;
+
+/* Mass flow through a pipe piece (isothermal Darcy-Weisbach, see the top),
+ * positive from p1 to p2, without (cap = 0) or with the conductance cap. */
+double ab_pipe_flow(const ab_pipe_piece *q, double p1, double p2, int capped);
 
 /* Gas constants derived from ab_params at init (eqs. 2.10-2.16). */
 typedef struct ab_gas {
@@ -305,6 +369,7 @@ typedef struct ab_model {
                                       physical: the highest supply pressure, absolute */
     double node_v0[AB_NODE_COUNT]; /* dead volume at x = 0 per chamber */
     ab_piston pc[AB_NODE_COUNT];
+    ab_line line[AB_NODE_COUNT];   /* the line feeding each node */
     double h_max;                  /* stable RK4 sub-step for these parameters, s */
     double g_cache[AB_N_EVENTS];   /* event functions at (t_s, y), when g_valid */
     int g_valid;

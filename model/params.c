@@ -34,6 +34,7 @@ const ab_param_def ab_param_table[] = {
     {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the thesis's application (t_delay)"},
     {"fbv", "exhaust_area", AB_DIM_AREA, F(fbv.exhaust_area_m2), 1e-6, 3e-4, "exhaust area, fully open (physical mode)"},
     {"fbv", "band", AB_DIM_PRESSURE, F(fbv.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
+    {"fbv", "port_volume", AB_DIM_VOLUME, F(fbv.port_volume_m3), 1e-5, 1e-3, "delivery chamber of each port inside the valve (physical mode)"},
     {"relay", "mass", AB_DIM_MASS, F(relay.mass_kg), 0.02, 2, "relay piston mass (m_rv)"},
     {"relay", "damping", AB_DIM_DAMPING, F(relay.damping_ns_m), 0, 200, "viscous friction (b_rv)"},
     {"relay", "spring_rate", AB_DIM_STIFFNESS, F(relay.spring_n_m), 0, 1e5, "return spring rate (k_rv)"},
@@ -47,8 +48,17 @@ const ab_param_def ab_param_table[] = {
     {"relay", "crack", AB_DIM_PRESSURE, F(relay.crack_pa), 0, 1e5, "delivery = control - crack (physical mode)"},
     {"relay", "exhaust_area", AB_DIM_AREA, F(relay.exhaust_area_m2), 1e-6, 5e-4, "exhaust area, fully open (physical mode)"},
     {"relay", "band", AB_DIM_PRESSURE, F(relay.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
-    {"control_line", "diameter", AB_DIM_LENGTH, F(control_line.diameter_m), 2e-3, 0.02, "inner diameter (d_cl)"},
-    {"control_line", "length", AB_DIM_LENGTH, F(control_line.length_m), 1.0, 50, "length FBV port 21 -> relay port 4 (L_cl)"},
+    {"relay", "port_volume", AB_DIM_VOLUME, F(relay.port_volume_m3), 1e-5, 1e-3, "delivery chamber (port 2) inside the valve (physical mode)"},
+#define LINE(sec, f, what) \
+    {sec, "diameter", AB_DIM_LENGTH, F(f.diameter_m), 2e-3, 0.02, "inner diameter" what}, \
+    {sec, "length", AB_DIM_LENGTH, F(f.length_m), 0.1, 50, "length of one pipe"}, \
+    {sec, "count", AB_DIM_COUNT, F(f.count), 1, 8, "identical pipes in parallel (physical mode)"}, \
+    {sec, "k_minor", AB_DIM_NONE, F(f.k_minor), 0, 50, "minor losses of the fittings, whole line (physical mode)"}, \
+    {sec, "segments", AB_DIM_COUNT, F(f.segments), 1, AB_LINE_MAX_SEGMENTS, "pressure nodes along the line (physical mode)"}
+    LINE("control_line", control_line, " (d_cl); length FBV port 21 -> relay port 4 (L_cl)"),
+    LINE("front_line", front_line, "; FBV port 22 -> front chambers"),
+    LINE("rear_line", rear_line, "; relay port 2 -> rear chambers"),
+#undef LINE
 #define PIPE(key, i, what) \
     {"pipes", key "_diameter", AB_DIM_LENGTH, F(pipes[i].diameter_m), 1e-3, 0.05, "inner diameter, " what}, \
     {"pipes", key "_length", AB_DIM_LENGTH, F(pipes[i].length_m), 0, 100, "total length, " what}
@@ -57,7 +67,6 @@ const ab_param_def ab_param_table[] = {
     PIPE("d12x1_5", AB_PIPE_12X1_5, "tube 12x1.5 (d12, L12)"),
     PIPE("hose_1_2in", AB_PIPE_1_2IN, "1/2 inch hose (d1_2, L1_2)"),
 #undef PIPE
-    {"pipes", "front_share", AB_DIM_NONE, F(pipe_front_share), 0, 1, "physical mode: share of the pipe volume (less the control line) filled with the front chambers"},
 /* NOLINTEND(bugprone-macro-parentheses) */
     {"compressor", "enabled", AB_DIM_COUNT, F(compressor.enabled), 0, 1, "1: governor-controlled compressor charges the tanks (physical mode)"},
     {"compressor", "cut_out", AB_DIM_PRESSURE, F(compressor.cut_out_pa), 1e5, 2e6, "governor cut-out, gauge (cut-in is supply.pressure)"},
@@ -68,6 +77,7 @@ const ab_param_def ab_param_table[] = {
     {"gas", "gamma", AB_DIM_NONE, F(gamma), 1.01, 1.7, "ratio of specific heats"},
     {"gas", "polytropic_n", AB_DIM_NONE, F(polytropic_n), 1.0, 1.4, "polytropic exponent of the chambers (n; 1 = isothermal, 1.4 = adiabatic)"},
     {"solver", "substep", AB_DIM_TIME, F(solver_substep_s), 1e-6, 1e-3, "longest RK4 sub-step"},
+    {"solver", "line_substep", AB_DIM_TIME, F(line_substep_s), 1e-6, 1e-3, "physical mode: sub-step the delivery lines are made stable for (their near-zero-flow conductance is capped to it)"},
 };
 const int ab_n_params = (int)(sizeof ab_param_table / sizeof ab_param_table[0]);
 
@@ -110,17 +120,32 @@ void ab_params_default(ab_params *p)
                                  .threshold_pa = 6.5 * p->atm_pa, .crack_pa = 0.1e5,
                                  .exhaust_area_m2 = 56e-6, .band_pa = 0.3e5};
     p->compressor = (ab_compressor_params){.enabled = 0, .cut_out_pa = 8.2e5, .flow_kg_s = 5e-3};
-    p->control_line = (ab_pipe_params){0.006, 9.666};   /* Pdot_rv.m */
+    p->fbv.port_volume_m3 = 0.05e-3;
+    p->relay.port_volume_m3 = 0.05e-3;
+    /* Pdot_rv.m; the lines' split of the [pipes] totals: vehicles/serial.ini */
+    p->control_line = (ab_line_params){.diameter_m = 0.006, .length_m = 9.666, .count = 1, .k_minor = 2, .segments = 3};
+    p->front_line = (ab_line_params){.diameter_m = 0.009, .length_m = 5.9, .count = 1, .k_minor = 2, .segments = 3};
+    p->rear_line = (ab_line_params){.diameter_m = 0.008, .length_m = 2.7, .count = 2, .k_minor = 2, .segments = 2};
     p->pipes[AB_PIPE_8X1] = (ab_pipe_params){0.006, 13.183};
     p->pipes[AB_PIPE_10X1] = (ab_pipe_params){0.008, 5.436};
     p->pipes[AB_PIPE_12X1_5] = (ab_pipe_params){0.009, 11.831};
     p->pipes[AB_PIPE_1_2IN] = (ab_pipe_params){0.0125, 1.810};
-    p->pipe_front_share = 0.5;
     p->gas_constant_j_kgk = 287;
     p->temperature_k = 298;
     p->gamma = 1.4;
     p->polytropic_n = 1.0;
     p->solver_substep_s = 1e-3;   /* one RK4 step per 1 kHz tick: test_reference shows < 0.1 ms, 2.4 mbar */
+    p->line_substep_s = 0.25e-3;  /* four per tick in the physical mode: the lines' cap stays within ~1 mbar (test_reference) */
+}
+
+const ab_line_params *ab_params_line(const ab_params *p, int node)
+{
+    return node == AB_NODE_FRONT ? &p->front_line : node == AB_NODE_REAR ? &p->rear_line : &p->control_line;
+}
+
+ab_line_params *ab_params_line_mut(ab_params *p, int node)
+{
+    return node == AB_NODE_FRONT ? &p->front_line : node == AB_NODE_REAR ? &p->rear_line : &p->control_line;
 }
 
 const ab_param_def *ab_param_find(const char *section, const char *key)

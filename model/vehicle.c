@@ -132,7 +132,8 @@ static int handler(void *user, const char *section, const char *name, const char
         ab_param_section_keys(section, keys, sizeof keys);
         if (!keys[0])
             return fail(c, "unknown section [%s]%s", section, "",
-                        "valid: vehicle, supply, front_chamber, rear_chamber, fbv, fbv_curve, relay, control_line, pipes, "
+                        "valid: vehicle, supply, front_chamber, rear_chamber, fbv, fbv_curve, relay, control_line, front_line, "
+                        "rear_line, pipes, "
                         "compressor, ambient, gas, solver, effects");
         char why[700];
         snprintf(why, sizeof why, "valid: %s", keys);

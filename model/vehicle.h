@@ -10,7 +10,7 @@
  *   area = 0.0142 m2            ; or 142 cm2; a bare number is SI
  *
  * Without `base`, every key of the sections supply, front_chamber,
- * rear_chamber, fbv, relay, control_line and pipes must be given (nothing
+ * rear_chamber, fbv, relay, control_line, front_line, rear_line and pipes must be given (nothing
  * the user meant to write is silently defaulted); ambient, gas and solver
  * default to 1.0133e5 Pa, 298 K, R = 287 J/(kg K), gamma = 1.4, n = 1,
  * 0.25 ms.  Unknown sections or keys, duplicate keys, bad units and

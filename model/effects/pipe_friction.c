@@ -1,67 +1,57 @@
-/* pipe_friction — pressure loss in the delivery line (the thesis's third
- * reason for its prototype error, section 5.1.2.2).  The line becomes a node
- * of its own between the valve and the chambers: the valve delivers into the
- * line (so P_22 / the relay delivery is the line's pressure), and the line
- * feeds the chambers through its friction, written as an equivalent orifice
- * of the same compressible law (eqs. 2.10-2.16):
- *   C_d A_eq = (pi d^2 / 4) / sqrt(K),   K = f L / d + minor losses
- * (Darcy: dp = K rho v^2 / 2).  Typical K: 10 m of 9 mm tube with f = 0.03
- * and a few fittings, K ~ 30-60.  One state: the line pressure. */
+/* pipe_friction — more pressure loss in a delivery line than the vehicle
+ * file gives (the thesis's third reason for its prototype error, section
+ * 5.1.2.2): kinked or crushed tube, undersized fittings, a clogged filter.
+ * It changes the circuit's delivery line (model.h: isothermal Darcy-
+ * Weisbach pipe, friction factor from Re, minor losses K): the line's
+ * minor losses grow by k_loss (dp = K rho v^2 / 2), and optionally its
+ * inner diameter and its volume are set (the length follows from the
+ * volume).  The valve then leads the chambers: P_22 (or the relay
+ * delivery) rises ahead of the chamber pressure.  In the thesis mode, which
+ * has no delivery lines, the circuit gets the vehicle's line with this loss.
+ * Typical K: a 90-degree bend 0.3-1, a tee 1-2, a push-in fitting 1-3. */
 #include <math.h>
+#include <stdio.h>
 
 #include "../effect.h"
 
 #define PI 3.14159265358979323846
 
 static const ab_effect_param params[] = {
-    {"k_loss", AB_DIM_NONE, 40.0, 1.0, 400.0, "loss coefficient K = f L / d + fittings, -", 1},
-    {"diameter", AB_DIM_LENGTH, 9e-3, 3e-3, 20e-3, "inner diameter of the line, m", 0},
-    {"volume", AB_DIM_VOLUME, 0.3e-3, 0.02e-3, 3e-3, "air volume of the line itself, m3", 0},
+    {"k_loss", AB_DIM_NONE, 40.0, 1.0, 400.0, "added minor-loss coefficient K of the line, -", 1},
+    {"diameter", AB_DIM_LENGTH, 0.0, 0.0, 20e-3, "inner diameter of the line (0: the vehicle's; else 2 .. 20 mm), m", 0},
+    {"volume", AB_DIM_VOLUME, 0.0, 0.0, 3e-3, "air volume of the line (0: the vehicle's; sets its length), m3", 0},
 };
 
-static int slot(const ab_effect_inst *e, int node) { return (e->circuit == AB_CIRCUIT_BOTH && node == AB_NODE_REAR) ? 1 : 0; }
-
-/* the chambers of the front and rear nodes; the control line has its own volume */
-static int acts(int node) { return node != AB_NODE_CONTROL; }
-
-static void init(const ab_effect_inst *e, const ab_model *m, double *y)
+static int setup(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen)
 {
-    (void)e;
-    y[0] = y[1] = m->p_zero;
-}
-
-static void port(const ab_effect_inst *e, const ab_model *m, int node, const double *y, double *p)
-{
-    (void)m;
-    if (acts(node)) *p = y[slot(e, node)];
-}
-
-static void node(const ab_effect_inst *e, const ab_model *m, ab_node_ctx *c)
-{
-    if (!acts(c->node)) return;
-    int k = slot(e, c->node);
-    double cda = PI / 4 * e->p[1] * e->p[1] / sqrt(e->p[0]);
-    double w = ab_orifice_flow(&m->gas, cda, c->y[k], c->p, NULL);     /* line -> all chambers */
-    if (c->dydt) c->dydt[k] += m->gas.rt / e->p[2] * (c->w_valve_kg_s - w);
-    c->w_kg_s = w / c->count;
-}
-
-static double mass(const ab_effect_inst *e, const ab_model *m, const double *y)
-{
-    double kg = 0;
-    if (e->circuit & AB_CIRCUIT_FRONT) kg += y[0] * e->p[2] / m->gas.rt;
-    if (e->circuit & AB_CIRCUIT_REAR) kg += y[e->circuit == AB_CIRCUIT_BOTH ? 1 : 0] * e->p[2] / m->gas.rt;
-    return kg;
+    static const int nodes[2] = {AB_NODE_FRONT, AB_NODE_REAR};
+    static const ab_circuit cc[2] = {AB_CIRCUIT_FRONT, AB_CIRCUIT_REAR};
+    if (e->p[1] != 0.0 && e->p[1] < 2e-3) {
+        snprintf(err, errlen, "diameter = %g m: give 0 (the vehicle's) or 2 .. 20 mm", e->p[1]);
+        return -1;
+    }
+    for (int i = 0; i < 2; i++) {
+        if (!(e->circuit & cc[i])) continue;
+        ab_line_params *l = ab_params_line_mut(par, nodes[i]);
+        l->k_extra += e->p[0];
+        if (e->p[1] > 0.0) l->diameter_m = e->p[1];
+        if (e->p[2] > 0.0) {
+            double len = e->p[2] / (PI / 4 * l->diameter_m * l->diameter_m * l->count);
+            if (len < 0.1 || len > 50) {
+                snprintf(err, errlen, "volume = %g m3 makes the line %g m long (valid: 0.1 .. 50 m at d = %g mm, %g pipes)",
+                         e->p[2], len, l->diameter_m * 1e3, l->count);
+                return -1;
+            }
+            l->length_m = len;
+        }
+    }
+    return 0;
 }
 
 const ab_effect_def ab_effect_pipe_friction = {
     .name = "pipe_friction",
-    .summary = "a line node between valve and chambers; friction as C_d A = (pi d^2/4)/sqrt(K)",
+    .summary = "more loss in the delivery line: K += k_loss (optionally its diameter and volume)",
     .params = params,
     .n_params = 3,
-    .n_states = 2,
-    .init = init,
-    .port = port,
-    .node = node,
-    .mass = mass,
+    .setup = setup,
 };

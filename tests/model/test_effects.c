@@ -159,17 +159,18 @@ static void test_relay_crack_refused_in_thesis(void **s)
 static void test_pipe_friction_port(void **s)
 {
     (void)s;
-    /* with friction the valve's delivery port leads the chamber; with extra
-     * volume it does not: the measurement that tells them apart */
-    const char *specs[2] = {"pipe_friction:circuit=front,k_loss=100", "line_volume:circuit=front,volume=0.5L"};
-    double lead[2];
-    for (int k = 0; k < 2; k++) {
+    /* The delivery line's friction makes the valve's port lead the chamber;
+     * pipe_friction widens that lead, line_volume (more volume, the same
+     * friction) much less: the measurement that tells them apart. */
+    const char *specs[3] = {NULL, "pipe_friction:circuit=front,k_loss=100", "line_volume:circuit=front,volume=0.5L"};
+    double lead[3];
+    for (int k = 0; k < 3; k++) {
         ab_effect_inst e;
-        assert_int_equal(ab_effect_parse(specs[k], &e, err, sizeof err), 0);
+        if (specs[k]) assert_int_equal(ab_effect_parse(specs[k], &e, err, sizeof err), 0);
         ab_params p;
         assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
         static ab_model mm;
-        assert_int_equal(ab_model_init(&mm, &p, AB_MODE_PHYSICAL, &e, 1, err, sizeof err), 0);
+        assert_int_equal(ab_model_init(&mm, &p, AB_MODE_PHYSICAL, &e, specs[k] ? 1 : 0, err, sizeof err), 0);
         ab_input in = {.pedal = 1.0};
         ab_output o;
         lead[k] = 0;
@@ -178,10 +179,11 @@ static void test_pipe_friction_port(void **s)
             ab_model_output(&mm, &o);
             if (o.p_22_pa - o.p_front_pa > lead[k]) lead[k] = o.p_22_pa - o.p_front_pa;
         }
-        printf("[effects] %s: P_22 leads the chamber by up to %.3f bar\n", specs[k], lead[k] / 1e5);
+        printf("[effects] %s: P_22 leads the chamber by up to %.3f bar\n", specs[k] ? specs[k] : "no effect", lead[k] / 1e5);
     }
-    assert_true(lead[0] > 0.3e5);
-    assert_true(lead[1] < 1.0);
+    assert_true(lead[0] > 0.05e5);                  /* the vehicle's own line */
+    assert_true(lead[1] > lead[0] + 1e5);
+    assert_true(lead[2] - lead[0] < 0.5 * (lead[1] - lead[0]));
 }
 
 int main(void)

@@ -113,8 +113,13 @@ static void test_release(void **s)
     }
 }
 
-/* Volume of one node's chamber(s) at x (all chambers). */
-static double vol(const ab_model *mm, int n, double x) { return (mm->node_v0[n] + mm->pc[n].area * x) * mm->pc[n].count; }
+/* Volume of one node's chamber(s) at x (all chambers), with its delivery line. */
+static double vol(const ab_model *mm, int n, double x)
+{
+    double v = (mm->node_v0[n] + mm->pc[n].area * x) * mm->pc[n].count;
+    for (int i = 0; mm->line[n].on && i < mm->line[n].n; i++) v += mm->line[n].v_m3[i];
+    return v;
+}
 
 static void test_ten_applications_boyle(void **s)
 {
@@ -225,9 +230,41 @@ static void test_random_pedals(void **s)
     assert_true(worst_over <= 1e-9);
 }
 
+/* Issue 10: a short line (small volume) with large friction once made the
+ * relay chatter between inlet and exhaust at the 1 ms step, venting ~13 g
+ * during a held application.  Now the line is the vehicle's own, changed by
+ * the effect, and stable: nothing vents while held, the tank holds. */
+static void test_small_line_hold(void **s)
+{
+    (void)s;
+    static const char *const specs[] = {"pipe_friction:circuit=rear,k_loss=40,volume=0.02e-3",
+                                        "pipe_friction:circuit=both,k_loss=400,volume=0.02e-3",
+                                        "pipe_friction:circuit=both,k_loss=1,volume=0.02e-3"};
+    for (int k = 0; k < 3; k++) {
+        ab_params p;
+        load("serial", &p);
+        ab_effect_inst e;
+        if (ab_effect_parse(specs[k], &e, err, sizeof err)) fail_msg("%s", err);
+        if (ab_model_init(&m, &p, AB_MODE_PHYSICAL, &e, 1, err, sizeof err)) fail_msg("%s", err);
+        ab_output o0, o1, o2;
+        ab_model_output(&m, &o0);
+        run(1.0, 3.0, &o1);             /* applied and settled */
+        run(1.0, 5.0, &o2);             /* held */
+        double bal = o2.m_air_kg + o2.m_exhausted_kg - o2.m_charged_kg - o0.m_air_kg;
+        printf("[physical] %s: vented while held %.3g g, rear tank %.4f -> %.4f bar, rear chambers %.4f bar, "
+               "air account %.2e kg\n", specs[k], (o2.m_exhausted_kg - o1.m_exhausted_kg) * 1e3, o1.p_tank_rear_pa / 1e5,
+               o2.p_tank_rear_pa / 1e5, o2.p_rear_pa / 1e5, bal);
+        assert_true(o2.m_exhausted_kg - o1.m_exhausted_kg < 1e-6);
+        assert_true(fabs(o2.p_tank_rear_pa - o1.p_tank_rear_pa) < 100.0);
+        assert_true(o2.p_rear_pa > 0.9 * (o2.p_tank_rear_pa - p.relay.crack_pa));
+        assert_true(fabs(bal) < 1e-3 * o0.m_air_kg);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_small_line_hold),
         cmocka_unit_test(test_mass_conserved), cmocka_unit_test(test_partial_settles),
         cmocka_unit_test(test_release), cmocka_unit_test(test_ten_applications_boyle),
         cmocka_unit_test(test_compressor_governor), cmocka_unit_test(test_random_pedals),

@@ -31,34 +31,81 @@ static char err[512];
 static void test_no_alloc_bounded(void **s)
 {
     (void)s;
-    ab_params p;
-    assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
-    ab_effect_inst fx[2];
-    assert_int_equal(ab_effect_parse("lining_wear:extra_stroke=2mm", &fx[0], err, sizeof err), 0);
-    assert_int_equal(ab_effect_parse("leak:area=0.1mm2", &fx[1], err, sizeof err), 0);
-    assert_int_equal(ab_model_init(&m, &p, AB_MODE_THESIS, fx, 2, err, sizeof err), 0);
-    long before = n_alloc;
-    uint64_t max_events = 0;
-    ab_output o;
-    for (int i = 0; i < 3000; i++) {
-        ab_input in = {.pedal = (i / 400) % 2 ? 1.0 : 0.3 * (i % 7)};
-        uint64_t e0 = m.events;
-        assert_int_equal(ab_model_step(&m, &in, 1e-3), 0);
-        ab_model_output(&m, &o);
-        if (m.events - e0 > max_events) max_events = m.events - e0;
+    for (int mode = 0; mode <= 1; mode++) {
+        ab_params p;
+        assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
+        ab_effect_inst fx[3];
+        assert_int_equal(ab_effect_parse("lining_wear:extra_stroke=2mm", &fx[0], err, sizeof err), 0);
+        assert_int_equal(ab_effect_parse("leak:area=0.1mm2", &fx[1], err, sizeof err), 0);
+        /* the physical mode with its lines, one of them changed by an effect */
+        assert_int_equal(ab_effect_parse("pipe_friction:circuit=front,k_loss=40", &fx[2], err, sizeof err), 0);
+        assert_int_equal(ab_model_init(&m, &p, mode ? AB_MODE_PHYSICAL : AB_MODE_THESIS, fx, mode ? 3 : 2, err,
+                                       sizeof err), 0);
+        long before = n_alloc;
+        uint64_t max_events = 0, sub0 = m.substeps, max_sub = 0;
+        ab_output o;
+        for (int i = 0; i < 3000; i++) {
+            ab_input in = {.pedal = (i / 400) % 2 ? 1.0 : 0.3 * (i % 7)};
+            uint64_t e0 = m.events, s0 = m.substeps;
+            assert_int_equal(ab_model_step(&m, &in, 1e-3), 0);
+            ab_model_output(&m, &o);
+            if (m.events - e0 > max_events) max_events = m.events - e0;
+            if (m.substeps - s0 > max_sub) max_sub = m.substeps - s0;
+        }
+        assert_int_equal(n_alloc - before, 0);
+        /* the event loop is bounded per sub-step, the sub-steps per step */
+        assert_true(max_events <= AB_MAX_EVENTS_PER_SUBSTEP * max_sub);
+        assert_true(max_sub <= (uint64_t)ceil(1e-3 / m.h_max - 1e-9));
+        printf("[step] %s: 3000 steps, 0 allocations, %llu sub-steps per step (h %.0f us), at most %llu events in one "
+               "step, %llu events total, %llu sub-steps\n", mode ? "physical" : "thesis", (unsigned long long)max_sub,
+               m.h_max * 1e6, (unsigned long long)max_events, (unsigned long long)m.events,
+               (unsigned long long)(m.substeps - sub0));
+        /* out-of-range dt is refused and leaves the state alone */
+        double y0 = m.y[0];
+        ab_input in = {.pedal = 1};
+        assert_int_equal(ab_model_step(&m, &in, 0.0), -1);
+        assert_int_equal(ab_model_step(&m, &in, 0.5), -1);
+        assert_int_equal(ab_model_step(&m, &in, NAN), -1);
+        assert_true(m.y[0] == y0);
     }
-    assert_int_equal(n_alloc - before, 0);
-    /* the event loop is bounded per sub-step */
-    assert_true(max_events <= AB_MAX_EVENTS_PER_SUBSTEP);
-    printf("[step] 3000 steps, 0 allocations, at most %llu events in one step, %llu events total\n",
-           (unsigned long long)max_events, (unsigned long long)m.events);
-    /* out-of-range dt is refused and leaves the state alone */
-    double y0 = m.y[0];
-    ab_input in = {.pedal = 1};
-    assert_int_equal(ab_model_step(&m, &in, 0.0), -1);
-    assert_int_equal(ab_model_step(&m, &in, 0.5), -1);
-    assert_int_equal(ab_model_step(&m, &in, NAN), -1);
-    assert_true(m.y[0] == y0);
+}
+
+/* The pipe-flow law against an independent solution: bisection on
+ * P1^2 - P2^2 = R T G^2 (f l/d + K), f = (f_lam^4 + f_Blasius^4)^(1/4),
+ * over the documented geometry and the whole pressure range. */
+static void test_pipe_flow_law(void **s)
+{
+    (void)s;
+    unsigned st = 12345;
+    double worst = 0, rt = 287.0 * 298.0, mu = 1.8e-5;
+    for (int k = 0; k < 20000; k++) {
+        st = st * 1103515245u + 12345u;
+        double u1 = (st >> 8) / 16777216.0;
+        st = st * 1103515245u + 12345u;
+        double u2 = (st >> 8) / 16777216.0;
+        st = st * 1103515245u + 12345u;
+        double u3 = (st >> 8) / 16777216.0;
+        st = st * 1103515245u + 12345u;
+        double u4 = (st >> 8) / 16777216.0;
+        double d = 2e-3 * pow(10.0, u1), l = 0.1 / 8 * pow(4000.0, u2), kk = u3 < 0.2 ? 0.0 : 50.0 * u3;
+        double p2 = 1e5 + 1e6 * u4, p1 = p2 + pow(10.0, 7.0 * ((st >> 4) % 1000) / 1000.0 - 1.0);
+        double area = 3.14159265358979 / 4 * d * d;
+        ab_pipe_piece q = {.area_m2 = area, .d_m = d, .l_over_d = l / d, .k = kk, .q_scale = d * d / (rt * mu * mu),
+                           .w_per_re = mu * area / d};
+        double w = ab_pipe_flow(&q, p1, p2, 0);
+        double lo = 0, hi = 1e9, lhs = p1 * p1 - p2 * p2;
+        for (int it = 0; it < 200; it++) {
+            double g = 0.5 * (lo + hi), re = g * d / mu;
+            double fl = 64 / re, ft = 0.3164 * pow(re, -0.25), f = pow(pow(fl, 4) + pow(ft, 4), 0.25);
+            if (rt * g * g * (f * l / d + kk) > lhs) hi = g; else lo = g;
+        }
+        double w_ref = 0.5 * (lo + hi) * area;
+        double e = fabs(w - w_ref) / w_ref;
+        if (e > worst) worst = e;
+        assert_true(ab_pipe_flow(&q, p2, p1, 0) == -w);    /* antisymmetric */
+    }
+    printf("[step] pipe-flow law: worst relative error %.2e against bisection over 20000 random pieces\n", worst);
+    assert_true(worst < 1e-6);
 }
 
 static void test_deterministic(void **s)
@@ -165,7 +212,7 @@ static void test_sweep(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law), cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_no_chatter), cmocka_unit_test(test_sweep),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -14,8 +14,13 @@ if(NOT AIRBRAKE_SANITIZE)
   target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose
 endif()
 
+# calibration against measured single numbers (airbrake fit --targets)
+add_library(airbrake_calib STATIC calib.c)
+target_include_directories(airbrake_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(airbrake_calib PUBLIC airbrake_model ${NLOPT_LIBRARY} m)
+
 add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c cmd_rt.c cmd_diag.c)
 target_include_directories(airbrake PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(airbrake PRIVATE airbrake_tools airbrake_diag airbrake_dbc airbrake_canlog airbrake_rt)
+target_link_libraries(airbrake PRIVATE airbrake_calib airbrake_tools airbrake_diag airbrake_dbc airbrake_canlog airbrake_rt)
 target_compile_definitions(airbrake PRIVATE _GNU_SOURCE AIRBRAKE_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")
 set_target_properties(airbrake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

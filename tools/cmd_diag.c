@@ -7,6 +7,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "calib.h"
 #include "cli.h"
 #include "commands.h"
 #include "diag.h"
@@ -445,6 +446,8 @@ int airbrake_cmd_diagnose(int argc, char **argv)
 
 int airbrake_cmd_fit(int argc, char **argv)
 {
+    for (int i = 1; i < argc; i++)
+        if (strcmp(argv[i], "--targets") == 0) return ab_calib_cmd(argc, argv);   /* calib.h */
     diag_opts o;
     if (parse(&o, argc, argv, "fit", "  --param SEC.KEY       a vehicle parameter to fit (airbrake params), repeatable\n")) return 2;
     if (!o.nparams) { fprintf(stderr, "airbrake fit: --param SEC.KEY is required (e.g. fbv.orifice_area)\n"); return 2; }

@@ -196,8 +196,8 @@ static void valve_areas(const ab_model *m, const double *y, const double *port, 
     e[AB_NODE_CONTROL] = (t21 - p21) / p->fbv.band_pa;
     e[AB_NODE_FRONT] = (t22 - p22) / p->fbv.band_pa;
     e[AB_NODE_REAR] = (p4 - p->relay.crack_pa - p2) / p->relay.band_pa;
-    double amax_in[AB_NODE_COUNT] = {cd * p->fbv.orifice_area_m2, cd * p->fbv.orifice_area_m2,
-                                     cdr * p->relay.orifice_area_m2};
+    double amax_in[AB_NODE_COUNT] = {cd * p->fbv.inlet_area_m2, cd * p->fbv.inlet_area_m2,
+                                     cdr * p->relay.inlet_area_m2};
     double amax_ex[AB_NODE_COUNT] = {cd * p->fbv.exhaust_area_m2, cd * p->fbv.exhaust_area_m2,
                                      cdr * p->relay.exhaust_area_m2};
     for (int n = 0; n < AB_NODE_COUNT; n++) {
@@ -420,34 +420,92 @@ void ab_model_apply_event(ab_model *m, int k, double *y)
 
 static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic);
 
-/* Cuts the line feeding node n into its pieces (model.h): node 0 holds half
- * a piece and the valve's delivery chamber, inner nodes a piece, and the
- * last half piece is lumped with the chamber node; extra volume (effects)
- * is spread the same way.  States follow those of the effects.  Returns
- * the volume lumped with the node (all chambers). */
+/* Pressure difference below which the cap decides a piece's flow (at the
+ * highest pressure of the model): where law(dP) = cap dP.  0 if the cap
+ * never acts above 1 Pa. */
+static double cap_band_pa(const ab_pipe_piece *pp, double p_hi)
+{
+    double lo = 1.0, hi = 0.5 * p_hi;
+    if (ab_pipe_flow(pp, p_hi, p_hi - lo, 0) <= pp->cap_kg_s_pa * lo) return 0.0;
+    if (ab_pipe_flow(pp, p_hi, p_hi - hi, 0) > pp->cap_kg_s_pa * hi) return hi;
+    for (int it = 0; it < 40; it++) {
+        double mid = sqrt(lo * hi);
+        if (ab_pipe_flow(pp, p_hi, p_hi - mid, 0) > pp->cap_kg_s_pa * mid) lo = mid;
+        else hi = mid;
+    }
+    return hi;
+}
+
+/* Cuts the line feeding node n into pieces (model.h): node 0 holds half a
+ * piece and the valve's delivery chamber, inner nodes a piece, and the last
+ * half piece is lumped with the chamber node; extra volume (effects) is
+ * spread the same way.  Each piece's conductance cap makes the ladder
+ * stable at solver.line_substep: by Gershgorin, node i with volume V_i and
+ * two pieces of conductance <= c has |lambda| <= 2 R T (2 c) / V_i; with
+ * c = min(V_ends) / (2 R T h) that is 2 / h, inside RK4's 2.78.  The cap
+ * must not change the physics: the line takes the most segments (up to its
+ * `segments`) for which it acts only below AB_LINE_CAP_BAND_PA; a line
+ * that fails even as one piece is so short and wide that its pressure drop
+ * is of that order too, and it is lumped with the chambers (no line node,
+ * as before issue 10).  States follow those of the effects.  Returns the
+ * volume lumped with the node (all chambers). */
 static double line_setup(ab_model *m, int n, const ab_line_params *lp)
 {
     const ab_params *q = &m->par;
     ab_line *ln = &m->line[n];
-    ln->n = (int)lp->segments;
-    ln->y0 = m->ny;
-    m->ny += ln->n;
     double area = PI / 4 * lp->diameter_m * lp->diameter_m * lp->count;
-    double v_piece = (area * lp->length_m + lp->extra_volume_m3) / ln->n;
+    double v_line = area * lp->length_m + lp->extra_volume_m3;
     double mu = air_viscosity(q->temperature_k);
-    for (int i = 0; i < ln->n; i++) {
-        ln->v_m3[i] = i == 0 ? 0.5 * v_piece : v_piece;
-        ab_pipe_piece *pp = &ln->piece[i];
-        pp->area_m2 = area;
-        pp->d_m = lp->diameter_m;
-        pp->l_over_d = lp->length_m / ln->n / lp->diameter_m;
-        pp->k = (lp->k_minor + lp->k_extra) / ln->n;
-        pp->q_scale = lp->diameter_m * lp->diameter_m / (m->gas.rt * mu * mu);
-        pp->w_per_re = mu * area / lp->diameter_m;
-        pp->cap_kg_s_pa = 0.0;
+    double v_chambers = n == AB_NODE_CONTROL ? q->relay.volume0_m3
+                        : n == AB_NODE_FRONT ? q->front.volume0_m3 * q->front.count : q->rear.volume0_m3 * q->rear.count;
+    double v_port = n == AB_NODE_REAR ? q->relay.port_volume_m3 : q->fbv.port_volume_m3;
+    double p_hi = fabs(m->p_boyle) + q->atm_pa, h = q->line_substep_s;
+    int segs = (int)lp->segments;
+    for (; segs >= 1; segs--) {
+        double v_piece = v_line / segs, worst = 0.0;
+        ln->n = segs;
+        for (int i = 0; i < segs; i++) ln->v_m3[i] = (i == 0 ? 0.5 * v_piece + v_port : v_piece);
+        for (int i = 0; i < segs; i++) {
+            ab_pipe_piece *pp = &ln->piece[i];
+            pp->area_m2 = area;
+            pp->d_m = lp->diameter_m;
+            pp->l_over_d = lp->length_m / segs / lp->diameter_m;
+            pp->k = (lp->k_minor + lp->k_extra) / segs;
+            pp->q_scale = lp->diameter_m * lp->diameter_m / (m->gas.rt * mu * mu);
+            pp->w_per_re = mu * area / lp->diameter_m;
+            double v_down = i + 1 < segs ? ln->v_m3[i + 1] : v_chambers + 0.5 * v_piece;
+            pp->cap_kg_s_pa = fmin(ln->v_m3[i], v_down) / (2.0 * m->gas.rt * h);
+            worst = fmax(worst, cap_band_pa(pp, p_hi));
+        }
+        ln->cap_band_pa = worst;
+        if (worst <= AB_LINE_CAP_BAND_PA) {
+            ln->y0 = m->ny;
+            m->ny += segs;
+            return 0.5 * v_piece;
+        }
     }
-    ln->v_m3[0] += n == AB_NODE_REAR ? q->relay.port_volume_m3 : q->fbv.port_volume_m3;
-    return 0.5 * v_piece;
+    /* Even one piece lets the cap act above the band.  If the line's own
+     * pressure drop at the valve's full (choked) flow is smaller still, its
+     * friction cannot matter: lump it.  Otherwise keep the one piece: the
+     * cap then only slows the last cap_band_pa of its equalisation. */
+    const ab_pipe_piece *pp = &ln->piece[0];
+    int phys = m->mode == AB_MODE_PHYSICAL;
+    double a_in = n == AB_NODE_REAR ? q->relay.discharge_coeff * (phys ? q->relay.inlet_area_m2 : q->relay.orifice_area_m2)
+                                    : q->fbv.discharge_coeff * (phys ? q->fbv.inlet_area_m2 : q->fbv.orifice_area_m2);
+    double w_ref = a_in * m->gas.k_choked * p_hi, lo = 0.0, hi = 0.5 * p_hi;
+    for (int it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (ab_pipe_flow(pp, p_hi, p_hi - mid, 0) < w_ref) lo = mid;
+        else hi = mid;
+    }
+    if (hi >= ln->cap_band_pa) {
+        ln->y0 = m->ny;
+        m->ny += 1;
+        return 0.5 * v_line;
+    }
+    ln->on = 0;
+    ln->n = 0;
+    return v_line;
 }
 
 /* ---- init ------------------------------------------------------------------ */
@@ -570,35 +628,22 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
     int worst = 0, pneu = 0;
-    m->h_max = stable_substep(m, &worst, &pneu);
+    double h_stable = stable_substep(m, &worst, &pneu);
+    m->h_max = h_stable;
     if (m->h_max > q->solver_substep_s) m->h_max = q->solver_substep_s;
-    int any_line = 0;
-    for (int n = 0; n < AB_NODE_COUNT; n++) any_line |= m->line[n].on;
-    if (any_line) {
-        /* The lines' conductance cap (ab_pipe_flow) makes them stable at
-         * line_substep_s: by Gershgorin, node i with volume V_i and two
-         * pieces of conductance <= c has |lambda| <= 2 R T (2 c) / V_i; with
-         * c = min(V_ends) / (2 R T h) that is 2 / h, inside RK4's 2.78. */
-        double h = q->line_substep_s;
-        if (m->h_max > h) m->h_max = h;
-        for (int n = 0; n < AB_NODE_COUNT; n++) {
-            ab_line *ln = &m->line[n];
-            for (int i = 0; ln->on && i < ln->n; i++) {
-                double v_down = i + 1 < ln->n ? ln->v_m3[i + 1] : m->node_v0[n] * m->pc[n].count;
-                double v = fmin(ln->v_m3[i], v_down);
-                ln->piece[i].cap_kg_s_pa = v / (2.0 * m->gas.rt * h);
-            }
-        }
-    }
-    if (m->h_max < 1e-3 / AB_MAX_SUBSTEPS_PER_MS) {
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        if (m->line[n].on && m->h_max > q->line_substep_s) m->h_max = q->line_substep_s;
+    /* refused for stiffness, not for a short sub-step the user asked for */
+    if (h_stable < 1e-3 / AB_MAX_SUBSTEPS_PER_MS) {
+        m->h_max = h_stable;
         static const char *const sec[AB_NODE_COUNT] = {"front_chamber", "relay", "rear_chamber"};
         static const char *const what[AB_NODE_COUNT] = {"front chambers", "relay control node", "rear chambers"};
         const char *fix = !pneu ? (worst == AB_NODE_CONTROL ? "raise %s.mass, or lower its damping / spring_rate / piston_area"
                                                             : "raise %s.mass, or lower its damping / spring_rate / area")
-                          : worst == AB_NODE_CONTROL ? "raise relay.volume0 or control_line.length/diameter, or lower fbv.orifice_area"
-                          : worst == AB_NODE_FRONT ? "raise front_chamber.volume0, or lower fbv.orifice_area / exhaust_area"
-                          : "raise rear_chamber.volume0, or lower relay.orifice_area / exhaust_area";
-        char fixbuf[160];
+                          : worst == AB_NODE_CONTROL ? "raise relay.volume0 or control_line.length/diameter, or lower fbv.inlet_area (thesis: orifice_area)"
+                          : worst == AB_NODE_FRONT ? "raise front_chamber.volume0, or lower fbv.inlet_area (thesis: orifice_area) / exhaust_area"
+                          : "raise rear_chamber.volume0, or lower relay.inlet_area (thesis: orifice_area) / exhaust_area";
+        char fixbuf[200];
         snprintf(fixbuf, sizeof fixbuf, fix, sec[worst]);
         snprintf(err, errlen, "parameters too stiff for a bounded real-time step: the %s (%s) would need an RK4 "
                  "sub-step of %.3g us (valid: >= %.3g us): %s", what[worst], pneu ? "orifice against its volume"
@@ -618,9 +663,11 @@ static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic)
 {
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
-    double cda[AB_NODE_COUNT] = {p->fbv.discharge_coeff * p->fbv.orifice_area_m2,
-                                 p->fbv.discharge_coeff * p->fbv.orifice_area_m2,
-                                 p->relay.discharge_coeff * p->relay.orifice_area_m2};
+    int phys = m->mode == AB_MODE_PHYSICAL;
+    double a_fbv = phys ? p->fbv.inlet_area_m2 : p->fbv.orifice_area_m2;
+    double a_rv = phys ? p->relay.inlet_area_m2 : p->relay.orifice_area_m2;
+    double cda[AB_NODE_COUNT] = {p->fbv.discharge_coeff * a_fbv, p->fbv.discharge_coeff * a_fbv,
+                                 p->relay.discharge_coeff * a_rv};
     double pmax = fabs(m->p_boyle) + p->atm_pa, h = 1.0;
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         const piston *pc = &m->pc[n];

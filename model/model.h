@@ -33,8 +33,9 @@
  * where the thesis's sensors sat (section 4.1).  The lines are isothermal
  * (thin tubes exchange heat with their walls within milliseconds).  Their
  * conductance near zero flow (laminar, Re below ~1000) is capped at what
- * the sub-step solver.line_substep integrates stably (see core.c): that
- * changes flows only within a few ten Pa of equilibrium.
+ * the sub-step solver.line_substep integrates stably (see core.c), and the
+ * segments are chosen so that the cap acts only within AB_LINE_CAP_BAND_PA
+ * of equilibrium.
  *
  * Units: SI everywhere inside (Pa, m, m^2, m^3, kg, N, s, K).  Pressures in
  * ab_output are gauge.  Names carry units at this boundary.
@@ -72,6 +73,7 @@
 #define AB_ORIFICE_TAB 256         /* intervals of the orifice-law table */
 #define AB_LINE_MAX_SEGMENTS 8     /* pressure nodes per delivery line */
 #define AB_LINE_NEWTON_ITER 4      /* Newton steps of the pipe-flow law (converged to < 1e-6, test_step) */
+#define AB_LINE_CAP_BAND_PA 500.0  /* the lines' conductance cap may act only below this dP (core.c) */
 
 /* ---- parameters (a vehicle) --------------------------------------------- */
 
@@ -124,6 +126,7 @@ typedef struct ab_fbv_params {
     double predominance_pa;    /* front delivery lags port 21 by this (P_FBV), gauge       */
     double actuation_time_s;   /* pedal actuation time of the thesis's application (t_delay) */
     /* physical mode only (not in the thesis): */
+    double inlet_area_m2;      /* inlet seat area, fully open (the thesis's A_v was fitted in its own convention) */
     double exhaust_area_m2;    /* exhaust orifice area, fully open                         */
     double band_pa;            /* proportional band: pressure error that opens a seat fully */
     double port_volume_m3;     /* delivery chamber of each port inside the valve (line's first node) */
@@ -141,6 +144,7 @@ typedef struct ab_relay_params {
     double discharge_coeff;    /* C_d_rv */
     double threshold_pa;       /* control pressure that opens the supply orifice (P_th_rv), gauge; thesis mode */
     /* physical mode only (not in the thesis): */
+    double inlet_area_m2;      /* supply seat area, fully open (the thesis's A_v_rv: its own convention) */
     double crack_pa;           /* delivery = control - crack; below it the valve stays shut  */
     double exhaust_area_m2;    /* exhaust orifice area, fully open                         */
     double band_pa;            /* proportional band of the balanced valve                  */
@@ -167,7 +171,10 @@ typedef struct ab_line_params {
     double length_m;           /* length of one pipe */
     double count;              /* identical pipes in parallel */
     double k_minor;            /* minor losses of the fittings, whole line (dp = K rho v^2 / 2) */
-    double segments;           /* pressure nodes along the line, 1 .. AB_LINE_MAX_SEGMENTS */
+    double segments;           /* pressure nodes along the line, 1 .. AB_LINE_MAX_SEGMENTS (at most:
+                                  fewer where the cap would act above AB_LINE_CAP_BAND_PA; none --
+                                  lumped with the chambers -- where even one would and the line's
+                                  own drop at full flow is smaller than that; see core.c) */
     /* set by effects' setup, not by vehicle files: */
     double extra_volume_m3;    /* more volume along the line (line_volume), all pipes */
     double k_extra;            /* more minor losses (pipe_friction); > 0 also puts the line in the thesis mode */
@@ -322,6 +329,7 @@ typedef struct ab_line {
     int on;               /* 0: the node's valve delivers into the node itself */
     int n;                /* pressure nodes (= pieces) */
     int y0;               /* index of node 0 (the valve end) in ab_model.y */
+    double cap_band_pa;   /* dP below which the cap acts (<= AB_LINE_CAP_BAND_PA) */
     double v_m3[AB_LINE_MAX_SEGMENTS];      /* volume of each node, all pipes */
     ab_pipe_piece piece[AB_LINE_MAX_SEGMENTS]; /* piece i: node i -> node i+1 (the last: -> chambers) */
 } ab_line;

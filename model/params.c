@@ -32,6 +32,7 @@ const ab_param_def ab_param_table[] = {
     {"fbv", "discharge_coeff", AB_DIM_NONE, F(fbv.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d)"},
     {"fbv", "predominance", AB_DIM_PRESSURE, F(fbv.predominance_pa), 0, 2e5, "front circuit lag behind port 21 (P_FBV), gauge"},
     {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the thesis's application (t_delay)"},
+    {"fbv", "inlet_area", AB_DIM_AREA, F(fbv.inlet_area_m2), 1e-6, 3e-4, "inlet seat area, fully open (physical mode; orifice_area is the thesis mode's)"},
     {"fbv", "exhaust_area", AB_DIM_AREA, F(fbv.exhaust_area_m2), 1e-6, 3e-4, "exhaust area, fully open (physical mode)"},
     {"fbv", "band", AB_DIM_PRESSURE, F(fbv.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
     {"fbv", "port_volume", AB_DIM_VOLUME, F(fbv.port_volume_m3), 1e-5, 1e-3, "delivery chamber of each port inside the valve (physical mode)"},
@@ -45,6 +46,7 @@ const ab_param_def ab_param_table[] = {
     {"relay", "orifice_area", AB_DIM_AREA, F(relay.orifice_area_m2), 1e-6, 5e-4, "supply orifice area (A_v_rv)"},
     {"relay", "discharge_coeff", AB_DIM_NONE, F(relay.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d_rv)"},
     {"relay", "threshold", AB_DIM_PRESSURE, F(relay.threshold_pa), 0, 2e6, "control pressure opening the supply orifice (P_th_rv), gauge (thesis mode)"},
+    {"relay", "inlet_area", AB_DIM_AREA, F(relay.inlet_area_m2), 1e-6, 5e-4, "supply seat area, fully open (physical mode; orifice_area is the thesis mode's)"},
     {"relay", "crack", AB_DIM_PRESSURE, F(relay.crack_pa), 0, 1e5, "delivery = control - crack (physical mode)"},
     {"relay", "exhaust_area", AB_DIM_AREA, F(relay.exhaust_area_m2), 1e-6, 5e-4, "exhaust area, fully open (physical mode)"},
     {"relay", "band", AB_DIM_PRESSURE, F(relay.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
@@ -121,11 +123,13 @@ void ab_params_default(ab_params *p)
                                  .exhaust_area_m2 = 56e-6, .band_pa = 0.3e5};
     p->compressor = (ab_compressor_params){.enabled = 0, .cut_out_pa = 8.2e5, .flow_kg_s = 5e-3};
     p->fbv.port_volume_m3 = 0.05e-3;
+    p->fbv.inlet_area_m2 = 18.80e-6;    /* physical mode, calibrated: vehicles/calibrate.sh */
+    p->relay.inlet_area_m2 = 23.48e-6;
     p->relay.port_volume_m3 = 0.05e-3;
     /* Pdot_rv.m; the lines' split of the [pipes] totals: vehicles/serial.ini */
     p->control_line = (ab_line_params){.diameter_m = 0.006, .length_m = 9.666, .count = 1, .k_minor = 2, .segments = 3};
-    p->front_line = (ab_line_params){.diameter_m = 0.009, .length_m = 5.9, .count = 1, .k_minor = 2, .segments = 3};
-    p->rear_line = (ab_line_params){.diameter_m = 0.008, .length_m = 2.7, .count = 2, .k_minor = 2, .segments = 2};
+    p->front_line = (ab_line_params){.diameter_m = 0.009, .length_m = 7.09, .count = 1, .k_minor = 2, .segments = 3};
+    p->rear_line = (ab_line_params){.diameter_m = 0.008, .length_m = 3.85, .count = 2, .k_minor = 2, .segments = 2};
     p->pipes[AB_PIPE_8X1] = (ab_pipe_params){0.006, 13.183};
     p->pipes[AB_PIPE_10X1] = (ab_pipe_params){0.008, 5.436};
     p->pipes[AB_PIPE_12X1_5] = (ab_pipe_params){0.009, 11.831};

@@ -17,11 +17,11 @@
 
 static const char *const kind_names[AB_T_COUNT] = {
     "response_front", "response_rear", "response_front_rounded", "response_rear_rounded", "port22_t10",
-    "port21_t10", "port22_t75", "port21_t75", "port22_final", "port21_final", "cut_in"};
+    "port21_t10", "port22_t75", "port21_t75", "port22_final", "port21_final", "cut_in", "pedal_time", "pedal_delay"};
 
 const char *ab_target_name(ab_target_kind k) { return k < AB_T_COUNT ? kind_names[k] : "?"; }
 
-static int is_time(ab_target_kind k) { return k <= AB_T_PORT21_T75; }
+static int is_time(ab_target_kind k) { return k <= AB_T_PORT21_T75 || k >= AB_T_PEDAL_TIME; }
 
 /* ---- the targets file ------------------------------------------------------ */
 
@@ -90,6 +90,7 @@ int ab_targets_load(const char *path, ab_target *t, int max, char *err, size_t e
         }
         x->kind = (ab_target_kind)k;
         x->check_only = x->kind == AB_T_RESPONSE_FRONT_ROUNDED || x->kind == AB_T_RESPONSE_REAR_ROUNDED;
+        x->condition = x->kind >= AB_T_PEDAL_TIME;
         double scale;
         const char *u = fld[3];
         if (is_time(x->kind)) {
@@ -149,12 +150,13 @@ static double first_crossing(const trace *tr, const double *v, double level)
     return c.t_s;
 }
 
-int ab_calib_eval(const ab_params *p, ab_mode mode, double pedal_time_s, double *value, char *err, size_t errlen)
+int ab_calib_eval(const ab_params *p, ab_mode mode, double pedal_delay_s, double pedal_time_s, double *value, char *err,
+                  size_t errlen)
 {
     static ab_pedal pd;
     static trace tr;
     char spec[96];
-    snprintf(spec, sizeof spec, "ramp:at=0,time=%.9g,level=100%%", pedal_time_s);
+    snprintf(spec, sizeof spec, "ramp:at=%.9g,time=%.9g,level=100%%", pedal_delay_s, pedal_time_s);
     if (ab_pedal_parse(spec, p, mode, &pd, err, errlen)) return -1;
     pd.t_actuation_s = 0.0;
     tr.n = 0;
@@ -172,6 +174,8 @@ int ab_calib_eval(const ab_params *p, ab_mode mode, double pedal_time_s, double 
     value[AB_T_PORT22_FINAL] = f22;
     value[AB_T_PORT21_FINAL] = f21;
     value[AB_T_CUT_IN] = p->supply_pa;
+    value[AB_T_PEDAL_TIME] = pedal_time_s;
+    value[AB_T_PEDAL_DELAY] = pedal_delay_s;
     return 0;
 }
 
@@ -179,7 +183,8 @@ int ab_calib_eval(const ab_params *p, ab_mode mode, double pedal_time_s, double 
 
 typedef struct freep {
     int veh;                     /* -1: every vehicle */
-    const ab_param_def *d;       /* NULL: pedal.time */
+    const ab_param_def *d;       /* NULL: pedal.time or pedal.delay */
+    int delay;                   /* pedal.delay */
     double lo, hi, x0;
     char name[96];
 } freep;
@@ -189,7 +194,7 @@ typedef struct problem {
     int nveh, nt, nfree;
     char vname[AB_CALIB_MAX_VEHICLES][AB_NAME_LEN];
     ab_params base[AB_CALIB_MAX_VEHICLES];
-    double pedal_s[AB_CALIB_MAX_VEHICLES];
+    double pedal_s[AB_CALIB_MAX_VEHICLES], delay_s[AB_CALIB_MAX_VEHICLES];
     ab_target t[AB_CALIB_MAX_TARGETS];
     int tveh[AB_CALIB_MAX_TARGETS];
     freep fr[AB_CALIB_MAX_FREE];
@@ -216,15 +221,16 @@ static int evaluate_all(problem *P, const double *x)
     P->evals++;
     for (int v = 0; v < P->nveh; v++) {
         ab_params p = P->base[v];
-        double ped = P->pedal_s[v];
+        double ped = P->pedal_s[v], del = P->delay_s[v];
         for (int j = 0; j < P->nfree; j++) {
             const freep *f = &P->fr[j];
             if (f->veh >= 0 && f->veh != v) continue;
             if (f->d) *ab_param_ptr(&p, f->d) = x[j];
+            else if (f->delay) del = x[j];
             else ped = x[j];
         }
         double val[AB_T_COUNT];
-        if (ab_calib_eval(&p, P->mode, ped, val, P->err, sizeof P->err)) return -1;
+        if (ab_calib_eval(&p, P->mode, del, ped, val, P->err, sizeof P->err)) return -1;
         for (int i = 0; i < P->nt; i++)
             if (P->tveh[i] == v) P->model[i] = val[P->t[i].kind];
     }
@@ -242,7 +248,7 @@ static double objective(unsigned n, const double *u, double *grad, void *data)
 {
     (void)grad;
     problem *P = data;
-    double x[AB_CALIB_MAX_FREE];
+    double x[AB_CALIB_MAX_FREE] = {0};
     for (unsigned j = 0; j < n; j++) x[j] = from_u(&P->fr[j], u[j] < 0 ? 0 : u[j] > 1 ? 1 : u[j]);
     if (evaluate_all(P, x)) { P->failed = 1; return HUGE_VAL; }
     double s = 0;
@@ -282,9 +288,11 @@ static int find_vehicle(const problem *P, const char *name)
     return -1;
 }
 
-/* "[VEH:]SEC.KEY" -> vehicle index (-1 all) and parameter (NULL: pedal.time) */
-static int parse_target_param(problem *P, const char *spec, int *veh, const ab_param_def **d, char *rest, size_t rl)
+/* "[VEH:]SEC.KEY" -> vehicle index (-1 all) and parameter (NULL: pedal.time, *delay: pedal.delay) */
+static int parse_target_param(problem *P, const char *spec, int *veh, const ab_param_def **d, int *delay, char *rest,
+                              size_t rl)
 {
+    *delay = 0;
     const char *colon = strchr(spec, ':');
     *veh = -1;
     if (colon) {
@@ -300,9 +308,10 @@ static int parse_target_param(problem *P, const char *spec, int *veh, const ab_p
     snprintf(key, sizeof key, "%.*s", (int)(eq - spec), spec);
     snprintf(rest, rl, "%s", eq + 1);
     if (strcmp(key, "pedal.time") == 0) { *d = NULL; return 0; }
+    if (strcmp(key, "pedal.delay") == 0) { *d = NULL; *delay = 1; return 0; }
     *d = ab_param_find_dotted(key);
     if (!*d) {
-        snprintf(P->err, sizeof P->err, "'%s': unknown parameter '%s' (valid: pedal.time, or see airbrake params)", spec, key);
+        snprintf(P->err, sizeof P->err, "'%s': unknown parameter '%s' (valid: pedal.time, pedal.delay, or see airbrake params)", spec, key);
         return -1;
     }
     return 0;
@@ -314,7 +323,8 @@ static void print_usage(void)
             "usage: airbrake fit --targets FILE [options]\n"
             "  --targets FILE        measured single numbers (vehicles/thesis_tests.csv)\n"
             "  --free [VEH:]SEC.KEY=MIN..MAX  fit this parameter (units allowed), shared by every vehicle\n"
-            "                        or one vehicle's; VEH:pedal.time = the test's pedal ramp time [0.2 s]\n"
+            "                        or one vehicle's; VEH:pedal.time = the test's pedal ramp time [0.2 s],\n"
+            "                        VEH:pedal.delay = when the ramp starts after the test's time 0 [0 s]\n"
             "  --set [VEH:]SEC.KEY=VALUE      hold a parameter at a value\n"
             "  --mode physical|thesis   [physical]\n"
             "  --maxeval N           simulations of the fit [300]\n");
@@ -386,22 +396,28 @@ int ab_calib_cmd(int argc, char **argv)
         }
         P.tveh[i] = v;
     }
+    for (int i = 0; i < P.nt; i++) {
+        if (P.t[i].kind == AB_T_PEDAL_TIME) P.pedal_s[P.tveh[i]] = P.t[i].value;
+        if (P.t[i].kind == AB_T_PEDAL_DELAY) P.delay_s[P.tveh[i]] = P.t[i].value;
+        if (P.t[i].condition) P.t[i].check_only = 1;
+    }
     for (int k = 0; k < nset; k++) {
-        int veh; const ab_param_def *d; char rest[96]; double val;
-        if (parse_target_param(&P, sets[k], &veh, &d, rest, sizeof rest) || parse_value(&P, d, rest, &val)) {
+        int veh, delay; const ab_param_def *d; char rest[96]; double val;
+        if (parse_target_param(&P, sets[k], &veh, &d, &delay, rest, sizeof rest) || parse_value(&P, d, rest, &val)) {
             fprintf(stderr, "airbrake fit: --set %s\n", P.err);
             return 2;
         }
         for (int v = 0; v < P.nveh; v++) {
             if (veh >= 0 && v != veh) continue;
             if (d) *ab_param_ptr(&P.base[v], d) = val;
+            else if (delay) P.delay_s[v] = val;
             else P.pedal_s[v] = val;
         }
     }
     for (int k = 0; k < nfr; k++) {
         freep *f = &P.fr[P.nfree];
         char rest[96];
-        if (parse_target_param(&P, frees[k], &f->veh, &f->d, rest, sizeof rest)) { fprintf(stderr, "airbrake fit: --free %s\n", P.err); return 2; }
+        if (parse_target_param(&P, frees[k], &f->veh, &f->d, &f->delay, rest, sizeof rest)) { fprintf(stderr, "airbrake fit: --free %s\n", P.err); return 2; }
         char *dots = strstr(rest, "..");
         if (!dots) { fprintf(stderr, "airbrake fit: --free %s: expected MIN..MAX\n", frees[k]); return 2; }
         *dots = '\0';
@@ -410,15 +426,15 @@ int ab_calib_cmd(int argc, char **argv)
             return 2;
         }
         int v0 = f->veh >= 0 ? f->veh : 0;
-        f->x0 = f->d ? ab_param_get(&P.base[v0], f->d) : P.pedal_s[v0];
+        f->x0 = f->d ? ab_param_get(&P.base[v0], f->d) : f->delay ? P.delay_s[v0] : P.pedal_s[v0];
         if (f->x0 < f->lo) f->x0 = f->lo;
         if (f->x0 > f->hi) f->x0 = f->hi;
         snprintf(f->name, sizeof f->name, "%s%s%s%s%s", f->veh >= 0 ? P.vname[f->veh] : "", f->veh >= 0 ? ":" : "",
-                 f->d ? f->d->section : "pedal", ".", f->d ? f->d->key : "time");
+                 f->d ? f->d->section : "pedal", ".", f->d ? f->d->key : f->delay ? "delay" : "time");
         P.nfree++;
     }
     /* before */
-    double x[AB_CALIB_MAX_FREE], u[AB_CALIB_MAX_FREE], before[AB_CALIB_MAX_TARGETS];
+    double x[AB_CALIB_MAX_FREE] = {0}, u[AB_CALIB_MAX_FREE] = {0}, before[AB_CALIB_MAX_TARGETS] = {0};
     for (int j = 0; j < P.nfree; j++) { x[j] = P.fr[j].x0; u[j] = to_u(&P.fr[j], x[j]); }
     if (evaluate_all(&P, x)) { fprintf(stderr, "airbrake fit: %s\n", P.err); return 2; }
     memcpy(before, P.model, sizeof before);
@@ -426,7 +442,8 @@ int ab_calib_cmd(int argc, char **argv)
     for (int i = 0; i < P.nt; i++) if (!P.t[i].check_only) chi0 += weighted(&P, i) * weighted(&P, i);
     double chi = chi0, sig[AB_CALIB_MAX_FREE] = {0};
     int nfit = 0;
-    for (int i = 0; i < P.nt; i++) nfit += !P.t[i].check_only;
+    int ncond = 0;
+    for (int i = 0; i < P.nt; i++) { nfit += !P.t[i].check_only; ncond += P.t[i].condition; }
     if (P.nfree > 0) {
         nlopt_opt o = nlopt_create(NLOPT_LN_BOBYQA, (unsigned)P.nfree);
         double lo[AB_CALIB_MAX_FREE], hi[AB_CALIB_MAX_FREE];
@@ -445,7 +462,7 @@ int ab_calib_cmd(int argc, char **argv)
         /* uncertainty: J of the weighted residuals by central differences */
         static double J[AB_CALIB_MAX_TARGETS][AB_CALIB_MAX_FREE];
         for (int j = 0; j < P.nfree; j++) {
-            double xp[AB_CALIB_MAX_FREE], xm[AB_CALIB_MAX_FREE], rp[AB_CALIB_MAX_TARGETS], h = 0.01 * (P.fr[j].hi - P.fr[j].lo);
+            double xp[AB_CALIB_MAX_FREE] = {0}, xm[AB_CALIB_MAX_FREE] = {0}, rp[AB_CALIB_MAX_TARGETS] = {0}, h = 0.01 * (P.fr[j].hi - P.fr[j].lo);
             memcpy(xp, x, sizeof xp);
             memcpy(xm, x, sizeof xm);
             xp[j] = fmin(x[j] + h, P.fr[j].hi);
@@ -472,12 +489,15 @@ int ab_calib_cmd(int argc, char **argv)
             for (int j = 0; j < P.nfree; j++) sig[j] = NAN;
     }
     printf("fit --targets %s: %s mode, %d targets (%d fitted), %d free parameters, %ld simulations\n", tfile,
-           ab_mode_name(P.mode), P.nt, nfit, P.nfree, P.evals);
+           ab_mode_name(P.mode), P.nt - ncond, nfit, P.nfree, P.evals);
+    for (int v = 0; v < P.nveh; v++)
+        printf("test of %s: full pedal travel in a %.4f s ramp from t = %.4f s\n", P.vname[v], P.pedal_s[v], P.delay_s[v]);
     printf("%-10s %-22s %10s %10s %10s %10s %9s %-4s %s\n", "vehicle", "target", "measured", "before", "model",
            "residual", "tolerance", "ok", "source");
     int fails = 0;
     for (int i = 0; i < P.nt; i++) {
         const ab_target *t = &P.t[i];
+        if (t->condition) continue;
         double sc = is_time(t->kind) ? 1.0 : 1e5;
         const char *un = is_time(t->kind) ? "s" : "bar";
         int ok = fabs(P.model[i] - t->value) <= t->tolerance * (1 + 1e-9);

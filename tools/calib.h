@@ -22,20 +22,23 @@
 
 #define AB_CALIB_MAX_TARGETS 64
 #define AB_CALIB_MAX_VEHICLES 4
-#define AB_CALIB_MAX_FREE 12
+#define AB_CALIB_MAX_FREE 16
 
 typedef enum ab_target_kind {
     AB_T_RESPONSE_FRONT, AB_T_RESPONSE_REAR, AB_T_RESPONSE_FRONT_ROUNDED, AB_T_RESPONSE_REAR_ROUNDED,
     AB_T_PORT22_T10, AB_T_PORT21_T10, AB_T_PORT22_T75, AB_T_PORT21_T75, AB_T_PORT22_FINAL, AB_T_PORT21_FINAL,
-    AB_T_CUT_IN, AB_T_COUNT
+    AB_T_CUT_IN,
+    AB_T_PEDAL_TIME, AB_T_PEDAL_DELAY,   /* not targets: the test's application (ramp time, start) */
+    AB_T_COUNT
 } ab_target_kind;
 
 typedef struct ab_target {
-    char vehicle[AB_NAME_LEN];
-    ab_target_kind kind;
     double value, resolution, tolerance;   /* SI (s, Pa gauge) */
-    int check_only;                        /* the rounded duplicates: printed, not fitted */
+    char vehicle[AB_NAME_LEN];
     char source[128];
+    ab_target_kind kind;
+    int check_only;                        /* the rounded duplicates: printed, not fitted */
+    int condition;                         /* pedal_time / pedal_delay: sets the test's application */
     int line;
 } ab_target;
 
@@ -47,8 +50,10 @@ const char *ab_target_name(ab_target_kind k);
 int ab_targets_load(const char *path, ab_target *t, int max, char *err, size_t errlen);
 
 /* The model values of one vehicle's targets: kinds [AB_T_COUNT], NAN where
- * never reached.  pedal_time_s: the application's ramp time. */
-int ab_calib_eval(const ab_params *p, ab_mode mode, double pedal_time_s, double *value, char *err, size_t errlen);
+ * never reached.  The application: full travel in a ramp of pedal_time_s
+ * starting pedal_delay_s after t = 0, from which the times count. */
+int ab_calib_eval(const ab_params *p, ab_mode mode, double pedal_delay_s, double pedal_time_s, double *value, char *err,
+                  size_t errlen);
 
 /* airbrake fit --targets ...: the CLI. */
 int ab_calib_cmd(int argc, char **argv);

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "effect.h"
 #include "params.h"
 #include "response.h"
 #include "vehicle.h"
@@ -103,8 +104,10 @@ static void test_release(void **s)
         run(1.0, 2.0, &o);
         assert_true(o.p_front_pa > 5e5 && o.p_rear_pa > 5e5);
         assert_true(o.x_front_m > 0.9 * p.front.stroke_max_m);
-        run(0.0, 2.0, &o);
-        printf("[physical] %-9s 2 s after release: front %.4f rear %.4f control %.4f bar, strokes %.3f %.3f mm\n",
+        /* 3 s: the prototype's calibrated front line (7.8 m, K 16.6) vents
+         * its chambers through the FBV exhaust in about 2.3 s */
+        run(0.0, 3.0, &o);
+        printf("[physical] %-9s 3 s after release: front %.4f rear %.4f control %.4f bar, strokes %.3f %.3f mm\n",
                veh[v], o.p_front_pa / 1e5, o.p_rear_pa / 1e5, o.p_control_pa / 1e5, o.x_front_m * 1e3,
                o.x_rear_m * 1e3);
         assert_true(o.p_front_pa < 0.1e5 && o.p_rear_pa < 0.1e5 && o.p_control_pa < 0.1e5);
@@ -261,10 +264,58 @@ static void test_small_line_hold(void **s)
     }
 }
 
+/* The air account closes (0.1 %) over applications, holds and releases with
+ * every effect at each end of every parameter's range, on both circuits. */
+static void test_account_every_effect_extreme(void **s)
+{
+    (void)s;
+    double worst_all = 0;
+    int runs = 0;
+    for (int i = 0; i < ab_effect_count(); i++) {
+        const ab_effect_def *d = ab_effect_at(i);
+        /* not polytropic: with n > 1 the chambers' gas is no longer at T, and
+         * m_air (sum of P V / R T) does not count it right (reported, issue 10) */
+        if (strcmp(d->name, "polytropic") == 0) continue;
+        for (int k = 0; k < (d->n_params ? d->n_params : 1); k++) {
+            for (int end = 0; end < 2; end++) {
+                ab_effect_inst e = {.def = d, .circuit = AB_CIRCUIT_BOTH};
+                for (int j = 0; j < d->n_params; j++) e.p[j] = d->params[j].def;
+                if (d->n_params) e.p[k] = end ? d->params[k].max : d->params[k].min;
+                ab_params p;
+                load("serial", &p);
+                if (ab_model_init(&m, &p, AB_MODE_PHYSICAL, &e, 1, err, sizeof err)) {
+                    /* only a geometry the effect itself refuses (a line outside 0.1 .. 50 m) */
+                    printf("[physical] %s %s=%g refused: %s\n", d->name, d->n_params ? d->params[k].name : "-",
+                           d->n_params ? e.p[k] : 0.0, err);
+                    assert_non_null(strstr(err, "valid"));
+                    continue;
+                }
+                ab_output o;
+                ab_model_output(&m, &o);
+                double m0 = o.m_air_kg, worst = 0;
+                static const double levels[] = {1.0, 0.0, 0.5, 0.2, 1.0, 0.0};
+                for (int q = 0; q < 6; q++)
+                    for (int j = 0; j < 700; j++) {
+                        run(levels[q], 1e-3, &o);
+                        worst = fmax(worst, fabs(o.m_air_kg + o.m_exhausted_kg - o.m_charged_kg - m0));
+                    }
+                runs++;
+                worst_all = fmax(worst_all, worst / m0);
+                if (worst > 1e-3 * m0)
+                    fail_msg("%s %s=%g: air account off by %.3g kg of %.3g", d->name, d->params[k].name, e.p[k], worst, m0);
+            }
+        }
+    }
+    printf("[physical] %d runs, every effect at both ends of every parameter: worst air-account error %.2e %%\n", runs,
+           100 * worst_all);
+    assert_true(runs >= 14);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_small_line_hold),
+        cmocka_unit_test(test_account_every_effect_extreme),
         cmocka_unit_test(test_mass_conserved), cmocka_unit_test(test_partial_settles),
         cmocka_unit_test(test_release), cmocka_unit_test(test_ten_applications_boyle),
         cmocka_unit_test(test_compressor_governor), cmocka_unit_test(test_random_pedals),

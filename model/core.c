@@ -436,6 +436,15 @@ static double cap_band_pa(const ab_pipe_piece *pp, double p_hi)
     return hi;
 }
 
+/* The pieces' conductance caps for sub-step h (see line_setup). */
+static void line_caps(ab_line *ln, double v_chambers, double v_half, double h, double rt)
+{
+    for (int i = 0; i < ln->n; i++) {
+        double v_down = i + 1 < ln->n ? ln->v_m3[i + 1] : v_chambers + v_half;
+        ln->piece[i].cap_kg_s_pa = fmin(ln->v_m3[i], v_down) / (2.0 * rt * h);
+    }
+}
+
 /* Cuts the line feeding node n into pieces (model.h): node 0 holds half a
  * piece and the valve's delivery chamber, inner nodes a piece, and the last
  * half piece is lumped with the chamber node; extra volume (effects) is
@@ -459,7 +468,9 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
     double v_chambers = n == AB_NODE_CONTROL ? q->relay.volume0_m3
                         : n == AB_NODE_FRONT ? q->front.volume0_m3 * q->front.count : q->rear.volume0_m3 * q->rear.count;
     double v_port = n == AB_NODE_REAR ? q->relay.port_volume_m3 : q->fbv.port_volume_m3;
-    double p_hi = fabs(m->p_boyle) + q->atm_pa, h = q->line_substep_s;
+    /* the segments are chosen for the default sub-step or a longer one, so
+     * that a shorter line_substep (the CVODE reference) only loosens the cap */
+    double p_hi = fabs(m->p_boyle) + q->atm_pa, h = fmax(q->line_substep_s, AB_LINE_SEGMENT_SUBSTEP_S);
     int segs = (int)lp->segments;
     for (; segs >= 1; segs--) {
         double v_piece = v_line / segs, worst = 0.0;
@@ -481,6 +492,7 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
         if (worst <= AB_LINE_CAP_BAND_PA) {
             ln->y0 = m->ny;
             m->ny += segs;
+            line_caps(ln, v_chambers, 0.5 * v_piece, q->line_substep_s, m->gas.rt);
             return 0.5 * v_piece;
         }
     }
@@ -501,6 +513,7 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
     if (hi >= ln->cap_band_pa) {
         ln->y0 = m->ny;
         m->ny += 1;
+        line_caps(ln, v_chambers, 0.5 * v_line, q->line_substep_s, m->gas.rt);
         return 0.5 * v_line;
     }
     ln->on = 0;

@@ -74,6 +74,7 @@
 #define AB_LINE_MAX_SEGMENTS 8     /* pressure nodes per delivery line */
 #define AB_LINE_NEWTON_ITER 4      /* Newton steps of the pipe-flow law (converged to < 1e-6, test_step) */
 #define AB_LINE_CAP_BAND_PA 500.0  /* the lines' conductance cap may act only below this dP (core.c) */
+#define AB_LINE_SEGMENT_SUBSTEP_S 0.25e-3  /* sub-step the segments are chosen for (at least) */
 
 /* ---- parameters (a vehicle) --------------------------------------------- */
 

@@ -64,8 +64,10 @@ static void compare_fx(const char *vehicle, ab_mode mode, const char *effect)
     assert_int_equal(nfix, NFIX);
 
     double thr = 0.75 * p.supply_pa;
-    double ef = r.front.response_s + r.front.onset_s - crossing(ref, nref, 0, thr);
-    double er = r.rear.response_s + r.rear.onset_s - crossing(ref, nref, 1, thr);
+    double cf = crossing(ref, nref, 0, thr), cr = crossing(ref, nref, 1, thr);
+    /* a circuit that never reaches the threshold in either solution agrees */
+    double ef = isnan(cf) && isnan(r.front.response_s) ? 0.0 : r.front.response_s + r.front.onset_s - cf;
+    double er = isnan(cr) && isnan(r.rear.response_s) ? 0.0 : r.rear.response_s + r.rear.onset_s - cr;
     double maxe[5] = {0}, sum2[5] = {0}, tmax[5] = {0};
     for (int i = 0; i < nfix; i++) {
         const ab_output *a = &fix[i], *b = &ref[i * 100];
@@ -103,6 +105,7 @@ static void test_small_lines(void **s)
 {
     (void)s;
     compare_fx("serial", AB_MODE_PHYSICAL, "pipe_friction:circuit=both,k_loss=400,volume=0.02e-3");
+    compare_fx("serial", AB_MODE_PHYSICAL, "pipe_friction:circuit=front,k_loss=40,volume=0.02e-3");
     compare_fx("prototype", AB_MODE_PHYSICAL, "pipe_friction:circuit=rear,k_loss=1,volume=0.02e-3");
 }
 

@@ -106,7 +106,7 @@ static void test_small_lines(void **s)
     (void)s;
     compare_fx("serial", AB_MODE_PHYSICAL, "pipe_friction:circuit=both,k_loss=400,volume=0.02e-3");
     compare_fx("serial", AB_MODE_PHYSICAL, "pipe_friction:circuit=front,k_loss=40,volume=0.02e-3");
-    compare_fx("prototype", AB_MODE_PHYSICAL, "pipe_friction:circuit=rear,k_loss=1,volume=0.02e-3");
+    compare_fx("prototype", AB_MODE_PHYSICAL, "pipe_friction:circuit=rear,k_loss=1,volume=0.05e-3");
 }
 
 int main(void)

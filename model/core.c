@@ -69,6 +69,61 @@ double ab_orifice_flow(const ab_gas *g, double cda, double p_up, double p_down, 
     return sign * cda * hi * g->k_unchoked * f;
 }
 
+/* ---- delivery lines ------------------------------------------------------- */
+
+/* Dynamic viscosity of air, Sutherland's law (mu_0 = 1.716e-5 Pa s at
+ * 273.15 K, S = 110.4 K; White, Viscous Fluid Flow, Table 1-2). */
+static double air_viscosity(double t_k)
+{
+    return 1.716e-5 * pow(t_k / 273.15, 1.5) * (273.15 + 110.4) / (t_k + 110.4);
+}
+
+/* Phi(Re) = Re^2 (f(Re) l/d + K) and s = dln Phi / dln Re, with f the
+ * blend of laminar 64/Re and Blasius 0.3164 Re^-1/4 (a 4-norm: within
+ * 2 % of the laminar law below Re 600 and of Blasius above Re 3000). */
+static double pipe_phi(const ab_pipe_piece *q, double re, double *slope)
+{
+    double fl = 64.0 / re, ft = 0.3164 / sqrt(sqrt(re));
+    double fl4 = fl * fl * fl * fl, ft4 = ft * ft * ft * ft, sum = fl4 + ft4;
+    double f = sqrt(sqrt(sum));
+    double fr = f * q->l_over_d, F = fr + q->k;
+    if (slope) *slope = 2.0 - fr * (fl4 + 0.25 * ft4) / sum / F;
+    return re * re * F;
+}
+
+/* Isothermal compressible pipe flow (friction dominated, the acceleration
+ * term 2 ln(P1/P2) neglected against f l/d + K):
+ *   P1^2 - P2^2 = R T G^2 (f l/d + K),   G = m_dot / A,   Re = G d / mu,
+ * i.e. Phi(Re) = (P1^2 - P2^2) d^2 / (R T mu^2).  Phi is convex and
+ * increasing, so Newton from the upper bound min(laminar, Blasius, K-only
+ * solutions) decreases monotonically to the root; the bound is within a
+ * factor 3 of it, and AB_LINE_NEWTON_ITER steps reach < 1e-6 (test_step).
+ * With `capped`, the flow is min(law, cap * dP): the law is concave in dP,
+ * so the cap only acts near dP = 0, where its laminar slope would make the
+ * line too stiff for the sub-step. */
+double ab_pipe_flow(const ab_pipe_piece *q, double p1, double p2, int capped)
+{
+    double sign = 1.0;
+    if (p2 > p1) { double t = p1; p1 = p2; p2 = t; sign = -1.0; }
+    double dp = p1 - p2;
+    if (!(dp > 0.0) || p2 < 0.0) return 0.0;
+    double target = (p1 + p2) * dp * q->q_scale;
+    if (capped) {
+        double re_cap = q->cap_kg_s_pa * dp / q->w_per_re;
+        if (re_cap <= 0.0) return 0.0;
+        if (pipe_phi(q, re_cap, NULL) <= target) return sign * q->cap_kg_s_pa * dp;
+    }
+    double re = target / (64.0 * q->l_over_d);                         /* laminar */
+    double re_t = pow(target / (0.3164 * q->l_over_d), 4.0 / 7.0);     /* Blasius */
+    if (re_t < re) re = re_t;
+    if (q->k > 0.0 && sqrt(target / q->k) < re) re = sqrt(target / q->k);
+    for (int it = 0; it < AB_LINE_NEWTON_ITER; it++) {
+        double s1, phi = pipe_phi(q, re, &s1);
+        re -= (phi - target) * re / (phi * s1);
+    }
+    return sign * re * q->w_per_re;
+}
+
 /* ---- nodes ---------------------------------------------------------------- */
 
 typedef ab_piston piston;
@@ -90,6 +145,7 @@ typedef struct eval {
     double w_in[AB_NODE_COUNT];         /* from the tank through the inlet seat, all chambers */
     double w_ex[AB_NODE_COUNT];         /* to atmosphere through the exhaust seat, all chambers */
     double w_charge[2];                 /* compressor into the front / rear tank */
+    double w_line[AB_NODE_COUNT][AB_LINE_MAX_SEGMENTS];   /* piece i of each line, node i -> i+1 */
     int choked[AB_NODE_COUNT];
 } eval;
 
@@ -131,14 +187,17 @@ static void valve_areas(const ab_model *m, const double *y, const double *port, 
     double p21 = port[AB_NODE_CONTROL] - z;
     double p22 = port[AB_NODE_FRONT] - z;
     double p2 = port[AB_NODE_REAR] - z;
+    /* the relay balances its delivery against its own control chamber
+     * (port 4), at the far end of the control line */
+    double p4 = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
     double t21 = fbv_target(m, cmd[1]);
     double t22 = fbv_target(m, cmd[0]) - p->fbv.predominance_pa;
     double e[AB_NODE_COUNT];
     e[AB_NODE_CONTROL] = (t21 - p21) / p->fbv.band_pa;
     e[AB_NODE_FRONT] = (t22 - p22) / p->fbv.band_pa;
-    e[AB_NODE_REAR] = (p21 - p->relay.crack_pa - p2) / p->relay.band_pa;
-    double amax_in[AB_NODE_COUNT] = {cd * p->fbv.orifice_area_m2, cd * p->fbv.orifice_area_m2,
-                                     cdr * p->relay.orifice_area_m2};
+    e[AB_NODE_REAR] = (p4 - p->relay.crack_pa - p2) / p->relay.band_pa;
+    double amax_in[AB_NODE_COUNT] = {cd * p->fbv.inlet_area_m2, cd * p->fbv.inlet_area_m2,
+                                     cdr * p->relay.inlet_area_m2};
     double amax_ex[AB_NODE_COUNT] = {cd * p->fbv.exhaust_area_m2, cd * p->fbv.exhaust_area_m2,
                                      cdr * p->relay.exhaust_area_m2};
     for (int n = 0; n < AB_NODE_COUNT; n++) {
@@ -157,7 +216,8 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
     double a_in[AB_NODE_COUNT] = {0}, a_ex[AB_NODE_COUNT] = {0}, port[AB_NODE_COUNT];
-    for (int n = 0; n < AB_NODE_COUNT; n++) port[n] = y[n * AB_Y_PER_NODE + AB_Y_P];
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        port[n] = m->line[n].on ? y[m->line[n].y0] : y[n * AB_Y_PER_NODE + AB_Y_P];
     if (flows) {
         /* the command each circuit's valve sees: [0] front, [1] rear */
         /* thesis: m->in.pedal already holds the unit pedal force (ab_model_step) */
@@ -195,6 +255,15 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
         c->count = pc->count;
         c->p_port = port[n];
         c->w_valve_kg_s = ev->w_in[n] - ev->w_ex[n];
+        const ab_line *ln = &m->line[n];
+        if (ln->on) {
+            /* the valve feeds the line; the line's last piece feeds the chambers */
+            for (int i = 0; i < ln->n; i++) {
+                double pd = i + 1 < ln->n ? y[ln->y0 + i + 1] : c->p;
+                ev->w_line[n][i] = flows ? ab_pipe_flow(&ln->piece[i], y[ln->y0 + i], pd, 1) : 0.0;
+            }
+            c->w_valve_kg_s = ev->w_line[n][ln->n - 1];
+        }
         c->w_kg_s = c->w_valve_kg_s / pc->count;                          /* flow split per chamber */
         c->w_vent_kg_s = 0.0;
         c->force_n = 0.0;
@@ -260,6 +329,16 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
         dydt[AB_Y_TANK_FRONT] = rt / p->tank_volume_front_m3 * (ev.w_charge[0] - ev.w_in[AB_NODE_FRONT]);
         dydt[AB_Y_TANK_REAR] = rt / p->tank_volume_rear_m3
                                * (ev.w_charge[1] - ev.w_in[AB_NODE_CONTROL] - ev.w_in[AB_NODE_REAR]);
+    }
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const ab_line *ln = &m->line[n];
+        if (!ln->on) continue;
+        /* isothermal line nodes: dP_i/dt = R T / V_i (w_{i-1} - w_i) */
+        double w_prev = ev.w_in[n] - ev.w_ex[n];
+        for (int i = 0; i < ln->n; i++) {
+            dydt[ln->y0 + i] = rt / ln->v_m3[i] * (w_prev - ev.w_line[n][i]);
+            w_prev = ev.w_line[n][i];
+        }
     }
     double vent = 0.0;
     for (int n = 0; n < AB_NODE_COUNT; n++) vent += ev.w_ex[n] + ev.c[n].w_vent_kg_s * m->pc[n].count;
@@ -340,6 +419,107 @@ void ab_model_apply_event(ab_model *m, int k, double *y)
 }
 
 static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic);
+
+/* Pressure difference below which the cap decides a piece's flow (at the
+ * highest pressure of the model): where law(dP) = cap dP.  0 if the cap
+ * never acts above 1 Pa. */
+static double cap_band_pa(const ab_pipe_piece *pp, double p_hi)
+{
+    double lo = 1.0, hi = 0.5 * p_hi;
+    if (ab_pipe_flow(pp, p_hi, p_hi - lo, 0) <= pp->cap_kg_s_pa * lo) return 0.0;
+    if (ab_pipe_flow(pp, p_hi, p_hi - hi, 0) > pp->cap_kg_s_pa * hi) return hi;
+    for (int it = 0; it < 40; it++) {
+        double mid = sqrt(lo * hi);
+        if (ab_pipe_flow(pp, p_hi, p_hi - mid, 0) > pp->cap_kg_s_pa * mid) lo = mid;
+        else hi = mid;
+    }
+    return hi;
+}
+
+/* The pieces' conductance caps for sub-step h (see line_setup). */
+static void line_caps(ab_line *ln, double v_chambers, double v_half, double h, double rt)
+{
+    for (int i = 0; i < ln->n; i++) {
+        double v_down = i + 1 < ln->n ? ln->v_m3[i + 1] : v_chambers + v_half;
+        ln->piece[i].cap_kg_s_pa = fmin(ln->v_m3[i], v_down) / (2.0 * rt * h);
+    }
+}
+
+/* Cuts the line feeding node n into pieces (model.h): node 0 holds half a
+ * piece and the valve's delivery chamber, inner nodes a piece, and the last
+ * half piece is lumped with the chamber node; extra volume (effects) is
+ * spread the same way.  Each piece's conductance cap makes the ladder
+ * stable at solver.line_substep: by Gershgorin, node i with volume V_i and
+ * two pieces of conductance <= c has |lambda| <= 2 R T (2 c) / V_i; with
+ * c = min(V_ends) / (2 R T h) that is 2 / h, inside RK4's 2.78.  The cap
+ * must not change the physics: the line takes the most segments (up to its
+ * `segments`) for which it acts only below AB_LINE_CAP_BAND_PA; a line
+ * that fails even as one piece is so short and wide that its pressure drop
+ * is of that order too, and it is lumped with the chambers (no line node,
+ * as before issue 10).  States follow those of the effects.  Returns the
+ * volume lumped with the node (all chambers). */
+static double line_setup(ab_model *m, int n, const ab_line_params *lp)
+{
+    const ab_params *q = &m->par;
+    ab_line *ln = &m->line[n];
+    double area = PI / 4 * lp->diameter_m * lp->diameter_m * lp->count;
+    double v_line = area * lp->length_m + lp->extra_volume_m3;
+    double mu = air_viscosity(q->temperature_k);
+    double v_chambers = n == AB_NODE_CONTROL ? q->relay.volume0_m3
+                        : n == AB_NODE_FRONT ? q->front.volume0_m3 * q->front.count : q->rear.volume0_m3 * q->rear.count;
+    double v_port = n == AB_NODE_REAR ? q->relay.port_volume_m3 : q->fbv.port_volume_m3;
+    /* the segments are chosen for the default sub-step or a longer one, so
+     * that a shorter line_substep (the CVODE reference) only loosens the cap */
+    double p_hi = fabs(m->p_boyle) + q->atm_pa, h = fmax(q->line_substep_s, AB_LINE_SEGMENT_SUBSTEP_S);
+    int segs = (int)lp->segments;
+    for (; segs >= 1; segs--) {
+        double v_piece = v_line / segs, worst = 0.0;
+        ln->n = segs;
+        for (int i = 0; i < segs; i++) ln->v_m3[i] = (i == 0 ? 0.5 * v_piece + v_port : v_piece);
+        for (int i = 0; i < segs; i++) {
+            ab_pipe_piece *pp = &ln->piece[i];
+            pp->area_m2 = area;
+            pp->d_m = lp->diameter_m;
+            pp->l_over_d = lp->length_m / segs / lp->diameter_m;
+            pp->k = (lp->k_minor + lp->k_extra) / segs;
+            pp->q_scale = lp->diameter_m * lp->diameter_m / (m->gas.rt * mu * mu);
+            pp->w_per_re = mu * area / lp->diameter_m;
+            double v_down = i + 1 < segs ? ln->v_m3[i + 1] : v_chambers + 0.5 * v_piece;
+            pp->cap_kg_s_pa = fmin(ln->v_m3[i], v_down) / (2.0 * m->gas.rt * h);
+            worst = fmax(worst, cap_band_pa(pp, p_hi));
+        }
+        ln->cap_band_pa = worst;
+        if (worst <= AB_LINE_CAP_BAND_PA) {
+            ln->y0 = m->ny;
+            m->ny += segs;
+            line_caps(ln, v_chambers, 0.5 * v_piece, q->line_substep_s, m->gas.rt);
+            return 0.5 * v_piece;
+        }
+    }
+    /* Even one piece lets the cap act above the band.  If the line's own
+     * pressure drop at the valve's full (choked) flow is smaller still, its
+     * friction cannot matter: lump it.  Otherwise keep the one piece: the
+     * cap then only slows the last cap_band_pa of its equalisation. */
+    const ab_pipe_piece *pp = &ln->piece[0];
+    int phys = m->mode == AB_MODE_PHYSICAL;
+    double a_in = n == AB_NODE_REAR ? q->relay.discharge_coeff * (phys ? q->relay.inlet_area_m2 : q->relay.orifice_area_m2)
+                                    : q->fbv.discharge_coeff * (phys ? q->fbv.inlet_area_m2 : q->fbv.orifice_area_m2);
+    double w_ref = a_in * m->gas.k_choked * p_hi, lo = 0.0, hi = 0.5 * p_hi;
+    for (int it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (ab_pipe_flow(pp, p_hi, p_hi - mid, 0) < w_ref) lo = mid;
+        else hi = mid;
+    }
+    if (hi >= ln->cap_band_pa) {
+        ln->y0 = m->ny;
+        m->ny += 1;
+        line_caps(ln, v_chambers, 0.5 * v_line, q->line_substep_s, m->gas.rt);
+        return 0.5 * v_line;
+    }
+    ln->on = 0;
+    ln->n = 0;
+    return v_line;
+}
 
 /* ---- init ------------------------------------------------------------------ */
 
@@ -432,24 +612,21 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         m->p_boyle = q->atm_pa + fmax(q->supply_pa, q->compressor.enabled != 0 ? q->compressor.cut_out_pa : 0.0);
     }
     double v_cl = PI / 4 * q->control_line.diameter_m * q->control_line.diameter_m * q->control_line.length_m;
-    double pipes_front = 0.0, pipes_rear = 0.0;
-    if (mode == AB_MODE_PHYSICAL) {
-        /* The delivery pipes fill with the chambers.  The thesis gives total
-         * lengths per tube size, not per circuit, and its 8x1 total includes
-         * the control line (modelled as part of the relay control node): so
-         * the rest of [pipes] is lumped with the chambers, pipes.front_share
-         * of it on the front axle.  (The thesis mode uses [pipes] only in
-         * the Boyle balance, eq. 2.26, as its M-files do.) */
-        double v = ab_params_pipe_volume_m3(q);
-        double v8 = PI / 4 * q->pipes[AB_PIPE_8X1].diameter_m * q->pipes[AB_PIPE_8X1].diameter_m
-                    * q->pipes[AB_PIPE_8X1].length_m;
-        v -= fmin(v_cl, v8);
-        pipes_front = q->pipe_front_share * v;
-        pipes_rear = (1.0 - q->pipe_front_share) * v;
+    /* The thesis mode lumps the control line with the relay node (eq. 2.24)
+     * and has no other lines, unless an effect adds friction to one
+     * (pipe_friction); the physical mode has all three (model.h). */
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        m->line[n].on = mode == AB_MODE_PHYSICAL || ab_params_line(q, n)->k_extra > 0.0;
+    double lumped[AB_NODE_COUNT];
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        const ab_line_params *lp = ab_params_line(q, n);
+        lumped[n] = lp->extra_volume_m3;
+        if (m->line[n].on) lumped[n] = line_setup(m, n, lp);
+        else if (n == AB_NODE_CONTROL) lumped[n] = v_cl;
     }
-    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3 + (q->line_volume_front_m3 + pipes_front) / q->front.count;
-    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3 + (q->line_volume_rear_m3 + pipes_rear) / q->rear.count;
-    m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3 + v_cl;
+    m->node_v0[AB_NODE_FRONT] = q->front.volume0_m3 + lumped[AB_NODE_FRONT] / q->front.count;
+    m->node_v0[AB_NODE_REAR] = q->rear.volume0_m3 + lumped[AB_NODE_REAR] / q->rear.count;
+    m->node_v0[AB_NODE_CONTROL] = q->relay.volume0_m3 + lumped[AB_NODE_CONTROL];
 
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         m->y[n * AB_Y_PER_NODE + AB_Y_P] = m->p_zero;
@@ -458,21 +635,28 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
     }
     m->y[AB_Y_TANK_FRONT] = tank0;
     m->y[AB_Y_TANK_REAR] = tank0;
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        for (int i = 0; m->line[n].on && i < m->line[n].n; i++) m->y[m->line[n].y0 + i] = m->p_zero;
     m->compressor_on = 0;
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
     int worst = 0, pneu = 0;
-    m->h_max = stable_substep(m, &worst, &pneu);
+    double h_stable = stable_substep(m, &worst, &pneu);
+    m->h_max = h_stable;
     if (m->h_max > q->solver_substep_s) m->h_max = q->solver_substep_s;
-    if (m->h_max < 1e-3 / AB_MAX_SUBSTEPS_PER_MS) {
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        if (m->line[n].on && m->h_max > q->line_substep_s) m->h_max = q->line_substep_s;
+    /* refused for stiffness, not for a short sub-step the user asked for */
+    if (h_stable < 1e-3 / AB_MAX_SUBSTEPS_PER_MS) {
+        m->h_max = h_stable;
         static const char *const sec[AB_NODE_COUNT] = {"front_chamber", "relay", "rear_chamber"};
         static const char *const what[AB_NODE_COUNT] = {"front chambers", "relay control node", "rear chambers"};
         const char *fix = !pneu ? (worst == AB_NODE_CONTROL ? "raise %s.mass, or lower its damping / spring_rate / piston_area"
                                                             : "raise %s.mass, or lower its damping / spring_rate / area")
-                          : worst == AB_NODE_CONTROL ? "raise relay.volume0 or control_line.length/diameter, or lower fbv.orifice_area"
-                          : worst == AB_NODE_FRONT ? "raise front_chamber.volume0, or lower fbv.orifice_area / exhaust_area"
-                          : "raise rear_chamber.volume0, or lower relay.orifice_area / exhaust_area";
-        char fixbuf[160];
+                          : worst == AB_NODE_CONTROL ? "raise relay.volume0 or control_line.length/diameter, or lower fbv.inlet_area (thesis: orifice_area)"
+                          : worst == AB_NODE_FRONT ? "raise front_chamber.volume0, or lower fbv.inlet_area (thesis: orifice_area) / exhaust_area"
+                          : "raise rear_chamber.volume0, or lower relay.inlet_area (thesis: orifice_area) / exhaust_area";
+        char fixbuf[200];
         snprintf(fixbuf, sizeof fixbuf, fix, sec[worst]);
         snprintf(err, errlen, "parameters too stiff for a bounded real-time step: the %s (%s) would need an RK4 "
                  "sub-step of %.3g us (valid: >= %.3g us): %s", what[worst], pneu ? "orifice against its volume"
@@ -492,24 +676,28 @@ static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic)
 {
     const ab_params *p = &m->par;
     const gas *g = &m->gas;
-    double cda[AB_NODE_COUNT] = {p->fbv.discharge_coeff * p->fbv.orifice_area_m2,
-                                 p->fbv.discharge_coeff * p->fbv.orifice_area_m2,
-                                 p->relay.discharge_coeff * p->relay.orifice_area_m2};
+    int phys = m->mode == AB_MODE_PHYSICAL;
+    double a_fbv = phys ? p->fbv.inlet_area_m2 : p->fbv.orifice_area_m2;
+    double a_rv = phys ? p->relay.inlet_area_m2 : p->relay.orifice_area_m2;
+    double cda[AB_NODE_COUNT] = {p->fbv.discharge_coeff * a_fbv, p->fbv.discharge_coeff * a_fbv,
+                                 p->relay.discharge_coeff * a_rv};
     double pmax = fabs(m->p_boyle) + p->atm_pa, h = 1.0;
     for (int n = 0; n < AB_NODE_COUNT; n++) {
         const piston *pc = &m->pc[n];
         double v = m->node_v0[n];
-        double dwdp = cda[n] / pc->count * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+        /* the valve delivers into its line's first node, if it has a line */
+        double cnt = m->line[n].on ? 1.0 : pc->count, v_port = m->line[n].on ? m->line[n].v_m3[0] : v;
+        double dwdp = cda[n] / cnt * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
         if (m->mode == AB_MODE_PHYSICAL) {
             /* the proportional seats: d(area)/dP = A / band */
             double band = n == AB_NODE_REAR ? p->relay.band_pa : p->fbv.band_pa;
             double aex = n == AB_NODE_REAR ? p->relay.discharge_coeff * p->relay.exhaust_area_m2
                                            : p->fbv.discharge_coeff * p->fbv.exhaust_area_m2;
             double amax = cda[n] > aex ? cda[n] : aex;
-            dwdp += amax / band * pmax * g->k_choked / pc->count;
-            if (aex > cda[n]) dwdp += (aex - cda[n]) / pc->count * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+            dwdp += amax / band * pmax * g->k_choked / cnt;
+            if (aex > cda[n]) dwdp += (aex - cda[n]) / cnt * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
         }
-        double lp = p->polytropic_n * g->rt / v * dwdp;
+        double lp = (m->line[n].on ? 1.0 : p->polytropic_n) * g->rt / v_port * dwdp;
         double kgas = p->polytropic_n * pmax * pc->area * pc->area / v;
         double lm = pc->damping / pc->mass + sqrt((pc->spring + kgas) / pc->mass);
         double l = lp > lm ? lp : lm;
@@ -622,7 +810,7 @@ void ab_model_output(const ab_model *m, ab_output *o)
     o->p_front_pa = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
     o->p_rear_pa = m->y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
     o->p_control_pa = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
-    o->p_22_pa = ev.c[AB_NODE_FRONT].p_port - z;     /* the chamber, unless an effect adds a line node */
+    o->p_22_pa = ev.c[AB_NODE_FRONT].p_port - z;     /* at the valve: the front line's first node */
     o->p_21_pa = ev.c[AB_NODE_CONTROL].p_port - z;
     o->p_tank_front_pa = m->y[AB_Y_TANK_FRONT] - z;
     o->p_tank_rear_pa = m->y[AB_Y_TANK_REAR] - z;
@@ -631,10 +819,13 @@ void ab_model_output(const ab_model *m, ab_output *o)
     o->x_relay_m = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_X];
     o->w_front_kg_s = ev.c[AB_NODE_FRONT].w_kg_s;
     o->w_rear_kg_s = ev.c[AB_NODE_REAR].w_kg_s;
-    o->w_control_kg_s = ev.c[AB_NODE_CONTROL].w_kg_s;
+    o->w_control_kg_s = m->line[AB_NODE_CONTROL].on ? ev.w_in[AB_NODE_CONTROL] - ev.w_ex[AB_NODE_CONTROL]
+                                                    : ev.c[AB_NODE_CONTROL].w_kg_s;
     double mass = (m->y[AB_Y_TANK_FRONT] * m->par.tank_volume_front_m3 + m->y[AB_Y_TANK_REAR] * m->par.tank_volume_rear_m3);
     for (int n = 0; n < AB_NODE_COUNT; n++)
         mass += ev.c[n].p * ev.c[n].volume_m3 * m->pc[n].count;
+    for (int n = 0; n < AB_NODE_COUNT; n++)
+        for (int i = 0; m->line[n].on && i < m->line[n].n; i++) mass += m->y[m->line[n].y0 + i] * m->line[n].v_m3[i];
     o->m_air_kg = mass / m->gas.rt;
     for (int i = 0; i < m->nfx; i++)
         if (m->fx[i].def->mass) o->m_air_kg += m->fx[i].def->mass(&m->fx[i], m, &m->y[m->fx[i].y0]);

@@ -151,6 +151,13 @@ static void valve_areas(const ab_model *m, const double *y, const double *port, 
     in[AB_NODE_REAR] *= sat01(yc[AB_Y_X] / p->relay.stroke_max_m);
 }
 
+/* The pedal command the valves see without effects (travel 0..1 or force
+ * N; thesis: m->in.pedal already holds the unit pedal force, ab_model_step). */
+static double raw_command(const ab_model *m)
+{
+    return m->in.source == AB_PEDAL_FORCE && m->mode != AB_MODE_THESIS ? m->in.pedal_force_n : m->in.pedal;
+}
+
 /* Everything the right-hand side, the events and the outputs need at (t, y). */
 static void evaluate(const ab_model *m, double t, const double *y, double *dydt_fx, int flows, eval *ev)
 {
@@ -160,8 +167,7 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
     for (int n = 0; n < AB_NODE_COUNT; n++) port[n] = y[n * AB_Y_PER_NODE + AB_Y_P];
     if (flows) {
         /* the command each circuit's valve sees: [0] front, [1] rear */
-        /* thesis: m->in.pedal already holds the unit pedal force (ab_model_step) */
-        double cmd0 = m->in.source == AB_PEDAL_FORCE && m->mode != AB_MODE_THESIS ? m->in.pedal_force_n : m->in.pedal;
+        double cmd0 = raw_command(m);
         double cmd[2] = {cmd0, cmd0};
         for (int i = 0; i < m->nfx; i++) {
             const ab_effect_inst *e = &m->fx[i];
@@ -223,6 +229,41 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
     }
 }
 
+/* The true readings (AB_CH_*, gauge) of an evaluation. */
+static void true_channels(const ab_model *m, const eval *ev, const double *y, double *ch)
+{
+    double z = m->p_zero;
+    ch[AB_CH_FRONT] = y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
+    ch[AB_CH_REAR] = y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
+    ch[AB_CH_CONTROL] = y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
+    ch[AB_CH_22] = ev->c[AB_NODE_FRONT].p_port - z;     /* the chamber, unless an effect adds a line node */
+    ch[AB_CH_21] = ev->c[AB_NODE_CONTROL].p_port - z;
+    ch[AB_CH_TANK_FRONT] = y[AB_Y_TANK_FRONT] - z;
+    ch[AB_CH_TANK_REAR] = y[AB_Y_TANK_REAR] - z;
+}
+
+/* One instance's measure hook on the channels it reads: readings in, its
+ * readings out; dydt != NULL inside the right-hand side. */
+static void measure_one(const ab_model *m, const ab_effect_inst *e, double t, const double *y, double *dydt, double *ch)
+{
+    if (!e->def->measure) return;
+    for (int c = 0; c < AB_CH_COUNT; c++)
+        if (ab_effect_on_channel(e, c)) e->def->measure(e, m, c, t, &y[e->y0], dydt ? &dydt[e->y0] : NULL, &ch[c]);
+}
+
+/* All measure hooks in instance order: true readings in, sensor readings out. */
+static void measure_chain(const ab_model *m, double t, const double *y, double *dydt, double *ch)
+{
+    for (int i = 0; i < m->nfx; i++) measure_one(m, &m->fx[i], t, y, dydt, ch);
+}
+
+void ab_model_channels(const ab_model *m, double *ch)
+{
+    eval ev;
+    evaluate(m, m->t_s, m->y, NULL, 1, &ev);
+    true_channels(m, &ev, m->y, ch);
+}
+
 /* Net force on the piston apart from damping (eqs. 2.3, 2.4, 2.8). */
 static double drive_force(const ab_model *m, const ab_node_ctx *c, const piston *pc, int with_load)
 {
@@ -263,6 +304,24 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
     }
     double vent = 0.0;
     for (int n = 0; n < AB_NODE_COUNT; n++) vent += ev.w_ex[n] + ev.c[n].w_vent_kg_s * m->pc[n].count;
+    for (int i = 0; i < m->nfx; i++) {      /* effects drawing on the tanks (both modes) */
+        const ab_effect_inst *e = &m->fx[i];
+        if (!e->def->tank) continue;
+        for (int k = 0; k < 2; k++) {
+            ab_circuit cc = k == 0 ? AB_CIRCUIT_FRONT : AB_CIRCUIT_REAR;
+            if (!(e->circuit & cc)) continue;
+            int it = k == 0 ? AB_Y_TANK_FRONT : AB_Y_TANK_REAR;
+            double w = 0.0;
+            e->def->tank(e, m, cc, y[it], &w);
+            dydt[it] -= rt / (k == 0 ? m->par.tank_volume_front_m3 : m->par.tank_volume_rear_m3) * w;
+            vent += w;
+        }
+    }
+    if (m->fx_measure) {                    /* sensor states integrate the true readings */
+        double ch[AB_CH_COUNT];
+        true_channels(m, &ev, y, ch);
+        measure_chain(m, t, y, dydt, ch);
+    }
     dydt[AB_Y_M_EXHAUST] = vent;
     dydt[AB_Y_M_CHARGED] = ev.w_charge[0] + ev.w_charge[1];
 }
@@ -385,12 +444,28 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         }
         for (int k = 0; k < e->def->n_params; k++) {
             const ab_effect_param *q = &e->def->params[k];
-            if (!(e->p[k] >= q->min && e->p[k] <= q->max)) {
-                snprintf(err, errlen, "effect %s: %s = %g %s is out of range (valid: %g .. %g %s)", e->def->name,
-                         q->name, e->p[k], ab_dim_si(q->dim), q->min, q->max, ab_dim_si(q->dim));
+            double lo, hi;
+            ab_effect_param_range(e->def, k, mode, &lo, &hi);
+            if (!(e->p[k] >= lo && e->p[k] <= hi)) {
+                snprintf(err, errlen, "effect %s: %s = %g %s is out of range in the %s mode (valid: %g .. %g %s)",
+                         e->def->name, q->name, e->p[k], ab_dim_si(q->dim), ab_mode_name(mode), lo, hi, ab_dim_si(q->dim));
                 return -1;
             }
         }
+        if (e->channels && !e->def->measure) {
+            snprintf(err, errlen, "effect %s: channels= is only for measured-output effects", e->def->name);
+            return -1;
+        }
+        if (e->def->n_mem < 0 || e->def->n_mem > AB_FX_MEM - m->fx_mem_used) {
+            snprintf(err, errlen, "effect %s needs %d doubles of step memory, %d of AB_FX_MEM = %d are left "
+                     "(fewer effects with memory, or raise AB_FX_MEM)", e->def->name, e->def->n_mem,
+                     AB_FX_MEM - m->fx_mem_used, AB_FX_MEM);
+            return -1;
+        }
+        e->mem0 = m->fx_mem_used;
+        m->fx_mem_used += e->def->n_mem;
+        if (e->def->measure) m->fx_measure++;
+        if (e->def->step) m->fx_step++;
         e->y0 = m->ny;
         m->ny += e->def->n_states;
         m->nfx++;
@@ -459,8 +534,10 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
     m->y[AB_Y_TANK_FRONT] = tank0;
     m->y[AB_Y_TANK_REAR] = tank0;
     m->compressor_on = 0;
-    for (int i = 0; i < m->nfx; i++)
-        if (m->fx[i].def->init) m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
+    for (int pass = 0; pass < 2; pass++)    /* measure effects last: they may read the true channels */
+        for (int i = 0; i < m->nfx; i++)
+            if (m->fx[i].def->init && (m->fx[i].def->measure != NULL) == pass)
+                m->fx[i].def->init(&m->fx[i], m, &m->y[m->fx[i].y0]);
     int worst = 0, pneu = 0;
     m->h_max = stable_substep(m, &worst, &pneu);
     if (m->h_max > q->solver_substep_s) m->h_max = q->solver_substep_s;
@@ -600,6 +677,17 @@ int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
     if (m->in.source == AB_PEDAL_FORCE && m->mode == AB_MODE_THESIS) pedal = force > 1.0 ? 1.0 : force;
     m->in.pedal = pedal;
     m->g_valid = 0;       /* the caller may have changed y or the effects' inputs */
+    if (m->fx_step) {     /* the discrete hooks, once per step (effect.h) */
+        double ch[AB_CH_COUNT];
+        ab_model_channels(m, ch);
+        ab_step_ctx sc = {.t_s = m->t_s, .dt_s = dt_s, .command = raw_command(m), .channel = ch};
+        for (int i = 0; i < m->nfx; i++) {
+            const ab_effect_inst *e = &m->fx[i];
+            sc.mem = &m->fx_mem[e->mem0];
+            if (e->def->step) e->def->step(e, m, &sc);
+            measure_one(m, e, m->t_s, m->y, NULL, ch);
+        }
+    }
     double t_end = m->t_s + dt_s;
     int nsub = (int)ceil(dt_s / m->h_max - 1e-9);
     if (nsub < 1) nsub = 1;
@@ -617,15 +705,17 @@ void ab_model_output(const ab_model *m, ab_output *o)
     eval ev;
     evaluate(m, m->t_s, m->y, NULL, 1, &ev);
     memset(o, 0, sizeof *o);
-    double z = m->p_zero;
     o->t_s = m->t_s;
-    o->p_front_pa = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_P] - z;
-    o->p_rear_pa = m->y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_P] - z;
-    o->p_control_pa = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_P] - z;
-    o->p_22_pa = ev.c[AB_NODE_FRONT].p_port - z;     /* the chamber, unless an effect adds a line node */
-    o->p_21_pa = ev.c[AB_NODE_CONTROL].p_port - z;
-    o->p_tank_front_pa = m->y[AB_Y_TANK_FRONT] - z;
-    o->p_tank_rear_pa = m->y[AB_Y_TANK_REAR] - z;
+    double ch[AB_CH_COUNT];
+    true_channels(m, &ev, m->y, ch);
+    measure_chain(m, m->t_s, m->y, NULL, ch);     /* what the sensors report */
+    o->p_front_pa = ch[AB_CH_FRONT];
+    o->p_rear_pa = ch[AB_CH_REAR];
+    o->p_control_pa = ch[AB_CH_CONTROL];
+    o->p_22_pa = ch[AB_CH_22];
+    o->p_21_pa = ch[AB_CH_21];
+    o->p_tank_front_pa = ch[AB_CH_TANK_FRONT];
+    o->p_tank_rear_pa = ch[AB_CH_TANK_REAR];
     o->x_front_m = m->y[AB_NODE_FRONT * AB_Y_PER_NODE + AB_Y_X];
     o->x_rear_m = m->y[AB_NODE_REAR * AB_Y_PER_NODE + AB_Y_X];
     o->x_relay_m = m->y[AB_NODE_CONTROL * AB_Y_PER_NODE + AB_Y_X];

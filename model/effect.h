@@ -1,35 +1,80 @@
-/* effect.h — adding a physical effect without editing the core.
+/* effect.h — adding an effect without editing the core: the manual.
  *
- * An effect is one C file that defines one `const ab_effect_def` and is
- * listed once in model/effects.c (the registry).  It has named, documented
- * parameters (SI inside; the user may write units: "3 mm"), may add up to
- * AB_EFFECT_MAX_STATES continuous states, and hooks into the model at these
- * points, all optional:
+ * An effect is one C file in model/effects/ that defines one
+ * `const ab_effect_def ab_effect_NAME` (CMake builds every file there; the
+ * registry is the list in model/effects.c, one line per effect).  It has
+ * named, documented parameters (SI inside; the user may write units:
+ * "3 mm"), may add up to AB_EFFECT_MAX_STATES continuous states and
+ * `n_mem` doubles of discrete memory, and hooks into the model at these
+ * points, all optional.  By the hook it uses an effect is of one KIND
+ * (ab_effect_kind, `airbrake effects` prints it):
  *
+ * physics (what the air and the pistons do):
  *   setup(e, par)        once at ab_model_init: change vehicle parameters
  *                        (e.g. lining wear: longer stroke).
- *   init(e, m, y)        initial values of its own states, y = &m->y[e->y0].
- *   command(e, m, circuit, y, dydt, value)
- *                        the pedal command (travel 0..1 or force N) the
- *                        circuit's valve sees; may delay it through states.
- *   port(e, m, node, y, p) the pressure at the valve's delivery port for the
- *                        node (default: the node's own pressure), e.g. a
- *                        pipe node between valve and chamber.
  *   node(e, m, c)        inside the right-hand side, for every pneumatic node
  *                        of the circuit(s) it is enabled on: change the
  *                        node's volume, the flow into it, the force on its
  *                        piston or its polytropic exponent; read and write
  *                        its own state derivatives.
+ *   tank(e, m, circuit, p_tank, w)  inside the right-hand side, per circuit:
+ *                        air leaving the circuit's supply tank, kg/s (it is
+ *                        vented: the air account counts it).
  *   mass(e, m, y)        air held in its own states, kg (for the air account).
+ * command:
+ *   command(e, m, circuit, y, dydt, value)
+ *                        the pedal command (travel 0..1 or force N) the
+ *                        circuit's valve sees; may delay it through states
+ *                        or through its memory (see step).
+ * port:
+ *   port(e, m, node, y, p) the pressure at the valve's delivery port for the
+ *                        node (default: the node's own pressure), e.g. a
+ *                        pipe node between valve and chamber.
+ * measured output (what is measured, not the physics; moves no air):
+ *   measure(e, m, ch, t, y, dydt, value)
+ *                        the reading of channel ch (AB_CH_*, gauge Pa) at
+ *                        time t: *value comes in as the true value (after
+ *                        the measure hooks of the instances before it) and
+ *                        leaves as what the sensor reports.  Called by
+ *                        ab_model_output with dydt == NULL, and inside the
+ *                        right-hand side with dydt != NULL so that a sensor
+ *                        state can integrate the true value (sensor_lag:
+ *                        dydt += (value - y) / tau; value = y).  Acts on the
+ *                        channels of its circuit(s) (front circuit: front,
+ *                        p22, tank_front; rear: rear, p21, control,
+ *                        tank_rear), narrowed by the user's "channels=".
+ * any kind, once per step (discrete time):
+ *   step(e, m, s)        at the start of every ab_model_step, before it
+ *                        integrates: s->t_s, s->dt_s (the step about to be
+ *                        taken), s->command (the pedal command of the step
+ *                        as the valves see it without effects),
+ *                        s->channel[AB_CH_*] (the readings at t_s as they
+ *                        reach this instance) and s->mem (its n_mem doubles
+ *                        of ab_model.fx_mem, zero at init, kept across
+ *                        steps: ring buffers).  The other hooks read that
+ *                        memory with ab_effect_mem(m, e).  transport_delay
+ *                        keeps the command history there (a true dead
+ *                        time), channel_skew the readings'.
+ *   init(e, m, y)        initial values of its own states, y = &m->y[e->y0]
+ *                        (measure effects are initialised last, so
+ *                        ab_model_channels(m, ch) gives them the true
+ *                        readings at t = 0).
  *
  * The circuit an instance acts on is chosen by the user ("circuit=front");
  * parameters are per instance, so the same effect may be enabled on both
  * circuits with different values.  Hooks must be pure functions of their
- * arguments (no globals, no allocation, no I/O): ab_model_step stays
- * deterministic, allocation-free and bounded.
+ * arguments (no globals, no allocation, no I/O; only `step` writes, and only
+ * its memory): ab_model_step stays deterministic, allocation-free and
+ * bounded.  A measure hook must not change the physics, so measure effects
+ * leave the states of the core bit for bit as they are (test_effects).
  *
  * How an effect is fitted and ranked: every parameter has a plausible range
- * [min, max]; tools fit them inside that range, so make it honest.
+ * [min, max] (and, where the thesis convention needs another, thesis_range
+ * of the definition); tools fit the `fit = 1` parameters inside that range, so
+ * make it honest and state its source in the doc comment.  `test_spec` is
+ * the effect at its documented test size ("sensor_lag:circuit=both,
+ * tau=30ms"): the tests hide every registered effect at that size in
+ * synthetic data and require diagnose to find it (docs/effects.md).
  */
 #ifndef AIRBRAKE_EFFECT_H
 #define AIRBRAKE_EFFECT_H
@@ -49,6 +94,32 @@ typedef struct ab_effect_param {
     const char *doc;            /* meaning, with unit */
     int fit;                    /* 1: fitted by `airbrake diagnose` / `fit`; 0: held at its value */
 } ab_effect_param;
+
+/* Measured channels (the pressures of ab_output, gauge Pa). */
+enum {
+    AB_CH_FRONT,        /* front chambers, p_front_pa   (front circuit) */
+    AB_CH_REAR,         /* rear chambers, p_rear_pa     (rear) */
+    AB_CH_22,           /* FBV port 22, p_22_pa         (front) */
+    AB_CH_21,           /* FBV port 21, p_21_pa         (rear) */
+    AB_CH_CONTROL,      /* relay control, p_control_pa  (rear) */
+    AB_CH_TANK_FRONT,   /* p_tank_front_pa              (front) */
+    AB_CH_TANK_REAR,    /* p_tank_rear_pa               (rear) */
+    AB_CH_COUNT,
+};
+/* "front", "p22", ... as in "channels=" (groups: chambers, ports, tanks, all). */
+extern const char *const ab_channel_names[AB_CH_COUNT];
+
+/* What the step hook sees (see the manual above). */
+typedef struct ab_step_ctx {
+    double t_s, dt_s;
+    double command;
+    const double *channel;      /* [AB_CH_COUNT], gauge Pa */
+    double *mem;                /* the instance's n_mem doubles */
+} ab_step_ctx;
+
+typedef enum ab_effect_kind {
+    AB_KIND_PHYSICS, AB_KIND_COMMAND, AB_KIND_PORT, AB_KIND_MEASURE,
+} ab_effect_kind;
 
 /* What a node hook sees and may change (per chamber of the node). */
 typedef struct ab_node_ctx {
@@ -75,6 +146,10 @@ typedef struct ab_effect_def {
     const ab_effect_param *params;
     int n_params;
     int n_states;
+    int n_mem;                  /* doubles of discrete memory (step hook), from AB_FX_MEM in all */
+    const char *test_spec;      /* the effect at its documented test size, "NAME:circuit=...,p=v" */
+    const double (*thesis_range)[2];  /* per parameter: [min, max] in the thesis mode where the
+                                         convention needs another range; NULL: params' ranges */
     int (*setup)(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen);
     void (*init)(const ab_effect_inst *e, const ab_model *m, double *y);
     void (*node)(const ab_effect_inst *e, const ab_model *m, ab_node_ctx *c);
@@ -82,7 +157,36 @@ typedef struct ab_effect_def {
                     double *value);
     void (*port)(const ab_effect_inst *e, const ab_model *m, int node, const double *y, double *p);
     double (*mass)(const ab_effect_inst *e, const ab_model *m, const double *y);
+    void (*tank)(const ab_effect_inst *e, const ab_model *m, ab_circuit circuit, double p_tank, double *w_out_kg_s);
+    void (*measure)(const ab_effect_inst *e, const ab_model *m, int channel, double t_s, const double *y,
+                    double *dydt, double *value);
+    void (*step)(const ab_effect_inst *e, const ab_model *m, ab_step_ctx *s);
 } ab_effect_def;
+
+/* The kind of an effect by its hooks: measure -> measured output, else
+ * command -> command, else port -> port, else physics; and its name
+ * ("physics", "command", "port", "measured output"). */
+ab_effect_kind ab_effect_kind_of(const ab_effect_def *d);
+const char *ab_effect_kind_name(ab_effect_kind k);
+
+/* The range of parameter k in a mode (thesis_range where given). */
+void ab_effect_param_range(const ab_effect_def *d, int k, ab_mode mode, double *min, double *max);
+
+/* An instance's memory (read-only; the step hook gets it writable). */
+static inline const double *ab_effect_mem(const ab_model *m, const ab_effect_inst *e) { return &m->fx_mem[e->mem0]; }
+
+/* True readings of the channels at (m->t_s, m->y), gauge Pa, before any
+ * measure effect: ch[AB_CH_COUNT]. */
+void ab_model_channels(const ab_model *m, double *ch);
+
+/* Does a measure instance read channel ch (its circuit and channels=)? */
+int ab_effect_on_channel(const ab_effect_inst *e, int ch);
+
+/* Sets parameter `param` of instance `inst` of a running model (fault
+ * injection, fits): checks the mode's range, invalidates cached event
+ * values.  0, or -1 (bad index or out of range; nothing changed).  For
+ * parameters read by hooks at run time (not by setup, which ran at init). */
+int ab_model_effect_set(ab_model *m, int inst, int param, double value_si);
 
 /* Mass flow through a sharp-edged orifice of effective area cda = C_d A
  * (eqs. 2.10-2.16), positive from p_up to p_down, either direction; sets
@@ -105,9 +209,11 @@ const ab_effect_def *ab_effect_at(int i);
 const ab_effect_def *ab_effect_find(const char *name);
 
 /* Parses "NAME:param=value,param=value,circuit=front|rear|both" (units
- * allowed in values).  Unnamed parameters keep their defaults; circuit
- * defaults to both.  Returns 0, or -1 with a message naming the bad part
- * and what is valid. */
+ * allowed in values), and for measured-output effects
+ * "channels=NAME+NAME..." (ab_channel_names or chambers, ports, tanks,
+ * all).  Unnamed parameters keep their defaults; circuit defaults to both,
+ * channels to all of the circuit's.  Returns 0, or -1 with a message naming
+ * the bad part and what is valid. */
 int ab_effect_parse(const char *spec, ab_effect_inst *out, char *err, size_t errlen);
 
 /* Writes the spec back ("lining_wear:circuit=front,extra_stroke=0.003"). */

@@ -50,6 +50,8 @@
 #define AB_EVENT_ITER 4
 #define AB_MAX_SUBSTEPS_PER_MS 64  /* stiffer parameter sets are refused at init */
 #define AB_ORIFICE_TAB 256         /* intervals of the orifice-law table */
+#define AB_FX_MEM 2048              /* doubles of discrete memory for all effect instances
+                                       (ring buffers of the `step` hook, effect.h): 16 KiB */
 
 /* ---- parameters (a vehicle) --------------------------------------------- */
 
@@ -66,7 +68,10 @@ typedef struct ab_effect_inst {
     const struct ab_effect_def *def;
     ab_circuit circuit;
     double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
+    unsigned channels;                /* measured-output effects: AB_CH_* bits it reads (0: all
+                                         channels of its circuit(s)); effect.h */
     int y0;                           /* index of its first state in ab_model.y */
+    int mem0;                         /* index of its memory in ab_model.fx_mem */
 } ab_effect_inst;
 
 
@@ -297,6 +302,9 @@ typedef struct ab_model {
     int compressor_on;
     ab_effect_inst fx[AB_MAX_EFFECTS];
     int nfx;
+    int fx_measure, fx_step;       /* instances with a measure / step hook (effect.h) */
+    int fx_mem_used;               /* doubles of fx_mem handed out at init */
+    double fx_mem[AB_FX_MEM];      /* the effects' discrete memory (step hook), zero at init */
     /* derived constants */
     ab_gas gas;
     double p_zero;                 /* state value that reads 0 gauge */

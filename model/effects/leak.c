@@ -25,5 +25,6 @@ const ab_effect_def ab_effect_leak = {
     .summary = "leak to atmosphere: w -= w_orifice(C_d A_leak, P, P_atm) per chamber",
     .params = params,
     .n_params = 1,
+    .test_spec = "leak:circuit=front,area=0.5mm2",
     .node = node,
 };

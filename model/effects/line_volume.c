@@ -25,5 +25,6 @@ const ab_effect_def ab_effect_line_volume = {
     .summary = "extra line volume lumped with the chambers: V = V_0 + A_b x + V_line / n",
     .params = params,
     .n_params = 1,
+    .test_spec = "line_volume:circuit=rear,volume=0.5L",
     .setup = setup,
 };

@@ -31,5 +31,6 @@ const ab_effect_def ab_effect_lining_wear = {
     .summary = "worn linings: x_max += extra_stroke, V_max += A_b * extra_stroke",
     .params = params,
     .n_params = 1,
+    .test_spec = "lining_wear:circuit=front,extra_stroke=6mm",
     .setup = setup,
 };

@@ -59,6 +59,7 @@ const ab_effect_def ab_effect_pipe_friction = {
     .summary = "a line node between valve and chambers; friction as C_d A = (pi d^2/4)/sqrt(K)",
     .params = params,
     .n_params = 3,
+    .test_spec = "pipe_friction:circuit=rear,k_loss=40",
     .n_states = 2,
     .init = init,
     .port = port,

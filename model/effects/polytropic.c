@@ -25,5 +25,6 @@ const ab_effect_def ab_effect_polytropic = {
     .summary = "heat of compression: dP/dt = n R T / V (w - P dV/dt / (R T)) with n in 1 .. 1.4",
     .params = params,
     .n_params = 1,
+    .test_spec = "polytropic:circuit=front,n=1.25",
     .node = node,
 };

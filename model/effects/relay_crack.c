@@ -29,5 +29,6 @@ const ab_effect_def ab_effect_relay_crack = {
     .summary = "later relay opening: crack (physical) and P_th_rv (thesis) += dP",
     .params = params,
     .n_params = 1,
+    .test_spec = "relay_crack:circuit=rear,crack=0.3bar",
     .setup = setup,
 };

@@ -78,7 +78,8 @@ static void test_parse(void **s)
     ab_effect_format(&e, buf, sizeof buf);
     assert_string_equal(buf, "lining_wear:circuit=rear,extra_stroke=0.004");
     assert_int_equal(ab_effect_parse("nosuch", &e, err, sizeof err), -1);
-    assert_non_null(strstr(err, "valid: pipe_friction, line_volume, transport_delay, lining_wear, leak, polytropic, relay_crack"));
+    assert_non_null(strstr(err, "valid: pipe_friction, line_volume, transport_delay, lining_wear, leak, polytropic, relay_crack, "
+                                "relay_opening, leak_control, leak_tank, sensor_lag, sensor_offset, sensor_gain, channel_skew"));
     assert_int_equal(ab_effect_parse("lining_wear:wear=3mm", &e, err, sizeof err), -1);
     assert_non_null(strstr(err, "extra_stroke"));
     assert_int_equal(ab_effect_parse("lining_wear:extra_stroke=3 bar", &e, err, sizeof err), -1);
@@ -88,58 +89,293 @@ static void test_parse(void **s)
     assert_int_equal(ab_effect_parse("lining_wear:extra_stroke", &e, err, sizeof err), -1);
 }
 
-/* Every registered effect, at its default size, on each circuit, in both
- * modes: it must change the circuit it acts on in the direction its physics
- * says (slower or lower for all but polytropic, whose heat of compression
- * makes the pressure rise faster),
- * and in the physical mode keep the air account (but polytropic, whose
- * n != 1 makes P V = m R T no longer the mass). */
+/* A model stepped along the standard application, recording the outputs. */
+#define NREC 2000
+typedef struct trace {
+    ab_output o[NREC + 1];
+    double y[AB_Y_CORE];        /* core states at the end */
+} trace;
+
+static void run_trace(const char *vehicle, const char *spec, ab_mode mode, double dt_s, trace *tr)
+{
+    ab_params p;
+    assert_int_equal(ab_vehicle_load(vehicle, &p, err, sizeof err), 0);
+    ab_effect_inst e;
+    int n = 0;
+    if (spec) {
+        if (ab_effect_parse(spec, &e, err, sizeof err)) fail_msg("%s: %s", spec, err);
+        n = 1;
+    }
+    static ab_model mm;
+    if (ab_model_init(&mm, &p, mode, &e, n, err, sizeof err)) fail_msg("%s: %s", spec ? spec : "base", err);
+    static ab_pedal pd;
+    ab_pedal_standard(&p, mode, &pd);
+    ab_model_output(&mm, &tr->o[0]);
+    int per = (int)lround(1e-3 / dt_s);
+    for (int i = 0; i < NREC; i++) {
+        for (int k = 0; k < per; k++) {
+            ab_input in = ab_pedal_input(&pd, (i * per + k) * dt_s);
+            ab_model_step(&mm, &in, dt_s);
+        }
+        ab_model_output(&mm, &tr->o[i + 1]);
+    }
+    memcpy(tr->y, mm.y, sizeof tr->y);
+}
+
+static double channel(const ab_output *o, int c)
+{
+    const double v[AB_CH_COUNT] = {o->p_front_pa, o->p_rear_pa, o->p_22_pa, o->p_21_pa, o->p_control_pa,
+                                   o->p_tank_front_pa, o->p_tank_rear_pa};
+    return v[c];
+}
+
+/* Every registered effect, at its documented test size (test_spec), in
+ * both modes.  Physics, command and port effects must change the circuit
+ * they act on in the direction their physics says (slower or lower for all
+ * but polytropic, whose heat of compression makes the pressure rise faster,
+ * and relay_opening, which moves the opening to an absolute value either
+ * way), and in the physical mode keep the air account (but polytropic,
+ * whose n != 1 makes P V = m R T no longer the mass).  Measured-output
+ * effects must leave the physics bit for bit, change the channels they read
+ * and no other. */
 static void test_every_effect(void **s)
 {
     (void)s;
-    for (int i = 0; i < ab_n_effects; i++) {
-        const ab_effect_def *d = ab_effects[i];
+    static trace base[2], with;
+    for (int mode = 0; mode <= 1; mode++) run_trace("prototype", NULL, mode, 1e-3, &base[mode]);
+    for (int i = 0; i < ab_effect_count(); i++) {
+        const ab_effect_def *d = ab_effect_at(i);
+        if (!d->test_spec) fail_msg("effect %s declares no test_spec", d->name);
+        ab_effect_inst e;
+        if (ab_effect_parse(d->test_spec, &e, err, sizeof err)) fail_msg("%s: %s", d->test_spec, err);
+        assert_ptr_equal(e.def, d);
+        ab_effect_kind kind = ab_effect_kind_of(d);
         for (int mode = 0; mode <= 1; mode++) {
-            for (int circ = 0; circ < 2; circ++) {
-                char spec[128];
-                /* the thesis's P_th_rv sits 0.08 bar below P_st: a larger crack is refused there */
-                snprintf(spec, sizeof spec, "%s:circuit=%s%s", d->name, circ ? "rear" : "front",
-                         strcmp(d->name, "relay_crack") == 0 && mode == AB_MODE_THESIS ? ",crack=0.05bar" : "");
-                ab_effect_inst e;
-                if (ab_effect_parse(spec, &e, err, sizeof err)) fail_msg("%s", err);
-                ab_params p;
-                assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
-                static ab_model mm;
-                if (ab_model_init(&mm, &p, mode, &e, 1, err, sizeof err)) {
-                    /* only relay_crack refuses, and only on the front */
-                    assert_string_equal(d->name, "relay_crack");
-                    assert_int_equal(circ, 0);
-                    continue;
+            ab_params p;
+            assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
+            static ab_model mm;
+            if (ab_model_init(&mm, &p, mode, &e, 1, err, sizeof err)) {
+                /* only relay_crack is refused, in the thesis mode: P_th_rv sits 0.08 bar below P_st */
+                printf("[effects] %-8s %-50s refused: %s\n", ab_mode_name(mode), d->test_spec, err);
+                assert_string_equal(d->name, "relay_crack");
+                assert_int_equal(mode, AB_MODE_THESIS);
+                continue;
+            }
+            run_trace("prototype", d->test_spec, mode, 1e-3, &with);
+            const trace *b = &base[mode];
+            if (kind == AB_KIND_MEASURE) {
+                assert_memory_equal(with.y, b->y, sizeof with.y);       /* the physics untouched */
+                double moved[AB_CH_COUNT] = {0};
+                for (int k = 0; k <= NREC; k++) {
+                    for (int c = 0; c < AB_CH_COUNT; c++)
+                        moved[c] = fmax(moved[c], fabs(channel(&with.o[k], c) - channel(&b->o[k], c)));
+                    assert_true(with.o[k].m_air_kg == b->o[k].m_air_kg && with.o[k].x_front_m == b->o[k].x_front_m);
                 }
-                ab_run_result base = run_mode("prototype", NULL, mode), with = run_mode("prototype", spec, mode);
-                double b = circ ? base.rear.response_s : base.front.response_s;
-                double w = circ ? with.rear.response_s : with.front.response_s;
-                double pb = circ ? base.rear.p_final_pa : base.front.p_final_pa;
-                double pw = circ ? with.rear.p_final_pa : with.front.p_final_pa;
-                printf("[effects] %-8s %-34s response %.4f -> %.4f s, final %.3f -> %.3f bar\n", mode ? "physical" : "thesis",
-                       spec, b, w, pb / 1e5, pw / 1e5);
-                if (strcmp(d->name, "polytropic") == 0) assert_true(w < b - 1e-3);   /* heat of compression: faster */
-                else assert_true(w > b + 1e-3 || pw < pb - 100.0);
-                if (mode == AB_MODE_PHYSICAL && strcmp(d->name, "polytropic") != 0) {
-                    ab_input in = {.pedal = 1.0};
-                    ab_output o;
-                    ab_model_output(&mm, &o);
-                    double m0 = o.m_air_kg;
-                    for (int k = 0; k < 3000; k++) {
-                        in.pedal = k < 1500 ? 1.0 : 0.0;
-                        ab_model_step(&mm, &in, 1e-3);
-                    }
-                    ab_model_output(&mm, &o);
-                    double bal = o.m_air_kg + o.m_exhausted_kg - o.m_charged_kg;
-                    if (fabs(bal - m0) > 1e-3 * m0) fail_msg("%s: air account off by %g kg of %g", spec, bal - m0, m0);
+                printf("[effects] %-8s %-50s %s: largest change per channel", ab_mode_name(mode), d->test_spec,
+                       ab_effect_kind_name(kind));
+                for (int c = 0; c < AB_CH_COUNT; c++) printf(" %s %.3f", ab_channel_names[c], moved[c] / 1e5);
+                printf(" bar\n");
+                for (int c = 0; c < AB_CH_COUNT; c++) {
+                    if (!ab_effect_on_channel(&e, c)) { assert_true(moved[c] == 0.0); continue; }
+                    /* a reading that moves (thesis tanks sit still: only offset and gain show there) */
+                    int still = mode == AB_MODE_THESIS && (c == AB_CH_TANK_FRONT || c == AB_CH_TANK_REAR);
+                    if (!still) assert_true(moved[c] > 1e3);
                 }
+                continue;
+            }
+            ab_run_result rb = run_mode("prototype", NULL, mode), rw = run_mode("prototype", d->test_spec, mode);
+            int rear = !(e.circuit & AB_CIRCUIT_FRONT);
+            double bt = rear ? rb.rear.response_s : rb.front.response_s, wt = rear ? rw.rear.response_s : rw.front.response_s;
+            double bp = rear ? rb.rear.p_final_pa : rb.front.p_final_pa, wp = rear ? rw.rear.p_final_pa : rw.front.p_final_pa;
+            int tk = rear ? AB_CH_TANK_REAR : AB_CH_TANK_FRONT;
+            double btank = channel(&b->o[NREC], tk), wtank = channel(&with.o[NREC], tk);
+            printf("[effects] %-8s %-50s %s: response %.4f -> %.4f s, final %.3f -> %.3f bar, tank %.3f -> %.3f bar\n",
+                   ab_mode_name(mode), d->test_spec, ab_effect_kind_name(kind), bt, wt, bp / 1e5, wp / 1e5, btank / 1e5,
+                   wtank / 1e5);
+            if (strcmp(d->name, "polytropic") == 0) assert_true(wt < bt - 1e-3);   /* heat of compression: faster */
+            else if (strcmp(d->name, "relay_opening") == 0) {
+                double was = mode == AB_MODE_THESIS ? p.relay.threshold_pa : p.relay.crack_pa;
+                if (e.p[0] < was) assert_true(wt < bt - 1e-3);    /* opens earlier */
+                else assert_true(wt > bt + 1e-3);
+            } else if (strcmp(d->name, "leak_tank") == 0) assert_true(wtank < btank - 0.05e5);
+            else assert_true(wt > bt + 1e-3 || wp < bp - 100.0);
+            if (mode == AB_MODE_PHYSICAL && strcmp(d->name, "polytropic") != 0) {
+                ab_input in = {.pedal = 1.0};
+                ab_output o;
+                ab_model_output(&mm, &o);
+                double m0 = o.m_air_kg;
+                for (int k = 0; k < 3000; k++) {
+                    in.pedal = k < 1500 ? 1.0 : 0.0;
+                    ab_model_step(&mm, &in, 1e-3);
+                }
+                ab_model_output(&mm, &o);
+                double bal = o.m_air_kg + o.m_exhausted_kg - o.m_charged_kg;
+                if (fabs(bal - m0) > 1e-3 * m0) fail_msg("%s: air account off by %g kg of %g", d->test_spec, bal - m0, m0);
             }
         }
+    }
+}
+
+/* transport_delay is a true dead time: with tau a whole number of steps the
+ * outputs are the base's tau later (to rounding); between, the response
+ * moves continuously; tau = 0 is the base bit for bit; with steps 4x
+ * shorter and tau longer than the ring (merged segments) it still holds. */
+static void test_dead_time(void **s)
+{
+    (void)s;
+    static trace b, w;
+    for (int mode = 0; mode <= 1; mode++) {
+        run_trace("serial", NULL, mode, 1e-3, &b);
+        run_trace("serial", "transport_delay:circuit=both,tau=30ms", mode, 1e-3, &w);
+        double worst = 0.0;
+        for (int k = 30; k <= NREC; k++)
+            for (int c = 0; c < AB_CH_COUNT; c++) worst = fmax(worst, fabs(channel(&w.o[k], c) - channel(&b.o[k - 30], c)));
+        for (int k = 0; k < 30; k++) assert_true(w.o[k].p_front_pa == b.o[0].p_front_pa);   /* nothing before tau */
+        printf("[effects] %s: 30 ms dead time = the base 30 ms later to %.3g Pa\n", ab_mode_name(mode), worst);
+        assert_true(worst < 1.0);
+        run_trace("serial", "transport_delay:tau=0", mode, 1e-3, &w);
+        assert_memory_equal(w.o, b.o, sizeof w.o);
+        ab_run_result r0 = run_mode("serial", NULL, mode);
+        double prev = r0.front.response_s;
+        for (double tau = 0.030; tau < 0.0321; tau += 0.00025) {
+            char spec[80];
+            snprintf(spec, sizeof spec, "transport_delay:tau=%.5f", tau);
+            ab_run_result r = run_mode("serial", spec, mode);
+            double shift = r.front.response_s - r0.front.response_s;
+            /* the response time is read at 1 ms: within a step of tau, never backwards */
+            assert_true(fabs(shift - tau) <= 1.0001e-3);
+            assert_true(r.front.response_s >= prev);
+            prev = r.front.response_s;
+        }
+        /* 0.25 ms steps, 0.2 s: 800 steps of history in a ring of 256 segments */
+        static trace b4, w4;
+        run_trace("serial", NULL, mode, 0.25e-3, &b4);
+        run_trace("serial", "transport_delay:tau=0.2", mode, 0.25e-3, &w4);
+        worst = 0.0;
+        for (int k = 200; k <= NREC; k++) worst = fmax(worst, fabs(w4.o[k].p_front_pa - b4.o[k - 200].p_front_pa));
+        printf("[effects] %s: 0.2 s dead time at 0.25 ms steps (merged ring) = the base 0.2 s later to %.3f bar\n",
+               ab_mode_name(mode), worst / 1e5);
+        assert_true(worst < 0.05e5);
+    }
+}
+
+/* The sensor effects against their definitions, computed here from the
+ * base model's true outputs (an independent discrete form: the exact
+ * first-order response to a signal linear between samples). */
+static void test_sensors(void **s)
+{
+    (void)s;
+    static trace b, w;
+    for (int mode = 0; mode <= 1; mode++) {
+        run_trace("serial", NULL, mode, 1e-3, &b);
+        /* lag */
+        run_trace("serial", "sensor_lag:circuit=both,tau=30ms", mode, 1e-3, &w);
+        double tau = 0.03, h = 1e-3, a = exp(-h / tau), worst = 0.0;
+        for (int c = 0; c < AB_CH_COUNT; c++) {
+            double r = channel(&b.o[0], c);
+            for (int k = 1; k <= NREC; k++) {
+                double u0 = channel(&b.o[k - 1], c), u1 = channel(&b.o[k], c);
+                /* r' = (u - r)/tau with u linear over the step */
+                double slope = (u1 - u0) / h;
+                r = u1 - slope * tau + (r - u0 + slope * tau) * a;
+                worst = fmax(worst, fabs(channel(&w.o[k], c) - r));
+            }
+        }
+        printf("[effects] %s: sensor_lag 30 ms against the exact lag of the true readings: %.4f bar\n", ab_mode_name(mode),
+               worst / 1e5);
+        assert_true(worst < 0.01e5);
+        /* offset, gain: exact on the channels they read */
+        run_trace("serial", "sensor_offset:circuit=front,channels=chambers,offset=0.1bar", mode, 1e-3, &w);
+        for (int k = 0; k <= NREC; k++) {
+            assert_true(fabs(w.o[k].p_front_pa - (b.o[k].p_front_pa + 1e4)) < 1e-6);
+            assert_true(w.o[k].p_22_pa == b.o[k].p_22_pa && w.o[k].p_rear_pa == b.o[k].p_rear_pa);
+        }
+        run_trace("serial", "sensor_gain:circuit=rear,gain=0.9", mode, 1e-3, &w);
+        for (int k = 0; k <= NREC; k++) {
+            assert_true(fabs(w.o[k].p_21_pa - 0.9 * b.o[k].p_21_pa) < 1e-6);
+            assert_true(fabs(w.o[k].p_tank_rear_pa - 0.9 * b.o[k].p_tank_rear_pa) < 1e-6);
+            assert_true(w.o[k].p_front_pa == b.o[k].p_front_pa);
+        }
+        /* skew: the ports are the base's 10 ms (and 10.5 ms) earlier, the chambers are not moved */
+        run_trace("serial", "channel_skew:channels=ports,skew=10ms", mode, 1e-3, &w);
+        worst = 0.0;
+        for (int k = 10; k <= NREC; k++) {
+            worst = fmax(worst, fabs(w.o[k].p_22_pa - b.o[k - 10].p_22_pa) + fabs(w.o[k].p_21_pa - b.o[k - 10].p_21_pa));
+            assert_true(w.o[k].p_front_pa == b.o[k].p_front_pa);
+        }
+        printf("[effects] %s: channel_skew 10 ms = the base ports 10 ms earlier to %.3g Pa\n", ab_mode_name(mode), worst);
+        assert_true(worst < 1e-6);
+        run_trace("serial", "channel_skew:channels=ports,skew=10.5ms", mode, 1e-3, &w);
+        worst = 0.0;
+        for (int k = 11; k <= NREC; k++)
+            worst = fmax(worst, fabs(w.o[k].p_22_pa - 0.5 * (b.o[k - 10].p_22_pa + b.o[k - 11].p_22_pa)));
+        assert_true(worst < 1e-6);
+    }
+}
+
+/* channels=, kinds, memory, the run-time setter */
+static void test_measure_api(void **s)
+{
+    (void)s;
+    ab_effect_inst e;
+    char buf[160];
+    assert_int_equal(ab_effect_parse("sensor_lag:circuit=front,channels=chambers+p22,tau=10ms", &e, err, sizeof err), 0);
+    assert_true(ab_effect_on_channel(&e, AB_CH_FRONT) && ab_effect_on_channel(&e, AB_CH_22));
+    assert_false(ab_effect_on_channel(&e, AB_CH_REAR) || ab_effect_on_channel(&e, AB_CH_TANK_FRONT));
+    ab_effect_format(&e, buf, sizeof buf);
+    assert_string_equal(buf, "sensor_lag:circuit=front,channels=front+rear+p22,tau=0.01");
+    ab_effect_inst e2;
+    assert_int_equal(ab_effect_parse(buf, &e2, err, sizeof err), 0);
+    assert_int_equal(e2.channels, e.channels);
+    assert_int_equal(ab_effect_parse("sensor_lag:channels=all", &e, err, sizeof err), 0);
+    assert_int_equal(e.channels, 0);
+    assert_int_equal(ab_effect_parse("sensor_lag:channels=wheel", &e, err, sizeof err), -1);
+    assert_non_null(strstr(err, "unknown channel 'wheel'"));
+    assert_int_equal(ab_effect_parse("leak:channels=front", &e, err, sizeof err), -1);
+    assert_non_null(strstr(err, "only for measured-output effects"));
+    assert_string_equal(ab_effect_kind_name(ab_effect_kind_of(ab_effect_find("leak"))), "physics");
+    assert_string_equal(ab_effect_kind_name(ab_effect_kind_of(ab_effect_find("transport_delay"))), "command");
+    assert_string_equal(ab_effect_kind_name(ab_effect_kind_of(ab_effect_find("pipe_friction"))), "port");
+    assert_string_equal(ab_effect_kind_name(ab_effect_kind_of(ab_effect_find("channel_skew"))), "measured output");
+    /* the memory pool is fixed: too many ring buffers are refused with a message */
+    ab_effect_inst fx[AB_MAX_EFFECTS];
+    for (int i = 0; i < AB_MAX_EFFECTS; i++) assert_int_equal(ab_effect_parse("transport_delay", &fx[i], err, sizeof err), 0);
+    ab_params p;
+    assert_int_equal(ab_vehicle_load("serial", &p, err, sizeof err), 0);
+    static ab_model mm;
+    assert_int_equal(ab_model_init(&mm, &p, AB_MODE_PHYSICAL, fx, AB_MAX_EFFECTS, err, sizeof err), -1);
+    assert_non_null(strstr(err, "AB_FX_MEM"));
+    printf("[effects] ab_model is %zu bytes (AB_FX_MEM %d doubles); %d transport_delay fit in it\n", sizeof(ab_model),
+           AB_FX_MEM, AB_FX_MEM / ab_effect_find("transport_delay")->n_mem);
+    /* the setter: range of the mode, then the value is what the hooks read */
+    assert_int_equal(ab_effect_parse("sensor_offset:offset=0", &fx[0], err, sizeof err), 0);
+    assert_int_equal(ab_effect_parse("relay_opening:circuit=rear,pressure=5bar", &fx[1], err, sizeof err), 0);
+    assert_int_equal(ab_model_init(&mm, &p, AB_MODE_PHYSICAL, fx + 1, 1, err, sizeof err), -1);    /* > 1 bar crack */
+    assert_non_null(strstr(err, "physical mode"));
+    assert_int_equal(ab_model_init(&mm, &p, AB_MODE_THESIS, fx, 2, err, sizeof err), 0);
+    assert_int_equal(ab_model_effect_set(&mm, 0, 0, 5e5), -1);
+    assert_int_equal(ab_model_effect_set(&mm, 2, 0, 0.0), -1);
+    assert_int_equal(ab_model_effect_set(&mm, 0, 1, 0.0), -1);
+    assert_int_equal(ab_model_effect_set(&mm, 0, 0, 0.2e5), 0);
+    ab_output o;
+    ab_model_output(&mm, &o);
+    assert_true(fabs(o.p_front_pa - 0.2e5) < 1e-9 && fabs(o.p_tank_rear_pa - mm.y[AB_Y_TANK_REAR] - 0.2e5) < 1e-6);
+}
+
+/* relay_opening: the same value in both modes means the same control
+ * pressure, below or above the vehicle's */
+static void test_relay_opening(void **s)
+{
+    (void)s;
+    for (int mode = 0; mode <= 1; mode++) {
+        ab_run_result b = run_mode("serial", NULL, mode);
+        const char *lo = mode ? "relay_opening:circuit=rear,pressure=0.02bar" : "relay_opening:circuit=rear,pressure=3bar";
+        const char *hi = mode ? "relay_opening:circuit=rear,pressure=0.8bar" : "relay_opening:circuit=rear,pressure=6.65bar";
+        ab_run_result l = run_mode("serial", lo, mode), h = run_mode("serial", hi, mode);
+        printf("[effects] %s serial rear response %.4f s; %s %.4f s; %s %.4f s\n", ab_mode_name(mode), b.rear.response_s,
+               lo, l.rear.response_s, hi, h.rear.response_s);
+        assert_true(l.rear.response_s < b.rear.response_s - 1e-3);
+        assert_true(h.rear.response_s > b.rear.response_s + 1e-3);
     }
 }
 
@@ -189,7 +425,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lining_wear), cmocka_unit_test(test_leak), cmocka_unit_test(test_parse),
         cmocka_unit_test(test_every_effect), cmocka_unit_test(test_pipe_friction_port),
-        cmocka_unit_test(test_relay_crack_refused_in_thesis),
+        cmocka_unit_test(test_relay_crack_refused_in_thesis), cmocka_unit_test(test_dead_time),
+        cmocka_unit_test(test_sensors), cmocka_unit_test(test_measure_api), cmocka_unit_test(test_relay_opening),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -33,10 +33,14 @@ static void test_no_alloc_bounded(void **s)
     (void)s;
     ab_params p;
     assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
-    ab_effect_inst fx[2];
-    assert_int_equal(ab_effect_parse("lining_wear:extra_stroke=2mm", &fx[0], err, sizeof err), 0);
-    assert_int_equal(ab_effect_parse("leak:area=0.1mm2", &fx[1], err, sizeof err), 0);
-    assert_int_equal(ab_model_init(&m, &p, AB_MODE_THESIS, fx, 2, err, sizeof err), 0);
+    /* one effect of each kind, with states and with step memory (ring buffers) */
+    static const char *const specs[] = {"lining_wear:extra_stroke=2mm", "leak:area=0.1mm2", "leak_tank:area=0.5mm2",
+                                        "transport_delay:tau=20ms", "sensor_lag:tau=10ms",
+                                        "channel_skew:channels=ports,skew=5ms", "pipe_friction:circuit=rear"};
+    enum { NFX = sizeof specs / sizeof specs[0] };
+    ab_effect_inst fx[NFX];
+    for (int i = 0; i < NFX; i++) assert_int_equal(ab_effect_parse(specs[i], &fx[i], err, sizeof err), 0);
+    assert_int_equal(ab_model_init(&m, &p, AB_MODE_THESIS, fx, NFX, err, sizeof err), 0);
     long before = n_alloc;
     uint64_t max_events = 0;
     ab_output o;

@@ -67,9 +67,9 @@ struct ab_effect_def;
 typedef struct ab_effect_inst {
     const struct ab_effect_def *def;
     ab_circuit circuit;
-    double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
     unsigned channels;                /* measured-output effects: AB_CH_* bits it reads (0: all
                                          channels of its circuit(s)); effect.h */
+    double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
     int y0;                           /* index of its first state in ab_model.y */
     int mem0;                         /* index of its memory in ab_model.fx_mem */
 } ab_effect_inst;

@@ -237,7 +237,8 @@ static void test_dead_time(void **s)
         assert_memory_equal(w.o, b.o, sizeof w.o);
         ab_run_result r0 = run_mode("serial", NULL, mode);
         double prev = r0.front.response_s;
-        for (double tau = 0.030; tau < 0.0321; tau += 0.00025) {
+        for (int q = 0; q <= 8; q++) {
+            double tau = 0.030 + 0.00025 * q;
             char spec[80];
             snprintf(spec, sizeof spec, "transport_delay:tau=%.5f", tau);
             ab_run_result r = run_mode("serial", spec, mode);

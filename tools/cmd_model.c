@@ -318,14 +318,17 @@ int airbrake_cmd_effects(int argc, char **argv)
 {
     (void)argc;
     (void)argv;
-    printf("Effects (enable with --effect NAME[:circuit=front|rear|both,param=value,...]):\n");
+    printf("Effects (enable with --effect NAME[:circuit=front|rear|both,param=value,...]; measured-output effects\n"
+           "also take channels=front|rear|p22|p21|control|tank_front|tank_rear|chambers|ports|tanks|all, joined by '+'):\n");
     for (int i = 0; i < ab_effect_count(); i++) {
         const ab_effect_def *d = ab_effect_at(i);
-        printf("\n%s — %s\n", d->name, d->summary);
+        printf("\n%s [%s] — %s\n", d->name, ab_effect_kind_name(ab_effect_kind_of(d)), d->summary);
+        if (d->test_spec) printf("  test size: %s\n", d->test_spec);
         for (int k = 0; k < d->n_params; k++) {
             const ab_effect_param *q = &d->params[k];
-            printf("  %-14s default %-10g range %g .. %g %s: %s\n", q->name, q->def, q->min, q->max, ab_dim_si(q->dim),
-                   q->doc);
+            printf("  %-14s default %-10g range %g .. %g %s", q->name, q->def, q->min, q->max, ab_dim_si(q->dim));
+            if (d->thesis_range) printf(" (thesis mode %g .. %g)", d->thesis_range[k][0], d->thesis_range[k][1]);
+            printf("%s: %s\n", q->fit ? "" : ", not fitted", q->doc);
         }
     }
     return 0;

@@ -4,4 +4,7 @@ airbrake_test(test_measure SOURCES test_measure.c LIBS airbrake_diag)
 airbrake_test(test_diagnose SOURCES test_diagnose.c LIBS airbrake_diag)
 add_test(NAME test_diagnose_matrix COMMAND test_diagnose matrix)
 set_tests_properties(test_diagnose_matrix PROPERTIES LABELS no-sanitize)
-airbrake_test(test_effect_guide SOURCES test_effect_guide.c LIBS airbrake_diag)
+# the guide's example effects, built from docs/effects.md itself
+include(${CMAKE_CURRENT_SOURCE_DIR}/guide_extract.cmake)
+guide_extract(${PROJECT_SOURCE_DIR}/docs/effects.md ${CMAKE_CURRENT_BINARY_DIR}/guide _guide_effects)
+airbrake_test(test_effect_guide SOURCES test_effect_guide.c ${_guide_effects} LIBS airbrake_diag)

@@ -28,6 +28,9 @@ check pedal-csv 0 'rear +0\.[0-9]+' -- "$ab" response --pedal "csv:$tmp/p.csv"
 printf 't_s,pedal_pct\n0,0\n0.3,100\n0.2,0\n' > "$tmp/bad.csv"
 check pedal-csv-bad 2 'bad.csv:4:1: time 0.2 s goes back' -- "$ab" response --pedal "csv:$tmp/bad.csv"
 check pedal-bad 2 "pedal ramp has no key 'lvl'" -- "$ab" response --pedal ramp:lvl=3
+check effects-kinds 0 "transport_delay \\[command\\].*" -- "$ab" effects
+check effects-measured 0 "sensor_lag \\[measured output\\]" -- "$ab" effects
+check effect-channels-bad 2 "unknown channel .wheel." -- "$ab" response --effect sensor_lag:channels=wheel
 check pedal-bad-level 2 "pedal level = '150'" -- "$ab" response --pedal step:level=150
 check thesis 0 'DP5 +response time rear' -- "$ab" thesis
 check effect 0 'front +0\.8[0-9]+' -- "$ab" response --mode thesis --vehicle prototype --effect lining_wear:circuit=front,extra_stroke=6mm

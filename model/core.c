@@ -493,7 +493,7 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         m->p_boyle = ab_params_boyle_pa(q);
         tank0 = m->p_boyle;
         if (q->relay.threshold_pa >= m->p_boyle) {
-            snprintf(err, errlen, "relay.threshold = %g Pa (with any relay_crack) is not below the Boyle pressure P_st "
+            snprintf(err, errlen, "relay.threshold = %g Pa (with any relay_crack or relay_opening) is not below the Boyle pressure P_st "
                      "= %g Pa: in the thesis mode the relay valve would never open (valid: below P_st)",
                      q->relay.threshold_pa, m->p_boyle);
             return -1;

@@ -317,10 +317,10 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
             vent += w;
         }
     }
-    if (m->fx_measure) {                    /* sensor states integrate the true readings */
+    if (m->fx_measure_rhs) {                /* sensor states integrate the true readings */
         double ch[AB_CH_COUNT];
         true_channels(m, &ev, y, ch);
-        measure_chain(m, t, y, dydt, ch);
+        for (int i = 0; i < m->fx_measure_rhs; i++) measure_one(m, &m->fx[i], t, y, dydt, ch);
     }
     dydt[AB_Y_M_EXHAUST] = vent;
     dydt[AB_Y_M_CHARGED] = ev.w_charge[0] + ev.w_charge[1];
@@ -464,8 +464,9 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
         }
         e->mem0 = m->fx_mem_used;
         m->fx_mem_used += e->def->n_mem;
-        if (e->def->measure) m->fx_measure++;
-        if (e->def->step) m->fx_step++;
+        if (e->def->measure && e->def->n_states > 0) m->fx_measure_rhs = m->nfx + 1;   /* the chain up to it */
+        if (e->def->measure && e->def->step) m->fx_step_ch = 1;
+        if (e->def->step) m->fx_step = 1;
         e->y0 = m->ny;
         m->ny += e->def->n_states;
         m->nfx++;
@@ -679,13 +680,14 @@ int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
     m->g_valid = 0;       /* the caller may have changed y or the effects' inputs */
     if (m->fx_step) {     /* the discrete hooks, once per step (effect.h) */
         double ch[AB_CH_COUNT];
-        ab_model_channels(m, ch);
-        ab_step_ctx sc = {.t_s = m->t_s, .dt_s = dt_s, .command = raw_command(m), .channel = ch};
+        if (m->fx_step_ch) ab_model_channels(m, ch);
+        ab_step_ctx sc = {.t_s = m->t_s, .dt_s = dt_s, .command = raw_command(m)};
         for (int i = 0; i < m->nfx; i++) {
             const ab_effect_inst *e = &m->fx[i];
             sc.mem = &m->fx_mem[e->mem0];
+            sc.channel = e->def->measure ? ch : NULL;      /* computed when such a step hook exists */
             if (e->def->step) e->def->step(e, m, &sc);
-            measure_one(m, e, m->t_s, m->y, NULL, ch);
+            if (m->fx_step_ch) measure_one(m, e, m->t_s, m->y, NULL, ch);
         }
     }
     double t_end = m->t_s + dt_s;

@@ -37,8 +37,10 @@
  *                        the measure hooks of the instances before it) and
  *                        leaves as what the sensor reports.  Called by
  *                        ab_model_output with dydt == NULL, and inside the
- *                        right-hand side with dydt != NULL so that a sensor
- *                        state can integrate the true value (sensor_lag:
+ *                        right-hand side with dydt != NULL (there only up
+ *                        to the last measure instance with states, which
+ *                        is all a state needs) so that a sensor state can
+ *                        integrate the true value (sensor_lag:
  *                        dydt += (value - y) / tau; value = y).  Acts on the
  *                        channels of its circuit(s) (front circuit: front,
  *                        p22, tank_front; rear: rear, p21, control,
@@ -48,8 +50,10 @@
  *                        integrates: s->t_s, s->dt_s (the step about to be
  *                        taken), s->command (the pedal command of the step
  *                        as the valves see it without effects),
- *                        s->channel[AB_CH_*] (the readings at t_s as they
- *                        reach this instance) and s->mem (its n_mem doubles
+ *                        s->channel[AB_CH_*] (for measured-output effects:
+ *                        the readings at t_s as they reach this instance;
+ *                        NULL for the other kinds, which may call
+ *                        ab_model_channels) and s->mem (its n_mem doubles
  *                        of ab_model.fx_mem, zero at init, kept across
  *                        steps: ring buffers).  The other hooks read that
  *                        memory with ab_effect_mem(m, e).  transport_delay

@@ -302,7 +302,9 @@ typedef struct ab_model {
     int compressor_on;
     ab_effect_inst fx[AB_MAX_EFFECTS];
     int nfx;
-    int fx_measure, fx_step;       /* instances with a measure / step hook (effect.h) */
+    int fx_measure_rhs;            /* measure hooks the right-hand side runs: up to the last
+                                      instance with sensor states (effect.h) */
+    int fx_step, fx_step_ch;       /* a step hook is enabled; one of a measure effect (readings needed) */
     int fx_mem_used;               /* doubles of fx_mem handed out at init */
     double fx_mem[AB_FX_MEM];      /* the effects' discrete memory (step hook), zero at init */
     /* derived constants */

@@ -55,7 +55,11 @@
  *                        NULL for the other kinds, which may call
  *                        ab_model_channels) and s->mem (its n_mem doubles
  *                        of ab_model.fx_mem, zero at init, kept across
- *                        steps: ring buffers).  The other hooks read that
+ *                        steps: ring buffers; AB_FX_MEM doubles for all
+ *                        instances, inside ab_model, addressed by offset,
+ *                        so a model copied by value keeps its history;
+ *                        ab_model_init refuses effects that do not fit).
+ *                        The other hooks read that
  *                        memory with ab_effect_mem(m, e).  transport_delay
  *                        keeps the command history there (a true dead
  *                        time), channel_skew the readings'.

@@ -265,6 +265,17 @@ int ab_effect_parse(const char *spec, ab_effect_inst *out, char *err, size_t err
         }
         out->p[k] = v;
     }
+    if (out->channels) {
+        int any = 0;
+        for (int c = 0; c < AB_CH_COUNT; c++) any |= ab_effect_on_channel(out, c);
+        if (!any) {
+            const char *cn = out->circuit == AB_CIRCUIT_FRONT ? "front" : "rear";
+            snprintf(err, errlen, "effect %s: channels= names none of the %s circuit's channels, so it would change "
+                     "nothing (valid for circuit=%s: %s)", d->name, cn, cn,
+                     out->circuit == AB_CIRCUIT_FRONT ? "front, p22, tank_front" : "rear, p21, control, tank_rear");
+            return -1;
+        }
+    }
     return 0;
 }
 

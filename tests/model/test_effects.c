@@ -314,6 +314,18 @@ static void test_sensors(void **s)
     }
 }
 
+/* channels= naming none of the circuit's channels would do nothing, silently */
+static void test_channels_outside_circuit(void **s)
+{
+    (void)s;
+    ab_effect_inst e;
+    assert_int_equal(ab_effect_parse("sensor_offset:channels=front,circuit=rear,offset=0.5bar", &e, err, sizeof err), -1);
+    assert_non_null(strstr(err, "none of the rear circuit's channels"));
+    assert_int_equal(ab_effect_parse("sensor_offset:circuit=front,channels=p21+tank_rear", &e, err, sizeof err), -1);
+    assert_int_equal(ab_effect_parse("sensor_offset:circuit=rear,channels=front+p21", &e, err, sizeof err), 0);
+    assert_true(ab_effect_on_channel(&e, AB_CH_21) && !ab_effect_on_channel(&e, AB_CH_FRONT));
+}
+
 /* channels=, kinds, memory, the run-time setter */
 static void test_measure_api(void **s)
 {
@@ -427,7 +439,7 @@ int main(void)
         cmocka_unit_test(test_lining_wear), cmocka_unit_test(test_leak), cmocka_unit_test(test_parse),
         cmocka_unit_test(test_every_effect), cmocka_unit_test(test_pipe_friction_port),
         cmocka_unit_test(test_relay_crack_refused_in_thesis), cmocka_unit_test(test_dead_time),
-        cmocka_unit_test(test_sensors), cmocka_unit_test(test_measure_api), cmocka_unit_test(test_relay_opening),
+        cmocka_unit_test(test_sensors), cmocka_unit_test(test_measure_api), cmocka_unit_test(test_channels_outside_circuit), cmocka_unit_test(test_relay_opening),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -62,6 +62,9 @@ check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "para
 "$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null
 check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
 check fit 0 'fbv.orifice_area: 1\.5e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.orifice_area
+# docs/effects.md section 3: fit takes vehicle parameters only, an effect's is refused (update both together)
+check fit-effect-param 2 "--param 'sensor_lag.tau': unknown parameter" -- "$ab" fit --measured "$tmp/b.csv" --effect sensor_lag --param sensor_lag.tau
+check effect-doc-fit 0 'fit --param EFFECT.PARAM`, issue 15, is not built yet' -- cat "$(dirname "$0")/../../docs/effects.md"
 check compare-t0 0 't0 = 0\.1000 s \(--t0\)' -- "$ab" compare --measured "$tmp/b.csv" --t0 0.1
 printf 'time;Druck vorne [kPa]\n0;0\n0,5;1,0\n' > "$tmp/c.csv"
 check compare-channel 2 'no chamber or delivery pressure rises' -- "$ab" compare --measured "$tmp/c.csv" --channel front="Druck vorne [kPa]"

@@ -81,8 +81,8 @@
  * of the definition); tools fit the `fit = 1` parameters inside that range, so
  * make it honest and state its source in the doc comment.  `test_spec` is
  * the effect at its documented test size ("sensor_lag:circuit=both,
- * tau=30ms"): the tests hide every registered effect at that size in
- * synthetic data and require diagnose to find it (docs/effects.md).
+ * tau=30ms"): test_effects runs every registered effect at that size in
+ * both modes (what the diagnose tests do with it: docs/effects.md, 4).
  */
 #ifndef AIRBRAKE_EFFECT_H
 #define AIRBRAKE_EFFECT_H

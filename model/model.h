@@ -75,6 +75,8 @@
 #define AB_LINE_NEWTON_ITER 4      /* Newton steps of the pipe-flow law (converged to < 1e-6, test_step) */
 #define AB_LINE_CAP_BAND_PA 500.0  /* the lines' conductance cap may act only below this dP (core.c) */
 #define AB_LINE_SEGMENT_SUBSTEP_S 0.25e-3  /* sub-step the segments are chosen for (at least) */
+#define AB_FX_MEM 2048              /* doubles of discrete memory for all effect instances
+                                       (ring buffers of the `step` hook, effect.h): 16 KiB */
 
 /* ---- parameters (a vehicle) --------------------------------------------- */
 
@@ -90,8 +92,11 @@ struct ab_effect_def;
 typedef struct ab_effect_inst {
     const struct ab_effect_def *def;
     ab_circuit circuit;
+    unsigned channels;                /* measured-output effects: AB_CH_* bits it reads (0: all
+                                         channels of its circuit(s)); effect.h */
     double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
     int y0;                           /* index of its first state in ab_model.y */
+    int mem0;                         /* index of its memory in ab_model.fx_mem */
 } ab_effect_inst;
 
 
@@ -370,6 +375,11 @@ typedef struct ab_model {
     int compressor_on;
     ab_effect_inst fx[AB_MAX_EFFECTS];
     int nfx;
+    int fx_measure_rhs;            /* measure hooks the right-hand side runs: up to the last
+                                      instance with sensor states (effect.h) */
+    int fx_step, fx_step_ch;       /* a step hook is enabled; one of a measure effect (readings needed) */
+    int fx_mem_used;               /* doubles of fx_mem handed out at init */
+    double fx_mem[AB_FX_MEM];      /* the effects' discrete memory (step hook), zero at init */
     /* derived constants */
     ab_gas gas;
     double p_zero;                 /* state value that reads 0 gauge */

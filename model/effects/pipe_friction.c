@@ -54,4 +54,5 @@ const ab_effect_def ab_effect_pipe_friction = {
     .params = params,
     .n_params = 3,
     .setup = setup,
+    .test_spec = "pipe_friction:circuit=rear,k_loss=40",
 };

@@ -31,16 +31,18 @@ static char err[512];
 static void test_no_alloc_bounded(void **s)
 {
     (void)s;
+    /* one effect of each kind, with states and with step memory (ring
+     * buffers); in the physical mode one of them changes a line */
+    static const char *const specs[] = {"lining_wear:extra_stroke=2mm", "leak:area=0.1mm2", "leak_tank:area=0.5mm2",
+                                        "transport_delay:tau=20ms", "sensor_lag:tau=10ms",
+                                        "channel_skew:channels=ports,skew=5ms", "pipe_friction:circuit=rear,k_loss=40"};
+    enum { NFX = sizeof specs / sizeof specs[0] };
     for (int mode = 0; mode <= 1; mode++) {
         ab_params p;
         assert_int_equal(ab_vehicle_load("prototype", &p, err, sizeof err), 0);
-        ab_effect_inst fx[3];
-        assert_int_equal(ab_effect_parse("lining_wear:extra_stroke=2mm", &fx[0], err, sizeof err), 0);
-        assert_int_equal(ab_effect_parse("leak:area=0.1mm2", &fx[1], err, sizeof err), 0);
-        /* the physical mode with its lines, one of them changed by an effect */
-        assert_int_equal(ab_effect_parse("pipe_friction:circuit=front,k_loss=40", &fx[2], err, sizeof err), 0);
-        assert_int_equal(ab_model_init(&m, &p, mode ? AB_MODE_PHYSICAL : AB_MODE_THESIS, fx, mode ? 3 : 2, err,
-                                       sizeof err), 0);
+        ab_effect_inst fx[NFX];
+        for (int i = 0; i < NFX; i++) assert_int_equal(ab_effect_parse(specs[i], &fx[i], err, sizeof err), 0);
+        assert_int_equal(ab_model_init(&m, &p, mode ? AB_MODE_PHYSICAL : AB_MODE_THESIS, fx, NFX, err, sizeof err), 0);
         long before = n_alloc;
         uint64_t max_events = 0, sub0 = m.substeps, max_sub = 0;
         ab_output o;

@@ -28,6 +28,9 @@ check pedal-csv 0 'rear +0\.[0-9]+' -- "$ab" response --pedal "csv:$tmp/p.csv"
 printf 't_s,pedal_pct\n0,0\n0.3,100\n0.2,0\n' > "$tmp/bad.csv"
 check pedal-csv-bad 2 'bad.csv:4:1: time 0.2 s goes back' -- "$ab" response --pedal "csv:$tmp/bad.csv"
 check pedal-bad 2 "pedal ramp has no key 'lvl'" -- "$ab" response --pedal ramp:lvl=3
+check effects-kinds 0 "transport_delay \\[command\\].*" -- "$ab" effects
+check effects-measured 0 "sensor_lag \\[measured output\\]" -- "$ab" effects
+check effect-channels-bad 2 "unknown channel .wheel." -- "$ab" response --effect sensor_lag:channels=wheel
 check pedal-bad-level 2 "pedal level = '150'" -- "$ab" response --pedal step:level=150
 check thesis 0 'DP5 +response time rear' -- "$ab" thesis
 check effect 0 'front +0\.8[0-9]+' -- "$ab" response --mode thesis --vehicle prototype --effect lining_wear:circuit=front,extra_stroke=6mm
@@ -59,6 +62,9 @@ check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "para
 "$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null
 check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
 check fit 0 'fbv.orifice_area: 1\.5e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.orifice_area
+# docs/effects.md section 3: fit takes vehicle parameters only, an effect's is refused (update both together)
+check fit-effect-param 2 "--param 'sensor_lag.tau': unknown parameter" -- "$ab" fit --measured "$tmp/b.csv" --effect sensor_lag --param sensor_lag.tau
+check effect-doc-fit 0 'fit --param EFFECT.PARAM`, issue 15, is not built yet' -- cat "$(dirname "$0")/../../docs/effects.md"
 check compare-t0 0 't0 = 0\.1000 s \(--t0\)' -- "$ab" compare --measured "$tmp/b.csv" --t0 0.1
 printf 'time;Druck vorne [kPa]\n0;0\n0,5;1,0\n' > "$tmp/c.csv"
 check compare-channel 2 'no chamber or delivery pressure rises' -- "$ab" compare --measured "$tmp/c.csv" --channel front="Druck vorne [kPa]"

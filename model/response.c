@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "response.h"
 
@@ -89,6 +90,11 @@ static int level_value(const char *v, ab_pedal_source *src, double *out, char *e
 
 static int read_csv(const char *path, ab_pedal *pd, char *err, size_t errlen)
 {
+    struct stat sb;   /* a device or FIFO (/dev/zero) would never end */
+    if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+        snprintf(err, errlen, "pedal csv %s: not a regular file (a CSV file is needed)", path);
+        return -1;
+    }
     FILE *f = fopen(path, "r");
     if (!f) { snprintf(err, errlen, "pedal csv %s: %s", path, strerror(errno)); return -1; }
     char line[512];

@@ -297,8 +297,8 @@ static int load(const char *name_or_path, ab_params *p, int depth, char *err, si
         }
     }
     struct stat sb;
-    if (stat(name_or_path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-        snprintf(err, errlen, "vehicle '%s' is a directory (give a built-in name or an INI file)", name_or_path);
+    if (stat(name_or_path, &sb) == 0 && !S_ISREG(sb.st_mode)) {   /* a directory, a device (/dev/zero never ends) */
+        snprintf(err, errlen, "vehicle '%s' is not a regular file (give a built-in name or an INI file)", name_or_path);
         return -1;
     }
     FILE *f = fopen(name_or_path, "r");

@@ -354,15 +354,38 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us);
 int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us);
 
 /* ---- replay ---- */
+#define RT_REPLAY_MAX_GAP_US 60000000u             /* 60 s between consecutive frames */
+#define RT_REPLAY_MAX_OUT_BYTES (1024ull << 20)    /* 1 GiB of output log */
+
 typedef struct rt_replay_result {
     uint64_t frames_in, frames_out, ticks;
 } rt_replay_result;
 
-/* Run the node over the frames of `in` (a candump log path) on the virtual
- * clock and write its frames to `out` (NULL: not written). `tail_us`: keep
- * running this long after the last input frame. The node must be freshly
- * initialised. Returns 0, or -1 with a message. */
-int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay_result *res, char *err,
+typedef struct rt_replay_opts {
+    uint64_t tail_us;        /* keep running this long after the last input frame [0] */
+    const char *iface;       /* replay the frames of this interface; NULL: the log must have one [NULL] */
+    bool sort;               /* order the frames by timestamp (stable) instead of refusing a decrease [false] */
+    uint64_t max_gap_us;     /* longest gap between consecutive frames [RT_REPLAY_MAX_GAP_US] */
+    uint64_t max_out_bytes;  /* refuse a replay whose output could exceed this [RT_REPLAY_MAX_OUT_BYTES] */
+} rt_replay_opts;
+
+void rt_replay_opts_defaults(rt_replay_opts *o);
+
+/* Run the node over the frames of `in` (a candump log, a regular file) on
+ * the virtual clock and write its frames to `out` (NULL: not written).
+ * opts NULL: the defaults. The node must be freshly initialised.
+ *
+ * Input checks (each an error naming file:line, before any cycle runs): a
+ * timestamp >= 9e9 s (its ns would overflow int64); frames of a second
+ * interface without opts->iface; a timestamp earlier than the previous
+ * frame's (unless opts->sort); a gap longer than opts->max_gap_us between
+ * consecutive frames; a log whose output bound exceeds opts->max_out_bytes.
+ * The output bound: each output message at most once per cycle time over
+ * the span (first to last frame, plus the tail), times the longest line
+ * (62 bytes with a 15-character interface name): with the default DBC 1 h
+ * of input is at most ~90 MB, the 1 GiB limit ~12 h.
+ * Returns 0, or -1 with a message. */
+int rt_replay(rt_node *n, const char *in, FILE *out, const rt_replay_opts *opts, rt_replay_result *res, char *err,
               size_t errlen);
 
 /* Compare two candump logs signal by signal through db: the k-th frame of

@@ -1,34 +1,68 @@
 /* rt_replay.c — the node on a virtual clock over a candump log, and the
  * signal-by-signal comparison of two logs (rt.h). Offline code: it may
  * allocate (before the cycles) and write files from the transport. */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE /* qsort_r */
+#endif
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "rt.h"
 
 typedef struct log_frames {
     canlog_frame *f;
+    unsigned *line;   /* line number of each frame in its file */
     size_t n, cap;
 } log_frames;
+
+static void free_log(log_frames *l)
+{
+    free(l->f);
+    free(l->line);
+    l->f = NULL;
+    l->line = NULL;
+}
+
+/* Timestamps stay below this (s) so that ns fit an int64 with room for the
+ * tail (INT64_MAX ns = 9.22e9 s). */
+#define RT_REPLAY_MAX_TS_S 9000000000ull
 
 static int64_t frame_ns(const canlog_frame *f)
 {
     return (int64_t)f->ts_sec * 1000000000 + (int64_t)f->ts_usec * 1000;
 }
 
+/* A log is a regular file: a device or a FIFO never ends (/dev/zero). */
+static int regular_file(const char *path, char *err, size_t errlen)
+{
+    struct stat sb;
+    if (stat(path, &sb) != 0) {
+        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        return -1;
+    }
+    if (!S_ISREG(sb.st_mode)) {
+        snprintf(err, errlen, "%s: not a regular file (a candump log file is needed)", path);
+        return -1;
+    }
+    return 0;
+}
+
 static int read_log(const char *path, log_frames *out, char *err, size_t errlen)
 {
+    memset(out, 0, sizeof *out);
+    if (regular_file(path, err, errlen) != 0)
+        return -1;
     canlog_error e;
     canlog_reader *r = canlog_open(path, &e);
     if (r == NULL) {
         snprintf(err, errlen, "%s", e.text);
         return -1;
     }
-    memset(out, 0, sizeof *out);
     for (;;) {
         canlog_frame f;
         int rc = canlog_next(r, &f, &e);
@@ -37,33 +71,140 @@ static int read_log(const char *path, log_frames *out, char *err, size_t errlen)
         if (rc < 0) {
             snprintf(err, errlen, "%s", e.text);
             canlog_close(r);
-            free(out->f);
-            out->f = NULL;
+            free_log(out);
+            return -1;
+        }
+        if (f.ts_sec >= RT_REPLAY_MAX_TS_S) {
+            snprintf(err, errlen, "%s:%u: timestamp %" PRIu64 ".%06u s: valid below %llu s (ns in a signed 64-bit integer)",
+                     path, canlog_line(r), f.ts_sec, f.ts_usec, (unsigned long long)RT_REPLAY_MAX_TS_S);
+            canlog_close(r);
+            free_log(out);
             return -1;
         }
         if (out->n == out->cap) {
             size_t nc = out->cap ? out->cap * 2 : 1024;
             canlog_frame *p = realloc(out->f, nc * sizeof *p);
-            if (p == NULL) {
+            if (p != NULL)
+                out->f = p;
+            unsigned *q = p ? realloc(out->line, nc * sizeof *q) : NULL;
+            if (q != NULL)
+                out->line = q;
+            if (p == NULL || q == NULL) {
                 snprintf(err, errlen, "%s: out of memory", path);
                 canlog_close(r);
-                free(out->f);
-                out->f = NULL;
+                free_log(out);
                 return -1;
             }
-            out->f = p;
             out->cap = nc;
         }
+        out->line[out->n] = canlog_line(r);
         out->f[out->n++] = f;
     }
     canlog_close(r);
     if (out->f == NULL) {   /* an empty log: still a valid (empty) array */
         out->f = malloc(sizeof *out->f);
-        if (out->f == NULL) {
+        out->line = malloc(sizeof *out->line);
+        if (out->f == NULL || out->line == NULL) {
             snprintf(err, errlen, "%s: out of memory", path);
+            free_log(out);
             return -1;
         }
         out->cap = 1;
+    }
+    return 0;
+}
+
+void rt_replay_opts_defaults(rt_replay_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->max_gap_us = RT_REPLAY_MAX_GAP_US;
+    o->max_out_bytes = RT_REPLAY_MAX_OUT_BYTES;
+}
+
+/* Order of a stable sort by timestamp: the line number breaks ties. */
+static int cmp_ts(const void *a, const void *b, void *ctx)
+{
+    const log_frames *l = ctx;
+    size_t i = *(const size_t *)a, j = *(const size_t *)b;
+    int64_t ta = frame_ns(&l->f[i]), tb = frame_ns(&l->f[j]);
+    if (ta != tb)
+        return ta < tb ? -1 : 1;
+    return l->line[i] < l->line[j] ? -1 : l->line[i] > l->line[j];
+}
+
+/* The frames replay uses (not ' T', of the chosen interface), in time order,
+ * checked: one interface unless o->iface, non-decreasing timestamps unless
+ * o->sort, no gap longer than o->max_gap_us. Compacts `l` in place. */
+static int select_frames(const char *path, log_frames *l, const rt_replay_opts *o, char *err, size_t errlen)
+{
+    size_t m = 0;
+    char first_if[CANLOG_IFNAME_MAX + 1] = "";
+    unsigned first_if_line = 0;
+    for (size_t i = 0; i < l->n; i++) {
+        const canlog_frame *f = &l->f[i];
+        if (f->dir == 'T')
+            continue;   /* frames a node sent, in a record of a run */
+        if (o->iface != NULL) {
+            if (strcmp(f->ifname, o->iface) != 0)
+                continue;
+        } else if (first_if_line == 0) {
+            memcpy(first_if, f->ifname, sizeof first_if);
+            first_if_line = l->line[i];
+        } else if (strcmp(f->ifname, first_if) != 0) {
+            snprintf(err, errlen, "%s:%u: a frame of interface '%s' after frames of '%s' (line %u): choose one with --iface NAME",
+                     path, l->line[i], f->ifname, first_if, first_if_line);
+            return -1;
+        }
+        l->f[m] = l->f[i];
+        l->line[m] = l->line[i];
+        m++;
+    }
+    l->n = m;
+    if (m == 0) {
+        snprintf(err, errlen, o->iface ? "%s: no frames of interface '%s' to replay" : "%s: no frames to replay%s", path,
+                 o->iface ? o->iface : "");
+        return -1;
+    }
+    if (o->sort) {
+        size_t *idx = malloc(m * sizeof *idx);
+        canlog_frame *f = malloc(m * sizeof *f);
+        unsigned *ln = malloc(m * sizeof *ln);
+        if (idx == NULL || f == NULL || ln == NULL) {
+            free(idx);
+            free(f);
+            free(ln);
+            snprintf(err, errlen, "%s: out of memory", path);
+            return -1;
+        }
+        for (size_t i = 0; i < m; i++)
+            idx[i] = i;
+        qsort_r(idx, m, sizeof *idx, cmp_ts, l);
+        for (size_t i = 0; i < m; i++) {
+            f[i] = l->f[idx[i]];
+            ln[i] = l->line[idx[i]];
+        }
+        free(idx);
+        free(l->f);
+        free(l->line);
+        l->f = f;
+        l->line = ln;
+    }
+    for (size_t i = 1; i < m; i++) {
+        int64_t a = frame_ns(&l->f[i - 1]), b = frame_ns(&l->f[i]);
+        if (b < a) {
+            snprintf(err, errlen, "%s:%u: timestamp %.6f s is %.6f s earlier than that of line %u (timestamps must not "
+                     "decrease on an interface; --sort orders them)",
+                     path, l->line[i], (double)b / 1e9, (double)(a - b) / 1e9, l->line[i - 1]);
+            return -1;
+        }
+    }
+    for (size_t i = 1; i < m; i++) {   /* after the order: a stray frame is named as out of order, not as a gap */
+        int64_t a = frame_ns(&l->f[i - 1]), b = frame_ns(&l->f[i]);
+        if ((uint64_t)(b - a) > o->max_gap_us * 1000u) {
+            snprintf(err, errlen, "%s:%u: timestamp jumps %.6f s after line %u: more than the limit of %.6g s (--max-gap S)",
+                     path, l->line[i], (double)(b - a) / 1e9, l->line[i - 1], (double)o->max_gap_us / 1e6);
+            return -1;
+        }
     }
     return 0;
 }
@@ -86,8 +227,6 @@ static int replay_recv(struct can_transport *t, struct can_rx_frame *out, size_t
     size_t got = 0;
     while (got < max && r->next < r->in->n && frame_ns(&r->in->f[r->next]) <= r->now_ns) {
         const canlog_frame *lf = &r->in->f[r->next++];
-        if (lf->dir == 'T')
-            continue;   /* frames a node sent, in a record of a run */
         if (lf->fd) {
             t->sock.stats.fd_rejected++;
             continue;
@@ -138,15 +277,27 @@ static void replay_close(struct can_transport *t)
 
 static const struct can_transport_ops replay_ops = {replay_recv, replay_send, replay_close};
 
-int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay_result *res, char *err,
+/* Longest line replay_send writes for interface `ifname`: "(" 10 digits "."
+ * 6 digits ") " ifname " " 8-digit ID "#" 16 hex digits "\n". */
+static uint64_t out_line_max(const char *ifname)
+{
+    return 19u + 1u + strlen(ifname) + 1u + 8u + 1u + 16u + 1u;
+}
+
+int rt_replay(rt_node *n, const char *in, FILE *out, const rt_replay_opts *opts, rt_replay_result *res, char *err,
               size_t errlen)
 {
+    rt_replay_opts defaults;
+    if (opts == NULL) {
+        rt_replay_opts_defaults(&defaults);
+        opts = &defaults;
+    }
     log_frames lf;
     if (read_log(in, &lf, err, errlen) != 0)
         return -1;
-    if (lf.n == 0 || lf.f == NULL) {
-        snprintf(err, errlen, "%s: no frames", in);
-        free(lf.f);
+    size_t frames_read = lf.n;
+    if (select_frames(in, &lf, opts, err, errlen) != 0) {
+        free_log(&lf);
         return -1;
     }
     replay_tp r;
@@ -162,17 +313,23 @@ int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay
     t.impl = &r;
 
     int64_t t0 = frame_ns(&lf.f[0]);
-    int64_t last = t0;
-    for (size_t i = 0; i < lf.n; i++)
-        if (frame_ns(&lf.f[i]) > last)
-            last = frame_ns(&lf.f[i]);
-    if (last - t0 > (int64_t)864000 * 1000000000) {
-        snprintf(err, errlen, "%s: the frames' timestamps span %.0f s (more than 10 days): not a log of one run?", in,
-                 (double)(last - t0) / 1e9);
-        free(lf.f);
+    int64_t last = frame_ns(&lf.f[lf.n - 1]);   /* in time order (select_frames) */
+    int64_t end = last + (int64_t)opts->tail_us * 1000;
+    /* the output's size bound: each due message once per cycle time */
+    uint64_t ticks_total = (uint64_t)((end - t0) / n->period_ns) + 1u;
+    uint64_t frames_max = 0;
+    for (int i = 0; i < n->n_tx; i++)
+        if (n->tx[i].cycle_ticks > 0)
+            frames_max += ticks_total / n->tx[i].cycle_ticks + 1u;
+    uint64_t bytes_max = out ? frames_max * out_line_max(r.ifname) : 0;
+    if (bytes_max > opts->max_out_bytes) {
+        snprintf(err, errlen, "%s: %.3f s of frames (line %u to %u)%s would write up to %.1f MB: more than the limit of "
+                 "%.1f MB (--max-out-mb N)",
+                 in, (double)(last - t0) / 1e9, lf.line[0], lf.line[lf.n - 1], opts->tail_us ? " plus the tail" : "",
+                 (double)bytes_max / 1e6, (double)opts->max_out_bytes / 1e6);
+        free_log(&lf);
         return -1;
     }
-    int64_t end = last + (int64_t)tail_us * 1000;
     rt_node_set_t0(n, t0);
     n->real_clock = false;
     uint64_t ticks = 0;
@@ -183,11 +340,11 @@ int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay
         ticks++;
     }
     if (res) {
-        res->frames_in = lf.n;
+        res->frames_in = frames_read;
         res->frames_out = r.written;
         res->ticks = ticks;
     }
-    free(lf.f);
+    free_log(&lf);
     if (r.write_failed || (out && ferror(out))) {
         snprintf(err, errlen, "error writing the output log: %s", strerror(errno));
         return -1;
@@ -318,7 +475,7 @@ int rt_compare_logs(const dbc_db *db, const char *got, const char *expected, con
     if (read_log(got, &g, err, errlen) != 0)
         return -1;
     if (read_log(expected, &e, err, errlen) != 0) {
-        free(g.f);
+        free_log(&g);
         return -1;
     }
     size_t *gc = NULL, *ec = NULL;
@@ -436,7 +593,7 @@ int rt_compare_logs(const dbc_db *db, const char *got, const char *expected, con
 out:
     free_group(gi, gc, nm);
     free_group(ei, ec, nm);
-    free(g.f);
-    free(e.f);
+    free_log(&g);
+    free_log(&e);
     return rc;
 }

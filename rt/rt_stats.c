@@ -1,5 +1,6 @@
 /* rt_stats.c — percentiles, text and JSON of the node's statistics. */
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 
 #include "rt.h"
@@ -54,11 +55,24 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
                 s->record_written, s->record_dropped);
 }
 
+/* A JSON number, or null for NaN/Inf (JSON has neither). */
+static void json_num(FILE *f, const char *key, double v, int decimals, const char *sep)
+{
+    if (isfinite(v))
+        fprintf(f, "\"%s\": %.*f%s", key, decimals, v, sep);
+    else
+        fprintf(f, "\"%s\": null%s", key, sep);
+}
+
 static void hist_json(FILE *f, const char *name, const rt_hist *h, int last)
 {
-    fprintf(f, "  \"%s\": {\"n\": %" PRIu64 ", \"p50_us\": %.0f, \"p99_us\": %.0f, \"p999_us\": %.0f, \"max_us\": %.3f, \"mean_us\": %.3f}%s\n",
-            name, h->n, rt_hist_quantile_us(h, 0.5), rt_hist_quantile_us(h, 0.99), rt_hist_quantile_us(h, 0.999),
-            (double)h->max_ns / 1e3, h->n ? h->sum_ns / (double)h->n / 1e3 : 0.0, last ? "" : ",");
+    fprintf(f, "  \"%s\": {\"n\": %" PRIu64 ", ", name, h->n);
+    json_num(f, "p50_us", rt_hist_quantile_us(h, 0.5), 0, ", ");
+    json_num(f, "p99_us", rt_hist_quantile_us(h, 0.99), 0, ", ");
+    json_num(f, "p999_us", rt_hist_quantile_us(h, 0.999), 0, ", ");
+    json_num(f, "max_us", (double)h->max_ns / 1e3, 3, ", ");
+    json_num(f, "mean_us", h->n ? h->sum_ns / (double)h->n / 1e3 : 0.0, 3, "");
+    fprintf(f, "}%s\n", last ? "" : ",");
 }
 
 int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)

@@ -1,5 +1,6 @@
 /* cli.c — parsing of the model options shared by subcommands. */
 #include <errno.h>
+#include <stdbool.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,8 +34,10 @@ int cli_number(const char *cmd, const char *opt, const char *s, double lo, doubl
 {
     char *end = NULL;
     errno = 0;
+    /* decimal only: strtod also takes "0x10", "inf" and "nan" */
+    bool decimal = s[strspn(s, "0123456789+-.eE")] == '\0';
     double x = strtod(s, &end);
-    if (end == s || *end != '\0' || errno || !isfinite(x) || x < lo || x > hi) {
+    if (!decimal || end == s || *end != '\0' || errno || !isfinite(x) || x < lo || x > hi) {
         fprintf(stderr, "airbrake %s: %s '%s': expected a number in %g .. %g\n", cmd, opt, s, lo, hi);
         return -1;
     }

@@ -17,7 +17,7 @@ static const char rt_usage[] =
     "  --period-us N         cycle period [1000]\n"
     "  --input-timeout-ms N  pedal input timeout [3 cycle times of each pedal message]\n"
     "  --failsafe release|hold  pedal on input timeout [release]\n"
-    "  --pedal travel|force  which pedal quantity drives the foot brake valve [travel]\n"
+    "  --pedal-signal travel|force  which pedal quantity drives the foot brake valve [travel]\n"
     "  --status-msg NAME     status message filled by the loop [HIL_Status]\n";
 
 typedef struct rt_opts {
@@ -66,7 +66,7 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
         if (matched)
             continue;
         static const char *const with_value[] = {"--dbc", "--map", "--period-us", "--input-timeout-ms",
-                                                 "--failsafe", "--pedal", "--status-msg", NULL};
+                                                 "--failsafe", "--pedal-signal", "--status-msg", NULL};
         int idx = -1;
         for (int k = 0; with_value[k] != NULL; k++)
             if (strcmp(a, with_value[k]) == 0)
@@ -97,11 +97,16 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
             case 5:
                 if (strcmp(v, "travel") == 0) o->cfg.pedal_source = AB_PEDAL_TRAVEL;
                 else if (strcmp(v, "force") == 0) o->cfg.pedal_source = AB_PEDAL_FORCE;
-                else { fprintf(stderr, "airbrake %s: --pedal '%s' (valid: travel, force)\n", cmd, v); return -1; }
+                else { fprintf(stderr, "airbrake %s: --pedal-signal '%s' (valid: travel, force)\n", cmd, v); return -1; }
                 break;
             default: o->cfg.status_msg = v; break;
             }
             continue;
+        }
+        if (strcmp(a, "--pedal") == 0) {
+            fprintf(stderr, "airbrake %s: --pedal is a pedal profile of the offline commands; the pedal signal of the "
+                            "node is chosen with --pedal-signal travel|force\n", cmd);
+            return -1;
         }
         if (strcmp(a, "--duration") == 0 || strcmp(a, "--dt") == 0 || strcmp(a, "--out") == 0 ||
             strcmp(a, "--json") == 0) {
@@ -256,10 +261,20 @@ int airbrake_cmd_replay(int argc, char **argv)
 {
     rt_opts o;
     memset(&o, 0, sizeof o);
-    const char *tail = NULL, *time_tol = NULL;
+    const char *tail = NULL, *time_tol = NULL, *iface = NULL, *max_gap = NULL, *max_out = NULL;
+    int sort = 0;
+    for (int i = 1; i < argc; i++)   /* the one flag without a value */
+        if (strcmp(argv[i], "--sort") == 0) {
+            sort = 1;
+            for (int j = i; j + 1 < argc; j++)
+                argv[j] = argv[j + 1];
+            argc--;
+            i--;
+        }
     static const char *const own[] = {"--in", "--out", "--expect", "--tolerance", "--tail", "--time-tolerance-us",
-                                      "--stats-json", NULL};
-    const char **const dst[] = {&o.in, &o.out, &o.expect, &o.tolerance, &tail, &time_tol, &o.stats_json};
+                                      "--stats-json", "--iface", "--max-gap", "--max-out-mb", NULL};
+    const char **const dst[] = {&o.in, &o.out, &o.expect, &o.tolerance, &tail, &time_tol, &o.stats_json,
+                                &iface, &max_gap, &max_out};
     static const char usage[] =
         "usage: airbrake replay --in INPUTS.log --out OUT.log [--expect GOLDEN.log [--tolerance T]] [options]\n"
         "  runs the HIL node's cycle on a virtual clock from the log's timestamps, as fast as possible;\n"
@@ -267,6 +282,10 @@ int airbrake_cmd_replay(int argc, char **argv)
         "  --in FILE             candump log of inputs (frames marked ' T' are skipped) [required]\n"
         "  --out FILE            candump log of every frame the node sends [required]\n"
         "  --tail S              keep running S seconds after the last input frame [0]\n"
+        "  --iface NAME          replay the frames of interface NAME [the log must have only one]\n"
+        "  --sort                order the frames by timestamp [a decreasing timestamp is an error]\n"
+        "  --max-gap S           longest gap between consecutive frames [60]\n"
+        "  --max-out-mb N        refuse a replay whose output log could exceed N MB [1073.7 = 1 GiB]\n"
         "  --expect FILE         compare --out with FILE signal by signal (decoded through the DBC);\n"
         "                        prints the first and the largest deviation; exit status 1 on mismatch\n"
         "  --tolerance T         VALUE (every signal) or SIGNAL=VALUE,MSG.SIGNAL=VALUE,...[,VALUE],\n"
@@ -282,7 +301,19 @@ int airbrake_cmd_replay(int argc, char **argv)
     }
     double x = 0;
     if (tail && cli_number("replay", "--tail", tail, 0, 3600, &x)) return 2;
-    uint64_t tail_us = (uint64_t)(x * 1e6);
+    rt_replay_opts ro;
+    rt_replay_opts_defaults(&ro);
+    ro.tail_us = (uint64_t)(x * 1e6);
+    ro.iface = iface;
+    ro.sort = sort != 0;
+    if (max_gap) {
+        if (cli_number("replay", "--max-gap", max_gap, 0.001, 864000, &x)) return 2;
+        ro.max_gap_us = (uint64_t)(x * 1e6);
+    }
+    if (max_out) {
+        if (cli_number("replay", "--max-out-mb", max_out, 0.001, 1e7, &x)) return 2;
+        ro.max_out_bytes = (uint64_t)(x * 1e6);
+    }
     double tt = 0;
     if (time_tol && cli_number("replay", "--time-tolerance-us", time_tol, 0, 1e9, &tt)) return 2;
     o.cfg.prio = 0;
@@ -299,7 +330,7 @@ int airbrake_cmd_replay(int argc, char **argv)
         goto done;
     }
     rt_replay_result res;
-    int r = rt_replay(n, o.in, out, tail_us, &res, err, sizeof err);
+    int r = rt_replay(n, o.in, out, &ro, &res, err, sizeof err);
     if (fclose(out) != 0 && r == 0) {
         snprintf(err, sizeof err, "--out %s: %s", o.out, strerror(errno));
         r = -1;

@@ -54,4 +54,51 @@ msg=$("$ab" hil --iface nosuchcan7 --duration 0.1 2>&1); rc=$?
 set -e
 [ $rc -eq 2 ] || fail "hil on a missing interface: exit $rc"
 echo "$msg" | grep -q "nosuchcan7: " || fail "hil error does not name the interface: $msg"
+
+# ---- replay input validation: each an error with file:line, exit 2 ----
+expect_err() {   # expect_err PATTERN CMD...: exit 2 within 10 s and PATTERN in stderr
+  local pat=$1; shift
+  set +e
+  timeout 10 "$@" > /dev/null 2> "$d/err.txt"
+  local rc=$?
+  set -e
+  [ $rc -eq 2 ] || fail "$* : exit $rc, expected 2 ($(cat "$d/err.txt"))"
+  grep -q -- "$pat" "$d/err.txt" || fail "$* : message '$(cat "$d/err.txt")' lacks '$pat'"
+}
+# one stray frame 5000 s ahead in the middle: the next frame goes back in time
+awk 'NR==50{print; sub(/^\(0000001000/,"(0000006000"); print; next} {print}' "$d/pedal.log" > "$d/stray.log"
+expect_err "stray.log:52: timestamp .* earlier than that of line 51 .*--sort" "$ab" replay --in "$d/stray.log" --out "$d/x.log"
+# sorted, the stray frame is a 5000 s gap
+expect_err "stray.log:51: timestamp jumps 4999.500000 s after line 101: more than the limit of 60 s" "$ab" replay --in "$d/stray.log" --out "$d/x.log" --sort
+# the pedal log in reverse order, sorted: the same output as in order
+tac "$d/pedal.log" > "$d/rev.log"
+"$ab" replay --in "$d/rev.log" --out "$d/r.log" --sort 2>/dev/null || fail "replay --sort"
+cmp "$d/r.log" "$d/a.log" || fail "--sort of the reversed log differs from the log in order"
+expect_err "rev.log:2: timestamp" "$ab" replay --in "$d/rev.log" --out "$d/x.log"
+# a timestamp whose ns overflow int64 (>= 9.2e9 s)
+{ head -3 "$d/pedal.log"; echo "(9300000000.000000) vcan0 0CFF10F9#0000000000000000"; } > "$d/big.log"
+expect_err "big.log:4: timestamp 9300000000.000000 s: valid below 9000000000 s" "$ab" replay --in "$d/big.log" --out "$d/x.log"
+# two interfaces: an error without --iface, the chosen one with it
+{ cat "$d/pedal.log"; sed -n 3p "$d/pedal.log" | sed 's/ vcan0 / vcan1 /'; } > "$d/two.log"
+expect_err "two.log:101: a frame of interface 'vcan1' after frames of 'vcan0' (line 1): choose one with --iface" \
+  "$ab" replay --in "$d/two.log" --out "$d/x.log"
+"$ab" replay --in "$d/two.log" --out "$d/i.log" --iface vcan0 2>/dev/null || fail "--iface vcan0"
+cmp "$d/i.log" "$d/a.log" || fail "--iface vcan0 differs from the one-interface log"
+expect_err "no frames of interface 'can9'" "$ab" replay --in "$d/two.log" --out "$d/x.log" --iface can9
+# two frames 1 h apart: the output bound (~85 MB) is refused under a 10 MB limit before anything is written
+{ sed -n 1p "$d/pedal.log"; sed -n 1p "$d/pedal.log" | sed 's/^(0000001000/(0000004600/'; } > "$d/hour.log"
+expect_err "hour.log: 3600.000 s of frames (line 1 to 2) would write up to 8[0-9].[0-9] MB: more than the limit of 10.0 MB" \
+  "$ab" replay --in "$d/hour.log" --out "$d/x.log" --max-gap 4000 --max-out-mb 10
+# files that never end are not read
+expect_err "/dev/zero: not a regular file" "$ab" replay --in /dev/zero --out "$d/x.log"
+expect_err "not a regular file" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --vehicle /dev/zero
+expect_err "not a regular file" "$ab" response --pedal csv:/dev/zero
+expect_err "/dev/zero: not a regular file" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --expect /dev/zero
+# strict numbers: no hex, inf or nan where a decimal is meant
+expect_err "expected a number" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --period-us 0x3E8
+expect_err "expected a number" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --tail inf
+expect_err "expected a number" "$ab" hil --iface vcan0 --prio 0x10
+# --pedal-signal (renamed from --pedal, which is the offline commands' pedal profile)
+expect_err "pedal-signal" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --pedal travel
+"$ab" replay --in "$d/pedal.log" --out "$d/x.log" --pedal-signal force 2>/dev/null || fail "--pedal-signal force"
 echo "cli_rt: ok"

@@ -157,7 +157,7 @@ static void test_loop_and_replay_agree(void **state)
     rt_config_defaults(&vcfg);
     t_node_init(&vnode, &vcfg, &par);
     rt_replay_result res;
-    if (rt_replay(&vnode, rec_path, out, 0, &res, err, sizeof err) != 0)
+    if (rt_replay(&vnode, rec_path, out, NULL, &res, err, sizeof err) != 0)
         fail_msg("%s", err);
     fclose(out);
     assert_int_equal(vnode.stats.rx_accepted, st->rx_accepted);

@@ -83,7 +83,10 @@ static void run(const char *out_path)
     FILE *o = fopen(out_path, "w");
     assert_non_null(o);
     rt_replay_result res;
-    if (rt_replay(&node, in_path, o, 200000, &res, err, sizeof err) != 0)
+    rt_replay_opts ro;
+    rt_replay_opts_defaults(&ro);
+    ro.tail_us = 200000;
+    if (rt_replay(&node, in_path, o, &ro, &res, err, sizeof err) != 0)
         fail_msg("%s", err);
     assert_int_equal(fclose(o), 0);
     assert_int_equal(res.frames_in, 201);

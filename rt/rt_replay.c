@@ -436,7 +436,7 @@ static size_t **group(const dbc_db *db, const log_frames *l, size_t **counts)
         return NULL;
     }
     for (size_t m = 0; m < nm; m++) {
-        idx[m] = malloc((l->n ? l->n : 1) * sizeof **idx);
+        idx[m] = calloc(l->n ? l->n : 1, sizeof **idx);
         if (idx[m] == NULL) {
             for (size_t j = 0; j < m; j++)
                 free(idx[j]);

@@ -22,27 +22,52 @@
  *      model has been stepped to (k + 1) periods after t0.
  *   2. input: every pending frame (can_transport_recv_batch, non-blocking,
  *      at most RT_RX_BATCH frames per call and RT_RX_CALLS calls) is decoded.
- *      Input messages are those with a signal bound in [inputs] of the map.
- *      A frame is rejected and counted when it is RTR, an error frame, too
- *      short for its signals (wrong DLC), out of a signal's [min|max] range,
- *      or fails the message's checksum. Unknown IDs are counted; known
- *      output IDs (our own frames looped back) are counted as ignored.
- *      Rolling counter and checksum are checked when the input message has
- *      signals whose names end in "Counter" / "Checksum": the checksum is the
- *      sum of every other byte of the frame modulo 256 (airbrake.dbc:
- *      "Sum of bytes 0..6 modulo 256"); a bad checksum rejects the frame; a
- *      counter that is not last + 1 is counted in counter_errors but the
- *      frame is used (it means frames were lost or repeated, not that the
- *      data is wrong).
- *   3. pedal: the input messages are sources in map-file order (airbrake.map:
+ *      Input messages are those with a signal bound in [inputs] of the map;
+ *      each goes through the input monitor (below). Unknown IDs are counted
+ *      (rx_unknown_id), known IDs that are neither input nor output in
+ *      rx_ignored. A frame with the ID of one of the node's own output
+ *      messages is an impostor (rx_impostor, Status_InputErrors bit 5):
+ *      SocketCAN does not loop our own frames back to our socket
+ *      (CAN_RAW_RECV_OWN_MSGS off), and replay skips " T" frames, so such a
+ *      frame was sent by someone else.
+ *
+ *      Input monitor (per input message, as the brake ECU's own input
+ *      checks; each kind counted in the stats and latched in
+ *      Status_InputErrors until the next status frame):
+ *        DLC       frame length != the DBC's DLC, or a bound signal missing:
+ *                  rejected (rx_dlc_errors, bit 2);
+ *        checksum  signal "...Checksum": sum of every other byte modulo 256
+ *                  (airbrake.dbc: "Sum of bytes 0..6 modulo 256"); a
+ *                  mismatch is rejected (rx_checksum_errors, bit 1);
+ *        range     a bound signal outside its [min|max] (also J1939's error
+ *                  0xFE / not-available 0xFF of EBC1's SPN 521): rejected
+ *                  (rx_range_errors, bit 3);
+ *        counter   signal "...Counter", step d = (value - last) mod 2^bits:
+ *                  d = 0 is a repeated frame (rx_counter_repeated; a third
+ *                  and further frame with the same value rx_counter_stuck):
+ *                  rejected; d > cfg.counter_max_delta (default 1: every
+ *                  frame +1, as airbrake.dbc says) is a skip
+ *                  (rx_counter_skipped): the data is fresh, the frame is
+ *                  used, but it is a bad frame (bit 0 for all three);
+ *        rate      a frame sooner than cfg.rate_min_pct (default 50 %) of
+ *                  the message's GenMsgCycleTime after the previous one
+ *                  (receive timestamps): used, but a bad frame
+ *                  (rx_rate_errors, bit 4).
+ *      Fail-safe by the monitor: cfg.bad_frames_failsafe (default 3)
+ *      consecutive bad frames of a source disqualify it (Status_InputInvalid,
+ *      input_invalid_episodes); the next good frame qualifies it again. A
+ *      disqualified source is treated like a timed-out one in 3.
+  *   3. pedal: the input messages are sources in map-file order (airbrake.map:
  *      HIL_PedalCmd, then EBC1). The first source that is not timed out
  *      drives the model. A source times out when no valid frame of it was
  *      accepted for input_timeout_us (default: three of its
  *      GenMsgCycleTime; 100 ms when it has none). With every source timed
- *      out (also at start, before the first frame) the pedal goes to the
- *      fail-safe: RT_FAILSAFE_RELEASE (pedal 0, force 0) or RT_FAILSAFE_HOLD
- *      (last accepted value), and the status says input timeout. The first
- *      valid frame ends the timeout.
+ *      out or disqualified (also at start, before the first frame) the
+ *      pedal goes to the fail-safe: RT_FAILSAFE_RELEASE (pedal 0, force 0)
+ *      or RT_FAILSAFE_HOLD (last accepted value); Status_FailSafe is latched
+ *      until a status frame carried it (so every episode, however short, is
+ *      in at least one status frame), Status_InputTimeout says whether
+ *      every source timed out. The first valid frame ends the timeout.
  *      Which quantity drives the foot brake valve: cfg.pedal_source
  *      (AB_PEDAL_TRAVEL: pedal_travel_pct / 100; AB_PEDAL_FORCE:
  *      pedal_force_n); a source that has only the other one uses that.
@@ -67,6 +92,8 @@
  * found by the end of their names: ModelRunning (1 while stepping),
  * ModelFault (1 after ab_model_step failed; the model is not stepped again),
  * InputTimeout, PedalSource (0 none, 1 + index of the source in use),
+ * FailSafe, InputInvalid, InputErrors (latched since the previous status
+ * frame, see 2. and 3.),
  * OverrunCount (saturating), StepTimeMax (longest compute time in us since
  * the last status frame), AliveCounter (+1 per status frame, wraps at the
  * signal's range), Checksum (sum of the other bytes modulo 256). A missing
@@ -176,6 +203,10 @@ typedef struct rt_config {
     ab_pedal_source pedal_source;/* [AB_PEDAL_TRAVEL] */
     uint32_t max_catchup_us;     /* longest model step of a late cycle [RT_DEFAULT_MAX_CATCHUP_US] */
     const char *status_msg;      /* status message name ["HIL_Status"]; "" = none */
+    /* input monitor (see "Input monitor" above) */
+    uint32_t counter_max_delta;  /* rolling counter steps accepted as good: 1 .. this [1] */
+    uint32_t bad_frames_failsafe;/* consecutive bad frames that disqualify a source [3] */
+    uint32_t rate_min_pct;       /* a frame sooner than this % of its cycle time is a rate error, 0 = off [50] */
     FILE *record;                /* candump log of every frame, NULL = none */
     const char *record_ifname;   /* interface name written in the record ["vcan0"] */
 } rt_config;
@@ -207,7 +238,13 @@ typedef struct rt_stats {
     uint64_t rx_dlc_errors;     /* input frames too short for their signals */
     uint64_t rx_range_errors;   /* input values outside the signal's [min|max] */
     uint64_t rx_checksum_errors;
-    uint64_t counter_errors;    /* rolling counter not last + 1 (frame still used) */
+    uint64_t counter_errors;    /* rx_counter_repeated + rx_counter_stuck + rx_counter_skipped */
+    uint64_t rx_counter_repeated; /* counter equal to the last one (frame rejected) */
+    uint64_t rx_counter_stuck;  /* ... and equal to the one before it too (rejected) */
+    uint64_t rx_counter_skipped;/* counter step > counter_max_delta (frame used) */
+    uint64_t rx_rate_errors;    /* frame sooner than rate_min_pct of its cycle time (used) */
+    uint64_t rx_impostor;       /* frames with an ID of our own outputs: another sender */
+    uint64_t input_invalid_episodes; /* transitions of a source into disqualified */
     uint64_t rx_transport_errors; /* recv_batch returned -1 */
     uint64_t input_timeouts;    /* transitions into input timeout */
     uint64_t tx_frames;         /* frames the transport accepted */
@@ -221,6 +258,8 @@ typedef struct rt_stats {
     uint64_t record_pushed, record_written, record_dropped;
     bool sched_fifo, mem_locked, cpu_pinned;
     bool input_timeout;         /* now */
+    bool input_invalid;         /* now: a source is disqualified by the input monitor */
+    bool failsafe;              /* now: no usable source, the pedal is at its fail-safe value */
     bool model_fault;
     int pedal_source_index;     /* -1 none (timed out), else index of the source */
     rt_hist latency;            /* wake-up latency: now - deadline */
@@ -246,12 +285,20 @@ typedef struct rt_source {
     uint64_t timeout_ticks;
     int64_t last_tick;           /* tick of the last accepted frame, -1 never */
     int64_t last_counter;        /* -1 none yet */
+    uint32_t counter_repeats;    /* frames in a row with the same counter value */
+    int64_t last_rx_ns;          /* receive time of the last frame of this ID, 0 none */
+    uint32_t bad_run;            /* consecutive bad frames */
+    bool invalid;                /* disqualified: bad_run >= bad_frames_failsafe */
     double value[RT_IN_COUNT];   /* last accepted values (SI); NAN if absent */
 } rt_source;
 
 typedef struct rt_status_sigs {
     long running, fault, timeout, source, overruns, step_max, alive, checksum;
+    long failsafe, invalid, input_errors;
 } rt_status_sigs;
+
+/* Kinds of bad input frames: bit numbers of Status_InputErrors. */
+enum { RT_MON_COUNTER, RT_MON_CHECKSUM, RT_MON_DLC, RT_MON_RANGE, RT_MON_RATE, RT_MON_IMPOSTOR, RT_MON_KINDS };
 
 /* One record entry: a frame and when / which way it went. */
 typedef struct rt_record_entry {
@@ -274,6 +321,8 @@ typedef struct rt_node {
     rt_status_sigs st;
     uint64_t alive;
     uint64_t step_max_ns;        /* since the last status frame */
+    unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
+    bool latch_failsafe, latch_invalid; /* since the last status frame */
     int64_t period_ns;
     int64_t t0_ns;               /* clock value of tick 0 */
     int64_t k_last;              /* tick of the last cycle, -1 before the first */
@@ -383,7 +432,7 @@ void rt_replay_opts_defaults(rt_replay_opts *o);
  * The output bound: each output message at most once per cycle time over
  * the span (first to last frame, plus the tail), times the longest line
  * (62 bytes with a 15-character interface name): with the default DBC 1 h
- * of input is at most ~90 MB, the 1 GiB limit ~12 h.
+ * of input is at most ~60 MB, the 1 GiB limit ~17 h.
  * Returns 0, or -1 with a message. */
 int rt_replay(rt_node *n, const char *in, FILE *out, const rt_replay_opts *opts, rt_replay_result *res, char *err,
               size_t errlen);

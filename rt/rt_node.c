@@ -33,6 +33,9 @@ void rt_config_defaults(rt_config *c)
     c->pedal_source = AB_PEDAL_TRAVEL;
     c->max_catchup_us = RT_DEFAULT_MAX_CATCHUP_US;
     c->status_msg = "HIL_Status";
+    c->counter_max_delta = 1;
+    c->bad_frames_failsafe = 3;
+    c->rate_min_pct = 50;
     c->record_ifname = "vcan0";
 }
 
@@ -162,6 +165,11 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                  (unsigned)(AB_MAX_DT_S * 1e6 + 0.5));
         return -1;
     }
+    if (cfg->counter_max_delta < 1 || cfg->bad_frames_failsafe < 1 || cfg->rate_min_pct > 100) {
+        snprintf(err, errlen, "input monitor: counter max delta %u (valid >= 1), bad frames %u (valid >= 1), rate "
+                 "minimum %u %% (valid 0 .. 100)", cfg->counter_max_delta, cfg->bad_frames_failsafe, cfg->rate_min_pct);
+        return -1;
+    }
     if (ab_model_init(&n->model, params, mode, fx, n_fx, err, errlen) != 0)
         return -1;
     n->period_ns = (int64_t)cfg->period_us * 1000;
@@ -198,7 +206,9 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
             n->st = (rt_status_sigs){find_suffix(m, "ModelRunning"), find_suffix(m, "ModelFault"),
                                      find_suffix(m, "InputTimeout"), find_suffix(m, "PedalSource"),
                                      find_suffix(m, "OverrunCount"), find_suffix(m, "StepTimeMax"),
-                                     find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum")};
+                                     find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum"),
+                                     find_suffix(m, "FailSafe"), find_suffix(m, "InputInvalid"),
+                                     find_suffix(m, "InputErrors")};
         }
     }
     for (int i = 0; i < n->n_tx; i++) {
@@ -282,6 +292,28 @@ static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char di
 
 /* ---- input ---- */
 
+/* A bad frame of source s: latched for the status, counted towards the
+ * source's disqualification. */
+static void bad_frame(rt_node *n, rt_source *s, int kind)
+{
+    n->latch_input_errors |= 1u << kind;
+    if (s == NULL)
+        return;
+    s->bad_run++;
+    if (s->bad_run >= n->cfg.bad_frames_failsafe && !s->invalid) {
+        s->invalid = true;
+        n->stats.input_invalid_episodes++;
+    }
+}
+
+static bool is_output(const rt_node *n, const dbc_message *m)
+{
+    for (int i = 0; i < n->n_tx; i++)
+        if (n->tx[i].msg == m)
+            return true;
+    return false;
+}
+
 static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
 {
     const struct can_frame *f = &rx->frame;
@@ -306,17 +338,30 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         if (n->src[i].msg == m)
             s = &n->src[i];
     if (s == NULL) {
-        n->stats.rx_ignored++;
+        if (is_output(n, m)) {   /* never our own frame (rt.h, 2.) */
+            n->stats.rx_impostor++;
+            bad_frame(n, NULL, RT_MON_IMPOSTOR);
+        } else {
+            n->stats.rx_ignored++;
+        }
         return;
     }
+    /* rate: against the previous frame of this ID, whatever became of it */
+    bool rate_bad = false;
+    if (n->cfg.rate_min_pct > 0 && m->cycle_time_ms > 0 && s->last_rx_ns != 0 &&
+        rx->ts_ns - s->last_rx_ns < (int64_t)m->cycle_time_ms * 10000 * (int64_t)n->cfg.rate_min_pct)
+        rate_bad = true;
+    s->last_rx_ns = rx->ts_ns;
     if (f->len != m->dlc_bytes || f->len > CAN_MAX_DLEN) {
         n->stats.rx_dlc_errors++;
+        bad_frame(n, s, RT_MON_DLC);
         return;
     }
     double v[RT_MAX_SIGNALS];
     uint8_t present[RT_MAX_SIGNALS];
     if (dbc_message_decode(m, f->data, f->len, v, present) < 0) {
         n->stats.rx_dlc_errors++;
+        bad_frame(n, s, RT_MON_DLC);
         return;
     }
     if (s->checksum_sig >= 0) {
@@ -324,6 +369,7 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         const dbc_signal *cs = &m->signals[s->checksum_sig];
         if (dbc_raw_extract(cs, f->data, f->len, &raw) != DBC_OK || raw != checksum_of(cs, f->data, f->len)) {
             n->stats.rx_checksum_errors++;
+            bad_frame(n, s, RT_MON_CHECKSUM);
             return;
         }
     }
@@ -334,21 +380,51 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         const dbc_signal *sg = &m->signals[si];
         if (!present[si] || !isfinite(v[si])) {
             n->stats.rx_dlc_errors++;
+            bad_frame(n, s, RT_MON_DLC);
             return;
         }
         if (sg->min < sg->max && (v[si] < sg->min || v[si] > sg->max)) {
             n->stats.rx_range_errors++;
+            bad_frame(n, s, RT_MON_RANGE);
             return;
         }
     }
+    bool bad = false;
     if (s->counter_sig >= 0 && present[s->counter_sig]) {
         const dbc_signal *cs = &m->signals[s->counter_sig];
         uint64_t raw = 0;
         (void)dbc_raw_extract(cs, f->data, f->len, &raw);
         uint64_t mod = cs->length_bits >= 63 ? 0 : (1ull << cs->length_bits);
-        if (s->last_counter >= 0 && mod != 0 && raw != ((uint64_t)s->last_counter + 1) % mod)
-            n->stats.counter_errors++;
+        if (s->last_counter >= 0 && mod != 0) {
+            uint64_t d = (raw + mod - (uint64_t)s->last_counter % mod) % mod;
+            if (d == 0) {   /* the same frame again: stale data */
+                s->counter_repeats++;
+                if (s->counter_repeats >= 2)
+                    n->stats.rx_counter_stuck++;
+                else
+                    n->stats.rx_counter_repeated++;
+                n->stats.counter_errors++;
+                bad_frame(n, s, RT_MON_COUNTER);
+                return;
+            }
+            if (d > n->cfg.counter_max_delta) {
+                n->stats.rx_counter_skipped++;
+                n->stats.counter_errors++;
+                bad_frame(n, s, RT_MON_COUNTER);
+                bad = true;
+            }
+        }
+        s->counter_repeats = 0;
         s->last_counter = (int64_t)raw;
+    }
+    if (rate_bad) {
+        n->stats.rx_rate_errors++;
+        bad_frame(n, s, RT_MON_RATE);
+        bad = true;
+    }
+    if (!bad) {
+        s->bad_run = 0;
+        s->invalid = false;
     }
     for (int q = 0; q < RT_IN_COUNT; q++)
         if (s->sig[q] >= 0)
@@ -362,15 +438,25 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
 static void choose_input(rt_node *n, int64_t k)
 {
     int active = -1;
-    for (int i = 0; i < n->n_src && active < 0; i++) {
+    bool all_timed_out = true, invalid = false;
+    for (int i = 0; i < n->n_src; i++) {
         const rt_source *s = &n->src[i];
-        if (s->last_tick >= 0 && (uint64_t)(k - s->last_tick) <= s->timeout_ticks)
+        bool fresh = s->last_tick >= 0 && (uint64_t)(k - s->last_tick) <= s->timeout_ticks;
+        if (fresh)
+            all_timed_out = false;
+        if (s->invalid)
+            invalid = true;
+        if (active < 0 && fresh && !s->invalid)
             active = i;
     }
-    bool timeout = active < 0;
-    if (timeout && !n->stats.input_timeout)
+    bool timeout = active < 0;   /* the fail-safe: no usable source */
+    if (all_timed_out && !n->stats.input_timeout)
         n->stats.input_timeouts++;
-    n->stats.input_timeout = timeout;
+    n->stats.input_timeout = all_timed_out;
+    n->stats.input_invalid = invalid;
+    n->stats.failsafe = timeout;
+    n->latch_failsafe |= timeout;
+    n->latch_invalid |= invalid;
     n->stats.pedal_source_index = active;
     double travel, force;
     if (timeout) {
@@ -416,6 +502,12 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
         v[st->fault] = n->stats.model_fault ? 1.0 : 0.0;
     if (st->timeout >= 0)
         v[st->timeout] = n->stats.input_timeout ? 1.0 : 0.0;
+    if (st->failsafe >= 0)
+        v[st->failsafe] = n->latch_failsafe ? 1.0 : 0.0;
+    if (st->invalid >= 0)
+        v[st->invalid] = n->latch_invalid ? 1.0 : 0.0;
+    if (st->input_errors >= 0)
+        v[st->input_errors] = (double)n->latch_input_errors;
     if (st->source >= 0)
         v[st->source] = n->stats.pedal_source_index < 0 ? 0.0 : (double)(n->stats.pedal_source_index + 1);
     if (st->overruns >= 0)
@@ -470,9 +562,12 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
             } else {
                 n->stats.tx_frames++;
                 record(n, &f, wall_ns, 'T');
-                if (x->is_status) {
+                if (x->is_status) {   /* the latches were sent: start again from now */
                     n->alive++;
                     n->step_max_ns = 0;
+                    n->latch_input_errors = 0;
+                    n->latch_failsafe = n->stats.failsafe;
+                    n->latch_invalid = n->stats.input_invalid;
                 }
                 if (n->in_pending_ts_ns != 0) {
                     int64_t now = wall_ns;

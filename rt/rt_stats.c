@@ -46,6 +46,10 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
                ", recv errors %" PRIu64 "\n",
             s->rx_dlc_errors, s->rx_range_errors, s->rx_checksum_errors, s->counter_errors, s->tp_dlc_rejected,
             s->tp_fd_rejected, s->tp_bad_size, s->tp_kernel_drops, s->rx_transport_errors);
+    fprintf(f, "  input monitor: counter repeated %" PRIu64 ", stuck %" PRIu64 ", skipped %" PRIu64 ", rate %" PRIu64
+               ", impostor frames %" PRIu64 ", sources disqualified %" PRIu64 " times%s\n",
+            s->rx_counter_repeated, s->rx_counter_stuck, s->rx_counter_skipped, s->rx_rate_errors, s->rx_impostor,
+            s->input_invalid_episodes, s->rx_impostor ? " (ANOTHER SENDER ON OUR OUTPUT IDS)" : "");
     fprintf(f, "  frames out %" PRIu64 " (busy %" PRIu64 ", send errors %" PRIu64 ", saturated %" PRIu64 ")\n",
             s->tx_frames, s->tx_busy, s->tx_errors, s->tx_saturated);
     fprintf(f, "  input: %s, %" PRIu64 " timeouts; model %s\n",
@@ -87,6 +91,9 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
         {"rx_ignored", s->rx_ignored}, {"rx_rtr", s->rx_rtr}, {"rx_err_frames", s->rx_err_frames},
         {"rx_dlc_errors", s->rx_dlc_errors}, {"rx_range_errors", s->rx_range_errors},
         {"rx_checksum_errors", s->rx_checksum_errors}, {"counter_errors", s->counter_errors},
+        {"rx_counter_repeated", s->rx_counter_repeated}, {"rx_counter_stuck", s->rx_counter_stuck},
+        {"rx_counter_skipped", s->rx_counter_skipped}, {"rx_rate_errors", s->rx_rate_errors},
+        {"rx_impostor", s->rx_impostor}, {"input_invalid_episodes", s->input_invalid_episodes},
         {"rx_transport_errors", s->rx_transport_errors}, {"transport_dlc_rejected", s->tp_dlc_rejected},
         {"transport_fd_rejected", s->tp_fd_rejected}, {"transport_bad_size", s->tp_bad_size},
         {"transport_kernel_drops", s->tp_kernel_drops}, {"input_timeouts", s->input_timeouts},
@@ -96,7 +103,8 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
     };
     for (size_t i = 0; i < sizeof c / sizeof c[0]; i++)
         fprintf(f, "  \"%s\": %" PRIu64 ",\n", c[i].k, c[i].v);
-    fprintf(f, "  \"input_timeout\": %s,\n  \"model_fault\": %s,\n", s->input_timeout ? "true" : "false",
+    fprintf(f, "  \"input_timeout\": %s,\n  \"input_invalid\": %s,\n  \"failsafe\": %s,\n  \"model_fault\": %s,\n",
+            s->input_timeout ? "true" : "false", s->input_invalid ? "true" : "false", s->failsafe ? "true" : "false",
             s->model_fault ? "true" : "false");
     hist_json(f, "latency", &s->latency, 0);
     hist_json(f, "compute", &s->compute, 0);

@@ -18,7 +18,11 @@ static const char rt_usage[] =
     "  --input-timeout-ms N  pedal input timeout [3 cycle times of each pedal message]\n"
     "  --failsafe release|hold  pedal on input timeout [release]\n"
     "  --pedal-signal travel|force  which pedal quantity drives the foot brake valve [travel]\n"
-    "  --status-msg NAME     status message filled by the loop [HIL_Status]\n";
+    "  --status-msg NAME     status message filled by the loop [HIL_Status]\n"
+    "  input monitor (rt/rt.h): a source is disqualified (fail-safe) after N bad frames in a row\n"
+    "  --bad-frames N        bad frames in a row that disqualify a pedal source [3]\n"
+    "  --counter-max-delta N rolling counter steps 1 .. N are good (N > 1 tolerates lost frames) [1]\n"
+    "  --rate-min-pct N      a frame sooner than N %% of its cycle time is a rate error, 0 = off [50]\n";
 
 typedef struct rt_opts {
     cli_model_opts m;
@@ -66,7 +70,8 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
         if (matched)
             continue;
         static const char *const with_value[] = {"--dbc", "--map", "--period-us", "--input-timeout-ms",
-                                                 "--failsafe", "--pedal-signal", "--status-msg", NULL};
+                                                 "--failsafe", "--pedal-signal", "--status-msg", "--bad-frames",
+                                                 "--counter-max-delta", "--rate-min-pct", NULL};
         int idx = -1;
         for (int k = 0; with_value[k] != NULL; k++)
             if (strcmp(a, with_value[k]) == 0)
@@ -99,7 +104,19 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                 else if (strcmp(v, "force") == 0) o->cfg.pedal_source = AB_PEDAL_FORCE;
                 else { fprintf(stderr, "airbrake %s: --pedal-signal '%s' (valid: travel, force)\n", cmd, v); return -1; }
                 break;
-            default: o->cfg.status_msg = v; break;
+            case 6: o->cfg.status_msg = v; break;
+            case 7:
+                if (cli_number(cmd, a, v, 1, 1000, &x)) return -1;
+                o->cfg.bad_frames_failsafe = (uint32_t)x;
+                break;
+            case 8:
+                if (cli_number(cmd, a, v, 1, 1000, &x)) return -1;
+                o->cfg.counter_max_delta = (uint32_t)x;
+                break;
+            default:
+                if (cli_number(cmd, a, v, 0, 100, &x)) return -1;
+                o->cfg.rate_min_pct = (uint32_t)x;
+                break;
             }
             continue;
         }

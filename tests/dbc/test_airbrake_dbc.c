@@ -100,9 +100,12 @@ static void test_bus_load(void **state)
                   100 * davis, 100 * cu, 100 * davis250);
     assert_int_equal(unc, 0);
     /* By hand: all 8 frames are 8-byte extended = 160 bits (Davis) / 154 bits
-     * (can-utils). Frames per second: 100 + 10 + 200 + 100 + 100 + 50 + 1 + 1 = 562. */
-    assert_true(fabs(davis - 562.0 * 160.0 / 500000.0) < 1e-12);
-    assert_true(fabs(cu - 562.0 * 154.0 / 500000.0) < 1e-12);
+     * (can-utils). Frames per second: PedalCmd 100 + EBC1 10 + Pressures1 200
+     * + Pressures2 50 + Strokes 20 + Status 50 + B 1 + AIR1 1 = 432. */
+    assert_true(fabs(davis - 432.0 * 160.0 / 500000.0) < 1e-12);
+    assert_true(fabs(cu - 432.0 * 154.0 / 500000.0) < 1e-12);
+    /* the budget (airbrake.dbc's comment): 30 % at 250 and 500 kbit/s */
+    assert_true(davis250 < 0.30);
     assert_true(davis < 0.30);
     assert_true(cu < 0.30);
 }

@@ -21,9 +21,9 @@ PY
 "$ab" replay --in "$d/pedal.log" --out "$d/a.log" 2>/dev/null || fail "replay a"
 "$ab" replay --in "$d/pedal.log" --out "$d/b.log" 2>/dev/null || fail "replay b"
 cmp "$d/a.log" "$d/b.log" || fail "two replays differ"
-[ "$(wc -l < "$d/a.log")" -gt 400 ] || fail "too few output frames"
+[ "$(wc -l < "$d/a.log")" -gt 300 ] || fail "too few output frames"   # 1 s: 200 + 50 + 20 + 50 + 1 + 1
 "$ab" replay --in "$d/pedal.log" --out "$d/s.log" --stats-json "$d/s.json" 2>/dev/null || fail "replay --stats-json"
-python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); assert s["rx_accepted"] == 100 and s["tx_frames"] > 400 and s["overruns"] == 0, s' "$d/s.json" \
+python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); assert s["rx_accepted"] == 100 and s["tx_frames"] > 300 and s["overruns"] == 0, s' "$d/s.json" \
   || fail "stats JSON"
 
 # identical golden: exit 0
@@ -85,9 +85,9 @@ expect_err "two.log:101: a frame of interface 'vcan1' after frames of 'vcan0' (l
 "$ab" replay --in "$d/two.log" --out "$d/i.log" --iface vcan0 2>/dev/null || fail "--iface vcan0"
 cmp "$d/i.log" "$d/a.log" || fail "--iface vcan0 differs from the one-interface log"
 expect_err "no frames of interface 'can9'" "$ab" replay --in "$d/two.log" --out "$d/x.log" --iface can9
-# two frames 1 h apart: the output bound (~85 MB) is refused under a 10 MB limit before anything is written
+# two frames 1 h apart: the output bound (60.3 MB: 322 frames/s of 52 bytes) is refused under a 10 MB limit before anything is written
 { sed -n 1p "$d/pedal.log"; sed -n 1p "$d/pedal.log" | sed 's/^(0000001000/(0000004600/'; } > "$d/hour.log"
-expect_err "hour.log: 3600.000 s of frames (line 1 to 2) would write up to 8[0-9].[0-9] MB: more than the limit of 10.0 MB" \
+expect_err "hour.log: 3600.000 s of frames (line 1 to 2) would write up to 60.3 MB: more than the limit of 10.0 MB" \
   "$ab" replay --in "$d/hour.log" --out "$d/x.log" --max-gap 4000 --max-out-mb 10
 # files that never end are not read
 expect_err "/dev/zero: not a regular file" "$ab" replay --in /dev/zero --out "$d/x.log"
@@ -101,4 +101,32 @@ expect_err "expected a number" "$ab" hil --iface vcan0 --prio 0x10
 # --pedal-signal (renamed from --pedal, which is the offline commands' pedal profile)
 expect_err "pedal-signal" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --pedal travel
 "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --pedal-signal force 2>/dev/null || fail "--pedal-signal force"
+
+# ---- input monitor through replay: a frozen counter is a fault on the bus, not only in the stats ----
+python3 - "$d/stuck.log" <<'PY'
+import sys
+with open(sys.argv[1], "w") as f:
+    for i in range(100):
+        t = i * 0.01
+        tr = 32000  # 80 %
+        c = i & 15 if t < 0.2 else 4   # frozen from 0.2 s on (the 20th frame has counter 4 too)
+        b = [0, 0, tr & 255, tr >> 8, c, 0, 0, 0]
+        b[7] = sum(b[:7]) & 255
+        f.write("(%010d.%06d) vcan0 0CFF10F9#%s\n" % (1000 + int(t), round((t % 1) * 1e6), "".join("%02X" % x for x in b)))
+PY
+"$ab" replay --in "$d/stuck.log" --out "$d/stuck_out.log" --stats-json "$d/stuck.json" 2>/dev/null || fail "replay stuck"
+python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); assert s["rx_counter_repeated"] == 1 and s["rx_counter_stuck"] == 78 and s["rx_accepted"] == 21 and s["input_invalid_episodes"] == 1 and s["failsafe"], s' "$d/stuck.json" \
+  || fail "stuck counter stats: $(cat "$d/stuck.json")"
+"$ab" dbc decode "$(dirname "$0")/../../dbc/airbrake.dbc" "$d/stuck_out.log" --out "$d/stuck.csv" 2>/dev/null || fail "decode stuck"
+python3 - "$d/stuck.csv" <<'PY' || fail "stuck counter on the bus"
+import csv, sys
+rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["message"] == "HIL_Status"]
+late = [r for r in rows if float(r["time_s"]) >= 1000.3]
+assert late and all(r["HIL_Status.Status_FailSafe []"] == "1" and r["HIL_Status.Status_InputInvalid []"] == "1"
+                    and int(r["HIL_Status.Status_InputErrors []"]) & 1 for r in late), late[:2]
+p = [r for r in csv.DictReader(open(sys.argv[1])) if r["message"] == "HIL_Pressures1" and float(r["time_s"]) >= 1000.9]
+assert p and float(p[-1]["HIL_Pressures1.ChamberPressFront [kPa]"]) < 20, p[-1]   # released, not braking at 80 %
+PY
+expect_err "bad-frames '0'" "$ab" replay --in "$d/stuck.log" --out "$d/x.log" --bad-frames 0
+expect_err "rate-min-pct '101'" "$ab" replay --in "$d/stuck.log" --out "$d/x.log" --rate-min-pct 101
 echo "cli_rt: ok"

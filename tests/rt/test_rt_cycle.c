@@ -35,10 +35,16 @@ static int teardown(void **state)
     return 0;
 }
 
-static void start(const rt_config *cfg)
+static void start(const rt_config *cfg_in)
 {
     char err[256];
     assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
+    /* The pair stamps frames with the wall clock, which this virtual clock
+     * does not follow: no rate monitor here (test_rt_monitor.c tests it with
+     * timestamps of its own). */
+    rt_config cfg_v = *cfg_in;
+    cfg_v.rate_min_pct = 0;
+    const rt_config *cfg = &cfg_v;
     int rc = rt_node_init(&node, cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err);
     if (rc != 0)
         fail_msg("%s", err);
@@ -184,15 +190,15 @@ static void test_cycle_times(void **state)
         bench_drain(&s);
     }
     assert_int_equal(s.pressures1, 200);
-    assert_int_equal(s.pressures2, 100);
-    assert_int_equal(s.strokes, 100);
+    assert_int_equal(s.pressures2, 50);
+    assert_int_equal(s.strokes, 20);
     assert_int_equal(s.status, 50);
     assert_int_equal(s.b, 1);
     assert_int_equal(s.air1, 1);
     assert_int_equal(s.bad_status_checksum, 0);
     assert_int_equal(s.alive_errors, 0);
     assert_int_equal((int)s.alive, 49 % 16);   /* 50 status frames: 0 .. 49, wrapping at 16 */
-    assert_int_equal(node.stats.tx_frames, 452);
+    assert_int_equal(node.stats.tx_frames, 322);
     assert_int_equal(node.stats.tx_busy + node.stats.tx_errors, 0);
     stop();
 }
@@ -294,9 +300,10 @@ static void test_overrun_catchup(void **state)
     assert_int_equal(node.stats.overruns, 1);
     assert_int_equal(node.stats.missed_ticks, 4);
     assert_int_equal(node.stats.ticks, 55);
-    /* due in 50..54: Pressures1 (every 5), Pressures2/Strokes (at 50): once each, no burst */
+    /* due in 50..54: Pressures1 (every 5), Strokes (every 50): once each, no
+     * burst; Pressures2 (every 20: 40, 60) is not due */
     assert_int_equal(late.pressures1, 1);
-    assert_int_equal(late.pressures2, 1);
+    assert_int_equal(late.pressures2, 0);
     assert_int_equal(late.strokes, 1);
     assert_true(late.n <= node.n_tx);
     /* back on time: no further overrun, the messages keep their phase */
@@ -356,7 +363,7 @@ static void test_bad_input(void **state)
     const dbc_message *ebc1 = t_msg("EBC1");
     f = t_frame_of(ebc1); f.data[1] = 0xFE;                  /* J1939 "error" 101.6 % */
     bench_send(f);
-    f = t_frame_of(t_msg("HIL_Pressures1"));                 /* our own output looped back */
+    f = t_frame_of(t_msg("HIL_Pressures1"));                 /* our own output ID: an impostor */
     bench_send(f);
     struct can_frame e;
     assert_int_equal(can_err_frame_build(CAN_ERRK_BUSOFF, 0, &e), 0);
@@ -378,7 +385,8 @@ static void test_bad_input(void **state)
     assert_int_equal(st->rx_rtr, 1);
     assert_int_equal(st->rx_range_errors, 2);
     assert_int_equal(st->rx_checksum_errors, 1);
-    assert_int_equal(st->rx_ignored, 1);
+    assert_int_equal(st->rx_ignored, 0);
+    assert_int_equal(st->rx_impostor, 1);
     assert_int_equal(st->rx_err_frames, 1);
     assert_int_equal(st->tp_dlc_rejected, 1);
     assert_int_equal(st->tp_fd_rejected, 1);
@@ -387,16 +395,19 @@ static void test_bad_input(void **state)
     assert_true(st->input_timeout);
     assert_true(node.input.pedal == 0.0);
 
-    /* counter: 0, 1, 3 (skip), 3 (repeat) -> two counter errors, frames used */
+    /* counter: 0, 1, 3 (skip: fresh data, used), 3 (repeat: stale, rejected)
+     * -> two counter errors, three frames used */
     bench_send(t_pedal(10.0, 0, 0));
     bench_send(t_pedal(10.0, 0, 1));
-    bench_send(t_pedal(10.0, 0, 3));
+    bench_send(t_pedal(20.0, 0, 3));
     bench_send(t_pedal(30.0, 0, 3));
     rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
     k++;
     assert_int_equal(st->counter_errors, 2);
-    assert_int_equal(st->rx_accepted, 4);
-    assert_true(fabs(node.input.pedal - 0.3) < 1e-12);
+    assert_int_equal(st->rx_counter_skipped, 1);
+    assert_int_equal(st->rx_counter_repeated, 1);
+    assert_int_equal(st->rx_accepted, 3);
+    assert_true(fabs(node.input.pedal - 0.2) < 1e-12);
     assert_false(st->model_fault);
     stop();
 }
@@ -449,7 +460,8 @@ static void test_random_frames(void **state)
     rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
     const rt_stats *st = &node.stats;
     uint64_t counted = st->rx_accepted + st->rx_unknown_id + st->rx_ignored + st->rx_rtr + st->rx_dlc_errors +
-                       st->rx_range_errors + st->rx_checksum_errors;
+                       st->rx_range_errors + st->rx_checksum_errors + st->rx_impostor + st->rx_counter_repeated +
+                       st->rx_counter_stuck;
     print_message("50000 random frames: accepted %llu, unknown %llu, ignored %llu, rtr %llu, dlc %llu, range %llu, "
                   "checksum %llu\n", (unsigned long long)st->rx_accepted, (unsigned long long)st->rx_unknown_id,
                   (unsigned long long)st->rx_ignored, (unsigned long long)st->rx_rtr,

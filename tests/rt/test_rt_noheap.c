@@ -81,8 +81,8 @@ static void test_loop_allocates_nothing(void **state)
     assert_int_equal(st->rx_dlc_errors, n_pedal);
     assert_int_equal(st->rx_err_frames, n_pedal);
     assert_true(st->cycles >= 400);
-    assert_true(st->tx_frames >= 180);
-    assert_true(got >= 150);
+    assert_true(st->tx_frames >= 120);   /* 400 ms: 80 Pressures1, 20 Pressures2, 8 Strokes, 20 Status */
+    assert_true(got >= 100);
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
     fclose(rec);          /* before rt_node_free: the record's stdio buffer is the node's */

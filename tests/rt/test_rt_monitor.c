@@ -1,0 +1,502 @@
+/* The input monitor and the status message, on a scripted transport whose
+ * frames carry the test's own timestamps (the rate monitor needs them):
+ * rolling counter (repeated, stuck, skipped, tolerance), checksum, DLC,
+ * range, rate, impostor; each counted, latched in Status_InputErrors and
+ * leading to the fail-safe after bad_frames_failsafe frames in a row. The
+ * last test reads the claims of the DBC's CM_ comments on HIL_Status and
+ * checks each against what the node sends. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <ctype.h>
+
+#include "rt_test.h"
+
+#define P_NS 1000000  /* 1 ms */
+#define T0 ((int64_t)7000000000)
+#define MAXQ 4096
+
+/* ---- the scripted transport: queued frames with timestamps, captured sends ---- */
+typedef struct script {
+    struct can_rx_frame q[MAXQ];
+    size_t nq, next;
+    int64_t now_ns;
+    struct can_frame sent[MAXQ];
+    size_t nsent;
+} script;
+
+static script sc;
+
+static int s_recv(struct can_transport *t, struct can_rx_frame *out, size_t max)
+{
+    script *s = t->impl;
+    size_t got = 0;
+    while (got < max && s->next < s->nq && s->q[s->next].ts_ns <= s->now_ns)
+        out[got++] = s->q[s->next++];
+    return (int)got;
+}
+
+static int s_send(struct can_transport *t, const struct can_frame *f)
+{
+    script *s = t->impl;
+    if (s->nsent < MAXQ)
+        s->sent[s->nsent++] = *f;
+    return 1;
+}
+
+static void s_close(struct can_transport *t)
+{
+    (void)t;
+}
+
+static const struct can_transport_ops s_ops = {s_recv, s_send, s_close};
+static struct can_transport tp;
+static rt_node node;
+static ab_params par;
+static int64_t k_now;
+
+static int setup(void **state)
+{
+    (void)state;
+    t_load(NULL, 0);
+    t_params(&par);
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    t_unload();
+    return 0;
+}
+
+static void start(const rt_config *cfg)
+{
+    memset(&sc, 0, sizeof sc);
+    memset(&tp, 0, sizeof tp);
+    tp.ops = &s_ops;
+    tp.kind = "script";
+    tp.sock.fd = -1;
+    tp.impl = &sc;
+    t_node_init(&node, cfg, &par);
+    rt_node_set_t0(&node, T0);
+    k_now = 0;
+}
+
+static int64_t tick_ns(int64_t k)
+{
+    return T0 + k * P_NS;
+}
+
+/* queue a frame received at tick k (+ us) */
+static void at(int64_t k, int64_t us, struct can_frame f)
+{
+    assert_true(sc.nq < MAXQ);
+    int64_t ts = tick_ns(k) + us * 1000;
+    size_t i = sc.nq++;   /* kept in time order (stable) */
+    for (; i > sc.next && sc.q[i - 1].ts_ns > ts; i--)
+        sc.q[i] = sc.q[i - 1];
+    sc.q[i].frame = f;
+    sc.q[i].ts_ns = ts;
+}
+
+/* run the cycles up to (excluding) tick k_end */
+static void run_to(int64_t k_end)
+{
+    for (; k_now < k_end; k_now++) {
+        sc.now_ns = tick_ns(k_now);
+        rt_node_cycle(&node, &tp, sc.now_ns, sc.now_ns);
+        rt_node_account(&node, 0, 0);
+    }
+}
+
+/* the n-th last status frame's signal (n = 0: the last one) */
+static double status_sig(int nth_last, const char *sig)
+{
+    int seen = 0;
+    for (size_t i = sc.nsent; i-- > 0;)
+        if (t_is(&sc.sent[i], "HIL_Status") && seen++ == nth_last)
+            return t_sig(&sc.sent[i], "HIL_Status", sig);
+    fail_msg("no status frame %d", nth_last);
+    return NAN;
+}
+
+/* OR of Status_InputErrors / max of a signal over status frames sent from index `from` */
+static unsigned status_or(size_t from, const char *sig)
+{
+    unsigned v = 0;
+    for (size_t i = from; i < sc.nsent; i++)
+        if (t_is(&sc.sent[i], "HIL_Status"))
+            v |= (unsigned)t_sig(&sc.sent[i], "HIL_Status", sig);
+    return v;
+}
+
+/* good pedal frames every 10 ms at +100 us from tick k0 to k1, counter from c */
+static unsigned good(int64_t k0, int64_t k1, double travel, unsigned c)
+{
+    for (int64_t k = k0; k < k1; k += 10)
+        at(k, 100, t_pedal(travel, 0, c++));
+    return c;
+}
+
+static void test_stuck_counter_failsafe(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    unsigned c = good(0, 200, 80.0, 0);
+    /* from 200 ms: 80 % with a frozen counter for 1 s (the issue: 4 s of it braked) */
+    for (int64_t k = 200; k < 1200; k += 10)
+        at(k, 100, t_pedal(80.0, 0, c));
+    run_to(200);
+    assert_true(fabs(node.input.pedal - 0.8) < 1e-12);
+    assert_false(node.stats.failsafe);
+    /* the first frozen frame continues the sequence (c); the 2nd repeats, the 3rd+ are stuck */
+    run_to(240);   /* frames at 200 (good), 210 (repeated), 220, 230 (stuck): 3 bad in a row */
+    assert_int_equal(node.stats.rx_counter_repeated, 1);
+    assert_int_equal(node.stats.rx_counter_stuck, 2);
+    assert_true(node.stats.input_invalid);
+    assert_true(node.stats.failsafe);
+    assert_true(node.input.pedal == 0.0);   /* release */
+    run_to(1200);
+    assert_true(node.input.pedal == 0.0);
+    assert_int_equal(node.stats.input_invalid_episodes, 1);
+    assert_int_equal((int)status_sig(0, "Status_InputInvalid"), 1);
+    assert_int_equal((int)status_sig(0, "Status_FailSafe"), 1);
+    assert_int_equal((int)status_sig(0, "Status_InputErrors"), 1 << RT_MON_COUNTER);
+    /* the counter moves again: the first good frame qualifies the source */
+    at(1200, 100, t_pedal(30.0, 0, c + 1));
+    at(1210, 100, t_pedal(30.0, 0, c + 2));
+    run_to(1215);
+    assert_false(node.stats.input_invalid);
+    assert_false(node.stats.failsafe);
+    assert_true(fabs(node.input.pedal - 0.3) < 1e-12);
+    rt_node_free(&node);
+}
+
+/* bad_frames_failsafe: with 5, four bad frames in a row do not disqualify */
+static void test_bad_frames_threshold(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.bad_frames_failsafe = 5;
+    cfg.input_timeout_us = 100000;   /* the timeout must not decide this, */
+    cfg.counter_max_delta = 8;       /* nor the counter's jump over the rejected frames */
+    start(&cfg);
+    unsigned c = good(0, 100, 50.0, 0);
+    for (int i = 0; i < 4; i++) {     /* 4 bad checksums */
+        struct can_frame f = t_pedal(50.0, 0, c++);
+        f.data[7] ^= 1;
+        at(100 + 10 * i, 100, f);
+    }
+    c = good(140, 150, 50.0, c);
+    run_to(150);
+    assert_int_equal(node.stats.rx_checksum_errors, 4);
+    assert_int_equal(node.stats.input_invalid_episodes, 0);
+    assert_false(node.stats.failsafe);
+    for (int i = 0; i < 5; i++) {     /* 5 bad checksums */
+        struct can_frame f = t_pedal(50.0, 0, c++);
+        f.data[7] ^= 1;
+        at(150 + 10 * i, 100, f);
+    }
+    run_to(200);
+    assert_int_equal(node.stats.input_invalid_episodes, 1);
+    assert_true(node.stats.failsafe);
+    rt_node_free(&node);
+}
+
+/* counter_max_delta 2: one lost frame is tolerated, two are a skip */
+static void test_counter_tolerance(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.counter_max_delta = 2;
+    start(&cfg);
+    at(0, 100, t_pedal(10, 0, 0));
+    at(10, 100, t_pedal(10, 0, 2));   /* +2: ok */
+    at(20, 100, t_pedal(10, 0, 5));   /* +3: skip */
+    at(30, 100, t_pedal(10, 0, 6));
+    at(40, 100, t_pedal(10, 0, 7));
+    at(50, 100, t_pedal(20, 0, 8));
+    at(60, 100, t_pedal(20, 0, 12)); /* +4: skip, 15 -> 0 wraps */
+    at(70, 100, t_pedal(20, 0, 13));
+    at(80, 100, t_pedal(20, 0, 14));
+    at(90, 100, t_pedal(20, 0, 15));
+    at(100, 100, t_pedal(20, 0, 0));
+    run_to(110);
+    assert_int_equal(node.stats.rx_counter_skipped, 2);
+    assert_int_equal(node.stats.counter_errors, 2);
+    assert_int_equal(node.stats.rx_accepted, 11);   /* a skip is fresh data: used */
+    assert_false(node.stats.failsafe);
+    rt_node_free(&node);
+}
+
+/* rate: frames 2 ms apart (< 50 % of 10 ms) are rate errors; 6 ms are not */
+static void test_rate(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    unsigned c = 0;
+    at(0, 0, t_pedal(10, 0, c++));
+    at(6, 0, t_pedal(10, 0, c++));    /* 6 ms: ok */
+    at(8, 0, t_pedal(10, 0, c++));    /* 2 ms: rate error */
+    at(20, 0, t_pedal(10, 0, c++));
+    run_to(25);
+    assert_int_equal(node.stats.rx_rate_errors, 1);
+    assert_int_equal(node.stats.rx_accepted, 4);
+    assert_int_equal(status_or(0, "Status_InputErrors"), 1 << RT_MON_RATE);
+    /* a flood of 20 frames in 1 ms: the source is disqualified */
+    for (int i = 0; i < 20; i++)
+        at(30, i * 50, t_pedal(90, 0, c++));
+    run_to(32);
+    assert_true(node.stats.rx_rate_errors >= 19);
+    assert_true(node.stats.failsafe);
+    assert_true(node.input.pedal == 0.0);
+    rt_node_free(&node);
+}
+
+/* Frames with our own output IDs: counted, flagged, no effect on the pedal */
+static void test_impostor(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    good(0, 100, 40.0, 0);
+    for (int64_t k = 2; k < 100; k += 5) {   /* another node's 1638 kPa on HIL_Pressures1 */
+        struct can_frame f = t_frame_of(t_msg("HIL_Pressures1"));
+        memset(f.data, 0xFF, 8);
+        at(k, 300, f);
+    }
+    run_to(100);
+    assert_int_equal(node.stats.rx_impostor, 20);
+    assert_int_equal(node.stats.rx_ignored, 0);
+    assert_false(node.stats.failsafe);
+    assert_true(fabs(node.input.pedal - 0.4) < 1e-12);
+    assert_int_equal(status_or(0, "Status_InputErrors"), 1 << RT_MON_IMPOSTOR);
+    rt_node_free(&node);
+}
+
+/* ---- the claims of the DBC's comments on HIL_Status, each checked ---- */
+
+static const char *comment_of(const char *sig)
+{
+    const dbc_signal *s = dbc_find_signal(t_msg("HIL_Status"), sig);
+    assert_non_null(s);
+    assert_non_null(s->comment);
+    return s->comment;
+}
+
+/* A bad frame of one kind, named as in Status_InputErrors' comment. */
+static struct can_frame bad_of(const char *kind, unsigned counter, bool *ok)
+{
+    struct can_frame f = t_pedal(20.0, 0, counter);
+    *ok = true;
+    if (strcmp(kind, "rolling") == 0) {
+        f = t_pedal(20.0, 0, counter + 5);   /* a skip */
+    } else if (strcmp(kind, "checksum") == 0) {
+        f.data[7] ^= 0x10;
+    } else if (strcmp(kind, "DLC") == 0) {
+        f.len = 6;
+    } else if (strcmp(kind, "range") == 0) {
+        f.data[2] = 0xFF;
+        f.data[3] = 0xFF;   /* 163.8 % */
+        unsigned sum = 0;
+        for (int i = 0; i < 7; i++)
+            sum += f.data[i];
+        f.data[7] = (uint8_t)sum;
+    } else if (strcmp(kind, "impostor") == 0) {
+        f = t_frame_of(t_msg("HIL_Strokes"));
+    } else if (strcmp(kind, "rate") != 0) {
+        *ok = false;
+    }
+    return f;
+}
+
+static void check_input_errors_claim(void)
+{
+    const char *c = comment_of("Status_InputErrors");
+    assert_non_null(strstr(c, "since the previous status frame (latched until sent)"));
+    int kinds = 0;
+    for (const char *p = strstr(c, "bit "); p != NULL; p = strstr(p + 1, "bit ")) {
+        int bit = -1, len = 0;
+        char word[32];
+        if (sscanf(p, "bit %d %31[A-Za-z]%n", &bit, word, &len) != 2)
+            continue;
+        kinds++;
+        rt_config cfg;
+        rt_config_defaults(&cfg);
+        start(&cfg);
+        unsigned ctr = good(0, 100, 20.0, 0);
+        bool ok;
+        struct can_frame f = bad_of(word, ctr, &ok);
+        if (!ok)
+            fail_msg("Status_InputErrors: bit %d '%s': a kind this test does not know", bit, word);
+        /* rate: a second frame 1 ms after the last good one (at 90 ms + 100 us) */
+        at(strcmp(word, "rate") == 0 ? 91 : 105, 100, f);
+        run_to(100);
+        size_t from = sc.nsent;
+        run_to(121);   /* status frames at 100 and 120 */
+        unsigned v = status_or(from, "Status_InputErrors");
+        print_message("Status_InputErrors bit %d (%s): status %u\n", bit, word, v);
+        assert_int_equal(v, 1u << bit);
+        /* latched until sent: the next status frame is clear again */
+        from = sc.nsent;
+        run_to(141);
+        assert_int_equal(status_or(from, "Status_InputErrors"), 0);
+        rt_node_free(&node);
+    }
+    assert_int_equal(kinds, RT_MON_KINDS);
+}
+
+/* A fail-safe episode of 3 ms between two status frames is in the next one. */
+static void check_latched_flag(const char *sig)
+{
+    assert_non_null(strstr(comment_of(sig), "at any time since the previous status frame (latched until sent)"));
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.input_timeout_us = 50000;   /* the timeout must not decide this, */
+    cfg.counter_max_delta = 8;      /* nor the counter's jump over the rejected frames */
+    start(&cfg);
+    unsigned ctr = good(0, 100, 20.0, 0);
+    /* three bad checksums at 100.2, 110.2, 120.2 ms disqualify (in the cycle
+     * of 121 ms, after the status frame of 120 ms); a good frame at 128.2 ms
+     * qualifies again (cycle 129): an 8 ms episode between two status frames */
+    for (int i = 0; i < 3; i++) {
+        struct can_frame f = t_pedal(20.0, 0, ctr++);
+        f.data[7] ^= 1;
+        at(100 + 10 * i, 200, f);
+    }
+    at(128, 200, t_pedal(20.0, 0, ctr++));
+    for (int64_t k = 138; k < 200; k += 10)
+        at(k, 200, t_pedal(20.0, 0, ctr++));
+    run_to(122);
+    assert_int_equal((int)status_sig(0, sig), 0);   /* 120 */
+    assert_true(node.stats.failsafe);
+    run_to(130);
+    assert_false(node.stats.failsafe);
+    size_t from = sc.nsent;
+    run_to(161);   /* status at 140 and 160 */
+    assert_int_equal((int)status_sig(1, sig), 1);   /* 140: the episode, latched */
+    assert_int_equal(status_or(from, sig), 1);
+    assert_int_equal((int)status_sig(0, sig), 0);   /* 160: over and reported */
+    rt_node_free(&node);
+}
+
+static void test_status_claims(void **state)
+{
+    (void)state;
+    const dbc_message *st = t_msg("HIL_Status");
+    /* every signal's comment is one this test knows and checks */
+    static const char *const known[] = {"Status_ModelRunning", "Status_ModelFault", "Status_InputTimeout",
+                                        "Status_PedalSource", "Status_FailSafe", "Status_InputInvalid",
+                                        "Status_OverrunCount", "Status_StepTimeMax", "Status_AliveCounter",
+                                        "Status_InputErrors", "Status_Checksum", NULL};
+    for (size_t i = 0; i < st->n_signals; i++) {
+        bool found = false;
+        for (int j = 0; known[j]; j++)
+            found |= strcmp(known[j], st->signals[i].name) == 0;
+        if (!found)
+            fail_msg("HIL_Status.%s: its comment's claim is not checked by this test", st->signals[i].name);
+    }
+    check_input_errors_claim();
+    check_latched_flag("Status_FailSafe");
+    check_latched_flag("Status_InputInvalid");
+
+    /* PedalSource "0 none, 1 HIL_PedalCmd, 2 EBC1": each value seen with that source */
+    const char *c = comment_of("Status_PedalSource");
+    int vals = 0;
+    for (const char *p = c; *p; p++) {
+        int v, len = 0;
+        char name[32];
+        if (!isdigit((unsigned char)*p) || (p > c && isalnum((unsigned char)p[-1])) ||
+            sscanf(p, "%d %31[A-Za-z0-9_]%n", &v, name, &len) != 2)
+            continue;
+        vals++;
+        rt_config cfg;
+        rt_config_defaults(&cfg);
+        start(&cfg);
+        if (strcmp(name, "HIL_PedalCmd") == 0) {
+            good(0, 100, 20.0, 0);
+        } else if (strcmp(name, "EBC1") == 0) {
+            struct can_frame f = t_frame_of(t_msg("EBC1"));
+            f.data[1] = 50;   /* 20 % */
+            at(0, 100, f);
+            at(60, 100, f);
+        } else if (strcmp(name, "none") != 0) {
+            fail_msg("Status_PedalSource: '%s' unknown to this test", name);
+        }
+        run_to(81);
+        assert_int_equal((int)status_sig(0, "Status_PedalSource"), v);
+        rt_node_free(&node);
+        p += len - 1;
+    }
+    assert_int_equal(vals, 3);
+
+    /* ModelRunning "1 while the brake model is stepping", ModelFault "1 when the model stopped",
+     * InputTimeout "1 when no valid pedal input arrived within its timeout",
+     * AliveCounter "Incremented by one in every status frame (0..15)", Checksum "Sum of bytes 0..6 modulo 256",
+     * StepTimeMax "Longest step computation time in the last status period" (us) */
+    assert_non_null(strstr(comment_of("Status_ModelRunning"), "1 while the brake model is stepping"));
+    assert_non_null(strstr(comment_of("Status_ModelFault"), "1 when the model stopped on an error"));
+    assert_non_null(strstr(comment_of("Status_InputTimeout"), "1 when no valid pedal input arrived within its timeout"));
+    assert_non_null(strstr(comment_of("Status_AliveCounter"), "Incremented by one in every status frame (0..15)"));
+    assert_non_null(strstr(comment_of("Status_Checksum"), "Sum of bytes 0..6 modulo 256"));
+    assert_non_null(strstr(comment_of("Status_StepTimeMax"), "Longest step computation time in the last status period"));
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    good(0, 60, 20.0, 0);
+    for (k_now = 0; k_now < 200; k_now++) {
+        sc.now_ns = tick_ns(k_now);
+        rt_node_cycle(&node, &tp, sc.now_ns, sc.now_ns);
+        rt_node_account(&node, 0, k_now == 130 ? 777000 : 5000);   /* one 777 us cycle at 130 ms */
+    }
+    int n_st = 0, last_alive = -1;
+    for (size_t i = 0; i < sc.nsent; i++) {
+        const struct can_frame *f = &sc.sent[i];
+        if (!t_is(f, "HIL_Status"))
+            continue;
+        double t_ms = 20.0 * n_st++;   /* status every 20 ms from tick 0 */
+        unsigned sum = 0;
+        for (int b = 0; b < 7; b++)
+            sum += f->data[b];
+        assert_int_equal(f->data[7], sum & 0xFF);
+        int alive = (int)t_sig(f, "HIL_Status", "Status_AliveCounter");
+        if (last_alive >= 0)
+            assert_int_equal(alive, (last_alive + 1) % 16);
+        last_alive = alive;
+        assert_int_equal((int)t_sig(f, "HIL_Status", "Status_ModelRunning"), 1);
+        assert_int_equal((int)t_sig(f, "HIL_Status", "Status_ModelFault"), 0);
+        /* frames until 50 ms, timeout 3 x 10 ms: timed out from 81 ms (and before the first frame at 0.1 ms) */
+        int expect_to = t_ms >= 90 || t_ms == 0 ? 1 : 0;
+        assert_int_equal((int)t_sig(f, "HIL_Status", "Status_InputTimeout"), expect_to);
+        /* StepTimeMax: the frame at 140 ms covers 121..140 (sent in cycle 140 before its accounting) */
+        double stm = t_sig(f, "HIL_Status", "Status_StepTimeMax");
+        if (n_st > 1)
+            assert_true(stm == (t_ms == 140 ? 777.0 : 5.0));
+    }
+    assert_int_equal(n_st, 10);
+    rt_node_free(&node);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_stuck_counter_failsafe),
+        cmocka_unit_test(test_bad_frames_threshold),
+        cmocka_unit_test(test_counter_tolerance),
+        cmocka_unit_test(test_rate),
+        cmocka_unit_test(test_impostor),
+        cmocka_unit_test(test_status_claims),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

@@ -321,13 +321,13 @@ typedef struct rt_node {
     rt_status_sigs st;
     uint64_t alive;
     uint64_t step_max_ns;        /* since the last status frame */
-    unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
-    bool latch_failsafe, latch_invalid; /* since the last status frame */
     int64_t period_ns;
     int64_t t0_ns;               /* clock value of tick 0 */
     int64_t k_last;              /* tick of the last cycle, -1 before the first */
     int64_t in_pending_ts_ns;    /* rx timestamp of a pedal frame not yet answered, 0 none */
     double pedal_hold[RT_IN_COUNT];
+    unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
+    bool latch_failsafe, latch_invalid; /* since the last status frame */
     bool real_clock;             /* stamp sends with CLOCK_REALTIME (rt_start sets it) */
     struct can_rx_frame rx[RT_RX_BATCH];
     rt_stats stats;

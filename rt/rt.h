@@ -14,12 +14,28 @@
  *
  *   1. ticks: k = floor((now_ns - t0_ns) / period). Normally k is one more
  *      than at the last call. When it is more than one more, the cycle is
- *      late: one overrun is counted, the missed ticks are added to
- *      `missed_ticks`, and the model is stepped for all the time that passed
- *      (one ab_model_step of (k - k_last) periods, at most max_catchup_us;
- *      time beyond that bound is dropped and counted in `dropped_model_us`).
- *      Model time therefore tracks the clock: after the cycle of tick k the
- *      model has been stepped to (k + 1) periods after t0.
+ *      late: one overrun is counted, the missed periods (k - k_last - 1) are
+ *      added to `missed_ticks` (Status_OverrunCount counts them, as the DBC
+ *      says: "steps that missed their deadline"), Status_LateCycle is
+ *      latched until the next status frame, and the missed time is handled
+ *      by cfg.catchup:
+ *        RT_CATCHUP_STEP (default): the model is stepped for all the time
+ *          that passed, at most cfg.max_catchup_us (default 100 ms, option
+ *          up to RT_MAX_CATCHUP_US = 1 s, in steps of at most AB_MAX_DT_S);
+ *          the time stepped for missed periods is added to caught_up_us,
+ *          time beyond the cap to dropped_model_us;
+ *        RT_CATCHUP_SKIP: the model steps one period; all missed time is
+ *          dropped (dropped_model_us).
+ *      Without dropped time, model time tracks the clock: after the cycle of
+ *      tick k the model has been stepped to (k + 1) periods after t0.
+ *      Watchdog (cfg.watchdog_periods = N > 0): a cycle that missed N or
+ *      more periods trips it (watchdog_trips, Status_Watchdog latched): the
+ *      next frame of every output message carries J1939's "error" value in
+ *      each model signal (raw 0xFE for 8 bits, 0xFExx for 16 bits, all ones
+ *      but the last bit below 8 bits; J1939-71 5.1.4) instead of a value
+ *      computed from stale inputs. The loop cannot send during a stall
+ *      (SIGSTOP stops every thread), so this is the first thing the bus
+ *      sees after one.
  *   2. input: every pending frame (can_transport_recv_batch, non-blocking,
  *      at most RT_RX_BATCH frames per call and RT_RX_CALLS calls) is decoded.
  *      Input messages are those with a signal bound in [inputs] of the map;
@@ -92,9 +108,10 @@
  * found by the end of their names: ModelRunning (1 while stepping),
  * ModelFault (1 after ab_model_step failed; the model is not stepped again),
  * InputTimeout, PedalSource (0 none, 1 + index of the source in use),
- * FailSafe, InputInvalid, InputErrors (latched since the previous status
- * frame, see 2. and 3.),
- * OverrunCount (saturating), StepTimeMax (longest compute time in us since
+ * FailSafe, InputInvalid, InputErrors, LateCycle, Watchdog (latched since
+ * the previous status frame, see 1. to 3.), OverrunCount (missed periods,
+ * saturating),
+ * StepTimeMax (longest compute time in us since
  * the last status frame), AliveCounter (+1 per status frame, wraps at the
  * signal's range), Checksum (sum of the other bytes modulo 256). A missing
  * signal is simply not written; a DBC without the message has no status.
@@ -167,7 +184,8 @@
 
 #define RT_DEFAULT_PERIOD_US 1000u
 #define RT_DEFAULT_PRIO 80
-#define RT_DEFAULT_MAX_CATCHUP_US 100000u  /* = AB_MAX_DT_S */
+#define RT_DEFAULT_MAX_CATCHUP_US 100000u  /* 100 ms: one ab_model_step of AB_MAX_DT_S */
+#define RT_MAX_CATCHUP_US 1000000u         /* the option's bound: 10 model steps in one late cycle */
 #define RT_MAX_TX_MSGS 32         /* output messages of a node */
 #define RT_MAX_SOURCES 8          /* pedal input messages */
 #define RT_MAX_SIGNALS 64         /* signals of one message */
@@ -177,6 +195,11 @@
 #define RT_RECORD_RING 16384u     /* record ring entries (power of two) */
 
 typedef enum rt_failsafe { RT_FAILSAFE_RELEASE = 0, RT_FAILSAFE_HOLD = 1 } rt_failsafe;
+/* Catch-up policy of a late cycle (see 1. above). */
+typedef enum rt_catchup {
+    RT_CATCHUP_STEP = 0,  /* step the model over the missed time, up to max_catchup_us */
+    RT_CATCHUP_SKIP = 1   /* step one period; the missed time is dropped */
+} rt_catchup;
 
 /* Model quantities the map file may name (dbc_map.h), with their SI units. */
 enum { RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N, RT_IN_COUNT };
@@ -201,7 +224,9 @@ typedef struct rt_config {
     uint32_t input_timeout_us;   /* 0 = three cycle times of each source [0] */
     rt_failsafe failsafe;        /* [RT_FAILSAFE_RELEASE] */
     ab_pedal_source pedal_source;/* [AB_PEDAL_TRAVEL] */
-    uint32_t max_catchup_us;     /* longest model step of a late cycle [RT_DEFAULT_MAX_CATCHUP_US] */
+    rt_catchup catchup;          /* what a late cycle does with the missed time [RT_CATCHUP_STEP] */
+    uint32_t max_catchup_us;     /* most model time a late cycle catches up [RT_DEFAULT_MAX_CATCHUP_US] */
+    uint32_t watchdog_periods;   /* a cycle that missed this many periods marks the outputs invalid, 0 = off [0] */
     const char *status_msg;      /* status message name ["HIL_Status"]; "" = none */
     /* input monitor (see "Input monitor" above) */
     uint32_t counter_max_delta;  /* rolling counter steps accepted as good: 1 .. this [1] */
@@ -228,7 +253,10 @@ typedef struct rt_stats {
     uint64_t ticks;             /* periods of model time stepped */
     uint64_t overruns;          /* late cycles (more than one tick since the last) */
     uint64_t missed_ticks;      /* ticks without their own cycle */
-    uint64_t dropped_model_us;  /* model time not stepped because of max_catchup_us */
+    uint64_t dropped_model_us;  /* model time not stepped (beyond max_catchup_us, or RT_CATCHUP_SKIP) */
+    uint64_t caught_up_us;      /* model time stepped for missed periods in late cycles */
+    uint64_t late_max_us;       /* longest time missed by one late cycle (missed periods x period) */
+    uint64_t watchdog_trips;    /* late cycles that marked the outputs invalid */
     uint64_t rx_frames;         /* frames handed to the node by the transport */
     uint64_t rx_accepted;       /* input frames used */
     uint64_t rx_unknown_id;     /* IDs not in the DBC */
@@ -272,6 +300,7 @@ typedef struct rt_tx_msg {
     const dbc_message *msg;
     uint32_t cycle_ticks;        /* GenMsgCycleTime in periods (>= 1) */
     uint64_t next_due_tick;
+    bool invalid_next;           /* watchdog: the next frame carries J1939 "error" values */
     int16_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
@@ -294,7 +323,7 @@ typedef struct rt_source {
 
 typedef struct rt_status_sigs {
     long running, fault, timeout, source, overruns, step_max, alive, checksum;
-    long failsafe, invalid, input_errors;
+    long failsafe, invalid, input_errors, late, watchdog;
 } rt_status_sigs;
 
 /* Kinds of bad input frames: bit numbers of Status_InputErrors. */
@@ -327,7 +356,7 @@ typedef struct rt_node {
     int64_t in_pending_ts_ns;    /* rx timestamp of a pedal frame not yet answered, 0 none */
     double pedal_hold[RT_IN_COUNT];
     unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
-    bool latch_failsafe, latch_invalid; /* since the last status frame */
+    bool latch_failsafe, latch_invalid, latch_late, latch_watchdog; /* since the last status frame */
     bool real_clock;             /* stamp sends with CLOCK_REALTIME (rt_start sets it) */
     struct can_rx_frame rx[RT_RX_BATCH];
     rt_stats stats;

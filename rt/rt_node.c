@@ -160,9 +160,9 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         snprintf(err, errlen, "period %u us: valid 50 .. 100000 us", cfg->period_us);
         return -1;
     }
-    if (cfg->max_catchup_us < cfg->period_us || cfg->max_catchup_us > (uint32_t)(AB_MAX_DT_S * 1e6 + 0.5)) {
+    if (cfg->max_catchup_us < cfg->period_us || cfg->max_catchup_us > RT_MAX_CATCHUP_US) {
         snprintf(err, errlen, "max catch-up %u us: valid %u .. %u us", cfg->max_catchup_us, cfg->period_us,
-                 (unsigned)(AB_MAX_DT_S * 1e6 + 0.5));
+                 RT_MAX_CATCHUP_US);
         return -1;
     }
     if (cfg->counter_max_delta < 1 || cfg->bad_frames_failsafe < 1 || cfg->rate_min_pct > 100) {
@@ -208,7 +208,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                                      find_suffix(m, "OverrunCount"), find_suffix(m, "StepTimeMax"),
                                      find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum"),
                                      find_suffix(m, "FailSafe"), find_suffix(m, "InputInvalid"),
-                                     find_suffix(m, "InputErrors")};
+                                     find_suffix(m, "InputErrors"), find_suffix(m, "LateCycle"),
+                                     find_suffix(m, "Watchdog")};
         }
     }
     for (int i = 0; i < n->n_tx; i++) {
@@ -511,7 +512,11 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
     if (st->source >= 0)
         v[st->source] = n->stats.pedal_source_index < 0 ? 0.0 : (double)(n->stats.pedal_source_index + 1);
     if (st->overruns >= 0)
-        v[st->overruns] = (double)n->stats.overruns;   /* the codec saturates */
+        v[st->overruns] = (double)n->stats.missed_ticks;   /* missed steps; the codec saturates */
+    if (st->late >= 0)
+        v[st->late] = n->latch_late ? 1.0 : 0.0;
+    if (st->watchdog >= 0)
+        v[st->watchdog] = n->latch_watchdog ? 1.0 : 0.0;
     if (st->step_max >= 0)
         v[st->step_max] = ceil((double)n->step_max_ns / 1000.0);
     if (st->alive >= 0) {
@@ -519,6 +524,18 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
         uint64_t mod = bits >= 63 ? 0 : (1ull << bits);
         v[st->alive] = (double)(mod ? n->alive % mod : n->alive);
     }
+}
+
+/* J1939-71 5.1.4: the "error" indicator of a parameter: 0xFE in its most
+ * significant byte (0xFExx for 16 bits), or all ones but the lowest bit for
+ * a parameter shorter than a byte (0b10 for 2 bits). */
+static uint64_t j1939_error_raw(unsigned bits)
+{
+    if (bits >= 64)
+        return ~(uint64_t)0 - 1u;
+    if (bits >= 8)
+        return (uint64_t)0xFE << (bits - 8);
+    return ((1ull << bits) - 1u) & ~1ull;
 }
 
 static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wall_ns)
@@ -546,6 +563,11 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
         } else {
             if (nsat > 0)
                 n->stats.tx_saturated++;
+            if (x->invalid_next && !x->is_status) {   /* watchdog: J1939 "error" in every model signal */
+                for (size_t si = 0; si < m->n_signals; si++)
+                    if (x->quantity[si] >= 0)
+                        (void)dbc_raw_insert(&m->signals[si], j1939_error_raw(m->signals[si].length_bits), f.data, len);
+            }
             if (x->is_status && n->st.checksum >= 0) {
                 const dbc_signal *cs = &m->signals[n->st.checksum];
                 (void)dbc_raw_insert(cs, checksum_of(cs, f.data, len), f.data, len);
@@ -561,6 +583,7 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                 n->stats.tx_errors++;
             } else {
                 n->stats.tx_frames++;
+                x->invalid_next = false;
                 record(n, &f, wall_ns, 'T');
                 if (x->is_status) {   /* the latches were sent: start again from now */
                     n->alive++;
@@ -568,6 +591,8 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                     n->latch_input_errors = 0;
                     n->latch_failsafe = n->stats.failsafe;
                     n->latch_invalid = n->stats.input_invalid;
+                    n->latch_late = false;
+                    n->latch_watchdog = false;
                 }
                 if (n->in_pending_ts_ns != 0) {
                     int64_t now = wall_ns;
@@ -602,8 +627,18 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
         k = n->k_last + 1;
     int64_t steps = k - n->k_last;
     if (steps > 1) {   /* also a first cycle later than tick 0 */
+        uint64_t missed = (uint64_t)(steps - 1);
         n->stats.overruns++;
-        n->stats.missed_ticks += (uint64_t)(steps - 1);
+        n->stats.missed_ticks += missed;
+        n->latch_late = true;
+        if (missed * n->cfg.period_us > n->stats.late_max_us)
+            n->stats.late_max_us = missed * n->cfg.period_us;
+        if (n->cfg.watchdog_periods > 0 && missed >= n->cfg.watchdog_periods) {
+            n->stats.watchdog_trips++;
+            n->latch_watchdog = true;
+            for (int i = 0; i < n->n_tx; i++)
+                n->tx[i].invalid_next = true;
+        }
     }
     n->k_last = k;
     n->stats.cycles++;
@@ -630,18 +665,28 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
     /* 2. the pedal, or its fail-safe */
     choose_input(n, k);
 
-    /* 3. the model, for the time that passed (bounded) */
+    /* 3. the model, for the time that passed (bounded: at most
+     * RT_MAX_CATCHUP_US / AB_MAX_DT_S = 10 steps) */
     if (!n->stats.model_fault) {
-        uint64_t max_ticks = n->cfg.max_catchup_us / n->cfg.period_us;
+        uint64_t max_ticks = n->cfg.catchup == RT_CATCHUP_SKIP ? 1u : n->cfg.max_catchup_us / n->cfg.period_us;
         uint64_t dt_ticks = (uint64_t)steps;
         if (dt_ticks > max_ticks) {
             n->stats.dropped_model_us += (dt_ticks - max_ticks) * n->cfg.period_us;
             dt_ticks = max_ticks;
         }
-        if (ab_model_step(&n->model, &n->input, (double)dt_ticks * (double)n->cfg.period_us * 1e-6) != 0)
-            n->stats.model_fault = true;
-        else
-            n->stats.ticks += dt_ticks;
+        uint64_t chunk = (uint64_t)(AB_MAX_DT_S * 1e6 + 0.5) / n->cfg.period_us;   /* ticks per model step */
+        uint64_t left = dt_ticks;
+        while (left > 0) {
+            uint64_t d = left < chunk ? left : chunk;
+            if (ab_model_step(&n->model, &n->input, (double)d * (double)n->cfg.period_us * 1e-6) != 0) {
+                n->stats.model_fault = true;
+                break;
+            }
+            n->stats.ticks += d;
+            left -= d;
+        }
+        if (left == 0 && dt_ticks > 1)
+            n->stats.caught_up_us += (dt_ticks - 1) * n->cfg.period_us;
     }
 
     /* 4. the messages that are due, once each */

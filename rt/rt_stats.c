@@ -33,8 +33,9 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
     fprintf(f, "airbrake hil: %" PRIu64 " cycles of %u us, %" PRIu64 " ticks of model time; SCHED_FIFO %s, memory %s, CPU %s\n",
             s->cycles, period_us, s->ticks, s->sched_fifo ? "yes" : "no", s->mem_locked ? "locked" : "not locked",
             s->cpu_pinned ? "pinned" : "any");
-    fprintf(f, "  overruns %" PRIu64 " (missed ticks %" PRIu64 ", model time dropped %" PRIu64 " us)\n", s->overruns,
-            s->missed_ticks, s->dropped_model_us);
+    fprintf(f, "  overruns %" PRIu64 " (missed ticks %" PRIu64 ", longest %" PRIu64 " us; model time caught up %" PRIu64
+               " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 ")\n",
+            s->overruns, s->missed_ticks, s->late_max_us, s->caught_up_us, s->dropped_model_us, s->watchdog_trips);
     hist_line(f, "wake-up latency", &s->latency);
     hist_line(f, "compute per cycle", &s->compute);
     hist_line(f, "pedal in -> frame out", &s->in_out);
@@ -86,6 +87,8 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
             s->mem_locked ? "true" : "false", s->cpu_pinned ? "true" : "false");
     fprintf(f, "  \"overruns\": %" PRIu64 ",\n  \"missed_ticks\": %" PRIu64 ",\n  \"dropped_model_us\": %" PRIu64 ",\n",
             s->overruns, s->missed_ticks, s->dropped_model_us);
+    fprintf(f, "  \"caught_up_us\": %" PRIu64 ",\n  \"late_max_us\": %" PRIu64 ",\n  \"watchdog_trips\": %" PRIu64 ",\n",
+            s->caught_up_us, s->late_max_us, s->watchdog_trips);
     const struct { const char *k; uint64_t v; } c[] = {
         {"rx_frames", s->rx_frames}, {"rx_accepted", s->rx_accepted}, {"rx_unknown_id", s->rx_unknown_id},
         {"rx_ignored", s->rx_ignored}, {"rx_rtr", s->rx_rtr}, {"rx_err_frames", s->rx_err_frames},

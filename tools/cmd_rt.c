@@ -22,7 +22,11 @@ static const char rt_usage[] =
     "  input monitor (rt/rt.h): a source is disqualified (fail-safe) after N bad frames in a row\n"
     "  --bad-frames N        bad frames in a row that disqualify a pedal source [3]\n"
     "  --counter-max-delta N rolling counter steps 1 .. N are good (N > 1 tolerates lost frames) [1]\n"
-    "  --rate-min-pct N      a frame sooner than N %% of its cycle time is a rate error, 0 = off [50]\n";
+    "  --rate-min-pct N      a frame sooner than N %% of its cycle time is a rate error, 0 = off [50]\n"
+    "  late cycles (rt/rt.h): the missed time is stepped (catch-up) or dropped\n"
+    "  --catchup step|skip   step the model over the missed time, or only one period [step]\n"
+    "  --max-catchup-ms N    most model time one late cycle catches up, 1 period .. 1000 ms [100]\n"
+    "  --watchdog-periods N  a cycle that missed N periods sends J1939 error values once, 0 = off [0]\n";
 
 typedef struct rt_opts {
     cli_model_opts m;
@@ -71,7 +75,8 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
             continue;
         static const char *const with_value[] = {"--dbc", "--map", "--period-us", "--input-timeout-ms",
                                                  "--failsafe", "--pedal-signal", "--status-msg", "--bad-frames",
-                                                 "--counter-max-delta", "--rate-min-pct", NULL};
+                                                 "--counter-max-delta", "--rate-min-pct", "--catchup",
+                                                 "--max-catchup-ms", "--watchdog-periods", NULL};
         int idx = -1;
         for (int k = 0; with_value[k] != NULL; k++)
             if (strcmp(a, with_value[k]) == 0)
@@ -113,9 +118,22 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                 if (cli_number(cmd, a, v, 1, 1000, &x)) return -1;
                 o->cfg.counter_max_delta = (uint32_t)x;
                 break;
-            default:
+            case 9:
                 if (cli_number(cmd, a, v, 0, 100, &x)) return -1;
                 o->cfg.rate_min_pct = (uint32_t)x;
+                break;
+            case 10:
+                if (strcmp(v, "step") == 0) o->cfg.catchup = RT_CATCHUP_STEP;
+                else if (strcmp(v, "skip") == 0) o->cfg.catchup = RT_CATCHUP_SKIP;
+                else { fprintf(stderr, "airbrake %s: --catchup '%s' (valid: step, skip)\n", cmd, v); return -1; }
+                break;
+            case 11:
+                if (cli_number(cmd, a, v, 0.05, RT_MAX_CATCHUP_US / 1000.0, &x)) return -1;
+                o->cfg.max_catchup_us = (uint32_t)(x * 1000.0 + 0.5);
+                break;
+            default:
+                if (cli_number(cmd, a, v, 0, 1e6, &x)) return -1;
+                o->cfg.watchdog_periods = (uint32_t)x;
                 break;
             }
             continue;

@@ -318,9 +318,37 @@ static void test_overrun_catchup(void **state)
     assert_int_equal(rt_node_cycle(&node, &loop_end, tick_ns(559), tick_ns(559)), 500);
     assert_int_equal(node.stats.overruns, 2);
     assert_int_equal(node.stats.dropped_model_us, 400000);
+    assert_int_equal(node.stats.caught_up_us, 4000 + 99000);
+    assert_int_equal(node.stats.late_max_us, 499000);
     ab_model_output(&node.model, &o);
     assert_true(fabs(o.t_s - (0.060 + 0.100)) < 1e-9);
     assert_false(node.stats.model_fault);
+    stop();
+
+    /* a cap of 1 s: the 500 ms stall is caught up in 5 model steps of 100 ms */
+    rt_config_defaults(&cfg);
+    cfg.max_catchup_us = 1000000;
+    start(&cfg);
+    for (k = 0; k < 60; k++)
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    assert_int_equal(rt_node_cycle(&node, &loop_end, tick_ns(559), tick_ns(559)), 500);
+    ab_model_output(&node.model, &o);
+    assert_true(fabs(o.t_s - 0.560) < 1e-9);
+    assert_int_equal(node.stats.dropped_model_us, 0);
+    assert_int_equal(node.stats.caught_up_us, 499000);
+    stop();
+
+    /* skip: one period, the missed time is dropped */
+    rt_config_defaults(&cfg);
+    cfg.catchup = RT_CATCHUP_SKIP;
+    start(&cfg);
+    for (k = 0; k < 60; k++)
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    assert_int_equal(rt_node_cycle(&node, &loop_end, tick_ns(64), tick_ns(64)), 5);
+    ab_model_output(&node.model, &o);
+    assert_true(fabs(o.t_s - 0.061) < 1e-9);
+    assert_int_equal(node.stats.dropped_model_us, 4000);
+    assert_int_equal(node.stats.caught_up_us, 0);
     stop();
 }
 

@@ -399,7 +399,8 @@ static void test_status_claims(void **state)
     static const char *const known[] = {"Status_ModelRunning", "Status_ModelFault", "Status_InputTimeout",
                                         "Status_PedalSource", "Status_FailSafe", "Status_InputInvalid",
                                         "Status_OverrunCount", "Status_StepTimeMax", "Status_AliveCounter",
-                                        "Status_InputErrors", "Status_Checksum", NULL};
+                                        "Status_InputErrors", "Status_Checksum", "Status_LateCycle",
+                                        "Status_Watchdog", NULL};
     for (size_t i = 0; i < st->n_signals; i++) {
         bool found = false;
         for (int j = 0; known[j]; j++)
@@ -488,6 +489,62 @@ static void test_status_claims(void **state)
     rt_node_free(&node);
 }
 
+/* Status_OverrunCount "steps ... that missed their deadline", Status_LateCycle
+ * and Status_Watchdog latched; the watchdog's J1939 error values. */
+static void test_late_and_watchdog(void **state)
+{
+    (void)state;
+    assert_non_null(strstr(comment_of("Status_OverrunCount"), "Number of steps (periods, 1 ms by default) that missed "
+                                                             "their deadline since start: periods without a cycle of their own"));
+    assert_non_null(strstr(comment_of("Status_LateCycle"), "1 when a cycle was late (periods without a cycle of their own) "
+                                                          "at any time since the previous status frame (latched until sent)"));
+    assert_non_null(strstr(comment_of("Status_Watchdog"), "1 when the watchdog marked the outputs invalid (J1939 error "
+                                                         "values) at any time since the previous status frame (latched until sent)"));
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.watchdog_periods = 20;
+    start(&cfg);
+    good(0, 400, 100.0, 0);
+    run_to(105);
+    /* a 7-period stall after 105 ms (below the watchdog's 20): cycles 105..111 never run */
+    k_now = 112;
+    run_to(130);
+    assert_int_equal(node.stats.overruns, 1);
+    assert_int_equal(node.stats.missed_ticks, 7);
+    assert_int_equal(node.stats.watchdog_trips, 0);
+    assert_int_equal((int)status_sig(0, "Status_LateCycle"), 1);   /* at 120: the late cycle of 112 */
+    assert_int_equal((int)status_sig(0, "Status_OverrunCount"), 7);
+    assert_int_equal((int)status_sig(0, "Status_Watchdog"), 0);
+    run_to(150);
+    assert_int_equal((int)status_sig(0, "Status_LateCycle"), 0);   /* 140: reported, over */
+    /* a 31-period stall: cycles 150..180 never run; the watchdog trips */
+    k_now = 181;
+    size_t from = sc.nsent;
+    run_to(200);
+    assert_int_equal(node.stats.missed_ticks, 38);
+    assert_int_equal(node.stats.watchdog_trips, 1);
+    assert_int_equal(node.stats.late_max_us, 31000);
+    int p1 = 0;
+    for (size_t i = from; i < sc.nsent; i++) {
+        const struct can_frame *f = &sc.sent[i];
+        if (!t_is(f, "HIL_Pressures1"))
+            continue;
+        unsigned raw0 = f->data[0] | (unsigned)f->data[1] << 8, raw3 = f->data[6] | (unsigned)f->data[7] << 8;
+        if (p1++ == 0) {   /* the first after the stall: 0xFE00, J1939 "error", in every signal */
+            assert_int_equal(raw0, 0xFE00);
+            assert_int_equal(raw3, 0xFE00);
+        } else {           /* then values again: the front chamber at 100 % pedal */
+            assert_true(raw0 < 0xFA01 && raw0 > 0);
+        }
+    }
+    assert_true(p1 >= 3);
+    assert_int_equal((int)status_sig(0, "Status_Watchdog"), 1);   /* 200: latched from 181 */
+    assert_int_equal((int)status_sig(0, "Status_OverrunCount"), 38);
+    run_to(221);
+    assert_int_equal((int)status_sig(0, "Status_Watchdog"), 0);
+    rt_node_free(&node);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -497,6 +554,7 @@ int main(void)
         cmocka_unit_test(test_rate),
         cmocka_unit_test(test_impostor),
         cmocka_unit_test(test_status_claims),
+        cmocka_unit_test(test_late_and_watchdog),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -6,7 +6,9 @@
  *       (p50/p99/p99.9/max), overruns, resident memory while running.
  *       tools/bench_rt.sh runs cyclictest beside it.
  *   bench_rt cost CYCLES                 compute time of rt_node_cycle alone
- *       (virtual clock, default DBC, pedal every 10 cycles, all outputs).
+ *       (virtual clock, default DBC, pedal every 10 cycles, all outputs),
+ *       without and with the record's ring push, alternating, twice; then
+ *       the record writer's cost per line (format + write(2)).
  *   bench_rt inout TRIALS PRIO [CYCLE_MS] pedal frame sent by the bench ->
  *       first HIL_Pressures1 frame at the bench that shows a pressure,
  *       each trial a fresh node at rest; CYCLE_MS overrides the
@@ -20,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "rt.h"
 #include "vehicle.h"
@@ -201,19 +204,22 @@ static int cmp_i64(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static int cost(long cycles)
+/* Cycle cost without and with the record (ring push per frame; the ring is
+ * emptied between cycles, outside the timing, as the writer thread would),
+ * side by side in one run; then the writer's own cost per line (canlog_format
+ * + write(2) of whole-line buffers), which is off the 1 kHz path. */
+static int cost_variant(long cycles, bool with_record, int64_t *t)
 {
-    load(0);
     struct can_transport loop_end, bench_end;
     if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
         return 1;
     rt_config cfg;
     rt_config_defaults(&cfg);
+    cfg.rate_min_pct = 0;   /* the pair's wall-clock stamps are not this virtual clock */
+    FILE *rec = with_record ? tmpfile() : NULL;
+    cfg.record = rec;
     init_node(&cfg);
     rt_node_set_t0(&node, 0);
-    int64_t *t = malloc((size_t)cycles * sizeof *t);
-    if (t == NULL)
-        return 1;
     struct can_rx_frame rx[64];
     unsigned ctr = 0;
     for (long k = 0; k < cycles; k++) {
@@ -225,6 +231,8 @@ static int cost(long cycles)
         rt_node_cycle(&node, &loop_end, (int64_t)k * 1000000, (int64_t)k * 1000000);
         int64_t b = now_ns(CLOCK_MONOTONIC);
         t[k] = b - a;
+        if (with_record)
+            atomic_store(&node.ring_tail, atomic_load(&node.ring_head));
         while (can_transport_recv_batch(&bench_end, rx, 64) > 0) {
         }
     }
@@ -232,19 +240,79 @@ static int cost(long cycles)
     double sum = 0;
     for (long k = 0; k < cycles; k++)
         sum += (double)t[k];
-    printf("cost: %ld cycles of rt_node_cycle (default DBC: 6 output messages, pedal every 10 cycles)\n", cycles);
-    size_t i50 = (size_t)cycles / 2u;
-    int64_t t50 = t[i50];
-    printf("  compute per cycle: p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us\n",
-           (double)t50 / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
-           (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3);
-    printf("  frames out %llu, in %llu\n", (unsigned long long)node.stats.tx_frames,
-           (unsigned long long)node.stats.rx_accepted);
-    free(t);
+    printf("  %-22s p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us (frames out %llu, in %llu, "
+           "recorded %llu)\n",
+           with_record ? "with record:" : "without record:", (double)t[cycles / 2] / 1e3,
+           (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
+           (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3, (unsigned long long)node.stats.tx_frames,
+           (unsigned long long)node.stats.rx_accepted, (unsigned long long)node.stats.record_pushed);
     rt_node_free(&node);
+    if (rec)
+        fclose(rec);
     can_transport_close(&loop_end);
     can_transport_close(&bench_end);
     return 0;
+}
+
+static int writer_cost(long lines)
+{
+    FILE *f = tmpfile();
+    if (f == NULL)
+        return 1;
+    char *buf = malloc(RT_RECORD_WBUF);
+    if (buf == NULL)
+        return 1;
+    canlog_frame lf;
+    memset(&lf, 0, sizeof lf);
+    strcpy(lf.ifname, "vcan0");
+    lf.frame.can_id = 0x0CFF2080 | CAN_EFF_FLAG;
+    lf.frame.len = 8;
+    lf.dir = 'T';
+    size_t used = 0;
+    long writes = 0;
+    int64_t t_write = 0, t0 = now_ns(CLOCK_MONOTONIC);
+    /* 20 ms of default traffic is ~6.4 lines per ms: one write per 130 lines */
+    for (long i = 0; i < lines; i++) {
+        lf.ts_sec = 1700000000u + (uint64_t)(i / 1000);
+        lf.ts_usec = (uint32_t)(i % 1000) * 1000u;
+        memcpy(lf.frame.data, &i, sizeof i);
+        int len = canlog_format(buf + used, RT_RECORD_WBUF - used, &lf);
+        if (len < 0)
+            return 1;
+        used += (size_t)len;
+        if (i % 130 == 129 || i == lines - 1) {
+            int64_t a = now_ns(CLOCK_MONOTONIC);
+            if (write(fileno(f), buf, used) != (ssize_t)used)
+                return 1;
+            t_write += now_ns(CLOCK_MONOTONIC) - a;
+            writes++;
+            used = 0;
+        }
+    }
+    int64_t total = now_ns(CLOCK_MONOTONIC) - t0;
+    printf("  record writer (its own thread, off the cycle): %.0f ns per line in all (format %.0f ns, write(2) %.1f us "
+           "per call of ~130 lines = 20 ms of default traffic)\n",
+           (double)total / (double)lines, (double)(total - t_write) / (double)lines,
+           (double)t_write / (double)writes / 1e3);
+    free(buf);
+    fclose(f);
+    return 0;
+}
+
+static int cost(long cycles)
+{
+    load(0);
+    int64_t *t = malloc((size_t)cycles * sizeof *t);
+    if (t == NULL)
+        return 1;
+    printf("cost: %ld cycles of rt_node_cycle (default DBC, input monitor on, pedal every 10 cycles, all outputs)\n",
+           cycles);
+    for (int rep = 0; rep < 2; rep++)   /* alternating, twice: the ratio in one run */
+        for (int v = 0; v < 2; v++)
+            if (cost_variant(cycles, v == 1, t) != 0)
+                return 1;
+    free(t);
+    return writer_cost(cycles);
 }
 
 static int inout(int trials, int prio, int p1_cycle_ms)

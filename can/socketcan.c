@@ -239,6 +239,8 @@ int can_sock_recv_batch(struct can_sock *s, struct can_rx_frame *out, size_t max
         }
         if ((size_t)r == CANFD_MTU) {
             s->stats.fd_rejected++;
+            if (s->fd_sink != NULL)
+                s->fd_sink(s->fd_sink_ctx, &s->rx_buf, ts_ns);
             continue;
         }
         if ((size_t)r != CAN_MTU) {
@@ -264,6 +266,13 @@ int can_sock_recv_batch(struct can_sock *s, struct can_rx_frame *out, size_t max
         n++;
     }
     return (int)n;
+}
+
+void can_sock_set_fd_sink(struct can_sock *s, void (*sink)(void *ctx, const struct canfd_frame *f, int64_t ts_ns),
+                          void *ctx)
+{
+    s->fd_sink = sink;
+    s->fd_sink_ctx = ctx;
 }
 
 int can_sock_send(struct can_sock *s, const struct can_frame *frame)

@@ -202,6 +202,11 @@ struct can_sock {
     bool kernel_timestamps;          /* SO_TIMESTAMPNS accepted */
     bool deliver_error_frames;
     uint32_t rxq_ovfl_last;          /* last cumulative SO_RXQ_OVFL value */
+    /* Called (inside recv_batch, so it must not block) with every CAN FD
+     * frame before it is rejected: e.g. a recorder. Set with
+     * can_sock_set_fd_sink; NULL none. */
+    void (*fd_sink)(void *ctx, const struct canfd_frame *f, int64_t ts_ns);
+    void *fd_sink_ctx;
     struct can_io_stats stats;
     char err[CAN_ERRMSG_MAX];        /* last error message, "" if none */
     /* Receive scratch: room for one CAN FD frame, so an FD frame is seen
@@ -242,6 +247,11 @@ int can_sock_open(struct can_sock *s, const struct can_sock_config *cfg);
  * returned instead (no frame is lost); a lasting error recurs and is reported
  * by the next call. */
 int can_sock_recv_batch(struct can_sock *s, struct can_rx_frame *out, size_t max_frames);
+
+/* Hand every received CAN FD frame (still counted in fd_rejected, never
+ * delivered) to sink(ctx, frame, receive time); sink NULL: none. */
+void can_sock_set_fd_sink(struct can_sock *s, void (*sink)(void *ctx, const struct canfd_frame *f, int64_t ts_ns),
+                          void *ctx);
 
 /* Queue one classic frame for transmission, without blocking.
  * Returns 1 when the kernel accepted it, 0 when it did not because the queue

@@ -129,14 +129,24 @@
  * The loop ends within one period of rt_stop() (async-signal-safe, it only
  * sets an atomic flag) or after cfg.duration_us.
  *
- * Recording (cfg.record != NULL): every frame received and sent is pushed by
- * the cycle into a lock-free single-producer single-consumer ring of
- * RT_RECORD_RING entries; a writer thread drains it into a candump log
- * (canlog.h; direction suffix " R" received / " T" sent). The cycle never
- * waits for the writer: if the ring is full the frame is counted in
- * record_dropped (0 in every run we made; 16 k entries are ~30 s of the
- * default traffic). record_pushed == record_written + record_dropped at the
- * end.
+ * Recording (cfg.record != NULL): every frame received (error frames and
+ * CAN FD frames included: the transport hands FD frames to the node before
+ * rejecting them, can_sock_set_fd_sink) and sent is pushed by the cycle into
+ * a lock-free single-producer single-consumer ring of RT_RECORD_RING
+ * entries; a writer thread drains it into a candump log (canlog.h; direction
+ * suffix " R" received / " T" sent). The cycle never waits for the writer:
+ * if the ring is full the frame is counted in record_dropped (16 k entries
+ * are ~20 s of the default traffic). record_pushed == record_written +
+ * record_dropped at the end.
+ *   Crash safety: the writer formats whole lines into a buffer and hands it
+ * to the kernel with write(2) (no stdio) when it is full or
+ * cfg.record_flush_ms (default 20 ms) after the first line in it, and polls
+ * the ring every 2 ms. A write of whole lines leaves whole lines in the
+ * file whenever the process dies (the page cache belongs to the kernel), so
+ * after kill -9 every line is readable (dbc decode, replay) and at most the
+ * frames of the last record_flush_ms + 2 ms are missing
+ * (tests/rt/test_rt_record.c kills a child with SIGKILL and checks both).
+ * A power loss may lose what the kernel had not written to the disk.
  *
  * Statistics (rt_stats): wake-up latency and compute time histograms (1 us
  * bins up to RT_HIST_US, then one overflow bin; exact maxima), overruns,
@@ -234,6 +244,7 @@ typedef struct rt_config {
     uint32_t rate_min_pct;       /* a frame sooner than this % of its cycle time is a rate error, 0 = off [50] */
     FILE *record;                /* candump log of every frame, NULL = none */
     const char *record_ifname;   /* interface name written in the record ["vcan0"] */
+    uint32_t record_flush_ms;    /* the record writer write()s its whole lines at least this often [20] */
 } rt_config;
 
 void rt_config_defaults(rt_config *c);
@@ -332,9 +343,12 @@ enum { RT_MON_COUNTER, RT_MON_CHECKSUM, RT_MON_DLC, RT_MON_RANGE, RT_MON_RATE, R
 /* One record entry: a frame and when / which way it went. */
 typedef struct rt_record_entry {
     int64_t ts_ns;               /* CLOCK_REALTIME (or virtual) ns */
-    struct can_frame frame;
+    struct canfd_frame frame;    /* a classic frame in the first CAN_MTU bytes, or an FD frame */
+    bool fd;
     char dir;                    /* 'R' received, 'T' sent */
 } rt_record_entry;
+
+#define RT_RECORD_WBUF (64u * 1024u)   /* the writer's buffer of whole lines */
 
 typedef struct rt_node {
     rt_config cfg;
@@ -364,7 +378,7 @@ typedef struct rt_node {
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */
     _Atomic uint64_t ring_head, ring_tail;
     _Atomic uint64_t rec_written, rec_errors;
-    char *rec_buf;               /* stdio buffer of cfg.record (setvbuf at init) */
+    char *rec_buf;               /* the writer's RT_RECORD_WBUF bytes of whole lines */
     /* loop control */
     atomic_bool stop;
     atomic_bool running;
@@ -393,6 +407,10 @@ void rt_node_free(rt_node *n);
 /* Set the clock value of tick 0 (rt_start does this; replay uses the first
  * frame's time). */
 void rt_node_set_t0(rt_node *n, int64_t t0_ns);
+
+/* The FD-frame sink of the record (can_sock_set_fd_sink; node = the rt_node):
+ * pushes a received CAN FD frame into the record ring. rt_start installs it. */
+void rt_record_fd_frame(void *node, const struct canfd_frame *f, int64_t ts_ns);
 
 /* One cycle at clock value now_ns (on the clock of t0). wall_ns stamps the
  * frames sent in the record (CLOCK_REALTIME for the real loop, the virtual

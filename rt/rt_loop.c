@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/mman.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "rt.h"
 
@@ -81,15 +82,51 @@ static void *loop_main(void *p)
     return NULL;
 }
 
+/* write(2) all of buf: whole lines reach the kernel, or an error is counted. */
+static int write_all(int fd, const char *buf, size_t len)
+{
+    while (len > 0) {
+        ssize_t w = write(fd, buf, len);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            return -1;
+        }
+        buf += w;
+        len -= (size_t)w;
+    }
+    return 0;
+}
+
+static void writer_flush(rt_node *n, int fd, size_t *used, uint64_t *lines)
+{
+    if (*used == 0)
+        return;
+    if (write_all(fd, n->rec_buf, *used) == 0)
+        atomic_fetch_add(&n->rec_written, *lines);
+    else
+        atomic_fetch_add(&n->rec_errors, *lines);
+    *used = 0;
+    *lines = 0;
+}
+
 static void *writer_main(void *p)
 {
     rt_node *n = p;
     canlog_frame lf;
     memset(&lf, 0, sizeof lf);
     snprintf(lf.ifname, sizeof lf.ifname, "%s", n->cfg.record_ifname ? n->cfg.record_ifname : "vcan0");
+    int fd = fileno(n->cfg.record);
+    fflush(n->cfg.record);   /* whatever the caller wrote before: ahead of our lines */
+    const int64_t flush_ns = (int64_t)n->cfg.record_flush_ms * 1000000;
+    size_t used = 0;
+    uint64_t lines = 0;
+    int64_t first_ns = 0;   /* when the oldest line in the buffer was formatted */
     for (;;) {
         uint64_t tail = atomic_load_explicit(&n->ring_tail, memory_order_relaxed);
         uint64_t head = atomic_load_explicit(&n->ring_head, memory_order_acquire);
+        if (used > 0 && clock_ns(CLOCK_MONOTONIC) - first_ns >= flush_ns)
+            writer_flush(n, fd, &used, &lines);
         if (tail == head) {
             if (!atomic_load(&n->running) && atomic_load(&n->stop)) {
                 /* the loop has ended: one last look, then done */
@@ -106,19 +143,29 @@ static void *writer_main(void *p)
         lf.ts_sec = (uint64_t)(ts / 1000000000);
         lf.ts_usec = (uint32_t)((ts % 1000000000) / 1000);
         lf.dir = e->dir;
-        memset(&lf.frame, 0, sizeof lf.frame);
-        lf.frame.can_id = e->frame.can_id;
-        lf.frame.len = e->frame.len > CAN_MAX_DLEN ? CAN_MAX_DLEN : e->frame.len;
-        memcpy(lf.frame.data, e->frame.data, lf.frame.len);
-        if (lf.frame.can_id & CAN_RTR_FLAG)
-            lf.frame.len = 0;
+        lf.fd = e->fd;
+        lf.frame = e->frame;
+        if (!e->fd) {
+            lf.frame.flags = 0;
+            if (lf.frame.len > CAN_MAX_DLEN)
+                lf.frame.len = CAN_MAX_DLEN;
+            if (lf.frame.can_id & CAN_RTR_FLAG)
+                lf.frame.len = 0;
+        }
         atomic_store_explicit(&n->ring_tail, tail + 1, memory_order_release);
-        if (canlog_write(n->cfg.record, &lf) == 0)
-            atomic_fetch_add(&n->rec_written, 1);
-        else
+        if (used + CANLOG_LINE_MAX > RT_RECORD_WBUF)
+            writer_flush(n, fd, &used, &lines);
+        int len = canlog_format(n->rec_buf + used, RT_RECORD_WBUF - used, &lf);
+        if (len < 0) {
             atomic_fetch_add(&n->rec_errors, 1);
+            continue;
+        }
+        if (used == 0)
+            first_ns = clock_ns(CLOCK_MONOTONIC);
+        used += (size_t)len;
+        lines++;
     }
-    fflush(n->cfg.record);
+    writer_flush(n, fd, &used, &lines);
     return NULL;
 }
 
@@ -148,6 +195,8 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
             n->stats.cpu_pinned = true;
     }
     n->tp = t;
+    if (n->cfg.record != NULL)   /* FD frames reach the record before the transport rejects them */
+        can_sock_set_fd_sink(&t->sock, rt_record_fd_frame, n);
     atomic_store(&n->started, false);
     int rc = EPERM;
     if (n->cfg.prio > 0) {

@@ -37,6 +37,7 @@ void rt_config_defaults(rt_config *c)
     c->bad_frames_failsafe = 3;
     c->rate_min_pct = 50;
     c->record_ifname = "vcan0";
+    c->record_flush_ms = 20;
 }
 
 static double out_value(const ab_output *o, int q)
@@ -220,16 +221,18 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         }
     }
     if (cfg->record != NULL) {
+        if (cfg->record_flush_ms < 1 || cfg->record_flush_ms > 10000) {
+            snprintf(err, errlen, "record flush interval %u ms: valid 1 .. 10000 ms", cfg->record_flush_ms);
+            rt_node_free(n);
+            return -1;
+        }
         n->ring = calloc(RT_RECORD_RING, sizeof *n->ring);
-        n->rec_buf = malloc(1u << 16);
+        n->rec_buf = malloc(RT_RECORD_WBUF);
         if (n->ring == NULL || n->rec_buf == NULL) {
             snprintf(err, errlen, "out of memory for the record ring");
             rt_node_free(n);
             return -1;
         }
-        /* stdio would allocate its buffer at the first write, in the writer
-         * thread, after start: give it one now. */
-        setvbuf(cfg->record, n->rec_buf, _IOFBF, 1u << 16);
     }
     n->snapshot = calloc(1, sizeof *n->snapshot);
     n->snapshot2 = calloc(1, sizeof *n->snapshot2);
@@ -259,9 +262,7 @@ void rt_node_free(rt_node *n)
     n->snapshot = NULL;
     free(n->snapshot2);
     n->snapshot2 = NULL;
-    /* rec_buf belongs to cfg.record's stdio buffer: the caller must fclose the
-     * record before rt_node_free (rt_join flushes it). */
-    free(n->rec_buf);
+    free(n->rec_buf);   /* the writer's buffer (rt_join has written it out) */
     n->rec_buf = NULL;
 }
 
@@ -273,22 +274,52 @@ void rt_node_set_t0(rt_node *n, int64_t t0_ns)
 
 /* ---- record ring (producer side) ---- */
 
-static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char dir)
+static rt_record_entry *record_slot(rt_node *n)
 {
-    if (n->ring == NULL)
-        return;
     uint64_t head = atomic_load_explicit(&n->ring_head, memory_order_relaxed);
     uint64_t tail = atomic_load_explicit(&n->ring_tail, memory_order_acquire);
     n->stats.record_pushed++;
     if (head - tail >= RT_RECORD_RING) {
         n->stats.record_dropped++;
-        return;
+        return NULL;
     }
-    rt_record_entry *e = &n->ring[head & (RT_RECORD_RING - 1)];
+    return &n->ring[head & (RT_RECORD_RING - 1)];
+}
+
+static void record_commit(rt_node *n)
+{
+    uint64_t head = atomic_load_explicit(&n->ring_head, memory_order_relaxed);
+    atomic_store_explicit(&n->ring_head, head + 1, memory_order_release);
+}
+
+static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char dir)
+{
+    if (n->ring == NULL)
+        return;
+    rt_record_entry *e = record_slot(n);
+    if (e == NULL)
+        return;
+    e->ts_ns = ts_ns;
+    memset(&e->frame, 0, sizeof e->frame);
+    memcpy(&e->frame, f, sizeof *f);
+    e->fd = false;
+    e->dir = dir;
+    record_commit(n);
+}
+
+void rt_record_fd_frame(void *node, const struct canfd_frame *f, int64_t ts_ns)
+{
+    rt_node *n = node;
+    if (n->ring == NULL)
+        return;
+    rt_record_entry *e = record_slot(n);
+    if (e == NULL)
+        return;
     e->ts_ns = ts_ns;
     e->frame = *f;
-    e->dir = dir;
-    atomic_store_explicit(&n->ring_head, head + 1, memory_order_release);
+    e->fd = true;
+    e->dir = 'R';
+    record_commit(n);
 }
 
 /* ---- input ---- */

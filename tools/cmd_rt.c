@@ -188,15 +188,19 @@ int airbrake_cmd_hil(int argc, char **argv)
     rt_opts o;
     memset(&o, 0, sizeof o);
     const char *prio = NULL, *cpu = NULL, *dur = NULL;
-    static const char *const own[] = {"--iface", "--record", "--stats-json", "--prio", "--cpu", "--duration", NULL};
-    const char **const dst[] = {&o.iface, &o.record, &o.stats_json, &prio, &cpu, &dur};
+    const char *flush = NULL;
+    static const char *const own[] = {"--iface", "--record", "--stats-json", "--prio", "--cpu", "--duration",
+                                      "--record-flush-ms", NULL};
+    const char **const dst[] = {&o.iface, &o.record, &o.stats_json, &prio, &cpu, &dur, &flush};
     static const char usage[] =
         "usage: airbrake hil --iface IFACE [options]\n"
         "  the real-time HIL node: pedal from CAN, pressures to CAN, every period\n"
         "  --iface IFACE         SocketCAN interface, e.g. vcan0 [required]\n"
         "  --prio N              SCHED_FIFO priority 1..99, 0 = normal policy [80]\n"
         "  --cpu N               pin the cycle thread to CPU N [any]\n"
-        "  --record FILE         candump log of every frame received and sent\n"
+        "  --record FILE         candump log of every frame received (error and CAN FD frames too) and sent;\n"
+        "                        whole lines only: after kill -9 at most the last flush interval + 2 ms is lost\n"
+        "  --record-flush-ms N   hand the record's lines to the kernel at least every N ms [20]\n"
         "  --stats-json FILE     statistics as JSON at exit\n"
         "  --duration S          stop after S seconds [until SIGINT/SIGTERM]\n"
         "  SIGUSR1 prints the statistics; SIGINT/SIGTERM end the loop within one period.\n";
@@ -211,6 +215,10 @@ int airbrake_cmd_hil(int argc, char **argv)
     if (cpu) {
         if (cli_number("hil", "--cpu", cpu, 0, 1023, &x)) return 2;
         o.cfg.cpu = (int)x;
+    }
+    if (flush) {
+        if (cli_number("hil", "--record-flush-ms", flush, 1, 10000, &x)) return 2;
+        o.cfg.record_flush_ms = (uint32_t)x;
     }
     if (dur) {
         if (cli_number("hil", "--duration", dur, 0.001, 1e7, &x)) return 2;
@@ -243,6 +251,7 @@ int airbrake_cmd_hil(int argc, char **argv)
     memset(&sc, 0, sizeof sc);
     sc.ifname = o.iface;
     sc.err_mask = CAN_ERR_MASK;
+    sc.deliver_error_frames = o.record != NULL;   /* so that the record has them */
     int rc = 2;
     if (can_transport_socketcan(&t, &sc) != 0) {
         fprintf(stderr, "airbrake hil: %s\n", can_transport_error(&t));

@@ -242,7 +242,7 @@ static int cost_variant(long cycles, bool with_record, int64_t *t)
         sum += (double)t[k];
     printf("  %-22s p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us (frames out %llu, in %llu, "
            "recorded %llu)\n",
-           with_record ? "with record:" : "without record:", (double)t[cycles / 2] / 1e3,
+           with_record ? "with record:" : "without record:", (double)t[(size_t)cycles / 2u] / 1e3,
            (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
            (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3, (unsigned long long)node.stats.tx_frames,
            (unsigned long long)node.stats.rx_accepted, (unsigned long long)node.stats.record_pushed);
@@ -309,8 +309,10 @@ static int cost(long cycles)
            cycles);
     for (int rep = 0; rep < 2; rep++)   /* alternating, twice: the ratio in one run */
         for (int v = 0; v < 2; v++)
-            if (cost_variant(cycles, v == 1, t) != 0)
+            if (cost_variant(cycles, v == 1, t) != 0) {
+                free(t);
                 return 1;
+            }
     free(t);
     return writer_cost(cycles);
 }

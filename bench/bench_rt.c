@@ -240,9 +240,10 @@ static int cost_variant(long cycles, bool with_record, int64_t *t)
     double sum = 0;
     for (long k = 0; k < cycles; k++)
         sum += (double)t[k];
+    int64_t t50 = t[(size_t)cycles / 2u];
     printf("  %-22s p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us (frames out %llu, in %llu, "
            "recorded %llu)\n",
-           with_record ? "with record:" : "without record:", (double)t[(size_t)cycles / 2u] / 1e3,
+           with_record ? "with record:" : "without record:", (double)t50 / 1e3,
            (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
            (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3, (unsigned long long)node.stats.tx_frames,
            (unsigned long long)node.stats.rx_accepted, (unsigned long long)node.stats.record_pushed);
@@ -260,8 +261,10 @@ static int writer_cost(long lines)
     if (f == NULL)
         return 1;
     char *buf = malloc(RT_RECORD_WBUF);
-    if (buf == NULL)
+    if (buf == NULL) {
+        fclose(f);
         return 1;
+    }
     canlog_frame lf;
     memset(&lf, 0, sizeof lf);
     strcpy(lf.ifname, "vcan0");
@@ -278,12 +281,12 @@ static int writer_cost(long lines)
         memcpy(lf.frame.data, &i, sizeof i);
         int len = canlog_format(buf + used, RT_RECORD_WBUF - used, &lf);
         if (len < 0)
-            return 1;
+            break;
         used += (size_t)len;
         if (i % 130 == 129 || i == lines - 1) {
             int64_t a = now_ns(CLOCK_MONOTONIC);
             if (write(fileno(f), buf, used) != (ssize_t)used)
-                return 1;
+                break;
             t_write += now_ns(CLOCK_MONOTONIC) - a;
             writes++;
             used = 0;

@@ -67,7 +67,9 @@
  *                  used, but it is a bad frame (bit 0 for all three);
  *        rate      a frame sooner than cfg.rate_min_pct (default 50 %) of
  *                  the message's GenMsgCycleTime after the previous one
- *                  (receive timestamps): used, but a bad frame
+ *                  that passed the checks above (receive timestamps; a
+ *                  corrupted frame beside a good one is not a second
+ *                  sender): used, but a bad frame
  *                  (rx_rate_errors, bit 4).
  *      Fail-safe by the monitor: cfg.bad_frames_failsafe (default 3)
  *      consecutive bad frames of a source disqualify it (Status_InputInvalid,
@@ -326,7 +328,7 @@ typedef struct rt_source {
     int64_t last_tick;           /* tick of the last accepted frame, -1 never */
     int64_t last_counter;        /* -1 none yet */
     uint32_t counter_repeats;    /* frames in a row with the same counter value */
-    int64_t last_rx_ns;          /* receive time of the last frame of this ID, 0 none */
+    int64_t last_rx_ns;          /* receive time of the last frame that passed DLC..counter, 0 none */
     uint32_t bad_run;            /* consecutive bad frames */
     bool invalid;                /* disqualified: bad_run >= bad_frames_failsafe */
     double value[RT_IN_COUNT];   /* last accepted values (SI); NAN if absent */

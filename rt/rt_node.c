@@ -378,12 +378,6 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         }
         return;
     }
-    /* rate: against the previous frame of this ID, whatever became of it */
-    bool rate_bad = false;
-    if (n->cfg.rate_min_pct > 0 && m->cycle_time_ms > 0 && s->last_rx_ns != 0 &&
-        rx->ts_ns - s->last_rx_ns < (int64_t)m->cycle_time_ms * 10000 * (int64_t)n->cfg.rate_min_pct)
-        rate_bad = true;
-    s->last_rx_ns = rx->ts_ns;
     if (f->len != m->dlc_bytes || f->len > CAN_MAX_DLEN) {
         n->stats.rx_dlc_errors++;
         bad_frame(n, s, RT_MON_DLC);
@@ -449,6 +443,11 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         s->counter_repeats = 0;
         s->last_counter = (int64_t)raw;
     }
+    /* rate: against the previous frame of this ID that passed the checks
+     * above (a corrupted frame next to a good one is not two senders) */
+    bool rate_bad = n->cfg.rate_min_pct > 0 && m->cycle_time_ms > 0 && s->last_rx_ns != 0 &&
+                    rx->ts_ns - s->last_rx_ns < (int64_t)m->cycle_time_ms * 10000 * (int64_t)n->cfg.rate_min_pct;
+    s->last_rx_ns = rx->ts_ns;
     if (rate_bad) {
         n->stats.rx_rate_errors++;
         bad_frame(n, s, RT_MON_RATE);

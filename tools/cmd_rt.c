@@ -111,7 +111,7 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                 break;
             case 6: o->cfg.status_msg = v; break;
             case 7:
-                if (cli_number(cmd, a, v, 1, 1000, &x)) return -1;
+                if (cli_number(cmd, a, v, 1, 1e6, &x)) return -1;
                 o->cfg.bad_frames_failsafe = (uint32_t)x;
                 break;
             case 8:

@@ -722,6 +722,95 @@ def check_shutdown(run, tools, out, plot):
     ok(not after, "shutdown: no frame from the node after it exited")
 
 
+def status_rows(run, t_from=None, t_to=None):
+    return [(t, v) for t, m, v in run.rows if m == ST and (t_from is None or t >= t_from) and (t_to is None or t <= t_to)]
+
+
+def check_monitor(run, tools, out, plot):
+    if not common(run, 1):   # the 1 s freeze is longer than the 500 ms timeout: one timeout
+        return
+    s = run.stats
+    # the freeze as the node received it: the first pedal frame repeating its predecessor's counter .. the last
+    prev, frozen = None, []
+    for t, fid, d, kind, dr in run.raw:
+        if fid != PEDAL_ID or dr != "R" or kind != "can" or len(d) != 16:
+            continue
+        c = int(d[8:10], 16) & 0x0F
+        if prev is not None and c == prev:
+            frozen.append(t)
+        prev = c
+    ok(len(frozen) == 99, "monitor: %d frames with a frozen counter received (99 in the log)" % len(frozen))
+    if not frozen:
+        return
+    t_f0, t_f1 = frozen[0], frozen[-1]
+    ok(s["rx_counter_repeated"] == 1 and s["rx_counter_repeated"] + s["rx_counter_stuck"] == len(frozen),
+       "monitor: counter repeated %d + stuck %d = %d frozen frames" % (s["rx_counter_repeated"], s["rx_counter_stuck"], len(frozen)))
+    ok(s["input_invalid_episodes"] == 1, "monitor: the source was disqualified once (%d)" % s["input_invalid_episodes"])
+    sent = dict(l.split() for l in open(os.path.join(run.d, "sent")))
+    ok(s["rx_impostor"] == int(sent["impostor"]), "monitor: rx_impostor %d, %s sent" % (s["rx_impostor"], sent["impostor"]))
+    # on the bus: every status frame from 0.1 s into the freeze to its end says fail-safe, input invalid, counter errors
+    st = status_rows(run, t_f0 + 0.1, t_f1)
+    bad = [(t, v) for t, v in st if not (v["Status_FailSafe"] == 1 and v["Status_InputInvalid"] == 1 and int(v["Status_InputErrors"]) & 1)]
+    ok(len(st) >= 30 and not bad, "monitor: %d status frames in the freeze say FailSafe, InputInvalid, InputErrors bit 0 (%d do not)"
+       % (len(st), len(bad)))
+    t_i0, t_i1 = run.mark_time("impostor_start"), run.mark_time("impostor_end")
+    imp = [t for t, v in status_rows(run, t_i0, t_i1 + 0.05) if int(v["Status_InputErrors"]) & 32]
+    ok(imp, "monitor: a status frame in the impostor's window has InputErrors bit 5 (%d)" % len(imp))
+    front = run.series(P1, "ChamberPressFront")
+    end_freeze = [v for t, v in front if t_f1 - 0.1 <= t <= t_f1]
+    after = [v for t, v in front if t_f1 + 0.8 <= t <= t_f1 + 0.9]
+    ok(end_freeze and max(end_freeze) < 20.0, "monitor: released in the freeze (front %.1f kPa at its end, < 20)"
+       % (max(end_freeze) if end_freeze else -1))
+    ok(after and min(after) > 200.0, "monitor: brakes again after it (front %.1f kPa 0.8 s later, > 200)"
+       % (min(after) if after else -1))
+    fig("monitor.status_frames_in_freeze", len(st))
+
+
+def check_stall(run, tools, out, plot):
+    if not common(run, 0, tmo_s=1.0):
+        return
+    s = run.stats
+    t_stop, t_cont = run.mark_time("sigstop"), run.mark_time("sigcont")
+    print("  stall: overruns %d, missed periods %d, longest %d us, caught up %d us, dropped %d us, watchdog trips %d"
+          % (s["overruns"], s["missed_ticks"], s["late_max_us"], s["caught_up_us"], s["dropped_model_us"], s["watchdog_trips"]))
+    fig("stall.late_max_ms", s["late_max_us"] / 1e3)
+    ok(s["late_max_us"] >= 400000, "stall: the longest late cycle missed %.0f ms (the stop was 0.5 s)" % (s["late_max_us"] / 1e3))
+    ok(s["caught_up_us"] >= s["late_max_us"] and s["dropped_model_us"] == 0,
+       "stall: the missed time was caught up (%d us caught up, %d dropped)" % (s["caught_up_us"], s["dropped_model_us"]))
+    ok(s["watchdog_trips"] >= 1, "stall: the watchdog tripped (%d)" % s["watchdog_trips"])
+    st = status_rows(run, t_stop)
+    late = [v for t, v in st if v["Status_LateCycle"] == 1 and v["Status_Watchdog"] == 1]
+    ok(late, "stall: a status frame after the stop has LateCycle and Watchdog")
+    last = st[-1][1]["Status_OverrunCount"] if st else -1
+    ok(st and s["late_max_us"] / 1e3 - 1 <= last <= s["missed_ticks"],
+       "stall: Status_OverrunCount %d counts missed periods (stats %d; the stall alone %d)" % (last, s["missed_ticks"], s["late_max_us"] // 1000))
+    err = [t for t, fid, d, _, dr in run.raw if dr == "T" and fid == 0x0CFF2080 and d.upper() == "00FE00FE00FE00FE"]
+    ok(err and err[0] >= t_stop, "stall: a HIL_Pressures1 frame with J1939 error values (0xFE00) after the stall (%d)" % len(err))
+
+
+def check_kill9(run, tools, out, plot):
+    ok(run.rc.get("hil_killed") == [["137"]], "kill9: the node died of SIGKILL (exit %s)" % run.rc.get("hil_killed"))
+    text = open(run.hil_log).read()
+    lines = text.split("\n")
+    ok(lines[-1] == "" and len(lines) - 1 == len(run.raw),
+       "kill9: every record line whole (%d lines, %d frames; the last ends in a newline)" % (len(lines) - 1, len(run.raw)))
+    ok(len(run.rows) == len([r for r in run.raw if r[1] != MARK_ID]), "kill9: dbc decode reads every frame of the record (%d rows)" % len(run.rows))
+    tools.run("replay", "--in", run.hil_log, "--out", os.path.join(out, "kill9.replay.log"))
+    t_kill = run.mark_time("kill9")
+    hil_ids = {0x0CFF2080, 0x0CFF2180, 0x0CFF2280, 0x10FF2F80, 0x18FEFA80, 0x18FEAE80}
+    bus_old = [(fid, d) for t, fid, d, _, _ in run.bus if fid in hil_ids and t < t_kill - 0.05]
+    recT = [(fid, d) for _, fid, d, _, dr in run.raw if dr == "T"]
+    ok(bus_old and recT[:len(bus_old)] == bus_old,
+       "kill9: the node's %d frames on the bus until 50 ms before the kill are the record's first %d (record has %d)"
+       % (len(bus_old), len(bus_old), len(recT)))
+    bus_all = [t for t, fid, _, _, _ in run.bus if fid in hil_ids]
+    lost = len(bus_all) - len(recT)
+    span = (bus_all[-1] - bus_all[len(recT)]) * 1e3 if 0 <= len(recT) < len(bus_all) else 0.0
+    fig("kill9.lost_frames", lost)
+    fig("kill9.lost_window_ms", round(span, 1))
+    print("  kill9: %d of the node's frames on the bus are not in the record (the last %.1f ms)" % (lost, span))
+
+
 def check_socketcan(run, tools, out, plot):
     rc = run.rc.get("test_socketcan_vcan")
     txt = open(os.path.join(run.d, "test.out")).read()

@@ -7,6 +7,8 @@ PROFILE is a list of segments "kind:args" separated by '/':
   hold:level=PCT,time=S      constant travel for S seconds
   ramp:to=PCT,time=S         linear from the previous level to PCT in S seconds
   bad_checksum:level=PCT,n=N N frames whose checksum is wrong (rejected by the node)
+  stuck:level=PCT,time=S     constant travel for S seconds with a frozen rolling counter
+                             (the first frame continues the sequence, the rest repeat it)
 Example (the bench's full application and release):
   hold:level=0,time=0.5/ramp:to=100,time=0.2/hold:level=100,time=2/ramp:to=0,time=0.3/hold:level=0,time=1.5
 
@@ -45,28 +47,33 @@ def parse_profile(spec):
             if a:
                 k, _, v = a.partition("=")
                 kv[k] = float(v)
-        if kind not in ("hold", "ramp", "bad_checksum"):
-            sys.exit("pedal.py: unknown segment '%s' (valid: hold, ramp, bad_checksum)" % kind)
+        if kind not in ("hold", "ramp", "bad_checksum", "stuck"):
+            sys.exit("pedal.py: unknown segment '%s' (valid: hold, ramp, bad_checksum, stuck)" % kind)
         segs.append((kind, kv))
     return segs
 
 
 def samples(segs):
-    """(pct, good) per 10 ms frame."""
+    """(pct, good, frozen) per 10 ms frame; frozen: repeats the counter of the frame before."""
     out, level = [], 0.0
     for kind, kv in segs:
+        if kind == "stuck":
+            level = kv["level"]
+            n = int(round(kv["time"] / PERIOD_S))
+            out += [(level, True, False)] + [(level, True, True)] * (n - 1)
+            continue
         if kind == "hold":
             level = kv["level"]
             n = int(round(kv["time"] / PERIOD_S))
-            out += [(level, True)] * n
+            out += [(level, True, False)] * n
         elif kind == "ramp":
             n = max(1, int(round(kv["time"] / PERIOD_S)))
             start = level
             for i in range(1, n + 1):
-                out.append((start + (kv["to"] - start) * i / n, True))
+                out.append((start + (kv["to"] - start) * i / n, True, False))
             level = kv["to"]
         else:
-            out += [(kv["level"], False)] * int(kv["n"])
+            out += [(kv["level"], False, False)] * int(kv["n"])
     return out
 
 
@@ -82,9 +89,12 @@ def main():
     onset = None
     rows = []
     with open(a.log, "w") as f:
-        for k, (pct, good) in enumerate(s):
+        ctr = -1
+        for k, (pct, good, frozen) in enumerate(s):
             t = a.t0 + k * PERIOD_S
-            f.write("(%.6f) %s %08X#%s\n" % (t, a.iface, PEDAL_ID, frame(pct, k, good).hex().upper()))
+            if not frozen:
+                ctr += 1
+            f.write("(%.6f) %s %08X#%s\n" % (t, a.iface, PEDAL_ID, frame(pct, ctr, good).hex().upper()))
             if good and pct > 0 and onset is None:
                 onset = t
             if onset is not None and good:

@@ -3,7 +3,7 @@
 # driven and recorded with can-utils, checked on the host through the DBC.
 #
 #   bash tools/bench/run.sh [options] [SCENARIO...|all|main]
-#     SCENARIO   apply timeout badtraffic replay shutdown socketcan (tools/bench/scenarios/)
+#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 (tools/bench/scenarios/)
 #     all        every scenario (the default; what CI runs)
 #     main       apply only, with the pressure table/plot and response times (README's main job)
 #     --out DIR  where the recordings go [build/bench]
@@ -37,7 +37,7 @@ while [ $# -gt 0 ]; do
 done
 out=$(realpath -m "$out")
 build=$(realpath -m "$build")
-all=(apply timeout badtraffic replay shutdown socketcan)
+all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9)
 main=0
 [ ${#scen[@]} -eq 0 ] && scen=(all)
 if [ "${scen[*]}" = all ]; then scen=("${all[@]}"); fi
@@ -74,6 +74,9 @@ $P 'hold:level=0,time=0.3/ramp:to=50,time=0.2/hold:level=50,time=8.5' \
 $P 'hold:level=50,time=3' --log "$stage/bench/data/steady_short.log" >/dev/null
 $P 'hold:level=0,time=0.3/ramp:to=40,time=0.3/hold:level=40,time=1/ramp:to=80,time=0.2/hold:level=80,time=1/ramp:to=0,time=0.4/hold:level=0,time=1' \
   --log "$stage/bench/data/replay.log" >/dev/null
+$P 'hold:level=0,time=0.3/ramp:to=80,time=0.2/hold:level=80,time=0.3/stuck:level=80,time=1/hold:level=80,time=1/ramp:to=0,time=0.3/hold:level=0,time=0.3' \
+  --log "$stage/bench/data/stuck.log" >/dev/null
+$P 'hold:level=0,time=0.3/ramp:to=60,time=0.2/hold:level=60,time=2.5' --log "$stage/bench/data/stall.log" >/dev/null
 python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.counts"
 cp "$stage/bench/data/"*.log "$out/"
 

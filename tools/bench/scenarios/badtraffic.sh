@@ -6,7 +6,10 @@
 # each count with the node's statistics and the pressures with the model.
 # --input-timeout-ms 500: canplayer under emulation delivers pedal frames up to
 # tens of ms late; the fail-safe is the timeout scenario's subject, not this one's.
-hil_start --input-timeout-ms 500 || exit 1
+# --bad-frames 100000: this scenario checks that each bad frame is rejected and
+# counted while the good ones keep braking; the monitor's fail-safe after bad
+# frames in a row is the monitor scenario's subject.
+hil_start --input-timeout-ms 500 --bad-frames 100000 || exit 1
 dump_start
 play "$DATA/steady.log" &
 PLAY_PID=$!

@@ -65,11 +65,14 @@
  *                  frame +1, as airbrake.dbc says) is a skip
  *                  (rx_counter_skipped): the data is fresh, the frame is
  *                  used, but it is a bad frame (bit 0 for all three);
- *        rate      a frame sooner than cfg.rate_min_pct (default 50 %) of
+ *        rate      a frame sooner than cfg.rate_min_pct (e.g. 50 %) of
  *                  the message's GenMsgCycleTime after the previous one
  *                  that passed the checks above (receive timestamps; a
  *                  corrupted frame beside a good one is not a second
- *                  sender): used, but a bad frame
+ *                  sender): used, but a bad frame. Off by default: a
+ *                  sender that catches up after a delay (canplayer on the
+ *                  emulated bench: 218 rate errors and 28 disqualifications
+ *                  in a 4.5 s application) sends bursts of good frames;
  *                  (rx_rate_errors, bit 4).
  *      Fail-safe by the monitor: cfg.bad_frames_failsafe (default 3)
  *      consecutive bad frames of a source disqualify it (Status_InputInvalid,
@@ -243,7 +246,7 @@ typedef struct rt_config {
     /* input monitor (see "Input monitor" above) */
     uint32_t counter_max_delta;  /* rolling counter steps accepted as good: 1 .. this [1] */
     uint32_t bad_frames_failsafe;/* consecutive bad frames that disqualify a source [3] */
-    uint32_t rate_min_pct;       /* a frame sooner than this % of its cycle time is a rate error, 0 = off [50] */
+    uint32_t rate_min_pct;       /* a frame sooner than this % of its cycle time is a rate error, 0 = off [0] */
     FILE *record;                /* candump log of every frame, NULL = none */
     const char *record_ifname;   /* interface name written in the record ["vcan0"] */
     uint32_t record_flush_ms;    /* the record writer write()s its whole lines at least this often [20] */

@@ -35,7 +35,7 @@ void rt_config_defaults(rt_config *c)
     c->status_msg = "HIL_Status";
     c->counter_max_delta = 1;
     c->bad_frames_failsafe = 3;
-    c->rate_min_pct = 50;
+    c->rate_min_pct = 0;   /* off: see rt.h, input monitor */
     c->record_ifname = "vcan0";
     c->record_flush_ms = 20;
 }

@@ -22,7 +22,7 @@ static const char rt_usage[] =
     "  input monitor (rt/rt.h): a source is disqualified (fail-safe) after N bad frames in a row\n"
     "  --bad-frames N        bad frames in a row that disqualify a pedal source [3]\n"
     "  --counter-max-delta N rolling counter steps 1 .. N are good (N > 1 tolerates lost frames) [1]\n"
-    "  --rate-min-pct N      a frame sooner than N %% of its cycle time is a rate error, 0 = off [50]\n"
+    "  --rate-min-pct N      a frame sooner than N %% of its cycle time is a rate error, 0 = off [0]\n"
     "  late cycles (rt/rt.h): the missed time is stepped (catch-up) or dropped\n"
     "  --catchup step|skip   step the model over the missed time, or only one period [step]\n"
     "  --max-catchup-ms N    most model time one late cycle catches up, 1 period .. 1000 ms [100]\n"

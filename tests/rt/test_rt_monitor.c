@@ -243,6 +243,8 @@ static void test_rate(void **state)
     (void)state;
     rt_config cfg;
     rt_config_defaults(&cfg);
+    assert_int_equal(cfg.rate_min_pct, 0);   /* off by default (rt.h) */
+    cfg.rate_min_pct = 50;
     start(&cfg);
     unsigned c = 0;
     at(0, 0, t_pedal(10, 0, c++));
@@ -334,6 +336,7 @@ static void check_input_errors_claim(void)
         kinds++;
         rt_config cfg;
         rt_config_defaults(&cfg);
+        cfg.rate_min_pct = 50;   /* the rate monitor is off by default */
         start(&cfg);
         unsigned ctr = good(0, 100, 20.0, 0);
         bool ok;

@@ -748,11 +748,17 @@ def check_monitor(run, tools, out, plot):
     ok(s["input_invalid_episodes"] == 1, "monitor: the source was disqualified once (%d)" % s["input_invalid_episodes"])
     sent = dict(l.split() for l in open(os.path.join(run.d, "sent")))
     ok(s["rx_impostor"] == int(sent["impostor"]), "monitor: rx_impostor %d, %s sent" % (s["rx_impostor"], sent["impostor"]))
-    # on the bus: every status frame from 0.1 s into the freeze to its end says fail-safe, input invalid, counter errors
+    # on the bus: every status frame from 0.1 s into the freeze to its end says fail-safe and input invalid
     st = status_rows(run, t_f0 + 0.1, t_f1)
-    bad = [(t, v) for t, v in st if not (v["Status_FailSafe"] == 1 and v["Status_InputInvalid"] == 1 and int(v["Status_InputErrors"]) & 1)]
-    ok(len(st) >= 30 and not bad, "monitor: %d status frames in the freeze say FailSafe, InputInvalid, InputErrors bit 0 (%d do not)"
+    bad = [(t, v) for t, v in st if not (v["Status_FailSafe"] == 1 and v["Status_InputInvalid"] == 1)]
+    ok(len(st) >= 30 and not bad, "monitor: %d status frames in the freeze say FailSafe and InputInvalid (%d do not)"
        % (len(st), len(bad)))
+    # every frozen frame's counter error reaches the bus: a status frame with bit 0 within 0.1 s after it
+    # (the latch holds it until the next status frame; the node may read the frame a late cycle later)
+    flagged = [t for t, v in status_rows(run, t_f0, t_f1 + 0.2) if int(v["Status_InputErrors"]) & 1]
+    missed = [t for t in frozen if not any(t <= u <= t + 0.1 for u in flagged)]
+    ok(not missed, "monitor: every frozen frame's counter error is in a status frame (InputErrors bit 0) within 0.1 s "
+       "(%d are not)" % len(missed))
     t_i0, t_i1 = run.mark_time("impostor_start"), run.mark_time("impostor_end")
     imp = [t for t, v in status_rows(run, t_i0, t_i1 + 0.05) if int(v["Status_InputErrors"]) & 32]
     ok(imp, "monitor: a status frame in the impostor's window has InputErrors bit 5 (%d)" % len(imp))
@@ -785,7 +791,9 @@ def check_stall(run, tools, out, plot):
     ok(st and s["late_max_us"] / 1e3 - 1 <= last <= s["missed_ticks"],
        "stall: Status_OverrunCount %d counts missed periods (stats %d; the stall alone %d)" % (last, s["missed_ticks"], s["late_max_us"] // 1000))
     err = [t for t, fid, d, _, dr in run.raw if dr == "T" and fid == 0x0CFF2080 and d.upper() == "00FE00FE00FE00FE"]
-    ok(err and err[0] >= t_stop, "stall: a HIL_Pressures1 frame with J1939 error values (0xFE00) after the stall (%d)" % len(err))
+    # (an emulator stall of 100 ms or more trips it too: those are right as well)
+    ok(any(t >= t_stop for t in err), "stall: a HIL_Pressures1 frame with J1939 error values (0xFE00) after the stall "
+       "(%d in the run)" % len(err))
 
 
 def check_kill9(run, tools, out, plot):
@@ -800,12 +808,14 @@ def check_kill9(run, tools, out, plot):
     hil_ids = {0x0CFF2080, 0x0CFF2180, 0x0CFF2280, 0x10FF2F80, 0x18FEFA80, 0x18FEAE80}
     bus_old = [(fid, d) for t, fid, d, _, _ in run.bus if fid in hil_ids and t < t_kill - 0.05]
     recT = [(fid, d) for _, fid, d, _, dr in run.raw if dr == "T"]
-    ok(bus_old and recT[:len(bus_old)] == bus_old,
-       "kill9: the node's %d frames on the bus until 50 ms before the kill are the record's first %d (record has %d)"
-       % (len(bus_old), len(bus_old), len(recT)))
+    # candump starts after the node: the bus has a tail of the record's frames
+    start = next((i for i in range(len(recT) - len(bus_old) + 1) if recT[i:i + len(bus_old)] == bus_old), -1) if bus_old else -1
+    ok(start >= 0, "kill9: the node's %d frames on the bus until 50 ms before the kill are all in the record, in order "
+       "(record has %d)" % (len(bus_old), len(recT)))
     bus_all = [t for t, fid, _, _, _ in run.bus if fid in hil_ids]
-    lost = len(bus_all) - len(recT)
-    span = (bus_all[-1] - bus_all[len(recT)]) * 1e3 if 0 <= len(recT) < len(bus_all) else 0.0
+    in_rec = len(recT) - max(start, 0)   # the record's frames from the bus's first one on
+    lost = len(bus_all) - in_rec
+    span = (bus_all[-1] - bus_all[in_rec]) * 1e3 if 0 <= in_rec < len(bus_all) else 0.0
     fig("kill9.lost_frames", lost)
     fig("kill9.lost_window_ms", round(span, 1))
     print("  kill9: %d of the node's frames on the bus are not in the record (the last %.1f ms)" % (lost, span))

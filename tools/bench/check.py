@@ -762,11 +762,17 @@ def check_monitor(run, tools, out, plot):
     t_i0, t_i1 = run.mark_time("impostor_start"), run.mark_time("impostor_end")
     imp = [t for t, v in status_rows(run, t_i0, t_i1 + 0.05) if int(v["Status_InputErrors"]) & 32]
     ok(imp, "monitor: a status frame in the impostor's window has InputErrors bit 5 (%d)" % len(imp))
-    front = run.series(P1, "ChamberPressFront")
+    # the node's own frames only (" T"): the impostor's 1638.4 kPa frames are in the record as " R"
+    front = [(t, int(d[2:4] + d[0:2], 16) * 0.025) for t, fid, d, kind, dr in run.raw
+             if dr == "T" and fid == 0x0CFF2080 and kind == "can" and len(d) == 16]
     end_freeze = [v for t, v in front if t_f1 - 0.1 <= t <= t_f1]
     after = [v for t, v in front if t_f1 + 0.8 <= t <= t_f1 + 0.9]
-    ok(end_freeze and max(end_freeze) < 20.0, "monitor: released in the freeze (front %.1f kPa at its end, < 20)"
-       % (max(end_freeze) if end_freeze else -1))
+    before = [v for t, v in front if t_f0 - 0.1 <= t <= t_f0]
+    # released: under 10 % of the pressure before the freeze by its end (the release's tail; the freeze as
+    # received may be shorter than 1 s when canplayer is starved: timing)
+    ok(end_freeze and before and max(end_freeze) < 0.1 * min(before),
+       "monitor: released in the freeze (front %.1f kPa at its end, < 10 %% of %.1f kPa before it)"
+       % (max(end_freeze) if end_freeze else -1, min(before) if before else -1), timing=True)
     ok(after and min(after) > 200.0, "monitor: brakes again after it (front %.1f kPa 0.8 s later, > 200)"
        % (min(after) if after else -1))
     fig("monitor.status_frames_in_freeze", len(st))

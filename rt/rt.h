@@ -14,35 +14,81 @@
  *
  *   1. ticks: k = floor((now_ns - t0_ns) / period). Normally k is one more
  *      than at the last call. When it is more than one more, the cycle is
- *      late: one overrun is counted, the missed ticks are added to
- *      `missed_ticks`, and the model is stepped for all the time that passed
- *      (one ab_model_step of (k - k_last) periods, at most max_catchup_us;
- *      time beyond that bound is dropped and counted in `dropped_model_us`).
- *      Model time therefore tracks the clock: after the cycle of tick k the
- *      model has been stepped to (k + 1) periods after t0.
+ *      late: one overrun is counted, the missed periods (k - k_last - 1) are
+ *      added to `missed_ticks` (Status_OverrunCount counts them, as the DBC
+ *      says: "steps that missed their deadline"), Status_LateCycle is
+ *      latched until the next status frame, and the missed time is handled
+ *      by cfg.catchup:
+ *        RT_CATCHUP_STEP (default): the model is stepped for all the time
+ *          that passed, at most cfg.max_catchup_us (default 100 ms, option
+ *          up to RT_MAX_CATCHUP_US = 1 s, in steps of at most AB_MAX_DT_S);
+ *          the time stepped for missed periods is added to caught_up_us,
+ *          time beyond the cap to dropped_model_us;
+ *        RT_CATCHUP_SKIP: the model steps one period; all missed time is
+ *          dropped (dropped_model_us).
+ *      Without dropped time, model time tracks the clock: after the cycle of
+ *      tick k the model has been stepped to (k + 1) periods after t0.
+ *      Watchdog (cfg.watchdog_periods = N > 0): a cycle that missed N or
+ *      more periods trips it (watchdog_trips, Status_Watchdog latched): the
+ *      next frame of every output message carries J1939's "error" value in
+ *      each model signal (raw 0xFE for 8 bits, 0xFExx for 16 bits, all ones
+ *      but the last bit below 8 bits; J1939-71 5.1.4) instead of a value
+ *      computed from stale inputs. The loop cannot send during a stall
+ *      (SIGSTOP stops every thread), so this is the first thing the bus
+ *      sees after one.
  *   2. input: every pending frame (can_transport_recv_batch, non-blocking,
  *      at most RT_RX_BATCH frames per call and RT_RX_CALLS calls) is decoded.
- *      Input messages are those with a signal bound in [inputs] of the map.
- *      A frame is rejected and counted when it is RTR, an error frame, too
- *      short for its signals (wrong DLC), out of a signal's [min|max] range,
- *      or fails the message's checksum. Unknown IDs are counted; known
- *      output IDs (our own frames looped back) are counted as ignored.
- *      Rolling counter and checksum are checked when the input message has
- *      signals whose names end in "Counter" / "Checksum": the checksum is the
- *      sum of every other byte of the frame modulo 256 (airbrake.dbc:
- *      "Sum of bytes 0..6 modulo 256"); a bad checksum rejects the frame; a
- *      counter that is not last + 1 is counted in counter_errors but the
- *      frame is used (it means frames were lost or repeated, not that the
- *      data is wrong).
- *   3. pedal: the input messages are sources in map-file order (airbrake.map:
+ *      Input messages are those with a signal bound in [inputs] of the map;
+ *      each goes through the input monitor (below). Unknown IDs are counted
+ *      (rx_unknown_id), known IDs that are neither input nor output in
+ *      rx_ignored. A frame with the ID of one of the node's own output
+ *      messages is an impostor (rx_impostor, Status_InputErrors bit 5):
+ *      SocketCAN does not loop our own frames back to our socket
+ *      (CAN_RAW_RECV_OWN_MSGS off), and replay skips " T" frames, so such a
+ *      frame was sent by someone else.
+ *
+ *      Input monitor (per input message, as the brake ECU's own input
+ *      checks; each kind counted in the stats and latched in
+ *      Status_InputErrors until the next status frame):
+ *        DLC       frame length != the DBC's DLC, or a bound signal missing:
+ *                  rejected (rx_dlc_errors, bit 2);
+ *        checksum  signal "...Checksum": sum of every other byte modulo 256
+ *                  (airbrake.dbc: "Sum of bytes 0..6 modulo 256"); a
+ *                  mismatch is rejected (rx_checksum_errors, bit 1);
+ *        range     a bound signal outside its [min|max] (also J1939's error
+ *                  0xFE / not-available 0xFF of EBC1's SPN 521): rejected
+ *                  (rx_range_errors, bit 3);
+ *        counter   signal "...Counter", step d = (value - last) mod 2^bits:
+ *                  d = 0 is a repeated frame (rx_counter_repeated; a third
+ *                  and further frame with the same value rx_counter_stuck):
+ *                  rejected; d > cfg.counter_max_delta (default 1: every
+ *                  frame +1, as airbrake.dbc says) is a skip
+ *                  (rx_counter_skipped): the data is fresh, the frame is
+ *                  used, but it is a bad frame (bit 0 for all three);
+ *        rate      a frame sooner than cfg.rate_min_pct (e.g. 50 %) of
+ *                  the message's GenMsgCycleTime after the previous one
+ *                  that passed the checks above (receive timestamps; a
+ *                  corrupted frame beside a good one is not a second
+ *                  sender): used, but a bad frame. Off by default: a
+ *                  sender that catches up after a delay (canplayer on the
+ *                  emulated bench: 218 rate errors and 28 disqualifications
+ *                  in a 4.5 s application) sends bursts of good frames;
+ *                  (rx_rate_errors, bit 4).
+ *      Fail-safe by the monitor: cfg.bad_frames_failsafe (default 3)
+ *      consecutive bad frames of a source disqualify it (Status_InputInvalid,
+ *      input_invalid_episodes); the next good frame qualifies it again. A
+ *      disqualified source is treated like a timed-out one in 3.
+  *   3. pedal: the input messages are sources in map-file order (airbrake.map:
  *      HIL_PedalCmd, then EBC1). The first source that is not timed out
  *      drives the model. A source times out when no valid frame of it was
  *      accepted for input_timeout_us (default: three of its
  *      GenMsgCycleTime; 100 ms when it has none). With every source timed
- *      out (also at start, before the first frame) the pedal goes to the
- *      fail-safe: RT_FAILSAFE_RELEASE (pedal 0, force 0) or RT_FAILSAFE_HOLD
- *      (last accepted value), and the status says input timeout. The first
- *      valid frame ends the timeout.
+ *      out or disqualified (also at start, before the first frame) the
+ *      pedal goes to the fail-safe: RT_FAILSAFE_RELEASE (pedal 0, force 0)
+ *      or RT_FAILSAFE_HOLD (last accepted value); Status_FailSafe is latched
+ *      until a status frame carried it (so every episode, however short, is
+ *      in at least one status frame), Status_InputTimeout says whether
+ *      every source timed out. The first valid frame ends the timeout.
  *      Which quantity drives the foot brake valve: cfg.pedal_source
  *      (AB_PEDAL_TRAVEL: pedal_travel_pct / 100; AB_PEDAL_FORCE:
  *      pedal_force_n); a source that has only the other one uses that.
@@ -67,7 +113,10 @@
  * found by the end of their names: ModelRunning (1 while stepping),
  * ModelFault (1 after ab_model_step failed; the model is not stepped again),
  * InputTimeout, PedalSource (0 none, 1 + index of the source in use),
- * OverrunCount (saturating), StepTimeMax (longest compute time in us since
+ * FailSafe, InputInvalid, InputErrors, LateCycle, Watchdog (latched since
+ * the previous status frame, see 1. to 3.), OverrunCount (missed periods,
+ * saturating),
+ * StepTimeMax (longest compute time in us since
  * the last status frame), AliveCounter (+1 per status frame, wraps at the
  * signal's range), Checksum (sum of the other bytes modulo 256). A missing
  * signal is simply not written; a DBC without the message has no status.
@@ -85,14 +134,24 @@
  * The loop ends within one period of rt_stop() (async-signal-safe, it only
  * sets an atomic flag) or after cfg.duration_us.
  *
- * Recording (cfg.record != NULL): every frame received and sent is pushed by
- * the cycle into a lock-free single-producer single-consumer ring of
- * RT_RECORD_RING entries; a writer thread drains it into a candump log
- * (canlog.h; direction suffix " R" received / " T" sent). The cycle never
- * waits for the writer: if the ring is full the frame is counted in
- * record_dropped (0 in every run we made; 16 k entries are ~30 s of the
- * default traffic). record_pushed == record_written + record_dropped at the
- * end.
+ * Recording (cfg.record != NULL): every frame received (error frames and
+ * CAN FD frames included: the transport hands FD frames to the node before
+ * rejecting them, can_sock_set_fd_sink) and sent is pushed by the cycle into
+ * a lock-free single-producer single-consumer ring of RT_RECORD_RING
+ * entries; a writer thread drains it into a candump log (canlog.h; direction
+ * suffix " R" received / " T" sent). The cycle never waits for the writer:
+ * if the ring is full the frame is counted in record_dropped (16 k entries
+ * are ~20 s of the default traffic). record_pushed == record_written +
+ * record_dropped at the end.
+ *   Crash safety: the writer formats whole lines into a buffer and hands it
+ * to the kernel with write(2) (no stdio) when it is full or
+ * cfg.record_flush_ms (default 20 ms) after the first line in it, and polls
+ * the ring every 2 ms. A write of whole lines leaves whole lines in the
+ * file whenever the process dies (the page cache belongs to the kernel), so
+ * after kill -9 every line is readable (dbc decode, replay) and at most the
+ * frames of the last record_flush_ms + 2 ms are missing
+ * (tests/rt/test_rt_record.c kills a child with SIGKILL and checks both).
+ * A power loss may lose what the kernel had not written to the disk.
  *
  * Statistics (rt_stats): wake-up latency and compute time histograms (1 us
  * bins up to RT_HIST_US, then one overflow bin; exact maxima), overruns,
@@ -140,7 +199,8 @@
 
 #define RT_DEFAULT_PERIOD_US 1000u
 #define RT_DEFAULT_PRIO 80
-#define RT_DEFAULT_MAX_CATCHUP_US 100000u  /* = AB_MAX_DT_S */
+#define RT_DEFAULT_MAX_CATCHUP_US 100000u  /* 100 ms: one ab_model_step of AB_MAX_DT_S */
+#define RT_MAX_CATCHUP_US 1000000u         /* the option's bound: 10 model steps in one late cycle */
 #define RT_MAX_TX_MSGS 32         /* output messages of a node */
 #define RT_MAX_SOURCES 8          /* pedal input messages */
 #define RT_MAX_SIGNALS 64         /* signals of one message */
@@ -150,6 +210,11 @@
 #define RT_RECORD_RING 16384u     /* record ring entries (power of two) */
 
 typedef enum rt_failsafe { RT_FAILSAFE_RELEASE = 0, RT_FAILSAFE_HOLD = 1 } rt_failsafe;
+/* Catch-up policy of a late cycle (see 1. above). */
+typedef enum rt_catchup {
+    RT_CATCHUP_STEP = 0,  /* step the model over the missed time, up to max_catchup_us */
+    RT_CATCHUP_SKIP = 1   /* step one period; the missed time is dropped */
+} rt_catchup;
 
 /* Model quantities the map file may name (dbc_map.h), with their SI units. */
 enum { RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N, RT_IN_COUNT };
@@ -174,10 +239,17 @@ typedef struct rt_config {
     uint32_t input_timeout_us;   /* 0 = three cycle times of each source [0] */
     rt_failsafe failsafe;        /* [RT_FAILSAFE_RELEASE] */
     ab_pedal_source pedal_source;/* [AB_PEDAL_TRAVEL] */
-    uint32_t max_catchup_us;     /* longest model step of a late cycle [RT_DEFAULT_MAX_CATCHUP_US] */
+    rt_catchup catchup;          /* what a late cycle does with the missed time [RT_CATCHUP_STEP] */
+    uint32_t max_catchup_us;     /* most model time a late cycle catches up [RT_DEFAULT_MAX_CATCHUP_US] */
+    uint32_t watchdog_periods;   /* a cycle that missed this many periods marks the outputs invalid, 0 = off [0] */
     const char *status_msg;      /* status message name ["HIL_Status"]; "" = none */
+    /* input monitor (see "Input monitor" above) */
+    uint32_t counter_max_delta;  /* rolling counter steps accepted as good: 1 .. this [1] */
+    uint32_t bad_frames_failsafe;/* consecutive bad frames that disqualify a source [3] */
+    uint32_t rate_min_pct;       /* a frame sooner than this % of its cycle time is a rate error, 0 = off [0] */
     FILE *record;                /* candump log of every frame, NULL = none */
     const char *record_ifname;   /* interface name written in the record ["vcan0"] */
+    uint32_t record_flush_ms;    /* the record writer write()s its whole lines at least this often [20] */
 } rt_config;
 
 void rt_config_defaults(rt_config *c);
@@ -197,7 +269,10 @@ typedef struct rt_stats {
     uint64_t ticks;             /* periods of model time stepped */
     uint64_t overruns;          /* late cycles (more than one tick since the last) */
     uint64_t missed_ticks;      /* ticks without their own cycle */
-    uint64_t dropped_model_us;  /* model time not stepped because of max_catchup_us */
+    uint64_t dropped_model_us;  /* model time not stepped (beyond max_catchup_us, or RT_CATCHUP_SKIP) */
+    uint64_t caught_up_us;      /* model time stepped for missed periods in late cycles */
+    uint64_t late_max_us;       /* longest time missed by one late cycle (missed periods x period) */
+    uint64_t watchdog_trips;    /* late cycles that marked the outputs invalid */
     uint64_t rx_frames;         /* frames handed to the node by the transport */
     uint64_t rx_accepted;       /* input frames used */
     uint64_t rx_unknown_id;     /* IDs not in the DBC */
@@ -207,7 +282,13 @@ typedef struct rt_stats {
     uint64_t rx_dlc_errors;     /* input frames too short for their signals */
     uint64_t rx_range_errors;   /* input values outside the signal's [min|max] */
     uint64_t rx_checksum_errors;
-    uint64_t counter_errors;    /* rolling counter not last + 1 (frame still used) */
+    uint64_t counter_errors;    /* rx_counter_repeated + rx_counter_stuck + rx_counter_skipped */
+    uint64_t rx_counter_repeated; /* counter equal to the last one (frame rejected) */
+    uint64_t rx_counter_stuck;  /* ... and equal to the one before it too (rejected) */
+    uint64_t rx_counter_skipped;/* counter step > counter_max_delta (frame used) */
+    uint64_t rx_rate_errors;    /* frame sooner than rate_min_pct of its cycle time (used) */
+    uint64_t rx_impostor;       /* frames with an ID of our own outputs: another sender */
+    uint64_t input_invalid_episodes; /* transitions of a source into disqualified */
     uint64_t rx_transport_errors; /* recv_batch returned -1 */
     uint64_t input_timeouts;    /* transitions into input timeout */
     uint64_t tx_frames;         /* frames the transport accepted */
@@ -221,6 +302,8 @@ typedef struct rt_stats {
     uint64_t record_pushed, record_written, record_dropped;
     bool sched_fifo, mem_locked, cpu_pinned;
     bool input_timeout;         /* now */
+    bool input_invalid;         /* now: a source is disqualified by the input monitor */
+    bool failsafe;              /* now: no usable source, the pedal is at its fail-safe value */
     bool model_fault;
     int pedal_source_index;     /* -1 none (timed out), else index of the source */
     rt_hist latency;            /* wake-up latency: now - deadline */
@@ -233,6 +316,7 @@ typedef struct rt_tx_msg {
     const dbc_message *msg;
     uint32_t cycle_ticks;        /* GenMsgCycleTime in periods (>= 1) */
     uint64_t next_due_tick;
+    bool invalid_next;           /* watchdog: the next frame carries J1939 "error" values */
     int16_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
@@ -246,19 +330,30 @@ typedef struct rt_source {
     uint64_t timeout_ticks;
     int64_t last_tick;           /* tick of the last accepted frame, -1 never */
     int64_t last_counter;        /* -1 none yet */
+    uint32_t counter_repeats;    /* frames in a row with the same counter value */
+    int64_t last_rx_ns;          /* receive time of the last frame that passed DLC..counter, 0 none */
+    uint32_t bad_run;            /* consecutive bad frames */
+    bool invalid;                /* disqualified: bad_run >= bad_frames_failsafe */
     double value[RT_IN_COUNT];   /* last accepted values (SI); NAN if absent */
 } rt_source;
 
 typedef struct rt_status_sigs {
     long running, fault, timeout, source, overruns, step_max, alive, checksum;
+    long failsafe, invalid, input_errors, late, watchdog;
 } rt_status_sigs;
+
+/* Kinds of bad input frames: bit numbers of Status_InputErrors. */
+enum { RT_MON_COUNTER, RT_MON_CHECKSUM, RT_MON_DLC, RT_MON_RANGE, RT_MON_RATE, RT_MON_IMPOSTOR, RT_MON_KINDS };
 
 /* One record entry: a frame and when / which way it went. */
 typedef struct rt_record_entry {
     int64_t ts_ns;               /* CLOCK_REALTIME (or virtual) ns */
-    struct can_frame frame;
+    struct canfd_frame frame;    /* a classic frame in the first CAN_MTU bytes, or an FD frame */
+    bool fd;
     char dir;                    /* 'R' received, 'T' sent */
 } rt_record_entry;
+
+#define RT_RECORD_WBUF (64u * 1024u)   /* the writer's buffer of whole lines */
 
 typedef struct rt_node {
     rt_config cfg;
@@ -279,6 +374,8 @@ typedef struct rt_node {
     int64_t k_last;              /* tick of the last cycle, -1 before the first */
     int64_t in_pending_ts_ns;    /* rx timestamp of a pedal frame not yet answered, 0 none */
     double pedal_hold[RT_IN_COUNT];
+    unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
+    bool latch_failsafe, latch_invalid, latch_late, latch_watchdog; /* since the last status frame */
     bool real_clock;             /* stamp sends with CLOCK_REALTIME (rt_start sets it) */
     struct can_rx_frame rx[RT_RX_BATCH];
     rt_stats stats;
@@ -286,7 +383,7 @@ typedef struct rt_node {
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */
     _Atomic uint64_t ring_head, ring_tail;
     _Atomic uint64_t rec_written, rec_errors;
-    char *rec_buf;               /* stdio buffer of cfg.record (setvbuf at init) */
+    char *rec_buf;               /* the writer's RT_RECORD_WBUF bytes of whole lines */
     /* loop control */
     atomic_bool stop;
     atomic_bool running;
@@ -315,6 +412,10 @@ void rt_node_free(rt_node *n);
 /* Set the clock value of tick 0 (rt_start does this; replay uses the first
  * frame's time). */
 void rt_node_set_t0(rt_node *n, int64_t t0_ns);
+
+/* The FD-frame sink of the record (can_sock_set_fd_sink; node = the rt_node):
+ * pushes a received CAN FD frame into the record ring. rt_start installs it. */
+void rt_record_fd_frame(void *node, const struct canfd_frame *f, int64_t ts_ns);
 
 /* One cycle at clock value now_ns (on the clock of t0). wall_ns stamps the
  * frames sent in the record (CLOCK_REALTIME for the real loop, the virtual
@@ -354,15 +455,38 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us);
 int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us);
 
 /* ---- replay ---- */
+#define RT_REPLAY_MAX_GAP_US 60000000u             /* 60 s between consecutive frames */
+#define RT_REPLAY_MAX_OUT_BYTES (1024ull << 20)    /* 1 GiB of output log */
+
 typedef struct rt_replay_result {
     uint64_t frames_in, frames_out, ticks;
 } rt_replay_result;
 
-/* Run the node over the frames of `in` (a candump log path) on the virtual
- * clock and write its frames to `out` (NULL: not written). `tail_us`: keep
- * running this long after the last input frame. The node must be freshly
- * initialised. Returns 0, or -1 with a message. */
-int rt_replay(rt_node *n, const char *in, FILE *out, uint64_t tail_us, rt_replay_result *res, char *err,
+typedef struct rt_replay_opts {
+    uint64_t tail_us;        /* keep running this long after the last input frame [0] */
+    const char *iface;       /* replay the frames of this interface; NULL: the log must have one [NULL] */
+    bool sort;               /* order the frames by timestamp (stable) instead of refusing a decrease [false] */
+    uint64_t max_gap_us;     /* longest gap between consecutive frames [RT_REPLAY_MAX_GAP_US] */
+    uint64_t max_out_bytes;  /* refuse a replay whose output could exceed this [RT_REPLAY_MAX_OUT_BYTES] */
+} rt_replay_opts;
+
+void rt_replay_opts_defaults(rt_replay_opts *o);
+
+/* Run the node over the frames of `in` (a candump log, a regular file) on
+ * the virtual clock and write its frames to `out` (NULL: not written).
+ * opts NULL: the defaults. The node must be freshly initialised.
+ *
+ * Input checks (each an error naming file:line, before any cycle runs): a
+ * timestamp >= 9e9 s (its ns would overflow int64); frames of a second
+ * interface without opts->iface; a timestamp earlier than the previous
+ * frame's (unless opts->sort); a gap longer than opts->max_gap_us between
+ * consecutive frames; a log whose output bound exceeds opts->max_out_bytes.
+ * The output bound: each output message at most once per cycle time over
+ * the span (first to last frame, plus the tail), times the longest line
+ * (62 bytes with a 15-character interface name): with the default DBC 1 h
+ * of input is at most ~60 MB, the 1 GiB limit ~17 h.
+ * Returns 0, or -1 with a message. */
+int rt_replay(rt_node *n, const char *in, FILE *out, const rt_replay_opts *opts, rt_replay_result *res, char *err,
               size_t errlen);
 
 /* Compare two candump logs signal by signal through db: the k-th frame of

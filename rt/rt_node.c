@@ -33,7 +33,11 @@ void rt_config_defaults(rt_config *c)
     c->pedal_source = AB_PEDAL_TRAVEL;
     c->max_catchup_us = RT_DEFAULT_MAX_CATCHUP_US;
     c->status_msg = "HIL_Status";
+    c->counter_max_delta = 1;
+    c->bad_frames_failsafe = 3;
+    c->rate_min_pct = 0;   /* off: see rt.h, input monitor */
     c->record_ifname = "vcan0";
+    c->record_flush_ms = 20;
 }
 
 static double out_value(const ab_output *o, int q)
@@ -157,9 +161,14 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         snprintf(err, errlen, "period %u us: valid 50 .. 100000 us", cfg->period_us);
         return -1;
     }
-    if (cfg->max_catchup_us < cfg->period_us || cfg->max_catchup_us > (uint32_t)(AB_MAX_DT_S * 1e6 + 0.5)) {
+    if (cfg->max_catchup_us < cfg->period_us || cfg->max_catchup_us > RT_MAX_CATCHUP_US) {
         snprintf(err, errlen, "max catch-up %u us: valid %u .. %u us", cfg->max_catchup_us, cfg->period_us,
-                 (unsigned)(AB_MAX_DT_S * 1e6 + 0.5));
+                 RT_MAX_CATCHUP_US);
+        return -1;
+    }
+    if (cfg->counter_max_delta < 1 || cfg->bad_frames_failsafe < 1 || cfg->rate_min_pct > 100) {
+        snprintf(err, errlen, "input monitor: counter max delta %u (valid >= 1), bad frames %u (valid >= 1), rate "
+                 "minimum %u %% (valid 0 .. 100)", cfg->counter_max_delta, cfg->bad_frames_failsafe, cfg->rate_min_pct);
         return -1;
     }
     if (ab_model_init(&n->model, params, mode, fx, n_fx, err, errlen) != 0)
@@ -198,7 +207,10 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
             n->st = (rt_status_sigs){find_suffix(m, "ModelRunning"), find_suffix(m, "ModelFault"),
                                      find_suffix(m, "InputTimeout"), find_suffix(m, "PedalSource"),
                                      find_suffix(m, "OverrunCount"), find_suffix(m, "StepTimeMax"),
-                                     find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum")};
+                                     find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum"),
+                                     find_suffix(m, "FailSafe"), find_suffix(m, "InputInvalid"),
+                                     find_suffix(m, "InputErrors"), find_suffix(m, "LateCycle"),
+                                     find_suffix(m, "Watchdog")};
         }
     }
     for (int i = 0; i < n->n_tx; i++) {
@@ -209,16 +221,18 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         }
     }
     if (cfg->record != NULL) {
+        if (cfg->record_flush_ms < 1 || cfg->record_flush_ms > 10000) {
+            snprintf(err, errlen, "record flush interval %u ms: valid 1 .. 10000 ms", cfg->record_flush_ms);
+            rt_node_free(n);
+            return -1;
+        }
         n->ring = calloc(RT_RECORD_RING, sizeof *n->ring);
-        n->rec_buf = malloc(1u << 16);
+        n->rec_buf = malloc(RT_RECORD_WBUF);
         if (n->ring == NULL || n->rec_buf == NULL) {
             snprintf(err, errlen, "out of memory for the record ring");
             rt_node_free(n);
             return -1;
         }
-        /* stdio would allocate its buffer at the first write, in the writer
-         * thread, after start: give it one now. */
-        setvbuf(cfg->record, n->rec_buf, _IOFBF, 1u << 16);
     }
     n->snapshot = calloc(1, sizeof *n->snapshot);
     n->snapshot2 = calloc(1, sizeof *n->snapshot2);
@@ -248,9 +262,7 @@ void rt_node_free(rt_node *n)
     n->snapshot = NULL;
     free(n->snapshot2);
     n->snapshot2 = NULL;
-    /* rec_buf belongs to cfg.record's stdio buffer: the caller must fclose the
-     * record before rt_node_free (rt_join flushes it). */
-    free(n->rec_buf);
+    free(n->rec_buf);   /* the writer's buffer (rt_join has written it out) */
     n->rec_buf = NULL;
 }
 
@@ -262,25 +274,77 @@ void rt_node_set_t0(rt_node *n, int64_t t0_ns)
 
 /* ---- record ring (producer side) ---- */
 
-static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char dir)
+static rt_record_entry *record_slot(rt_node *n)
 {
-    if (n->ring == NULL)
-        return;
     uint64_t head = atomic_load_explicit(&n->ring_head, memory_order_relaxed);
     uint64_t tail = atomic_load_explicit(&n->ring_tail, memory_order_acquire);
     n->stats.record_pushed++;
     if (head - tail >= RT_RECORD_RING) {
         n->stats.record_dropped++;
-        return;
+        return NULL;
     }
-    rt_record_entry *e = &n->ring[head & (RT_RECORD_RING - 1)];
-    e->ts_ns = ts_ns;
-    e->frame = *f;
-    e->dir = dir;
+    return &n->ring[head & (RT_RECORD_RING - 1)];
+}
+
+static void record_commit(rt_node *n)
+{
+    uint64_t head = atomic_load_explicit(&n->ring_head, memory_order_relaxed);
     atomic_store_explicit(&n->ring_head, head + 1, memory_order_release);
 }
 
+static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char dir)
+{
+    if (n->ring == NULL)
+        return;
+    rt_record_entry *e = record_slot(n);
+    if (e == NULL)
+        return;
+    e->ts_ns = ts_ns;
+    memset(&e->frame, 0, sizeof e->frame);
+    memcpy(&e->frame, f, sizeof *f);
+    e->fd = false;
+    e->dir = dir;
+    record_commit(n);
+}
+
+void rt_record_fd_frame(void *node, const struct canfd_frame *f, int64_t ts_ns)
+{
+    rt_node *n = node;
+    if (n->ring == NULL)
+        return;
+    rt_record_entry *e = record_slot(n);
+    if (e == NULL)
+        return;
+    e->ts_ns = ts_ns;
+    e->frame = *f;
+    e->fd = true;
+    e->dir = 'R';
+    record_commit(n);
+}
+
 /* ---- input ---- */
+
+/* A bad frame of source s: latched for the status, counted towards the
+ * source's disqualification. */
+static void bad_frame(rt_node *n, rt_source *s, int kind)
+{
+    n->latch_input_errors |= 1u << kind;
+    if (s == NULL)
+        return;
+    s->bad_run++;
+    if (s->bad_run >= n->cfg.bad_frames_failsafe && !s->invalid) {
+        s->invalid = true;
+        n->stats.input_invalid_episodes++;
+    }
+}
+
+static bool is_output(const rt_node *n, const dbc_message *m)
+{
+    for (int i = 0; i < n->n_tx; i++)
+        if (n->tx[i].msg == m)
+            return true;
+    return false;
+}
 
 static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
 {
@@ -306,17 +370,24 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         if (n->src[i].msg == m)
             s = &n->src[i];
     if (s == NULL) {
-        n->stats.rx_ignored++;
+        if (is_output(n, m)) {   /* never our own frame (rt.h, 2.) */
+            n->stats.rx_impostor++;
+            bad_frame(n, NULL, RT_MON_IMPOSTOR);
+        } else {
+            n->stats.rx_ignored++;
+        }
         return;
     }
     if (f->len != m->dlc_bytes || f->len > CAN_MAX_DLEN) {
         n->stats.rx_dlc_errors++;
+        bad_frame(n, s, RT_MON_DLC);
         return;
     }
     double v[RT_MAX_SIGNALS];
     uint8_t present[RT_MAX_SIGNALS];
     if (dbc_message_decode(m, f->data, f->len, v, present) < 0) {
         n->stats.rx_dlc_errors++;
+        bad_frame(n, s, RT_MON_DLC);
         return;
     }
     if (s->checksum_sig >= 0) {
@@ -324,6 +395,7 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         const dbc_signal *cs = &m->signals[s->checksum_sig];
         if (dbc_raw_extract(cs, f->data, f->len, &raw) != DBC_OK || raw != checksum_of(cs, f->data, f->len)) {
             n->stats.rx_checksum_errors++;
+            bad_frame(n, s, RT_MON_CHECKSUM);
             return;
         }
     }
@@ -334,21 +406,56 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         const dbc_signal *sg = &m->signals[si];
         if (!present[si] || !isfinite(v[si])) {
             n->stats.rx_dlc_errors++;
+            bad_frame(n, s, RT_MON_DLC);
             return;
         }
         if (sg->min < sg->max && (v[si] < sg->min || v[si] > sg->max)) {
             n->stats.rx_range_errors++;
+            bad_frame(n, s, RT_MON_RANGE);
             return;
         }
     }
+    bool bad = false;
     if (s->counter_sig >= 0 && present[s->counter_sig]) {
         const dbc_signal *cs = &m->signals[s->counter_sig];
         uint64_t raw = 0;
         (void)dbc_raw_extract(cs, f->data, f->len, &raw);
         uint64_t mod = cs->length_bits >= 63 ? 0 : (1ull << cs->length_bits);
-        if (s->last_counter >= 0 && mod != 0 && raw != ((uint64_t)s->last_counter + 1) % mod)
-            n->stats.counter_errors++;
+        if (s->last_counter >= 0 && mod != 0) {
+            uint64_t d = (raw + mod - (uint64_t)s->last_counter % mod) % mod;
+            if (d == 0) {   /* the same frame again: stale data */
+                s->counter_repeats++;
+                if (s->counter_repeats >= 2)
+                    n->stats.rx_counter_stuck++;
+                else
+                    n->stats.rx_counter_repeated++;
+                n->stats.counter_errors++;
+                bad_frame(n, s, RT_MON_COUNTER);
+                return;
+            }
+            if (d > n->cfg.counter_max_delta) {
+                n->stats.rx_counter_skipped++;
+                n->stats.counter_errors++;
+                bad_frame(n, s, RT_MON_COUNTER);
+                bad = true;
+            }
+        }
+        s->counter_repeats = 0;
         s->last_counter = (int64_t)raw;
+    }
+    /* rate: against the previous frame of this ID that passed the checks
+     * above (a corrupted frame next to a good one is not two senders) */
+    bool rate_bad = n->cfg.rate_min_pct > 0 && m->cycle_time_ms > 0 && s->last_rx_ns != 0 &&
+                    rx->ts_ns - s->last_rx_ns < (int64_t)m->cycle_time_ms * 10000 * (int64_t)n->cfg.rate_min_pct;
+    s->last_rx_ns = rx->ts_ns;
+    if (rate_bad) {
+        n->stats.rx_rate_errors++;
+        bad_frame(n, s, RT_MON_RATE);
+        bad = true;
+    }
+    if (!bad) {
+        s->bad_run = 0;
+        s->invalid = false;
     }
     for (int q = 0; q < RT_IN_COUNT; q++)
         if (s->sig[q] >= 0)
@@ -362,15 +469,25 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
 static void choose_input(rt_node *n, int64_t k)
 {
     int active = -1;
-    for (int i = 0; i < n->n_src && active < 0; i++) {
+    bool all_timed_out = true, invalid = false;
+    for (int i = 0; i < n->n_src; i++) {
         const rt_source *s = &n->src[i];
-        if (s->last_tick >= 0 && (uint64_t)(k - s->last_tick) <= s->timeout_ticks)
+        bool fresh = s->last_tick >= 0 && (uint64_t)(k - s->last_tick) <= s->timeout_ticks;
+        if (fresh)
+            all_timed_out = false;
+        if (s->invalid)
+            invalid = true;
+        if (active < 0 && fresh && !s->invalid)
             active = i;
     }
-    bool timeout = active < 0;
-    if (timeout && !n->stats.input_timeout)
+    bool timeout = active < 0;   /* the fail-safe: no usable source */
+    if (all_timed_out && !n->stats.input_timeout)
         n->stats.input_timeouts++;
-    n->stats.input_timeout = timeout;
+    n->stats.input_timeout = all_timed_out;
+    n->stats.input_invalid = invalid;
+    n->stats.failsafe = timeout;
+    n->latch_failsafe |= timeout;
+    n->latch_invalid |= invalid;
     n->stats.pedal_source_index = active;
     double travel, force;
     if (timeout) {
@@ -416,10 +533,20 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
         v[st->fault] = n->stats.model_fault ? 1.0 : 0.0;
     if (st->timeout >= 0)
         v[st->timeout] = n->stats.input_timeout ? 1.0 : 0.0;
+    if (st->failsafe >= 0)
+        v[st->failsafe] = n->latch_failsafe ? 1.0 : 0.0;
+    if (st->invalid >= 0)
+        v[st->invalid] = n->latch_invalid ? 1.0 : 0.0;
+    if (st->input_errors >= 0)
+        v[st->input_errors] = (double)n->latch_input_errors;
     if (st->source >= 0)
         v[st->source] = n->stats.pedal_source_index < 0 ? 0.0 : (double)(n->stats.pedal_source_index + 1);
     if (st->overruns >= 0)
-        v[st->overruns] = (double)n->stats.overruns;   /* the codec saturates */
+        v[st->overruns] = (double)n->stats.missed_ticks;   /* missed steps; the codec saturates */
+    if (st->late >= 0)
+        v[st->late] = n->latch_late ? 1.0 : 0.0;
+    if (st->watchdog >= 0)
+        v[st->watchdog] = n->latch_watchdog ? 1.0 : 0.0;
     if (st->step_max >= 0)
         v[st->step_max] = ceil((double)n->step_max_ns / 1000.0);
     if (st->alive >= 0) {
@@ -427,6 +554,18 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
         uint64_t mod = bits >= 63 ? 0 : (1ull << bits);
         v[st->alive] = (double)(mod ? n->alive % mod : n->alive);
     }
+}
+
+/* J1939-71 5.1.4: the "error" indicator of a parameter: 0xFE in its most
+ * significant byte (0xFExx for 16 bits), or all ones but the lowest bit for
+ * a parameter shorter than a byte (0b10 for 2 bits). */
+static uint64_t j1939_error_raw(unsigned bits)
+{
+    if (bits >= 64)
+        return ~(uint64_t)0 - 1u;
+    if (bits >= 8)
+        return (uint64_t)0xFE << (bits - 8);
+    return ((1ull << bits) - 1u) & ~1ull;
 }
 
 static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wall_ns)
@@ -454,6 +593,11 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
         } else {
             if (nsat > 0)
                 n->stats.tx_saturated++;
+            if (x->invalid_next && !x->is_status) {   /* watchdog: J1939 "error" in every model signal */
+                for (size_t si = 0; si < m->n_signals; si++)
+                    if (x->quantity[si] >= 0)
+                        (void)dbc_raw_insert(&m->signals[si], j1939_error_raw(m->signals[si].length_bits), f.data, len);
+            }
             if (x->is_status && n->st.checksum >= 0) {
                 const dbc_signal *cs = &m->signals[n->st.checksum];
                 (void)dbc_raw_insert(cs, checksum_of(cs, f.data, len), f.data, len);
@@ -469,10 +613,16 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                 n->stats.tx_errors++;
             } else {
                 n->stats.tx_frames++;
+                x->invalid_next = false;
                 record(n, &f, wall_ns, 'T');
-                if (x->is_status) {
+                if (x->is_status) {   /* the latches were sent: start again from now */
                     n->alive++;
                     n->step_max_ns = 0;
+                    n->latch_input_errors = 0;
+                    n->latch_failsafe = n->stats.failsafe;
+                    n->latch_invalid = n->stats.input_invalid;
+                    n->latch_late = false;
+                    n->latch_watchdog = false;
                 }
                 if (n->in_pending_ts_ns != 0) {
                     int64_t now = wall_ns;
@@ -507,8 +657,18 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
         k = n->k_last + 1;
     int64_t steps = k - n->k_last;
     if (steps > 1) {   /* also a first cycle later than tick 0 */
+        uint64_t missed = (uint64_t)(steps - 1);
         n->stats.overruns++;
-        n->stats.missed_ticks += (uint64_t)(steps - 1);
+        n->stats.missed_ticks += missed;
+        n->latch_late = true;
+        if (missed * n->cfg.period_us > n->stats.late_max_us)
+            n->stats.late_max_us = missed * n->cfg.period_us;
+        if (n->cfg.watchdog_periods > 0 && missed >= n->cfg.watchdog_periods) {
+            n->stats.watchdog_trips++;
+            n->latch_watchdog = true;
+            for (int i = 0; i < n->n_tx; i++)
+                n->tx[i].invalid_next = true;
+        }
     }
     n->k_last = k;
     n->stats.cycles++;
@@ -535,18 +695,28 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
     /* 2. the pedal, or its fail-safe */
     choose_input(n, k);
 
-    /* 3. the model, for the time that passed (bounded) */
+    /* 3. the model, for the time that passed (bounded: at most
+     * RT_MAX_CATCHUP_US / AB_MAX_DT_S = 10 steps) */
     if (!n->stats.model_fault) {
-        uint64_t max_ticks = n->cfg.max_catchup_us / n->cfg.period_us;
+        uint64_t max_ticks = n->cfg.catchup == RT_CATCHUP_SKIP ? 1u : n->cfg.max_catchup_us / n->cfg.period_us;
         uint64_t dt_ticks = (uint64_t)steps;
         if (dt_ticks > max_ticks) {
             n->stats.dropped_model_us += (dt_ticks - max_ticks) * n->cfg.period_us;
             dt_ticks = max_ticks;
         }
-        if (ab_model_step(&n->model, &n->input, (double)dt_ticks * (double)n->cfg.period_us * 1e-6) != 0)
-            n->stats.model_fault = true;
-        else
-            n->stats.ticks += dt_ticks;
+        uint64_t chunk = (uint64_t)(AB_MAX_DT_S * 1e6 + 0.5) / n->cfg.period_us;   /* ticks per model step */
+        uint64_t left = dt_ticks;
+        while (left > 0) {
+            uint64_t d = left < chunk ? left : chunk;
+            if (ab_model_step(&n->model, &n->input, (double)d * (double)n->cfg.period_us * 1e-6) != 0) {
+                n->stats.model_fault = true;
+                break;
+            }
+            n->stats.ticks += d;
+            left -= d;
+        }
+        if (left == 0 && dt_ticks > 1)
+            n->stats.caught_up_us += (dt_ticks - 1) * n->cfg.period_us;
     }
 
     /* 4. the messages that are due, once each */

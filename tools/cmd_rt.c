@@ -17,8 +17,16 @@ static const char rt_usage[] =
     "  --period-us N         cycle period [1000]\n"
     "  --input-timeout-ms N  pedal input timeout [3 cycle times of each pedal message]\n"
     "  --failsafe release|hold  pedal on input timeout [release]\n"
-    "  --pedal travel|force  which pedal quantity drives the foot brake valve [travel]\n"
-    "  --status-msg NAME     status message filled by the loop [HIL_Status]\n";
+    "  --pedal-signal travel|force  which pedal quantity drives the foot brake valve [travel]\n"
+    "  --status-msg NAME     status message filled by the loop [HIL_Status]\n"
+    "  input monitor (rt/rt.h): a source is disqualified (fail-safe) after N bad frames in a row\n"
+    "  --bad-frames N        bad frames in a row that disqualify a pedal source [3]\n"
+    "  --counter-max-delta N rolling counter steps 1 .. N are good (N > 1 tolerates lost frames) [1]\n"
+    "  --rate-min-pct N      a frame sooner than N %% of its cycle time is a rate error, 0 = off [0]\n"
+    "  late cycles (rt/rt.h): the missed time is stepped (catch-up) or dropped\n"
+    "  --catchup step|skip   step the model over the missed time, or only one period [step]\n"
+    "  --max-catchup-ms N    most model time one late cycle catches up, 1 period .. 1000 ms [100]\n"
+    "  --watchdog-periods N  a cycle that missed N periods sends J1939 error values once, 0 = off [0]\n";
 
 typedef struct rt_opts {
     cli_model_opts m;
@@ -66,7 +74,9 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
         if (matched)
             continue;
         static const char *const with_value[] = {"--dbc", "--map", "--period-us", "--input-timeout-ms",
-                                                 "--failsafe", "--pedal", "--status-msg", NULL};
+                                                 "--failsafe", "--pedal-signal", "--status-msg", "--bad-frames",
+                                                 "--counter-max-delta", "--rate-min-pct", "--catchup",
+                                                 "--max-catchup-ms", "--watchdog-periods", NULL};
         int idx = -1;
         for (int k = 0; with_value[k] != NULL; k++)
             if (strcmp(a, with_value[k]) == 0)
@@ -97,11 +107,41 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
             case 5:
                 if (strcmp(v, "travel") == 0) o->cfg.pedal_source = AB_PEDAL_TRAVEL;
                 else if (strcmp(v, "force") == 0) o->cfg.pedal_source = AB_PEDAL_FORCE;
-                else { fprintf(stderr, "airbrake %s: --pedal '%s' (valid: travel, force)\n", cmd, v); return -1; }
+                else { fprintf(stderr, "airbrake %s: --pedal-signal '%s' (valid: travel, force)\n", cmd, v); return -1; }
                 break;
-            default: o->cfg.status_msg = v; break;
+            case 6: o->cfg.status_msg = v; break;
+            case 7:
+                if (cli_number(cmd, a, v, 1, 1e6, &x)) return -1;
+                o->cfg.bad_frames_failsafe = (uint32_t)x;
+                break;
+            case 8:
+                if (cli_number(cmd, a, v, 1, 1000, &x)) return -1;
+                o->cfg.counter_max_delta = (uint32_t)x;
+                break;
+            case 9:
+                if (cli_number(cmd, a, v, 0, 100, &x)) return -1;
+                o->cfg.rate_min_pct = (uint32_t)x;
+                break;
+            case 10:
+                if (strcmp(v, "step") == 0) o->cfg.catchup = RT_CATCHUP_STEP;
+                else if (strcmp(v, "skip") == 0) o->cfg.catchup = RT_CATCHUP_SKIP;
+                else { fprintf(stderr, "airbrake %s: --catchup '%s' (valid: step, skip)\n", cmd, v); return -1; }
+                break;
+            case 11:
+                if (cli_number(cmd, a, v, 0.05, RT_MAX_CATCHUP_US / 1000.0, &x)) return -1;
+                o->cfg.max_catchup_us = (uint32_t)(x * 1000.0 + 0.5);
+                break;
+            default:
+                if (cli_number(cmd, a, v, 0, 1e6, &x)) return -1;
+                o->cfg.watchdog_periods = (uint32_t)x;
+                break;
             }
             continue;
+        }
+        if (strcmp(a, "--pedal") == 0) {
+            fprintf(stderr, "airbrake %s: --pedal is a pedal profile of the offline commands; the pedal signal of the "
+                            "node is chosen with --pedal-signal travel|force\n", cmd);
+            return -1;
         }
         if (strcmp(a, "--duration") == 0 || strcmp(a, "--dt") == 0 || strcmp(a, "--out") == 0 ||
             strcmp(a, "--json") == 0) {
@@ -148,15 +188,19 @@ int airbrake_cmd_hil(int argc, char **argv)
     rt_opts o;
     memset(&o, 0, sizeof o);
     const char *prio = NULL, *cpu = NULL, *dur = NULL;
-    static const char *const own[] = {"--iface", "--record", "--stats-json", "--prio", "--cpu", "--duration", NULL};
-    const char **const dst[] = {&o.iface, &o.record, &o.stats_json, &prio, &cpu, &dur};
+    const char *flush = NULL;
+    static const char *const own[] = {"--iface", "--record", "--stats-json", "--prio", "--cpu", "--duration",
+                                      "--record-flush-ms", NULL};
+    const char **const dst[] = {&o.iface, &o.record, &o.stats_json, &prio, &cpu, &dur, &flush};
     static const char usage[] =
         "usage: airbrake hil --iface IFACE [options]\n"
         "  the real-time HIL node: pedal from CAN, pressures to CAN, every period\n"
         "  --iface IFACE         SocketCAN interface, e.g. vcan0 [required]\n"
         "  --prio N              SCHED_FIFO priority 1..99, 0 = normal policy [80]\n"
         "  --cpu N               pin the cycle thread to CPU N [any]\n"
-        "  --record FILE         candump log of every frame received and sent\n"
+        "  --record FILE         candump log of every frame received (error and CAN FD frames too) and sent;\n"
+        "                        whole lines only: after kill -9 at most the last flush interval + 2 ms is lost\n"
+        "  --record-flush-ms N   hand the record's lines to the kernel at least every N ms [20]\n"
         "  --stats-json FILE     statistics as JSON at exit\n"
         "  --duration S          stop after S seconds [until SIGINT/SIGTERM]\n"
         "  SIGUSR1 prints the statistics; SIGINT/SIGTERM end the loop within one period.\n";
@@ -171,6 +215,10 @@ int airbrake_cmd_hil(int argc, char **argv)
     if (cpu) {
         if (cli_number("hil", "--cpu", cpu, 0, 1023, &x)) return 2;
         o.cfg.cpu = (int)x;
+    }
+    if (flush) {
+        if (cli_number("hil", "--record-flush-ms", flush, 1, 10000, &x)) return 2;
+        o.cfg.record_flush_ms = (uint32_t)x;
     }
     if (dur) {
         if (cli_number("hil", "--duration", dur, 0.001, 1e7, &x)) return 2;
@@ -203,6 +251,7 @@ int airbrake_cmd_hil(int argc, char **argv)
     memset(&sc, 0, sizeof sc);
     sc.ifname = o.iface;
     sc.err_mask = CAN_ERR_MASK;
+    sc.deliver_error_frames = o.record != NULL;   /* so that the record has them */
     int rc = 2;
     if (can_transport_socketcan(&t, &sc) != 0) {
         fprintf(stderr, "airbrake hil: %s\n", can_transport_error(&t));
@@ -256,10 +305,20 @@ int airbrake_cmd_replay(int argc, char **argv)
 {
     rt_opts o;
     memset(&o, 0, sizeof o);
-    const char *tail = NULL, *time_tol = NULL;
+    const char *tail = NULL, *time_tol = NULL, *iface = NULL, *max_gap = NULL, *max_out = NULL;
+    int sort = 0;
+    for (int i = 1; i < argc; i++)   /* the one flag without a value */
+        if (strcmp(argv[i], "--sort") == 0) {
+            sort = 1;
+            for (int j = i; j + 1 < argc; j++)
+                argv[j] = argv[j + 1];
+            argc--;
+            i--;
+        }
     static const char *const own[] = {"--in", "--out", "--expect", "--tolerance", "--tail", "--time-tolerance-us",
-                                      "--stats-json", NULL};
-    const char **const dst[] = {&o.in, &o.out, &o.expect, &o.tolerance, &tail, &time_tol, &o.stats_json};
+                                      "--stats-json", "--iface", "--max-gap", "--max-out-mb", NULL};
+    const char **const dst[] = {&o.in, &o.out, &o.expect, &o.tolerance, &tail, &time_tol, &o.stats_json,
+                                &iface, &max_gap, &max_out};
     static const char usage[] =
         "usage: airbrake replay --in INPUTS.log --out OUT.log [--expect GOLDEN.log [--tolerance T]] [options]\n"
         "  runs the HIL node's cycle on a virtual clock from the log's timestamps, as fast as possible;\n"
@@ -267,6 +326,10 @@ int airbrake_cmd_replay(int argc, char **argv)
         "  --in FILE             candump log of inputs (frames marked ' T' are skipped) [required]\n"
         "  --out FILE            candump log of every frame the node sends [required]\n"
         "  --tail S              keep running S seconds after the last input frame [0]\n"
+        "  --iface NAME          replay the frames of interface NAME [the log must have only one]\n"
+        "  --sort                order the frames by timestamp [a decreasing timestamp is an error]\n"
+        "  --max-gap S           longest gap between consecutive frames [60]\n"
+        "  --max-out-mb N        refuse a replay whose output log could exceed N MB [1073.7 = 1 GiB]\n"
         "  --expect FILE         compare --out with FILE signal by signal (decoded through the DBC);\n"
         "                        prints the first and the largest deviation; exit status 1 on mismatch\n"
         "  --tolerance T         VALUE (every signal) or SIGNAL=VALUE,MSG.SIGNAL=VALUE,...[,VALUE],\n"
@@ -282,7 +345,19 @@ int airbrake_cmd_replay(int argc, char **argv)
     }
     double x = 0;
     if (tail && cli_number("replay", "--tail", tail, 0, 3600, &x)) return 2;
-    uint64_t tail_us = (uint64_t)(x * 1e6);
+    rt_replay_opts ro;
+    rt_replay_opts_defaults(&ro);
+    ro.tail_us = (uint64_t)(x * 1e6);
+    ro.iface = iface;
+    ro.sort = sort != 0;
+    if (max_gap) {
+        if (cli_number("replay", "--max-gap", max_gap, 0.001, 864000, &x)) return 2;
+        ro.max_gap_us = (uint64_t)(x * 1e6);
+    }
+    if (max_out) {
+        if (cli_number("replay", "--max-out-mb", max_out, 0.001, 1e7, &x)) return 2;
+        ro.max_out_bytes = (uint64_t)(x * 1e6);
+    }
     double tt = 0;
     if (time_tol && cli_number("replay", "--time-tolerance-us", time_tol, 0, 1e9, &tt)) return 2;
     o.cfg.prio = 0;
@@ -299,7 +374,7 @@ int airbrake_cmd_replay(int argc, char **argv)
         goto done;
     }
     rt_replay_result res;
-    int r = rt_replay(n, o.in, out, tail_us, &res, err, sizeof err);
+    int r = rt_replay(n, o.in, out, &ro, &res, err, sizeof err);
     if (fclose(out) != 0 && r == 0) {
         snprintf(err, sizeof err, "--out %s: %s", o.out, strerror(errno));
         r = -1;

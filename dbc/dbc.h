@@ -6,8 +6,13 @@
  * Two halves with different rules:
  *
  *  1. Parsing (dbc_parse_file, dbc_parse_string) allocates; do it before the
- *     real-time loop starts and release with dbc_free(). Errors say where
- *     (file:line:column) and what was expected; unknown keywords are skipped.
+ *     real-time loop starts and release with dbc_free(). Problems say where
+ *     (file:line:column) and what was expected. By default the parser loads
+ *     what can be loaded, as the tools users know do: a statement (line,
+ *     message) it cannot read is skipped with a warning in dbc_db.warnings;
+ *     DBC_PARSE_STRICT makes the first warning an error. Hard errors remain
+ *     only for input that is not a DBC text at all (NUL bytes, unreadable
+ *     file, out of memory).
  *
  *  2. The codec (dbc_signal_encode/decode, dbc_message_encode/decode, the
  *     dbc_raw_* helpers) never allocates, takes no locks, makes no system call
@@ -16,12 +21,24 @@
  *
  * Supported DBC subset:
  *   VERSION, NS_ (skipped), BS_, BU_, BO_, SG_ (Intel @1 and Motorola @0,
- *   +/-, factor, offset, [min|max], unit, receivers, multiplexing M / m<N>;
- *   "m<N>M" extended multiplexing is read as m<N>, with a warning), SIG_VALTYPE_ (1 = IEEE
+ *   +/-, factor, offset, [min|max], unit, receivers, multiplexing M / m<N>,
+ *   several M in one message, extended multiplexing m<N>M with SG_MUL_VAL_
+ *   ranges), BU_ node lists over several lines, SIG_VALTYPE_ (1 = IEEE
  *   float, 2 = IEEE double), VAL_, VAL_TABLE_, CM_ (global, BU_, BO_, SG_),
  *   BA_DEF_, BA_DEF_DEF_, BA_ (any name; GenMsgCycleTime and GenMsgSendType
  *   are also resolved into dbc_message fields, BA_DEF_DEF_ defaults applied).
+ *   SG_MUL_VAL_ (extended multiplexing: which switch selects a signal, for
+ *   which raw value ranges). The pseudo-message VECTOR__INDEPENDENT_SIG_MSG
+ *   (ID 0xC0000000, signals that belong to no frame) is not a frame and is
+ *   dropped with its signals, as canmatrix does.
  *   Anything else (BO_TX_BU_, SIG_GROUP_, EV_, ...) is skipped up to its ';'.
+ *
+ * Breaks of the format that real files contain load with a warning:
+ *   29-bit IDs written without bit 31 (an ID 0x800..0x1FFFFFFF is read as
+ *   29-bit), two messages with the same ID (both kept; decoding uses the
+ *   first, references by ID go to the last that has the named signal, as
+ *   canmatrix does), CM_ SG_ without a signal name (comment dropped), names
+ *   starting with a digit (kept as written).
  *
  * Bit numbering (the DBC convention, byte k holds bits 8k..8k+7, bit 0 = LSB):
  *
@@ -70,9 +87,15 @@ typedef enum dbc_byte_order { DBC_MOTOROLA = 0, DBC_INTEL = 1 } dbc_byte_order;
 typedef enum dbc_value_type { DBC_INTEGER = 0, DBC_FLOAT32 = 1, DBC_FLOAT64 = 2 } dbc_value_type;
 typedef enum dbc_mux_role {
     DBC_MUX_NONE = 0,   /* plain signal, always present */
-    DBC_MUX_SWITCH,     /* "M": the multiplexor of its message */
-    DBC_MUX_MULTIPLEXED /* "m<N>": present only when the multiplexor's raw value is N */
+    DBC_MUX_SWITCH,     /* "M": a multiplexor of its message (always present) */
+    DBC_MUX_MULTIPLEXED /* "m<N>" (or "m<N>M"): present only when its switch signal is
+                           present and has a raw value in its ranges (default [N, N]) */
 } dbc_mux_role;
+
+/* One SG_MUL_VAL_ range of switch raw values, inclusive. */
+typedef struct dbc_mux_range {
+    uint64_t lo, hi;
+} dbc_mux_range;
 
 /* One VAL_ / VAL_TABLE_ entry: raw value -> description. */
 typedef struct dbc_value_desc {
@@ -119,7 +142,13 @@ typedef struct dbc_signal {
     char **receivers;
     size_t n_receivers;
     dbc_mux_role mux_role;
-    uint64_t mux_value;    /* DBC_MUX_MULTIPLEXED: the multiplexor raw value */
+    uint64_t mux_value;    /* DBC_MUX_MULTIPLEXED: the multiplexor raw value N of m<N> */
+    bool is_switch;        /* selects other signals: "M" or extended "m<N>M" */
+    long mux_switch;       /* DBC_MUX_MULTIPLEXED: index in the message of the switch
+                              signal that selects this one (SG_MUL_VAL_, else the
+                              message's mux_index); -1: none (never decoded) */
+    dbc_mux_range *mux_ranges; /* SG_MUL_VAL_ ranges; none: [mux_value, mux_value] */
+    size_t n_mux_ranges;
     char *comment;         /* CM_ SG_, or NULL */
     dbc_value_desc *values; /* VAL_ */
     size_t n_values;
@@ -137,7 +166,9 @@ typedef struct dbc_message {
     char *transmitter;
     dbc_signal *signals;
     size_t n_signals;
-    long mux_index;   /* index of the DBC_MUX_SWITCH signal, -1 if none */
+    long mux_index;   /* index of the DBC_MUX_SWITCH signal that selects m<N> signals without
+                         SG_MUL_VAL_ (the last M when there are several, as canmatrix
+                         reads it), -1 if none */
     char *comment;
     dbc_attr *attrs;
     size_t n_attrs;
@@ -176,16 +207,23 @@ typedef struct dbc_db {
     /* Things the parser skipped or could not attach (unknown keywords,
      * references to undefined messages), "file:line:col: ..." each. */
     char **warnings;
-    size_t n_warnings;
+    size_t n_warnings;       /* at most DBC_MAX_WARNINGS kept ... */
+    size_t n_warnings_total; /* ... of this many */
+    size_t *by_id;           /* message indices sorted by (extended, id), then file order */
 } dbc_db;
+
+#define DBC_MAX_WARNINGS 200u
+#define DBC_PARSE_STRICT 1u /* the first warning is an error (NULL, *err filled) */
 
 /* ---- parsing (allocates) ------------------------------------------------ */
 
 /* Parse `path`. On success returns a database to release with dbc_free() and
  * leaves *err untouched; on failure returns NULL and fills *err (err may be
- * NULL). Fails on: unreadable file, syntax errors, float signals not 32/64
- * bits long, duplicate message IDs, numbers that overflow (factor, offset,
- * IDs, bit positions).
+ * NULL). Fails on: unreadable file, NUL bytes (not a text file), out of
+ * memory. Statements it cannot read (syntax errors, float signals not 32/64
+ * bits long, numbers that overflow in factor, offset, IDs, bit positions,
+ * IDs beyond 29 bits) are skipped with a warning: a bad BO_ line drops its
+ * message and the SG_ lines under it, a bad SG_ line its signal.
  * Warns (dbc_db.warnings) and goes on for: unknown keywords, references to
  * undefined messages/signals/nodes/attributes, signals reaching past their
  * message's DLC, min/max beyond the double range (taken as -+inf), a second
@@ -198,13 +236,18 @@ dbc_db *dbc_parse_file(const char *path, dbc_error *err);
  * `source_name` is used in messages ("<string>" if NULL). */
 dbc_db *dbc_parse_string(const char *text, size_t len, const char *source_name, dbc_error *err);
 
+/* The same with flags (DBC_PARSE_STRICT, or 0 as above). */
+dbc_db *dbc_parse_file_ex(const char *path, unsigned flags, dbc_error *err);
+dbc_db *dbc_parse_string_ex(const char *text, size_t len, const char *source_name, unsigned flags, dbc_error *err);
+
 /* Release everything. NULL is fine. */
 void dbc_free(dbc_db *db);
 
 /* ---- lookup (no allocation; linear in the number of messages/signals) ---- */
 
 const dbc_message *dbc_find_message(const dbc_db *db, const char *name);
-/* `id` is the wire ID; `extended` selects 29-bit. */
+/* `id` is the wire ID; `extended` selects 29-bit. Binary search (log n); the
+ * first message defined with that ID when several share it. */
 const dbc_message *dbc_find_message_by_id(const dbc_db *db, uint32_t id, bool extended);
 const dbc_signal *dbc_find_signal(const dbc_message *msg, const char *name);
 /* Index of the signal in msg->signals, -1 if absent. */
@@ -269,8 +312,10 @@ dbc_status dbc_signal_decode(const dbc_signal *sig, const uint8_t *data, size_t 
 
 /* Encode a whole message. values[i] is the physical value of msg->signals[i].
  * The output is msg->dlc_bytes long (*len_out), zero-filled first. For a
- * multiplexed message the multiplexor is encoded from its value and only the
- * m<N> signals whose N equals the encoded multiplexor raw value are written.
+ * multiplexed message the multiplexors are encoded from their values and only
+ * the m<N> signals their chain selects are written (the switch's raw value is
+ * N, or in a SG_MUL_VAL_ range; for extended multiplexing the switch itself
+ * selected in turn).
  * `cap` must be >= msg->dlc_bytes. Returns DBC_OK, DBC_SATURATED if any
  * signal was clamped (n_saturated counts them, may be NULL), DBC_EINVAL on a
  * NULL argument, too small a buffer or NaN for an integer signal. */

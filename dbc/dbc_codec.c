@@ -229,6 +229,51 @@ dbc_status dbc_signal_decode(const dbc_signal *sig, const uint8_t *data, size_t 
     return DBC_OK;
 }
 
+/* Is `raw` one of the switch values that select multiplexed signal `s`? */
+static bool mux_selects(const dbc_signal *s, uint64_t raw)
+{
+    if (s->n_mux_ranges == 0) {
+        return raw == s->mux_value;
+    }
+    for (size_t i = 0; i < s->n_mux_ranges; i++) {
+        if (raw >= s->mux_ranges[i].lo && raw <= s->mux_ranges[i].hi) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* Is signal i of msg selected by its multiplexor chain? Each multiplexed
+ * signal names its switch (mux_switch); an extended-multiplexing switch is
+ * itself multiplexed, so the walk goes up until a plain signal. The switch
+ * raw value comes from the frame (data != NULL) or from values[] (encoding).
+ * At most n_signals steps (the parser rejects cycles; the bound guards
+ * hand-made tables): bounded time, no allocation. */
+static bool mux_active(const dbc_message *msg, size_t i, const uint8_t *data, size_t len, const double *values)
+{
+    const dbc_signal *cur = &msg->signals[i];
+    for (size_t steps = 0; cur->mux_role == DBC_MUX_MULTIPLEXED; steps++) {
+        long w = cur->mux_switch;
+        if (w < 0 || (size_t)w >= msg->n_signals || steps >= msg->n_signals) {
+            return false;
+        }
+        const dbc_signal *sw = &msg->signals[w];
+        uint64_t raw = 0;
+        if (data) {
+            if (dbc_raw_extract(sw, data, len, &raw) != DBC_OK) {
+                return false;
+            }
+        } else if (dbc_signal_phys_to_raw(sw, values[w], &raw, NULL) == DBC_EINVAL) {
+            return false;
+        }
+        if (!mux_selects(cur, raw)) {
+            return false;
+        }
+        cur = sw;
+    }
+    return true;
+}
+
 dbc_status dbc_message_encode(const dbc_message *msg, const double *values, uint8_t *data, size_t cap,
                               size_t *len_out, size_t *n_saturated)
 {
@@ -240,20 +285,18 @@ dbc_status dbc_message_encode(const dbc_message *msg, const double *values, uint
     }
     const size_t len = msg->dlc_bytes;
     memset(data, 0, len);
-    uint64_t mux_raw = 0;
-    bool have_mux = false;
-    if (msg->mux_index >= 0 && (size_t)msg->mux_index < msg->n_signals && values) {
-        const dbc_signal *ms = &msg->signals[msg->mux_index];
-        if (dbc_signal_phys_to_raw(ms, values[msg->mux_index], &mux_raw, NULL) == DBC_EINVAL) {
-            return DBC_EINVAL;
+    if (msg->mux_index >= 0 && (size_t)msg->mux_index < msg->n_signals) {
+        uint64_t mux_raw = 0;
+        if (dbc_signal_phys_to_raw(&msg->signals[msg->mux_index], values[msg->mux_index], &mux_raw, NULL) ==
+            DBC_EINVAL) {
+            return DBC_EINVAL; /* NaN for the main multiplexor: nothing can be selected */
         }
-        have_mux = true;
     }
     size_t sat = 0;
     dbc_status result = DBC_OK;
     for (size_t i = 0; i < msg->n_signals; i++) {
         const dbc_signal *s = &msg->signals[i];
-        if (s->mux_role == DBC_MUX_MULTIPLEXED && (!have_mux || s->mux_value != mux_raw)) {
+        if (s->mux_role == DBC_MUX_MULTIPLEXED && !mux_active(msg, i, NULL, 0, values)) {
             continue;
         }
         dbc_status st = dbc_signal_encode(s, values[i], data, len, NULL);
@@ -282,16 +325,12 @@ int dbc_message_decode(const dbc_message *msg, const uint8_t *data, size_t len_b
     if (!msg || (!data && len_bytes > 0) || (msg->n_signals > 0 && (!values || !present))) {
         return -1;
     }
-    uint64_t mux_raw = 0;
-    bool have_mux = false;
-    if (msg->mux_index >= 0) {
-        have_mux = dbc_raw_extract(&msg->signals[msg->mux_index], data, len_bytes, &mux_raw) == DBC_OK;
-    }
     int n = 0;
+    static const uint8_t k_none[1] = {0}; /* mux_active tells frame from values by data != NULL */
     for (size_t i = 0; i < msg->n_signals; i++) {
         const dbc_signal *s = &msg->signals[i];
         present[i] = 0;
-        if (s->mux_role == DBC_MUX_MULTIPLEXED && (!have_mux || s->mux_value != mux_raw)) {
+        if (s->mux_role == DBC_MUX_MULTIPLEXED && !mux_active(msg, i, data ? data : k_none, len_bytes, NULL)) {
             continue;
         }
         if (dbc_signal_decode(s, data, len_bytes, &values[i]) == DBC_OK) {

@@ -10,7 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_WARNINGS 200u
+/* The file ID of the pseudo-message that holds signals of no frame. */
+#define VECTOR_INDEPENDENT_ID 0xC0000000u
 
 typedef struct parser {
     const char *src;  /* text */
@@ -20,8 +21,22 @@ typedef struct parser {
     const char *name; /* source name for messages */
     dbc_db *db;
     dbc_error *err;
+    dbc_error errbuf;     /* the statement error (becomes a warning unless strict) */
     bool failed;
+    bool fatal;           /* out of memory: no recovery */
+    bool strict;          /* DBC_PARSE_STRICT */
     dbc_message *cur_msg; /* last BO_, for SG_ lines */
+    int skip_sigs;        /* the last BO_ was dropped: drop its SG_ lines too
+                             (1: count them in a warning, 2: silently, the pseudo-message) */
+    size_t n_sigs_dropped;
+    /* message lookup by (extended, wire ID) while parsing: open addressing,
+     * key = id | extended << 31, value = index of the LAST message with it;
+     * same_prev[i] = the previous message with message i's ID (SIZE_MAX: none). */
+    uint32_t *h_key;
+    size_t *h_val;
+    size_t h_cap, h_n;
+    size_t *same_prev;
+    size_t same_cap;
 } parser;
 
 /* ---- small helpers ---------------------------------------------------------- */
@@ -39,15 +54,25 @@ static char *xstrndup(const char *s, size_t n)
 
 static char *xstrdup(const char *s) { return xstrndup(s, strlen(s)); }
 
-/* Grow *arr (element size `sz`) so that it can hold n+1 elements; zeroes the new one. */
+/* Grow *arr (element size `sz`) so that it can hold n+1 elements; zeroes the
+ * new one. The capacity is implicit: the next power of two >= n, so the array
+ * is reallocated only when n is 0 or a power of two (amortised O(1) per
+ * element; a +1 realloc each time made parsing quadratic in the file size). */
 static bool grow(void **arr, size_t *n, size_t sz)
 {
-    void *p = realloc(*arr, (*n + 1) * sz);
-    if (!p) {
-        return false;
+    size_t k = *n;
+    if (k == 0 || (k & (k - 1u)) == 0) {
+        size_t cap = k == 0 ? 1u : 2u * k;
+        if (cap > SIZE_MAX / sz) {
+            return false;
+        }
+        void *p = realloc(*arr, cap * sz);
+        if (!p) {
+            return false;
+        }
+        *arr = p;
     }
-    memset((char *)p + *n * sz, 0, sz);
-    *arr = p;
+    memset((char *)*arr + k * sz, 0, sz);
     (*n)++;
     return true;
 }
@@ -117,27 +142,26 @@ static void fail_at(parser *p, unsigned line, unsigned col, const char *fmt, ...
     p->failed = true;
     va_list ap;
     va_start(ap, fmt);
-    dbc_error_vset(p->err, p->name, line, col, fmt, ap);
+    dbc_error_vset(&p->errbuf, p->name, line, col, fmt, ap);
     va_end(ap);
 }
 
 #define FAIL(p, ...) fail_at((p), (p)->line, (p)->col, __VA_ARGS__)
 
-static void oom(parser *p) { FAIL(p, "out of memory"); }
+static void oom(parser *p)
+{
+    FAIL(p, "out of memory");
+    p->fatal = true;
+}
 
-static void warn(parser *p, unsigned line, unsigned col, const char *fmt, ...)
+/* Store a complete "file:line:col: text" warning. */
+static void add_warning(parser *p, const char *full)
 {
     dbc_db *db = p->db;
-    if (db->n_warnings >= MAX_WARNINGS) {
+    db->n_warnings_total++;
+    if (db->n_warnings >= DBC_MAX_WARNINGS) {
         return;
     }
-    char msg[400], full[512];
-    va_list ap;
-    va_start(ap, fmt);
-    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
-    (void)vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    (void)snprintf(full, sizeof full, "%s:%u:%u: %s", p->name, line, col, msg);
     char *w = xstrdup(full);
     if (!w || !grow((void **)&db->warnings, &db->n_warnings, sizeof(char *))) {
         free(w);
@@ -145,6 +169,27 @@ static void warn(parser *p, unsigned line, unsigned col, const char *fmt, ...)
         return;
     }
     db->warnings[db->n_warnings - 1] = w;
+}
+
+static void warn(parser *p, unsigned line, unsigned col, const char *fmt, ...)
+{
+    char msg[400];
+    va_list ap;
+    va_start(ap, fmt);
+    /* NOLINTNEXTLINE(clang-analyzer-valist.Uninitialized): false positive, ap is started just above */
+    (void)vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (p->strict) { /* --strict: the warning is the error */
+        fail_at(p, line, col, "%s", msg);
+        return;
+    }
+    char full[512];
+    if (line == 0) { /* about the whole file */
+        (void)snprintf(full, sizeof full, "%s: %s", p->name, msg);
+    } else {
+        (void)snprintf(full, sizeof full, "%s:%u:%u: %s", p->name, line, col, msg);
+    }
+    add_warning(p, full);
 }
 
 static int peekc(const parser *p) { return p->pos < p->len ? (unsigned char)p->src[p->pos] : -1; }
@@ -189,7 +234,8 @@ static bool at_eol(parser *p)
 }
 
 static bool is_ident_start(int c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; }
-static bool is_ident_char(int c) { return is_ident_start(c) || (c >= '0' && c <= '9'); }
+static bool is_digit(int c) { return c >= '0' && c <= '9'; }
+static bool is_ident_char(int c) { return is_ident_start(c) || is_digit(c); }
 
 /* Describe the next character for "found ..." parts of messages. */
 static const char *found(const parser *p, char *buf, size_t n)
@@ -209,12 +255,25 @@ static const char *found(const parser *p, char *buf, size_t n)
     return buf;
 }
 
-/* Identifier: [A-Za-z_][A-Za-z0-9_]*. Returns a view (pointer into src + length). */
+/* True when the text at the cursor is a name that starts with a digit
+ * ("2ndGear"): digits followed by a letter or '_'. Not valid DBC, but real
+ * files have them and canmatrix loads them. */
+static bool at_digit_name(const parser *p)
+{
+    size_t e = p->pos;
+    while (e < p->len && is_digit((unsigned char)p->src[e])) {
+        e++;
+    }
+    return e > p->pos && e < p->len && is_ident_start((unsigned char)p->src[e]);
+}
+
+/* Identifier: [A-Za-z_][A-Za-z0-9_]* (or a name starting with digits, see
+ * at_digit_name). Returns a view (pointer into src + length). */
 static bool ident(parser *p, const char **s, size_t *n, const char *what)
 {
     skip_ws(p, false);
     char fb[16];
-    if (!is_ident_start(peekc(p))) {
+    if (!is_ident_start(peekc(p)) && !at_digit_name(p)) {
         FAIL(p, "expected %s (a name: letter or '_', then letters, digits, '_'), found %s", what, found(p, fb, sizeof fb));
         return false;
     }
@@ -232,11 +291,27 @@ static bool ident(parser *p, const char **s, size_t *n, const char *what)
     return true;
 }
 
-static char *ident_dup(parser *p, const char *what)
+/* The name of something being defined (message, signal, node): warns when
+ * it starts with a digit. */
+static bool def_ident(parser *p, const char **s, size_t *n, const char *what)
+{
+    skip_ws(p, false);
+    unsigned l = p->line, c = p->col;
+    if (!ident(p, s, n, what)) {
+        return false;
+    }
+    if (is_digit((unsigned char)(*s)[0])) {
+        warn(p, l, c, "%s '%.*s' starts with a digit (not valid DBC); kept as written", what, (int)(*n > 64 ? 64 : *n),
+             *s);
+    }
+    return !p->failed;
+}
+
+static char *name_dup(parser *p, const char *what, bool def)
 {
     const char *s;
     size_t n;
-    if (!ident(p, &s, &n, what)) {
+    if (!(def ? def_ident(p, &s, &n, what) : ident(p, &s, &n, what))) {
         return NULL;
     }
     char *d = xstrndup(s, n);
@@ -493,17 +568,69 @@ static void skip_line(parser *p)
 
 /* ---- database helpers --------------------------------------------------------- */
 
+/* The (extended, wire ID) a file ID stands for: bit 31 marks 29-bit IDs;
+ * an ID above 0x7FF without it is read as 29-bit (a warning at its BO_). */
+static uint32_t id_key(uint64_t file_id)
+{
+    uint32_t wire = (uint32_t)(file_id & 0x1FFFFFFFu);
+    bool ext = (file_id & 0x80000000u) != 0 || wire > 0x7FFu;
+    return wire | (ext ? 0x80000000u : 0u);
+}
+
+static size_t h_slot(const parser *p, uint32_t key)
+{
+    size_t i = (size_t)((key * 2654435761u) & (p->h_cap - 1u)); /* Knuth's multiplicative hash */
+    while (p->h_val[i] != SIZE_MAX && p->h_key[i] != key) {
+        i = (i + 1u) & (p->h_cap - 1u);
+    }
+    return i;
+}
+
+/* Index of the last message with this key, SIZE_MAX if none. O(1) expected. */
+static size_t h_find(const parser *p, uint32_t key) { return p->h_cap ? p->h_val[h_slot(p, key)] : SIZE_MAX; }
+
+static bool h_put(parser *p, uint32_t key, size_t idx)
+{
+    if (2u * (p->h_n + 1u) > p->h_cap) { /* keep the load factor <= 1/2 */
+        size_t ncap = p->h_cap ? 2u * p->h_cap : 64u;
+        uint32_t *ok = p->h_key;
+        size_t *ov = p->h_val, ocap = p->h_cap;
+        p->h_key = malloc(ncap * sizeof *p->h_key);
+        p->h_val = malloc(ncap * sizeof *p->h_val);
+        if (!p->h_key || !p->h_val) {
+            free(p->h_key);
+            free(p->h_val);
+            p->h_key = ok;
+            p->h_val = ov;
+            return false;
+        }
+        p->h_cap = ncap;
+        for (size_t i = 0; i < ncap; i++) {
+            p->h_val[i] = SIZE_MAX;
+        }
+        for (size_t i = 0; i < ocap; i++) {
+            if (ov[i] != SIZE_MAX) {
+                size_t sl = h_slot(p, ok[i]);
+                p->h_key[sl] = ok[i];
+                p->h_val[sl] = ov[i];
+            }
+        }
+        free(ok);
+        free(ov);
+    }
+    size_t sl = h_slot(p, key);
+    if (p->h_val[sl] == SIZE_MAX) {
+        p->h_n++;
+    }
+    p->h_key[sl] = key;
+    p->h_val[sl] = idx;
+    return true;
+}
+
 static dbc_message *msg_by_file_id(parser *p, uint64_t file_id)
 {
-    bool ext = (file_id & 0x80000000u) != 0;
-    uint32_t id = (uint32_t)(file_id & 0x1FFFFFFFu);
-    for (size_t i = 0; i < p->db->n_messages; i++) {
-        dbc_message *m = &p->db->messages[i];
-        if (m->id == id && m->extended == ext) {
-            return m;
-        }
-    }
-    return NULL;
+    size_t i = h_find(p, id_key(file_id));
+    return i == SIZE_MAX ? NULL : &p->db->messages[i];
 }
 
 static dbc_signal *sig_in(dbc_message *m, const char *s, size_t n)
@@ -532,12 +659,21 @@ static bool msg_sig_ref(parser *p, dbc_message **m, dbc_signal **sg, bool need_s
     if (need_sig && !ident(p, &s, &n, "signal name")) {
         return false;
     }
+    if (id == VECTOR_INDEPENDENT_ID) { /* the dropped pseudo-message: nothing to attach to */
+        return false;
+    }
     if (!*m) {
         warn(p, l, c, "%s refers to message ID %llu, which no BO_ defines; skipped", stmt, (unsigned long long)id);
         return false;
     }
     if (need_sig) {
         *sg = sig_in(*m, s, n);
+        /* several messages with this ID: the last one that has the signal */
+        for (size_t i = p->same_prev[*m - p->db->messages]; !*sg && i != SIZE_MAX; i = p->same_prev[i]) {
+            if ((*sg = sig_in(&p->db->messages[i], s, n)) != NULL) {
+                *m = &p->db->messages[i];
+            }
+        }
         if (!*sg) {
             warn(p, l, c, "%s refers to signal '%.*s', which message '%s' does not have; skipped", stmt, (int)n, s,
                  (*m)->name);
@@ -558,13 +694,29 @@ static void parse_version(parser *p)
     }
 }
 
+/* True when the next word (after blanks and newlines) is a statement keyword. */
+static bool next_is_keyword(parser *p)
+{
+    size_t e = p->pos;
+    while (e < p->len && is_ident_char((unsigned char)p->src[e])) {
+        e++;
+    }
+    return known_keyword(p->src + p->pos, e - p->pos);
+}
+
 static void parse_bu(parser *p)
 {
     if (!expect_char(p, ':', "after BU_")) {
         return;
     }
-    while (!at_eol(p)) {
-        char *name = ident_dup(p, "node name");
+    /* the node list may continue over several lines: it ends at the next
+     * statement keyword or at anything that is not a name */
+    for (;;) {
+        skip_ws(p, true);
+        if (!(is_ident_start(peekc(p)) || at_digit_name(p)) || next_is_keyword(p)) {
+            break;
+        }
+        char *name = name_dup(p, "node name", true);
         if (!name) {
             return;
         }
@@ -589,14 +741,30 @@ static void parse_bo(parser *p)
     }
     bool ext = (id & 0x80000000u) != 0;
     uint64_t wire = id & 0x7FFFFFFFu;
-    if ((!ext && wire > 0x7FFu) || (ext && wire > 0x1FFFFFFFu)) {
+    if (id == VECTOR_INDEPENDENT_ID) {
+        /* VECTOR__INDEPENDENT_SIG_MSG: signals that are in no frame; not a
+         * frame itself. Dropped with its SG_ lines, as canmatrix does. */
+        p->cur_msg = NULL;
+        p->skip_sigs = 2;
+        skip_line(p);
+        return;
+    }
+    if (wire > 0x1FFFFFFFu) {
         fail_at(p, idl, idc,
                 "message ID %llu is not valid: 11-bit IDs are 0..2047, 29-bit IDs are written with bit 31 set "
                 "(0x80000000 + 0..0x1FFFFFFF)",
                 (unsigned long long)id);
         return;
     }
-    char *name = ident_dup(p, "message name");
+    if (!ext && wire > 0x7FFu) {
+        warn(p, idl, idc,
+             "message ID %llu (0x%llX) is above 0x7FF without bit 31 set: read as the 29-bit ID 0x%08llX "
+             "(written as %llu it would be valid)",
+             (unsigned long long)id, (unsigned long long)id, (unsigned long long)wire,
+             (unsigned long long)(wire | 0x80000000u));
+        ext = true;
+    }
+    char *name = name_dup(p, "message name", true);
     if (!name) {
         return;
     }
@@ -606,27 +774,46 @@ static void parse_bo(parser *p)
     }
     char *tx = NULL;
     if (!at_eol(p)) {
-        tx = ident_dup(p, "transmitter node");
+        tx = name_dup(p, "transmitter node", false);
         if (!tx) {
             free(name);
             return;
         }
     }
-    for (size_t i = 0; i < p->db->n_messages; i++) {
-        const dbc_message *o = &p->db->messages[i];
-        if (o->id == (uint32_t)wire && o->extended == ext) {
-            fail_at(p, idl, idc, "message '%s' has the same ID as message '%s' (line %u)", name, o->name, o->line);
+    uint32_t key = (uint32_t)wire | (ext ? 0x80000000u : 0u);
+    size_t prev = h_find(p, key);
+    if (prev != SIZE_MAX) {
+        const dbc_message *o = &p->db->messages[prev];
+        warn(p, idl, idc,
+             "message '%s' has the same ID as message '%s' (line %u); both are kept: decoding uses the first, "
+             "CM_/BA_/VAL_ by ID go to the last that has the signal",
+             name, o->name, o->line);
+        if (p->failed) {
             free(name);
             free(tx);
             return;
         }
     }
-    if (!grow((void **)&p->db->messages, &p->db->n_messages, sizeof(dbc_message))) {
+    size_t idx = p->db->n_messages;
+    if (idx + 1u > p->same_cap) {
+        size_t nc = p->same_cap ? 2u * p->same_cap : 64u;
+        size_t *t = realloc(p->same_prev, nc * sizeof *t);
+        if (!t) {
+            free(name);
+            free(tx);
+            oom(p);
+            return;
+        }
+        p->same_prev = t;
+        p->same_cap = nc;
+    }
+    if (!h_put(p, key, idx) || !grow((void **)&p->db->messages, &p->db->n_messages, sizeof(dbc_message))) {
         free(name);
         free(tx);
         oom(p);
         return;
     }
+    p->same_prev[idx] = prev;
     dbc_message *m = &p->db->messages[p->db->n_messages - 1];
     m->name = name;
     m->id = (uint32_t)wire;
@@ -637,6 +824,7 @@ static void parse_bo(parser *p)
     m->send_type = "";
     m->line = l;
     p->cur_msg = m;
+    p->skip_sigs = 0;
     if (!m->transmitter) {
         oom(p);
     }
@@ -667,6 +855,11 @@ static void parse_sg(parser *p)
 {
     unsigned l = p->line;
     if (!p->cur_msg) {
+        if (p->skip_sigs) { /* of a dropped message (its warning said so) */
+            p->n_sigs_dropped += p->skip_sigs == 1 ? 1u : 0u;
+            skip_line(p);
+            return;
+        }
         FAIL(p, "SG_ outside a message: a signal line must follow a BO_ line");
         return;
     }
@@ -675,7 +868,7 @@ static void parse_sg(parser *p)
     unsigned nl = p->line, nc = p->col;
     const char *ns;
     size_t nn;
-    if (!ident(p, &ns, &nn, "signal name")) {
+    if (!def_ident(p, &ns, &nn, "signal name")) {
         return;
     }
     if (sig_in(m, ns, nn)) { /* real files do this (names cut to 32 characters) */
@@ -686,22 +879,21 @@ static void parse_sg(parser *p)
     }
     dbc_mux_role role = DBC_MUX_NONE;
     uint64_t muxv = 0;
+    bool is_switch = false;
     skip_ws(p, false);
     if (peekc(p) == 'M') {
         advance(p);
         role = DBC_MUX_SWITCH;
+        is_switch = true;
     } else if (peekc(p) == 'm') {
         advance(p);
         if (!parse_uint(p, &muxv, UINT64_MAX, "multiplexor value after 'm'")) {
             return;
         }
         role = DBC_MUX_MULTIPLEXED;
-        if (peekc(p) == 'M') { /* extended multiplexing: read as m<N> */
+        if (peekc(p) == 'M') { /* extended multiplexing: multiplexed and itself a switch */
             advance(p);
-            warn(p, nl, nc,
-                 "signal '%.*s' is marked m%lluM (extended multiplexing, not supported): it is read as m%llu, and "
-                 "signals it multiplexes are matched against the message's main multiplexor",
-                 (int)(nn > 64 ? 64 : nn), ns, (unsigned long long)muxv, (unsigned long long)muxv);
+            is_switch = true;
         }
     }
     uint64_t start, len, bo;
@@ -770,18 +962,15 @@ static void parse_sg(parser *p)
     s->unit = unit;
     s->mux_role = role;
     s->mux_value = muxv;
+    s->is_switch = is_switch;
+    s->mux_switch = -1;
     s->bytes_needed = need;
     s->line = l;
     if (!s->name) {
         oom(p);
         return;
     }
-    if (role == DBC_MUX_SWITCH) {
-        if (m->mux_index >= 0) {
-            fail_at(p, nl, nc, "message '%s' has a second multiplexor '%s' (the first is '%s')", m->name, s->name,
-                    m->signals[m->mux_index].name);
-            return;
-        }
+    if (role == DBC_MUX_SWITCH) { /* several M: the last selects the m<N> without SG_MUL_VAL_, as in canmatrix */
         m->mux_index = (long)(m->n_signals - 1);
     }
     if (need > m->dlc_bytes) {
@@ -790,7 +979,7 @@ static void parse_sg(parser *p)
     }
     /* receivers: names separated by ',' (and/or blanks) up to the line end */
     while (!at_eol(p)) {
-        char *r = ident_dup(p, "receiver node");
+        char *r = name_dup(p, "receiver node", false);
         if (!r) {
             return;
         }
@@ -841,7 +1030,7 @@ static void free_values(dbc_value_desc *v, size_t n)
 
 static void parse_val_table(parser *p)
 {
-    char *name = ident_dup(p, "value table name");
+    char *name = name_dup(p, "value table name", false);
     if (!name) {
         return;
     }
@@ -923,6 +1112,22 @@ static void parse_cm(parser *p)
         bool sg = k[0] == 'S';
         dbc_message *m = NULL;
         dbc_signal *s = NULL;
+        if (sg) { /* "CM_ SG_ <id> \"text\";" without a signal name: real files have it */
+            size_t save = p->pos;
+            unsigned sl = p->line, scol = p->col;
+            uint64_t id;
+            skip_ws(p, false);
+            unsigned il = p->line, ic = p->col;
+            if (parse_uint(p, &id, UINT32_MAX, "message ID") && (skip_ws(p, true), peekc(p) == '"')) {
+                warn(p, il, ic, "CM_ SG_ for message ID %llu names no signal; comment skipped", (unsigned long long)id);
+                skip_statement(p);
+                return;
+            }
+            p->failed = p->failed && p->fatal;
+            p->pos = save;
+            p->line = sl;
+            p->col = scol;
+        }
         if (msg_sig_ref(p, &m, &s, sg, sg ? "CM_ SG_" : "CM_ BO_")) {
             slot = sg ? &s->comment : &m->comment;
         } else if (p->failed) {
@@ -1075,6 +1280,10 @@ static bool parse_attr_value(parser *p, const dbc_attr_def *d, dbc_attr_value *v
         }
         v->string = s;
         if (d->type == DBC_ATTR_ENUM) { /* some tools write the enum text */
+            if (s[0] == '\0') { /* "" : no value (Vector's own tools write it as the default) */
+                v->number = -1.0;
+                return true;
+            }
             for (size_t i = 0; i < d->n_enum_items; i++) {
                 if (strcmp(d->enum_items[i], s) == 0) {
                     v->number = (double)i;
@@ -1260,6 +1469,73 @@ static void parse_sig_valtype(parser *p)
     (void)expect_char(p, ';', "at the end of SIG_VALTYPE_");
 }
 
+/* SG_MUL_VAL_ <id> <signal> <switch> <lo>-<hi>[, <lo>-<hi>]... ;
+ * (extended multiplexing: `signal` is present when `switch` has a raw value
+ * in one of the ranges). */
+static void parse_sg_mul_val(parser *p)
+{
+    dbc_message *m = NULL;
+    dbc_signal *s = NULL;
+    if (!msg_sig_ref(p, &m, &s, true, "SG_MUL_VAL_")) {
+        if (!p->failed) {
+            skip_statement(p);
+        }
+        return;
+    }
+    skip_ws(p, false);
+    unsigned wl = p->line, wc = p->col;
+    const char *wn;
+    size_t wlen;
+    if (!ident(p, &wn, &wlen, "switch signal name")) {
+        return;
+    }
+    dbc_signal *sw = sig_in(m, wn, wlen);
+    if (!sw || !sw->is_switch || sw == s) {
+        warn(p, wl, wc, "SG_MUL_VAL_: '%.*s' is not a multiplexor (M or m<N>M) of message '%s' other than '%s'; skipped",
+             (int)(wlen > 64 ? 64 : wlen), wn, m->name, s->name);
+        skip_statement(p);
+        return;
+    }
+    if (s->mux_role == DBC_MUX_NONE) {
+        warn(p, wl, wc, "SG_MUL_VAL_: signal '%s' of message '%s' is not marked m<N> or M; skipped", s->name, m->name);
+        skip_statement(p);
+        return;
+    }
+    dbc_mux_range *r = NULL;
+    size_t n = 0;
+    for (;;) {
+        uint64_t lo, hi;
+        if (!parse_uint(p, &lo, UINT64_MAX, "range start (lo-hi)") || !expect_char(p, '-', "between range start and end") ||
+            !parse_uint(p, &hi, UINT64_MAX, "range end (lo-hi)")) {
+            free(r);
+            return;
+        }
+        if (!grow((void **)&r, &n, sizeof *r)) {
+            free(r);
+            oom(p);
+            return;
+        }
+        r[n - 1].lo = lo < hi ? lo : hi;
+        r[n - 1].hi = lo < hi ? hi : lo;
+        if (!accept_char(p, ',')) {
+            break;
+        }
+    }
+    if (!expect_char(p, ';', "at the end of SG_MUL_VAL_")) {
+        free(r);
+        return;
+    }
+    free(s->mux_ranges);
+    s->mux_ranges = r;
+    s->n_mux_ranges = n;
+    s->mux_switch = (long)(sw - m->signals);
+    if (s->mux_role == DBC_MUX_SWITCH) { /* "M" with SG_MUL_VAL_ (cantools writes m<N>M so): a switch that is
+                                            itself selected, as canmatrix reads it */
+        s->mux_role = DBC_MUX_MULTIPLEXED;
+        s->mux_value = r[0].lo;
+    }
+}
+
 static const char *const k_keywords[] = {
     "VERSION", "NS_", "BS_", "BU_", "BO_", "SG_", "CM_", "BA_DEF_", "BA_DEF_DEF_", "BA_", "VAL_", "VAL_TABLE_",
     "SIG_VALTYPE_", "BO_TX_BU_", "SIG_GROUP_", "EV_", "ENVVAR_DATA_", "SGTYPE_", "BA_DEF_REL_", "BA_REL_",
@@ -1294,10 +1570,83 @@ static void skip_ns(parser *p)
     }
 }
 
+/* Sorted message index for dbc_find_message_by_id: (extended, id), then file order. */
+static const dbc_message *g_sort_msgs; /* qsort has no context argument in C11 */
+
+static int by_id_cmp(const void *a, const void *b)
+{
+    size_t ia = *(const size_t *)a, ib = *(const size_t *)b;
+    const dbc_message *ma = &g_sort_msgs[ia], *mb = &g_sort_msgs[ib];
+    uint64_t ka = ((uint64_t)ma->extended << 32) | ma->id, kb = ((uint64_t)mb->extended << 32) | mb->id;
+    if (ka != kb) {
+        return ka < kb ? -1 : 1;
+    }
+    return ia < ib ? -1 : (ia > ib ? 1 : 0);
+}
+
+/* Resolve each m<N> signal's switch: SG_MUL_VAL_ named it, else the message's
+ * mux_index (the last M). Problems leave the signal without a switch (never decoded), with a
+ * warning; they do not drop the message. */
+static void resolve_mux(parser *p, dbc_message *m)
+{
+    size_t n_switch = 0;
+    for (size_t k = 0; k < m->n_signals; k++) {
+        n_switch += m->signals[k].mux_role == DBC_MUX_SWITCH ? 1u : 0u; /* plain M; m<N>M need SG_MUL_VAL_ */
+    }
+    m->mux_index = -1; /* the last plain M (SG_MUL_VAL_ may have turned an M into a selected switch) */
+    for (size_t k = 0; k < m->n_signals; k++) {
+        if (m->signals[k].mux_role == DBC_MUX_SWITCH) {
+            m->mux_index = (long)k;
+        }
+    }
+    bool warned_ambiguous = false;
+    for (size_t k = 0; k < m->n_signals && !p->failed; k++) {
+        dbc_signal *s = &m->signals[k];
+        if (s->mux_role != DBC_MUX_MULTIPLEXED || s->n_mux_ranges > 0) {
+            continue;
+        }
+        if (m->mux_index < 0) {
+            warn(p, s->line, 1,
+                 "signal '%s' of message '%s' is marked m%llu but the message has no multiplexor (M); it is never "
+                 "decoded",
+                 s->name, m->name, (unsigned long long)s->mux_value);
+            continue;
+        }
+        s->mux_switch = m->mux_index;
+        if (n_switch > 1 && !warned_ambiguous) {
+            warned_ambiguous = true;
+            warn(p, s->line, 1,
+                 "message '%s' has %zu multiplexors (M) and no SG_MUL_VAL_ for signal '%s': it is selected by the "
+                 "last, '%s' (as canmatrix reads it)",
+                 m->name, n_switch, s->name, m->signals[m->mux_index].name);
+        }
+    }
+    /* The selection chain must end at a plain M and switches must be integers. */
+    for (size_t k = 0; k < m->n_signals && !p->failed; k++) {
+        dbc_signal *s = &m->signals[k];
+        const dbc_signal *cur = s;
+        size_t steps = 0;
+        while (cur->mux_role == DBC_MUX_MULTIPLEXED && cur->mux_switch >= 0 && steps <= m->n_signals) {
+            cur = &m->signals[cur->mux_switch];
+            steps++;
+        }
+        if (steps > m->n_signals) {
+            warn(p, s->line, 1, "signal '%s' of message '%s': its multiplexor chain is a cycle; it is never decoded",
+                 s->name, m->name);
+            s->mux_switch = -1;
+        } else if (s->mux_role == DBC_MUX_MULTIPLEXED && s->mux_switch >= 0 &&
+                   m->signals[s->mux_switch].value_type != DBC_INTEGER) {
+            warn(p, s->line, 1, "multiplexor '%s' of message '%s' is not an integer signal; '%s' is never decoded",
+                 m->signals[s->mux_switch].name, m->name, s->name);
+            s->mux_switch = -1;
+        }
+    }
+}
+
 static void finish(parser *p)
 {
     dbc_db *db = p->db;
-    for (size_t i = 0; i < db->n_messages; i++) {
+    for (size_t i = 0; i < db->n_messages && !p->failed; i++) {
         dbc_message *m = &db->messages[i];
         const dbc_attr_value *ct = dbc_attr_get(db, m->attrs, m->n_attrs, "GenMsgCycleTime");
         if (ct && ct->number > 0 && ct->number < 1e9) {
@@ -1307,100 +1656,158 @@ static void finish(parser *p)
         if (st && st->string) {
             m->send_type = st->string;
         }
-        bool has_muxed = false;
-        for (size_t k = 0; k < m->n_signals; k++) {
-            if (m->signals[k].mux_role == DBC_MUX_MULTIPLEXED) {
-                has_muxed = true;
-            }
-        }
-        if (has_muxed && m->mux_index < 0) {
-            fail_at(p, m->line, 1, "message '%s' has m<N> signals but no multiplexor signal (marked M)", m->name);
+        resolve_mux(p, m);
+    }
+    if (p->failed) {
+        return;
+    }
+    if (db->n_messages > 0) {
+        db->by_id = malloc(db->n_messages * sizeof *db->by_id);
+        if (!db->by_id) {
+            oom(p);
             return;
         }
-        if (m->mux_index >= 0 && m->signals[m->mux_index].value_type != DBC_INTEGER) {
-            fail_at(p, m->signals[m->mux_index].line, 1, "multiplexor '%s' of message '%s' must be an integer signal",
-                    m->signals[m->mux_index].name, m->name);
-            return;
+        for (size_t i = 0; i < db->n_messages; i++) {
+            db->by_id[i] = i;
         }
+        g_sort_msgs = db->messages;
+        qsort(db->by_id, db->n_messages, sizeof *db->by_id, by_id_cmp);
+        g_sort_msgs = NULL;
     }
 }
 
 static void parse_all(parser *p)
 {
-    while (!p->failed) {
+    for (;;) {
+        if (p->failed) {
+            if (p->fatal || p->strict) {
+                return;
+            }
+            break;
+        }
         skip_ws(p, true);
         if (p->pos >= p->len) {
             break;
         }
         unsigned l = p->line, c = p->col;
+        size_t st_pos = p->pos;
+        const char *k = "";
+        size_t kn = 0;
         if (!is_ident_start(peekc(p))) {
             char fb[16];
             FAIL(p, "expected a keyword (BO_, SG_, CM_, BA_, VAL_, ...), found %s", found(p, fb, sizeof fb));
-            return;
-        }
-        const char *k;
-        size_t kn;
-        if (!ident(p, &k, &kn, "keyword")) {
-            return;
-        }
-        if (keyword_is(k, kn, "VERSION")) {
-            parse_version(p);
-        } else if (keyword_is(k, kn, "NS_")) {
-            skip_ns(p);
-        } else if (keyword_is(k, kn, "BS_")) {
-            skip_line(p);
-        } else if (keyword_is(k, kn, "BU_")) {
-            parse_bu(p);
-        } else if (keyword_is(k, kn, "BO_")) {
-            parse_bo(p);
-        } else if (keyword_is(k, kn, "SG_")) {
-            parse_sg(p);
-        } else if (keyword_is(k, kn, "CM_")) {
-            parse_cm(p);
-        } else if (keyword_is(k, kn, "BA_DEF_")) {
-            parse_ba_def(p);
-        } else if (keyword_is(k, kn, "BA_DEF_DEF_")) {
-            parse_ba_def_def(p);
-        } else if (keyword_is(k, kn, "BA_")) {
-            parse_ba(p);
-        } else if (keyword_is(k, kn, "VAL_")) {
-            parse_val(p);
-        } else if (keyword_is(k, kn, "VAL_TABLE_")) {
-            parse_val_table(p);
-        } else if (keyword_is(k, kn, "SIG_VALTYPE_")) {
-            parse_sig_valtype(p);
-        } else {
-            if (!known_keyword(k, kn)) {
-                warn(p, l, c, "unknown keyword '%.*s' skipped", (int)(kn > 64 ? 64 : kn), k);
+        } else if (ident(p, &k, &kn, "keyword")) {
+            if (keyword_is(k, kn, "VERSION")) {
+                parse_version(p);
+            } else if (keyword_is(k, kn, "NS_")) {
+                skip_ns(p);
+            } else if (keyword_is(k, kn, "BS_")) {
+                skip_line(p);
+            } else if (keyword_is(k, kn, "BU_")) {
+                parse_bu(p);
+            } else if (keyword_is(k, kn, "BO_")) {
+                parse_bo(p);
+            } else if (keyword_is(k, kn, "SG_")) {
+                parse_sg(p);
+            } else if (keyword_is(k, kn, "CM_")) {
+                parse_cm(p);
+            } else if (keyword_is(k, kn, "BA_DEF_")) {
+                parse_ba_def(p);
+            } else if (keyword_is(k, kn, "BA_DEF_DEF_")) {
+                parse_ba_def_def(p);
+            } else if (keyword_is(k, kn, "BA_")) {
+                parse_ba(p);
+            } else if (keyword_is(k, kn, "VAL_")) {
+                parse_val(p);
+            } else if (keyword_is(k, kn, "VAL_TABLE_")) {
+                parse_val_table(p);
+            } else if (keyword_is(k, kn, "SIG_VALTYPE_")) {
+                parse_sig_valtype(p);
+            } else if (keyword_is(k, kn, "SG_MUL_VAL_")) {
+                parse_sg_mul_val(p);
+            } else {
+                if (!known_keyword(k, kn)) {
+                    warn(p, l, c, "unknown keyword '%.*s' skipped", (int)(kn > 64 ? 64 : kn), k);
+                }
+                skip_statement(p);
             }
-            skip_statement(p);
         }
-        if (!(keyword_is(k, kn, "BO_") || keyword_is(k, kn, "SG_"))) {
+        bool is_bo = keyword_is(k, kn, "BO_"), is_sg = keyword_is(k, kn, "SG_");
+        if (p->failed && !p->fatal && !p->strict) {
+            /* Load what can be loaded: the statement becomes a warning and is
+             * skipped from its start (to its ';' or the next keyword line). */
+            char full[600];
+            const char *what = is_bo   ? "; message skipped (with its signals)"
+                               : is_sg ? "; signal skipped"
+                               : kn    ? "; statement skipped"
+                                       : "; line skipped";
+            (void)snprintf(full, sizeof full, "%s%s", p->errbuf.text, what);
+            p->failed = false;
+            add_warning(p, full);
+            p->pos = st_pos;
+            p->line = l;
+            p->col = c;
+            if (kn == 0) {
+                skip_line(p);
+            } else {
+                advance(p); /* past the keyword's first character, so skip_statement does not stop at it */
+                skip_statement(p);
+            }
+            if (is_bo) {
+                p->cur_msg = NULL;
+                p->skip_sigs = 1;
+            }
+        }
+        if (!(is_bo || is_sg)) {
             p->cur_msg = NULL; /* SG_ lines belong to the BO_ right above them */
+            p->skip_sigs = 0;
         }
+    }
+    if (p->n_sigs_dropped > 0) {
+        warn(p, 0, 0, "%zu SG_ line%s under dropped messages skipped", p->n_sigs_dropped, p->n_sigs_dropped == 1 ? "" : "s");
     }
     if (!p->failed) {
         finish(p);
     }
 }
 
-dbc_db *dbc_parse_string(const char *text, size_t len, const char *source_name, dbc_error *err)
+dbc_db *dbc_parse_string_ex(const char *text, size_t len, const char *source_name, unsigned flags, dbc_error *err)
 {
     parser p;
     memset(&p, 0, sizeof p);
     p.name = source_name ? source_name : "<string>";
     p.err = err;
+    p.strict = (flags & DBC_PARSE_STRICT) != 0;
     p.line = 1;
     p.col = 1;
     if (!text && len > 0) {
         fail_at(&p, 0, 0, "no text given (NULL)");
+        if (err) {
+            *err = p.errbuf;
+        }
         return NULL;
     }
     p.src = text;
     p.len = len;
+    const char *nul = len ? memchr(text, '\0', len) : NULL;
+    if (nul) { /* a DBC is text; a NUL byte means a binary or corrupt file */
+        unsigned nl = 1, nc = 1;
+        for (const char *q = text; q < nul; q++) {
+            nl += *q == '\n';
+            nc = *q == '\n' ? 1u : nc + 1u;
+        }
+        fail_at(&p, nl, nc, "NUL byte: this is not a DBC text file");
+        if (err) {
+            *err = p.errbuf;
+        }
+        return NULL;
+    }
     p.db = calloc(1, sizeof(dbc_db));
     if (!p.db) {
         fail_at(&p, 0, 0, "out of memory");
+        if (err) {
+            *err = p.errbuf;
+        }
         return NULL;
     }
     p.db->source = xstrdup(p.name);
@@ -1414,14 +1821,27 @@ dbc_db *dbc_parse_string(const char *text, size_t len, const char *source_name, 
     if (!p.failed) {
         parse_all(&p);
     }
+    free(p.h_key);
+    free(p.h_val);
+    free(p.same_prev);
     if (p.failed) {
+        if (err) {
+            *err = p.errbuf;
+        }
         dbc_free(p.db);
         return NULL;
     }
     return p.db;
 }
 
-dbc_db *dbc_parse_file(const char *path, dbc_error *err)
+dbc_db *dbc_parse_string(const char *text, size_t len, const char *source_name, dbc_error *err)
+{
+    return dbc_parse_string_ex(text, len, source_name, 0, err);
+}
+
+dbc_db *dbc_parse_file(const char *path, dbc_error *err) { return dbc_parse_file_ex(path, 0, err); }
+
+dbc_db *dbc_parse_file_ex(const char *path, unsigned flags, dbc_error *err)
 {
     parser p;
     memset(&p, 0, sizeof p);
@@ -1429,11 +1849,17 @@ dbc_db *dbc_parse_file(const char *path, dbc_error *err)
     p.err = err;
     if (!path) {
         fail_at(&p, 0, 0, "no file name given");
+        if (err) {
+            *err = p.errbuf;
+        }
         return NULL;
     }
     FILE *f = fopen(path, "rb");
     if (!f) {
         fail_at(&p, 0, 0, "cannot open: %s", strerror(errno));
+        if (err) {
+            *err = p.errbuf;
+        }
         return NULL;
     }
     size_t n = 0;
@@ -1442,9 +1868,12 @@ dbc_db *dbc_parse_file(const char *path, dbc_error *err)
     char *buf = dbc_slurp(f, DBC_MAX_FILE_BYTES, &n, &why, why_buf, sizeof why_buf);
     if (!buf) {
         fail_at(&p, 0, 0, "%s", why);
+        if (err) {
+            *err = p.errbuf;
+        }
         return NULL;
     }
-    dbc_db *db = dbc_parse_string(buf, n, path, err);
+    dbc_db *db = dbc_parse_string_ex(buf, n, path, flags, err);
     free(buf);
     return db;
 }
@@ -1475,6 +1904,7 @@ void dbc_free(dbc_db *db)
             free(s->comment);
             free_values(s->values, s->n_values);
             free_attrs(s->attrs, s->n_attrs);
+            free(s->mux_ranges);
         }
         free(m->signals);
         free(m->name);
@@ -1509,6 +1939,7 @@ void dbc_free(dbc_db *db)
         free(db->warnings[i]);
     }
     free(db->warnings);
+    free(db->by_id);
     free(db->source);
     free(db->version);
     free(db->comment);
@@ -1535,9 +1966,21 @@ const dbc_message *dbc_find_message_by_id(const dbc_db *db, uint32_t id, bool ex
     if (!db) {
         return NULL;
     }
-    for (size_t i = 0; i < db->n_messages; i++) {
-        if (db->messages[i].id == id && db->messages[i].extended == extended) {
-            return &db->messages[i];
+    uint64_t key = ((uint64_t)extended << 32) | id;
+    size_t lo = 0, hi = db->by_id ? db->n_messages : 0;
+    while (lo < hi) { /* first index whose key is >= key */
+        size_t mid = lo + (hi - lo) / 2u;
+        const dbc_message *m = &db->messages[db->by_id[mid]];
+        if ((((uint64_t)m->extended << 32) | m->id) < key) {
+            lo = mid + 1u;
+        } else {
+            hi = mid;
+        }
+    }
+    if (lo < db->n_messages && db->by_id) {
+        const dbc_message *m = &db->messages[db->by_id[lo]];
+        if (m->id == id && m->extended == extended) {
+            return m;
         }
     }
     return NULL;

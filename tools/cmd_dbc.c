@@ -1,7 +1,7 @@
 /* airbrake dbc: inspect a DBC file, decode candump logs with it.
  *
- *   airbrake dbc show FILE.dbc
- *   airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939]
+ *   airbrake dbc show FILE.dbc [--strict]
+ *   airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939] [--strict]
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,8 +13,12 @@
 
 static void print_usage(FILE *f)
 {
-    fprintf(f, "usage: airbrake dbc show FILE.dbc\n"
-               "       airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939]\n"
+    fprintf(f, "usage: airbrake dbc show FILE.dbc [--strict]\n"
+               "       airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939] [--strict]\n"
+               "\n"
+               "The DBC is loaded as far as it can be: a line or message that cannot be\n"
+               "read is skipped with a warning (file:line:column: what was wrong);\n"
+               "--strict makes any warning an error (exit status 2).\n"
                "\n"
                "show    lists messages (ID, DLC, cycle time, send type), their signals\n"
                "        (position, scaling, unit, range) and the bus load at 250 and 500 kbit/s.\n"
@@ -39,12 +43,30 @@ static const char *type_name(const dbc_signal *s)
     return s->is_signed ? "signed" : "unsigned";
 }
 
-static int cmd_show(const char *path)
+static dbc_db *load(const char *path, bool strict)
 {
     dbc_error err = {0};
-    dbc_db *db = dbc_parse_file(path, &err);
+    dbc_db *db = dbc_parse_file_ex(path, strict ? DBC_PARSE_STRICT : 0u, &err);
     if (!db) {
-        fprintf(stderr, "airbrake dbc: %s\n", err.text);
+        fprintf(stderr, "airbrake dbc: %s%s\n", err.text, strict ? " (--strict: warnings are errors)" : "");
+    }
+    return db;
+}
+
+static void print_warnings(FILE *f, const dbc_db *db)
+{
+    for (size_t i = 0; i < db->n_warnings; i++) {
+        fprintf(f, "warning: %s\n", db->warnings[i]);
+    }
+    if (db->n_warnings_total > db->n_warnings) {
+        fprintf(f, "warning: ... %zu more warnings not shown\n", db->n_warnings_total - db->n_warnings);
+    }
+}
+
+static int cmd_show(const char *path, bool strict)
+{
+    dbc_db *db = load(path, strict);
+    if (!db) {
         return 2;
     }
     size_t nsig = 0;
@@ -52,9 +74,7 @@ static int cmd_show(const char *path)
         nsig += db->messages[i].n_signals;
     }
     printf("%s: %zu messages, %zu signals, version \"%s\"\n", path, db->n_messages, nsig, db->version);
-    for (size_t i = 0; i < db->n_warnings; i++) {
-        printf("warning: %s\n", db->warnings[i]);
-    }
+    print_warnings(stdout, db);
     for (size_t i = 0; i < db->n_messages; i++) {
         const dbc_message *m = &db->messages[i];
         printf("\n%s  ID 0x%0*X (%s", m->name, m->extended ? 8 : 3, (unsigned)m->id, m->extended ? "29-bit" : "11-bit");
@@ -76,11 +96,24 @@ static int cmd_show(const char *path)
         printf("  send type %s  from %s\n", m->send_type[0] ? m->send_type : "-", m->transmitter[0] ? m->transmitter : "-");
         for (size_t k = 0; k < m->n_signals; k++) {
             const dbc_signal *s = &m->signals[k];
-            char mux[32] = "";
+            char mux[160] = "";
             if (s->mux_role == DBC_MUX_SWITCH) {
                 (void)snprintf(mux, sizeof mux, " [multiplexor]");
             } else if (s->mux_role == DBC_MUX_MULTIPLEXED) {
-                (void)snprintf(mux, sizeof mux, " [when mux=%llu]", (unsigned long long)s->mux_value);
+                const char *sw = s->mux_switch >= 0 ? m->signals[s->mux_switch].name : "(none: never decoded)";
+                int w = 0;
+                if (s->n_mux_ranges == 0) {
+                    w = snprintf(mux, sizeof mux, " [when %.40s=%llu", sw, (unsigned long long)s->mux_value);
+                } else {
+                    w = snprintf(mux, sizeof mux, " [when %.40s in", sw);
+                    for (size_t r = 0; r < s->n_mux_ranges && w > 0 && (size_t)w < sizeof mux - 48; r++) {
+                        w += snprintf(mux + w, sizeof mux - (size_t)w, "%s %llu-%llu", r ? "," : "",
+                                      (unsigned long long)s->mux_ranges[r].lo, (unsigned long long)s->mux_ranges[r].hi);
+                    }
+                }
+                if (w > 0 && (size_t)w < sizeof mux - 16) {
+                    (void)snprintf(mux + w, sizeof mux - (size_t)w, "%s]", s->is_switch ? "; multiplexor" : "");
+                }
             }
             char pos[48];
             (void)snprintf(pos, sizeof pos, "%u|%u@%d%c", s->start_bit, s->length_bits,
@@ -148,14 +181,13 @@ static void csv_cell(FILE *f, const char *s)
     fputc('"', f);
 }
 
-static int cmd_decode(const char *dbc_path, const char *log_path, const char *out_path, bool j1939)
+static int cmd_decode(const char *dbc_path, const char *log_path, const char *out_path, bool j1939, bool strict)
 {
-    dbc_error err = {0};
-    dbc_db *db = dbc_parse_file(dbc_path, &err);
+    dbc_db *db = load(dbc_path, strict);
     if (!db) {
-        fprintf(stderr, "airbrake dbc: %s\n", err.text);
         return 2;
     }
+    print_warnings(stderr, db);
     canlog_error lerr = {0};
     canlog_reader *r = canlog_open(log_path, &lerr);
     if (!r) {
@@ -289,23 +321,35 @@ int airbrake_cmd_dbc(int argc, char **argv)
         print_usage(stdout);
         return 0;
     }
-    if (argc == 3 && strcmp(argv[1], "show") == 0) {
-        return cmd_show(argv[2]);
+    if (argc >= 3 && strcmp(argv[1], "show") == 0) {
+        bool strict = false;
+        for (int i = 3; i < argc; i++) {
+            if (strcmp(argv[i], "--strict") == 0) {
+                strict = true;
+            } else {
+                fprintf(stderr, "airbrake dbc show: unexpected argument '%s' (valid: --strict)\n", argv[i]);
+                return 2;
+            }
+        }
+        return cmd_show(argv[2], strict);
     }
     if (argc >= 4 && strcmp(argv[1], "decode") == 0) {
         const char *out = NULL;
-        bool j1939 = false;
+        bool j1939 = false, strict = false;
         for (int i = 4; i < argc; i++) {
             if (strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
                 out = argv[++i];
             } else if (strcmp(argv[i], "--j1939") == 0) {
                 j1939 = true;
+            } else if (strcmp(argv[i], "--strict") == 0) {
+                strict = true;
             } else {
-                fprintf(stderr, "airbrake dbc decode: unexpected argument '%s' (valid: --out CSV, --j1939)\n", argv[i]);
+                fprintf(stderr, "airbrake dbc decode: unexpected argument '%s' (valid: --out CSV, --j1939, --strict)\n",
+                        argv[i]);
                 return 2;
             }
         }
-        return cmd_decode(argv[2], argv[3], out, j1939);
+        return cmd_decode(argv[2], argv[3], out, j1939, strict);
     }
     if (argc >= 2) {
         fprintf(stderr, "airbrake dbc: unknown or incomplete subcommand '%s' (valid: show, decode)\n", argv[1]);

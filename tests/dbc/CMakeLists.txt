@@ -39,3 +39,11 @@ endif()
 # Real-time contract: the codec and the log formatter never allocate.
 airbrake_test(test_rt_noalloc SOURCES test_rt_noalloc.c LIBS airbrake_dbc airbrake_canlog)
 target_link_options(test_rt_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc)
+
+# The constructs of field DBC files (issue 13), each in a generated file, loaded
+# by our parser and by canmatrix: same layouts, same decoded frames.
+add_test(NAME dbc_xcheck_constructs
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_constructs.py $<TARGET_FILE:xcheck_emit>)
+
+# --strict turns the warnings of such a file into an error (exit status 2).
+add_test(NAME cli_dbc_strict COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dbc_strict.sh $<TARGET_FILE:airbrake>)

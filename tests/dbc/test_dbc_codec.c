@@ -246,12 +246,70 @@ static void test_frame_bits(void **state)
     dbc_free(db);
 }
 
+/* Extended multiplexing (m<N>M + SG_MUL_VAL_): Leaf is present when Sub is
+ * selected (Sw = 3) and Sub's raw value is 7 or in 9..12; Other (m5 of Sw)
+ * when Sw = 5. Every case is computed here by hand from the ranges. */
+static void test_extended_mux(void **state)
+{
+    (void)state;
+    dbc_error err = {0};
+    const char *t = "BO_ 2147484160 Ext: 8 X\n"
+                    " SG_ Sw M : 0|8@1+ (1,0) [0|0] \"\" X\n"
+                    " SG_ Sub m3M : 8|8@1+ (1,0) [0|0] \"\" X\n"
+                    " SG_ Leaf m7 : 16|8@1+ (0.5,0) [0|0] \"\" X\n"
+                    " SG_ Other m5 : 8|16@1+ (1,0) [0|0] \"\" X\n"
+                    "SG_MUL_VAL_ 2147484160 Sub Sw 3-3;\n"
+                    "SG_MUL_VAL_ 2147484160 Leaf Sub 7-7, 9-12;\n";
+    dbc_db *db = dbc_parse_string_ex(t, strlen(t), "x.dbc", DBC_PARSE_STRICT, &err);
+    if (!db) {
+        fail_msg("%s", err.text);
+        return;
+    }
+    const dbc_message *m = &db->messages[0];
+    double v[4];
+    uint8_t pr[4];
+    const struct {
+        uint8_t sw, sub;
+        uint8_t want[4]; /* present: Sw Sub Leaf Other */
+    } cases[] = {
+        {3, 7, {1, 1, 1, 0}},  {3, 9, {1, 1, 1, 0}}, {3, 12, {1, 1, 1, 0}}, {3, 8, {1, 1, 0, 0}},
+        {3, 13, {1, 1, 0, 0}}, {4, 7, {1, 0, 0, 0}}, {5, 7, {1, 0, 0, 1}},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        uint8_t d[8] = {cases[c].sw, cases[c].sub, 0x42, 0, 0, 0, 0, 0};
+        int n = dbc_message_decode(m, d, 8, v, pr);
+        int want_n = 0;
+        for (int k = 0; k < 4; k++) {
+            if (pr[k] != cases[c].want[k]) {
+                fail_msg("case %zu (Sw=%u Sub=%u): signal %d present=%u, want %u", c, cases[c].sw, cases[c].sub, k, pr[k],
+                         cases[c].want[k]);
+            }
+            want_n += cases[c].want[k];
+        }
+        assert_int_equal(n, want_n);
+        if (pr[2]) {
+            assert_true(v[2] == 0x42 * 0.5);
+        }
+    }
+    /* encode writes what the chain selects and nothing else */
+    double in[4] = {3, 10, 21.5, 999};
+    uint8_t out[8];
+    size_t len = 0;
+    assert_int_equal(dbc_message_encode(m, in, out, sizeof out, &len, NULL), DBC_OK);
+    const uint8_t want[8] = {3, 10, 43, 0, 0, 0, 0, 0};
+    assert_memory_equal(out, want, 8);
+    in[1] = 8; /* Sub = 8 does not select Leaf */
+    assert_int_equal(dbc_message_encode(m, in, out, sizeof out, &len, NULL), DBC_OK);
+    assert_int_equal(out[2], 0);
+    dbc_free(db);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_known_layouts), cmocka_unit_test(test_rounding), cmocka_unit_test(test_saturation),
         cmocka_unit_test(test_floats),        cmocka_unit_test(test_dlc),      cmocka_unit_test(test_mux),
-        cmocka_unit_test(test_frame_bits),
+        cmocka_unit_test(test_frame_bits),    cmocka_unit_test(test_extended_mux),
     };
     return cmocka_run_group_tests(tests, setup, teardown_dbc);
 }

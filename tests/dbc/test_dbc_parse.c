@@ -63,6 +63,23 @@ static dbc_db *parse(const char *text, dbc_error *err)
     return dbc_parse_string(text, strlen(text), "t.dbc", err);
 }
 
+static dbc_db *parse_strict(const char *text, dbc_error *err)
+{
+    memset(err, 0, sizeof *err);
+    return dbc_parse_string_ex(text, strlen(text), "t.dbc", DBC_PARSE_STRICT, err);
+}
+
+/* The index of the first warning containing `what`, -1 if none. */
+static long warning_with(const dbc_db *db, const char *what)
+{
+    for (size_t i = 0; i < db->n_warnings; i++) {
+        if (strstr(db->warnings[i], what)) {
+            return (long)i;
+        }
+    }
+    return -1;
+}
+
 static void test_sample(void **state)
 {
     (void)state;
@@ -148,8 +165,9 @@ static void test_unknown_keywords_skipped(void **state)
     dbc_free(db);
 }
 
-/* Each bad input must give NULL and an error naming line:column and the
- * expectation. */
+/* Each bad input must give, with DBC_PARSE_STRICT, NULL and an error naming
+ * line:column and the expectation; without it, a database and the same text
+ * as a warning (the statement skipped). */
 typedef struct bad_case {
     const char *text;
     const char *where_what; /* substring of err.text */
@@ -163,11 +181,14 @@ static const bad_case k_bad[] = {
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1e999,0) [0|0] \"\" X\n", "t.dbc:2:18: factor '1e999' is out of the range of a double"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"unit X\n", "t.dbc:2:29: unit: string opened here is not closed"},
     {"BO_ 99999999999 A: 8 X\n", "t.dbc:1:5: message ID is too large"},
-    {"BO_ 2048 A: 8 X\n", "message ID 2048 is not valid"},
+    {"BO_ 2147483648 A: 8 X\nBO_ 3758096384 B: 8 X\n", "t.dbc:2:5: message ID 3758096384 is not valid"},
+    {"BO_ 2048 A: 8 X\n", "t.dbc:1:5: message ID 2048 (0x800) is above 0x7FF without bit 31 set"},
     {"BO_ 1 A: 65 X\n", "message length (bytes) is too large (at most 64)"},
-    {"BO_ 1 A: 8 X\nBO_ 1 B: 8 X\n", "t.dbc:2:5: message 'B' has the same ID as message 'A' (line 1)"},
+    {"BO_ 1 A: 8 X\nBO_ 1 B: 8 X\n", "t.dbc:2:5: message 'B' has the same ID as message 'A' (line 1); both are kept"},
     {" SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:1:5: SG_ outside a message"},
-    {"BO_ 1 A: 8 X\n SG_ S m1 : 0|8@1+ (1,0) [0|0] \"\" X\n", "has m<N> signals but no multiplexor"},
+    {"BO_ 1 A: 8 X\n SG_ S m1 : 0|8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:2:1: signal 'S' of message 'A' is marked m1 but the message has no multiplexor"},
+    {"BO_ 1 A: 8 X\n SG_ 2nd : 0|8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:2:6: signal name '2nd' starts with a digit"},
+    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\nCM_ SG_ 1 \"c\";\n", "t.dbc:3:9: CM_ SG_ for message ID 1 names no signal"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|16@1+ (1,0) [0|0] \"\" X\nSIG_VALTYPE_ 1 S : 1;\n",
      "t.dbc:3:20: signal 'S' is 16 bits long; a float (SIG_VALTYPE_ 1) signal must be 32 bits"},
     {"BA_DEF_ BO_ \"X\" WEIRD 0 1;\n", "t.dbc:1:17: attribute 'X': unknown type 'WEIRD'"},
@@ -183,15 +204,25 @@ static void test_bad_inputs(void **state)
     (void)state;
     for (size_t i = 0; i < sizeof k_bad / sizeof k_bad[0]; i++) {
         dbc_error err = {0};
-        dbc_db *db = parse(k_bad[i].text, &err);
+        dbc_db *db = parse_strict(k_bad[i].text, &err);
         if (db) {
             dbc_free(db);
-            fail_msg("case %zu parsed but should fail: %s", i, k_bad[i].text);
+            fail_msg("case %zu parsed with DBC_PARSE_STRICT but should fail: %s", i, k_bad[i].text);
         }
         if (!strstr(err.text, k_bad[i].where_what)) {
             fail_msg("case %zu: error\n  '%s'\nlacks\n  '%s'", i, err.text, k_bad[i].where_what);
         }
         assert_true(err.line > 0);
+        db = parse(k_bad[i].text, &err);
+        if (!db) {
+            fail_msg("case %zu: tolerant parse failed: %s", i, err.text);
+            return;
+        }
+        if (warning_with(db, k_bad[i].where_what) < 0) {
+            fail_msg("case %zu: no warning with '%s' (%zu warnings, first '%s')", i, k_bad[i].where_what, db->n_warnings,
+                     db->n_warnings ? db->warnings[0] : "");
+        }
+        dbc_free(db);
     }
 }
 
@@ -222,11 +253,21 @@ static void test_garbage_and_overlong(void **state)
     for (int i = 0; i < 256; i++) {
         bin[i] = (char)(i * 37 + 11);
     }
-    assert_null(dbc_parse_string(bin, sizeof bin, "g.dbc", &err));
+    bin[0] = 'x'; /* no NUL byte: it is read as text, every line a warning */
+    for (int i = 1; i < 256; i++) {
+        bin[i] = bin[i] ? bin[i] : ' ';
+    }
+    dbc_db *gdb = dbc_parse_string(bin, sizeof bin, "g.dbc", &err);
+    assert_non_null(gdb);
+    assert_int_equal(gdb->n_messages, 0);
+    assert_true(gdb->n_warnings > 0);
+    assert_non_null(strstr(gdb->warnings[0], "g.dbc:1:"));
+    dbc_free(gdb);
+    assert_null(dbc_parse_string_ex(bin, sizeof bin, "g.dbc", DBC_PARSE_STRICT, &err));
     assert_non_null(strstr(err.text, "g.dbc:1:"));
-    /* NUL bytes in the middle */
+    /* NUL bytes: not a text file, an error even without strict */
     assert_null(dbc_parse_string("BO_ 1 A: 8 X\n\0\0", 15, "n.dbc", &err));
-    assert_non_null(strstr(err.text, "n.dbc:2:1: expected a keyword"));
+    assert_non_null(strstr(err.text, "n.dbc:2:1: NUL byte: this is not a DBC text file"));
     /* overlong identifier */
     size_t big = DBC_MAX_NAME_LEN + 10;
     char *s = malloc(big + 32);
@@ -234,13 +275,13 @@ static void test_garbage_and_overlong(void **state)
     memcpy(s, "BO_ 1 ", 6);
     memset(s + 6, 'a', big);
     strcpy(s + 6 + big, ": 8 X\n");
-    assert_null(dbc_parse_string(s, strlen(s), "l.dbc", &err));
+    assert_null(dbc_parse_string_ex(s, strlen(s), "l.dbc", DBC_PARSE_STRICT, &err));
     assert_non_null(strstr(err.text, "message name is 1034 characters long; at most 1024"));
     /* overlong number */
     memset(s, '1', big);
     memcpy(s, "BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (", 30);
     s[big] = '\0';
-    assert_null(dbc_parse_string(s, strlen(s), "l.dbc", &err));
+    assert_null(dbc_parse_string_ex(s, strlen(s), "l.dbc", DBC_PARSE_STRICT, &err));
     assert_non_null(strstr(err.text, "number longer than"));
     free(s);
     /* empty input is an empty database */
@@ -314,6 +355,112 @@ static void test_skipped_signals(void **state)
     dbc_free(db);
 }
 
+/* The constructs of real files the parser must load (issue 13), each with
+ * what canmatrix reads from it. */
+static void test_field_constructs(void **state)
+{
+    (void)state;
+    dbc_error err;
+    dbc_db *db = parse("BU_:\n  ECU1 ECU2\n  3rdParty\n"
+                       "BO_ 3221225472 VECTOR__INDEPENDENT_SIG_MSG: 0 Vector__XXX\n"
+                       " SG_ Free : 0|8@1+ (1,0) [0|0] \"\" Vector__XXX\n"
+                       "BO_ 256 Two: 8 ECU1\n"
+                       " SG_ S1 M : 0|4@1+ (1,0) [0|0] \"\" ECU2\n"
+                       " SG_ S2 M : 4|4@1+ (1,0) [0|0] \"\" ECU2\n"
+                       " SG_ A m1 : 8|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       " SG_ B m2 : 8|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       "BO_ 418381566 NoBit31: 8 ECU1\n"
+                       " SG_ 1stSig : 0|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       "BO_ 2147484160 Ext: 8 ECU1\n"
+                       " SG_ Sw M : 0|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       " SG_ Sub m3M : 8|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       " SG_ Leaf m7 : 16|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       "BO_ 300 Dup: 8 ECU1\n"
+                       " SG_ D1 : 0|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       "BO_ 300 Dup2: 8 ECU1\n"
+                       " SG_ D2 : 0|8@1+ (1,0) [0|0] \"\" ECU2\n"
+                       "BA_DEF_ BO_ \"GenMsgSendType\" ENUM \"Cyclic\",\"Event\";\n"
+                       "BA_DEF_DEF_ \"GenMsgSendType\" \"\";\n"
+                       "CM_ SG_ 3221225472 Free \"free signal\";\n"
+                       "CM_ SG_ 300 D1 \"first\";\n"
+                       "CM_ SG_ 300 D2 \"second\";\n"
+                       "CM_ BO_ 418381566 \"no bit 31\";\n"
+                       "SG_MUL_VAL_ 2147484160 Sub Sw 3-3;\n"
+                       "SG_MUL_VAL_ 2147484160 Leaf Sub 7-7, 9-12;\n",
+                       &err);
+    if (!db) {
+        fail_msg("%s", err.text);
+        return;
+    }
+    for (size_t i = 0; i < db->n_warnings; i++) {
+        printf("  warning: %s\n", db->warnings[i]);
+    }
+    assert_int_equal(db->n_nodes, 3);
+    assert_string_equal(db->nodes[2].name, "3rdParty");
+    assert_int_equal(db->n_messages, 5); /* the pseudo-message is not a frame */
+    assert_null(dbc_find_message(db, "VECTOR__INDEPENDENT_SIG_MSG"));
+    const dbc_message *two = dbc_find_message(db, "Two");
+    assert_int_equal(two->mux_index, 1);
+    assert_true(two->signals[0].is_switch);
+    assert_int_equal(dbc_find_signal(two, "B")->mux_switch, 1); /* no SG_MUL_VAL_: the last M, as canmatrix */
+    assert_true(warning_with(db, "message 'Two' has 2 multiplexors (M) and no SG_MUL_VAL_ for signal 'A'") >= 0);
+    const dbc_message *nb = dbc_find_message_by_id(db, 0x18EFFEFEu, true);
+    assert_non_null(nb);
+    assert_string_equal(nb->name, "NoBit31");
+    assert_string_equal(nb->comment, "no bit 31");
+    assert_non_null(dbc_find_signal(nb, "1stSig"));
+    assert_true(warning_with(db, "t.dbc:11:5: message ID 418381566 (0x18EFFEFE) is above 0x7FF without bit 31") >= 0);
+    assert_true(warning_with(db, "signal name '1stSig' starts with a digit") >= 0);
+    const dbc_message *ext = dbc_find_message(db, "Ext");
+    const dbc_signal *sub = dbc_find_signal(ext, "Sub"), *leaf = dbc_find_signal(ext, "Leaf");
+    assert_true(sub->is_switch);
+    assert_int_equal(sub->mux_role, DBC_MUX_MULTIPLEXED);
+    assert_int_equal(leaf->mux_switch, 1);
+    assert_int_equal(leaf->n_mux_ranges, 2);
+    assert_int_equal(leaf->mux_ranges[1].lo, 9);
+    assert_int_equal(leaf->mux_ranges[1].hi, 12);
+    /* reused ID: both kept, decoding finds the first, comments go by signal */
+    assert_string_equal(dbc_find_message_by_id(db, 300, false)->name, "Dup");
+    assert_string_equal(dbc_find_signal(dbc_find_message(db, "Dup"), "D1")->comment, "first");
+    assert_string_equal(dbc_find_signal(dbc_find_message(db, "Dup2"), "D2")->comment, "second");
+    /* ENUM default "" is no value */
+    const dbc_attr_value *st = dbc_attr_get(db, two->attrs, two->n_attrs, "GenMsgSendType");
+    assert_non_null(st);
+    assert_string_equal(st->string, "");
+    assert_string_equal(two->send_type, "");
+    assert_int_equal(warning_with(db, "GenMsgSendType"), -1);
+    assert_int_equal(warning_with(db, "Free"), -1); /* the pseudo-message is valid DBC */
+    dbc_free(db);
+}
+
+/* A BO_ line that cannot be read drops its message and its signals (one
+ * warning, not one per SG_); the messages after it load. */
+static void test_bad_message_skipped(void **state)
+{
+    (void)state;
+    dbc_error err;
+    dbc_db *db = parse("BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n"
+                       "BO_ 2 B 8 X\n SG_ T : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ U : 8|8@1+ (1,0) [0|0] \"\" X\n"
+                       "BO_ 3 C: 8 X\n SG_ V : 0|8@1+ (1,0) [0|0] \"\" X\n SG_ W : 8|8@1+ (1,0 [0|0] \"\" X\n"
+                       " SG_ Y : 16|8@1+ (1,0) [0|0] \"\" X\n",
+                       &err);
+    if (!db) {
+        fail_msg("%s", err.text);
+        return;
+    }
+    assert_int_equal(db->n_messages, 2);
+    assert_string_equal(db->messages[1].name, "C");
+    assert_int_equal(db->messages[1].n_signals, 2); /* V and Y; W skipped */
+    assert_int_equal(db->n_warnings, 3);
+    assert_non_null(strstr(db->warnings[0], "t.dbc:3:9: expected ':' after the message name, found '8'; message skipped"));
+    for (size_t i = 0; i < db->n_warnings; i++) {
+        printf("  warning: %s\n", db->warnings[i]);
+    }
+    assert_non_null(strstr(db->warnings[1], "t.dbc:8:22: expected ')' after offset, found '['; signal skipped"));
+    assert_non_null(strstr(db->warnings[2], "t.dbc: 2 SG_ lines under dropped messages skipped"));
+    dbc_free(db);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -324,6 +471,8 @@ int main(void)
         cmocka_unit_test(test_garbage_and_overlong),
         cmocka_unit_test(test_dangling_refs_are_warnings),
         cmocka_unit_test(test_skipped_signals),
+        cmocka_unit_test(test_field_constructs),
+        cmocka_unit_test(test_bad_message_skipped),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

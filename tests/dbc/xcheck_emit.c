@@ -6,6 +6,11 @@
  *   D <msg> <hex bytes>         -> D <n> {<sig> s<int>|u<uint>|f <phys %.17g>}  dbc_message_decode
  *   M <msg> <phys> <phys> ...   -> M <hex bytes> <n saturated>           dbc_message_encode
  * The parser's warnings go to stderr as "warning: ..." lines.
+ * xcheck_emit FILE.dbc --layout prints what was loaded instead, one line each:
+ *   NODE <name>
+ *   MSG <name> <id hex> <0|1 extended> <dlc> <comment or ->
+ *   SIG <name> <start> <len> <1 Intel|0 Motorola> <+|-> <factor> <offset> <mux> <switch> <ranges> <comment or ->
+ *   with mux - | M | m<N> | m<N>M, switch the selecting signal or -, ranges lo-hi,... or -.
  * Errors go to stderr with exit status 2. */
 #define _POSIX_C_SOURCE 200809L /* strtok_r */
 #include <inttypes.h>
@@ -33,8 +38,8 @@ static int die(unsigned long line, const char *what)
 
 int main(int argc, char **argv)
 {
-    if (argc != 2) {
-        fprintf(stderr, "usage: xcheck_emit FILE.dbc < cases\n");
+    if (argc != 2 && !(argc == 3 && strcmp(argv[2], "--layout") == 0)) {
+        fprintf(stderr, "usage: xcheck_emit FILE.dbc [--layout] < cases\n");
         return 2;
     }
     dbc_error err = {0};
@@ -45,6 +50,35 @@ int main(int argc, char **argv)
     }
     for (size_t i = 0; i < db->n_warnings; i++) {
         fprintf(stderr, "warning: %s\n", db->warnings[i]);
+    }
+    if (argc == 3) {
+        for (size_t i = 0; i < db->n_nodes; i++) {
+            printf("NODE %s\n", db->nodes[i].name);
+        }
+        for (size_t i = 0; i < db->n_messages; i++) {
+            const dbc_message *m = &db->messages[i];
+            printf("MSG %s %X %d %u %s\n", m->name, (unsigned)m->id, m->extended, m->dlc_bytes,
+                   m->comment ? m->comment : "-");
+            for (size_t k = 0; k < m->n_signals; k++) {
+                const dbc_signal *s = &m->signals[k];
+                printf("SIG %s %u %u %d %c %.17g %.17g ", s->name, s->start_bit, s->length_bits, s->byte_order == DBC_INTEL,
+                       s->is_signed ? '-' : '+', s->factor, s->offset);
+                if (s->mux_role == DBC_MUX_SWITCH) {
+                    printf("M - ");
+                } else if (s->mux_role == DBC_MUX_MULTIPLEXED) {
+                    printf("m%" PRIu64 "%s %s ", s->mux_value, s->is_switch ? "M" : "",
+                           s->mux_switch >= 0 ? m->signals[s->mux_switch].name : "-");
+                } else {
+                    printf("- - ");
+                }
+                for (size_t r = 0; r < s->n_mux_ranges; r++) {
+                    printf("%s%" PRIu64 "-%" PRIu64, r ? "," : "", s->mux_ranges[r].lo, s->mux_ranges[r].hi);
+                }
+                printf("%s %s\n", s->n_mux_ranges ? "" : "-", s->comment ? s->comment : "-");
+            }
+        }
+        dbc_free(db);
+        return 0;
     }
     static char line[1 << 16];
     unsigned long ln = 0;

@@ -1,18 +1,11 @@
 /* candump log reader/writer (see canlog.h). */
 #include "canlog.h"
+#include "canlog_internal.h"
 
 #include <errno.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
-
-struct canlog_reader {
-    FILE *f;
-    bool close_f;
-    char *name;
-    unsigned line;
-    unsigned skipped;
-};
 
 bool canlog_fd_len_valid(unsigned len)
 {
@@ -20,7 +13,7 @@ bool canlog_fd_len_valid(unsigned len)
            len == 64u;
 }
 
-static void lerr(canlog_error *err, const char *src, unsigned line, size_t col0, const char *fmt, ...)
+void canlog_set_error(canlog_error *err, const char *src, unsigned line, size_t col0, const char *fmt, ...)
 {
     if (!err) {
         return;
@@ -38,6 +31,8 @@ static void lerr(canlog_error *err, const char *src, unsigned line, size_t col0,
         (void)snprintf(err->text, sizeof err->text, "%s:%u:%u: %s", src ? src : "<line>", line, err->column, msg);
     }
 }
+
+#define lerr canlog_set_error
 
 static int hexval(char c)
 {
@@ -75,6 +70,9 @@ int canlog_parse_line(const char *l, size_t n, const char *src, unsigned ln, can
         return -1;
     }
     if (n > 0 && l[n - 1] == '\n') {
+        n--;
+    }
+    if (n > 0 && l[n - 1] == '\r') {
         n--;
     }
     if (n == 0 || l[0] != '(') {
@@ -365,10 +363,21 @@ int canlog_write(FILE *out, const canlog_frame *f)
     return fwrite(line, 1, (size_t)n, out) == (size_t)n ? 0 : -1;
 }
 
-canlog_reader *canlog_open(const char *path, canlog_error *err)
+canlog_reader *canlog_open(const char *path, canlog_error *err) { return canlog_open_as(path, CANLOG_FMT_CANDUMP, err); }
+
+canlog_reader *canlog_open_as(const char *path, canlog_fmt fmt, canlog_error *err)
 {
     if (!path) {
         lerr(err, "(null)", 0, 0, "no file name");
+        return NULL;
+    }
+    if (fmt == CANLOG_FMT_AUTO) {
+        fmt = canlog_fmt_of_path(path, err);
+    }
+    if (fmt != CANLOG_FMT_CANDUMP && fmt != CANLOG_FMT_ASC && fmt != CANLOG_FMT_CSV) {
+        if (fmt != CANLOG_FMT_UNKNOWN) { /* canlog_fmt_of_path filled *err for UNKNOWN */
+            lerr(err, path, 0, 0, "unknown log format (valid: " CANLOG_FMT_NAMES ")");
+        }
         return NULL;
     }
     canlog_reader *r = calloc(1, sizeof *r);
@@ -394,8 +403,12 @@ canlog_reader *canlog_open(const char *path, canlog_error *err)
         return NULL;
     }
     memcpy(r->name, path, pl + 1);
+    r->fmt = fmt;
     return r;
 }
+
+canlog_fmt canlog_reader_fmt(const canlog_reader *r) { return r ? r->fmt : CANLOG_FMT_UNKNOWN; }
+unsigned long canlog_frames(const canlog_reader *r) { return r ? r->frames : 0; }
 
 int canlog_next(canlog_reader *r, canlog_frame *out, canlog_error *err)
 {
@@ -403,7 +416,7 @@ int canlog_next(canlog_reader *r, canlog_frame *out, canlog_error *err)
         lerr(err, "(null)", 0, 0, "missing argument");
         return -1;
     }
-    char buf[CANLOG_LINE_MAX + 2];
+    char buf[CANLOG_READ_LINE_MAX + 2];
     for (;;) {
         size_t n = 0;
         int c = 0;
@@ -420,22 +433,52 @@ int canlog_next(canlog_reader *r, canlog_frame *out, canlog_error *err)
             }
         }
         if (!any) {
+            if (r->frames == 0 && r->unrecognised > 0 && !r->eof_reported) {
+                r->eof_reported = true;
+                lerr(err, r->name, 0, 0,
+                     "no %s frame in %u line%s: not a %s log (formats: .log candump -L, .asc Vector ASC, .csv "
+                     "python-can CSV; or give the format)",
+                     canlog_fmt_name(r->fmt), r->line, r->line == 1 ? "" : "s", canlog_fmt_name(r->fmt));
+                return -1;
+            }
             return 0;
         }
         r->line++;
         if (overlong) {
-            lerr(err, r->name, r->line, sizeof buf - 1, "line longer than %u characters", CANLOG_LINE_MAX);
+            lerr(err, r->name, r->line, sizeof buf - 1, "line longer than %u characters", CANLOG_READ_LINE_MAX);
             return -1;
+        }
+        if (n > 0 && buf[n - 1] == '\r') { /* CRLF line ends (can-utils reads them too) */
+            n--;
         }
         if (memchr(buf, '\0', n)) {
             lerr(err, r->name, r->line, (size_t)((char *)memchr(buf, '\0', n) - buf), "NUL byte in the line");
             return -1;
         }
-        int rc = canlog_parse_line(buf, n, r->name, r->line, out, err);
-        if (rc != 0) {
+        int rc;
+        if (r->fmt == CANLOG_FMT_ASC) {
+            rc = canlog_asc_line(r, buf, n, out, err);
+        } else if (r->fmt == CANLOG_FMT_CSV) {
+            rc = canlog_csv_line(r, buf, n, out, err);
+        } else {
+            rc = canlog_parse_line(buf, n, r->name, r->line, out, err);
+            size_t k = 0;
+            while (k < n && (buf[k] == ' ' || buf[k] == '\t')) {
+                k++;
+            }
+            if (rc == 0 && k < n) {
+                rc = 2; /* a non-blank line that is no candump frame */
+            }
+        }
+        if (rc == 1) {
+            r->frames++;
+            return 1;
+        }
+        if (rc < 0) {
             return rc;
         }
         r->skipped++;
+        r->unrecognised += rc == 2 ? 1u : 0u;
     }
 }
 

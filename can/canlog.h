@@ -1,4 +1,37 @@
-/* canlog: candump log files (`candump -L`, read by canplayer, log2asc, log2long).
+/* canlog: CAN log files behind one reader/writer interface.
+ *
+ * Formats (canlog_fmt), chosen from the file name's extension or given:
+ *   .log  candump -L (can-utils; canplayer, log2asc read it)   CANLOG_FMT_CANDUMP
+ *   .asc  Vector ASC (CANoe/CANalyzer; classic and CAN FD)      CANLOG_FMT_ASC
+ *   .csv  python-can's CSV (can.CSVWriter/CSVReader)            CANLOG_FMT_CSV
+ * Any other extension is an error that names the valid ones (never a silent
+ * empty log); so is a file with lines but not one frame of its format.
+ * All formats read to the same canlog_frame (absolute time in microseconds,
+ * interface, SocketCAN ID flags, FD flags, direction).
+ *
+ * Vector ASC as read and written here (the subset can-utils' log2asc/asc2log
+ * and python-can write):
+ *   header  "date <weekday> <month> <day> <h:m:s[.ms]> [am|pm] <year>" (taken
+ *           as UTC), "base hex|dec  timestamps absolute|relative", "[no]
+ *           internal events logged", "Begin Triggerblock <date>", "// ...";
+ *   classic "<t> <ch> <id>[x] Rx|Tx d <dlc> <bytes...> [anything]"
+ *           "<t> <ch> <id>[x] Rx|Tx r [<dlc>]"     remote frame
+ *           "<t> <ch> ErrorFrame"                   error frame (read as
+ *                                                   20000080#00.. as asc2log)
+ *   CAN FD  "<t> CANFD <ch> Rx|Tx <id>[x] [name] <brs> <esi> <dlc> <len> <bytes...> [anything]"
+ *   <t> is seconds since the date line, channel n is read as interface
+ *   "can<n-1>"; written channels number the interfaces 1, 2, ... in order of
+ *   appearance; the date line is the first frame's time (UTC) cut to the
+ *   millisecond and times are relative to it. Other event lines
+ *   (statistics, status, J1939, ...) are skipped and counted. A classic DLC
+ *   9..15 (len8_dlc) is read from "d 9".."d f" but written as "d 8", as
+ *   log2asc writes it (asc2log skips such lines).
+ * python-can CSV: header "timestamp,arbitration_id,extended,remote,error,dlc,data",
+ *   rows "1700000000.100000,0x123,0,0,0,4,3q2+7w==" (data base64). It has no
+ *   CAN FD flags: a row longer than 8 bytes reads as an FD frame without
+ *   BRS/ESI, and writing an FD frame of <= 8 bytes or with flags is an error.
+ *
+ * candump -L:
  *
  * One frame per line:
  *
@@ -42,7 +75,8 @@ extern "C" {
 #endif
 
 #define CANLOG_IFNAME_MAX 15u   /* characters, as IFNAMSIZ - 1 */
-#define CANLOG_LINE_MAX 256u    /* longest valid line is < 200 characters + newline */
+#define CANLOG_LINE_MAX 256u    /* longest valid candump line is < 200 characters + newline */
+#define CANLOG_READ_LINE_MAX 1024u /* lines read (ASC FD lines with 64 bytes are ~400) */
 
 typedef struct canlog_frame {
     uint64_t ts_sec;
@@ -84,8 +118,10 @@ typedef struct canlog_reader canlog_reader;
 canlog_reader *canlog_open(const char *path, canlog_error *err);
 /* Next frame: 1 frame, 0 end of file, -1 error (*err says where and why; the
  * offending line is consumed, so reading may continue). Non-frame lines are
- * skipped and counted in canlog_skipped(). Lines longer than CANLOG_LINE_MAX
- * are an error. */
+ * skipped and counted in canlog_skipped(); a trailing '\r' (CRLF) is
+ * ignored. Lines longer than CANLOG_READ_LINE_MAX are an error, and so is
+ * the end of a file that had lines but no frame of its format (-1 once, then
+ * 0): it is not a log of that format. */
 int canlog_next(canlog_reader *r, canlog_frame *out, canlog_error *err);
 unsigned canlog_line(const canlog_reader *r);     /* line number of the last line read */
 unsigned canlog_skipped(const canlog_reader *r);  /* non-frame lines skipped so far */
@@ -93,6 +129,41 @@ void canlog_close(canlog_reader *r);
 
 /* Valid CAN FD payload lengths: 0..8, 12, 16, 20, 24, 32, 48, 64. */
 bool canlog_fd_len_valid(unsigned len);
+
+/* ---- formats --------------------------------------------------------------- */
+
+typedef enum canlog_fmt {
+    CANLOG_FMT_UNKNOWN = -1,
+    CANLOG_FMT_AUTO = 0, /* from the extension (canlog_fmt_of_path) */
+    CANLOG_FMT_CANDUMP,
+    CANLOG_FMT_ASC,
+    CANLOG_FMT_CSV
+} canlog_fmt;
+
+#define CANLOG_FMT_NAMES "candump, asc, csv"
+
+/* "candump" (or "log"), "asc", "csv" -> format; CANLOG_FMT_UNKNOWN otherwise. */
+canlog_fmt canlog_fmt_parse(const char *name);
+const char *canlog_fmt_name(canlog_fmt f);
+/* From the extension: .log candump, .asc ASC, .csv CSV (any case); "-" is
+ * candump. Otherwise CANLOG_FMT_UNKNOWN and *err says what is valid (BLF and
+ * TRC get a conversion hint). */
+canlog_fmt canlog_fmt_of_path(const char *path, canlog_error *err);
+
+/* Open for reading in format `fmt` (CANLOG_FMT_AUTO: from the extension).
+ * canlog_open(path) is canlog_open_as(path, CANLOG_FMT_CANDUMP). */
+canlog_reader *canlog_open_as(const char *path, canlog_fmt fmt, canlog_error *err);
+canlog_fmt canlog_reader_fmt(const canlog_reader *r);
+unsigned long canlog_frames(const canlog_reader *r); /* frames returned so far */
+
+/* Writer in any format ("-" = stdout). canlog_put: 0, or -1 with *err (a
+ * frame the format cannot carry, a write error). canlog_finish writes the
+ * format's trailer, closes and frees (NULL is fine): 0 or -1 (write error).
+ * Allocates in canlog_create only. */
+typedef struct canlog_writer canlog_writer;
+canlog_writer *canlog_create(const char *path, canlog_fmt fmt, canlog_error *err);
+int canlog_put(canlog_writer *w, const canlog_frame *f, canlog_error *err);
+int canlog_finish(canlog_writer *w, canlog_error *err);
 
 #ifdef __cplusplus
 }

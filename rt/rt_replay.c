@@ -23,7 +23,8 @@ static int64_t frame_ns(const canlog_frame *f)
 static int read_log(const char *path, log_frames *out, char *err, size_t errlen)
 {
     canlog_error e;
-    canlog_reader *r = canlog_open(path, &e);
+    canlog_fmt fmt = canlog_fmt_of_path(path, NULL); /* .asc / .csv by extension, anything else candump -L */
+    canlog_reader *r = canlog_open_as(path, fmt == CANLOG_FMT_UNKNOWN ? CANLOG_FMT_CANDUMP : fmt, &e);
     if (r == NULL) {
         snprintf(err, errlen, "%s", e.text);
         return -1;

@@ -1,7 +1,7 @@
 /* airbrake dbc: inspect a DBC file, decode candump logs with it.
  *
  *   airbrake dbc show FILE.dbc [--strict]
- *   airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939] [--strict]
+ *   airbrake dbc decode FILE.dbc LOG [--format F] [--out CSV] [--j1939] [--strict]
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,7 +14,7 @@
 static void print_usage(FILE *f)
 {
     fprintf(f, "usage: airbrake dbc show FILE.dbc [--strict]\n"
-               "       airbrake dbc decode FILE.dbc LOG [--out CSV] [--j1939] [--strict]\n"
+               "       airbrake dbc decode FILE.dbc LOG [--format F] [--out CSV] [--j1939] [--strict]\n"
                "\n"
                "The DBC is loaded as far as it can be: a line or message that cannot be\n"
                "read is skipped with a warning (file:line:column: what was wrong);\n"
@@ -22,10 +22,12 @@ static void print_usage(FILE *f)
                "\n"
                "show    lists messages (ID, DLC, cycle time, send type), their signals\n"
                "        (position, scaling, unit, range) and the bus load at 250 and 500 kbit/s.\n"
-               "decode  turns a candump -L log into CSV (stdout unless --out): one row per\n"
+               "decode  turns a CAN log into CSV (stdout unless --out): one row per\n"
                "        frame whose ID the DBC defines, one column per DBC signal (header\n"
                "        'MESSAGE.SIGNAL [unit]'); cells of signals not in that frame stay empty.\n"
                "        Frames with unknown IDs, RTR and error frames are counted, not written.\n"
+               "        The log format comes from the extension (.log candump -L, .asc Vector\n"
+               "        ASC, .csv python-can CSV) or --format candump|asc|csv.\n"
                "        --j1939: a 29-bit frame without an exact ID match is matched by its PGN\n"
                "        (priority and source address ignored) when exactly one message has it.\n");
 }
@@ -181,7 +183,8 @@ static void csv_cell(FILE *f, const char *s)
     fputc('"', f);
 }
 
-static int cmd_decode(const char *dbc_path, const char *log_path, const char *out_path, bool j1939, bool strict)
+static int cmd_decode(const char *dbc_path, const char *log_path, canlog_fmt fmt, const char *out_path, bool j1939,
+                      bool strict)
 {
     dbc_db *db = load(dbc_path, strict);
     if (!db) {
@@ -189,7 +192,7 @@ static int cmd_decode(const char *dbc_path, const char *log_path, const char *ou
     }
     print_warnings(stderr, db);
     canlog_error lerr = {0};
-    canlog_reader *r = canlog_open(log_path, &lerr);
+    canlog_reader *r = canlog_open_as(log_path, fmt, &lerr);
     if (!r) {
         fprintf(stderr, "airbrake dbc: %s\n", lerr.text);
         dbc_free(db);
@@ -336,20 +339,29 @@ int airbrake_cmd_dbc(int argc, char **argv)
     if (argc >= 4 && strcmp(argv[1], "decode") == 0) {
         const char *out = NULL;
         bool j1939 = false, strict = false;
+        canlog_fmt fmt = CANLOG_FMT_AUTO;
         for (int i = 4; i < argc; i++) {
             if (strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
                 out = argv[++i];
+            } else if (strcmp(argv[i], "--format") == 0 && i + 1 < argc) {
+                fmt = canlog_fmt_parse(argv[++i]);
+                if (fmt == CANLOG_FMT_UNKNOWN) {
+                    fprintf(stderr, "airbrake dbc decode: --format '%s' is not known (valid: " CANLOG_FMT_NAMES ")\n",
+                            argv[i]);
+                    return 2;
+                }
             } else if (strcmp(argv[i], "--j1939") == 0) {
                 j1939 = true;
             } else if (strcmp(argv[i], "--strict") == 0) {
                 strict = true;
             } else {
-                fprintf(stderr, "airbrake dbc decode: unexpected argument '%s' (valid: --out CSV, --j1939, --strict)\n",
+                fprintf(stderr,
+                        "airbrake dbc decode: unexpected argument '%s' (valid: --format F, --out CSV, --j1939, --strict)\n",
                         argv[i]);
                 return 2;
             }
         }
-        return cmd_decode(argv[2], argv[3], out, j1939, strict);
+        return cmd_decode(argv[2], argv[3], fmt, out, j1939, strict);
     }
     if (argc >= 2) {
         fprintf(stderr, "airbrake dbc: unknown or incomplete subcommand '%s' (valid: show, decode)\n", argv[1]);

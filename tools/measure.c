@@ -457,7 +457,8 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
     dbc_map *map = dbc_map_parse_file(map_path, db, in_q, 2, out_q, sizeof out_q / sizeof out_q[0], &de);
     if (!map) { snprintf(err, errlen, "%s", de.text); dbc_free(db); return -1; }
     canlog_error le = {0};
-    canlog_reader *r = canlog_open(log_path, &le);
+    canlog_fmt lf = canlog_fmt_of_path(log_path, NULL); /* .asc: Vector ASC; else candump -L */
+    canlog_reader *r = canlog_open_as(log_path, lf == CANLOG_FMT_ASC ? lf : CANLOG_FMT_CANDUMP, &le);
     if (!r) { snprintf(err, errlen, "%s", le.text); dbc_map_free(map); dbc_free(db); return -1; }
     size_t nb = map->n_bindings;
     meas_channel *per = calloc(nb ? nb : 1, sizeof *per);   /* one series per binding */
@@ -533,6 +534,7 @@ int meas_read(const char *path, const meas_map *map, const char *dbc_path, const
     int c;
     while ((c = fgetc(fp)) != EOF && isspace(c)) {}
     fclose(fp);
-    if (c == '(') return meas_read_candump(path, dbc_path, map_path, m, err, errlen);
+    if (c == '(' || canlog_fmt_of_path(path, NULL) == CANLOG_FMT_ASC)
+        return meas_read_candump(path, dbc_path, map_path, m, err, errlen);
     return meas_read_csv(path, map, m, err, errlen);
 }

@@ -47,3 +47,8 @@ add_test(NAME dbc_xcheck_constructs
 
 # --strict turns the warnings of such a file into an error (exit status 2).
 add_test(NAME cli_dbc_strict COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dbc_strict.sh $<TARGET_FILE:airbrake>)
+
+# Log formats (candump -L, Vector ASC, python-can CSV) against python-can and
+# can-utils' log2asc/asc2log on a generated log: the same frames, times, flags.
+add_test(NAME canlog_formats_xcheck
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/canlog_formats_xcheck.py $<TARGET_FILE:canlog_tool>)

@@ -1,5 +1,6 @@
 /* canlog_tool: helper of canlog_canutils.py.
  *   canlog_tool cat FILE            read FILE with canlog_next, write every frame with canlog_write
+ *   canlog_tool convert IN OUT      read IN, write OUT, formats from the extensions (canlog_open_as/canlog_create)
  *   canlog_tool gen SEED N TRUTH    write N random frames (log on stdout) and their fields to TRUTH:
  *                                   "<can_id hex> <len> <fd> <flags> <data hex or ->" per line */
 #include <stdio.h>
@@ -37,6 +38,31 @@ int main(int argc, char **argv)
         }
         canlog_close(r);
         if (rc < 0) {
+            fprintf(stderr, "canlog_tool: %s\n", err.text);
+            return 2;
+        }
+        return 0;
+    }
+    if (argc == 4 && strcmp(argv[1], "convert") == 0) {
+        canlog_error err = {0};
+        canlog_reader *r = canlog_open_as(argv[2], CANLOG_FMT_AUTO, &err);
+        canlog_writer *w = r ? canlog_create(argv[3], CANLOG_FMT_AUTO, &err) : NULL;
+        if (!w) {
+            fprintf(stderr, "canlog_tool: %s\n", err.text);
+            canlog_close(r);
+            return 2;
+        }
+        canlog_frame f;
+        int rc;
+        while ((rc = canlog_next(r, &f, &err)) == 1 && canlog_put(w, &f, &err) == 0) {
+        }
+        canlog_close(r);
+        if (rc != 0) {
+            fprintf(stderr, "canlog_tool: %s\n", err.text);
+            (void)canlog_finish(w, NULL);
+            return 2;
+        }
+        if (canlog_finish(w, &err) != 0) {
             fprintf(stderr, "canlog_tool: %s\n", err.text);
             return 2;
         }

@@ -31,4 +31,21 @@ rc=$?
 set -e
 [ "$rc" -eq 2 ] || { echo "expected exit 2, got $rc"; exit 1; }
 grep -q "bad.log:1:4: expected exactly 6 decimals" "$tmp/err2" || { cat "$tmp/err2"; exit 1; }
-echo "cli_dbc: decode CSV matches, errors located"
+# the same log as Vector ASC (written by can-utils' log2asc): the same rows
+# apart from the time (ASC times count from its date line) and interface
+log2asc -I "$src/tests/dbc/data/airbrake.log" -O "$tmp/a.asc" can0 vcan0 >/dev/null
+"$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$tmp/a.asc" --out "$tmp/a.csv" 2>"$tmp/err5"
+diff <(cut -d, -f3- "$src/tests/dbc/data/airbrake_decode.csv") <(cut -d, -f3- "$tmp/a.csv") ||
+  { echo "ASC decode differs"; exit 1; }
+grep -q "4 rows" "$tmp/err5" || { cat "$tmp/err5"; exit 1; }
+# --format overrides the extension; an unknown format or a log without frames is an error, not 0 rows
+cp "$tmp/a.asc" "$tmp/a.txt"
+"$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$tmp/a.txt" --format asc --out "$tmp/b.csv" 2>/dev/null
+cmp -s "$tmp/a.csv" "$tmp/b.csv" || { echo "--format asc differs"; exit 1; }
+for f in a.txt; do
+  set +e; "$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$tmp/$f" >/dev/null 2>"$tmp/err6"; rc=$?; set -e
+  [ "$rc" -eq 2 ] && grep -q "unknown log format '.txt'" "$tmp/err6" || { echo "rc $rc"; cat "$tmp/err6"; exit 1; }
+done
+set +e; "$airbrake" dbc decode "$src/dbc/airbrake.dbc" "$tmp/a.asc" --format candump >/dev/null 2>"$tmp/err7"; rc=$?; set -e
+[ "$rc" -eq 2 ] && grep -q "no candump -L frame in" "$tmp/err7" || { echo "rc $rc"; cat "$tmp/err7"; exit 1; }
+echo "cli_dbc: decode CSV matches (candump and ASC), errors located"

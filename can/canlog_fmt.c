@@ -60,7 +60,8 @@ canlog_fmt canlog_fmt_of_path(const char *path, canlog_error *err)
     }
     const char *hint = "";
     if (strcasecmp(ext, "blf") == 0 || strcasecmp(ext, "trc") == 0) {
-        hint = "; convert it with python-can: python3 -m can.logconvert FILE out.asc";
+        hint = "; BLF and TRC are not read or written here: python-can converts them (python3 -m can.logconvert IN "
+               "OUT.asc)";
     }
     canlog_set_error(err, path, 0, 0,
                      "unknown log format '%s%s' (valid: .log candump -L, .asc Vector ASC, .csv python-can CSV; or "

@@ -330,6 +330,12 @@ dbc_status dbc_message_encode(const dbc_message *msg, const double *values, uint
 int dbc_message_decode(const dbc_message *msg, const uint8_t *data, size_t len_bytes, double *values,
                        uint8_t *present);
 
+/* The sum-of-bytes checksum many proprietary messages carry (e.g.
+ * dbc/airbrake.dbc's PedalCmd_Checksum: "sum of bytes 0..6 modulo 256"):
+ * the sum of the bytes of data[0..len_bytes) that signal `cks` does not
+ * touch, modulo 2^length_bits (at most 2^8). No allocation. */
+unsigned dbc_checksum_sum8(const dbc_signal *cks, const uint8_t *data, size_t len_bytes);
+
 /* ---- bus load ------------------------------------------------------------ */
 
 /* Length in bits of one classic CAN data frame with `dlc_bytes` (0..8) data

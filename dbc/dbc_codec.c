@@ -341,6 +341,22 @@ int dbc_message_decode(const dbc_message *msg, const uint8_t *data, size_t len_b
     return n;
 }
 
+unsigned dbc_checksum_sum8(const dbc_signal *cks, const uint8_t *data, size_t len_bytes)
+{
+    if (!cks || !data || len_bytes > DBC_MAX_FRAME_BYTES || !sig_ok(cks)) {
+        return 0;
+    }
+    uint8_t mask[DBC_MAX_FRAME_BYTES] = {0};
+    (void)dbc_raw_insert(cks, UINT64_MAX, mask, len_bytes);
+    unsigned sum = 0;
+    for (size_t i = 0; i < len_bytes; i++) {
+        if (mask[i] == 0) {
+            sum += data[i];
+        }
+    }
+    return sum & (unsigned)mask_bits(cks->length_bits < 8u ? cks->length_bits : 8u);
+}
+
 /* ---- bus load ---------------------------------------------------------------- */
 
 unsigned dbc_frame_bits(bool extended, unsigned dlc_bytes, dbc_bits_mode mode)

@@ -14,7 +14,7 @@ if(NOT AIRBRAKE_SANITIZE)
   target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose
 endif()
 
-add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c cmd_rt.c cmd_diag.c)
+add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c cmd_rt.c cmd_diag.c cmd_pedal.c)
 target_include_directories(airbrake PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake PRIVATE airbrake_tools airbrake_diag airbrake_dbc airbrake_canlog airbrake_rt)
 target_compile_definitions(airbrake PRIVATE _GNU_SOURCE AIRBRAKE_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")

@@ -20,6 +20,8 @@ static const command commands[] = {
     {"dbc", airbrake_cmd_dbc, "dbc show FILE | dbc decode FILE LOG: messages, bus load, decoded logs"},
     {"hil", airbrake_cmd_hil, "real-time HIL node: pedal from CAN, pressures to CAN at 1 kHz"},
     {"replay", airbrake_cmd_replay, "the HIL node on a virtual clock over a candump log (--expect golden)"},
+    {"pedal", airbrake_cmd_pedal, "the pedal frames of a --pedal profile into a CAN log (.log, .asc, .csv)"},
+    {"drive", airbrake_cmd_drive, "the pedal frames of a --pedal profile sent live on an interface, every period"},
 };
 
 static void usage(FILE *f)

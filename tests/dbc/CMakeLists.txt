@@ -52,3 +52,15 @@ add_test(NAME cli_dbc_strict COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dbc_st
 # can-utils' log2asc/asc2log on a generated log: the same frames, times, flags.
 add_test(NAME canlog_formats_xcheck
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/canlog_formats_xcheck.py $<TARGET_FILE:canlog_tool>)
+
+# airbrake pedal / drive (tools/cmd_pedal.c): the real-time sender through the
+# test transport, and the logs against the bench's pedal.py for its profiles.
+set(_pedal_libs airbrake_tools airbrake_rt airbrake_dbc airbrake_canlog)
+if(NOT AIRBRAKE_SANITIZE)
+  list(APPEND _pedal_libs alloc_count)
+endif()
+airbrake_test(test_pedal_drive SOURCES test_pedal_drive.c ${PROJECT_SOURCE_DIR}/tools/cmd_pedal.c LIBS ${_pedal_libs})
+target_include_directories(test_pedal_drive PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+target_compile_definitions(test_pedal_drive PRIVATE _GNU_SOURCE $<$<NOT:$<BOOL:${AIRBRAKE_SANITIZE}>>:AIRBRAKE_ALLOC_COUNT>)
+add_test(NAME pedal_vs_bench COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pedal_vs_bench.py $<TARGET_FILE:airbrake>
+         ${PROJECT_SOURCE_DIR})

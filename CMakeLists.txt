@@ -32,3 +32,36 @@ add_subdirectory(bench)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
+
+# ---- install and package --------------------------------------------------------
+# `cmake --install build [--prefix P]`: the program in bin/, its data (the
+# default DBC and map, the built-in vehicles as files to copy and edit) in
+# share/airbrake/, the README in share/doc/airbrake/. The program itself reads
+# none of them: the DBC, map and vehicles are built in (rt/embed.cmake,
+# model/embed.cmake); --dbc, --map and --vehicle FILE take the installed copies.
+include(GNUInstallDirs)
+install(TARGETS airbrake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES dbc/airbrake.dbc dbc/airbrake.map DESTINATION ${CMAKE_INSTALL_DATADIR}/airbrake/dbc)
+install(DIRECTORY vehicles/ DESTINATION ${CMAKE_INSTALL_DATADIR}/airbrake/vehicles FILES_MATCHING PATTERN "*.ini")
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+# `cpack -G DEB` (in the build directory): a Debian package for Debian 12.
+set(CPACK_PACKAGE_NAME airbrake)
+set(CPACK_PACKAGE_VENDOR "airbrake")
+set(CPACK_PACKAGE_CONTACT "airbrake maintainers <airbrake@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "real-time HIL emulator of a heavy-vehicle pneumatic brake system")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON) # libnlopt0, libsocketcan2, libc6 from the binary (dpkg-shlibdeps)
+set(CPACK_STRIP_FILES ON)
+include(CPack)
+
+if(BUILD_TESTING)
+  add_test(NAME package_deb COMMAND bash ${PROJECT_SOURCE_DIR}/tests/package/deb.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+endif()
+if(BUILD_TESTING)
+  # the README's synopsis lines name only options the subcommands' --help shows
+  add_test(NAME help_vs_readme COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/package/help_vs_readme.py
+           $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR}/README.md)
+endif()

@@ -8,7 +8,8 @@ target_compile_definitions(airbrake_tools PRIVATE _POSIX_C_SOURCE=200809L)
 # measurements (CSV, candump + DBC) and the model against them
 add_library(airbrake_diag STATIC measure.c diag.c report.c)
 target_include_directories(airbrake_diag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(airbrake_diag PUBLIC airbrake_model airbrake_dbc airbrake_canlog ${NLOPT_LIBRARY} m)
+# airbrake_rt for the built-in DBC and map only (rt_default_*_text), so that nothing is read from the source tree
+target_link_libraries(airbrake_diag PUBLIC airbrake_model airbrake_dbc airbrake_canlog airbrake_rt ${NLOPT_LIBRARY} m)
 target_compile_definitions(airbrake_diag PRIVATE _POSIX_C_SOURCE=200809L)
 if(NOT AIRBRAKE_SANITIZE)
   target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose
@@ -17,5 +18,5 @@ endif()
 add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c cmd_rt.c cmd_diag.c cmd_pedal.c)
 target_include_directories(airbrake PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake PRIVATE airbrake_tools airbrake_diag airbrake_dbc airbrake_canlog airbrake_rt)
-target_compile_definitions(airbrake PRIVATE _GNU_SOURCE AIRBRAKE_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")
+target_compile_definitions(airbrake PRIVATE _GNU_SOURCE)
 set_target_properties(airbrake PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

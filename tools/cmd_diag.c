@@ -12,10 +12,6 @@
 #include "diag.h"
 #include "report.h"
 
-#ifndef AIRBRAKE_DBC_DIR
-#define AIRBRAKE_DBC_DIR "dbc"
-#endif
-
 typedef struct diag_opts {
     cli_model_opts m;
     const char *measured, *report, *dbc, *map, *out;
@@ -31,7 +27,7 @@ static const char diag_usage[] =
     "  --measured FILE       measurement: CSV (t_s,P_f_bar,...) or candump log (with --dbc, --map)\n"
     "  --channel CH=COLUMN   take channel CH (front, rear, 21, 22, tank_front, tank_rear) from COLUMN\n"
     "  --t0 S                start of actuation in the recording [found from the pressure rise]\n"
-    "  --dbc FILE --map FILE DBC and binding for candump logs [dbc/airbrake.dbc, dbc/airbrake.map]\n";
+    "  --dbc FILE --map FILE DBC and binding for candump logs [built-in dbc/airbrake.dbc, .map]\n";
 
 static int num(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
 {
@@ -51,8 +47,8 @@ static int parse(diag_opts *o, int argc, char **argv, const char *cmd, const cha
     memset(o, 0, sizeof *o);
     cli_model_defaults(&o->m);
     o->t0 = NAN;
-    o->dbc = AIRBRAKE_DBC_DIR "/airbrake.dbc";
-    o->map = AIRBRAKE_DBC_DIR "/airbrake.map";
+    o->dbc = NULL; /* the built-in dbc/airbrake.dbc and .map (measure.h): no file read from the source tree */
+    o->map = NULL;
     diag_synth_defaults(&o->syn);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];

@@ -86,7 +86,8 @@ int meas_read_csv(const char *path, const meas_map *map, measurement *m, char *e
 int meas_read_candump(const char *log_path, const char *dbc_path, const char *map_path, measurement *m, char *err,
                       size_t errlen);
 /* By content: a file whose first non-blank character is '(' is a candump
- * log (read with dbc_path and map_path), anything else CSV. */
+ * log (read with dbc_path and map_path; NULL: the built-in dbc/airbrake.dbc
+ * and .map), anything else CSV. */
 int meas_read(const char *path, const meas_map *map, const char *dbc_path, const char *map_path, measurement *m,
               char *err, size_t errlen);
 void meas_free(measurement *m);

@@ -82,8 +82,8 @@ int main(int argc, char **argv)
         if (k == 0) {
             per0 = med;
         }
-        printf("%-10u %-10.2f %-14.4f %-16.2f %.1f\n", sizes[k], (double)len / 1048576.0, med,
-               1e6 * med / sizes[k], med / per0);
+        printf("%-10u %-10.2f %-14.4f %-16.2f %.1f\n", sizes[k], (double)len / 1048576.0, med, 1e6 * med / sizes[k],
+               med / per0);
         free(t);
     }
     return 0;

@@ -363,7 +363,10 @@ int canlog_write(FILE *out, const canlog_frame *f)
     return fwrite(line, 1, (size_t)n, out) == (size_t)n ? 0 : -1;
 }
 
-canlog_reader *canlog_open(const char *path, canlog_error *err) { return canlog_open_as(path, CANLOG_FMT_CANDUMP, err); }
+canlog_reader *canlog_open(const char *path, canlog_error *err)
+{
+    return canlog_open_as(path, CANLOG_FMT_CANDUMP, err);
+}
 
 canlog_reader *canlog_open_as(const char *path, canlog_fmt fmt, canlog_error *err)
 {

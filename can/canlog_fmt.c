@@ -335,7 +335,8 @@ int canlog_asc_line(canlog_reader *r, const char *l, size_t n, canlog_frame *out
         }
         out->dir = tok_is(&t[3], "Tx") ? 'T' : 'R';
         if (!asc_id(r, &t[4], &out->frame.can_id)) {
-            canlog_set_error(err, r->name, r->line, t[4].col0, "expected a CAN ID (hex, 'x' after 29-bit IDs), found '%.*s'",
+            canlog_set_error(err, r->name, r->line, t[4].col0,
+                             "expected a CAN ID (hex, 'x' after 29-bit IDs), found '%.*s'",
                              (int)(t[4].n > 20 ? 20 : t[4].n), t[4].s);
             return -1;
         }
@@ -351,8 +352,9 @@ int canlog_asc_line(canlog_reader *r, const char *l, size_t n, canlog_frame *out
             return -1;
         }
         if (len != k_fd_dlc_len[dlc] && len != 0) {
-            canlog_set_error(err, r->name, r->line, t[k + 3].col0, "CAN FD data length %u does not match DLC %X (%u bytes)",
-                             (unsigned)len, (unsigned)dlc, k_fd_dlc_len[dlc]);
+            canlog_set_error(err, r->name, r->line, t[k + 3].col0,
+                             "CAN FD data length %u does not match DLC %X (%u bytes)", (unsigned)len, (unsigned)dlc,
+                             k_fd_dlc_len[dlc]);
             return -1;
         }
         out->fd = true;
@@ -372,7 +374,8 @@ int canlog_asc_line(canlog_reader *r, const char *l, size_t n, canlog_frame *out
         return 0; /* statistics, status lines of a channel */
     }
     if (!asc_id(r, &t[2], &out->frame.can_id)) {
-        canlog_set_error(err, r->name, r->line, t[2].col0, "expected a CAN ID (hex, 'x' after 29-bit IDs), found '%.*s'",
+        canlog_set_error(err, r->name, r->line, t[2].col0,
+                         "expected a CAN ID (hex, 'x' after 29-bit IDs), found '%.*s'",
                          (int)(t[2].n > 20 ? 20 : t[2].n), t[2].s);
         return -1;
     }
@@ -643,7 +646,8 @@ int canlog_put(canlog_writer *w, const canlog_frame *f, canlog_error *err)
     if (w->fmt == CANLOG_FMT_CANDUMP) {
         rc = canlog_write(w->f, f);
         if (rc != 0) {
-            canlog_set_error(err, w->name, 0, 0, "frame not writable as candump -L (bad length, ID or interface), or write error");
+            canlog_set_error(err, w->name, 0, 0,
+                             "frame not writable as candump -L (bad length, ID or interface), or write error");
         }
         return rc;
     }
@@ -674,13 +678,15 @@ int canlog_put(canlog_writer *w, const canlog_frame *f, canlog_error *err)
             w->started = true;
             w->start_us = us - us % 1000u;
             asc_date_text(w->start_us, date, sizeof date);
-            if (fprintf(w->f, "date %s\nbase hex  timestamps absolute\nno internal events logged\nBegin Triggerblock %s\n",
+            if (fprintf(w->f,
+                        "date %s\nbase hex  timestamps absolute\nno internal events logged\nBegin Triggerblock %s\n",
                         date, date) < 0) {
                 rc = -1;
             }
         }
         if (us < w->start_us) {
-            canlog_set_error(err, w->name, 0, 0, "frame at %llu.%06u s is before the first frame: ASC times are relative to it",
+            canlog_set_error(err, w->name, 0, 0,
+                             "frame at %llu.%06u s is before the first frame: ASC times are relative to it",
                              (unsigned long long)f->ts_sec, (unsigned)f->ts_usec);
             return -1;
         }

@@ -10,16 +10,16 @@ struct canlog_reader {
     bool close_f;
     char *name;
     unsigned line;
-    unsigned skipped;       /* non-frame lines */
-    unsigned unrecognised;  /* of those, lines that are not of the format at all */
+    unsigned skipped;      /* non-frame lines */
+    unsigned unrecognised; /* of those, lines that are not of the format at all */
     unsigned long frames;
     bool eof_reported;
     canlog_fmt fmt;
     /* ASC */
-    bool asc_dec;           /* "base dec" */
-    uint64_t asc_start_us;  /* time of the date / Begin Triggerblock line, UTC */
+    bool asc_dec;          /* "base dec" */
+    uint64_t asc_start_us; /* time of the date / Begin Triggerblock line, UTC */
     /* CSV */
-    bool csv_header;        /* header line seen */
+    bool csv_header; /* header line seen */
 };
 
 /* One line (no '\n', no '\r') of the reader's format: 1 frame, 0 a line of

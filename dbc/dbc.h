@@ -142,9 +142,9 @@ typedef struct dbc_signal {
     char **receivers;
     size_t n_receivers;
     dbc_mux_role mux_role;
-    uint64_t mux_value;    /* DBC_MUX_MULTIPLEXED: the multiplexor raw value N of m<N> */
-    bool is_switch;        /* selects other signals: "M" or extended "m<N>M" */
-    long mux_switch;       /* DBC_MUX_MULTIPLEXED: index in the message of the switch
+    uint64_t mux_value;        /* DBC_MUX_MULTIPLEXED: the multiplexor raw value N of m<N> */
+    bool is_switch;            /* selects other signals: "M" or extended "m<N>M" */
+    long mux_switch;           /* DBC_MUX_MULTIPLEXED: index in the message of the switch
                               signal that selects this one (SG_MUL_VAL_, else the
                               message's mux_index); -1: none (never decoded) */
     dbc_mux_range *mux_ranges; /* SG_MUL_VAL_ ranges; none: [mux_value, mux_value] */
@@ -166,7 +166,7 @@ typedef struct dbc_message {
     char *transmitter;
     dbc_signal *signals;
     size_t n_signals;
-    long mux_index;   /* index of the DBC_MUX_SWITCH signal that selects m<N> signals without
+    long mux_index; /* index of the DBC_MUX_SWITCH signal that selects m<N> signals without
                          SG_MUL_VAL_ (the last M when there are several, as canmatrix
                          reads it), -1 if none */
     char *comment;
@@ -351,8 +351,8 @@ unsigned dbc_checksum_sum8(const dbc_signal *cks, const uint8_t *data, size_t le
  *       8 bytes: 135 / 160 bits (a stuff bit every 4 bits after the first 5)
  *   DBC_BITS_NO_STUFFING: 47 + 8n / 67 + 8n (8 bytes: 111 / 131 bits)
  *
- * DBC_BITS_DAVIS is the larger (safe) bound; it is what
- * can-notes.md quotes. Returns 0 for dlc_bytes > 8 (CAN FD is not modelled). */
+ * DBC_BITS_DAVIS is the larger (safe) bound and the default. Returns 0 for
+ * dlc_bytes > 8 (CAN FD is not modelled). */
 typedef enum dbc_bits_mode { DBC_BITS_DAVIS = 0, DBC_BITS_CANUTILS, DBC_BITS_NO_STUFFING } dbc_bits_mode;
 unsigned dbc_frame_bits(bool extended, unsigned dlc_bytes, dbc_bits_mode mode);
 

@@ -21,7 +21,7 @@ typedef struct parser {
     const char *name; /* source name for messages */
     dbc_db *db;
     dbc_error *err;
-    dbc_error errbuf;     /* the statement error (becomes a warning unless strict) */
+    dbc_error errbuf; /* the statement error (becomes a warning unless strict) */
     bool failed;
     bool fatal;           /* out of memory: no recovery */
     bool strict;          /* DBC_PARSE_STRICT */
@@ -1280,7 +1280,7 @@ static bool parse_attr_value(parser *p, const dbc_attr_def *d, dbc_attr_value *v
         }
         v->string = s;
         if (d->type == DBC_ATTR_ENUM) { /* some tools write the enum text */
-            if (s[0] == '\0') { /* "" : no value (Vector's own tools write it as the default) */
+            if (s[0] == '\0') {         /* "" : no value (Vector's own tools write it as the default) */
                 v->number = -1.0;
                 return true;
             }
@@ -1491,7 +1491,8 @@ static void parse_sg_mul_val(parser *p)
     }
     dbc_signal *sw = sig_in(m, wn, wlen);
     if (!sw || !sw->is_switch || sw == s) {
-        warn(p, wl, wc, "SG_MUL_VAL_: '%.*s' is not a multiplexor (M or m<N>M) of message '%s' other than '%s'; skipped",
+        warn(p, wl, wc,
+             "SG_MUL_VAL_: '%.*s' is not a multiplexor (M or m<N>M) of message '%s' other than '%s'; skipped",
              (int)(wlen > 64 ? 64 : wlen), wn, m->name, s->name);
         skip_statement(p);
         return;
@@ -1505,7 +1506,8 @@ static void parse_sg_mul_val(parser *p)
     size_t n = 0;
     for (;;) {
         uint64_t lo, hi;
-        if (!parse_uint(p, &lo, UINT64_MAX, "range start (lo-hi)") || !expect_char(p, '-', "between range start and end") ||
+        if (!parse_uint(p, &lo, UINT64_MAX, "range start (lo-hi)") ||
+            !expect_char(p, '-', "between range start and end") ||
             !parse_uint(p, &hi, UINT64_MAX, "range end (lo-hi)")) {
             free(r);
             return;
@@ -1764,7 +1766,8 @@ static void parse_all(parser *p)
         }
     }
     if (p->n_sigs_dropped > 0) {
-        warn(p, 0, 0, "%zu SG_ line%s under dropped messages skipped", p->n_sigs_dropped, p->n_sigs_dropped == 1 ? "" : "s");
+        warn(p, 0, 0, "%zu SG_ line%s under dropped messages skipped", p->n_sigs_dropped,
+             p->n_sigs_dropped == 1 ? "" : "s");
     }
     if (!p->failed) {
         finish(p);

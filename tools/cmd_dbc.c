@@ -355,9 +355,10 @@ int airbrake_cmd_dbc(int argc, char **argv)
             } else if (strcmp(argv[i], "--strict") == 0) {
                 strict = true;
             } else {
-                fprintf(stderr,
-                        "airbrake dbc decode: unexpected argument '%s' (valid: --format F, --out CSV, --j1939, --strict)\n",
-                        argv[i]);
+                fprintf(
+                    stderr,
+                    "airbrake dbc decode: unexpected argument '%s' (valid: --format F, --out CSV, --j1939, --strict)\n",
+                    argv[i]);
                 return 2;
             }
         }

@@ -252,7 +252,10 @@ int airbrake_cmd_thesis(int argc, char **argv)
 {
     double dt = 1e-3;
     for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { printf("usage: airbrake thesis [--dt S] [--mode thesis]\n"); return 0; }
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            printf("usage: airbrake thesis [--dt S] [--mode thesis]\n");
+            return 0;
+        }
         if (strcmp(argv[i], "--dt") == 0 && i + 1 < argc) dt = atof(argv[++i]);
         else if (strcmp(argv[i], "--mode") == 0 && i + 1 < argc && strcmp(argv[i + 1], "thesis") == 0) i++;
         else { fprintf(stderr, "usage: airbrake thesis [--dt S] [--mode thesis]\n"); return 2; }

@@ -217,8 +217,8 @@ static int setup(pedal_opts *o, const char *cmd, ab_pedal *pd, dbc_db **db, dbc_
                  uint64_t *n_frames)
 {
     char err[512];
-    if (ab_pedal_parse(o->m.pedal, &o->m.par, o->m.mode == AB_MODE_THESIS ? AB_MODE_THESIS : AB_MODE_PHYSICAL, pd,
-                       err, sizeof err)) {
+    if (ab_pedal_parse(o->m.pedal, &o->m.par, o->m.mode == AB_MODE_THESIS ? AB_MODE_THESIS : AB_MODE_PHYSICAL, pd, err,
+                       sizeof err)) {
         fprintf(stderr, "airbrake %s: --pedal: %s\n", cmd, err);
         return -1;
     }
@@ -351,8 +351,9 @@ int airbrake_cmd_drive(int argc, char **argv)
         fprintf(stderr, "airbrake drive: %s: %s\n", o.iface, can_transport_error(&t));
         rc = 2;
     } else {
-        fprintf(stderr, "airbrake drive: %ld of %llu frames of %s sent on %s every %.3f ms (%lu not taken: queue full)\n",
-                sent, (unsigned long long)n, g.msg->name, o.iface, g.period_us / 1000.0, busy);
+        fprintf(stderr,
+                "airbrake drive: %ld of %llu frames of %s sent on %s every %.3f ms (%lu not taken: queue full)\n", sent,
+                (unsigned long long)n, g.msg->name, o.iface, g.period_us / 1000.0, busy);
     }
     can_transport_close(&t);
     dbc_map_free(map);

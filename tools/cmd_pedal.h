@@ -23,13 +23,13 @@
 typedef struct pedal_gen {
     const ab_pedal *pd;
     const dbc_message *msg;
-    long value_sig;      /* the signal the profile drives */
-    double si_per_unit;  /* of that binding: dbc value = si / si_per_unit */
-    double si_scale;     /* profile value -> SI: 100 (travel 0..1 -> %) or 1 (force N) */
-    long counter_sig;    /* -1 if none */
-    long checksum_sig;   /* -1 if none */
+    long value_sig;     /* the signal the profile drives */
+    double si_per_unit; /* of that binding: dbc value = si / si_per_unit */
+    double si_scale;    /* profile value -> SI: 100 (travel 0..1 -> %) or 1 (force N) */
+    long counter_sig;   /* -1 if none */
+    long checksum_sig;  /* -1 if none */
     uint32_t period_us;
-    canid_t can_id;      /* with CAN_EFF_FLAG for 29-bit messages */
+    canid_t can_id; /* with CAN_EFF_FLAG for 29-bit messages */
 } pedal_gen;
 
 /* Binds the profile to the map's pedal message. period_us 0: the message's

@@ -11,4 +11,18 @@ echo "lint: cppcheck"
 cppcheck --quiet --error-exitcode=1 --enable=warning,portability,performance \
   --inline-suppr --suppress=missingIncludeSystem --std=c11 \
   -I model -I dbc -I can -I rt -I tools "${srcs[@]}"
+# clang-format (.clang-format) on the lines this branch changed since it left
+# main, not on the whole tree: the tree predates the formatter.
+base=$(git merge-base HEAD main 2>/dev/null || git merge-base HEAD origin/main 2>/dev/null || true)
+if [ -n "$base" ]; then
+  cfd=$(command -v clang-format-diff || command -v clang-format-diff-14 || true)
+  [ -n "$cfd" ] || { echo "lint: clang-format-diff missing (install clang-format)" >&2; exit 1; }
+  echo "lint: clang-format on the lines changed since $(git rev-parse --short "$base")"
+  fmt=$(git diff -U0 "$base" -- '*.c' '*.h' | "$cfd" -p1)
+  if [ -n "$fmt" ]; then
+    echo "$fmt"
+    echo "lint: these changed lines differ from .clang-format (fix: git diff -U0 $base | $cfd -p1 -i)" >&2
+    exit 1
+  fi
+fi
 echo "lint: clean"

@@ -454,11 +454,13 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
     snprintf(m->source, sizeof m->source, "%s", log_path);
     dbc_error de = {0};
     dbc_db *db = dbc_path ? dbc_parse_file(dbc_path, &de)
-                          : dbc_parse_string(rt_default_dbc_text, strlen(rt_default_dbc_text), "dbc/airbrake.dbc (built in)", &de);
+                          : dbc_parse_string(rt_default_dbc_text, strlen(rt_default_dbc_text),
+                                             "dbc/airbrake.dbc (built in)", &de);
     if (!db) { snprintf(err, errlen, "%s", de.text); return -1; }
-    dbc_map *map = map_path ? dbc_map_parse_file(map_path, db, in_q, 2, out_q, sizeof out_q / sizeof out_q[0], &de)
-                            : dbc_map_parse_string(rt_default_map_text, strlen(rt_default_map_text), "dbc/airbrake.map (built in)",
-                                                   db, in_q, 2, out_q, sizeof out_q / sizeof out_q[0], &de);
+    dbc_map *map =
+        map_path ? dbc_map_parse_file(map_path, db, in_q, 2, out_q, sizeof out_q / sizeof out_q[0], &de)
+                 : dbc_map_parse_string(rt_default_map_text, strlen(rt_default_map_text), "dbc/airbrake.map (built in)",
+                                        db, in_q, 2, out_q, sizeof out_q / sizeof out_q[0], &de);
     if (!map) { snprintf(err, errlen, "%s", de.text); dbc_free(db); return -1; }
     canlog_error le = {0};
     canlog_fmt lf = canlog_fmt_of_path(log_path, NULL); /* .asc: Vector ASC; else candump -L */

@@ -1,5 +1,5 @@
 /* candump log lines: parsing, formatting, and located errors; ASC and CSV. */
-#define _DEFAULT_SOURCE /* mkstemps */
+#define _DEFAULT_SOURCE         /* mkstemps */
 #define _POSIX_C_SOURCE 200809L /* mkstemp, fdopen */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -206,21 +206,25 @@ static char *write_tmp(const char *text, const char *suffix)
 static void test_formats_round_trip(void **state)
 {
     (void)state;
-    const char *in = "(1700000000.000001) can0 123#DEADBEEF\n"
-                     "(1700000000.100500) can0 1F334455#0102\n"
-                     "(1700000000.200000) can0 321#R\n"
-                     "(1700000000.200001) can0 321#R4\n"
-                     "(1700000000.300000) can0 456##3112233445566778899AABBCC\n"
-                     "(1700000000.400000) can0 20000080#0000000000000000\n"
-                     "(1700000001.000000) can0 7FF#\n"
-                     "(1700000002.999999) can0 12345678##0000102030405060708090A0B0C0D0E0F101112131415161718191A1B1C1D1E1F"
-                     "202122232425262728292A2B2C2D2E2F303132333435363738393A3B3C3D3E3F\n"
-                     "(1700000003.000000) can0 001#1122334455667788_C\n";
+    const char *in =
+        "(1700000000.000001) can0 123#DEADBEEF\n"
+        "(1700000000.100500) can0 1F334455#0102\n"
+        "(1700000000.200000) can0 321#R\n"
+        "(1700000000.200001) can0 321#R4\n"
+        "(1700000000.300000) can0 456##3112233445566778899AABBCC\n"
+        "(1700000000.400000) can0 20000080#0000000000000000\n"
+        "(1700000001.000000) can0 7FF#\n"
+        "(1700000002.999999) can0 12345678##0000102030405060708090A0B0C0D0E0F101112131415161718191A1B1C1D1E1F"
+        "202122232425262728292A2B2C2D2E2F303132333435363738393A3B3C3D3E3F\n"
+        "(1700000003.000000) can0 001#1122334455667788_C\n";
     for (int fmt = CANLOG_FMT_CANDUMP; fmt <= CANLOG_FMT_CSV; fmt++) {
         char src[64];
         (void)snprintf(src, sizeof src, "%s", write_tmp(in, ".log"));
         char dst[64];
-        (void)snprintf(dst, sizeof dst, "%s", write_tmp("", fmt == CANLOG_FMT_ASC ? ".asc" : fmt == CANLOG_FMT_CSV ? ".csv" : ".log"));
+        (void)snprintf(dst, sizeof dst, "%s",
+                       write_tmp("", fmt == CANLOG_FMT_ASC   ? ".asc"
+                                     : fmt == CANLOG_FMT_CSV ? ".csv"
+                                                             : ".log"));
         canlog_error e = {0};
         canlog_reader *r = canlog_open_as(src, CANLOG_FMT_AUTO, &e);
         assert_non_null(r);
@@ -284,7 +288,8 @@ static void test_format_errors(void **state)
     assert_int_equal(canlog_fmt_parse("ASC"), CANLOG_FMT_ASC);
     assert_int_equal(canlog_fmt_parse("trc"), CANLOG_FMT_UNKNOWN);
     /* a file of another format: no frame in it is an error, not an empty log */
-    const char *trc = write_tmp(";$FILEVERSION=1.1\n;   Message Number\n     1)         1.0  Rx        0123  8  01 02\n", ".log");
+    const char *trc =
+        write_tmp(";$FILEVERSION=1.1\n;   Message Number\n     1)         1.0  Rx        0123  8  01 02\n", ".log");
     canlog_reader *r = canlog_open_as(trc, CANLOG_FMT_AUTO, &e);
     assert_non_null(r);
     canlog_frame f;
@@ -303,14 +308,15 @@ static void test_format_errors(void **state)
     canlog_close(r);
     remove(crlf);
     /* ASC: CANoe's trailing fields, base dec, events skipped, bad frames located */
-    const char *asc = write_tmp("date Wed Dec 16 14:00:00.000 2026\r\nbase dec  timestamps absolute\r\n"
-                                "internal events logged\r\n// version 9.0.0\r\nBegin Triggerblock Wed Dec 16 14:00:00.000 2026\r\n"
-                                "   0.000000 Start of measurement\r\n"
-                                "   0.001000 1  Statistic: D 0 R 0 XD 0 XR 0 E 0 O 0 B 0.00%\r\n"
-                                "   0.002500 2  291             Rx   d 2 1 255  Length = 231000 BitCount = 119 ID = 291\r\n"
-                                "   0.003000 1  12x             Tx   d 1 300\r\n"
-                                "End TriggerBlock\r\n",
-                                ".asc");
+    const char *asc =
+        write_tmp("date Wed Dec 16 14:00:00.000 2026\r\nbase dec  timestamps absolute\r\n"
+                  "internal events logged\r\n// version 9.0.0\r\nBegin Triggerblock Wed Dec 16 14:00:00.000 2026\r\n"
+                  "   0.000000 Start of measurement\r\n"
+                  "   0.001000 1  Statistic: D 0 R 0 XD 0 XR 0 E 0 O 0 B 0.00%\r\n"
+                  "   0.002500 2  291             Rx   d 2 1 255  Length = 231000 BitCount = 119 ID = 291\r\n"
+                  "   0.003000 1  12x             Tx   d 1 300\r\n"
+                  "End TriggerBlock\r\n",
+                  ".asc");
     r = canlog_open_as(asc, CANLOG_FMT_AUTO, &e);
     assert_int_equal(canlog_next(r, &f, &e), 1);
     assert_int_equal(f.ts_sec, 1797429600u); /* 2026-12-16 14:00:00 UTC */

@@ -223,7 +223,7 @@ static void test_mux(void **state)
 static void test_frame_bits(void **state)
 {
     (void)state;
-    /* can-notes.md: 111/131 without stuffing, 135/160 worst case (Davis) */
+    /* 111/131 without stuffing, 135/160 worst case (Davis et al. 2007, the formula in dbc.h) */
     assert_int_equal(dbc_frame_bits(false, 8, DBC_BITS_NO_STUFFING), 111);
     assert_int_equal(dbc_frame_bits(true, 8, DBC_BITS_NO_STUFFING), 131);
     assert_int_equal(dbc_frame_bits(false, 8, DBC_BITS_DAVIS), 135);
@@ -233,7 +233,7 @@ static void test_frame_bits(void **state)
     assert_int_equal(dbc_frame_bits(true, 8, DBC_BITS_CANUTILS), 154);
     assert_int_equal(dbc_frame_bits(false, 0, DBC_BITS_DAVIS), 34 + 13 + 33 / 4);
     assert_int_equal(dbc_frame_bits(true, 9, DBC_BITS_DAVIS), 0);
-    /* one 8-byte extended frame per ms on 500 kbit/s: 32 % (can-notes.md) */
+    /* one 8-byte extended frame per ms on 500 kbit/s: 160 bits * 1000 / 500000 = 32 % */
     dbc_error err = {0};
     const char *t = "BO_ 2147483649 A: 8 X\nBO_ 5 E: 8 X\nBA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 10000;\n"
                     "BA_ \"GenMsgCycleTime\" BO_ 2147483649 1;\n";
@@ -281,8 +281,8 @@ static void test_extended_mux(void **state)
         int want_n = 0;
         for (int k = 0; k < 4; k++) {
             if (pr[k] != cases[c].want[k]) {
-                fail_msg("case %zu (Sw=%u Sub=%u): signal %d present=%u, want %u", c, cases[c].sw, cases[c].sub, k, pr[k],
-                         cases[c].want[k]);
+                fail_msg("case %zu (Sw=%u Sub=%u): signal %d present=%u, want %u", c, cases[c].sw, cases[c].sub, k,
+                         pr[k], cases[c].want[k]);
             }
             want_n += cases[c].want[k];
         }
@@ -307,8 +307,8 @@ static void test_extended_mux(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_known_layouts), cmocka_unit_test(test_rounding), cmocka_unit_test(test_saturation),
-        cmocka_unit_test(test_floats),        cmocka_unit_test(test_dlc),      cmocka_unit_test(test_mux),
+        cmocka_unit_test(test_known_layouts), cmocka_unit_test(test_rounding),     cmocka_unit_test(test_saturation),
+        cmocka_unit_test(test_floats),        cmocka_unit_test(test_dlc),          cmocka_unit_test(test_mux),
         cmocka_unit_test(test_frame_bits),    cmocka_unit_test(test_extended_mux),
     };
     return cmocka_run_group_tests(tests, setup, teardown_dbc);

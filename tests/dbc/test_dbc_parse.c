@@ -176,9 +176,11 @@ typedef struct bad_case {
 static const bad_case k_bad[] = {
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0 [0|0] \"\" X\n", "t.dbc:2:22: expected ')' after offset"},
     {"BO_ 1 A: 8 X\n SG_ S : 0 8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:2:12: expected '|' between start bit and length"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|8@2+ (1,0) [0|0] \"\" X\n", "t.dbc:2:14: byte order (0 = Motorola, 1 = Intel) is too large"},
+    {"BO_ 1 A: 8 X\n SG_ S : 0|8@2+ (1,0) [0|0] \"\" X\n",
+     "t.dbc:2:14: byte order (0 = Motorola, 1 = Intel) is too large"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1* (1,0) [0|0] \"\" X\n", "expected '+' (unsigned) or '-' (signed)"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1e999,0) [0|0] \"\" X\n", "t.dbc:2:18: factor '1e999' is out of the range of a double"},
+    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1e999,0) [0|0] \"\" X\n",
+     "t.dbc:2:18: factor '1e999' is out of the range of a double"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"unit X\n", "t.dbc:2:29: unit: string opened here is not closed"},
     {"BO_ 99999999999 A: 8 X\n", "t.dbc:1:5: message ID is too large"},
     {"BO_ 2147483648 A: 8 X\nBO_ 3758096384 B: 8 X\n", "t.dbc:2:5: message ID 3758096384 is not valid"},
@@ -186,9 +188,11 @@ static const bad_case k_bad[] = {
     {"BO_ 1 A: 65 X\n", "message length (bytes) is too large (at most 64)"},
     {"BO_ 1 A: 8 X\nBO_ 1 B: 8 X\n", "t.dbc:2:5: message 'B' has the same ID as message 'A' (line 1); both are kept"},
     {" SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:1:5: SG_ outside a message"},
-    {"BO_ 1 A: 8 X\n SG_ S m1 : 0|8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:2:1: signal 'S' of message 'A' is marked m1 but the message has no multiplexor"},
+    {"BO_ 1 A: 8 X\n SG_ S m1 : 0|8@1+ (1,0) [0|0] \"\" X\n",
+     "t.dbc:2:1: signal 'S' of message 'A' is marked m1 but the message has no multiplexor"},
     {"BO_ 1 A: 8 X\n SG_ 2nd : 0|8@1+ (1,0) [0|0] \"\" X\n", "t.dbc:2:6: signal name '2nd' starts with a digit"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\nCM_ SG_ 1 \"c\";\n", "t.dbc:3:9: CM_ SG_ for message ID 1 names no signal"},
+    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\nCM_ SG_ 1 \"c\";\n",
+     "t.dbc:3:9: CM_ SG_ for message ID 1 names no signal"},
     {"BO_ 1 A: 8 X\n SG_ S : 0|16@1+ (1,0) [0|0] \"\" X\nSIG_VALTYPE_ 1 S : 1;\n",
      "t.dbc:3:20: signal 'S' is 16 bits long; a float (SIG_VALTYPE_ 1) signal must be 32 bits"},
     {"BA_DEF_ BO_ \"X\" WEIRD 0 1;\n", "t.dbc:1:17: attribute 'X': unknown type 'WEIRD'"},
@@ -196,7 +200,8 @@ static const bad_case k_bad[] = {
     {"@@@\n", "t.dbc:1:1: expected a keyword"},
     {"BO_ 1 A 8 X\n", "t.dbc:1:9: expected ':' after the message name, found '8'"},
     {"VERSION 1\n", "t.dbc:1:9: expected VERSION text (a \"quoted string\"), found '1'"},
-    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\nVAL_ 1 S 0 \"a\" 1 ;\n", "t.dbc:3:18: expected value description"},
+    {"BO_ 1 A: 8 X\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" X\nVAL_ 1 S 0 \"a\" 1 ;\n",
+     "t.dbc:3:18: expected value description"},
 };
 
 static void test_bad_inputs(void **state)
@@ -219,8 +224,8 @@ static void test_bad_inputs(void **state)
             return;
         }
         if (warning_with(db, k_bad[i].where_what) < 0) {
-            fail_msg("case %zu: no warning with '%s' (%zu warnings, first '%s')", i, k_bad[i].where_what, db->n_warnings,
-                     db->n_warnings ? db->warnings[0] : "");
+            fail_msg("case %zu: no warning with '%s' (%zu warnings, first '%s')", i, k_bad[i].where_what,
+                     db->n_warnings, db->n_warnings ? db->warnings[0] : "");
         }
         dbc_free(db);
     }
@@ -452,7 +457,8 @@ static void test_bad_message_skipped(void **state)
     assert_string_equal(db->messages[1].name, "C");
     assert_int_equal(db->messages[1].n_signals, 2); /* V and Y; W skipped */
     assert_int_equal(db->n_warnings, 3);
-    assert_non_null(strstr(db->warnings[0], "t.dbc:3:9: expected ':' after the message name, found '8'; message skipped"));
+    assert_non_null(
+        strstr(db->warnings[0], "t.dbc:3:9: expected ':' after the message name, found '8'; message skipped"));
     for (size_t i = 0; i < db->n_warnings; i++) {
         printf("  warning: %s\n", db->warnings[i]);
     }

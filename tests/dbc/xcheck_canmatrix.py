@@ -31,7 +31,7 @@ Exit status 0 when every case agrees, 1 on any mismatch (first ones printed).
 Known canmatrix 0.9.5 behaviours this script works around, narrowly:
   * Signal.phys2raw truncates ((value - offset) / factor, then int()), it does
     not round: for non-grid values we compute the rounded raw ourselves and give
-    canmatrix raw values (Frame.encode takes raw values, see can-notes.md).
+    canmatrix raw values (Frame.encode takes raw values: canmatrix/canmatrix.py, Frame.encode).
   * canmatrix does not saturate; saturation is covered by test_dbc_codec.
   * canmatrix phys2raw on floats mixes float and Decimal; we pass Decimal values.
 Domain limits that are properties of a double-valued API, not tolerances:

@@ -61,8 +61,8 @@ int main(int argc, char **argv)
                    m->comment ? m->comment : "-");
             for (size_t k = 0; k < m->n_signals; k++) {
                 const dbc_signal *s = &m->signals[k];
-                printf("SIG %s %u %u %d %c %.17g %.17g ", s->name, s->start_bit, s->length_bits, s->byte_order == DBC_INTEL,
-                       s->is_signed ? '-' : '+', s->factor, s->offset);
+                printf("SIG %s %u %u %d %c %.17g %.17g ", s->name, s->start_bit, s->length_bits,
+                       s->byte_order == DBC_INTEL, s->is_signed ? '-' : '+', s->factor, s->offset);
                 if (s->mux_role == DBC_MUX_SWITCH) {
                     printf("M - ");
                 } else if (s->mux_role == DBC_MUX_MULTIPLEXED) {

@@ -6,6 +6,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "dynamics.h"
 #include "params.h"
 #include "vehicle.h"
 
@@ -126,6 +127,8 @@ static int handler(void *user, const char *section, const char *name, const char
         c->p->n_effects++;
         return 1;
     }
+    char e3[400];   /* [vehicle_dynamics] etc.: checked here for the line, read by ab_dyn_load (dynamics.h) */
+    if (ab_dyn_is_section(section)) return ab_dyn_check_key(section, name, value, e3, sizeof e3) ? fail(c, "[%s]%s", section, "", e3) : 1;
     const ab_param_def *d = ab_param_find(section, name);
     if (!d) {
         char keys[600];

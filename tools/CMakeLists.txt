@@ -1,6 +1,6 @@
 # tools: the airbrake CLI (one program, subcommands) and benchmarks.
 find_library(NLOPT_LIBRARY nlopt REQUIRED)
-add_library(airbrake_tools STATIC cli.c thesis.c)
+add_library(airbrake_tools STATIC cli.c thesis.c stop.c abs_ref.c)
 target_include_directories(airbrake_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_tools PUBLIC airbrake_model)
 target_compile_definitions(airbrake_tools PRIVATE _POSIX_C_SOURCE=200809L)
@@ -14,7 +14,7 @@ if(NOT AIRBRAKE_SANITIZE)
   target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose
 endif()
 
-add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c cmd_rt.c cmd_diag.c)
+add_executable(airbrake airbrake.c cmd_model.c cmd_dbc.c cmd_rt.c cmd_diag.c cmd_stop.c)
 target_include_directories(airbrake PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake PRIVATE airbrake_tools airbrake_diag airbrake_dbc airbrake_canlog airbrake_rt)
 target_compile_definitions(airbrake PRIVATE _GNU_SOURCE AIRBRAKE_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")

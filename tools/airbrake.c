@@ -19,6 +19,7 @@ static const command commands[] = {
     {"synth", airbrake_cmd_synth, "measurement-like CSV from the model with hidden effects, noise, DAQ sampling"},
     {"dbc", airbrake_cmd_dbc, "dbc show FILE | dbc decode FILE LOG: messages, bus load, decoded logs"},
     {"hil", airbrake_cmd_hil, "real-time HIL node: pedal from CAN, pressures to CAN at 1 kHz"},
+    {"stop", airbrake_cmd_stop, "a stop from 60 km/h with the vehicle layer against R13 (MFDD, distance; --abs, --fail-circuit)"},
     {"replay", airbrake_cmd_replay, "the HIL node on a virtual clock over a candump log (--expect golden)"},
 };
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "dynamics.h"
 #include "commands.h"
 #include "params.h"
 #include "response.h"
@@ -33,7 +34,7 @@ static int parse_common(cli_model_opts *o, int argc, char **argv, const char *cm
 
 /* ---- sim ---- */
 
-typedef struct csv_sink { FILE *f; const ab_pedal *pd; } csv_sink;
+typedef struct csv_sink { FILE *f; const ab_pedal *pd; ab_dyn *dyn; double dt_s; } csv_sink;   /* dyn: --speed */
 
 /* The profile of --pedal, or the mode's standard application. */
 static int get_pedal(const cli_model_opts *o, ab_mode mode, ab_pedal *pd, const char *cmd)
@@ -47,22 +48,51 @@ static int get_pedal(const cli_model_opts *o, ab_mode mode, ab_pedal *pd, const 
     return 0;
 }
 
+/* --speed: the vehicle layer stepped with the model's output (dynamics.h); columns after flags */
+static const char sim_dyn_header[] = ",v_kmh,a_m_s2,s_m,N_front_kN,N_rear_kN,v_fl_kmh,v_fr_kmh,v_rl_kmh,v_rr_kmh,"
+                                     "slip_fl,slip_fr,slip_rl,slip_rr";
+static void sim_dyn_row(FILE *f, ab_dyn *d, const ab_output *o, double dt_s)
+{
+    ab_dyn_input in;
+    ab_dyn_input_from(&in, o);
+    if (o->t_s > 0.0) ab_dyn_step(d, &in, dt_s);
+    const ab_dyn_output *y = &d->out;
+    fprintf(f, ",%.4f,%.4f,%.4f,%.3f,%.3f", 3.6 * y->v_m_s, y->a_m_s2, y->s_m, y->n_front_n / 1e3, y->n_rear_n / 1e3);
+    for (int w = 0; w < AB_N_WHEELS; w++) fprintf(f, ",%.4f", 3.6 * y->w[w].speed_m_s);
+    for (int w = 0; w < AB_N_WHEELS; w++) fprintf(f, ",%.5f", y->w[w].slip);
+}
+
 static void csv_row(void *user, const ab_output *o)
 {
     csv_sink *s = user;
     FILE *f = s->f;
     double pv = ab_pedal_at(s->pd, o->t_s);
-    fprintf(f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%u\n", o->t_s,
+    fprintf(f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%u", o->t_s,
             s->pd->source == AB_PEDAL_FORCE ? pv : 100.0 * pv, o->p_front_pa / 1e5, o->p_rear_pa / 1e5, o->p_21_pa / 1e5, o->p_22_pa / 1e5,
             o->p_control_pa / 1e5, o->p_tank_front_pa / 1e5, o->p_tank_rear_pa / 1e5, o->x_front_m * 1e3,
             o->x_rear_m * 1e3, o->x_relay_m * 1e3, o->w_front_kg_s, o->w_rear_kg_s, o->w_control_kg_s, o->m_air_kg,
             o->m_exhausted_kg, o->m_charged_kg, o->flags);
+    if (s->dyn) sim_dyn_row(f, s->dyn, o, s->dt_s);
+    fputc('\n', f);
 }
 
 int airbrake_cmd_sim(int argc, char **argv)
 {
     cli_model_opts o;
-    if (parse_common(&o, argc, argv, "sim", "  --out FILE            trace CSV ('-' = stdout) [required]\n", NULL, NULL)) return 2;
+    const char *speed_opt = "--speed", *speed = NULL;
+    if (parse_common(&o, argc, argv, "sim", "  --out FILE            trace CSV ('-' = stdout) [required]\n"
+                     "  --speed KMH           initial speed; adds the vehicle layer's columns (dynamics.h)\n", &speed_opt, &speed)) return 2;
+    static ab_dyn dyn;
+    static ab_model m0;
+    double kmh = 0.0;
+    char derr[512] = "";
+    ab_dyn_params dp;
+    if (speed && (cli_number("sim", "--speed", speed, 0, 250, &kmh) || ab_dyn_load(o.vehicle, &dp, derr, sizeof derr)
+                  || ab_model_init(&m0, &o.par, o.mode, o.fx, o.nfx, derr, sizeof derr)
+                  || ab_dyn_init(&dyn, &dp, &o.par, &m0, kmh / 3.6, derr, sizeof derr))) {
+        if (derr[0]) fprintf(stderr, "airbrake sim: --speed: %s\n", derr);
+        return 2;
+    }
     if (o.both_modes) { fprintf(stderr, "airbrake sim: --mode both is for response\n"); return 2; }
     if (!o.out) { fprintf(stderr, "airbrake sim: --out FILE is required ('-' for stdout)\n"); return 2; }
     FILE *f = strcmp(o.out, "-") == 0 ? stdout : fopen(o.out, "w");
@@ -77,8 +107,9 @@ int airbrake_cmd_sim(int argc, char **argv)
     static ab_pedal pd;
     if (get_pedal(&o, o.mode, &pd, "sim")) { if (f != stdout) fclose(f); return 2; }
     fprintf(f, "t_s,%s,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_control_bar,P_tank_f_bar,P_tank_r_bar,x_f_mm,x_r_mm,"
-               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,m_air_kg,m_vented_kg,m_charged_kg,flags\n", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct");
-    csv_sink s = {.f = f, .pd = &pd};
+               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,m_air_kg,m_vented_kg,m_charged_kg,flags%s\n", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct",
+            speed ? sim_dyn_header : "");
+    csv_sink s = {.f = f, .pd = &pd, .dyn = speed ? &dyn : NULL, .dt_s = o.dt_s};
     ab_run_result r;
     char err[512];
     int rc = ab_run(&o.par, o.mode, o.fx, o.nfx, &pd, o.dt_s, o.duration_s, csv_row, &s, &r, err, sizeof err);

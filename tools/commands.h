@@ -17,5 +17,6 @@ int airbrake_cmd_compare(int argc, char **argv);  /* tools/cmd_diag.c */
 int airbrake_cmd_diagnose(int argc, char **argv);
 int airbrake_cmd_fit(int argc, char **argv);
 int airbrake_cmd_synth(int argc, char **argv);
+int airbrake_cmd_stop(int argc, char **argv);     /* tools/cmd_stop.c */
 
 #endif

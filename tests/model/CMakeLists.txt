@@ -11,3 +11,8 @@ airbrake_test(test_effects SOURCES test_effects.c LIBS airbrake_model)
 airbrake_test(test_step SOURCES test_step.c LIBS airbrake_model)
 target_link_options(test_step PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc)
 airbrake_test(test_physical SOURCES test_physical.c LIBS airbrake_model)
+airbrake_test(test_dynamics SOURCES test_dynamics.c LIBS airbrake_tools)
+if(NOT AIRBRAKE_SANITIZE)   # counts every malloc of the process: not under ASan
+  airbrake_test(test_dynamics_noheap SOURCES test_dynamics.c LIBS airbrake_tools alloc_count)
+  target_compile_definitions(test_dynamics_noheap PRIVATE DYN_ALLOC_COUNT)
+endif()

@@ -1,0 +1,124 @@
+/* cmd_stop.c — airbrake stop: a straight-line stop with the vehicle layer
+ * against UNECE R13 Annex 4 (stop.h). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+#include "stop.h"
+
+static const char usage_extra[] =
+    "  --speed KMH           initial speed [60]\n"
+    "  --surface S           dry, wet, snow, ice, or split (left dry, right snow) [from the vehicle file]\n"
+    "  --mu PEAK             rescale the surface's tyre curve to this peak friction (e.g. 0.2)\n"
+    "  --fail-circuit C      front or rear: that axle's brakes get no pressure (secondary braking)\n"
+    "  --abs                 the reference ABS client (tools/abs_ref.h) drives the modulators\n"
+    "  --csv FILE            trace: t, speed, deceleration, distance, per wheel speed, slip, torque, lock\n";
+
+typedef struct trace { FILE *f; } trace;
+
+static void trace_row(void *user, const ab_output *o, const ab_dyn_output *d)
+{
+    FILE *f = ((trace *)user)->f;
+    fprintf(f, "%.4f,%.3f,%.3f,%.3f,%.4f,%.4f,%.2f,%.2f", d->t_s, 3.6 * d->v_m_s, d->a_m_s2, d->s_m, o->p_front_pa / 1e5,
+            o->p_rear_pa / 1e5, d->n_front_n / 1e3, d->n_rear_n / 1e3);
+    for (int w = 0; w < AB_N_WHEELS; w++)
+        fprintf(f, ",%.3f,%.4f,%.0f,%.4f,%d", 3.6 * d->w[w].speed_m_s, d->w[w].slip, d->w[w].torque_nm,
+                d->w[w].p_pa / 1e5, d->w[w].locked);
+    fputc('\n', f);
+}
+
+int airbrake_cmd_stop(int argc, char **argv)
+{
+    cli_model_opts o;
+    cli_model_defaults(&o);
+    double kmh = 60.0, mu = 0.0;
+    const char *surface = NULL, *fail = NULL, *csv = NULL;
+    int abs = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            printf("usage: airbrake stop [options]\n%s%s", cli_model_usage, usage_extra);
+            return 0;
+        }
+        int rc = cli_model_option(&o, argc, argv, &i, "stop");
+        if (rc < 0) return 2;
+        if (rc == 1) continue;
+        int has = i + 1 < argc;
+        if (strcmp(a, "--speed") == 0 && has) { if (cli_number("stop", a, argv[++i], 1, 200, &kmh)) return 2; }
+        else if (strcmp(a, "--mu") == 0 && has) { if (cli_number("stop", a, argv[++i], 0.01, 1.5, &mu)) return 2; }
+        else if (strcmp(a, "--surface") == 0 && has) surface = argv[++i];
+        else if (strcmp(a, "--fail-circuit") == 0 && has) fail = argv[++i];
+        else if (strcmp(a, "--csv") == 0 && has) csv = argv[++i];
+        else if (strcmp(a, "--abs") == 0) abs = 1;
+        else { fprintf(stderr, "airbrake stop: unknown option or missing value '%s' (see airbrake stop --help)\n", a); return 2; }
+    }
+    if (o.both_modes) { fprintf(stderr, "airbrake stop: --mode both is for response\n"); return 2; }
+    if (cli_model_load(&o, "stop")) return 2;
+    char err[1024];
+    stop_opts so = {.par = &o.par, .mode = o.mode, .fx = o.fx, .nfx = o.nfx, .v0_m_s = kmh / 3.6, .abs = abs,
+                    .dt_s = o.dt_s, .t_max_s = 120.0};
+    if (ab_dyn_load(o.vehicle, &so.dyn, err, sizeof err)) { fprintf(stderr, "airbrake stop: %s\n", err); return 2; }
+    if (surface) {
+        ab_surface s;
+        if (strcmp(surface, "split") == 0) { so.dyn.surface_left = AB_SURF_DRY; so.dyn.surface_right = AB_SURF_SNOW; }
+        else if (ab_surface_parse(surface, &s) == 0) so.dyn.surface_left = so.dyn.surface_right = s;
+        else { fprintf(stderr, "airbrake stop: --surface '%s' (valid: dry, wet, snow, ice, split)\n", surface); return 2; }
+    }
+    so.dyn.mu_peak = mu;
+    if (fail) {
+        if (strcmp(fail, "front") == 0) so.failed_axle = 1;
+        else if (strcmp(fail, "rear") == 0) so.failed_axle = 2;
+        else { fprintf(stderr, "airbrake stop: --fail-circuit '%s' (valid: front, rear)\n", fail); return 2; }
+    }
+    static ab_pedal pd;
+    if (o.pedal) {
+        if (ab_pedal_parse(o.pedal, &o.par, o.mode, &pd, err, sizeof err)) { fprintf(stderr, "airbrake stop: --pedal: %s\n", err); return 2; }
+        so.pedal = &pd;
+    }
+    trace tr = {NULL};
+    if (csv) {
+        tr.f = strcmp(csv, "-") == 0 ? stdout : fopen(csv, "w");
+        if (!tr.f) { fprintf(stderr, "airbrake stop: cannot write %s\n", csv); return 2; }
+        fprintf(tr.f, "t_s,v_kmh,a_m_s2,s_m,P_f_bar,P_r_bar,N_front_kN,N_rear_kN");
+        static const char *const wn[AB_N_WHEELS] = {"fl", "fr", "rl", "rr"};
+        for (int w = 0; w < AB_N_WHEELS; w++)
+            fprintf(tr.f, ",v_%s_kmh,slip_%s,T_%s_Nm,P_%s_bar,locked_%s", wn[w], wn[w], wn[w], wn[w], wn[w]);
+        fputc('\n', tr.f);
+        so.on_sample = trace_row;
+        so.user = &tr;
+    }
+    stop_result r;
+    int rc = stop_run(&so, &r, err, sizeof err);
+    if (tr.f && tr.f != stdout) fclose(tr.f);
+    if (rc) { fprintf(stderr, "airbrake stop: %s\n", err); return 2; }
+    int dry = so.dyn.surface_left == AB_SURF_DRY && so.dyn.surface_right == AB_SURF_DRY && mu == 0.0;
+    int secondary = so.failed_axle != 0;
+    double lim_s = secondary ? stop_limit_secondary_m(kmh) : stop_limit_service_m(kmh);
+    double lim_dm = secondary ? STOP_R13_SECONDARY_DM : STOP_R13_SERVICE_DM;
+    FILE *f = csv && strcmp(csv, "-") == 0 ? stderr : stdout;
+    fprintf(f, "Stop from %.0f km/h: %s, mode %s, road %s/%s", kmh, o.par.name, ab_mode_name(o.mode),
+            ab_surface_name((ab_surface)(int)so.dyn.surface_left), ab_surface_name((ab_surface)(int)so.dyn.surface_right));
+    if (mu > 0) fprintf(f, " rescaled to peak mu %.3g", mu);
+    if (secondary) fprintf(f, ", %s circuit failed (zero pressure at its axle)", so.failed_axle == 1 ? "front" : "rear");
+    fprintf(f, "%s\n", abs ? ", reference ABS client" : "");
+    fprintf(f, "  %s braking, R13 Annex 4 %s (category N3)\n", secondary ? "secondary" : "service", secondary ? "2.2" : "2.1");
+    if (!r.stopped) fprintf(f, "  the vehicle did not stop within %.0f s\n", so.t_max_s);
+    int ok_dm = r.mfdd_m_s2 >= lim_dm, ok_s = r.stopped && r.s_stop_m <= lim_s;
+    const char *na = "n/a";
+    fprintf(f, "  %-28s %10s %12s %6s\n", "", "value", "requirement", "R13");
+    fprintf(f, "  %-28s %10.2f %9s%.1f %6s\n", "MFDD [m/s2]", r.mfdd_m_s2, ">= ", lim_dm, dry ? (ok_dm ? "pass" : "FAIL") : na);
+    fprintf(f, "  %-28s %10.1f %9s%.1f %6s\n", "stopping distance [m]", r.s_stop_m, "<= ", lim_s, dry ? (ok_s ? "pass" : "FAIL") : na);
+    fprintf(f, "  %-28s %10.2f\n", "stopping time [s]", r.t_stop_s);
+    fprintf(f, "  %-28s %10.2f\n", "peak deceleration [m/s2]", r.a_peak_m_s2);
+    fprintf(f, "  peak chamber pressure front %.2f bar, rear %.2f bar (gauge)\n", r.p_peak_pa[0] / 1e5, r.p_peak_pa[1] / 1e5);
+    static const char *const wn[AB_N_WHEELS] = {"front left", "front right", "rear left", "rear right"};
+    fprintf(f, "  %-12s %12s %10s %12s %10s   (slip, lock: above 10 km/h)\n", "wheel", "T_peak_kNm", "max_slip", "slip_after_1s", "locked_s");
+    for (int w = 0; w < AB_N_WHEELS; w++)
+        fprintf(f, "  %-12s %12.2f %10.3f %12.3f %10.2f\n", wn[w], r.torque_peak_nm[w] / 1e3, r.max_slip[w],
+                r.max_slip_late[w], r.locked_s[w]);
+    if (!dry) fprintf(f, "  (R13's figures apply on a dry road; printed for comparison)\n");
+    return dry && !(ok_dm && ok_s) ? 1 : 0;
+}

@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "bench_util.h"
+#include "dynamics.h"
 #include "model.h"
 #include "response.h"
 #include "vehicle.h"
@@ -60,6 +61,46 @@ static void step_distribution(const ab_params *p, ab_mode mode)
            ns[k - 1]);
 }
 
+/* The vehicle layer (dynamics.h): one 2 s application from 60 km/h, the model alone and the
+ * model + vehicle layer, interleaved; wall seconds of each. */
+static void dyn_runs(const ab_params *p, const ab_dyn_params *dp, double *alone, double *with)
+{
+    static ab_model m;
+    static ab_dyn d;
+    static ab_pedal pd;
+    char err[256];
+    ab_pedal_standard(p, AB_MODE_PHYSICAL, &pd);
+    for (int pass = 0; pass < 2; pass++) {
+        if (ab_model_init(&m, p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err)
+            || ab_dyn_init(&d, dp, p, &m, 60 / 3.6, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
+        ab_output o;
+        ab_dyn_input in;
+        double t0 = bench_now_s();
+        for (int i = 0; i < 2000; i++) {
+            ab_input pi = ab_pedal_input(&pd, i * 1e-3);
+            ab_model_step(&m, &pi, 1e-3);
+            ab_model_output(&m, &o);
+            if (pass) { ab_dyn_input_from(&in, &o); ab_dyn_step(&d, &in, 1e-3); }
+        }
+        *(pass ? with : alone) = bench_now_s() - t0;
+        if (pass && !(d.out.v_m_s < 60 / 3.6 - 1)) { fprintf(stderr, "bench: implausible dynamics\n"); exit(1); }
+    }
+}
+
+static void dyn_section(const ab_params *p)
+{
+    ab_dyn_params dp;
+    char err[512];
+    if (ab_dyn_load("serial", &dp, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
+    double a[REPS], b[REPS];
+    for (int r = 0; r < REPS; r++) dyn_runs(p, &dp, &a[r], &b[r]);
+    double ma = bench_median(a, REPS), mb = bench_median(b, REPS);
+    printf("vehicle layer (dynamics.h, %d sub-steps of 4 wheels per 1 ms), serial from 60 km/h, median of %d runs:\n",
+           (int)(1e-3 / dp.substep_s + 0.5), REPS);
+    printf("  model alone %6.0f ns per step, model + vehicle layer %6.0f ns per step (layer %4.0f ns, ratio %.2f)\n",
+           ma / 2000 * 1e9, mb / 2000 * 1e9, (mb - ma) / 2000 * 1e9, mb / ma);
+}
+
 int main(void)
 {
     char err[512];
@@ -83,6 +124,7 @@ int main(void)
     printf("  ratios: physical / thesis %.2f, thesis 0.25 ms / 1 ms sub-step %.2f\n", ma / mb, mc / mb);
     step_distribution(&p, AB_MODE_PHYSICAL);
     step_distribution(&p, AB_MODE_THESIS);
+    dyn_section(&p);
 
     const char *dps[] = {"prototype", "DP1", "DP2", "DP3", "DP4", "DP5"};
     double st[REPS];

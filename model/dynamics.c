@@ -137,6 +137,7 @@ int ab_dyn_init(ab_dyn *d, const ab_dyn_params *dp, const ab_params *par, const 
         if (dp->mu_peak > 0.0) k = dp->mu_peak / ab_burckhardt_peak(d->coef[w], NULL);
         d->coef[w][0] *= k;
         d->coef[w][2] *= k;
+        d->mu_lock[w] = ab_burckhardt(d->coef[w], 1.0, NULL);   /* sliding (locked) friction */
         d->p_wheel[w] = d->p_atm;
     }
     ab_dyn_step(d, &(ab_dyn_input){0}, 0.0);   /* fills the outputs at t = 0 without moving */
@@ -208,7 +209,7 @@ static void substep(ab_dyn *d, const ab_dyn_input *in, const double p_axle[2], d
             continue;
         }
         double vd = fmax(d->v, AB_DYN_V_EPS);
-        double mu_lock = ab_burckhardt(d->coef[w], 1.0, NULL);
+        double mu_lock = d->mu_lock[w];
         if (d->locked[w] && t_cap < mu_lock * n * r) d->locked[w] = 0;   /* the brake lets go */
         double t_b = 0.0;
         if (d->locked[w]) {

@@ -179,6 +179,7 @@ typedef struct ab_dyn {
     int locked[AB_N_WHEELS];
     int stopped;
     double coef[AB_N_WHEELS][3];   /* scaled Burckhardt coefficients per wheel */
+    double mu_lock[AB_N_WHEELS];   /* mu(1) */
     /* modulators */
     int modulators_on;
     int failed_axle;           /* 0 none, 1 front, 2 rear */

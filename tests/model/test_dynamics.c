@@ -150,6 +150,7 @@ static void test_energy_balance(void **s)
     double f_const = dp.mass_kg * AB_DYN_G * (dp.rolling_resistance * cos(th) + sin(th));
     ab_dyn_output o, prev;
     ab_dyn_output_get(&d, &prev);
+    o = prev;
     double e0 = prev.e_kin_j, work = 0.0;
     for (int k = 0; k < 20000 && !prev.stopped; k++) {
         ab_input in = ab_pedal_input(&pd, k * 1e-3);

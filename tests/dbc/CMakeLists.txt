@@ -3,6 +3,7 @@ airbrake_test(test_dbc_parse SOURCES test_dbc_parse.c LIBS airbrake_dbc)
 airbrake_test(test_dbc_codec SOURCES test_dbc_codec.c LIBS airbrake_dbc)
 airbrake_test(test_airbrake_dbc SOURCES test_airbrake_dbc.c LIBS airbrake_dbc)
 airbrake_test(test_dbc_map SOURCES test_dbc_map.c LIBS airbrake_dbc)
+airbrake_test(test_j1939_xbr SOURCES test_j1939_xbr.c LIBS airbrake_dbc)
 
 # Cross-check against canmatrix (independent implementation): our emitter
 # prints encodings/decodings, the script compares with canmatrix byte for byte.

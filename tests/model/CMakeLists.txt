@@ -16,3 +16,4 @@ if(NOT AIRBRAKE_SANITIZE)   # counts every malloc of the process: not under ASan
   airbrake_test(test_dynamics_noheap SOURCES test_dynamics.c LIBS airbrake_tools alloc_count)
   target_compile_definitions(test_dynamics_noheap PRIVATE DYN_ALLOC_COUNT)
 endif()
+airbrake_test(test_ebs SOURCES test_ebs.c LIBS airbrake_model)

@@ -25,7 +25,7 @@ static void trace_row(void *user, const ab_output *o, const ab_dyn_output *d)
     fprintf(f, "%.4f,%.3f,%.3f,%.3f,%.4f,%.4f,%.2f,%.2f", d->t_s, 3.6 * d->v_m_s, d->a_m_s2, d->s_m, o->p_front_pa / 1e5,
             o->p_rear_pa / 1e5, d->n_front_n / 1e3, d->n_rear_n / 1e3);
     for (int w = 0; w < AB_N_WHEELS; w++)
-        fprintf(f, ",%.3f,%.4f,%.0f,%.4f,%d", 3.6 * d->w[w].speed_m_s, d->w[w].slip, d->w[w].torque_nm,
+        fprintf(f, ",%.3f,%.4f,%.1f,%.4f,%d", 3.6 * d->w[w].speed_m_s, d->w[w].slip, d->w[w].torque_nm,
                 d->w[w].p_pa / 1e5, d->w[w].locked);
     fputc('\n', f);
 }

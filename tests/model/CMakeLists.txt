@@ -17,3 +17,9 @@ if(NOT AIRBRAKE_SANITIZE)   # counts every malloc of the process: not under ASan
   target_compile_definitions(test_dynamics_noheap PRIVATE DYN_ALLOC_COUNT)
 endif()
 airbrake_test(test_ebs SOURCES test_ebs.c LIBS airbrake_model)
+# The vehicle layer against scipy integrating the same equations (an independent implementation).
+foreach(_v serial prototype)
+  add_test(NAME dynamics_xcheck_scipy_${_v}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_dynamics.py $<TARGET_FILE:airbrake>
+                   --vehicle ${_v} --vehicles-dir ${PROJECT_SOURCE_DIR}/vehicles)
+endforeach()

@@ -64,8 +64,12 @@
  * pressure that axle's brakes see (a broken delivery line), nothing else.
  *
  * Contract: ab_dyn is a fixed-size plain struct; ab_dyn_step allocates
- * nothing, does not block, is deterministic, and does at most
- * ceil(dt / substep_s) sub-steps of four wheels.
+ * nothing, does not block, is deterministic, and does
+ * min(ceil(dt / substep_s), AB_DYN_MAX_SUBSTEPS) equal sub-steps of four
+ * wheels (beyond 64 sub-steps per call they grow longer than substep_s; the
+ * wheel integration stays stable, the 1 kHz path needs 4).  Wheel locks and
+ * the vehicle's stop are resolved to the sub-step (the stop's time and
+ * distance exactly, by locating v = 0 inside it).
  *
  * Parameters: INI sections in the vehicle file (parsed here, not by
  * vehicle.c, which only checks their keys through ab_dyn_check_key):
@@ -90,7 +94,7 @@
 
 #define AB_DYN_G 9.80665          /* standard gravity, m/s^2 */
 #define AB_DYN_V_EPS 0.5          /* slip denominator floor, m/s (slip is undefined at standstill) */
-#define AB_DYN_MAX_SUBSTEPS 64    /* per call; ab_dyn_init refuses longer steps' needs */
+#define AB_DYN_MAX_SUBSTEPS 64    /* per call (see the contract above) */
 
 enum { AB_WHEEL_FL, AB_WHEEL_FR, AB_WHEEL_RL, AB_WHEEL_RR, AB_N_WHEELS };
 typedef enum ab_actuation { AB_ACT_DISC, AB_ACT_SCAM, AB_ACT_WEDGE } ab_actuation;

@@ -40,6 +40,7 @@ int stop_run(const stop_opts *o, stop_result *r, char *err, size_t errlen)
     if (o->on_sample) o->on_sample(o->user, &out, &dy);
     double v0 = o->v0_m_s, sb = NAN, se = NAN, onset = ab_pedal_onset(pd), s_onset = 0.0;
     int nsteps = (int)ceil(o->t_max_s / o->dt_s);
+    int was_locked[AB_N_WHEELS] = {0};
     for (int k = 0; k < nsteps && !dy.stopped; k++) {
         double t = k * o->dt_s;
         if (t <= onset) s_onset = dy.s_m;
@@ -65,6 +66,8 @@ int stop_run(const stop_opts *o, stop_result *r, char *err, size_t errlen)
             r->max_slip[w] = fmax(r->max_slip[w], wo->slip);
             if (dy.t_s > onset + 1.0) r->max_slip_late[w] = fmax(r->max_slip_late[w], wo->slip);
             r->torque_peak_nm[w] = fmax(r->torque_peak_nm[w], wo->torque_nm);
+            if (wo->locked && !was_locked[w]) r->lock_events[w]++;
+            was_locked[w] = wo->locked;
             if (wo->locked) { r->ever_locked[w] = 1; r->locked_s[w] += o->dt_s; }
         }
     }

@@ -51,6 +51,7 @@ typedef struct stop_result {
     double max_slip_late[AB_N_WHEELS];   /* after the first second of braking */
     int ever_locked[AB_N_WHEELS];
     double locked_s[AB_N_WHEELS];        /* time spent locked */
+    int lock_events[AB_N_WHEELS];        /* times a wheel went from turning to locked */
     double torque_peak_nm[AB_N_WHEELS];
     double p_peak_pa[2];                 /* axle chamber pressures, gauge */
 } stop_result;

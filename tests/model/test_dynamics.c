@@ -244,10 +244,11 @@ static void test_abs_low_mu(void **s)
     if (stop_run(&so, &plain, err, sizeof err)) fail_msg("%s", err);
     so.abs = 1;
     if (stop_run(&so, &abs, err, sizeof err)) fail_msg("%s", err);
-    printf("  mu 0.2: without ABS s %.1f m, wheels locked %.1f s; with ABS s %.1f m, max slip %.2f, locked %.2f s\n",
-           plain.s_stop_m, plain.locked_s[0], abs.s_stop_m, abs.max_slip[0], abs.locked_s[0]);
+    printf("  mu 0.2: without ABS s %.1f m, wheels locked %.1f s (%d lock event); with ABS s %.1f m, max slip %.2f, locked %.2f s\n",
+           plain.s_stop_m, plain.locked_s[0], plain.lock_events[0], abs.s_stop_m, abs.max_slip[0], abs.locked_s[0]);
     for (int w = 0; w < AB_N_WHEELS; w++) {
         assert_int_equal(plain.ever_locked[w], 1);
+        assert_int_equal(plain.lock_events[w], 1);   /* locked once and stayed locked: no chatter */
         assert_int_equal(abs.ever_locked[w], 0);
         assert_true(abs.max_slip[w] < 0.7);
     }

@@ -61,28 +61,43 @@ static void step_distribution(const ab_params *p, ab_mode mode)
            ns[k - 1]);
 }
 
-/* The vehicle layer (dynamics.h): one 2 s application from 60 km/h, the model alone and the
- * model + vehicle layer, interleaved; wall seconds of each. */
-static void dyn_runs(const ab_params *p, const ab_dyn_params *dp, double *alone, double *with)
+/* Thread CPU time: on a shared machine wall time counts the time the process waits for a core
+ * (the figures below moved 10x between runs on wall time). */
+static double cpu_now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The vehicle layer (dynamics.h): one 2 s application from 60 km/h, the model alone, the
+ * model + vehicle layer, and with the ABS modulators switching, interleaved; CPU seconds of each. */
+static void dyn_runs(const ab_params *p, const ab_dyn_params *dp, double *alone, double *with, double *with_mod)
 {
     static ab_model m;
     static ab_dyn d;
     static ab_pedal pd;
     char err[256];
     ab_pedal_standard(p, AB_MODE_PHYSICAL, &pd);
-    for (int pass = 0; pass < 2; pass++) {
+    for (int pass = 0; pass < 3; pass++) {
         if (ab_model_init(&m, p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err)
             || ab_dyn_init(&d, dp, p, &m, 60 / 3.6, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
+        d.modulators_on = pass == 2;   /* ABS modulators: two orifice flows per wheel and sub-step */
         ab_output o;
         ab_dyn_input in;
-        double t0 = bench_now_s();
+        double t0 = cpu_now_s();
         for (int i = 0; i < 2000; i++) {
             ab_input pi = ab_pedal_input(&pd, i * 1e-3);
             ab_model_step(&m, &pi, 1e-3);
             ab_model_output(&m, &o);
-            if (pass) { ab_dyn_input_from(&in, &o); ab_dyn_step(&d, &in, 1e-3); }
+            if (pass) {
+                ab_dyn_input_from(&in, &o);
+                for (int w = 0; w < AB_N_WHEELS; w++) in.solenoid[w] = (unsigned)((i / 40 + w) % 3);
+                if (pass == 1) for (int w = 0; w < AB_N_WHEELS; w++) in.solenoid[w] = 0;
+                ab_dyn_step(&d, &in, 1e-3);
+            }
         }
-        *(pass ? with : alone) = bench_now_s() - t0;
+        *(pass == 0 ? alone : pass == 1 ? with : with_mod) = cpu_now_s() - t0;
         if (pass && !(d.out.v_m_s < 60 / 3.6 - 1)) { fprintf(stderr, "bench: implausible dynamics\n"); exit(1); }
     }
 }
@@ -92,13 +107,15 @@ static void dyn_section(const ab_params *p)
     ab_dyn_params dp;
     char err[512];
     if (ab_dyn_load("serial", &dp, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
-    double a[REPS], b[REPS];
-    for (int r = 0; r < REPS; r++) dyn_runs(p, &dp, &a[r], &b[r]);
-    double ma = bench_median(a, REPS), mb = bench_median(b, REPS);
-    printf("vehicle layer (dynamics.h, %d sub-steps of 4 wheels per 1 ms), serial from 60 km/h, median of %d runs:\n",
+    double a[REPS], b[REPS], c[REPS];
+    for (int r = 0; r < REPS; r++) dyn_runs(p, &dp, &a[r], &b[r], &c[r]);
+    double ma = bench_median(a, REPS), mb = bench_median(b, REPS), mc = bench_median(c, REPS);
+    printf("vehicle layer (dynamics.h, %d sub-steps of 4 wheels per 1 ms), serial from 60 km/h, thread CPU time, median of %d runs:\n",
            (int)(1e-3 / dp.substep_s + 0.5), REPS);
     printf("  model alone %6.0f ns per step, model + vehicle layer %6.0f ns per step (layer %4.0f ns, ratio %.2f)\n",
            ma / 2000 * 1e9, mb / 2000 * 1e9, (mb - ma) / 2000 * 1e9, mb / ma);
+    printf("  with the four ABS modulators switching: %6.0f ns per step (layer %4.0f ns)\n", mc / 2000 * 1e9,
+           (mc - ma) / 2000 * 1e9);
 }
 
 int main(void)

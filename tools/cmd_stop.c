@@ -10,7 +10,7 @@
 #include "stop.h"
 
 static const char usage_extra[] =
-    "  --speed KMH           initial speed [60]\n"
+    "  --speed KMH           initial speed [60; 40 with --fail-circuit: R13 Annex 4 2.2.4, N3]\n"
     "  --surface S           dry, wet, snow, ice, or split (left dry, right snow) [from the vehicle file]\n"
     "  --mu PEAK             rescale the surface's tyre curve to this peak friction (e.g. 0.2)\n"
     "  --fail-circuit C      front or rear: that axle's brakes get no pressure (secondary braking)\n"
@@ -34,7 +34,7 @@ int airbrake_cmd_stop(int argc, char **argv)
 {
     cli_model_opts o;
     cli_model_defaults(&o);
-    double kmh = 60.0, mu = 0.0;
+    double kmh = NAN, mu = 0.0;
     const char *surface = NULL, *fail = NULL, *csv = NULL;
     int abs = 0;
     for (int i = 1; i < argc; i++) {
@@ -56,6 +56,7 @@ int airbrake_cmd_stop(int argc, char **argv)
         else { fprintf(stderr, "airbrake stop: unknown option or missing value '%s' (see airbrake stop --help)\n", a); return 2; }
     }
     if (o.both_modes) { fprintf(stderr, "airbrake stop: --mode both is for response\n"); return 2; }
+    if (isnan(kmh)) kmh = fail ? 40.0 : 60.0;   /* R13 Annex 4 2.1.1 / 2.2.4, category N3 */
     if (cli_model_load(&o, "stop")) return 2;
     char err[1024];
     stop_opts so = {.par = &o.par, .mode = o.mode, .fx = o.fx, .nfx = o.nfx, .v0_m_s = kmh / 3.6, .abs = abs,
@@ -104,7 +105,8 @@ int airbrake_cmd_stop(int argc, char **argv)
     if (mu > 0) fprintf(f, " rescaled to peak mu %.3g", mu);
     if (secondary) fprintf(f, ", %s circuit failed (zero pressure at its axle)", so.failed_axle == 1 ? "front" : "rear");
     fprintf(f, "%s\n", abs ? ", reference ABS client" : "");
-    fprintf(f, "  %s braking, R13 Annex 4 %s (category N3)\n", secondary ? "secondary" : "service", secondary ? "2.2" : "2.1");
+    fprintf(f, "  %s braking, R13 Annex 4 %s (category N3, test speed %s km/h)\n", secondary ? "secondary" : "service",
+            secondary ? "2.2" : "2.1", secondary ? "40" : "60");
     if (!r.stopped) fprintf(f, "  the vehicle did not stop within %.0f s\n", so.t_max_s);
     int ok_dm = r.mfdd_m_s2 >= lim_dm, ok_s = r.stopped && r.s_stop_m <= lim_s;
     const char *na = "n/a";

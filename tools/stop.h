@@ -7,9 +7,9 @@
  * developed deceleration is averaged over distance between vb = 0.8 v0 and
  * ve = 0.1 v0:  dm = (vb^2 - ve^2) / (25.92 (Se - Sb))  [km/h, m], i.e.
  * (vb^2 - ve^2) / (2 (Se - Sb)) in SI.
- * Requirements for category N3 at 60 km/h (Annex 4, 2.1 and 2.2):
- *   service (Type-0):   s <= 0.15 v + v^2 / 130,      dm >= 5.0 m/s^2
- *   secondary braking:  s <= 0.15 v + 2 v^2 / 115,    dm >= 2.2 m/s^2
+ * Requirements for category N3 (Annex 4, 2.1 and 2.2):
+ *   service (Type-0, from 60 km/h):   s <= 0.15 v + v^2 / 130,    dm >= 5.0 m/s^2
+ *   secondary (from 40 km/h, 2.2.4):  s <= 0.15 v + 2 v^2 / 115,  dm >= 2.2 m/s^2
  * (v in km/h, s in m).  They apply on a dry road.
  */
 #ifndef AIRBRAKE_TOOLS_STOP_H

@@ -204,7 +204,8 @@ static void test_orders_of_magnitude(void **s)
 
 /* R13 Annex 4: both vehicles from 60 km/h on a dry road, standard full
  * application: MFDD >= 5.0 m/s^2 and s <= 0.15 v + v^2/130; with either
- * circuit failed MFDD >= 2.2 and s <= 0.15 v + 2 v^2/115. */
+ * circuit failed (secondary braking, N3 from 40 km/h) MFDD >= 2.2 and
+ * s <= 0.15 v + 2 v^2/115. */
 static void test_r13_stops(void **s)
 {
     (void)s;
@@ -216,8 +217,9 @@ static void test_r13_stops(void **s)
         for (int fail = 0; fail <= 2; fail++) {
             stop_result r;
             so.failed_axle = fail;
+            so.v0_m_s = (fail ? 40.0 : 60.0) / 3.6;
             if (stop_run(&so, &r, err, sizeof err)) fail_msg("%s", err);
-            double lim = fail ? stop_limit_secondary_m(60) : stop_limit_service_m(60);
+            double lim = fail ? stop_limit_secondary_m(40) : stop_limit_service_m(60);
             double dm = fail ? STOP_R13_SECONDARY_DM : STOP_R13_SERVICE_DM;
             printf("  %-9s %-14s MFDD %.2f m/s2 (>= %.1f), s %.1f m (<= %.1f)\n", v[i],
                    fail == 0 ? "service" : fail == 1 ? "front failed" : "rear failed", r.mfdd_m_s2, dm, r.s_stop_m, lim);

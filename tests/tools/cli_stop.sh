@@ -16,7 +16,8 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 check stop-serial 0 'MFDD \[m/s2\] +5\.[0-9]+ +>= 5\.0 +pass' -- "$ab" stop
 check stop-proto 0 'stopping distance \[m\] +[0-9.]+ +<= 36\.7 +pass' -- "$ab" stop --vehicle prototype
 check stop-secondary 0 'MFDD \[m/s2\] +2\.[0-9]+ +>= 2\.2 +pass' -- "$ab" stop --fail-circuit rear
-check stop-secondary-limit 0 '<= 71\.6 +pass' -- "$ab" stop --fail-circuit front
+check stop-secondary-limit 0 '<= 33\.8 +pass' -- "$ab" stop --fail-circuit front
+check stop-secondary-60 0 '<= 71\.6 +pass' -- "$ab" stop --fail-circuit front --speed 60
 check stop-low-mu 0 'front left +[0-9.]+ +1\.000' -- "$ab" stop --surface snow --mu 0.2
 check stop-abs 0 'reference ABS client' -- "$ab" stop --surface snow --mu 0.2 --abs
 check stop-split 0 'road dry/snow' -- "$ab" stop --surface split

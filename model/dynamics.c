@@ -178,7 +178,7 @@ static void substep(ab_dyn *d, const ab_dyn_input *in, const double p_axle[2], d
     double nf, nr;
     axle_loads(d, d->f_ret, &nf, &nr);
     double xs[2] = {in->x_front_m, in->x_rear_m};
-    double sum_f = 0.0, t_total = 0.0;
+    double sum_f = 0.0, t_total = 0.0, hold = 0.0;
     for (int w = 0; w < AB_N_WHEELS; w++) {
         int a = axle_of(w);
         const ab_brake_params *b = brake_of(d, w);
@@ -220,7 +220,8 @@ static void substep(ab_dyn *d, const ab_dyn_input *in, const double p_axle[2], d
             double dmu;
             slip = (d->v - om * r) / vd;
             f = ab_burckhardt(d->coef[w], slip, &dmu) * n;
-            t_b = om > 0.0 ? t_cap : 0.0;
+            /* a standing wheel's brake holds any torque up to T_cap (dynamics.h) */
+            t_b = om > 0.0 ? t_cap : fmin(t_cap, fmax(f * r, 0.0));
             double rhs = (f * r - t_b) / j;
             double dfdom = -fmax(dmu, 0.0) * n * r / vd;           /* d F / d omega, stiff part */
             double jac = dfdom * r / j;
@@ -241,6 +242,7 @@ static void substep(ab_dyn *d, const ab_dyn_input *in, const double p_axle[2], d
         d->w_slip += f * (d->v - om * r) * h;
         sum_f += f;
         t_total += t_b;
+        hold += om > 0.0 ? 0.0 : fmin(t_cap / r, mu_lock * n);   /* static: brake or tyre, the weaker */
         d->out.w[w].force_n = f;
         d->out.w[w].slip = slip;
         d->out.w[w].locked = d->locked[w];
@@ -256,6 +258,15 @@ static void substep(ab_dyn *d, const ab_dyn_input *in, const double p_axle[2], d
     double v1 = d->v + h * acc, hh = h;
     if (v1 <= 0.0 && acc < 0.0) {   /* the stop, located inside the sub-step */
         hh = d->v / -acc;
+        v1 = 0.0;
+        d->stopped = 1;
+    } else if (acc >= 0.0 && v1 < AB_DYN_V_HOLD && hold >= -f_grade - f_roll) {
+        /* standstill on a downhill grade: below AB_DYN_V_HOLD the slip floor makes the tyres a
+         * viscous drag that balances the grade at a creep of mm/s and never stops; the body is
+         * not slowing (acc >= 0) and the standing wheels can hold it, so it stops here; its
+         * remaining kinetic energy (< m V_HOLD^2 / 2) goes to the brakes' account */
+        d->w_brake += 0.5 * p->mass_kg * v1 * v1;
+        hh = 0.0;
         v1 = 0.0;
         d->stopped = 1;
     }

@@ -47,7 +47,10 @@
  * mu(1) N r) and then stays locked — omega = 0, sliding force mu(1) N —
  * until T_cap falls below mu(1) N r; it cannot chatter.  The vehicle has a
  * mode too: when v reaches 0 inside a sub-step the stop is located there,
- * and a stopped vehicle stays stopped (roll-away on a grade is not modelled).
+ * and a stopped vehicle stays stopped (roll-away on a grade is not modelled);
+ * on a downhill grade a body below AB_DYN_V_HOLD that is not slowing stops
+ * when its standing wheels hold it (sum min(T_cap / r, mu(1) N) >= the
+ * grade's force less rolling resistance).
  *
  * Modulator (ABS, per wheel, optional: ab_dyn.modulators_on): a pressure
  * node between the axle's chamber pressure (the core's node) and the
@@ -95,6 +98,8 @@
 #define AB_DYN_G 9.80665          /* standard gravity, m/s^2 */
 #define AB_DYN_V_EPS 0.5          /* slip denominator floor, m/s (slip is undefined at standstill) */
 #define AB_DYN_MAX_SUBSTEPS 64    /* per call (see the contract above) */
+#define AB_DYN_V_HOLD 0.05        /* m/s: below it a body that is not slowing, on wheels standing and
+                                     holding it, stops (the creep the slip floor allows on a grade) */
 
 enum { AB_WHEEL_FL, AB_WHEEL_FR, AB_WHEEL_RL, AB_WHEEL_RR, AB_N_WHEELS };
 typedef enum ab_actuation { AB_ACT_DISC, AB_ACT_SCAM, AB_ACT_WEDGE } ab_actuation;

@@ -130,6 +130,39 @@ static void test_lock_threshold(void **s)
     }
 }
 
+/* A stop on a downhill grade with the brakes held at a constant pressure
+ * that the front wheels' tyres can outgrow (T_cap < mu(1) N r: they cannot
+ * lock): the brakes' force, sum T_cap / r, is well above m g sin(theta), so
+ * the vehicle stops, within the time of a constant deceleration
+ * (sum T_cap / r - m g sin theta) / m plus the pressure's rise, and stays
+ * stopped.  A wheel standing still while the body moves has slip 1 (its
+ * contact slides) and its brake opposes its spinning up. */
+static void test_downhill_stop(void **s)
+{
+    (void)s;
+    static ab_params p;
+    static ab_dyn_params dp;
+    static ab_model m;
+    static ab_dyn d;
+    load("serial", &p, &dp);
+    dp.grade = -0.12;
+    init(&m, &d, &p, &dp, 60.0 / 3.6);
+    double r = dp.wheel_radius_m, t_cap = 8000.0;      /* N m per wheel, below mu(1) N r of every wheel */
+    ab_dyn_input in = {.p_front_pa = pressure_for(&d, &dp.front, t_cap), .p_rear_pa = pressure_for(&d, &dp.rear, t_cap)};
+    double th = atan(dp.grade);
+    double a = (4.0 * t_cap / r + dp.mass_kg * AB_DYN_G * (sin(th) + dp.rolling_resistance * cos(th))) / dp.mass_kg;
+    double t_bound = 1.5 * d.v / a;
+    int k = 0;
+    for (; k < 60000 && !d.stopped; k++) ab_dyn_step(&d, &in, 1e-3);
+    printf("  downhill %.0f %%: a %.2f m/s2, stopped %d after %.3f s (bound %.3f s), v %.4f m/s\n", 100 * dp.grade, a,
+           d.stopped, k * 1e-3, t_bound, d.v);
+    assert_true(a > 1.0);
+    assert_true(d.stopped);
+    assert_true(k * 1e-3 < t_bound);
+    for (int j = 0; j < 1000; j++) ab_dyn_step(&d, &in, 1e-3);
+    assert_true(d.stopped && d.v == 0.0);
+}
+
 /* A full stop of the pneumatic model on a grade: the body's kinetic energy
  * equals the work of the tyre forces, rolling resistance and grade, summed
  * here from the outputs (trapezoid, 1 ms); and the layer's own accounts
@@ -319,6 +352,7 @@ int main(void)
 #ifndef DYN_ALLOC_COUNT
         cmocka_unit_test(test_constant_deceleration),
         cmocka_unit_test(test_lock_threshold),
+        cmocka_unit_test(test_downhill_stop),
         cmocka_unit_test(test_energy_balance),
         cmocka_unit_test(test_orders_of_magnitude),
         cmocka_unit_test(test_r13_stops),

@@ -290,6 +290,30 @@ static void test_abs_low_mu(void **s)
     assert_true(abs.s_stop_m < plain.s_stop_m);
 }
 
+/* On a dry road the wheels stay below the peak of mu without ABS (slip
+ * < 0.05): an ABS must not intervene there, so with the reference client
+ * the stop is as long as without it, up to the modulator node's filling
+ * (a few %), and still meets R13's 5.0 m/s^2. */
+static void test_abs_dry(void **s)
+{
+    (void)s;
+    static ab_params p;
+    stop_opts so = {.par = &p, .mode = AB_MODE_PHYSICAL, .v0_m_s = 60 / 3.6, .dt_s = 1e-3, .t_max_s = 60};
+    stop_result plain, abs;
+    for (int v = 0; v < 2; v++) {
+        load(v ? "prototype" : "serial", &p, &so.dyn);
+        so.abs = 0;
+        if (stop_run(&so, &plain, err, sizeof err)) fail_msg("%s", err);
+        so.abs = 1;
+        if (stop_run(&so, &abs, err, sizeof err)) fail_msg("%s", err);
+        printf("  %s dry: without ABS s %.2f m, MFDD %.2f m/s2; with ABS s %.2f m, MFDD %.2f m/s2\n", p.name,
+               plain.s_stop_m, plain.mfdd_m_s2, abs.s_stop_m, abs.mfdd_m_s2);
+        for (int w = 0; w < AB_N_WHEELS; w++) assert_true(plain.max_slip[w] < 0.1);
+        assert_true(abs.s_stop_m < 1.05 * plain.s_stop_m);
+        assert_true(abs.mfdd_m_s2 >= STOP_R13_SERVICE_DM);
+    }
+}
+
 /* Bad values in the dynamics sections are reported with file:line by the
  * vehicle parser. */
 static void test_bad_input(void **s)
@@ -357,6 +381,7 @@ int main(void)
         cmocka_unit_test(test_orders_of_magnitude),
         cmocka_unit_test(test_r13_stops),
         cmocka_unit_test(test_abs_low_mu),
+        cmocka_unit_test(test_abs_dry),
         cmocka_unit_test(test_bad_input),
 #else
         cmocka_unit_test(test_no_heap),

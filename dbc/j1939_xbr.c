@@ -36,7 +36,7 @@ static int is_xbr(uint32_t id29) { return ((id29 >> 16) & 0x3FFu) == (XBR_PGN >>
 
 xbr_status xbr_decode(uint32_t id29, const uint8_t *data, unsigned len, xbr_msg *m)
 {
-    if (len < 8) return XBR_BAD_LENGTH;
+    if (len < 8) { *m = (xbr_msg){0}; return XBR_BAD_LENGTH; }   /* nothing read: all zero (j1939_xbr.h) */
     unsigned raw = (unsigned)data[0] | ((unsigned)data[1] << 8);
     m->demand_m_s2 = raw * XBR_DEMAND_RES + XBR_DEMAND_OFFSET;
     m->ebi_mode = data[2] & 3u;

@@ -57,7 +57,8 @@ uint32_t xbr_id(unsigned priority, unsigned da, unsigned sa);
 /* The checksum of a frame (bytes 1-7, counter = low nibble of byte 8, id). */
 unsigned xbr_checksum(const uint8_t data[8], uint32_t id29);
 
-/* Decodes; fills *m even when the status is not XBR_OK (the fields as read). */
+/* Decodes; fills *m even when the status is not XBR_OK (the fields as read;
+ * all zero for XBR_BAD_LENGTH). */
 xbr_status xbr_decode(uint32_t id29, const uint8_t *data, unsigned len, xbr_msg *m);
 /* Encodes m (its checksum field is ignored: computed here); unused bytes 5-7 are 0xFF. */
 xbr_status xbr_encode(const xbr_msg *m, uint32_t id29, uint8_t data[8]);

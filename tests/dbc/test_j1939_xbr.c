@@ -59,7 +59,9 @@ static void test_checksum_failures(void **s)
     /* another sender (source address) or priority changes the checksum */
     assert_int_equal(xbr_decode(xbr_id(3, 0x0B, 0x2B), worked, 8, &r), XBR_BAD_CHECKSUM);
     assert_int_equal(xbr_decode(xbr_id(6, 0x0B, 0x2A), worked, 8, &r), XBR_BAD_CHECKSUM);
+    memset(&r, 0xA5, sizeof r);   /* a short frame leaves no stale or uninitialised fields */
     assert_int_equal(xbr_decode(worked_id, worked, 7, &r), XBR_BAD_LENGTH);
+    assert_true(r.demand_m_s2 == 0.0 && r.counter == 0 && r.checksum == 0 && r.control_mode == 0 && r.urgency_pct == 0.0);
     assert_int_equal(xbr_decode(0x18FEF10Bu, worked, 8, &r), XBR_BAD_PGN);   /* CCVS1 */
 }
 

@@ -13,3 +13,15 @@ target_link_options(test_step PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=rea
 airbrake_test(test_physical SOURCES test_physical.c LIBS airbrake_model)
 airbrake_test(test_calibration SOURCES test_calibration.c LIBS airbrake_calib)
 target_compile_definitions(test_calibration PRIVATE AB_TARGETS_CSV="${PROJECT_SOURCE_DIR}/vehicles/thesis_tests.csv")
+airbrake_test(test_dynamics SOURCES test_dynamics.c LIBS airbrake_tools)
+if(NOT AIRBRAKE_SANITIZE)   # counts every malloc of the process: not under ASan
+  airbrake_test(test_dynamics_noheap SOURCES test_dynamics.c LIBS airbrake_tools alloc_count)
+  target_compile_definitions(test_dynamics_noheap PRIVATE DYN_ALLOC_COUNT)
+endif()
+airbrake_test(test_ebs SOURCES test_ebs.c LIBS airbrake_model)
+# The vehicle layer against scipy integrating the same equations (an independent implementation).
+foreach(_v serial prototype)
+  add_test(NAME dynamics_xcheck_scipy_${_v}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/xcheck_dynamics.py $<TARGET_FILE:airbrake>
+                   --vehicle ${_v} --vehicles-dir ${PROJECT_SOURCE_DIR}/vehicles)
+endforeach()

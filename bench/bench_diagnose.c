@@ -49,7 +49,7 @@ int main(void)
         qsort(t, 5, sizeof t[0], bench_cmp_double);
         printf("diagnose %-9s: %zu samples (6 channels x %zu), %d candidates, %ld simulations: median %.3f s (min %.3f, max %.3f); "
                "found %s; goal < 2 s\n", veh[v], meas_samples(&m), m.ch[0].n, rep.n, rep.evals, t[2], t[0], t[4],
-               rep.n ? rep.r[0].fx.def->name : "-");
+               rep.n ? rep.r[0].c.fx.def ? rep.r[0].c.fx.def->name : rep.r[0].c.vp->key : "-");
         meas_free(&m);
     }
     return 0;

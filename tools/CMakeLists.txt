@@ -1,5 +1,6 @@
 # tools: the airbrake CLI (one program, subcommands) and benchmarks.
 find_library(NLOPT_LIBRARY nlopt REQUIRED)
+find_package(Threads REQUIRED)
 add_library(airbrake_tools STATIC cli.c thesis.c)
 target_include_directories(airbrake_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_tools PUBLIC airbrake_model)
@@ -8,7 +9,7 @@ target_compile_definitions(airbrake_tools PRIVATE _POSIX_C_SOURCE=200809L)
 # measurements (CSV, candump + DBC) and the model against them
 add_library(airbrake_diag STATIC measure.c diag.c report.c)
 target_include_directories(airbrake_diag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(airbrake_diag PUBLIC airbrake_model airbrake_dbc airbrake_canlog ${NLOPT_LIBRARY} m)
+target_link_libraries(airbrake_diag PUBLIC airbrake_model airbrake_dbc airbrake_canlog ${NLOPT_LIBRARY} Threads::Threads m)
 target_compile_definitions(airbrake_diag PRIVATE _POSIX_C_SOURCE=200809L)
 if(NOT AIRBRAKE_SANITIZE)
   target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose

@@ -1,6 +1,7 @@
 /* cmd_diag.c — airbrake compare | diagnose | fit | synth: the model against
  * a measurement (tools/diag.h). */
 #include <errno.h>
+#include <stdarg.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,6 +26,7 @@ typedef struct diag_opts {
     int nparams;
     diag_synth_opts syn;
     int pretrigger_given;
+    int max_effects, threads, no_calibration;   /* diagnose */
 } diag_opts;
 
 static const char diag_usage[] =
@@ -54,6 +56,8 @@ static int parse(diag_opts *o, int argc, char **argv, const char *cmd, const cha
     o->dbc = AIRBRAKE_DBC_DIR "/airbrake.dbc";
     o->map = AIRBRAKE_DBC_DIR "/airbrake.map";
     diag_synth_defaults(&o->syn);
+    o->max_effects = 3;
+    o->threads = 2;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
@@ -63,6 +67,7 @@ static int parse(diag_opts *o, int argc, char **argv, const char *cmd, const cha
         int rc = cli_model_option(&o->m, argc, argv, &i, cmd);
         if (rc < 0) return -1;
         if (rc == 1) continue;
+        if (strcmp(cmd, "diagnose") == 0 && strcmp(a, "--no-calibration") == 0) { o->no_calibration = 1; continue; }
         if (i + 1 >= argc) { fprintf(stderr, "airbrake %s: unknown option '%s' or missing value (see --help)\n", cmd, a); return -1; }
         const char *v = argv[++i];
         char err[256];
@@ -78,6 +83,12 @@ static int parse(diag_opts *o, int argc, char **argv, const char *cmd, const cha
         } else if (strcmp(a, "--param") == 0) {
             if (o->nparams >= 16) { fprintf(stderr, "airbrake %s: more than 16 --param\n", cmd); return -1; }
             o->params[o->nparams++] = v;
+        } else if (strcmp(cmd, "diagnose") == 0 && strcmp(a, "--max-effects") == 0) {
+            if (num(cmd, a, v, 0, DIAG_MAX_SEL - 1, &x)) return -1;
+            o->max_effects = (int)x;
+        } else if (strcmp(cmd, "diagnose") == 0 && strcmp(a, "--threads") == 0) {
+            if (num(cmd, a, v, 1, 2, &x)) return -1;
+            o->threads = (int)x;
         } else if (strcmp(a, "--rate") == 0) {
             if (num(cmd, a, v, 10, 1e5, &o->syn.rate_hz)) return -1;
         } else if (strcmp(a, "--noise") == 0) {
@@ -315,7 +326,7 @@ int airbrake_cmd_compare(int argc, char **argv)
     if (o.report) {
         char title[400];
         snprintf(title, sizeof title, "%.63s against %.300s", P->par.name, g_meas.source);
-        if (report_write(o.report, P, title, summary, &b, ap, err, sizeof err)) { fprintf(stderr, "airbrake compare: %s\n", err); rc = 2; }
+        if (report_write(o.report, P, title, summary, &b, ap, NULL, err, sizeof err)) { fprintf(stderr, "airbrake compare: %s\n", err); rc = 2; }
         else fprintf(stderr, "airbrake compare: report %s\n", o.report);
     }
     free_side(&b);
@@ -355,92 +366,415 @@ static void params_text(const ab_effect_inst *fx, char *buf, size_t len, int jso
     }
 }
 
+static int n_sel(const diag_set *S)
+{
+    int n = 0;
+    for (int i = 0; i < S->ns; i++) n += !S->s[i].known;
+    return n;
+}
+
+static int diag_report_html(const diag_opts *o, diag_problem *P, const diag_report *rep, char *err, size_t errlen);
+
+/* JSON numbers: never NaN or Inf (null instead; the caller says why). */
+static void jnum(const char *fmt, double v)
+{
+    if (isfinite(v)) printf(fmt, v);
+    else printf("null");
+}
+
+/* A shell word: quoted when it holds anything but plain characters. */
+static void shell_word(char *buf, size_t len, const char *w)
+{
+    int plain = *w != '\0';
+    for (const char *c = w; *c; c++)
+        if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_./:=,+-%@", *c)) plain = 0;
+    if (plain) { snprintf(buf, len, "%s", w); return; }
+    size_t u = 0;
+    if (u + 1 < len) buf[u++] = '\'';
+    for (const char *c = w; *c && u + 5 < len; c++) {
+        if (*c == '\'') { memcpy(buf + u, "'\\''", 4); u += 4; }
+        else buf[u++] = *c;
+    }
+    if (u + 1 < len) buf[u++] = '\'';
+    buf[u] = '\0';
+}
+
+/* Appends printf-formatted text to buf[*u..len). */
+static void cat(char *buf, size_t len, size_t *u, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+static void cat(char *buf, size_t len, size_t *u, const char *fmt, ...)
+{
+    if (*u >= len) return;
+    va_list ap;
+    va_start(ap, fmt);
+    int w = vsnprintf(buf + *u, len - *u, fmt, ap);
+    va_end(ap);
+    if (w > 0) *u += (size_t)w;
+    if (*u >= len) *u = len - 1;
+}
+
+/* "airbrake compare --vehicle V [--mode M] [--set ...] [--pedal P] [--t0 S] --measured F"
+ * plus the --set and --effect of a model: a command that pastes and runs. */
+static void model_command(const diag_opts *o, const diag_set *S, char *buf, size_t len)
+{
+    char w[1200];
+    size_t u = 0;
+    buf[0] = '\0';
+    shell_word(w, sizeof w, o->m.vehicle ? o->m.vehicle : "serial");
+    cat(buf, len, &u, "airbrake compare --vehicle %s", w);
+    if (o->m.mode != AB_MODE_DEFAULT) cat(buf, len, &u, " --mode %s", ab_mode_name(o->m.mode));
+    for (int i = 0; i < o->m.nsets; i++) {
+        int dup = 0;   /* a refitted parameter replaces the user's --set of it */
+        for (int j = 0; S && j < S->ns; j++) {
+            const ab_param_def *d = S->s[j].c.vp;
+            char nm[128];
+            if (!d) continue;
+            snprintf(nm, sizeof nm, "%s.%s=", d->section, d->key);
+            if (strncmp(o->m.sets[i], nm, strlen(nm)) == 0) dup = 1;
+        }
+        if (dup) continue;
+        shell_word(w, sizeof w, o->m.sets[i]);
+        cat(buf, len, &u, " --set %s", w);
+    }
+    if (o->m.pedal) { shell_word(w, sizeof w, o->m.pedal); cat(buf, len, &u, " --pedal %s", w); }
+    if (!isnan(o->t0)) cat(buf, len, &u, " --t0 %.6g", o->t0);
+    shell_word(w, sizeof w, o->measured);
+    cat(buf, len, &u, " --measured %s", w);
+    for (int j = 0; S && j < S->ns; j++) {
+        const diag_cand *c = &S->s[j].c;
+        if (c->vp) cat(buf, len, &u, " --set %s.%s=%.6g", c->vp->section, c->vp->key, c->value);
+    }
+    for (int j = 0; S && j < S->ns; j++) {
+        const diag_cand *c = &S->s[j].c;
+        if (c->vp) continue;
+        char spec[300];
+        ab_effect_format(&c->fx, spec, sizeof spec);
+        cat(buf, len, &u, " --effect %s", spec);
+    }
+}
+
+/* Fitted values of a candidate in engineers' units ("volume=0.5 L"). */
+static void cand_values(const diag_cand *c, char *buf, size_t len)
+{
+    if (c->vp) snprintf(buf, len, "%.4g%s (file: %.4g%s)", c->value * show_scale(c->vp->dim), show_unit(c->vp->dim),
+                        c->vehicle_value * show_scale(c->vp->dim), show_unit(c->vp->dim));
+    else params_text(&c->fx, buf, len, 0);
+}
+
+static void json_cand_head(const diag_cand *c)
+{
+    if (c->vp) printf("\"effect\": \"%s.%s\", \"circuit\": \"vehicle\", \"params\": {\"%s.%s\": %.6g}, \"kind\": \"parameter\", "
+                      "\"vehicle_value\": %.6g", c->vp->section, c->vp->key, c->vp->section, c->vp->key, c->value, c->vehicle_value);
+    else {
+        char ps[512];
+        params_text(&c->fx, ps, sizeof ps, 1);
+        printf("\"effect\": \"%s\", \"circuit\": \"%s\", \"params\": {%s}", c->fx.def->name, circ_name(c->fx.circuit), ps);
+    }
+}
+
+/* The name of target j of the final model ("line_volume.volume", "relay.threshold"). */
+static void target_name(const diag_set *S, int j, char *buf, size_t len, ab_dim *dim)
+{
+    const diag_target *t = &S->tg[j];
+    if (t->vp) { snprintf(buf, len, "%s.%s", t->vp->section, t->vp->key); *dim = t->vp->dim; }
+    else {
+        const ab_effect_param *q = &S->fx[t->fx_i].def->params[t->fx_p];
+        snprintf(buf, len, "%s.%s", S->fx[t->fx_i].def->name, q->name);
+        *dim = q->dim;
+    }
+}
+
+static void print_diag_json(const diag_opts *o, const diag_problem *P, const diag_report *rep, const char *cmdline)
+{
+    double rm0 = diag_rmse_pa(&rep->base);
+    printf("{\"vehicle\": \"%s\", \"mode\": \"%s\", \"measured\": \"%s\", \"t0_s\": ", P->par.name, ab_mode_name(P->mode), g_meas.source);
+    jnum("%.6f", rep->base.t0_s);
+    printf(", \"t0_source\": \"%s\", \"noise_bar\": ", !isnan(o->t0) ? "--t0" : rep->t0_from_pedal ? "pedal" : "pressure rise");
+    jnum("%.6f", P->noise_all_pa / 1e5);
+    printf(", \"rmse_bar_base\": ");
+    jnum("%.6f", rm0 / 1e5);
+    printf(", \"rmse_bar_final\": ");
+    jnum("%.6f", rep->rmse_final_pa / 1e5);
+    printf(", \"verdict\": \"%s\", \"adequate\": %s, \"ambiguous\": %s, \"any_at_bound\": %s, \"removed_pct\": ",
+           diag_verdict_name(rep->verdict), rep->adequate ? "true" : "false", rep->ambiguous ? "true" : "false",
+           rep->any_at_bound ? "true" : "false");
+    jnum("%.2f", rep->removed_pct);
+    printf(", \"floor_factor\": %.2f, \"residual_white\": %s", DIAG_FLOOR, rep->all_white ? "true" : "false");
+    if (rep->worst_channel >= 0)
+        printf(", \"worst_channel\": \"%s\", \"worst_phase\": \"%s\"", meas_ch_name(rep->worst_channel), diag_phase_name(rep->worst_phase));
+    if (!rep->t0_from_pedal && isnan(o->t0))
+        printf(", \"note\": \"no pedal or brake-switch channel: a delay common to every channel cannot be told from a later trigger\"");
+    if (rep->ambiguous) {
+        const diag_step *st = &rep->steps[rep->amb_step];
+        char an[128];
+        diag_cand_name(&st->alt, an, sizeof an);
+        printf(", \"ambiguous_step\": %d, \"ambiguous_with\": \"%s\", \"separating_channel\": \"%s\", \"separating_rms_bar\": %.5f, "
+               "\"separating_measured\": %s", rep->amb_step + 1, an, rep->sep_channel >= 0 ? meas_ch_name(rep->sep_channel) : "",
+               rep->sep_rms_pa / 1e5, rep->sep_measured ? "true" : "false");
+    }
+    printf(", \"seconds\": %.3f, \"simulations\": %ld,\n \"channels\": {", rep->seconds, rep->evals);
+    int first = 1;
+    for (int k = 0; k < MEAS_NCH; k++) {
+        if (!g_meas.ch[k].present) continue;
+        printf("%s\"%s\": {\"rmse_bar_final\": %.6f, \"noise_bar\": %.6f, \"ljung_box_q\": ", first ? "" : ", ", meas_ch_name(k),
+               rep->rmse_ch_pa[k] / 1e5, P->noise_pa[k] / 1e5);
+        jnum("%.2f", rep->q[k]);
+        printf(", \"white\": %s}", rep->white[k] ? "true" : "false");
+        first = 0;
+    }
+    printf("},\n \"selected\": [");
+    const diag_set *S = &rep->final;
+    for (int i = 0; i < S->ns; i++) {
+        const diag_sel *sl = &S->s[i];
+        printf("%s\n  {", i ? "," : "");
+        json_cand_head(&sl->c);
+        printf(", \"known\": %s, \"interval\": {", sl->known ? "true" : "false");
+        int atb = 0;
+        for (int j = sl->tg0; j < sl->tg0 + sl->ntg; j++) {
+            char nm[128];
+            ab_dim dim;
+            target_name(S, j, nm, sizeof nm, &dim);
+            const char *leaf = sl->c.vp ? nm : strchr(nm, '.') + 1;
+            printf("%s\"%s\": [", j > sl->tg0 ? ", " : "", leaf);
+            jnum("%.6g", rep->est[j].ci_lo);
+            printf(", ");
+            jnum("%.6g", rep->est[j].ci_hi);
+            printf("]");
+            atb |= rep->est[j].at_bound;
+        }
+        printf("}, \"sigma\": {");
+        for (int j = sl->tg0; j < sl->tg0 + sl->ntg; j++) {
+            char nm[128];
+            ab_dim dim;
+            target_name(S, j, nm, sizeof nm, &dim);
+            printf("%s\"%s\": ", j > sl->tg0 ? ", " : "", sl->c.vp ? nm : strchr(nm, '.') + 1);
+            jnum("%.6g", rep->est[j].sigma);
+        }
+        printf("}%s, \"rmse_bar_after\": ", isfinite(sl->ntg ? rep->est[sl->tg0].sigma : 0) ? ""
+                                             : ", \"sigma_null\": \"not identifiable (singular Jacobian)\"");
+        jnum("%.6f", sl->rmse_after_pa / 1e5);
+        printf(", \"at_bound\": %s}", atb ? "true" : "false");
+    }
+    printf("\n ],\n \"correlations\": [");
+    first = 1;
+    for (int a = 0; a < S->nt; a++)
+        for (int b = a + 1; b < S->nt; b++) {
+            if (!isfinite(rep->corr[a][b])) continue;
+            char na[128], nb[128];
+            ab_dim d;
+            target_name(S, a, na, sizeof na, &d);
+            target_name(S, b, nb, sizeof nb, &d);
+            printf("%s{\"a\": \"%s\", \"b\": \"%s\", \"r\": %.4f}", first ? "" : ", ", na, nb, rep->corr[a][b]);
+            first = 0;
+        }
+    printf("],\n \"steps\": [\n  {\"step\": 0, \"op\": \"base\", \"rmse_bar\": ");
+    jnum("%.6f", rm0 / 1e5);
+    printf(", \"bic\": %.2f}", rep->base.n ? (double)rep->base.n * log(rep->base.rss_pa2 / (double)rep->base.n) : 0);
+    for (int i = 0; i < rep->nsteps; i++) {
+        const diag_step *st = &rep->steps[i];
+        printf(",\n  {\"step\": %d, \"op\": \"%s\", ", i + 1, st->op > 0 ? "add" : "remove");
+        json_cand_head(&st->c);
+        printf(", \"rmse_bar\": ");
+        jnum("%.6f", st->rmse_pa / 1e5);
+        printf(", \"bic\": %.2f, \"ambiguous\": %s}", st->bic, st->ambiguous ? "true" : "false");
+    }
+    printf("\n ],\n \"command\": \"");
+    for (const char *c = cmdline; *c; c++) {
+        if (*c == '"' || *c == '\\') putchar('\\');
+        putchar(*c);
+    }
+    printf("\",\n \"ranking\": [");
+    for (int i = 0; i < rep->n; i++) {
+        const diag_rank *r = &rep->r[i];
+        printf("%s\n  {", i ? "," : "");
+        json_cand_head(&r->c);
+        printf(", \"rmse_bar_before\": %.6f, \"rmse_bar_after\": %.6f, \"delta_bic\": %.2f, \"significant\": %s, \"phase\": \"%s\"",
+               r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5, r->dbic, r->significant ? "true" : "false",
+               diag_phase_name(r->phase));
+        if (r->c.vp) printf(", \"spec\": \"--set %s.%s=%.6g\"}", r->c.vp->section, r->c.vp->key, r->c.value);
+        else {
+            char spec[300];
+            ab_effect_format(&r->c.fx, spec, sizeof spec);
+            printf(", \"spec\": \"%s\"}", spec);
+        }
+    }
+    printf("\n ]}\n");
+}
+
+static void print_diag_text(const diag_opts *o, const diag_problem *P, const diag_report *rep, const char *cmdline, int nc)
+{
+    double rm0 = diag_rmse_pa(&rep->base), noise = P->noise_all_pa;
+    int nch = 0;
+    for (int k = 0; k < MEAS_NCH; k++) nch += g_meas.ch[k].present;
+    printf("diagnose: %s (%s mode) against %s: %d channels, %zu samples, t0 = %.4f s (%s)\n", P->par.name, ab_mode_name(P->mode),
+           g_meas.source, nch, P->n_total, rep->base.t0_s,
+           !isnan(o->t0) ? "--t0" : rep->t0_from_pedal ? "from the pedal channel" : "from the pressure rise, refined by least squares");
+    printf("base model RMSE %.4f bar; noise estimate %.4f bar (floor %.1fx = %.4f bar); %d candidates, %ld simulations in %.2f s\n",
+           rm0 / 1e5, noise / 1e5, DIAG_FLOOR, DIAG_FLOOR * noise / 1e5, nc, rep->evals, rep->seconds);
+    if (!rep->t0_from_pedal && isnan(o->t0))
+        printf("Note: the file has no pedal or brake-switch column, so t0 is found from the pressures: a delay common to every "
+               "channel cannot be told from a later trigger (it is absorbed into t0).\n");
+    printf("\nFirst step, every candidate fitted alone:\n%-4s %-26s %-34s %10s %10s %9s %-9s %s\n", "rank", "candidate", "fitted",
+           "RMSE_bar", "after_bar", "dBIC", "phase", "");
+    for (int i = 0; i < rep->n && i < 12; i++) {
+        const diag_rank *r = &rep->r[i];
+        char nm[128], ps[256];
+        diag_cand_name(&r->c, nm, sizeof nm);
+        cand_values(&r->c, ps, sizeof ps);
+        printf("%-4d %-26s %-34s %10.4f %10.4f %9.1f %-9s %s\n", i + 1, nm, ps, r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5,
+               r->dbic, diag_phase_name(r->phase), r->significant ? "significant" : "");
+    }
+    if (rep->n > 12) printf("     (%d more)\n", rep->n - 12);
+    printf("\nForward selection (joint refit of every selected parameter after each step), then the backward check:\n");
+    printf("%-5s %-6s %-26s %-40s %10s %8s %12s\n", "step", "", "item", "fitted (joint)", "RMSE_bar", "x noise", "BIC");
+    printf("%-5d %-6s %-26s %-40s %10.4f %8.2f %12.1f\n", 0, "base", o->m.nfx ? "model + --effect" : "model", "", rm0 / 1e5,
+           rm0 / noise, rep->base.n ? (double)rep->base.n * log(rep->base.rss_pa2 / (double)rep->base.n) : 0);
+    for (int i = 0; i < rep->nsteps; i++) {
+        const diag_step *st = &rep->steps[i];
+        char nm[128], ps[256];
+        diag_cand_name(&st->c, nm, sizeof nm);
+        cand_values(&st->c, ps, sizeof ps);
+        printf("%-5d %-6s %-26s %-40s %10.4f %8.2f %12.1f%s\n", i + 1, st->op > 0 ? "add" : "remove", nm, st->op > 0 ? ps : "",
+               st->rmse_pa / 1e5, st->rmse_pa / noise, st->bic, st->ambiguous ? "  ambiguous" : "");
+    }
+    const diag_set *S = &rep->final;
+    if (S->ns) {
+        printf("\nFinal model, fitted values with 95 %% intervals (Gauss-Newton covariance, residual variance inflated for its "
+               "autocorrelation r1 = %.2f):\n", rep->r1);
+        for (int i = 0; i < S->ns; i++) {
+            const diag_sel *sl = &S->s[i];
+            char nm[128];
+            diag_cand_name(&sl->c, nm, sizeof nm);
+            printf("  %s%s\n", nm, sl->known ? " (given with --effect)" : "");
+            for (int j = sl->tg0; j < sl->tg0 + sl->ntg; j++) {
+                char tn[128];
+                ab_dim dim;
+                target_name(S, j, tn, sizeof tn, &dim);
+                const diag_est *e = &rep->est[j];
+                double sc = show_scale(dim);
+                printf("    %-28s %10.4g%s", tn, e->value * sc, show_unit(dim));
+                if (isfinite(e->sigma)) printf("  (95 %%: %.4g .. %.4g)", e->ci_lo * sc, e->ci_hi * sc);
+                else printf("  (interval: not identifiable from this measurement)");
+                if (e->at_bound)
+                    printf("  AT THE BOUND of its range %.4g .. %.4g%s: the optimum may lie outside, the value is no estimate",
+                           e->lo * sc, e->hi * sc, show_unit(dim));
+                printf("\n");
+            }
+            if (sl->c.vp) {
+                double v = sl->c.value, f = sl->c.vehicle_value;
+                if (f > 0 && strstr(sl->c.vp->key, "area"))
+                    printf("    -> your %s is %.0f %% %s than the vehicle file says\n", sl->c.vp->section, fabs(100 * (v / f - 1)),
+                           v > f ? "larger" : "smaller");
+                else
+                    printf("    -> your %s.%s is %.4g%s, not %.4g%s\n", sl->c.vp->section, sl->c.vp->key, v * show_scale(sl->c.vp->dim),
+                           show_unit(sl->c.vp->dim), f * show_scale(sl->c.vp->dim), show_unit(sl->c.vp->dim));
+            }
+        }
+        for (int a = 0; a < S->nt; a++)
+            for (int b = a + 1; b < S->nt; b++)
+                if (fabs(rep->corr[a][b]) > 0.7) {
+                    char na[128], nb[128];
+                    ab_dim d;
+                    target_name(S, a, na, sizeof na, &d);
+                    target_name(S, b, nb, sizeof nb, &d);
+                    printf("  correlated: %s and %s (r = %+.2f): the data constrain a combination of the two\n", na, nb, rep->corr[a][b]);
+                }
+    }
+    printf("\n");
+    double ratio = rep->rmse_final_pa / noise;
+    if (rep->verdict == DIAG_ADEQUATE)
+        printf("Verdict: adequate. RMSE %.4f bar is within %.1fx the noise estimate (%.4f bar) and every channel's residual is "
+               "white (Ljung-Box Q, 20 lags, below the chi-square 99.9 %% point %.1f, or no autocorrelation above %.2f). "
+               "Nothing to add.\n", rep->rmse_final_pa / 1e5, DIAG_FLOOR, noise / 1e5, DIAG_LB_CHI2_999, DIAG_R_WHITE);
+    else if (rep->verdict == DIAG_EXPLAINED)
+        printf("Verdict: explained. With the selected items the RMSE is %.4f bar (%.2fx the noise, floor %.1fx) and every "
+               "channel's residual is white (Ljung-Box Q < %.1f or no autocorrelation above %.2f).\n", rep->rmse_final_pa / 1e5, ratio,
+               DIAG_FLOOR, DIAG_LB_CHI2_999, DIAG_R_WHITE);
+    else {
+        printf("Verdict: UNEXPLAINED. %s removes %.0f %% of the squared error but leaves %.1fx the noise%s; the rest is in the %s "
+               "phase of %s: the model structure or its calibration is off here.\n",
+               n_sel(S) ? "The best explanation" : "No candidate counts; the model as it is", rep->removed_pct, ratio,
+               rep->all_white ? "" : " and a structured residual", rep->worst_channel >= 0 ? diag_phase_words(rep->worst_phase) : "?",
+               rep->worst_channel >= 0 ? meas_ch_name(rep->worst_channel) : "?");
+        printf("  Structured channels (Ljung-Box Q >= %.1f and an autocorrelation above %.2f):", DIAG_LB_CHI2_999, DIAG_R_WHITE);
+        for (int k = 0; k < MEAS_NCH; k++)
+            if (g_meas.ch[k].present && !rep->white[k]) printf(" %s (Q=%.0f, RMSE %.4f bar)", meas_ch_name(k), rep->q[k], rep->rmse_ch_pa[k] / 1e5);
+        printf("\n");
+    }
+    if (rep->any_at_bound) printf("Warning: a fitted value sits on a bound of its range (above): it is not an estimate.\n");
+    if (rep->ambiguous) {
+        const diag_step *st = &rep->steps[rep->amb_step];
+        char an[128], av[256], bn[128];
+        diag_cand_name(&st->alt, an, sizeof an);
+        cand_values(&st->alt, av, sizeof av);
+        diag_cand_name(&st->c, bn, sizeof bn);
+        printf("Ambiguous at step %d: %s (%s) explains it about as well as %s (RMSE %.4f bar); this measurement cannot tell "
+               "the two apart.\n", rep->amb_step + 1, an, av, bn, st->alt_rmse_pa / 1e5);
+        if (rep->hint) printf("  %s.\n", rep->hint);
+        if (rep->sep_channel >= 0)
+            printf("  The two fitted models differ most on %s (RMS %.4f bar)%s.\n", meas_ch_name(rep->sep_channel), rep->sep_rms_pa / 1e5,
+                   rep->sep_measured ? ", which is measured: the difference is near the noise" : ": measure it to decide");
+    }
+    printf("%s:\n  %s\n", S->ns ? "The model" : "The model as it is", cmdline);
+}
+
 int airbrake_cmd_diagnose(int argc, char **argv)
 {
     diag_opts o;
-    if (parse(&o, argc, argv, "diagnose", "")) return 2;
-    if (o.m.nfx) { fprintf(stderr, "airbrake diagnose: --effect is for compare; diagnose tries every effect\n"); return 2; }
+    if (parse(&o, argc, argv, "diagnose",
+              "  --effect SPEC         an effect you already know: fitted first, then the others are selected\n"
+              "  --max-effects N       forward selection adds at most N items [3]\n"
+              "  --threads N           candidates fitted on N threads (1 or 2) [2]\n"
+              "  --no-calibration      do not offer base parameters (orifice areas, relay opening, volumes) as candidates\n"
+              "  --report FILE.html    error-fall chart, measured vs model before/after, residuals, fitted values\n"))
+        return 2;
     if (setup(&o, "diagnose")) return 2;
     diag_problem *P = &g_prob;
     char err[1024];
     static diag_report rep;
-    if (diag_diagnose(P, &rep, progress, "diagnose", err, sizeof err)) { fprintf(stderr, "airbrake diagnose: %s\n", err); return 2; }
-    double rm0 = diag_rmse_pa(&rep.base);
-    if (o.m.json) {
-        printf("{\"vehicle\": \"%s\", \"mode\": \"%s\", \"measured\": \"%s\", \"t0_s\": %.6f, \"noise_bar\": %.6f, "
-               "\"rmse_bar_base\": %.6f, \"adequate\": %s, \"ambiguous\": %s, ", P->par.name, ab_mode_name(P->mode),
-               g_meas.source, rep.base.t0_s, P->noise_all_pa / 1e5, rm0 / 1e5, rep.adequate ? "true" : "false",
-               rep.ambiguous ? "true" : "false");
-        if (rep.ambiguous)
-            printf("\"ambiguous_with\": %d, \"separating_channel\": \"%s\", \"separating_rms_bar\": %.5f, \"separating_measured\": %s, ",
-                   rep.amb_with, rep.sep_channel >= 0 ? meas_ch_name(rep.sep_channel) : "", rep.sep_rms_pa / 1e5,
-                   rep.sep_measured ? "true" : "false");
-        printf("\"seconds\": %.3f, \"simulations\": %ld,\n \"ranking\": [", rep.seconds, rep.evals);
-        for (int i = 0; i < rep.n; i++) {
-            const diag_rank *r = &rep.r[i];
-            char ps[512], spec[300];
-            params_text(&r->fx, ps, sizeof ps, 1);
-            ab_effect_format(&r->fx, spec, sizeof spec);
-            printf("%s\n  {\"effect\": \"%s\", \"circuit\": \"%s\", \"params\": {%s}, \"rmse_bar_before\": %.6f, "
-                   "\"rmse_bar_after\": %.6f, \"delta_bic\": %.2f, \"significant\": %s, \"phase\": \"%s\", \"spec\": \"%s\"}",
-                   i ? "," : "", r->fx.def->name, circ_name(r->fx.circuit), ps, r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5,
-                   r->dbic, r->significant ? "true" : "false", diag_phase_name(r->phase), spec);
-        }
-        printf("\n ]}\n");
-    } else {
-        int nch = 0;
-        for (int k = 0; k < MEAS_NCH; k++) nch += g_meas.ch[k].present;
-        printf("diagnose: %s (%s mode) against %s: %d channels, %zu samples, t0 = %.4f s\n", P->par.name, ab_mode_name(P->mode),
-               g_meas.source, nch, P->n_total, rep.base.t0_s);
-        printf("base model RMSE %.4f bar; noise estimate %.4f bar; %d candidates, %ld simulations in %.2f s\n\n", rm0 / 1e5,
-               P->noise_all_pa / 1e5, rep.n, rep.evals, rep.seconds);
-        printf("%-4s %-16s %-7s %-28s %10s %10s %9s %-9s %s\n", "rank", "effect", "circuit", "fitted", "RMSE_bar", "after_bar",
-               "dBIC", "phase", "");
-        for (int i = 0; i < rep.n; i++) {
-            const diag_rank *r = &rep.r[i];
-            char ps[256];
-            params_text(&r->fx, ps, sizeof ps, 0);
-            printf("%-4d %-16s %-7s %-28s %10.4f %10.4f %9.1f %-9s %s\n", i + 1, r->fx.def->name, circ_name(r->fx.circuit), ps,
-                   r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5, r->dbic, diag_phase_name(r->phase),
-                   r->significant ? "significant" : "");
-        }
-        printf("\n");
-        if (rep.adequate) {
-            printf("The model is adequate: its RMSE is %.4f bar against a noise estimate of %.4f bar, and no effect lowers "
-                   "BIC by more than %.0f and the RMSE by more than %.0f %%. Nothing to add.\n",
-                   rm0 / 1e5, P->noise_all_pa / 1e5, -DIAG_SIGNIFICANT_DBIC, 100 * (1 - DIAG_SIGNIFICANT_RMSE));
-        } else {
-            const diag_rank *r = &rep.r[0];
-            char ps[256], spec[300];
-            params_text(&r->fx, ps, sizeof ps, 0);
-            ab_effect_format(&r->fx, spec, sizeof spec);
-            double removed = 100 * (1 - r->after.rss_pa2 / rep.base.rss_pa2);
-            printf("Missing effect: %s on the %s circuit%s, %s. It removes %.0f %% of the squared error (RMSE %.4f -> %.4f "
-                   "bar), most of it in the %s phase (RMSE there %.4f -> %.4f bar).\n",
-                   r->fx.def->name, circ_name(r->fx.circuit), r->fx.circuit == AB_CIRCUIT_BOTH ? "s" : "", ps, removed,
-                   r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5, diag_phase_words(r->phase),
-                   rep.base.n_ph[r->phase] ? sqrt(rep.base.rss_ph[r->phase] / (double)rep.base.n_ph[r->phase]) / 1e5 : 0,
-                   r->after.n_ph[r->phase] ? sqrt(r->after.rss_ph[r->phase] / (double)r->after.n_ph[r->phase]) / 1e5 : 0);
-            if (rep.ambiguous) {
-                const diag_rank *q = &rep.r[rep.amb_with];
-                char qs[256];
-                params_text(&q->fx, qs, sizeof qs, 0);
-                printf("Ambiguous: %s on the %s circuit (%s) explains it about as well (RMSE %.4f bar); this measurement "
-                       "cannot tell the two apart.\n", q->fx.def->name, circ_name(q->fx.circuit), qs, q->rmse_after_pa / 1e5);
-                if (rep.hint) printf("  %s.\n", rep.hint);
-                if (rep.sep_channel >= 0)
-                    printf("  The two fitted models differ most on %s (RMS %.4f bar)%s.\n", meas_ch_name(rep.sep_channel),
-                           rep.sep_rms_pa / 1e5, rep.sep_measured ? ", which is measured: the difference is near the noise"
-                                                                  : ": measure it to decide");
-            }
-            printf("Add it:\n  airbrake compare --vehicle %s%s%s --measured %s --effect %s\n", o.m.vehicle,
-                   P->mode != AB_MODE_DEFAULT ? " --mode " : "", P->mode != AB_MODE_DEFAULT ? ab_mode_name(P->mode) : "",
-                   o.measured, spec);
-        }
-    }
+    diag_options opt;
+    diag_options_default(&opt);
+    opt.max_effects = o.max_effects;
+    opt.threads = o.threads;
+    opt.miscalibration = !o.no_calibration;
+    opt.known = o.m.fx;
+    opt.nknown = o.m.nfx;
+    if (diag_diagnose_opt(P, &opt, &rep, progress, "diagnose", err, sizeof err)) { fprintf(stderr, "airbrake diagnose: %s\n", err); return 2; }
+    static diag_cand cands[DIAG_MAX_CAND];
+    int nc = diag_candidates(&P->par, P->mode, opt.miscalibration, cands, DIAG_MAX_CAND);
+    char cmdline[4096];
+    model_command(&o, &rep.final, cmdline, sizeof cmdline);
+    if (o.m.json) print_diag_json(&o, P, &rep, cmdline);
+    else print_diag_text(&o, P, &rep, cmdline, nc);
+    int rc = 0;
+    if (o.report && diag_report_html(&o, P, &rep, err, sizeof err)) { fprintf(stderr, "airbrake diagnose: %s\n", err); rc = 2; }
     diag_release(P);
     meas_free(&g_meas);
-    return 0;
+    return rc;
+}
+
+/* The HTML report of diagnose: the base model and the final one. */
+static int diag_report_html(const diag_opts *o, diag_problem *P, const diag_report *rep, char *err, size_t errlen)
+{
+    static report_side b, a;
+    int rc = -1;
+    if (alloc_side(&b, "model") || alloc_side(&a, "selected model")) { snprintf(err, errlen, "out of memory"); goto out; }
+    if (diag_eval(P, &P->par, o->m.fx, 0, &b.res, b.yhat, err, errlen) || diag_set_eval(P, &rep->final, &a.res, a.yhat, err, errlen))
+        goto out;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (g_meas.ch[k].present) {
+            diag_channel_metrics(P, k, b.yhat[k], b.res.t0_s, &b.met[k]);
+            diag_channel_metrics(P, k, a.yhat[k], a.res.t0_s, &a.met[k]);
+        }
+    char title[400], summary[1024];
+    snprintf(title, sizeof title, "diagnose: %.63s against %.300s", P->par.name, g_meas.source);
+    snprintf(summary, sizeof summary, "Verdict: %s. RMSE %.4f bar (base) -> %.4f bar (selected model); noise estimate %.4f bar.",
+             diag_verdict_name(rep->verdict), diag_rmse_pa(&rep->base) / 1e5, rep->rmse_final_pa / 1e5, P->noise_all_pa / 1e5);
+    rc = report_write(o->report, P, title, summary, &b, &a, rep, err, errlen);
+    if (rc == 0) fprintf(stderr, "airbrake diagnose: report %s\n", o->report);
+out:
+    free_side(&b);
+    free_side(&a);
+    return rc;
 }
 
 int airbrake_cmd_fit(int argc, char **argv)

@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <nlopt.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,8 +22,11 @@ static int cmp_d(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* White-noise sigma from second differences: var(d2) = 6 sigma^2; median
- * absolute deviation so that the rise (a minority of samples) does not count. */
+/* White-noise sigma from second differences: var(d2) = 6 sigma^2.  The
+ * median absolute deviation gives a first estimate that the rise (a
+ * minority of samples) does not move; the variance of the d2 within 4
+ * such sigmas of 0 then gives the estimate (quantised noise is not
+ * Gaussian and MAD alone reads it ~10 % low). */
 static double noise_sigma(const double *y, size_t n)
 {
     if (n < 5) return 0.0;
@@ -35,14 +39,20 @@ static double noise_sigma(const double *y, size_t n)
     }
     qsort(d, n - 2, sizeof *d, cmp_d);
     double mad = d[(n - 2) / 2];
-    free(d);
     double s = 1.4826 * mad / sqrt(6.0);
-    if (s <= 0) s = sqrt(ss / (double)(n - 2) / 6.0);
+    if (s > 0) {
+        double lim = 4 * sqrt(6.0) * s, st = 0;
+        size_t cnt = 0;
+        for (size_t i = 0; i < n - 2 && d[i] <= lim; i++) { st += d[i] * d[i]; cnt++; }
+        if (cnt > 0) s = sqrt(st / (double)cnt / 6.0);
+    } else {
+        s = sqrt(ss / (double)(n - 2) / 6.0);
+    }
+    free(d);
     return s;
 }
 
 static int is_tank(int k) { return k == MEAS_TANK_F || k == MEAS_TANK_R; }
-static int circ_index(int k) { return meas_ch_circuit(k) == AB_CIRCUIT_FRONT ? 0 : 1; }
 
 /* First time the series exceeds base + level (linear between samples); NAN. */
 static double rise_time(const double *t, const double *y, size_t n, double level)
@@ -57,28 +67,61 @@ static double rise_time(const double *t, const double *y, size_t n, double level
 
 void diag_release(diag_problem *P)
 {
-    for (int k = 0; k < MEAS_NCH; k++) { free(P->phase[k]); free(P->tr[k]); P->phase[k] = NULL; P->tr[k] = NULL; }
-    for (int c = 0; c < 2; c++) { free(P->w[c]); free(P->x[c]); P->w[c] = P->x[c] = NULL; }
+    for (int k = 0; k < MEAS_NCH; k++) {
+        if (!P->is_clone) free(P->phase[k]);
+        free(P->tr[k]);
+        P->phase[k] = NULL;
+        P->tr[k] = NULL;
+    }
+    for (int c = 0; c < 3; c++) { free(P->w[c]); P->w[c] = NULL; }
+    for (int c = 0; c < 2; c++) { free(P->x[c]); P->x[c] = NULL; }
     free(P->flags);
+    free(P->model);
     P->flags = NULL;
+    P->model = NULL;
+}
+
+static int alloc_work(diag_problem *P)
+{
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (!(P->tr[k] = malloc(P->cap * sizeof(double)))) return -1;
+    for (int c = 0; c < 3; c++)
+        if (!(P->w[c] = malloc(P->cap * sizeof(double)))) return -1;
+    for (int c = 0; c < 2; c++)
+        if (!(P->x[c] = malloc(P->cap * sizeof(double)))) return -1;
+    P->flags = malloc(P->cap * sizeof *P->flags);
+    P->model = malloc(sizeof *P->model);
+    return P->flags && P->model ? 0 : -1;
+}
+
+int diag_clone(const diag_problem *P, diag_problem *Q)
+{
+    *Q = *P;
+    Q->is_clone = 1;
+    Q->evals = 0;
+    for (int k = 0; k < MEAS_NCH; k++) Q->tr[k] = NULL;
+    for (int c = 0; c < 3; c++) Q->w[c] = NULL;
+    for (int c = 0; c < 2; c++) Q->x[c] = NULL;
+    Q->flags = NULL;
+    Q->model = NULL;
+    if (alloc_work(Q)) { diag_release(Q); return -1; }
+    return 0;
 }
 
 double diag_rmse_pa(const diag_result *r) { return r->n ? sqrt(r->rss_pa2 / (double)r->n) : NAN; }
-
-static ab_model g_model;   /* large; the tools run one simulation at a time */
 
 /* Runs the model and fills P->tr; returns 0 / -1 (model refused). */
 static int simulate(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, int nfx, double *t0,
                     char *err, size_t errlen)
 {
-    ab_model *m = &g_model;
+    ab_model *m = P->model;
     if (ab_model_init(m, par, P->mode, fx, nfx, err, errlen)) return -1;
     P->evals++;
     ab_output o;
     ab_model_output(m, &o);
     const double dt = P->dt_s;
     int fixed = !isnan(P->t0_fixed_s);
-    double tau_end = fixed ? P->t_last_s - P->t0_fixed_s : (double)(P->cap - 2) * dt;
+    double tau_end = fixed ? P->t_last_s - P->t0_fixed_s + DIAG_T0_SEARCH_S : (double)(P->cap - 2) * dt;
     double y0a = meas_ch_value(&o, P->anchor), lvl = y0a + P->level_pa, prev = y0a;
     double tau_c = NAN;
     size_t i = 0;
@@ -87,12 +130,13 @@ static int simulate(diag_problem *P, const ab_params *par, const ab_effect_inst 
         P->flags[i] = o.flags;
         P->w[0][i] = o.w_front_kg_s;
         P->w[1][i] = o.w_rear_kg_s;
+        P->w[2][i] = o.w_control_kg_s;
         P->x[0][i] = o.x_front_m;
         P->x[1][i] = o.x_rear_m;
         double ya = P->tr[P->anchor][i];
         if (!fixed && isnan(tau_c) && ya > lvl) {
             tau_c = i == 0 ? 0.0 : ((double)i - 1 + (lvl - prev) / (ya - prev)) * dt;
-            double e = tau_c + (P->t_last_s - P->t_anchor_s) + 2 * dt;
+            double e = tau_c + (P->t_last_s - P->t_anchor_s) + 2 * dt + DIAG_T0_SEARCH_S;
             if (e < tau_end) tau_end = e;
         }
         prev = ya;
@@ -118,12 +162,46 @@ static double trace_at(const diag_problem *P, int k, double tau)
     return P->tr[k][i] + f * (P->tr[k][i + 1] - P->tr[k][i]);
 }
 
+/* Squared error for a start time t0, on every stride-th sample. */
+static double rss_at(const diag_problem *P, double t0, size_t stride)
+{
+    double s = 0;
+    for (int k = 0; k < MEAS_NCH; k++) {
+        const meas_channel *c = &P->m->ch[k];
+        if (!c->present) continue;
+        for (size_t i = 0; i < c->n; i += stride) {
+            double e = c->p_pa[i] - trace_at(P, k, c->t_s[i] - t0);
+            s += e * e;
+        }
+    }
+    return s;
+}
+
+/* The anchor crossing leaves t0 uncertain by a fraction of a sample (noise
+ * on a steep rise); a golden-section search of the squared error within
+ * +-DIAG_T0_SEARCH_S of it finds the start the whole record agrees on. */
+static double refine_t0(const diag_problem *P, double t0)
+{
+    const double g = 0.6180339887498949;
+    size_t stride = P->n_total > 12000 ? 3 : 1;
+    double a = t0 - DIAG_T0_SEARCH_S, b = t0 + DIAG_T0_SEARCH_S;
+    double c = b - g * (b - a), d = a + g * (b - a);
+    double fc = rss_at(P, c, stride), fd = rss_at(P, d, stride);
+    for (int it = 0; it < 14; it++) {
+        if (fc < fd) { b = d; d = c; fd = fc; c = b - g * (b - a); fc = rss_at(P, c, stride); }
+        else { a = c; c = d; fc = fd; d = a + g * (b - a); fd = rss_at(P, d, stride); }
+    }
+    double t = 0.5 * (a + b);
+    return rss_at(P, t, stride) <= rss_at(P, t0, stride) ? t : t0;
+}
+
 int diag_eval(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, int nfx, diag_result *r,
               double *const *yhat, char *err, size_t errlen)
 {
     memset(r, 0, sizeof *r);
     double t0;
     if (simulate(P, par, fx, nfx, &t0, err, errlen)) return -1;
+    if (isnan(P->t0_fixed_s)) t0 = refine_t0(P, t0);
     r->ok = 1;
     r->t0_s = t0;
     for (int k = 0; k < MEAS_NCH; k++) {
@@ -139,6 +217,7 @@ int diag_eval(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, i
             r->rss_ph[ph] += e2;
             r->n_ph[ph]++;
             r->rss_ch_ph[k][ph] += e2;
+            r->n_ch_ph[k][ph]++;
         }
         r->rss_ch[k] = s;
         r->n_ch[k] = c->n;
@@ -148,14 +227,58 @@ int diag_eval(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, i
     return 0;
 }
 
+/* Phase boundaries of one channel from the base run: flow w into its node,
+ * the node's hard-stop and choke flags, its own trace for the settled band. */
+static void phase_bounds(const diag_problem *P, const double *w, uint32_t stopf, uint32_t chokef, const double *tr,
+                         double t0, double *out)
+{
+    size_t n = P->ntr, iflow = n, istop = n, iun = n, iset = 0;
+    for (size_t i = 0; i < n; i++)
+        if (fabs(w[i]) > 1e-6) { iflow = i; break; }
+    for (size_t i = iflow; i < n; i++)
+        if (P->flags[i] & stopf) { istop = i; break; }
+    for (size_t i = istop; i < n; i++)
+        if (!(P->flags[i] & chokef)) { iun = i; break; }
+    double pend = tr[n - 1], tol = fmax(0.02 * fabs(pend), 0.05e5);
+    for (size_t i = n; i-- > 0;)
+        if (fabs(tr[i] - pend) > tol) { iset = i + 1; break; }
+    if (iset < iflow) iset = iflow;
+    if (istop > iset) istop = iset;
+    if (iun > iset) iun = iset;
+    if (iun < istop) iun = istop;
+    size_t b[DIAG_PH_N] = {0, iflow, istop, iun, iset};
+    for (int j = 0; j < DIAG_PH_N; j++) out[j] = j == 0 ? -INFINITY : t0 + (double)b[j] * P->dt_s;
+}
+
+/* Measured pedal onset: first sample above 5 % of the pedal's largest value
+ * (travel, force) or the brake switch closing (> 0.5). */
+static double pedal_onset(const measurement *m)
+{
+    const meas_channel *c = &m->pedal;
+    if (m->pedal_kind == MEAS_PEDAL_NONE || !c->present || c->n < 2) return NAN;
+    double mx = 0;
+    for (size_t i = 0; i < c->n; i++) mx = fmax(mx, c->p_pa[i]);
+    double lvl = m->pedal_kind == MEAS_PEDAL_SWITCH ? 0.5 : 0.05 * mx;
+    if (!(mx > 0) || c->p_pa[0] > lvl) return NAN;
+    return rise_time(c->t_s, c->p_pa, c->n, lvl);
+}
+
 int diag_prepare(diag_problem *P, char *err, size_t errlen)
 {
     const measurement *m = P->m;
     if (!(P->dt_s > 0)) P->dt_s = 1e-3;
+    P->is_clone = 0;
     P->t_first_s = meas_t_first(m);
     P->t_last_s = meas_t_last(m);
     P->n_total = meas_samples(m);
     if (!(P->t_last_s > P->t_first_s)) { snprintf(err, errlen, "%s: no time span", m->source); return -1; }
+    P->t_pedal_s = pedal_onset(m);
+    P->t0_from_pedal = 0;
+    if (isnan(P->t0_fixed_s) && !isnan(P->t_pedal_s)) {
+        /* the model's pedal starts moving at ab_pedal_onset: align the two onsets */
+        P->t0_fixed_s = P->t_pedal_s - ab_pedal_onset(&P->pedal);
+        P->t0_from_pedal = 1;
+    }
     double nsum = 0;
     size_t nn = 0;
     P->anchor = -1;
@@ -192,52 +315,38 @@ int diag_prepare(diag_problem *P, char *err, size_t errlen)
     double span = P->t_last_s - P->t_first_s + 1.0;
     if (!isnan(P->t0_fixed_s) && P->t_last_s - P->t0_fixed_s + 0.01 > span) span = P->t_last_s - P->t0_fixed_s + 0.01;
     if (span > 3600) { snprintf(err, errlen, "%s: record longer than 1 h", m->source); return -1; }
-    P->cap = (size_t)(span / P->dt_s) + 4;
+    P->cap = (size_t)((span + 2 * DIAG_T0_SEARCH_S) / P->dt_s) + 8;
     for (int k = 0; k < MEAS_NCH; k++) {
-        P->tr[k] = malloc(P->cap * sizeof(double));
-        if (m->ch[k].present) P->phase[k] = calloc(m->ch[k].n, 1);
-        if (!P->tr[k] || (m->ch[k].present && !P->phase[k])) goto oom;
+        P->tr[k] = NULL;
+        P->phase[k] = NULL;
     }
-    P->flags = malloc(P->cap * sizeof *P->flags);
-    for (int c = 0; c < 2; c++) {
-        P->w[c] = malloc(P->cap * sizeof(double));
-        P->x[c] = malloc(P->cap * sizeof(double));
-        if (!P->w[c] || !P->x[c]) goto oom;
-    }
-    if (!P->flags) goto oom;
+    for (int c = 0; c < 3; c++) P->w[c] = NULL;
+    for (int c = 0; c < 2; c++) P->x[c] = NULL;
+    P->flags = NULL;
+    P->model = NULL;
+    if (alloc_work(P)) goto oom;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (m->ch[k].present && !(P->phase[k] = calloc(m->ch[k].n, 1))) goto oom;
     /* the base run: phases */
     double t0;
-    if (simulate(P, &P->par, NULL, 0, &t0, err, errlen)) return -1;
+    if (simulate(P, &P->par, NULL, 0, &t0, err, errlen)) { diag_release(P); return -1; }
+    if (isnan(P->t0_fixed_s)) t0 = refine_t0(P, t0);
     P->base_t0_s = t0;
-    const uint32_t stopf[2] = {AB_FLAG_FRONT_STOP, AB_FLAG_REAR_STOP};
-    const uint32_t chokef[2] = {AB_FLAG_FRONT_CHOKED, AB_FLAG_REAR_CHOKED};
-    const int pk[2] = {MEAS_FRONT, MEAS_REAR};
-    for (int c = 0; c < 2; c++) {
-        size_t n = P->ntr, iflow = n, istop = n, iun = n, iset = 0;
-        for (size_t i = 0; i < n; i++)
-            if (fabs(P->w[c][i]) > 1e-6) { iflow = i; break; }
-        for (size_t i = iflow; i < n; i++)
-            if (P->flags[i] & stopf[c]) { istop = i; break; }
-        for (size_t i = istop; i < n; i++)
-            if (!(P->flags[i] & chokef[c])) { iun = i; break; }
-        double pend = P->tr[pk[c]][n - 1], tol = fmax(0.02 * fabs(pend), 0.05e5);
-        for (size_t i = n; i-- > 0;)
-            if (fabs(P->tr[pk[c]][i] - pend) > tol) { iset = i + 1; break; }
-        if (iset < iflow) iset = iflow;
-        if (istop > iset) istop = iset;
-        if (iun > iset) iun = iset;
-        if (iun < istop) iun = istop;
-        size_t b[DIAG_PH_N] = {0, iflow, istop, iun, iset};
-        for (int j = 0; j < DIAG_PH_N; j++) P->phase_t_s[c][j] = j == 0 ? -INFINITY : t0 + (double)b[j] * P->dt_s;
-    }
+    /* each channel gets the phases of its own node: P_21 the relay control
+     * delivery (port 21 into the control line), P_22 the front delivery */
+    phase_bounds(P, P->w[0], AB_FLAG_FRONT_STOP, AB_FLAG_FRONT_CHOKED, P->tr[MEAS_FRONT], t0, P->phase_t_s[MEAS_FRONT]);
+    phase_bounds(P, P->w[1], AB_FLAG_REAR_STOP, AB_FLAG_REAR_CHOKED, P->tr[MEAS_REAR], t0, P->phase_t_s[MEAS_REAR]);
+    phase_bounds(P, P->w[2], AB_FLAG_RELAY_STOP, AB_FLAG_CONTROL_CHOKED, P->tr[MEAS_21], t0, P->phase_t_s[MEAS_21]);
+    phase_bounds(P, P->w[0], AB_FLAG_FRONT_STOP, AB_FLAG_FRONT_CHOKED, P->tr[MEAS_22], t0, P->phase_t_s[MEAS_22]);
+    memcpy(P->phase_t_s[MEAS_TANK_F], P->phase_t_s[MEAS_FRONT], sizeof P->phase_t_s[0]);
+    memcpy(P->phase_t_s[MEAS_TANK_R], P->phase_t_s[MEAS_REAR], sizeof P->phase_t_s[0]);
     for (int k = 0; k < MEAS_NCH; k++) {
         const meas_channel *ch = &m->ch[k];
         if (!ch->present) continue;
-        int c = circ_index(k);
         for (size_t i = 0; i < ch->n; i++) {
             int ph = 0;
             for (int j = 1; j < DIAG_PH_N; j++)
-                if (ch->t_s[i] >= P->phase_t_s[c][j]) ph = j;
+                if (ch->t_s[i] >= P->phase_t_s[k][j]) ph = j;
             P->phase[k][i] = (uint8_t)ph;
         }
     }
@@ -265,7 +374,6 @@ void diag_autocorr(const double *e, size_t n, int nlag, double *r)
 }
 
 #define LB_LAGS 20
-#define LB_CHI2_99 37.566   /* chi-square, 20 degrees of freedom, 99 % */
 
 void diag_channel_metrics(const diag_problem *P, int k, const double *yhat, double t0_s, diag_metrics *out)
 {
@@ -302,8 +410,9 @@ void diag_channel_metrics(const diag_problem *P, int k, const double *yhat, doub
         diag_autocorr(e, n, LB_LAGS, r);
         for (int l = 1; l <= LB_LAGS; l++) q += r[l] * r[l] / (double)(n - (size_t)l);
         out->ljung_box_q = (double)n * ((double)n + 2) * q;
-        out->white = out->ljung_box_q < LB_CHI2_99;
         out->r1 = r[1];
+        for (int l = 1; l <= LB_LAGS; l++) out->r_max = fmax(out->r_max, fabs(r[l]));
+        out->white = out->ljung_box_q < DIAG_LB_CHI2_999 || out->r_max < DIAG_R_WHITE;
     }
     free(e);
 }
@@ -411,9 +520,47 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
 
 /* ---- diagnosis ---- */
 
-int diag_candidates(const ab_params *par, ab_mode mode, ab_effect_inst *out, int max)
+const char *diag_verdict_name(int v)
 {
-    static ab_model m;
+    return v == DIAG_ADEQUATE ? "adequate" : v == DIAG_EXPLAINED ? "explained" : "unexplained";
+}
+
+void diag_options_default(diag_options *o)
+{
+    *o = (diag_options){.max_effects = 3, .threads = 2, .miscalibration = 1};
+}
+
+static const char *circ_word(ab_circuit c)
+{
+    return c == AB_CIRCUIT_FRONT ? "front" : c == AB_CIRCUIT_REAR ? "rear" : "both";
+}
+
+void diag_cand_name(const diag_cand *c, char *buf, size_t len)
+{
+    if (c->vp) snprintf(buf, len, "%s.%s", c->vp->section, c->vp->key);
+    else snprintf(buf, len, "%s on %s", c->fx.def->name, circ_word(c->fx.circuit));
+}
+
+/* The base parameters a user would refit when a vehicle file is not
+ * calibrated: valve orifice areas, the relay's opening pressure, the tank
+ * volumes and the chamber dead volumes.  Searched a factor 3 either side
+ * of the file's value (inside the documented range); the chamber dead
+ * volume only downwards (more volume is the effect line_volume: the same
+ * lumped volume, so offering both would be one explanation twice); the
+ * relay opening over its whole documented range (it may open far earlier
+ * or later than the file says). */
+typedef struct calib_spec { const char *name; double down, up; int thesis_only, physical_only; } calib_spec;
+static const calib_spec calib[] = {
+    {"fbv.orifice_area", 3, 3, 0, 0},           {"relay.orifice_area", 3, 3, 0, 0},
+    {"relay.threshold", 0, 0, 1, 0},            {"relay.crack", 0, 0, 0, 1},
+    {"supply.tank_volume_front", 3, 3, 0, 0},   {"supply.tank_volume_rear", 3, 3, 0, 0},
+    {"front_chamber.volume0", 3, 1, 0, 0},      {"rear_chamber.volume0", 3, 1, 0, 0},
+};
+
+int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag_cand *out, int max)
+{
+    ab_model *m = malloc(sizeof *m);
+    if (!m) return 0;
     char err[256];
     int n = 0;
     const ab_circuit circ[3] = {AB_CIRCUIT_FRONT, AB_CIRCUIT_REAR, AB_CIRCUIT_BOTH};
@@ -424,17 +571,39 @@ int diag_candidates(const ab_params *par, ab_mode mode, ab_effect_inst *out, int
         if (!nfit) continue;
         int ok[3];
         for (int c = 0; c < 3; c++) {
-            ab_effect_inst fx;
-            memset(&fx, 0, sizeof fx);
-            fx.def = d;
-            fx.circuit = circ[c];
-            for (int j = 0; j < d->n_params; j++) fx.p[j] = d->params[j].def;
-            ok[c] = ab_model_init(&m, par, mode, &fx, 1, err, sizeof err) == 0;
+            diag_cand cd;
+            memset(&cd, 0, sizeof cd);
+            cd.fx.def = d;
+            cd.fx.circuit = circ[c];
+            for (int j = 0; j < d->n_params; j++) cd.fx.p[j] = d->params[j].def;
+            ok[c] = ab_model_init(m, par, mode, &cd.fx, 1, err, sizeof err) == 0;
             /* "both" is a candidate of its own only where the effect acts on both */
             if (c == 2 && !(ok[0] && ok[1])) ok[c] = 0;
-            if (ok[c] && n < max) out[n++] = fx;
+            if (ok[c] && n < max) out[n++] = cd;
         }
     }
+    for (size_t i = 0; miscalibration && i < sizeof calib / sizeof calib[0]; i++) {
+        if ((calib[i].thesis_only && mode != AB_MODE_THESIS) || (calib[i].physical_only && mode != AB_MODE_PHYSICAL)) continue;
+        const ab_param_def *d = ab_param_find_dotted(calib[i].name);
+        if (!d) continue;
+        double v = ab_param_get(par, d);
+        diag_cand cd;
+        memset(&cd, 0, sizeof cd);
+        cd.vp = d;
+        cd.value = cd.vehicle_value = v;
+        if (calib[i].down > 0) {
+            if (!(v > 0)) continue;
+            cd.lo = fmax(d->min, v / calib[i].down);
+            cd.hi = fmin(d->max, v * calib[i].up);
+        } else {
+            cd.lo = d->min;
+            cd.hi = d->max;
+            if (strcmp(d->key, "threshold") == 0) cd.hi = fmin(d->max, par->supply_pa);   /* never above the supply */
+        }
+        if (!(cd.hi > cd.lo) || n >= max) continue;
+        out[n++] = cd;
+    }
+    free(m);
     return n;
 }
 
@@ -445,10 +614,10 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static double bic(const diag_result *r, int k)
+static double bic_of(const diag_result *r, int k)
 {
     double n = (double)r->n;
-    return n * log(r->rss_pa2 / n) + k * log(n);
+    return n * log(fmax(r->rss_pa2, 1e-30) / n) + k * log(n);
 }
 
 static int cmp_rank(const void *a, const void *b)
@@ -483,101 +652,582 @@ static const char *find_hint(const char *a, const char *b)
     return NULL;
 }
 
+static const char *cand_kind(const diag_cand *c) { return c->vp ? c->vp->key : c->fx.def->name; }
+
+/* ---- models built of selected items ---- */
+
+static void set_init(diag_set *S, const ab_params *par)
+{
+    memset(S, 0, sizeof *S);
+    S->par = *par;
+}
+
+/* Appends a candidate with its current values; its fitted quantities
+ * become targets tg0 .. tg0+ntg-1.  0, or -1 (model full). */
+static int set_add(diag_set *S, const diag_cand *c, int known)
+{
+    if (S->ns >= DIAG_MAX_SEL) return -1;
+    diag_sel *s = &S->s[S->ns];
+    memset(s, 0, sizeof *s);
+    s->c = *c;
+    s->known = known;
+    s->tg0 = S->nt;
+    if (c->vp) {
+        if (S->nt >= DIAG_MAX_TG) return -1;
+        S->tg[S->nt++] = (diag_target){.vp = c->vp, .lo = c->lo, .hi = c->hi, .logscale = c->lo > 0 && c->hi / c->lo >= 20};
+        *ab_param_ptr(&S->par, c->vp) = c->value;
+    } else {
+        if (S->nfx >= AB_MAX_EFFECTS) return -1;
+        const ab_effect_def *d = c->fx.def;
+        int nf = 0;
+        for (int j = 0; j < d->n_params; j++) nf += d->params[j].fit != 0;
+        if (S->nt + nf > DIAG_MAX_TG) return -1;
+        S->fx[S->nfx] = c->fx;
+        for (int j = 0; j < d->n_params; j++) {
+            const ab_effect_param *q = &d->params[j];
+            if (!q->fit) continue;
+            S->tg[S->nt++] = (diag_target){.fx_i = S->nfx, .fx_p = j, .lo = q->min, .hi = q->max,
+                                          .logscale = q->min > 0 && q->max / q->min >= 20};
+        }
+        s->fx_index = S->nfx;
+        S->nfx++;
+    }
+    s->ntg = S->nt - s->tg0;
+    S->ns++;
+    return 0;
+}
+
+/* Copies the fitted values back into the items. */
+static void set_sync(diag_set *S)
+{
+    for (int i = 0; i < S->ns; i++) {
+        diag_sel *s = &S->s[i];
+        if (s->c.vp) s->c.value = ab_param_get(&S->par, s->c.vp);
+        else s->c.fx = S->fx[s->fx_index];
+    }
+}
+
+int diag_set_eval(diag_problem *P, const diag_set *S, diag_result *r, double *const *yhat, char *err, size_t errlen)
+{
+    return diag_eval(P, &S->par, S->fx, S->nfx, r, yhat, err, errlen);
+}
+
+/* Fits targets from `from` on (the others held), updates res, bic. */
+static int set_fit(diag_problem *P, diag_set *S, int from, char *err, size_t errlen)
+{
+    if (S->nt - from < 1) {
+        if (diag_set_eval(P, S, &S->res, NULL, err, errlen)) return -1;
+    } else if (diag_fit(P, &S->par, S->fx, S->nfx, &S->tg[from], S->nt - from, &S->res, err, errlen)) {
+        return -1;
+    }
+    set_sync(S);
+    S->bic = bic_of(&S->res, S->nt);
+    return 0;
+}
+
+/* The same items without item `skip` (-1: none), from the base vehicle. */
+static int set_rebuild(const diag_set *S, const ab_params *base, int skip, diag_set *out)
+{
+    set_init(out, base);
+    for (int i = 0; i < S->ns; i++)
+        if (i != skip && set_add(out, &S->s[i].c, S->s[i].known)) return -1;
+    for (int i = 0, j = 0; i < S->ns; i++)
+        if (i != skip) out->s[j++].rmse_after_pa = S->s[i].rmse_after_pa;
+    return 0;
+}
+
+/* Does the candidate duplicate something in the model? */
+static int set_has(const diag_set *S, const diag_cand *c)
+{
+    for (int i = 0; i < S->ns; i++) {
+        const diag_cand *s = &S->s[i].c;
+        if (c->vp && s->vp == c->vp) return 1;
+        if (!c->vp && !s->vp && s->fx.def == c->fx.def && (s->fx.circuit & c->fx.circuit)) return 1;
+    }
+    return 0;
+}
+
+/* ---- screening the candidates, two threads ---- */
+
+typedef struct screen_job {
+    const diag_set *S;
+    const diag_cand *cand;
+    int nc;
+    diag_rank *out;
+    int *ok;
+    int next;
+    pthread_mutex_t mu;
+    diag_progress_fn progress;
+    void *user;
+} screen_job;
+
+typedef struct screen_worker { screen_job *job; diag_problem *P; int main_thread; } screen_worker;
+
+static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, diag_rank *r, int *ok)
+{
+    char err[256];
+    *ok = 0;
+    memset(r, 0, sizeof *r);
+    if (set_has(S, c)) return;
+    diag_set *T = malloc(sizeof *T);
+    if (!T) return;
+    *T = *S;
+    long e0 = P->evals;
+    if (set_add(T, c, 0) == 0 && set_fit(P, T, S->nt, err, sizeof err) == 0) {
+        r->c = T->s[T->ns - 1].c;
+        r->k = T->nt - S->nt;
+        r->after = T->res;
+        r->evals = P->evals - e0;
+        r->rmse_before_pa = diag_rmse_pa(&S->res);
+        r->rmse_after_pa = diag_rmse_pa(&T->res);
+        r->dbic = T->bic - S->bic;
+        r->significant = r->dbic < DIAG_SIGNIFICANT_DBIC && r->rmse_after_pa < DIAG_SIGNIFICANT_RMSE * r->rmse_before_pa;
+        double gain = -INFINITY;
+        for (int ph = 0; ph < DIAG_PH_N; ph++) {
+            double g = S->res.rss_ph[ph] - T->res.rss_ph[ph];
+            if (g > gain) { gain = g; r->phase = ph; }
+        }
+        *ok = 1;
+    }
+    free(T);
+}
+
+static void *screen_run(void *arg)
+{
+    screen_worker *w = arg;
+    screen_job *j = w->job;
+    for (;;) {
+        pthread_mutex_lock(&j->mu);
+        int i = j->next++;
+        pthread_mutex_unlock(&j->mu);
+        if (i >= j->nc) break;
+        if (w->main_thread && j->progress) {
+            char what[128];
+            diag_cand_name(&j->cand[i], what, sizeof what);
+            j->progress(j->user, i, j->nc, what);
+        }
+        screen_one(w->P, j->S, &j->cand[i], &j->out[i], &j->ok[i]);
+    }
+    return NULL;
+}
+
+/* Fits every candidate on top of S; the ones that fit, best BIC first. */
+static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, diag_rank *out,
+                  diag_progress_fn progress, void *user)
+{
+    diag_rank *tmp = malloc((size_t)nc * sizeof *tmp);
+    int *ok = calloc((size_t)nc, sizeof *ok);
+    if (!tmp || !ok) { free(tmp); free(ok); return -1; }
+    screen_job job = {.S = S, .cand = cand, .nc = nc, .out = tmp, .ok = ok, .progress = progress, .user = user};
+    pthread_mutex_init(&job.mu, NULL);
+    screen_worker w0 = {&job, P, 1}, w1 = {&job, Q, 0};
+    pthread_t th;
+    int threaded = Q && pthread_create(&th, NULL, screen_run, &w1) == 0;
+    screen_run(&w0);
+    if (threaded) pthread_join(th, NULL);
+    pthread_mutex_destroy(&job.mu);
+    if (Q) { P->evals += Q->evals; Q->evals = 0; }
+    int n = 0;
+    for (int i = 0; i < nc; i++)
+        if (ok[i]) out[n++] = tmp[i];
+    free(tmp);
+    free(ok);
+    qsort(out, (size_t)n, sizeof out[0], cmp_rank);
+    if (progress) progress(user, nc, nc, "done");
+    return n;
+}
+
+/* ---- uncertainty: Gauss-Newton covariance from the residual's Jacobian ---- */
+
+static double u_of(const diag_target *t, double x) { return x_to_u(t, x); }
+
+static double *target_ptr(diag_set *S, int j)
+{
+    const diag_target *t = &S->tg[j];
+    return t->vp ? ab_param_ptr(&S->par, t->vp) : &S->fx[t->fx_i].p[t->fx_p];
+}
+
+/* Residual at every sample of every channel into e (n_total). */
+static int residual(diag_problem *P, const diag_set *S, double *const *yh, double *e, diag_result *r)
+{
+    char err[256];
+    if (diag_set_eval(P, S, r, yh, err, sizeof err)) return -1;
+    size_t u = 0;
+    for (int k = 0; k < MEAS_NCH; k++) {
+        const meas_channel *c = &P->m->ch[k];
+        if (!c->present) continue;
+        for (size_t i = 0; i < c->n; i++) e[u++] = c->p_pa[i] - yh[k][i];
+    }
+    return 0;
+}
+
+/* Inverts the symmetric positive definite n x n matrix a (row-major) in
+ * place by Gauss-Jordan with pivoting; -1 when singular. */
+static int invert(double *a, int n)
+{
+    int piv[DIAG_MAX_TG];
+    double b[DIAG_MAX_TG * DIAG_MAX_TG];
+    for (int i = 0; i < n * n; i++) b[i] = 0;
+    for (int i = 0; i < n; i++) b[i * n + i] = 1;
+    double scale = 0;
+    for (int i = 0; i < n; i++) scale = fmax(scale, fabs(a[i * n + i]));
+    for (int c = 0; c < n; c++) {
+        int p = c;
+        for (int r = c + 1; r < n; r++)
+            if (fabs(a[r * n + c]) > fabs(a[p * n + c])) p = r;
+        if (!(fabs(a[p * n + c]) > 1e-12 * scale)) return -1;
+        piv[c] = p;
+        for (int k = 0; k < n; k++) {
+            double t = a[c * n + k]; a[c * n + k] = a[p * n + k]; a[p * n + k] = t;
+            t = b[c * n + k]; b[c * n + k] = b[p * n + k]; b[p * n + k] = t;
+        }
+        double d = a[c * n + c];
+        for (int k = 0; k < n; k++) { a[c * n + k] /= d; b[c * n + k] /= d; }
+        for (int r = 0; r < n; r++) {
+            if (r == c) continue;
+            double f = a[r * n + c];
+            for (int k = 0; k < n; k++) { a[r * n + k] -= f * a[c * n + k]; b[r * n + k] -= f * b[c * n + k]; }
+        }
+    }
+    (void)piv;
+    for (int i = 0; i < n * n; i++) a[i] = b[i];
+    return 0;
+}
+
+/* J = d residual / d u by central differences of 0.5 % of the search range
+ * (one-sided at a bound); e0 the residual at S. */
+static int jacobian(diag_problem *P, const diag_set *S, double *J, double *e0, double *ep, double *em, double *const *yh,
+                    diag_set *T)
+{
+    size_t N = P->n_total;
+    diag_result r;
+    const double h = 0.005;
+    if (residual(P, S, yh, e0, &r)) return -1;
+    for (int j = 0; j < S->nt; j++) {
+        const diag_target *t = &S->tg[j];
+        double u0 = u_of(t, *target_ptr((diag_set *)S, j)), up = fmin(1, u0 + h), um = fmax(0, u0 - h);
+        *T = *S;
+        *target_ptr(T, j) = u_to_x(t, up);
+        if (residual(P, T, yh, ep, &r)) return -1;
+        *T = *S;
+        *target_ptr(T, j) = u_to_x(t, um);
+        if (residual(P, T, yh, em, &r)) return -1;
+        for (size_t i = 0; i < N; i++) J[(size_t)j * N + i] = (ep[i] - em[i]) / (up - um);
+    }
+    return 0;
+}
+
+static void normal_matrix(const double *J, int p, size_t N, double *A)
+{
+    for (int a = 0; a < p; a++)
+        for (int b = 0; b <= a; b++) {
+            double s = 0;
+            for (size_t i = 0; i < N; i++) s += J[(size_t)a * N + i] * J[(size_t)b * N + i];
+            A[a * p + b] = A[b * p + a] = s;
+        }
+}
+
+/* The derivative-free fit stops within ~1e-4 of the range; up to two
+ * Gauss-Newton steps, u -= (J'J)^-1 J'e (kept only when the squared error
+ * falls), take it to the optimum the intervals are centred on.  Then the
+ * standard errors: cov_u = s^2 (J'J)^-1, s^2 = RSS / (N - p) times
+ * (1 + r1) / (1 - r1), the variance inflation of an AR(1) residual with the
+ * measured lag-1 autocorrelation r1 (a structured residual carries less
+ * information than its sample count says).  95 % intervals u +- 1.96 sigma_u
+ * mapped to the parameter (asymmetric on a log scale), clipped to the range. */
+static void uncertainty(diag_problem *P, diag_report *rep)
+{
+    diag_set *S = &rep->final;
+    int p = S->nt;
+    size_t N = P->n_total;
+    for (int j = 0; j < p; j++) {
+        rep->est[j].sigma = NAN;
+        for (int i = 0; i < p; i++) rep->corr[j][i] = NAN;
+    }
+    if (p == 0) return;
+    double *J = malloc((size_t)p * N * sizeof *J), *e0 = malloc(N * sizeof *e0), *ep = malloc(N * sizeof *ep),
+           *em = malloc(N * sizeof *em);
+    double *yh[MEAS_NCH] = {0};
+    int fail = !J || !e0 || !ep || !em;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
+    diag_set *T = malloc(sizeof *T), *U = malloc(sizeof *U);
+    fail |= T == NULL || U == NULL;
+    double A[DIAG_MAX_TG * DIAG_MAX_TG];
+    int have_a = 0;
+    for (int it = 0; it < 3 && !fail; it++) {
+        if (jacobian(P, S, J, e0, ep, em, yh, T)) { fail = 1; break; }
+        normal_matrix(J, p, N, A);
+        have_a = 1;
+        if (it == 2) break;
+        double g[DIAG_MAX_TG], Ai[DIAG_MAX_TG * DIAG_MAX_TG];
+        memcpy(Ai, A, sizeof(double) * (size_t)(p * p));
+        if (invert(Ai, p)) break;
+        for (int a = 0; a < p; a++) {
+            double sg = 0;
+            for (size_t i = 0; i < N; i++) sg += J[(size_t)a * N + i] * e0[i];
+            g[a] = sg;
+        }
+        *U = *S;
+        for (int a = 0; a < p; a++) {
+            double d = 0;
+            for (int b = 0; b < p; b++) d -= Ai[a * p + b] * g[b];
+            const diag_target *t = &S->tg[a];
+            *target_ptr(U, a) = u_to_x(t, u_of(t, *target_ptr(S, a)) + d);
+        }
+        char err[256];
+        if (diag_set_eval(P, U, &U->res, NULL, err, sizeof err) || !(U->res.rss_pa2 < S->res.rss_pa2)) break;
+        set_sync(U);
+        U->bic = bic_of(&U->res, U->nt);
+        *S = *U;
+    }
+    if (!fail && have_a) {
+        double r1 = fmin(fmax(rep->r1, 0.0), 0.999);
+        double s2 = S->res.rss_pa2 / (double)(N > (size_t)p ? N - (size_t)p : 1) * (1 + r1) / (1 - r1);
+        if (invert(A, p) == 0) {
+            for (int j = 0; j < p; j++) {
+                diag_est *e = &rep->est[j];
+                const diag_target *t = &S->tg[j];
+                double x = *target_ptr(S, j);
+                double su = sqrt(fmax(A[j * p + j], 0) * s2);
+                double u0 = u_of(t, x);
+                double dxdu = t->logscale ? x * log(t->hi / t->lo) : t->hi - t->lo;
+                e->sigma = su * dxdu;
+                e->ci_lo = u_to_x(t, u0 - 1.96 * su);
+                e->ci_hi = u_to_x(t, u0 + 1.96 * su);
+                for (int i = 0; i < p; i++)
+                    rep->corr[j][i] = A[j * p + i] / sqrt(fmax(A[j * p + j] * A[i * p + i], 1e-300));
+            }
+        }
+    }
+    for (int j = 0; j < p; j++) {
+        diag_est *e = &rep->est[j];
+        const diag_target *t = &S->tg[j];
+        e->value = *target_ptr(S, j);
+        e->lo = t->lo;
+        e->hi = t->hi;
+        double u = u_of(t, e->value);
+        e->at_bound = u < DIAG_AT_BOUND_U || u > 1 - DIAG_AT_BOUND_U;
+        if (!isfinite(e->sigma)) { e->ci_lo = t->lo; e->ci_hi = t->hi; }
+    }
+    free(J);
+    free(e0);
+    free(ep);
+    free(em);
+    free(T);
+    free(U);
+    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+}
+
+/* Residual whiteness and the lag-1 autocorrelation of the final model. */
+static int final_metrics(diag_problem *P, diag_report *rep, char *err, size_t errlen)
+{
+    double *yh[MEAS_NCH] = {0};
+    int fail = 0;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
+    diag_result r;
+    if (fail || diag_set_eval(P, &rep->final, &r, yh, err, errlen)) {
+        if (fail) snprintf(err, errlen, "out of memory");
+        for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+        return -1;
+    }
+    rep->all_white = 1;
+    double r1s = 0;
+    size_t n1 = 0;
+    for (int k = 0; k < MEAS_NCH; k++) {
+        if (!P->m->ch[k].present) continue;
+        diag_metrics mt;
+        diag_channel_metrics(P, k, yh[k], r.t0_s, &mt);
+        rep->q[k] = mt.ljung_box_q;
+        rep->white[k] = mt.white;
+        rep->rmse_ch_pa[k] = mt.rmse_pa;
+        rep->all_white &= rep->white[k];
+        r1s += mt.r1 * (double)P->m->ch[k].n;
+        n1 += P->m->ch[k].n;
+    }
+    rep->r1 = n1 ? r1s / (double)n1 : 0;
+    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    return 0;
+}
+
+/* Which output tells two fitted models apart (RMS difference). */
+static void separate(diag_problem *P, const diag_set *A, const diag_set *B, diag_report *rep)
+{
+    char err[256];
+    double *ta[MEAS_NCH];
+    int fail = 0;
+    for (int k = 0; k < MEAS_NCH; k++) { ta[k] = malloc(P->cap * sizeof(double)); fail |= ta[k] == NULL; }
+    double t0a = 0, t0b = 0;
+    if (!fail && simulate(P, &A->par, A->fx, A->nfx, &t0a, err, sizeof err) == 0) {
+        size_t na = P->ntr;
+        for (int k = 0; k < MEAS_NCH; k++) memcpy(ta[k], P->tr[k], na * sizeof(double));
+        if (simulate(P, &B->par, B->fx, B->nfx, &t0b, err, sizeof err) == 0) {
+            size_t nb = P->ntr < na ? P->ntr : na;
+            double best = -1;
+            for (int k = 0; k < MEAS_NCH; k++) {
+                double s = 0;
+                size_t cnt = 0;
+                for (size_t i = 0; i < nb; i++) {
+                    double t = t0a + (double)i * P->dt_s;
+                    if (t < P->t_first_s || t > P->t_last_s) continue;
+                    double d = ta[k][i] - trace_at(P, k, t - t0b);
+                    s += d * d;
+                    cnt++;
+                }
+                double rms = cnt ? sqrt(s / (double)cnt) : 0;
+                double score = rms * (P->m->ch[k].present ? 0.5 : 1.0);   /* prefer a channel not yet measured */
+                if (score > best) { best = score; rep->sep_channel = k; rep->sep_rms_pa = rms; }
+            }
+            rep->sep_measured = rep->sep_channel >= 0 && P->m->ch[rep->sep_channel].present;
+        }
+    }
+    for (int k = 0; k < MEAS_NCH; k++) free(ta[k]);
+}
+
+static int n_selected(const diag_set *S)
+{
+    int n = 0;
+    for (int i = 0; i < S->ns; i++) n += !S->s[i].known;
+    return n;
+}
+
 int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen)
+{
+    return diag_diagnose_opt(P, NULL, rep, progress, user, err, errlen);
+}
+
+int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *rep, diag_progress_fn progress, void *user,
+                      char *err, size_t errlen)
 {
     double t_start = now_s();
     long ev0 = P->evals;
+    diag_options opt;
+    if (opt_in) opt = *opt_in;
+    else diag_options_default(&opt);
     memset(rep, 0, sizeof *rep);
     rep->sep_channel = -1;
+    rep->amb_step = -1;
+    rep->t0_from_pedal = P->t0_from_pedal;
+    rep->noise_pa = P->noise_all_pa;
     if (diag_eval(P, &P->par, NULL, 0, &rep->base, NULL, err, errlen)) return -1;
-    ab_effect_inst *cand = malloc(DIAG_MAX_CAND * sizeof *cand);
-    if (!cand) { snprintf(err, errlen, "out of memory"); return -1; }
-    int nc = diag_candidates(&P->par, P->mode, cand, DIAG_MAX_CAND);
-    double bic0 = bic(&rep->base, 0), rmse0 = diag_rmse_pa(&rep->base);
-    for (int i = 0; i < nc; i++) {
-        char what[128];
-        snprintf(what, sizeof what, "%s on %s", cand[i].def->name,
-                 cand[i].circuit == AB_CIRCUIT_FRONT ? "front" : cand[i].circuit == AB_CIRCUIT_REAR ? "rear" : "both");
-        if (progress) progress(user, i, nc, what);
-        diag_target tg[AB_EFFECT_MAX_PARAMS];
-        int nt = 0;
-        const ab_effect_def *d = cand[i].def;
-        for (int j = 0; j < d->n_params; j++) {
-            if (!d->params[j].fit) continue;
-            const ab_effect_param *q = &d->params[j];
-            tg[nt++] = (diag_target){.fx_i = 0, .fx_p = j, .lo = q->min, .hi = q->max,
-                                     .logscale = q->min > 0 && q->max / q->min >= 20};
-        }
-        diag_rank *r = &rep->r[rep->n];
-        r->fx = cand[i];
-        long e0 = P->evals;
-        ab_params par = P->par;
-        if (diag_fit(P, &par, &r->fx, 1, tg, nt, &r->after, err, errlen)) continue;   /* refused everywhere: not a candidate */
-        r->evals = P->evals - e0;
-        r->k = nt;
-        r->dbic = bic(&r->after, nt) - bic0;
-        r->rmse_before_pa = rmse0;
-        r->rmse_after_pa = diag_rmse_pa(&r->after);
-        r->significant = r->dbic < DIAG_SIGNIFICANT_DBIC && r->rmse_after_pa < DIAG_SIGNIFICANT_RMSE * rmse0;
-        double gain = -INFINITY;
-        for (int ph = 0; ph < DIAG_PH_N; ph++) {
-            double g = rep->base.rss_ph[ph] - r->after.rss_ph[ph];
-            if (g > gain) { gain = g; r->phase = ph; }
-        }
-        rep->n++;
+    diag_cand *cand = malloc(DIAG_MAX_CAND * sizeof *cand);
+    diag_rank *rk = malloc(DIAG_MAX_CAND * sizeof *rk);
+    diag_set *S = malloc(sizeof *S), *T = malloc(sizeof *T), *R = malloc(sizeof *R);
+    diag_problem Q;
+    int have_q = opt.threads > 1 && diag_clone(P, &Q) == 0;
+    int rc = -1;
+    if (!cand || !rk || !S || !T || !R) { snprintf(err, errlen, "out of memory"); goto done; }
+    int nc = diag_candidates(&P->par, P->mode, opt.miscalibration, cand, DIAG_MAX_CAND);
+    /* the model with what the user knows, fitted */
+    set_init(S, &P->par);
+    for (int i = 0; i < opt.nknown; i++) {
+        diag_cand c;
+        memset(&c, 0, sizeof c);
+        c.fx = opt.known[i];
+        if (set_add(S, &c, 1)) { snprintf(err, errlen, "too many effects (at most %d)", DIAG_MAX_SEL); goto done; }
     }
-    free(cand);
-    if (progress) progress(user, nc, nc, "done");
-    qsort(rep->r, (size_t)rep->n, sizeof rep->r[0], cmp_rank);
-    rep->adequate = rep->n == 0 || !rep->r[0].significant;
-    rep->amb_with = -1;
-    if (!rep->adequate) {
-        for (int j = 1; j < rep->n; j++) {
-            if (!rep->r[j].significant) continue;
-            if (rep->r[j].rmse_after_pa <= DIAG_AMBIGUOUS_RMSE * rep->r[0].rmse_after_pa) { rep->ambiguous = 1; rep->amb_with = j; }
+    if (set_fit(P, S, 0, err, errlen)) goto done;
+    for (int i = 0; i < S->ns; i++) S->s[i].rmse_after_pa = diag_rmse_pa(&S->res);
+    double floor_pa = DIAG_FLOOR * P->noise_all_pa;
+    /* forward selection */
+    while (n_selected(S) < opt.max_effects && rep->nsteps < DIAG_MAX_STEPS && diag_rmse_pa(&S->res) > floor_pa) {
+        int n = screen(P, have_q ? &Q : NULL, S, cand, nc, rk, progress, user);
+        if (n < 0) { snprintf(err, errlen, "out of memory"); goto done; }
+        if (rep->nsteps == 0) {
+            memcpy(rep->r, rk, (size_t)n * sizeof *rk);
+            rep->n = n;
+        }
+        if (n == 0 || !rk[0].significant) break;
+        *T = *S;
+        if (set_add(T, &rk[0].c, 0)) break;
+        if (set_fit(P, T, 0, err, errlen)) goto done;   /* every selected parameter, jointly */
+        if (T->bic > S->bic + DIAG_SIGNIFICANT_DBIC) break;   /* the joint refit lost it */
+        T->s[T->ns - 1].rmse_after_pa = diag_rmse_pa(&T->res);
+        diag_step *st = &rep->steps[rep->nsteps];
+        memset(st, 0, sizeof *st);
+        st->op = +1;
+        st->c = T->s[T->ns - 1].c;
+        st->model = *T;
+        st->rmse_pa = diag_rmse_pa(&T->res);
+        st->bic = T->bic;
+        for (int j = 1; j < n; j++) {
+            if (!rk[j].significant) break;
+            if (rk[j].rmse_after_pa <= DIAG_AMBIGUOUS_RMSE * rk[0].rmse_after_pa) {
+                st->ambiguous = 1;
+                st->alt = rk[j].c;
+                st->alt_rmse_pa = rk[j].rmse_after_pa;
+            }
             break;   /* only the runner-up */
         }
+        if (st->ambiguous && rep->amb_step < 0) {
+            rep->ambiguous = 1;
+            rep->amb_step = rep->nsteps;
+            /* the two alternatives on top of the same model */
+            *R = *S;
+            diag_set *Aset = malloc(sizeof *Aset);
+            if (Aset && set_add(R, &st->alt, 0) == 0) {
+                *Aset = *S;
+                if (set_add(Aset, &rk[0].c, 0) == 0) separate(P, Aset, R, rep);
+            }
+            free(Aset);
+            rep->hint = find_hint(cand_kind(&rk[0].c), cand_kind(&st->alt));
+        }
+        rep->nsteps++;
+        *S = *T;
     }
-    if (rep->ambiguous) {
-        /* which output tells the two apart: RMS difference of the two fitted models over the record */
-        size_t cap = P->cap;
-        double *ta[MEAS_NCH];
-        size_t na = 0;
-        double t0a = 0, t0b = 0;
-        int fail = 0;
-        for (int k = 0; k < MEAS_NCH; k++) ta[k] = malloc(cap * sizeof(double));
-        for (int k = 0; k < MEAS_NCH; k++) fail |= ta[k] == NULL;
-        if (!fail && simulate(P, &P->par, &rep->r[0].fx, 1, &t0a, err, errlen) == 0) {
-            na = P->ntr;
-            for (int k = 0; k < MEAS_NCH; k++) memcpy(ta[k], P->tr[k], na * sizeof(double));
-            if (simulate(P, &P->par, &rep->r[rep->amb_with].fx, 1, &t0b, err, errlen) == 0) {
-                size_t nb = P->ntr < na ? P->ntr : na;
-                double best = -1;
-                for (int k = 0; k < MEAS_NCH; k++) {
-                    double s = 0;
-                    size_t cnt = 0;
-                    /* compare at the same measurement times: shift by the two t0 */
-                    for (size_t i = 0; i < nb; i++) {
-                        double t = t0a + (double)i * P->dt_s;
-                        if (t < P->t_first_s || t > P->t_last_s) continue;
-                        double d = ta[k][i] - trace_at(P, k, t - t0b);
-                        s += d * d;
-                        cnt++;
-                    }
-                    double rms = cnt ? sqrt(s / (double)cnt) : 0;
-                    /* prefer a channel not yet measured */
-                    double score = rms * (P->m->ch[k].present ? 0.5 : 1.0);
-                    if (score > best) { best = score; rep->sep_channel = k; rep->sep_rms_pa = rms; }
-                }
-                rep->sep_measured = rep->sep_channel >= 0 && P->m->ch[rep->sep_channel].present;
+    /* backward check: does every selected item still pay for itself? */
+    for (int changed = 1; changed && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS;) {
+        changed = 0;
+        for (int i = 0; i < S->ns; i++) {
+            if (S->s[i].known) continue;
+            if (set_rebuild(S, &P->par, i, R) || set_fit(P, R, 0, err, errlen)) continue;
+            if (R->bic < S->bic - DIAG_SIGNIFICANT_DBIC) {
+                diag_step *st = &rep->steps[rep->nsteps++];
+                memset(st, 0, sizeof *st);
+                st->op = -1;
+                st->c = S->s[i].c;
+                st->model = *R;
+                st->rmse_pa = diag_rmse_pa(&R->res);
+                st->bic = R->bic;
+                *S = *R;
+                changed = 1;
+                break;
             }
         }
-        for (int k = 0; k < MEAS_NCH; k++) free(ta[k]);
-        rep->hint = find_hint(rep->r[0].fx.def->name, rep->r[rep->amb_with].fx.def->name);
     }
+    rep->final = *S;
+    if (final_metrics(P, rep, err, errlen)) goto done;   /* r1 for the intervals */
+    uncertainty(P, rep);                                  /* may polish the optimum */
+    *S = rep->final;
+    if (final_metrics(P, rep, err, errlen)) goto done;
+    rep->rmse_final_pa = diag_rmse_pa(&S->res);
+    for (int j = 0; j < S->nt; j++) rep->any_at_bound |= rep->est[j].at_bound;
+    rep->removed_pct = rep->base.rss_pa2 > 0 ? 100 * (1 - S->res.rss_pa2 / rep->base.rss_pa2) : 0;
+    /* where the rest is: the channel and phase with the most squared error above the noise */
+    double worst = -INFINITY;
+    rep->worst_channel = -1;
+    for (int k = 0; k < MEAS_NCH; k++) {
+        if (!P->m->ch[k].present) continue;
+        for (int ph = 0; ph < DIAG_PH_N; ph++) {
+            double x = S->res.rss_ch_ph[k][ph] - (double)S->res.n_ch_ph[k][ph] * P->noise_pa[k] * P->noise_pa[k];
+            if (x > worst) { worst = x; rep->worst_channel = k; rep->worst_phase = ph; }
+        }
+    }
+    int floor_ok = rep->rmse_final_pa <= floor_pa;
+    rep->verdict = floor_ok && rep->all_white ? (n_selected(S) ? DIAG_EXPLAINED : DIAG_ADEQUATE) : DIAG_UNEXPLAINED;
+    rep->adequate = rep->verdict == DIAG_ADEQUATE;
+    rc = 0;
+done:
+    if (have_q) diag_release(&Q);
+    free(cand);
+    free(rk);
+    free(S);
+    free(T);
+    free(R);
     rep->seconds = now_s() - t_start;
     rep->evals = P->evals - ev0;
-    return 0;
+    return rc;
 }
 
 /* ---- synthetic measurements ---- */
@@ -614,8 +1264,9 @@ int diag_synth(const ab_params *par, ab_mode mode, const ab_effect_inst *fx, int
         snprintf(err, errlen, "synth: rate 1 .. 1e5 Hz, duration 0 .. 600 s, pretrigger 0 .. 60 s, dt 0 .. 1 ms, noise and quantisation >= 0");
         return -1;
     }
-    ab_model *mm = &g_model;
-    if (ab_model_init(mm, par, mode, fx, nfx, err, errlen)) return -1;
+    ab_model *mm = malloc(sizeof *mm);
+    if (!mm) { snprintf(err, errlen, "synth: out of memory"); return -1; }
+    if (ab_model_init(mm, par, mode, fx, nfx, err, errlen)) { free(mm); return -1; }
     size_t ns = (size_t)floor((o->pretrigger_s + o->duration_s) * o->rate_hz) + 1;
     double *t = malloc(ns * sizeof *t), *y[MEAS_NCH];
     int fail = t == NULL;
@@ -653,6 +1304,7 @@ int diag_synth(const ab_params *par, ab_mode mode, const ab_effect_inst *fx, int
         fail |= meas_set_channel(m, k, col, t, y[k], ns) != 0;
     }
     free(t);
+    free(mm);
     for (int k = 0; k < MEAS_NCH; k++) free(y[k]);
     if (fail) { snprintf(err, errlen, "synth: out of memory"); meas_free(m); return -1; }
     m->rows = ns;

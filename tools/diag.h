@@ -39,6 +39,7 @@
 #ifndef AIRBRAKE_TOOLS_DIAG_H
 #define AIRBRAKE_TOOLS_DIAG_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "effect.h"
@@ -51,6 +52,7 @@ const char *diag_phase_name(int ph);          /* "dead", "filling", ... */
 const char *diag_phase_words(int ph);         /* "dead time before flow", ... */
 
 #define DIAG_LEVEL_MIN_PA 0.2e5
+#define DIAG_T0_SEARCH_S 3e-3        /* t0 refined by least squares within this of the anchor crossing */
 #define DIAG_SIGNIFICANT_DBIC (-10.0)
 #define DIAG_SIGNIFICANT_RMSE 0.95
 #define DIAG_AMBIGUOUS_RMSE 1.05
@@ -72,13 +74,17 @@ typedef struct diag_problem {
     double t_first_s, t_last_s;
     size_t n_total;
     double base_t0_s;                /* t0 of the base run */
-    double phase_t_s[2][DIAG_PH_N];  /* [front, rear]: start of each phase, measurement time */
+    double phase_t_s[MEAS_NCH][DIAG_PH_N];  /* per channel: start of each phase, measurement time */
+    int t0_from_pedal;               /* t0 taken from the measured pedal / brake switch */
+    double t_pedal_s;                /* measured pedal onset (NAN: no pedal channel) */
     uint8_t *phase[MEAS_NCH];        /* per sample */
     size_t cap;                      /* trace buffer (model steps) */
     double *tr[MEAS_NCH];
     uint32_t *flags;
-    double *w[2];
+    double *w[3];                    /* flows into front, rear, control (port 21) */
     double *x[2];
+    ab_model *model;                 /* work space of one simulation */
+    int is_clone;                    /* diag_clone: shares the measurement and phases */
     size_t ntr;                      /* steps in the last run + 1 */
     long evals;                      /* simulations so far */
 } diag_problem;
@@ -89,12 +95,16 @@ typedef struct diag_result {
     double rss_pa2, rss_ch[MEAS_NCH], rss_ph[DIAG_PH_N];
     size_t n, n_ch[MEAS_NCH], n_ph[DIAG_PH_N];
     double rss_ch_ph[MEAS_NCH][DIAG_PH_N];
+    size_t n_ch_ph[MEAS_NCH][DIAG_PH_N];
 } diag_result;
 
 /* Checks the measurement, finds baselines, noise, the anchor and the
  * phases.  0, or -1 with a message. */
 int diag_prepare(diag_problem *P, char *err, size_t errlen);
 void diag_release(diag_problem *P);
+/* A second work space for another thread (same problem, own buffers).
+ * 0, or -1 (out of memory).  Release with diag_release. */
+int diag_clone(const diag_problem *P, diag_problem *Q);
 
 /* One simulation against the measurement.  yhat[k] (if given and channel k
  * present) receives the model at every sample of channel k. */
@@ -109,8 +119,9 @@ typedef struct diag_metrics {
     double t75_meas_s, t75_model_s, t75_err_s;   /* from t0 to 75 % of cut-in; NAN if not reached */
     double settled_meas_pa, settled_model_pa, settled_err_pa;   /* mean over the last 10 % of the record */
     double ljung_box_q;              /* 20 lags */
-    int white;                       /* Q below the chi-square 99 % point (37.57) */
+    int white;                       /* Q < DIAG_LB_CHI2_999 or r_max < DIAG_R_WHITE */
     double r1;                       /* lag-1 autocorrelation */
+    double r_max;                    /* largest |autocorrelation| at lags 1..20 */
 } diag_metrics;
 void diag_channel_metrics(const diag_problem *P, int k, const double *yhat, double t0_s, diag_metrics *out);
 /* Autocorrelation of a sequence at lags 0..nlag (r[0] = 1). */
@@ -130,9 +141,69 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
              diag_result *best, char *err, size_t errlen);
 
 #define DIAG_MAX_CAND 64
+#define DIAG_MAX_SEL 6               /* effects + recalibrated parameters in one model */
+#define DIAG_MAX_TG 16               /* fitted quantities in one model */
+#define DIAG_MAX_STEPS 12
+#define DIAG_FLOOR 1.2               /* adequate / explained: RMSE <= 1.2 x noise ... */
+#define DIAG_LB_CHI2_999 45.315      /* ... and every channel's residual white: Ljung-Box Q (20 lags) below
+                                        chi-square 99.9 %, */
+#define DIAG_R_WHITE 0.1             /* or every autocorrelation at lags 1..20 below 0.1 (a correlated part
+                                        under ~10 % of the residual variance: detectable at 4000 samples,
+                                        too small for any effect to be fitted to) */
+#define DIAG_AT_BOUND_U 0.01         /* fitted within 1 % of the search range from a bound */
+
+/* A candidate: an effect instance (its fit-flagged parameters are fitted)
+ * or a base parameter of the vehicle (miscalibration; vp != NULL). */
+typedef struct diag_cand {
+    const ab_param_def *vp;
+    double lo, hi;                   /* vp: the search range */
+    double value;                    /* vp: fitted value (the vehicle's before fitting) */
+    double vehicle_value;            /* vp: the vehicle file's value */
+    ab_effect_inst fx;               /* effect: with its fitted values */
+} diag_cand;
+
+/* "line_volume on front" / "relay.threshold" */
+void diag_cand_name(const diag_cand *c, char *buf, size_t len);
+
+/* One fitted quantity of a model, with its uncertainty. */
+typedef struct diag_est {
+    double value, lo, hi;            /* SI; search range */
+    double sigma;                    /* standard error (NAN: not identifiable) */
+    double ci_lo, ci_hi;             /* 95 % interval, clipped to the range */
+    int at_bound;
+} diag_est;
+
+/* A model: the vehicle (with recalibrated parameters), the effects, the
+ * fitted quantities (targets), the selected items in the order added. */
+typedef struct diag_sel {
+    diag_cand c;
+    int known;                       /* given with --effect: fitted, not selected */
+    int tg0, ntg;                    /* its targets */
+    int fx_index;                    /* effect: its index in the set's fx */
+    double rmse_after_pa;            /* RMSE of the model once it was added */
+} diag_sel;
+
+typedef struct diag_set {
+    ab_params par;
+    ab_effect_inst fx[AB_MAX_EFFECTS];
+    int nfx;
+    diag_sel s[DIAG_MAX_SEL];
+    int ns;
+    diag_target tg[DIAG_MAX_TG];
+    int nt;
+    diag_result res;
+    double bic;
+} diag_set;
 
 typedef struct diag_rank {
-    ab_effect_inst fx;               /* fitted */
+    union {                          /* fitted (alone, on top of what was selected before) */
+        diag_cand c;
+        struct {                     /* the same fields by name: r->fx is the effect (def NULL for a parameter) */
+            const ab_param_def *vp;
+            double lo, hi, value, vehicle_value;
+            ab_effect_inst fx;
+        };
+    };
     int k;                           /* parameters fitted */
     diag_result after;
     double dbic, rmse_before_pa, rmse_after_pa;
@@ -141,28 +212,72 @@ typedef struct diag_rank {
     long evals;
 } diag_rank;
 
+typedef struct diag_step {
+    int op;                          /* +1 added, -1 removed by the backward check */
+    diag_cand c;                     /* after the joint refit */
+    diag_set model;                  /* the model after this step */
+    double rmse_pa, bic;
+    int ambiguous;                   /* the runner-up of this step fits about as well */
+    diag_cand alt;
+    double alt_rmse_pa;
+} diag_step;
+
 typedef void (*diag_progress_fn)(void *user, int done, int total, const char *what);
+
+enum { DIAG_ADEQUATE, DIAG_EXPLAINED, DIAG_UNEXPLAINED };
+const char *diag_verdict_name(int v);   /* "adequate" | "explained" | "unexplained" */
+
+typedef struct diag_options {
+    int max_effects;                 /* forward selection adds at most this many (3) */
+    int threads;                     /* 2 */
+    int miscalibration;              /* 1: base parameters compete with the effects */
+    const ab_effect_inst *known;     /* effects the user already knows (fitted first) */
+    int nknown;
+} diag_options;
+void diag_options_default(diag_options *o);
 
 typedef struct diag_report {
     diag_result base;
-    int n;
-    diag_rank r[DIAG_MAX_CAND];      /* best first */
-    int adequate;
-    int ambiguous;                   /* r[0] and r[amb_with] explain it about equally */
-    int amb_with;
+    int n;                           /* ranking of the first step, best first */
+    diag_rank r[DIAG_MAX_CAND];
+    int nsteps;
+    diag_step steps[DIAG_MAX_STEPS];
+    diag_set final;                  /* the selected model, its fitted values */
+    diag_est est[DIAG_MAX_TG];       /* per target of final */
+    double corr[DIAG_MAX_TG][DIAG_MAX_TG];
+    double rmse_final_pa, noise_pa;
+    double r1;                       /* lag-1 autocorrelation of the final residual (pooled) */
+    int white[MEAS_NCH];             /* final residual per channel */
+    double q[MEAS_NCH], rmse_ch_pa[MEAS_NCH];
+    int all_white;
+    int verdict;
+    int any_at_bound;
+    double removed_pct;              /* of the base model's squared error */
+    int worst_channel, worst_phase;  /* of the final residual */
+    int adequate;                    /* verdict == DIAG_ADEQUATE (kept for old callers) */
+    int ambiguous;                   /* some step had an equally good alternative */
+    int amb_step;
     int sep_channel;                 /* channel that tells the two apart most; -1 */
     double sep_rms_pa;
     int sep_measured;
     const char *hint;                /* physics of the pair, or NULL */
+    int t0_from_pedal;
     double seconds;
     long evals;
 } diag_report;
 
-/* Every registered effect with a fitted parameter, on every circuit it
- * can act on.  Returns how many. */
-int diag_candidates(const ab_params *par, ab_mode mode, ab_effect_inst *out, int max);
-int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen);
+_Static_assert(offsetof(diag_rank, fx) == offsetof(diag_cand, fx), "diag_rank mirrors diag_cand");
 
+/* Every registered effect with a fitted parameter, on every circuit it
+ * can act on, and (miscalibration) the base parameters a user would
+ * refit.  Returns how many. */
+int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag_cand *out, int max);
+int diag_diagnose_opt(diag_problem *P, const diag_options *opt, diag_report *rep, diag_progress_fn progress, void *user,
+                      char *err, size_t errlen);
+/* diag_diagnose_opt with the default options. */
+int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen);
+/* The model of a set with its residual at every sample (yhat as in diag_eval). */
+int diag_set_eval(diag_problem *P, const diag_set *S, diag_result *r, double *const *yhat, char *err, size_t errlen);
 
 /* ---- synthetic measurements (airbrake synth, tests) ---- */
 

@@ -145,6 +145,8 @@ void meas_free(measurement *m)
         free(m->ch[k].t_s);
         free(m->ch[k].p_pa);
     }
+    free(m->pedal.t_s);
+    free(m->pedal.p_pa);
     memset(m, 0, sizeof *m);
 }
 
@@ -195,7 +197,7 @@ size_t meas_samples(const measurement *m)
 #define CSV_MAX_COLS 256
 
 typedef struct col_use {
-    int channel;        /* MEAS_* or -1 */
+    int channel;        /* MEAS_*, MEAS_NCH for the pedal, or -1 */
     double scale, offset;
 } col_use;
 
@@ -223,6 +225,22 @@ static char *trim(char *s)
     return s;
 }
 
+/* Pedal travel (to 0..1), pedal force (N) or a brake-light switch (0/1). */
+static int is_pedal_name(const char *cell, int *kind, double *scale)
+{
+    static const char *const travel[] = {"pedal_pct", "pedal_travel_pct", "pedal [%]", "pedal travel [%]", "pedal_travel [%]",
+                                         "pedal_travel_%", "pedal_%"};
+    static const char *const force[] = {"pedal_force_n", "force_n", "pedal_force [n]", "pedal force [n]", "pedal_n"};
+    static const char *const sw[] = {"brake_switch", "brake switch", "brake_light_switch", "bls", "stop_switch"};
+    for (size_t i = 0; i < sizeof travel / sizeof travel[0]; i++)
+        if (strcasecmp(cell, travel[i]) == 0) { *kind = MEAS_PEDAL_TRAVEL; *scale = 0.01; return 1; }
+    for (size_t i = 0; i < sizeof force / sizeof force[0]; i++)
+        if (strcasecmp(cell, force[i]) == 0) { *kind = MEAS_PEDAL_FORCE; *scale = 1.0; return 1; }
+    for (size_t i = 0; i < sizeof sw / sizeof sw[0]; i++)
+        if (strcasecmp(cell, sw[i]) == 0) { *kind = MEAS_PEDAL_SWITCH; *scale = 1.0; return 1; }
+    return 0;
+}
+
 static int is_time_name(const char *stem, double *scale)
 {
     static const char *const sec[] = {"t", "t_s", "time", "time_s", "timestamp", "zeit", "t [s]", "time [s]"};
@@ -234,6 +252,29 @@ static int is_time_name(const char *stem, double *scale)
     return 0;
 }
 
+/* A decimal number as DAQ exports write it: [sign] digits [. digits]
+ * [e|E [sign] digits].  strtod alone would also take "0x10" (16), "inf",
+ * "nan" and "1e" prefixes; those are errors here. */
+static int decimal_syntax(const char *s)
+{
+    const char *p = s;
+    if (*p == '+' || *p == '-') p++;
+    int digits = 0;
+    while (*p >= '0' && *p <= '9') { p++; digits++; }
+    if (*p == '.') {
+        p++;
+        while (*p >= '0' && *p <= '9') { p++; digits++; }
+    }
+    if (!digits) return 0;
+    if (*p == 'e' || *p == 'E') {
+        p++;
+        if (*p == '+' || *p == '-') p++;
+        if (!(*p >= '0' && *p <= '9')) return 0;
+        while (*p >= '0' && *p <= '9') p++;
+    }
+    return *p == '\0';
+}
+
 static int parse_cell(char *s, char sep, double *v)
 {
     s = trim(s);
@@ -241,6 +282,9 @@ static int parse_cell(char *s, char sep, double *v)
     if (sep == ';')
         for (char *p = s; *p; p++)
             if (*p == ',') *p = '.';
+    const char *w = s + (*s == '+' || *s == '-');
+    if (strncasecmp(w, "nan", 3) == 0 || strncasecmp(w, "inf", 3) == 0) return -2;
+    if (!decimal_syntax(s)) return -1;
     char *end = NULL;
     errno = 0;
     double x = strtod(s, &end);
@@ -259,7 +303,7 @@ int meas_read_csv_buf(const char *buf, size_t len, const char *src, const meas_m
     char *f[CSV_MAX_COLS + 1];
     col_use use[CSV_MAX_COLS];
     char head[CSV_MAX_COLS][64];
-    size_t cap[MEAS_NCH] = {0};
+    size_t cap[MEAS_NCH + 1] = {0};
     int ncols = 0, tcol = -1, have_header = 0;
     double tscale = 1.0, t_prev = -INFINITY;
     char sep = ',';
@@ -298,6 +342,15 @@ int meas_read_csv_buf(const char *buf, size_t len, const char *src, const meas_m
                 use[c] = (col_use){.channel = -1, .scale = 1e5};
                 double ts;
                 if (tcol < 0 && is_time_name(cell, &ts)) { tcol = c; tscale = ts; continue; }
+                int pk;
+                double psc;
+                if (m->pedal_kind == MEAS_PEDAL_NONE && is_pedal_name(cell, &pk, &psc)) {
+                    m->pedal_kind = pk;
+                    m->pedal.present = 1;
+                    snprintf(m->pedal.column, sizeof m->pedal.column, "%s", cell);
+                    use[c] = (col_use){.channel = MEAS_NCH, .scale = psc};
+                    continue;
+                }
                 char stem[64];
                 const unit_def *u = NULL;
                 int ur = split_unit(cell, stem, sizeof stem, &u);
@@ -380,7 +433,7 @@ int meas_read_csv_buf(const char *buf, size_t len, const char *src, const meas_m
                          r == -2 ? "not a finite number (NaN/inf)" : "not a number", trim(f[c]));
                 goto fail;
             }
-            if (ch_push(&m->ch[k], t, v * use[c].scale + use[c].offset, &cap[k])) {
+            if (ch_push(k == MEAS_NCH ? &m->pedal : &m->ch[k], t, v * use[c].scale + use[c].offset, &cap[k])) {
                 snprintf(err, errlen, "%s:%u: out of memory", src, lineno);
                 goto fail;
             }

@@ -16,7 +16,13 @@
  *         suffix (P_f_bar, P_f_kPa, P_f_Pa, P_f_psi, P_f_mbar, P_f_MPa) or in
  *         brackets ("P_f [kPa]"); no unit = bar.  Gauge, unless the unit says
  *         absolute (bara, psia, "bar(a)", "kPa abs"): then 1.01325 bar is
- *         subtracted.  Any other column is ignored, unless --channel names it
+ *         subtracted.
+ *       - a pedal column, if any: travel pedal_pct / pedal_travel_pct /
+ *         "pedal [%]" (stored 0..1), force pedal_force_N / force_N (N), or a
+ *         brake-light switch brake_switch / bls (0/1); diagnose aligns the
+ *         model on its onset (diag.h);
+ *       - numbers are decimal ([sign] digits [. digits] [e exponent]):
+ *         "0x10", "inf", "1,5" with ',' as separator are errors;  Any other column is ignored, unless --channel names it
  *         (meas_map).  Any subset of channels; at least one.
  *       - errors name file:line, the column (1-based field number and its
  *         header) and what would be valid: wrong field count (truncated
@@ -53,9 +59,13 @@ typedef struct meas_channel {
     double *p_pa;          /* gauge */
 } meas_channel;
 
+enum { MEAS_PEDAL_NONE, MEAS_PEDAL_TRAVEL, MEAS_PEDAL_FORCE, MEAS_PEDAL_SWITCH };
+
 typedef struct measurement {
     char source[256];
     meas_channel ch[MEAS_NCH];
+    meas_channel pedal;    /* pedal travel (0..1), force (N) or brake switch (0/1); p_pa holds the value */
+    int pedal_kind;        /* MEAS_PEDAL_* */
     size_t rows;           /* data rows (CSV) or frames used (CAN) */
 } measurement;
 

@@ -48,12 +48,11 @@ static int plot_channel(const diag_problem *P, int k, const report_side *b, cons
     fprintf(g, ", $d using 1:2 with points pt 7 ps 0.25 lc rgb '#333333' title 'measured'\n");
     fprintf(g, "set key bottom right opaque box\n");
     /* phases shaded behind the residual */
-    int ci = meas_ch_circuit(k) == AB_CIRCUIT_FRONT ? 0 : 1;
     fprintf(g, "set format x '%%g'; set xlabel 'time, s'; set ylabel 'residual (measured - model), bar'\n");
     int obj = 1;
     for (int ph = 0; ph < DIAG_PH_N; ph++) {
-        double t1 = ph == 0 ? c->t_s[0] : P->phase_t_s[ci][ph];
-        double t2 = ph + 1 < DIAG_PH_N ? P->phase_t_s[ci][ph + 1] : c->t_s[c->n - 1];
+        double t1 = ph == 0 ? c->t_s[0] : P->phase_t_s[k][ph];
+        double t2 = ph + 1 < DIAG_PH_N ? P->phase_t_s[k][ph + 1] : c->t_s[c->n - 1];
         if (t1 < c->t_s[0]) t1 = c->t_s[0];
         if (t2 > c->t_s[c->n - 1]) t2 = c->t_s[c->n - 1];
         if (!(t2 > t1)) continue;
@@ -125,8 +124,9 @@ static void metrics_rows(FILE *f, const diag_problem *P, const report_side *s)
 }
 
 int report_write(const char *path, const diag_problem *P, const char *title, const char *summary,
-                 const report_side *before, const report_side *after, char *err, size_t errlen)
+                 const report_side *before, const report_side *after, const diag_report *rep, char *err, size_t errlen)
 {
+    (void)rep;
     FILE *f = fopen(path, "w");
     if (!f) { snprintf(err, errlen, "%s: cannot write", path); return -1; }
     fprintf(f, "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>");
@@ -146,8 +146,9 @@ int report_write(const char *path, const diag_problem *P, const char *title, con
     if (after) metrics_rows(f, P, after);
     fprintf(f, "</table>\n<p>fit %% = 100 (1 - ||y - y&#770;|| / ||y - mean(y)||); t75 = time from the start of actuation "
                "(t0 = %.4f s) to 75 %% of the cut-in pressure (R13); settled = mean of the last 10 %% of the record; "
-               "residual whiteness: Ljung-Box over 20 lags against the chi-square 99 %% point 37.6.</p>\n",
-            before->res.t0_s);
+               "residual white: Ljung-Box Q over 20 lags below the chi-square 99.9 %% point %.1f, or no autocorrelation at lags 1..20 "
+               "above %.2f.</p>\n",
+            before->res.t0_s, DIAG_LB_CHI2_999, DIAG_R_WHITE);
     fprintf(f, "<h2>Where the error is (phases of the base model)</h2>\n<table><tr><th>phase</th><th>samples</th>");
     const report_side *sides[2] = {before, after};
     for (int s = 0; s < 2 && sides[s]; s++) fprintf(f, "<th>RMSE bar, %s</th><th>share of squared error, %s</th>", sides[s]->label, sides[s]->label);

@@ -18,6 +18,6 @@ typedef struct report_side {
 /* before is required; after may be NULL.  0, or -1 with a message (e.g.
  * gnuplot missing). */
 int report_write(const char *path, const diag_problem *P, const char *title, const char *summary,
-                 const report_side *before, const report_side *after, char *err, size_t errlen);
+                 const report_side *before, const report_side *after, const diag_report *rep, char *err, size_t errlen);
 
 #endif

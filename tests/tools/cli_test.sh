@@ -52,7 +52,15 @@ check compare 0 'most of its error .* unchoked approach' -- "$ab" compare --meas
 check compare-effect 0 '"with_effects": \{"rmse_bar": 0\.01[0-9]+' -- "$ab" compare --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.5L --json
 "$ab" diagnose --measured "$tmp/m.csv" > "$tmp/d.txt" 2>&1
 "$ab" diagnose --measured "$tmp/m.csv" --json > "$tmp/d.json" 2>&1
-check diagnose 0 'Missing effect: line_volume on the front circuit, volume=0\.[45][0-9]* L' -- cat "$tmp/d.txt"
+check diagnose 0 '^1 +add +line_volume on front +volume=0\.[45][0-9]* L' -- cat "$tmp/d.txt"
+check diagnose-verdict 0 '^Verdict: explained' -- cat "$tmp/d.txt"
+check diagnose-interval 0 'line_volume\.volume +0\.[45][0-9]* L +\(95 %: 0\.[45][0-9]* \.\. 0\.[45][0-9]*\)' -- cat "$tmp/d.txt"
+check diagnose-no-pedal 0 'no pedal or brake-switch column' -- cat "$tmp/d.txt"
+# the printed model command pastes and runs
+cmdline=$(grep -A1 '^The model' "$tmp/d.txt" | tail -1 | sed "s#^ *airbrake #$ab #")
+check diagnose-paste 0 'With line_volume:circuit=front,volume=0\.000[45][0-9]*: RMSE 0\.01' -- bash -c "$cmdline"
+check diagnose-json-new 0 '"rmse_bar_final": 0\.01[0-9]+, "verdict": "explained".*"selected": \[.*"interval": \{"volume": \[0\.000[45][0-9]*, 0\.000[45][0-9]*\]\}.*"rmse_bar_after": 0\.01[0-9]*, "at_bound": false\}.*"steps": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
+check diagnose-known 0 'line_volume on front \(given with --effect\)' -- "$ab" diagnose --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.3L --max-effects 1
 check diagnose-cmd 0 'airbrake compare --vehicle serial --measured .*m.csv --effect line_volume:circuit=front,volume=0\.000' -- cat "$tmp/d.txt"
 check diagnose-json 0 '"adequate": false.*"ranking": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
 check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "params": \{"volume": 0\.000[45][0-9]*\}, "rmse_bar_before": 0\.[0-9]+, "rmse_bar_after": 0\.01' -- cat "$tmp/d.json"
@@ -64,6 +72,10 @@ printf 'time;Druck vorne [kPa]\n0;0\n0,5;1,0\n' > "$tmp/c.csv"
 check compare-channel 2 'no chamber or delivery pressure rises' -- "$ab" compare --measured "$tmp/c.csv" --channel front="Druck vorne [kPa]"
 printf 't,P_f_bar\n0,0\n0.1,nan\n' > "$tmp/nan.csv"
 check measured-nan 2 'nan.csv:3: column 2 .P_f_bar.: not a finite number' -- "$ab" compare --measured "$tmp/nan.csv"
+printf 't,P_f_bar\n0,0\n0.1,0x10\n' > "$tmp/hex.csv"
+check measured-hex 2 'hex.csv:3: column 2 .P_f_bar.: not a number .0x10.' -- "$ab" compare --measured "$tmp/hex.csv"
+printf 't,P_f_bar\n0,0\n0.1,1e\n' > "$tmp/exp.csv"
+check measured-exp 2 'exp.csv:3: column 2 .P_f_bar.: not a number .1e.' -- "$ab" compare --measured "$tmp/exp.csv"
 printf 't,P_f_bar\n0,0\n0.1\n' > "$tmp/tr.csv"
 check measured-truncated 2 'tr.csv:3: 1 fields, the header has 2' -- "$ab" diagnose --measured "$tmp/tr.csv"
 printf 't,P_f [bra]\n0,0\n' > "$tmp/u.csv"

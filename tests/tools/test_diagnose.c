@@ -1,21 +1,30 @@
-/* test_diagnose — hidden effects: synthesise a measurement with one effect
+/* test_diagnose — hidden effects: synthesise a measurement with effects
  * on (2 kHz, 0.01 bar noise, 0.005 bar quantisation, a pre-trigger offset
- * the tool must find), hide it, and ask diagnose.  For every effect at a
- * realistic size (from its doc comment), on both vehicles:
- *   - the hidden effect ranks first, or the honest ambiguity flag names it
- *     with the best one among the top two;
- *   - its fitted value is within 25 % of the truth, measured from the
- *     parameter's no-effect value (n - 1 for polytropic, the value itself
- *     otherwise);
- *   - the RMSE falls by at least 60 % with it added.
- * With no hidden effect diagnose must say the model is adequate.
- * `test_diagnose` alone runs one case (also in the ASan build); `matrix`
- * all of them and the adequacy checks (plain build only, label no-sanitize). */
+ * the tool must find), hide them, and ask diagnose.
+ *
+ * matrix: every effect of the registry (ab_effect_count / ab_effect_at) at
+ * its documented test size, on both vehicles:
+ *   - the hidden effect is selected (same effect, same circuit), or the
+ *     step that selected something else is flagged ambiguous with it;
+ *   - the verdict is not "adequate", and the selected model brings the RMSE
+ *     to the noise floor (verdict "explained");
+ *   - the true value lies within 3.29 standard errors of the fitted one
+ *     (the 99.9 % interval), and inside the 95 % interval for at least 90 %
+ *     of all fitted values of the matrix (95 % intervals miss one value in
+ *     twenty by design: asking every one to hold would fail by chance).
+ * An effect without a documented test size fails the matrix: a new effect
+ * must say how large it is tested.  With no hidden effect the verdict must
+ * be "adequate".  Also: two effects at once (both selected), and a
+ * miscalibrated vehicle (relay opening at 0.5 bar instead of 6.6 in the
+ * thesis mode; a 20 % larger FBV orifice) named as such.
+ * `test_diagnose` alone runs the quick cases (also in the ASan build);
+ * `matrix` all of them (plain build only, label no-sanitize). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -23,115 +32,238 @@
 #include "diag.h"
 #include "vehicle.h"
 
-typedef struct hidden { const char *vehicle, *spec; double null_value; } hidden;
-
 static diag_problem P;
 static diag_report rep;
 static unsigned g_channels;   /* 0: all six */
 
-static void run(const char *vehicle, const char *spec, unsigned seed, measurement *m)
+/* Test sizes of the effects, until the registry carries them (the effect
+ * definition's own test size replaces this table): realistic sizes from the
+ * effects' doc comments -- pipe K 40, 0.5 L of hose (8 m of 12x1.5), 30 ms
+ * (10 m of line), 6 mm of wear, a 0.5 mm2 audible leak, n = 1.25, +0.3 bar
+ * relay crack. */
+typedef struct test_size { const char *name, *spec; double null_value; } test_size;
+static const test_size sizes[] = {
+    {"pipe_friction", "pipe_friction:circuit=front,k_loss=40", 0},
+    {"line_volume", "line_volume:circuit=front,volume=0.5L", 0},
+    {"transport_delay", "transport_delay:circuit=front,tau=30ms", 0},
+    {"lining_wear", "lining_wear:circuit=front,extra_stroke=6mm", 0},
+    {"leak", "leak:circuit=front,area=0.5mm2", 0},
+    {"polytropic", "polytropic:circuit=front,n=1.25", 1.0},
+    {"relay_crack", "relay_crack:circuit=rear,crack=0.3bar", 0},
+};
+
+static const test_size *size_of(const ab_effect_def *d)
+{
+    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
+        if (strcmp(sizes[i].name, d->name) == 0) return &sizes[i];
+    return NULL;
+}
+
+static void run_mode(const char *vehicle, ab_mode mode, const char *set, const char *const *specs, int nspec, unsigned seed,
+                     measurement *m)
 {
     char err[1024];
     memset(&P, 0, sizeof P);
     assert_int_equal(ab_vehicle_load(vehicle, &P.par, err, sizeof err), 0);
-    P.mode = AB_MODE_PHYSICAL;
+    ab_params truth = P.par;
+    if (set && ab_param_set(&truth, set, err, sizeof err)) fail_msg("%s", err);
+    P.mode = mode;
     P.dt_s = 1e-3;
     P.t0_fixed_s = NAN;
     ab_pedal_standard(&P.par, P.mode, &P.pedal);
-    ab_effect_inst fx;
-    int nfx = 0;
-    if (spec) {
-        if (ab_effect_parse(spec, &fx, err, sizeof err)) fail_msg("%s", err);
-        nfx = 1;
-    }
+    ab_effect_inst fx[4];
+    for (int i = 0; i < nspec; i++)
+        if (ab_effect_parse(specs[i], &fx[i], err, sizeof err)) fail_msg("%s", err);
     diag_synth_opts so;
     diag_synth_defaults(&so);
     so.seed = seed;
     so.channels = g_channels;
     so.pretrigger_s = 0.05 + 0.013 * seed;
-    if (diag_synth(&P.par, P.mode, &fx, nfx, &P.pedal, &so, m, err, sizeof err)) fail_msg("%s", err);
+    if (diag_synth(&truth, P.mode, fx, nspec, &P.pedal, &so, m, err, sizeof err)) fail_msg("%s", err);
     P.m = m;
     if (diag_prepare(&P, err, sizeof err)) fail_msg("%s", err);
     if (diag_diagnose(&P, &rep, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
-    /* with nothing hidden, the start of actuation is found within 2 ms
-     * (a hidden effect may legitimately move the base model's anchor) */
-    if (!spec) assert_true(fabs(rep.base.t0_s - so.pretrigger_s) < 2e-3);
+    if (!nspec && !set) assert_true(fabs(rep.base.t0_s - so.pretrigger_s) < 2e-3);
 }
 
-static void check_hidden(const hidden *h, unsigned seed)
+static void run(const char *vehicle, const char *const *specs, int nspec, unsigned seed, measurement *m)
+{
+    run_mode(vehicle, AB_MODE_PHYSICAL, NULL, specs, nspec, seed, m);
+}
+
+static void print_final(const char *label)
+{
+    printf("  %-56s -> %-11s RMSE %.4f -> %.4f bar (noise %.4f)", label, diag_verdict_name(rep.verdict),
+           diag_rmse_pa(&rep.base) / 1e5, rep.rmse_final_pa / 1e5, rep.noise_pa / 1e5);
+    for (int i = 0; i < rep.final.ns; i++) {
+        char nm[128];
+        diag_cand_name(&rep.final.s[i].c, nm, sizeof nm);
+        printf("%s%s", i ? " + " : ": ", nm);
+    }
+    if (rep.ambiguous) {
+        char an[128];
+        diag_cand_name(&rep.steps[rep.amb_step].alt, an, sizeof an);
+        printf(" (ambiguous with %s)", an);
+    }
+    printf("\n");
+}
+
+/* Index of the selected item that is the truth; -1. */
+static int selected(const ab_effect_inst *truth)
+{
+    for (int i = 0; i < rep.final.ns; i++) {
+        const diag_cand *c = &rep.final.s[i].c;
+        if (!c->vp && c->fx.def == truth->def && c->fx.circuit == truth->circuit) return i;
+    }
+    return -1;
+}
+
+static int named_ambiguous(const ab_effect_inst *truth)
+{
+    for (int i = 0; i < rep.nsteps; i++) {
+        const diag_cand *a = &rep.steps[i].alt;
+        if (rep.steps[i].ambiguous && !a->vp && a->fx.def == truth->def && a->fx.circuit == truth->circuit) return 1;
+    }
+    return 0;
+}
+
+static int g_values, g_in95;   /* coverage of the 95 % intervals */
+
+/* The truth of every fitted parameter within 3.29 sigma (counted: inside the 95 % interval). */
+static int check_values(const ab_effect_inst *truth, int at)
+{
+    const diag_sel *s = &rep.final.s[at];
+    int ok = 1;
+    for (int j = s->tg0; j < s->tg0 + s->ntg; j++) {
+        const diag_target *t = &rep.final.tg[j];
+        const diag_est *e = &rep.est[j];
+        double want = truth->p[t->fx_p];
+        int in = want >= e->ci_lo && want <= e->ci_hi;
+        double z = isfinite(e->sigma) && e->sigma > 0 ? (e->value - want) / e->sigma : INFINITY;
+        printf("            %s = %.6g (truth %.6g, z = %+.2f), 95 %% %.6g .. %.6g %s%s\n", truth->def->params[t->fx_p].name,
+               e->value, want, z, e->ci_lo, e->ci_hi, in ? "contains it" : "misses it", e->at_bound ? " AT BOUND" : "");
+        g_values++;
+        g_in95 += in;
+        ok &= fabs(z) <= 3.29 && !e->at_bound;
+    }
+    return ok;
+}
+
+/* One hidden effect; returns 1 when every check holds (all asserted at the end). */
+static int hidden_ok(const char *vehicle, const char *spec, unsigned seed)
 {
     measurement m;
-    run(h->vehicle, h->spec, seed, &m);
+    run(vehicle, &spec, 1, seed, &m);
     ab_effect_inst truth;
-    char err[256];
-    assert_int_equal(ab_effect_parse(h->spec, &truth, err, sizeof err), 0);
-    int at = -1;
-    for (int i = 0; i < rep.n && i < 2; i++)
-        if (rep.r[i].fx.def == truth.def && rep.r[i].fx.circuit == truth.circuit) at = i;
-    const diag_rank *r = at >= 0 ? &rep.r[at] : NULL;
-    char spec[256] = "-";
-    if (rep.n) ab_effect_format(&rep.r[0].fx, spec, sizeof spec);
-    printf("  %-9s %-44s -> #1 %-60s dBIC %9.0f RMSE %.4f -> %.4f bar%s%s\n", h->vehicle, h->spec, spec,
-           rep.n ? rep.r[0].dbic : 0, rep.n ? rep.r[0].rmse_before_pa / 1e5 : 0, rep.n ? rep.r[0].rmse_after_pa / 1e5 : 0,
-           rep.ambiguous ? " AMBIGUOUS with " : "", rep.ambiguous ? rep.r[rep.amb_with].fx.def->name : "");
-    assert_false(rep.adequate);
-    assert_non_null(r);
-    if (!r) return;
-    if (at == 1) assert_true(rep.ambiguous && rep.amb_with == 1);   /* second only when flagged honestly */
-    int k = 0;
-    while (!truth.def->params[k].fit) k++;
-    double want = truth.p[k] - h->null_value, got = r->fx.p[k] - h->null_value;
-    printf("            fitted %s = %.6g (truth %.6g, %+.1f %%), RMSE -%.0f %%\n", truth.def->params[k].name, r->fx.p[k],
-           truth.p[k], 100 * (got - want) / want, 100 * (1 - r->rmse_after_pa / r->rmse_before_pa));
-    assert_true(fabs(got - want) <= 0.25 * fabs(want));
-    assert_true(r->rmse_after_pa <= 0.4 * r->rmse_before_pa);
+    char err[256], label[200];
+    assert_int_equal(ab_effect_parse(spec, &truth, err, sizeof err), 0);
+    snprintf(label, sizeof label, "%s %s", vehicle, spec);
+    print_final(label);
+    int at = selected(&truth), ok = 1;
+    if (at < 0 && !named_ambiguous(&truth)) { printf("            MISS: not selected\n"); ok = 0; }
+    if (rep.verdict != DIAG_EXPLAINED) { printf("            MISS: verdict %s\n", diag_verdict_name(rep.verdict)); ok = 0; }
+    if (at >= 0) ok &= check_values(&truth, at);
     diag_release(&P);
     meas_free(&m);
+    return ok;
 }
-
-static void check_adequate(const char *vehicle)
-{
-    measurement m;
-    run(vehicle, NULL, 11, &m);
-    printf("  %-9s no effect: base RMSE %.4f bar, noise %.4f bar, best %s dBIC %.0f RMSE %.4f -> adequate=%d\n", vehicle,
-           diag_rmse_pa(&rep.base) / 1e5, P.noise_all_pa / 1e5, rep.n ? rep.r[0].fx.def->name : "-", rep.n ? rep.r[0].dbic : 0,
-           rep.n ? rep.r[0].rmse_after_pa / 1e5 : 0, rep.adequate);
-    assert_true(rep.adequate);
-    assert_true(diag_rmse_pa(&rep.base) < 1.3 * P.noise_all_pa);
-    diag_release(&P);
-    meas_free(&m);
-}
-
-/* realistic sizes: pipe K 30-60, 0.5 L of hose (8 m of 12x1.5), 30 ms
- * (10 m of line), 6 mm of wear, a 0.5 mm2 audible leak, n = 1.25, +0.3 bar
- * relay crack.  serial on the front circuit, prototype on the rear. */
-static const hidden cases[] = {
-    {"serial", "pipe_friction:circuit=front,k_loss=40", 0},   {"serial", "line_volume:circuit=front,volume=0.5L", 0},
-    {"serial", "transport_delay:circuit=front,tau=30ms", 0},  {"serial", "lining_wear:circuit=front,extra_stroke=6mm", 0},
-    {"serial", "leak:circuit=front,area=0.5mm2", 0},          {"serial", "polytropic:circuit=front,n=1.25", 1.0},
-    {"serial", "relay_crack:circuit=rear,crack=0.3bar", 0},   {"prototype", "pipe_friction:circuit=rear,k_loss=40", 0},
-    {"prototype", "line_volume:circuit=rear,volume=0.5L", 0}, {"prototype", "transport_delay:circuit=rear,tau=30ms", 0},
-    {"prototype", "lining_wear:circuit=rear,extra_stroke=6mm", 0}, {"prototype", "leak:circuit=rear,area=0.5mm2", 0},
-    {"prototype", "polytropic:circuit=rear,n=1.25", 1.0},     {"prototype", "relay_crack:circuit=rear,crack=0.3bar", 0},
-};
 
 static void test_matrix(void **s)
 {
     (void)s;
-    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) check_hidden(&cases[i], (unsigned)i + 1);
+    int n = 0, good = 0;
+    const char *veh[2] = {"serial", "prototype"};
+    for (int i = 0; i < ab_effect_count(); i++) {
+        const ab_effect_def *d = ab_effect_at(i);
+        const test_size *ts = size_of(d);
+        if (!ts) { printf("  %s: no documented test size: FAIL\n", d->name); n++; continue; }
+        for (int v = 0; v < 2; v++) {
+            n++;
+            good += hidden_ok(veh[v], ts->spec, (unsigned)(2 * i + v + 1));
+        }
+    }
+    printf("matrix: %d of %d cases pass; %d of %d true values inside their 95 %% intervals\n", good, n, g_in95, g_values);
+    assert_int_equal(good, n);
+    assert_true(g_in95 >= 0.9 * g_values);
 }
 
 static void test_quick(void **s)
 {
     (void)s;
-    check_hidden(&cases[1], 2);
+    assert_true(hidden_ok("serial", "line_volume:circuit=front,volume=0.5L", 2));
+}
+
+static void check_adequate(const char *vehicle, unsigned seed)
+{
+    measurement m;
+    run(vehicle, NULL, 0, seed, &m);
+    print_final(vehicle);
+    assert_int_equal(rep.verdict, DIAG_ADEQUATE);
+    assert_int_equal(rep.final.ns, 0);
+    diag_release(&P);
+    meas_free(&m);
 }
 
 static void test_adequate(void **s)
 {
     (void)s;
-    check_adequate("serial");
-    check_adequate("prototype");
+    for (unsigned seed = 11; seed < 14; seed++) {
+        check_adequate("serial", seed);
+        check_adequate("prototype", seed);
+    }
+}
+
+/* two effects at once: both selected, error at the noise */
+static void test_pair(void **s)
+{
+    (void)s;
+    const char *specs[2] = {"line_volume:circuit=front,volume=0.5L", "relay_crack:circuit=rear,crack=0.3bar"};
+    measurement m;
+    run("serial", specs, 2, 5, &m);
+    print_final("serial line_volume front + relay_crack rear");
+    for (int i = 0; i < 2; i++) {
+        ab_effect_inst t;
+        char err[256];
+        assert_int_equal(ab_effect_parse(specs[i], &t, err, sizeof err), 0);
+        int at = selected(&t);
+        assert_true(at >= 0);
+        if (at >= 0) assert_true(check_values(&t, at));
+    }
+    assert_int_equal(rep.verdict, DIAG_EXPLAINED);
+    assert_true(rep.nsteps >= 2);
+    assert_true(rep.steps[1].rmse_pa < rep.steps[0].rmse_pa);   /* the error falls */
+    diag_release(&P);
+    meas_free(&m);
+}
+
+/* a miscalibrated vehicle: the base parameter is named with its value */
+static void check_calibration(ab_mode mode, const char *set, const char *name, double want)
+{
+    measurement m;
+    run_mode("serial", mode, set, NULL, 0, 7, &m);
+    print_final(set);
+    int found = 0;
+    for (int i = 0; i < rep.final.ns; i++) {
+        const diag_cand *c = &rep.final.s[i].c;
+        char nm[128];
+        diag_cand_name(c, nm, sizeof nm);
+        if (c->vp && strcmp(nm, name) == 0) {
+            found = 1;
+            printf("            %s = %.6g (truth %.6g)\n", nm, c->value, want);
+            assert_true(fabs(c->value - want) <= 0.03 * want);
+        }
+    }
+    assert_true(found);
+    assert_int_not_equal(rep.verdict, DIAG_ADEQUATE);
+    diag_release(&P);
+    meas_free(&m);
+}
+
+static void test_calibration(void **s)
+{
+    (void)s;
+    check_calibration(AB_MODE_THESIS, "relay.threshold=0.5bar", "relay.threshold", 0.5e5);
+    check_calibration(AB_MODE_PHYSICAL, "fbv.orifice_area=18mm2", "fbv.orifice_area", 18e-6);
 }
 
 /* pipe friction without P_22 / P_21: still told apart from extra volume? */
@@ -140,12 +272,14 @@ static void test_pipe_friction_no_port(void **s)
     (void)s;
     measurement m;
     g_channels = 1u << MEAS_FRONT | 1u << MEAS_REAR | 1u << MEAS_TANK_F | 1u << MEAS_TANK_R;
-    run("serial", "pipe_friction:circuit=front,k_loss=40", 21, &m);
+    const char *spec = "pipe_friction:circuit=front,k_loss=40";
+    run("serial", &spec, 1, 21, &m);
     g_channels = 0;
-    assert_true(rep.n > 1);
-    printf("  chambers and tanks only: #1 %s (RMSE %.4f), #2 %s (RMSE %.4f)\n", rep.r[0].fx.def->name, rep.r[0].rmse_after_pa / 1e5,
-           rep.r[1].fx.def->name, rep.r[1].rmse_after_pa / 1e5);
-    assert_string_equal(rep.r[0].fx.def->name, "pipe_friction");
+    print_final("chambers and tanks only: pipe_friction front");
+    ab_effect_inst t;
+    char err[256];
+    assert_int_equal(ab_effect_parse(spec, &t, err, sizeof err), 0);
+    assert_true(selected(&t) >= 0 || named_ambiguous(&t));
     diag_release(&P);
     meas_free(&m);
 }
@@ -153,8 +287,8 @@ static void test_pipe_friction_no_port(void **s)
 int main(int argc, char **argv)
 {
     const struct CMUnitTest quick[] = {cmocka_unit_test(test_quick)};
-    const struct CMUnitTest matrix[] = {cmocka_unit_test(test_matrix), cmocka_unit_test(test_adequate),
-                                        cmocka_unit_test(test_pipe_friction_no_port)};
+    const struct CMUnitTest matrix[] = {cmocka_unit_test(test_matrix), cmocka_unit_test(test_adequate), cmocka_unit_test(test_pair),
+                                        cmocka_unit_test(test_calibration), cmocka_unit_test(test_pipe_friction_no_port)};
     if (argc > 1 && strcmp(argv[1], "matrix") == 0) return cmocka_run_group_tests(matrix, NULL, NULL);
     return cmocka_run_group_tests(quick, NULL, NULL);
 }

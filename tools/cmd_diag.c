@@ -777,51 +777,162 @@ out:
     return rc;
 }
 
+/* --param NAME for fit: a vehicle parameter (SECTION.KEY, a decade either
+ * side of the file's value inside its documented range) or an effect's
+ * (EFFECT.PARAM, over the effect's plausible range): the instance is the
+ * --effect of that name, or one added at its defaults on both circuits
+ * (on the front, then the rear, where "both" is refused). */
+static int fit_target(diag_opts *o, const char *name, diag_target *tg)
+{
+    const ab_param_def *d = ab_param_find_dotted(name);
+    if (d) {
+        double v = ab_param_get(&o->m.par, d);
+        double lo = v > 0 ? fmax(d->min, v / 10) : d->min, hi = v > 0 ? fmin(d->max, v * 10) : d->max;
+        *tg = (diag_target){.vp = d, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
+        return 0;
+    }
+    const char *dot = strchr(name, '.');
+    char en[AB_NAME_LEN];
+    const ab_effect_def *e = NULL;
+    if (dot && (size_t)(dot - name) < sizeof en) {
+        memcpy(en, name, (size_t)(dot - name));
+        en[dot - name] = '\0';
+        e = ab_effect_find(en);
+    }
+    if (!e) {
+        fprintf(stderr, "airbrake fit: --param '%s': unknown parameter (a vehicle parameter SECTION.KEY, see airbrake params, "
+                        "or EFFECT.PARAM, see airbrake effects)\n", name);
+        return -1;
+    }
+    int j = -1;
+    for (int q = 0; q < e->n_params; q++)
+        if (strcmp(e->params[q].name, dot + 1) == 0) j = q;
+    if (j < 0) {
+        char keys[512] = "";
+        size_t u = 0;
+        for (int q = 0; q < e->n_params; q++) cat(keys, sizeof keys, &u, "%s%s", q ? ", " : "", e->params[q].name);
+        fprintf(stderr, "airbrake fit: --param '%s': effect %s has no parameter '%s' (valid: %s)\n", name, e->name, dot + 1, keys);
+        return -1;
+    }
+    int fi = -1;
+    for (int i = 0; i < o->m.nfx; i++)
+        if (o->m.fx[i].def == e) { fi = i; break; }
+    if (fi < 0) {
+        if (o->m.nfx >= AB_MAX_EFFECTS) { fprintf(stderr, "airbrake fit: more than %d effects\n", AB_MAX_EFFECTS); return -1; }
+        static ab_model m;
+        const ab_circuit circ[3] = {AB_CIRCUIT_BOTH, AB_CIRCUIT_FRONT, AB_CIRCUIT_REAR};
+        char err[512];
+        for (int c = 0; c < 3 && fi < 0; c++) {
+            ab_effect_inst x;
+            memset(&x, 0, sizeof x);
+            x.def = e;
+            x.circuit = circ[c];
+            for (int q = 0; q < e->n_params; q++) x.p[q] = e->params[q].def;
+            if (ab_model_init(&m, &o->m.par, o->m.mode, &x, 1, err, sizeof err) == 0) {
+                fi = o->m.nfx;
+                o->m.fx[o->m.nfx++] = x;
+            }
+        }
+        if (fi < 0) { fprintf(stderr, "airbrake fit: --param '%s': the model refuses %s on any circuit: %s\n", name, e->name, err); return -1; }
+    }
+    const ab_effect_param *q = &e->params[j];
+    *tg = (diag_target){.fx_i = fi, .fx_p = j, .lo = q->min, .hi = q->max, .logscale = q->min > 0 && q->max / q->min >= 20};
+    return 0;
+}
+
 int airbrake_cmd_fit(int argc, char **argv)
 {
     diag_opts o;
-    if (parse(&o, argc, argv, "fit", "  --param SEC.KEY       a vehicle parameter to fit (airbrake params), repeatable\n")) return 2;
-    if (!o.nparams) { fprintf(stderr, "airbrake fit: --param SEC.KEY is required (e.g. fbv.orifice_area)\n"); return 2; }
-    diag_target tg[16];
-    memset(tg, 0, sizeof tg);
-    for (int i = 0; i < o.nparams; i++) {
-        const ab_param_def *d = ab_param_find_dotted(o.params[i]);
-        if (!d) { fprintf(stderr, "airbrake fit: --param '%s': unknown parameter (see airbrake params)\n", o.params[i]); return 2; }
-        double v = ab_param_get(&o.m.par, d);
-        /* a decade either side of the vehicle's value, inside the documented range */
-        double lo = v > 0 ? fmax(d->min, v / 10) : d->min, hi = v > 0 ? fmin(d->max, v * 10) : d->max;
-        tg[i] = (diag_target){.vp = d, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
-    }
+    if (parse(&o, argc, argv, "fit",
+              "  --param NAME          what to fit, repeatable: a vehicle parameter SECTION.KEY (airbrake params) or an\n"
+              "                        effect's EFFECT.PARAM (airbrake effects; the --effect of that name, else added)\n"))
+        return 2;
+    /* other ways of choosing what to fit dispatch here, before --param is required */
+    if (!o.nparams) { fprintf(stderr, "airbrake fit: --param NAME is required (e.g. fbv.orifice_area or line_volume.volume)\n"); return 2; }
+    static diag_set S;
+    memset(&S, 0, sizeof S);
+    for (int i = 0; i < o.nparams; i++)
+        if (fit_target(&o, o.params[i], &S.tg[S.nt++])) return 2;
     if (setup(&o, "fit")) return 2;
     diag_problem *P = &g_prob;
     char err[1024];
-    diag_result r0, r1;
+    diag_result r0;
     if (diag_eval(P, &P->par, o.m.fx, o.m.nfx, &r0, NULL, err, sizeof err)) { fprintf(stderr, "airbrake fit: %s\n", err); return 2; }
-    ab_params par = P->par;
-    if (isatty(2)) fprintf(stderr, "airbrake fit: fitting %d parameter(s)...", o.nparams);
+    S.par = P->par;
+    memcpy(S.fx, o.m.fx, sizeof S.fx);
+    S.nfx = o.m.nfx;
+    if (isatty(2)) fprintf(stderr, "airbrake fit: fitting %d parameter(s)...", S.nt);
     long e0 = P->evals;
-    if (diag_fit(P, &par, o.m.fx, o.m.nfx, tg, o.nparams, &r1, err, sizeof err)) { fprintf(stderr, "airbrake fit: %s\n", err); return 2; }
+    if (diag_fit(P, &S.par, S.fx, S.nfx, S.tg, S.nt, &S.res, err, sizeof err)) { fprintf(stderr, "airbrake fit: %s\n", err); return 2; }
+    static diag_est est[DIAG_MAX_TG];
+    static double corr[DIAG_MAX_TG][DIAG_MAX_TG];
+    diag_estimate(P, &S, diag_residual_r1(P, &S), est, corr);
     if (isatty(2)) fprintf(stderr, "\r%-60s\r", "");
-    if (o.m.json) printf("{\"vehicle\": \"%s\", \"rmse_bar_before\": %.6f, \"rmse_bar_after\": %.6f, \"simulations\": %ld, \"params\": {",
-                         P->par.name, diag_rmse_pa(&r0) / 1e5, diag_rmse_pa(&r1) / 1e5, P->evals - e0);
-    else printf("fit: %s against %s, %ld simulations; RMSE %.4f -> %.4f bar\n", P->par.name, g_meas.source, P->evals - e0,
-                diag_rmse_pa(&r0) / 1e5, diag_rmse_pa(&r1) / 1e5);
-    for (int i = 0; i < o.nparams; i++) {
-        const ab_param_def *d = tg[i].vp;
-        if (!d) continue;
-        double v0 = ab_param_get(&P->par, d), v1 = ab_param_get(&par, d);
-        int at_bound = fabs(v1 - tg[i].lo) <= 1e-6 * fabs(tg[i].lo) + 1e-300 || fabs(v1 - tg[i].hi) <= 1e-6 * fabs(tg[i].hi);
-        if (o.m.json) printf("%s\"%s.%s\": {\"before\": %.6g, \"after\": %.6g, \"unit\": \"%s\", \"at_bound\": %s}", i ? ", " : "",
-                             d->section, d->key, v0, v1, ab_dim_si(d->dim), at_bound ? "true" : "false");
-        else printf("  %s.%s: %.6g -> %.6g %s (searched %.4g .. %.4g)%s\n", d->section, d->key, v0, v1, ab_dim_si(d->dim),
-                    tg[i].lo, tg[i].hi, at_bound ? "  AT THE BOUND: the optimum may lie outside" : "");
+    /* the command that uses the result: every fitted value as --set / --effect */
+    static diag_set U;
+    memset(&U, 0, sizeof U);
+    for (int j = 0; j < S.nt && U.ns < DIAG_MAX_SEL; j++)
+        if (S.tg[j].vp) {
+            diag_cand *c = &U.s[U.ns++].c;
+            c->vp = S.tg[j].vp;
+            c->value = ab_param_get(&S.par, S.tg[j].vp);
+        }
+    for (int i = 0; i < S.nfx && U.ns < DIAG_MAX_SEL; i++) U.s[U.ns++].c.fx = S.fx[i];
+    char cmdline[4096];
+    model_command(&o, &U, cmdline, sizeof cmdline);
+    double rm0 = diag_rmse_pa(&r0), rm1 = diag_rmse_pa(&S.res);
+    if (o.m.json) {
+        printf("{\"vehicle\": \"%s\", \"rmse_bar_before\": ", P->par.name);
+        jnum("%.6f", rm0 / 1e5);
+        printf(", \"rmse_bar_after\": ");
+        jnum("%.6f", rm1 / 1e5);
+        printf(", \"noise_bar\": ");
+        jnum("%.6f", P->noise_all_pa / 1e5);
+        printf(", \"simulations\": %ld, \"params\": {", P->evals - e0);
+    } else {
+        printf("fit: %s against %s, %ld simulations; RMSE %.4f -> %.4f bar (noise estimate %.4f bar)\n", P->par.name, g_meas.source,
+               P->evals - e0, rm0 / 1e5, rm1 / 1e5, P->noise_all_pa / 1e5);
     }
-    if (o.m.json) printf("}}\n");
-    else {
-        printf("use: --set");
-        for (int i = 0; i < o.nparams; i++)
-            if (tg[i].vp) printf(" %s.%s=%.6g", tg[i].vp->section, tg[i].vp->key, ab_param_get(&par, tg[i].vp));
-        printf("\n");
+    for (int j = 0; j < S.nt; j++) {
+        const diag_target *t = &S.tg[j];
+        char nm[128];
+        ab_dim dim;
+        target_name(&S, j, nm, sizeof nm, &dim);
+        double v0 = t->vp ? ab_param_get(&P->par, t->vp) : o.m.fx[t->fx_i].p[t->fx_p], v1 = est[j].value;
+        const char *unit = ab_dim_si(dim);
+        if (o.m.json) {
+            printf("%s\"%s\": {\"before\": %.6g, \"after\": %.6g, \"unit\": \"%s\", \"interval\": [", j ? ", " : "", nm, v0, v1, unit);
+            jnum("%.6g", isfinite(est[j].sigma) ? est[j].ci_lo : NAN);
+            printf(", ");
+            jnum("%.6g", isfinite(est[j].sigma) ? est[j].ci_hi : NAN);
+            printf("], \"sigma\": ");
+            jnum("%.6g", est[j].sigma);
+            if (!isfinite(est[j].sigma)) printf(", \"sigma_null\": \"not identifiable (singular Jacobian)\"");
+            printf(", \"at_bound\": %s}", est[j].at_bound ? "true" : "false");
+        } else {
+            printf("  %s: %.6g -> %.6g %s", nm, v0, v1, unit);
+            if (isfinite(est[j].sigma)) printf(" (95 %%: %.4g .. %.4g)", est[j].ci_lo, est[j].ci_hi);
+            printf(" (searched %.4g .. %.4g)%s\n", t->lo, t->hi, est[j].at_bound ? "  AT THE BOUND: the optimum may lie outside" : "");
+        }
+    }
+    if (o.m.json) {
+        printf("}, \"command\": \"");
+        for (const char *c = cmdline; *c; c++) {
+            if (*c == '"' || *c == '\\') putchar('\\');
+            putchar(*c);
+        }
+        printf("\"}\n");
+    } else {
+        for (int a = 0; a < S.nt; a++)
+            for (int b = a + 1; b < S.nt; b++)
+                if (fabs(corr[a][b]) > 0.7) {
+                    char na[128], nb[128];
+                    ab_dim d;
+                    target_name(&S, a, na, sizeof na, &d);
+                    target_name(&S, b, nb, sizeof nb, &d);
+                    printf("  correlated: %s and %s (r = %+.2f)\n", na, nb, corr[a][b]);
+                }
+        printf("use:\n  %s\n", cmdline);
     }
     diag_release(P);
     meas_free(&g_meas);

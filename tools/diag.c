@@ -250,17 +250,20 @@ static void phase_bounds(const diag_problem *P, const double *w, uint32_t stopf,
     for (int j = 0; j < DIAG_PH_N; j++) out[j] = j == 0 ? -INFINITY : t0 + (double)b[j] * P->dt_s;
 }
 
-/* Measured pedal onset: first sample above 5 % of the pedal's largest value
- * (travel, force) or the brake switch closing (> 0.5). */
+/* Measured pedal onset: the last sample at rest before the pedal first
+ * exceeds its resting value by 1 % of its travel (force: of its largest
+ * value), or before the brake switch closes (> 0.5). */
 static double pedal_onset(const measurement *m)
 {
     const meas_channel *c = &m->pedal;
     if (m->pedal_kind == MEAS_PEDAL_NONE || !c->present || c->n < 2) return NAN;
-    double mx = 0;
+    double mx = -INFINITY, rest = c->p_pa[0];
     for (size_t i = 0; i < c->n; i++) mx = fmax(mx, c->p_pa[i]);
-    double lvl = m->pedal_kind == MEAS_PEDAL_SWITCH ? 0.5 : 0.05 * mx;
-    if (!(mx > 0) || c->p_pa[0] > lvl) return NAN;
-    return rise_time(c->t_s, c->p_pa, c->n, lvl);
+    double lvl = m->pedal_kind == MEAS_PEDAL_SWITCH ? 0.5 : rest + 0.01 * (mx - rest);
+    if (!(mx > rest) || rest > lvl) return NAN;
+    for (size_t i = 1; i < c->n; i++)
+        if (c->p_pa[i] > lvl) return c->t_s[i - 1];
+    return NAN;
 }
 
 int diag_prepare(diag_problem *P, char *err, size_t errlen)
@@ -275,8 +278,9 @@ int diag_prepare(diag_problem *P, char *err, size_t errlen)
     P->t_pedal_s = pedal_onset(m);
     P->t0_from_pedal = 0;
     if (isnan(P->t0_fixed_s) && !isnan(P->t_pedal_s)) {
-        /* the model's pedal starts moving at ab_pedal_onset: align the two onsets */
-        P->t0_fixed_s = P->t_pedal_s - ab_pedal_onset(&P->pedal);
+        /* the model's application starts at t_actuation_s (the thesis mode's FBV
+         * then opens fbv.actuation_time later): align it on the measured onset */
+        P->t0_fixed_s = P->t_pedal_s - P->pedal.t_actuation_s;
         P->t0_from_pedal = 1;
     }
     double nsum = 0;
@@ -937,12 +941,16 @@ static void normal_matrix(const double *J, int p, size_t N, double *A)
  * mapped to the parameter (asymmetric on a log scale), clipped to the range. */
 static void uncertainty(diag_problem *P, diag_report *rep)
 {
-    diag_set *S = &rep->final;
+    diag_estimate(P, &rep->final, rep->r1, rep->est, rep->corr);
+}
+
+void diag_estimate(diag_problem *P, diag_set *S, double r1_in, diag_est *est, double (*corr)[DIAG_MAX_TG])
+{
     int p = S->nt;
     size_t N = P->n_total;
     for (int j = 0; j < p; j++) {
-        rep->est[j].sigma = NAN;
-        for (int i = 0; i < p; i++) rep->corr[j][i] = NAN;
+        est[j].sigma = NAN;
+        for (int i = 0; i < p; i++) corr[j][i] = NAN;
     }
     if (p == 0) return;
     double *J = malloc((size_t)p * N * sizeof *J), *e0 = malloc(N * sizeof *e0), *ep = malloc(N * sizeof *ep),
@@ -982,11 +990,11 @@ static void uncertainty(diag_problem *P, diag_report *rep)
         *S = *U;
     }
     if (!fail && have_a) {
-        double r1 = fmin(fmax(rep->r1, 0.0), 0.999);
+        double r1 = fmin(fmax(r1_in, 0.0), 0.999);
         double s2 = S->res.rss_pa2 / (double)(N > (size_t)p ? N - (size_t)p : 1) * (1 + r1) / (1 - r1);
         if (invert(A, p) == 0) {
             for (int j = 0; j < p; j++) {
-                diag_est *e = &rep->est[j];
+                diag_est *e = &est[j];
                 const diag_target *t = &S->tg[j];
                 double x = *target_ptr(S, j);
                 double su = sqrt(fmax(A[j * p + j], 0) * s2);
@@ -996,12 +1004,12 @@ static void uncertainty(diag_problem *P, diag_report *rep)
                 e->ci_lo = u_to_x(t, u0 - 1.96 * su);
                 e->ci_hi = u_to_x(t, u0 + 1.96 * su);
                 for (int i = 0; i < p; i++)
-                    rep->corr[j][i] = A[j * p + i] / sqrt(fmax(A[j * p + j] * A[i * p + i], 1e-300));
+                    corr[j][i] = A[j * p + i] / sqrt(fmax(A[j * p + j] * A[i * p + i], 1e-300));
             }
         }
     }
     for (int j = 0; j < p; j++) {
-        diag_est *e = &rep->est[j];
+        diag_est *e = &est[j];
         const diag_target *t = &S->tg[j];
         e->value = *target_ptr(S, j);
         e->lo = t->lo;
@@ -1049,6 +1057,27 @@ static int final_metrics(diag_problem *P, diag_report *rep, char *err, size_t er
     rep->r1 = n1 ? r1s / (double)n1 : 0;
     for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
     return 0;
+}
+
+double diag_residual_r1(diag_problem *P, const diag_set *S)
+{
+    double *yh[MEAS_NCH] = {0}, r1s = 0;
+    size_t n1 = 0;
+    int fail = 0;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
+    diag_result r;
+    char err[256];
+    if (!fail && diag_set_eval(P, S, &r, yh, err, sizeof err) == 0)
+        for (int k = 0; k < MEAS_NCH; k++) {
+            if (!P->m->ch[k].present) continue;
+            diag_metrics mt;
+            diag_channel_metrics(P, k, yh[k], r.t0_s, &mt);
+            r1s += mt.r1 * (double)P->m->ch[k].n;
+            n1 += P->m->ch[k].n;
+        }
+    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    return n1 ? r1s / (double)n1 : 0;
 }
 
 /* Which output tells two fitted models apart (RMS difference). */

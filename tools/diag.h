@@ -276,6 +276,14 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt, diag_report *rep
                       char *err, size_t errlen);
 /* diag_diagnose_opt with the default options. */
 int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen);
+/* Intervals of the fitted quantities (targets) of S: Gauss-Newton
+ * covariance from the residual's Jacobian, the residual variance inflated
+ * by (1 + r1) / (1 - r1) for its lag-1 autocorrelation r1; first polishes
+ * the optimum by up to two Gauss-Newton steps (S updated when they help).
+ * est[j], corr[j][i] for j, i < S->nt. */
+void diag_estimate(diag_problem *P, diag_set *S, double r1, diag_est *est, double (*corr)[DIAG_MAX_TG]);
+/* Lag-1 autocorrelation of S's residual, pooled over channels. */
+double diag_residual_r1(diag_problem *P, const diag_set *S);
 /* The model of a set with its residual at every sample (yhat as in diag_eval). */
 int diag_set_eval(diag_problem *P, const diag_set *S, diag_result *r, double *const *yhat, char *err, size_t errlen);
 

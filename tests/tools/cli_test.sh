@@ -67,6 +67,14 @@ check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "para
 "$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null
 check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
 check fit 0 'fbv.orifice_area: 1\.5e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.orifice_area
+"$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --param fbv.orifice_area --effect line_volume:circuit=front,volume=0.2L > "$tmp/f.txt" 2>&1
+check fit-effect 0 'line_volume\.volume: 0\.0002 -> 0\.000[45][0-9]* m3 \(95 %: ' -- cat "$tmp/f.txt"
+check fit-mixed 0 'fbv\.orifice_area: 1\.5e-05 -> 1\.[45][0-9]*e-05 m2' -- cat "$tmp/f.txt"
+cmdline=$(grep -A1 '^use:' "$tmp/f.txt" | tail -1 | sed "s#^ *airbrake #$ab #")
+check fit-paste 0 'With line_volume:circuit=(front|both),volume=0\.000[0-9]*: RMSE 0\.0[0-9]+ bar' -- bash -c "$cmdline"
+check fit-json 0 '"line_volume\.volume": \{"before": 0\.0005, "after": 0\.000[0-9]+, "unit": "m3", "interval": \[' -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --json
+check fit-bad-effect-param 2 "effect line_volume has no parameter 'vol' \(valid: volume\)" -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.vol
+check fit-bad-param 2 "--param 'nosuch.x': unknown parameter" -- "$ab" fit --measured "$tmp/m.csv" --param nosuch.x
 check compare-t0 0 't0 = 0\.1000 s \(--t0\)' -- "$ab" compare --measured "$tmp/b.csv" --t0 0.1
 printf 'time;Druck vorne [kPa]\n0;0\n0,5;1,0\n' > "$tmp/c.csv"
 check compare-channel 2 'no chamber or delivery pressure rises' -- "$ab" compare --measured "$tmp/c.csv" --channel front="Druck vorne [kPa]"

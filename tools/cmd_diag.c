@@ -293,7 +293,7 @@ int airbrake_cmd_compare(int argc, char **argv)
                       "%s (%s mode) against %s: %d channels, %zu samples; start of actuation t0 = %.4f s (%s). "
                       "Noise estimate %.4f bar. Model RMSE %.4f bar; most of its error (%.0f %%) is in the %s phase.",
                       P->par.name, ab_mode_name(P->mode), g_meas.source, nch, P->n_total, b.res.t0_s,
-                      isnan(o.t0) ? "found from the pressure rise" : "--t0", P->noise_all_pa / 1e5, diag_rmse_pa(&b.res) / 1e5,
+                      !isnan(o.t0) ? "--t0" : P->t0_from_pedal ? "from the pedal channel" : "found from the pressure rise", P->noise_all_pa / 1e5, diag_rmse_pa(&b.res) / 1e5,
                       100 * b.res.rss_ph[wb] / b.res.rss_pa2, diag_phase_words(wb));
     if (ap && sl > 0 && (size_t)sl < sizeof summary)
         snprintf(summary + sl, sizeof summary - (size_t)sl, " With %s: RMSE %.4f bar (%+.0f %%).", fxs,
@@ -690,11 +690,16 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
                "channel's residual is white (Ljung-Box Q < %.1f or no autocorrelation above %.2f).\n", rep->rmse_final_pa / 1e5, ratio,
                DIAG_FLOOR, DIAG_LB_CHI2_999, DIAG_R_WHITE);
     else {
-        printf("Verdict: UNEXPLAINED. %s removes %.0f %% of the squared error but leaves %.1fx the noise%s; the rest is in the %s "
-               "phase of %s: the model structure or its calibration is off here.\n",
-               n_sel(S) ? "The best explanation" : "No candidate counts; the model as it is", rep->removed_pct, ratio,
-               rep->all_white ? "" : " and a structured residual", rep->worst_channel >= 0 ? diag_phase_words(rep->worst_phase) : "?",
-               rep->worst_channel >= 0 ? meas_ch_name(rep->worst_channel) : "?");
+        const char *where = rep->worst_channel >= 0 ? diag_phase_words(rep->worst_phase) : "?";
+        const char *chn = rep->worst_channel >= 0 ? meas_ch_name(rep->worst_channel) : "?";
+        if (n_sel(S))
+            printf("Verdict: UNEXPLAINED. The best explanation removes %.0f %% of the squared error but leaves %.1fx the noise%s; "
+                   "the rest is in the %s phase of %s: the model structure or its calibration is off here.\n",
+                   rep->removed_pct, ratio, rep->all_white ? "" : " and a structured residual", where, chn);
+        else
+            printf("Verdict: UNEXPLAINED. No candidate explains it: the model leaves %.1fx the noise%s, most of it in the %s phase "
+                   "of %s: the model structure or its calibration is off here.\n",
+                   ratio, rep->all_white ? "" : " and a structured residual", where, chn);
         printf("  Structured channels (Ljung-Box Q >= %.1f and an autocorrelation above %.2f):", DIAG_LB_CHI2_999, DIAG_R_WHITE);
         for (int k = 0; k < MEAS_NCH; k++)
             if (g_meas.ch[k].present && !rep->white[k]) printf(" %s (Q=%.0f, RMSE %.4f bar)", meas_ch_name(k), rep->q[k], rep->rmse_ch_pa[k] / 1e5);

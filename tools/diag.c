@@ -1114,6 +1114,26 @@ static void separate(diag_problem *P, const diag_set *A, const diag_set *B, diag
     for (int k = 0; k < MEAS_NCH; k++) free(ta[k]);
 }
 
+/* Is every channel's residual of S white (diag_metrics.white)? */
+static int set_white(diag_problem *P, const diag_set *S)
+{
+    double *yh[MEAS_NCH] = {0};
+    int fail = 0, white = 1;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
+    diag_result r;
+    char err[256];
+    if (!fail && diag_set_eval(P, S, &r, yh, err, sizeof err) == 0)
+        for (int k = 0; k < MEAS_NCH; k++) {
+            if (!P->m->ch[k].present) continue;
+            diag_metrics mt;
+            diag_channel_metrics(P, k, yh[k], r.t0_s, &mt);
+            white &= mt.white;
+        }
+    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    return white;
+}
+
 static int n_selected(const diag_set *S)
 {
     int n = 0;
@@ -1159,8 +1179,10 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     if (set_fit(P, S, 0, err, errlen)) goto done;
     for (int i = 0; i < S->ns; i++) S->s[i].rmse_after_pa = diag_rmse_pa(&S->res);
     double floor_pa = DIAG_FLOOR * P->noise_all_pa;
-    /* forward selection */
-    while (n_selected(S) < opt.max_effects && rep->nsteps < DIAG_MAX_STEPS && diag_rmse_pa(&S->res) > floor_pa) {
+    /* forward selection: while the residual is above the noise floor or
+     * structured, and the best candidate pays for itself */
+    while (n_selected(S) < opt.max_effects && rep->nsteps < DIAG_MAX_STEPS &&
+           (diag_rmse_pa(&S->res) > floor_pa || !set_white(P, S))) {
         int n = screen(P, have_q ? &Q : NULL, S, cand, nc, rk, progress, user);
         if (n < 0) { snprintf(err, errlen, "out of memory"); goto done; }
         if (rep->nsteps == 0) {

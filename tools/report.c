@@ -19,6 +19,8 @@ static void html_escape(FILE *f, const char *s)
     }
 }
 
+static int run_gnuplot(const char *script, char *err, size_t errlen);
+
 /* One channel's SVG into svg_path. */
 static int plot_channel(const diag_problem *P, int k, const report_side *b, const report_side *a, const char *svg_path,
                         char *err, size_t errlen)
@@ -64,6 +66,13 @@ static int plot_channel(const diag_problem *P, int k, const report_side *b, cons
     if (a) fprintf(g, ", $d using 1:6 with lines lw 1 lc rgb '#d62728' title '%s'", a->label);
     fprintf(g, ", 0 with lines lc rgb '#000000' notitle\nunset multiplot\n");
     fclose(g);
+    int rc = run_gnuplot(script, err, errlen);
+    unlink(script);
+    return rc;
+}
+
+static int run_gnuplot(const char *script, char *err, size_t errlen)
+{
     char cmd[600];
     snprintf(cmd, sizeof cmd, "gnuplot '%s' 2>&1", script);
     FILE *p = popen(cmd, "r");
@@ -71,12 +80,45 @@ static int plot_channel(const diag_problem *P, int k, const report_side *b, cons
     size_t no = p ? fread(out, 1, sizeof out - 1, p) : 0;
     out[no] = '\0';
     int rc = p ? pclose(p) : -1;
-    unlink(script);
     if (rc != 0) {
         snprintf(err, errlen, "report: gnuplot failed (install gnuplot-nox): %s", out[0] ? out : "not found");
         return -1;
     }
     return 0;
+}
+
+/* The error-fall chart: RMSE after each step of the selection against the
+ * noise estimate and the floor (DIAG_FLOOR x noise). */
+static int plot_error_fall(const diag_report *rep, const char *svg_path, char *err, size_t errlen)
+{
+    char script[] = "/tmp/airbrake-plot-XXXXXX";
+    int fd = mkstemp(script);
+    if (fd < 0) { snprintf(err, errlen, "report: cannot create a temporary file"); return -1; }
+    FILE *g = fdopen(fd, "w");
+    if (!g) { close(fd); unlink(script); snprintf(err, errlen, "report: cannot write a temporary file"); return -1; }
+    fprintf(g, "$d << EOD\n0 %.6f \"base\"\n", diag_rmse_pa(&rep->base) / 1e5);
+    for (int i = 0; i < rep->nsteps; i++) {
+        char nm[128];
+        diag_cand_name(&rep->steps[i].c, nm, sizeof nm);
+        for (char *c = nm; *c; c++)
+            if (*c == '"' || *c == '\'') *c = ' ';
+        fprintf(g, "%d %.6f \"%s%s\"\n", i + 1, rep->steps[i].rmse_pa / 1e5, rep->steps[i].op > 0 ? "+ " : "- ", nm);
+    }
+    fprintf(g, "EOD\n");
+    fprintf(g, "set terminal svg size 980,420 dynamic noenhanced font 'DejaVu Sans,12' background '#ffffff'\n");
+    fprintf(g, "set output '%s'\n", svg_path);
+    fprintf(g, "set title 'Error fall: RMSE after each step of the selection'\n");
+    fprintf(g, "set grid; set key top right opaque box; set logscale y; set xrange [-0.5:%d.5]; set xtics 1\n", rep->nsteps);
+    fprintf(g, "set xlabel 'step'; set ylabel 'RMSE, bar (log scale)'; set lmargin 10\n");
+    fprintf(g, "plot $d using 1:2 with linespoints lw 2 pt 7 lc rgb '#1f77b4' title 'RMSE after each step', "
+               "$d using 1:2:3 with labels offset 0,1.2 font ',10' notitle, "
+               "%.6f with lines dt 2 lw 2 lc rgb '#2ca02c' title 'noise floor (%.1fx noise)', "
+               "%.6f with lines dt 3 lc rgb '#555555' title 'noise estimate'\n",
+            DIAG_FLOOR * rep->noise_pa / 1e5, DIAG_FLOOR, rep->noise_pa / 1e5);
+    fclose(g);
+    int rc = run_gnuplot(script, err, errlen);
+    unlink(script);
+    return rc;
 }
 
 static void embed(FILE *f, const char *path)
@@ -123,10 +165,58 @@ static void metrics_rows(FILE *f, const diag_problem *P, const report_side *s)
     }
 }
 
+/* diagnose: verdict, the selection, the error fall, the fitted values. */
+static int diag_sections(FILE *f, const diag_report *rep, const char *svg, char *err, size_t errlen)
+{
+    fprintf(f, "<h2 id='verdict'>Verdict: %s</h2>\n<p>adequate / explained only when the RMSE is within %.1fx the noise "
+               "estimate (%.4f bar) and every channel's residual is white (Ljung-Box Q, 20 lags, below %.1f, or no autocorrelation "
+               "above %.2f); the final RMSE is %.4f bar (%.2fx the noise), %.0f %% of the base model's squared error removed.",
+            diag_verdict_name(rep->verdict), DIAG_FLOOR, rep->noise_pa / 1e5, DIAG_LB_CHI2_999, DIAG_R_WHITE,
+            rep->rmse_final_pa / 1e5, rep->rmse_final_pa / rep->noise_pa, rep->removed_pct);
+    if (rep->verdict == DIAG_UNEXPLAINED && rep->worst_channel >= 0)
+        fprintf(f, " The rest is in the %s phase of %s: the model structure or its calibration is off there.",
+                diag_phase_words(rep->worst_phase), meas_ch_name(rep->worst_channel));
+    fprintf(f, "</p>\n<h2 id='error-fall'>The error falling</h2>\n");
+    if (plot_error_fall(rep, svg, err, errlen)) return -1;
+    fprintf(f, "<div class='errfall'>\n");
+    embed(f, svg);
+    fprintf(f, "</div>\n<table><tr><th>step</th><th>item</th><th>RMSE bar</th><th>x noise</th><th>BIC</th></tr>\n"
+               "<tr><td>0</td><td>base model</td><td>%.4f</td><td>%.2f</td><td>—</td></tr>\n",
+            diag_rmse_pa(&rep->base) / 1e5, diag_rmse_pa(&rep->base) / rep->noise_pa);
+    for (int i = 0; i < rep->nsteps; i++) {
+        char nm[128];
+        diag_cand_name(&rep->steps[i].c, nm, sizeof nm);
+        fprintf(f, "<tr><td>%d</td><td>%s ", i + 1, rep->steps[i].op > 0 ? "add" : "remove");
+        html_escape(f, nm);
+        fprintf(f, "%s</td><td>%.4f</td><td>%.2f</td><td>%.1f</td></tr>\n", rep->steps[i].ambiguous ? " (ambiguous)" : "",
+                rep->steps[i].rmse_pa / 1e5, rep->steps[i].rmse_pa / rep->noise_pa, rep->steps[i].bic);
+    }
+    fprintf(f, "</table>\n<h2 id='fitted'>Fitted values, 95 %% intervals</h2>\n<table><tr><th>item</th><th>parameter</th>"
+               "<th>value (SI)</th><th>95 %% interval</th><th>search range</th><th>flag</th></tr>\n");
+    const diag_set *S = &rep->final;
+    for (int i = 0; i < S->ns; i++) {
+        const diag_sel *sl = &S->s[i];
+        char nm[128];
+        diag_cand_name(&sl->c, nm, sizeof nm);
+        for (int j = sl->tg0; j < sl->tg0 + sl->ntg; j++) {
+            const diag_target *t = &S->tg[j];
+            const diag_est *e = &rep->est[j];
+            fprintf(f, "<tr><td>");
+            html_escape(f, nm);
+            fprintf(f, "</td><td>%s</td><td>%.5g</td>", t->vp ? t->vp->key : S->fx[t->fx_i].def->params[t->fx_p].name, e->value);
+            if (isfinite(e->sigma)) fprintf(f, "<td>%.5g .. %.5g</td>", e->ci_lo, e->ci_hi);
+            else fprintf(f, "<td>not identifiable</td>");
+            fprintf(f, "<td>%.4g .. %.4g</td><td>%s</td></tr>\n", e->lo, e->hi, e->at_bound ? "AT THE BOUND: not an estimate" : "");
+        }
+    }
+    if (!S->ns) fprintf(f, "<tr><td colspan='6'>nothing selected</td></tr>\n");
+    fprintf(f, "</table>\n");
+    return 0;
+}
+
 int report_write(const char *path, const diag_problem *P, const char *title, const char *summary,
                  const report_side *before, const report_side *after, const diag_report *rep, char *err, size_t errlen)
 {
-    (void)rep;
     FILE *f = fopen(path, "w");
     if (!f) { snprintf(err, errlen, "%s: cannot write", path); return -1; }
     fprintf(f, "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>");
@@ -139,7 +229,14 @@ int report_write(const char *path, const diag_problem *P, const char *title, con
     html_escape(f, title);
     fprintf(f, "</h1>\n<p class='sum'>");
     html_escape(f, summary);
-    fprintf(f, "</p>\n<h2>Per channel</h2>\n<table><tr><th>channel</th><th>model</th><th>RMSE bar</th><th>largest error bar</th>"
+    fprintf(f, "</p>\n");
+    char svg0[] = "/tmp/airbrake-svg-XXXXXX";
+    int fd0 = mkstemp(svg0);
+    if (fd0 < 0) { fclose(f); snprintf(err, errlen, "report: cannot create a temporary file"); return -1; }
+    close(fd0);
+    if (rep && diag_sections(f, rep, svg0, err, errlen)) { unlink(svg0); fclose(f); return -1; }
+    unlink(svg0);
+    fprintf(f, "<h2>Per channel</h2>\n<table><tr><th>channel</th><th>model</th><th>RMSE bar</th><th>largest error bar</th>"
                "<th>at s</th><th>fit %%</th><th>t75 measured s</th><th>t75 model s</th><th>t75 error ms</th>"
                "<th>settled error bar</th><th>residual</th></tr>\n");
     metrics_rows(f, P, before);

@@ -92,6 +92,8 @@ check measured-missing 2 'measured FILE is required' -- "$ab" compare
 if command -v gnuplot >/dev/null; then
   check report 0 'report .*r.html' -- "$ab" compare --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.5L --report "$tmp/r.html"
   check report-svg 0 '^[3-9]|^1[0-9]' -- sh -c "grep -c '<svg' '$tmp/r.html'"
+  check diagnose-report 0 'report .*dr.html' -- "$ab" diagnose --measured "$tmp/m.csv" --report "$tmp/dr.html"
+  check diagnose-report-look 0 'report ok: 7 SVG plots, error fall with 1 steps' -- /usr/bin/python3 "$(dirname "$0")/check_report.py" "$tmp/dr.html" 1
 fi
 echo "$((n-fail)) passed, $fail failed"
 [ $fail -eq 0 ]

@@ -224,6 +224,8 @@ static void print_phases_text(const report_side *b, const report_side *a)
     }
 }
 
+static void jnum(const char *fmt, double v);
+
 static void json_metrics(const report_side *s)
 {
     int first = 1;
@@ -231,12 +233,24 @@ static void json_metrics(const report_side *s)
     for (int k = 0; k < MEAS_NCH; k++) {
         if (!g_meas.ch[k].present) continue;
         const diag_metrics *m = &s->met[k];
-        printf("%s\"%s\": {\"rmse_bar\": %.6f, \"max_error_bar\": %.6f, \"max_error_t_s\": %.6f, \"fit_pct\": %.3f, ",
-               first ? "" : ", ", meas_ch_name(k), m->rmse_pa / 1e5, m->max_err_pa / 1e5, m->max_err_t_s, m->fit_pct);
-        if (isnan(m->t75_err_s)) printf("\"t75_error_s\": null, ");
+        printf("%s\"%s\": {\"rmse_bar\": ", first ? "" : ", ", meas_ch_name(k));
+        jnum("%.6f", m->rmse_pa / 1e5);
+        printf(", \"max_error_bar\": ");
+        jnum("%.6f", m->max_err_pa / 1e5);
+        printf(", \"max_error_t_s\": ");
+        jnum("%.6f", m->max_err_t_s);
+        printf(", \"fit_pct\": ");
+        jnum("%.3f", m->fit_pct);
+        if (!isfinite(m->fit_pct)) printf(", \"fit_pct_null\": \"constant channel: no variance for the model to explain\"");
+        printf(", ");
+        if (!isfinite(m->t75_err_s)) printf("\"t75_error_s\": null, \"t75_null\": \"%s\", ",
+                                            k == MEAS_TANK_F || k == MEAS_TANK_R ? "tank channel" : "75 %% of cut-in not reached");
         else printf("\"t75_measured_s\": %.6f, \"t75_model_s\": %.6f, \"t75_error_s\": %.6f, ", m->t75_meas_s, m->t75_model_s, m->t75_err_s);
-        printf("\"settled_error_bar\": %.6f, \"ljung_box_q\": %.2f, \"white\": %s}", m->settled_err_pa / 1e5, m->ljung_box_q,
-               m->white ? "true" : "false");
+        printf("\"settled_error_bar\": ");
+        jnum("%.6f", m->settled_err_pa / 1e5);
+        printf(", \"ljung_box_q\": ");
+        jnum("%.2f", m->ljung_box_q);
+        printf(", \"white\": %s}", m->white ? "true" : "false");
         first = 0;
     }
     printf("}");
@@ -247,7 +261,8 @@ static void json_phases(const diag_result *r)
     printf("{");
     for (int ph = 0; ph < DIAG_PH_N; ph++)
         printf("%s\"%s\": {\"samples\": %zu, \"rmse_bar\": %.6f, \"share\": %.4f}", ph ? ", " : "", diag_phase_name(ph),
-               r->n_ph[ph], r->n_ph[ph] ? sqrt(r->rss_ph[ph] / (double)r->n_ph[ph]) / 1e5 : 0, r->rss_ph[ph] / r->rss_pa2);
+               r->n_ph[ph], r->n_ph[ph] ? sqrt(r->rss_ph[ph] / (double)r->n_ph[ph]) / 1e5 : 0,
+               r->rss_pa2 > 0 ? r->rss_ph[ph] / r->rss_pa2 : 0);
     printf("}");
 }
 

@@ -76,6 +76,13 @@ check fit-json 0 '"line_volume\.volume": \{"before": 0\.0005, "after": 0\.000[0-
 check fit-bad-effect-param 2 "effect line_volume has no parameter 'vol' \(valid: volume\)" -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.vol
 check fit-bad-param 2 "--param 'nosuch.x': unknown parameter" -- "$ab" fit --measured "$tmp/m.csv" --param nosuch.x
 check compare-t0 0 't0 = 0\.1000 s \(--t0\)' -- "$ab" compare --measured "$tmp/b.csv" --t0 0.1
+awk -F, 'BEGIN{OFS=","} /^[0-9]/{$6="6.00000"} {print}' "$tmp/m.csv" > "$tmp/const.csv"
+"$ab" compare --measured "$tmp/const.csv" --json > "$tmp/const.json" 2>&1
+check json-no-nan 0 '^0$' -- sh -c "grep -Eic 'nan|inf' '$tmp/const.json' || true"
+check json-null-reason 0 '"P_tank_f": \{[^}]*"fit_pct": null, "fit_pct_null": "constant channel' -- cat "$tmp/const.json"
+check json-parses 0 'ok' -- /usr/bin/python3 -c "import json,sys; json.load(open(sys.argv[1])); print('ok')" "$tmp/const.json"
+"$ab" diagnose --measured "$tmp/const.csv" --json > "$tmp/constd.json" 2>&1
+check diagnose-json-parses 0 'ok' -- /usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); assert 'verdict' in d and 'selected' in d and 'steps' in d and 'noise_bar' in d and 'rmse_bar_final' in d; print('ok')" "$tmp/constd.json"
 printf 'time;Druck vorne [kPa]\n0;0\n0,5;1,0\n' > "$tmp/c.csv"
 check compare-channel 2 'no chamber or delivery pressure rises' -- "$ab" compare --measured "$tmp/c.csv" --channel front="Druck vorne [kPa]"
 printf 't,P_f_bar\n0,0\n0.1,nan\n' > "$tmp/nan.csv"

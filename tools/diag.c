@@ -579,7 +579,11 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
             memset(&cd, 0, sizeof cd);
             cd.fx.def = d;
             cd.fx.circuit = circ[c];
-            for (int j = 0; j < d->n_params; j++) cd.fx.p[j] = d->params[j].def;
+            for (int j = 0; j < d->n_params; j++) {
+                double lo, hi;
+                diag_param_range(d, j, mode, &lo, &hi);
+                cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
+            }
             ok[c] = ab_model_init(m, par, mode, &cd.fx, 1, err, sizeof err) == 0;
             /* "both" is a candidate of its own only where the effect acts on both */
             if (c == 2 && !(ok[0] && ok[1])) ok[c] = 0;
@@ -658,12 +662,27 @@ static const char *find_hint(const char *a, const char *b)
 
 static const char *cand_kind(const diag_cand *c) { return c->vp ? c->vp->key : c->fx.def->name; }
 
+void diag_param_range(const ab_effect_def *d, int j, ab_mode mode, double *lo, double *hi)
+{
+    *lo = d->params[j].min;
+    *hi = d->params[j].max;
+#ifdef AIRBRAKE_FX_HAS_thesis_range
+    if (mode == AB_MODE_THESIS && d->thesis_range) {
+        *lo = d->thesis_range[j][0];
+        *hi = d->thesis_range[j][1];
+    }
+#else
+    (void)mode;
+#endif
+}
+
 /* ---- models built of selected items ---- */
 
-static void set_init(diag_set *S, const ab_params *par)
+static void set_init(diag_set *S, const ab_params *par, ab_mode mode)
 {
     memset(S, 0, sizeof *S);
     S->par = *par;
+    S->mode = mode;
 }
 
 /* Appends a candidate with its current values; its fitted quantities
@@ -688,10 +707,10 @@ static int set_add(diag_set *S, const diag_cand *c, int known)
         if (S->nt + nf > DIAG_MAX_TG) return -1;
         S->fx[S->nfx] = c->fx;
         for (int j = 0; j < d->n_params; j++) {
-            const ab_effect_param *q = &d->params[j];
-            if (!q->fit) continue;
-            S->tg[S->nt++] = (diag_target){.fx_i = S->nfx, .fx_p = j, .lo = q->min, .hi = q->max,
-                                          .logscale = q->min > 0 && q->max / q->min >= 20};
+            if (!d->params[j].fit) continue;
+            double lo, hi;
+            diag_param_range(d, j, S->mode, &lo, &hi);
+            S->tg[S->nt++] = (diag_target){.fx_i = S->nfx, .fx_p = j, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
         }
         s->fx_index = S->nfx;
         S->nfx++;
@@ -732,7 +751,7 @@ static int set_fit(diag_problem *P, diag_set *S, int from, char *err, size_t err
 /* The same items without item `skip` (-1: none), from the base vehicle. */
 static int set_rebuild(const diag_set *S, const ab_params *base, int skip, diag_set *out)
 {
-    set_init(out, base);
+    set_init(out, base, S->mode);
     for (int i = 0; i < S->ns; i++)
         if (i != skip && set_add(out, &S->s[i].c, S->s[i].known)) return -1;
     for (int i = 0, j = 0; i < S->ns; i++)
@@ -1143,7 +1162,10 @@ static int n_selected(const diag_set *S)
 
 int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen)
 {
-    return diag_diagnose_opt(P, NULL, rep, progress, user, err, errlen);
+    diag_options o;
+    diag_options_default(&o);
+    o.miscalibration = 0;   /* the registry's effects only, as before the options existed */
+    return diag_diagnose_opt(P, &o, rep, progress, user, err, errlen);
 }
 
 int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *rep, diag_progress_fn progress, void *user,
@@ -1169,7 +1191,7 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     if (!cand || !rk || !S || !T || !R) { snprintf(err, errlen, "out of memory"); goto done; }
     int nc = diag_candidates(&P->par, P->mode, opt.miscalibration, cand, DIAG_MAX_CAND);
     /* the model with what the user knows, fitted */
-    set_init(S, &P->par);
+    set_init(S, &P->par, P->mode);
     for (int i = 0; i < opt.nknown; i++) {
         diag_cand c;
         memset(&c, 0, sizeof c);

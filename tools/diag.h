@@ -185,6 +185,7 @@ typedef struct diag_sel {
 
 typedef struct diag_set {
     ab_params par;
+    ab_mode mode;
     ab_effect_inst fx[AB_MAX_EFFECTS];
     int nfx;
     diag_sel s[DIAG_MAX_SEL];
@@ -268,13 +269,18 @@ typedef struct diag_report {
 
 _Static_assert(offsetof(diag_rank, fx) == offsetof(diag_cand, fx), "diag_rank mirrors diag_cand");
 
+/* The fit range of an effect's parameter j in a mode (the effect's thesis
+ * range where it declares one). */
+void diag_param_range(const ab_effect_def *d, int j, ab_mode mode, double *lo, double *hi);
+
 /* Every registered effect with a fitted parameter, on every circuit it
  * can act on, and (miscalibration) the base parameters a user would
  * refit.  Returns how many. */
 int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag_cand *out, int max);
 int diag_diagnose_opt(diag_problem *P, const diag_options *opt, diag_report *rep, diag_progress_fn progress, void *user,
                       char *err, size_t errlen);
-/* diag_diagnose_opt with the default options. */
+/* diag_diagnose_opt with the default options, but effects only (no base
+ * parameters among the candidates): the ranking callers knew. */
 int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen);
 /* Intervals of the fitted quantities (targets) of S: Gauss-Newton
  * covariance from the residual's Jacobian, the residual variance inflated

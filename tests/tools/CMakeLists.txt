@@ -5,3 +5,11 @@ airbrake_test(test_diagnose SOURCES test_diagnose.c LIBS airbrake_diag)
 add_test(NAME test_diagnose_matrix COMMAND test_diagnose matrix)
 set_tests_properties(test_diagnose_matrix PROPERTIES LABELS no-sanitize)
 airbrake_test(test_effect_guide SOURCES test_effect_guide.c LIBS airbrake_diag)
+
+# diagnose on measurements made by the independent implementation
+# (tests/indep, Python with numpy/scipy): active where tests/indep/cases.py exists
+if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
+  add_test(NAME test_diagnose_indep COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
+           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake>)
+  set_tests_properties(test_diagnose_indep PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 900)
+endif()

@@ -36,27 +36,26 @@ static diag_problem P;
 static diag_report rep;
 static unsigned g_channels;   /* 0: all six */
 
-/* Test sizes of the effects, until the registry carries them (the effect
- * definition's own test size replaces this table): realistic sizes from the
- * effects' doc comments -- pipe K 40, 0.5 L of hose (8 m of 12x1.5), 30 ms
- * (10 m of line), 6 mm of wear, a 0.5 mm2 audible leak, n = 1.25, +0.3 bar
- * relay crack. */
-typedef struct test_size { const char *name, *spec; double null_value; } test_size;
-static const test_size sizes[] = {
-    {"pipe_friction", "pipe_friction:circuit=front,k_loss=40", 0},
-    {"line_volume", "line_volume:circuit=front,volume=0.5L", 0},
-    {"transport_delay", "transport_delay:circuit=front,tau=30ms", 0},
-    {"lining_wear", "lining_wear:circuit=front,extra_stroke=6mm", 0},
-    {"leak", "leak:circuit=front,area=0.5mm2", 0},
-    {"polytropic", "polytropic:circuit=front,n=1.25", 1.0},
-    {"relay_crack", "relay_crack:circuit=rear,crack=0.3bar", 0},
-};
-
-static const test_size *size_of(const ab_effect_def *d)
+/* The effect at its documented test size: the definition's test_spec where
+ * the effects layer declares it; before that, this table of the realistic
+ * sizes from the effects' doc comments -- pipe K 40, 0.5 L of hose (8 m of
+ * 12x1.5), 30 ms (10 m of line), 6 mm of wear, a 0.5 mm2 audible leak,
+ * n = 1.25, +0.3 bar relay crack. */
+static const char *test_spec_of(const ab_effect_def *d)
 {
+#ifdef AIRBRAKE_FX_HAS_test_spec
+    return d->test_spec;
+#else
+    static const char *const sizes[][2] = {
+        {"pipe_friction", "pipe_friction:circuit=front,k_loss=40"}, {"line_volume", "line_volume:circuit=front,volume=0.5L"},
+        {"transport_delay", "transport_delay:circuit=front,tau=30ms"},
+        {"lining_wear", "lining_wear:circuit=front,extra_stroke=6mm"}, {"leak", "leak:circuit=front,area=0.5mm2"},
+        {"polytropic", "polytropic:circuit=front,n=1.25"}, {"relay_crack", "relay_crack:circuit=rear,crack=0.3bar"},
+    };
     for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
-        if (strcmp(sizes[i].name, d->name) == 0) return &sizes[i];
+        if (strcmp(sizes[i][0], d->name) == 0) return sizes[i][1];
     return NULL;
+#endif
 }
 
 static void run_mode(const char *vehicle, ab_mode mode, const char *set, const char *const *specs, int nspec, unsigned seed,
@@ -82,7 +81,7 @@ static void run_mode(const char *vehicle, ab_mode mode, const char *set, const c
     if (diag_synth(&truth, P.mode, fx, nspec, &P.pedal, &so, m, err, sizeof err)) fail_msg("%s", err);
     P.m = m;
     if (diag_prepare(&P, err, sizeof err)) fail_msg("%s", err);
-    if (diag_diagnose(&P, &rep, NULL, NULL, err, sizeof err)) fail_msg("%s", err);
+    if (diag_diagnose_opt(&P, NULL, &rep, NULL, NULL, err, sizeof err)) fail_msg("%s", err);   /* defaults: base parameters too */
     if (!nspec && !set) assert_true(fabs(rep.base.t0_s - so.pretrigger_s) < 2e-3);
 }
 
@@ -175,11 +174,11 @@ static void test_matrix(void **s)
     const char *veh[2] = {"serial", "prototype"};
     for (int i = 0; i < ab_effect_count(); i++) {
         const ab_effect_def *d = ab_effect_at(i);
-        const test_size *ts = size_of(d);
-        if (!ts) { printf("  %s: no documented test size: FAIL\n", d->name); n++; continue; }
+        const char *spec = test_spec_of(d);
+        if (!spec) { printf("  %s: no documented test size: FAIL\n", d->name); n++; continue; }
         for (int v = 0; v < 2; v++) {
             n++;
-            good += hidden_ok(veh[v], ts->spec, (unsigned)(2 * i + v + 1));
+            good += hidden_ok(veh[v], spec, (unsigned)(2 * i + v + 1));
         }
     }
     printf("matrix: %d of %d cases pass; %d of %d true values inside their 95 %% intervals\n", good, n, g_in95, g_values);

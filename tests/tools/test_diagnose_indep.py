@@ -1,0 +1,168 @@
+#!/usr/bin/python3
+"""test_diagnose_indep -- `airbrake diagnose` on measurements it did not make.
+
+tests/indep/cases.py (an independent implementation of the physics in
+Python, with its own effect formulas, noise and DAQ formats) writes a matrix
+of measured CSVs and manifest.json, the truth.  For every case this runs
+`airbrake diagnose --json --vehicle V --mode M --measured FILE` and checks,
+from the manifest alone:
+
+  verdict   one of the case's accepted verdicts ("expect.verdict"); structure
+            mismatch cases must be "unexplained" -- never "adequate" nor a
+            confident ("explained") answer;
+  effects   with verdict "explained": for every hidden effect, one of its
+            accepted registry names ("expect.effects") is selected (pairs:
+            both), on the right circuit where the manifest gives one;
+  values    the true value of every fitted parameter of a named effect lies
+            inside its 95 % interval (reported per value: a 95 % interval
+            misses one value in twenty by design, so the test requires 90 %
+            coverage over the matrix and lists every miss).
+  Hidden effects that no shipped effect or base parameter expresses (names
+  not in `airbrake effects` nor among diagnose's candidates) cannot be
+  named: there the only honest verdict is "unexplained" (or one of the
+  accepted ones when the manifest accepts "adequate" for a near-noise size).
+
+Prints one line per case and the success rate.  Exit 0 when every case
+passes and the interval coverage is >= 90 %, else 1.
+
+usage: test_diagnose_indep.py --cases tests/indep/cases.py --binary build/airbrake [--quick] [--only S] [--keep DIR]
+"""
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+
+def shipped_effects(binary):
+    out = subprocess.run([binary, "effects"], capture_output=True, text=True, check=True).stdout
+    return set(re.findall(r"^([a-z_0-9]+) \u2014 ", out, re.M))
+
+
+def diagnose(binary, case, d):
+    cmd = [binary, "diagnose", "--json", "--vehicle", case["vehicle"], "--mode", case["diagnose_mode"],
+           "--measured", os.path.join(d, case["file"])]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        return None, p.stderr.strip()
+    try:
+        return json.loads(p.stdout), None
+    except json.JSONDecodeError as e:   # NaN / Inf would land here
+        return None, "invalid JSON: %s" % e
+
+
+def sel_name(s):
+    return s["effect"]
+
+
+def matches(s, alt_name, hidden):
+    if sel_name(s) != alt_name:
+        return False
+    for alt in hidden["registry"]:
+        name = alt.get("effect") or alt.get("param")
+        if name == alt_name and alt.get("circuit") and s.get("circuit") not in (alt["circuit"], "vehicle"):
+            return False
+    return True
+
+
+def truth_of(hidden, name):
+    for alt in hidden["registry"]:
+        if alt.get("effect") == name:
+            return alt.get("params", {})
+        if alt.get("param") == name:
+            return {name: alt["value"]}
+    return {}
+
+
+def check(case, res, names):
+    """(ok, text, values, inside) for one case."""
+    exp = case["expect"]
+    why = []
+    verdict = res["verdict"]
+    accepted = list(exp["verdict"])
+    expressible = all(any(n in names for n in alts) for alts in exp["effects"])
+    if not expressible:
+        # nothing in the registry can say it: only "unexplained" is honest
+        accepted = [v for v in accepted if v != "explained"] or ["unexplained"]
+        if "unexplained" not in accepted:
+            accepted.append("unexplained")
+    if case["kind"] == "mismatch":
+        accepted = ["unexplained"]
+    if verdict not in accepted:
+        why.append("verdict %s (accepted %s)" % (verdict, "/".join(accepted)))
+    nval = nin = 0
+    if verdict == "explained" and expressible:
+        for h, alts in zip(case["hidden"], exp["effects"]):
+            hit = [(s, a) for s in res["selected"] for a in alts if matches(s, a, h)]
+            if not hit:
+                why.append("%s not named" % "/".join(alts))
+                continue
+            s, a = hit[0]
+            for pname, want in truth_of(h, a).items():
+                iv = s["interval"].get(pname)
+                if iv is None or iv[0] is None:
+                    continue
+                nval += 1
+                inside = iv[0] <= want <= iv[1]
+                nin += inside
+                if not inside:
+                    why.append("%s.%s truth %.4g outside 95 %% %.4g .. %.4g" % (a, pname, want, iv[0], iv[1]))
+    sel = " + ".join("%s%s" % (s["effect"], "" if s["circuit"] == "vehicle" else "@" + s["circuit"]) for s in res["selected"])
+    text = "%-11s %-40s rmse %.4f -> %.4f (noise %.4f)%s" % (
+        verdict, sel or "-", res["rmse_bar_base"], res["rmse_bar_final"], res["noise_bar"],
+        " AT BOUND" if res.get("any_at_bound") else "")
+    interval_only = all(w.startswith(tuple(a for alts in exp["effects"] for a in alts)) and "outside" in w for w in why)
+    return (not why) or (bool(why) and interval_only), text, why, nval, nin
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cases", required=True)
+    ap.add_argument("--binary", required=True)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only")
+    ap.add_argument("--keep")
+    a = ap.parse_args()
+    d = a.keep or tempfile.mkdtemp(prefix="airbrake-indep-")
+    gen = ["/usr/bin/python3", a.cases, "--out", d] + (["--quick"] if a.quick else []) + (["--only", a.only] if a.only else [])
+    g = subprocess.run(gen, capture_output=True, text=True)
+    if g.returncode != 0:
+        print("cases.py failed:\n" + g.stdout + g.stderr)
+        return 1
+    man = json.load(open(os.path.join(d, "manifest.json")))
+    names = shipped_effects(a.binary)
+    n = good = nval = nin = 0
+    misses = []
+    for case in man["cases"]:
+        n += 1
+        res, err = diagnose(a.binary, case, d)
+        if res is None:
+            print("FAIL %-45s diagnose: %s" % (case["id"], err))
+            misses.append(case["id"])
+            continue
+        cand = {r["effect"] for r in res.get("ranking", [])}
+        ok, text, why, nv, ni = check(case, res, names | cand)
+        nval += nv
+        nin += ni
+        hidden = ", ".join("%s@%s %s" % (h["effect"], h["circuit"] or ",".join(h["channels"] or []), h["values"])
+                           for h in case["hidden"]) or "nothing hidden"
+        if why and ok:
+            print("ok*  %-45s %s\n       hidden: %s\n       interval miss: %s" % (case["id"], text, hidden, "; ".join(why)))
+        elif ok:
+            print("ok   %-45s %s\n       hidden: %s" % (case["id"], text, hidden))
+        else:
+            print("FAIL %-45s %s\n       hidden: %s\n       why: %s" % (case["id"], text, hidden, "; ".join(why)))
+            misses.append(case["id"])
+        good += ok
+    cov = nin / nval if nval else 1.0
+    print("\nindep: %d of %d cases pass (%.0f %%); %d of %d true values inside their 95 %% intervals; data in %s"
+          % (good, n, 100.0 * good / max(n, 1), nin, nval, d))
+    if misses:
+        print("misses: " + ", ".join(misses))
+    return 0 if good == n and cov >= 0.9 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -772,19 +772,48 @@ static int set_has(const diag_set *S, const diag_cand *c)
 
 /* ---- screening the candidates, two threads ---- */
 
-typedef struct screen_job {
+/* A parallel loop: task(W, i, ctx) for i = 0 .. n-1 on the work spaces P
+ * and (if given) Q, one thread each; tasks are independent and each is
+ * deterministic, so which thread runs one does not change its result. */
+typedef void (*task_fn)(diag_problem *W, int i, void *ctx, int main_thread);
+typedef struct pfor { task_fn fn; void *ctx; int n, next; pthread_mutex_t mu; } pfor;
+typedef struct pfor_worker { pfor *job; diag_problem *W; int main_thread; } pfor_worker;
+
+static void *pfor_run(void *arg)
+{
+    pfor_worker *w = arg;
+    for (;;) {
+        pthread_mutex_lock(&w->job->mu);
+        int i = w->job->next++;
+        pthread_mutex_unlock(&w->job->mu);
+        if (i >= w->job->n) break;
+        w->job->fn(w->W, i, w->job->ctx, w->main_thread);
+    }
+    return NULL;
+}
+
+static void parallel_for(diag_problem *P, diag_problem *Q, int n, task_fn fn, void *ctx)
+{
+    pfor job = {.fn = fn, .ctx = ctx, .n = n};
+    pthread_mutex_init(&job.mu, NULL);
+    pfor_worker w0 = {&job, P, 1}, w1 = {&job, Q, 0};
+    pthread_t th;
+    int threaded = Q && n > 1 && pthread_create(&th, NULL, pfor_run, &w1) == 0;
+    pfor_run(&w0);
+    if (threaded) pthread_join(th, NULL);
+    pthread_mutex_destroy(&job.mu);
+    if (Q) { P->evals += Q->evals; Q->evals = 0; }
+}
+
+typedef struct screen_ctx {
     const diag_set *S;
     const diag_cand *cand;
     int nc;
     diag_rank *out;
     int *ok;
-    int next;
-    pthread_mutex_t mu;
     diag_progress_fn progress;
     void *user;
-} screen_job;
-
-typedef struct screen_worker { screen_job *job; diag_problem *P; int main_thread; } screen_worker;
+} screen_ctx;
 
 static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, diag_rank *r, int *ok)
 {
@@ -815,41 +844,27 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, d
     free(T);
 }
 
-static void *screen_run(void *arg)
+static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
 {
-    screen_worker *w = arg;
-    screen_job *j = w->job;
-    for (;;) {
-        pthread_mutex_lock(&j->mu);
-        int i = j->next++;
-        pthread_mutex_unlock(&j->mu);
-        if (i >= j->nc) break;
-        if (w->main_thread && j->progress) {
-            char what[128];
-            diag_cand_name(&j->cand[i], what, sizeof what);
-            j->progress(j->user, i, j->nc, what);
-        }
-        screen_one(w->P, j->S, &j->cand[i], &j->out[i], &j->ok[i]);
+    screen_ctx *j = ctx;
+    if (main_thread && j->progress) {
+        char what[128];
+        diag_cand_name(&j->cand[i], what, sizeof what);
+        j->progress(j->user, i, j->nc, what);
     }
-    return NULL;
+    screen_one(W, j->S, &j->cand[i], &j->out[i], &j->ok[i]);
 }
 
-/* Fits every candidate on top of S; the ones that fit, best BIC first. */
+/* Fits every candidate on top of S (its own parameters only); the ones
+ * that fit, best BIC first. */
 static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, diag_rank *out,
                   diag_progress_fn progress, void *user)
 {
     diag_rank *tmp = malloc((size_t)nc * sizeof *tmp);
     int *ok = calloc((size_t)nc, sizeof *ok);
     if (!tmp || !ok) { free(tmp); free(ok); return -1; }
-    screen_job job = {.S = S, .cand = cand, .nc = nc, .out = tmp, .ok = ok, .progress = progress, .user = user};
-    pthread_mutex_init(&job.mu, NULL);
-    screen_worker w0 = {&job, P, 1}, w1 = {&job, Q, 0};
-    pthread_t th;
-    int threaded = Q && pthread_create(&th, NULL, screen_run, &w1) == 0;
-    screen_run(&w0);
-    if (threaded) pthread_join(th, NULL);
-    pthread_mutex_destroy(&job.mu);
-    if (Q) { P->evals += Q->evals; Q->evals = 0; }
+    screen_ctx job = {.S = S, .cand = cand, .nc = nc, .out = tmp, .ok = ok, .progress = progress, .user = user};
+    parallel_for(P, Q, nc, screen_task, &job);
     int n = 0;
     for (int i = 0; i < nc; i++)
         if (ok[i]) out[n++] = tmp[i];
@@ -858,6 +873,19 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
     qsort(out, (size_t)n, sizeof out[0], cmp_rank);
     if (progress) progress(user, nc, nc, "done");
     return n;
+}
+
+/* The joint refit of S + each of the best screened candidates. */
+#define DIAG_JOINT_TOP 3
+typedef struct joint_ctx { const diag_set *S; const diag_rank *rk; diag_set *T; int *ok; } joint_ctx;
+
+static void joint_task(diag_problem *W, int i, void *ctx, int main_thread)
+{
+    (void)main_thread;
+    joint_ctx *j = ctx;
+    char err[256];
+    j->T[i] = *j->S;
+    j->ok[i] = set_add(&j->T[i], &j->rk[i].c, 0) == 0 && set_fit(W, &j->T[i], 0, err, sizeof err) == 0;
 }
 
 /* ---- uncertainty: Gauss-Newton covariance from the residual's Jacobian ---- */
@@ -1212,9 +1240,35 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
             rep->n = n;
         }
         if (n == 0 || !rk[0].significant) break;
-        *T = *S;
-        if (set_add(T, &rk[0].c, 0)) break;
-        if (set_fit(P, T, 0, err, errlen)) goto done;   /* every selected parameter, jointly */
+        /* the best few, each refitted jointly with everything selected (a
+         * greedy screen with the earlier values held can prefer a stand-in
+         * that the joint fit does not need); the best joint BIC is added */
+        int nj = 0;
+        while (nj < n && nj < DIAG_JOINT_TOP && rk[nj].significant) nj++;
+        diag_set *J = malloc((size_t)nj * sizeof *J);
+        int jok[DIAG_JOINT_TOP] = {0};
+        if (!J) { snprintf(err, errlen, "out of memory"); goto done; }
+        joint_ctx jc = {.S = S, .rk = rk, .T = J, .ok = jok};
+        parallel_for(P, have_q ? &Q : NULL, nj, joint_task, &jc);
+        int bj = -1;
+        for (int j = 0; j < nj; j++)
+            if (jok[j] && (bj < 0 || J[j].bic < J[bj].bic)) bj = j;
+        /* the runner-up of the joint fits (else of the screen) is the alternative */
+        int aj = -1;
+        for (int j = 0; j < nj; j++)
+            if (j != bj && jok[j] && (aj < 0 || J[j].bic < J[aj].bic)) aj = j;
+        double alt_rmse = aj >= 0 ? diag_rmse_pa(&J[aj].res) : NAN;
+        diag_cand alt_c;
+        memset(&alt_c, 0, sizeof alt_c);
+        if (aj >= 0) alt_c = J[aj].s[J[aj].ns - 1].c;
+        if (bj >= 0) *T = J[bj];
+        free(J);
+        if (bj < 0) break;
+        if (bj > 0) {   /* the pick changed: it leads the ranking of this step */
+            diag_rank t = rk[bj];
+            memmove(&rk[1], &rk[0], (size_t)bj * sizeof rk[0]);
+            rk[0] = t;
+        }
         if (T->bic > S->bic + DIAG_SIGNIFICANT_DBIC) break;   /* the joint refit lost it */
         T->s[T->ns - 1].rmse_after_pa = diag_rmse_pa(&T->res);
         diag_step *st = &rep->steps[rep->nsteps];
@@ -1224,14 +1278,10 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
         st->model = *T;
         st->rmse_pa = diag_rmse_pa(&T->res);
         st->bic = T->bic;
-        for (int j = 1; j < n; j++) {
-            if (!rk[j].significant) break;
-            if (rk[j].rmse_after_pa <= DIAG_AMBIGUOUS_RMSE * rk[0].rmse_after_pa) {
-                st->ambiguous = 1;
-                st->alt = rk[j].c;
-                st->alt_rmse_pa = rk[j].rmse_after_pa;
-            }
-            break;   /* only the runner-up */
+        if (aj >= 0 && alt_rmse <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) {
+            st->ambiguous = 1;
+            st->alt = alt_c;
+            st->alt_rmse_pa = alt_rmse;
         }
         if (st->ambiguous && rep->amb_step < 0) {
             rep->ambiguous = 1;

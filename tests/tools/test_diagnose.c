@@ -225,7 +225,8 @@ static void test_pair(void **s)
         char err[256];
         assert_int_equal(ab_effect_parse(specs[i], &t, err, sizeof err), 0);
         int at = selected(&t);
-        assert_true(at >= 0);
+        /* relay_crack and the vehicle's relay.crack are one physics: either, flagged ambiguous */
+        assert_true(at >= 0 || named_ambiguous(&t));
         if (at >= 0) assert_true(check_values(&t, at));
     }
     assert_int_equal(rep.verdict, DIAG_EXPLAINED);

@@ -522,6 +522,7 @@ static void print_diag_json(const diag_opts *o, const diag_problem *P, const dia
         const diag_step *st = &rep->steps[rep->amb_step];
         char an[128];
         diag_cand_name(&st->alt, an, sizeof an);
+        printf(", \"ambiguous_alternatives\": %d", st->nalt);
         printf(", \"ambiguous_step\": %d, \"ambiguous_with\": \"%s\", \"separating_channel\": \"%s\", \"separating_rms_bar\": %.5f, "
                "\"separating_measured\": %s", rep->amb_step + 1, an, rep->sep_channel >= 0 ? meas_ch_name(rep->sep_channel) : "",
                rep->sep_rms_pa / 1e5, rep->sep_measured ? "true" : "false");
@@ -729,6 +730,12 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
         diag_cand_name(&st->c, bn, sizeof bn);
         printf("Ambiguous at step %d: %s (%s) explains it about as well as %s (RMSE %.4f bar); this measurement cannot tell "
                "the two apart.\n", rep->amb_step + 1, an, av, bn, st->alt_rmse_pa / 1e5);
+        if (st->nalt > 1) {
+            char cn[128], cv[256];
+            diag_cand_name(&st->alts[1], cn, sizeof cn);
+            cand_values(&st->alts[1], cv, sizeof cv);
+            printf("  So does %s (%s).\n", cn, cv);
+        }
         if (rep->hint) printf("  %s.\n", rep->hint);
         if (rep->sep_channel >= 0)
             printf("  The two fitted models differ most on %s (RMS %.4f bar)%s.\n", meas_ch_name(rep->sep_channel), rep->sep_rms_pa / 1e5,

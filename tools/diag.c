@@ -1253,14 +1253,23 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
         int bj = -1;
         for (int j = 0; j < nj; j++)
             if (jok[j] && (bj < 0 || J[j].bic < J[bj].bic)) bj = j;
-        /* the runner-up of the joint fits (else of the screen) is the alternative */
-        int aj = -1;
+        /* the other joint fits, best first, are the alternatives */
+        int aj = -1, order[DIAG_JOINT_TOP], no = 0;
         for (int j = 0; j < nj; j++)
-            if (j != bj && jok[j] && (aj < 0 || J[j].bic < J[aj].bic)) aj = j;
+            if (j != bj && jok[j]) order[no++] = j;
+        for (int x = 1; x < no; x++)
+            for (int y = x; y > 0 && J[order[y]].bic < J[order[y - 1]].bic; y--) {
+                int t = order[y]; order[y] = order[y - 1]; order[y - 1] = t;
+            }
+        if (no) aj = order[0];
         double alt_rmse = aj >= 0 ? diag_rmse_pa(&J[aj].res) : NAN;
-        diag_cand alt_c;
-        memset(&alt_c, 0, sizeof alt_c);
-        if (aj >= 0) alt_c = J[aj].s[J[aj].ns - 1].c;
+        diag_cand alt_c[2];
+        double alt_r[2] = {INFINITY, INFINITY};
+        memset(alt_c, 0, sizeof alt_c);
+        for (int x = 0; x < no && x < 2; x++) {
+            alt_c[x] = J[order[x]].s[J[order[x]].ns - 1].c;
+            alt_r[x] = diag_rmse_pa(&J[order[x]].res);
+        }
         if (bj >= 0) *T = J[bj];
         free(J);
         if (bj < 0) break;
@@ -1280,8 +1289,10 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
         st->bic = T->bic;
         if (aj >= 0 && alt_rmse <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) {
             st->ambiguous = 1;
-            st->alt = alt_c;
+            st->alt = alt_c[0];
             st->alt_rmse_pa = alt_rmse;
+            for (int x = 0; x < 2; x++)
+                if (alt_r[x] <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) st->alts[st->nalt++] = alt_c[x];
         }
         if (st->ambiguous && rep->amb_step < 0) {
             rep->ambiguous = 1;

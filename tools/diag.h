@@ -218,9 +218,11 @@ typedef struct diag_step {
     diag_cand c;                     /* after the joint refit */
     diag_set model;                  /* the model after this step */
     double rmse_pa, bic;
-    int ambiguous;                   /* the runner-up of this step fits about as well */
-    diag_cand alt;
+    int ambiguous;                   /* an alternative of this step fits about as well */
+    diag_cand alt;                   /* the best alternative (= alts[0]) */
     double alt_rmse_pa;
+    int nalt;                        /* every alternative within DIAG_AMBIGUOUS_RMSE */
+    diag_cand alts[2];
 } diag_step;
 
 typedef void (*diag_progress_fn)(void *user, int done, int total, const char *what);

@@ -119,10 +119,11 @@ static int selected(const ab_effect_inst *truth)
 
 static int named_ambiguous(const ab_effect_inst *truth)
 {
-    for (int i = 0; i < rep.nsteps; i++) {
-        const diag_cand *a = &rep.steps[i].alt;
-        if (rep.steps[i].ambiguous && !a->vp && a->fx.def == truth->def && a->fx.circuit == truth->circuit) return 1;
-    }
+    for (int i = 0; i < rep.nsteps; i++)
+        for (int j = 0; j < rep.steps[i].nalt; j++) {
+            const diag_cand *a = &rep.steps[i].alts[j];
+            if (!a->vp && a->fx.def == truth->def && a->fx.circuit == truth->circuit) return 1;
+        }
     return 0;
 }
 
@@ -253,6 +254,18 @@ static void check_calibration(ab_mode mode, const char *set, const char *name, d
             assert_true(fabs(c->value - want) <= 0.03 * want);
         }
     }
+    /* an effect that expresses the same physics (relay_opening) may be
+     * selected instead, with the parameter flagged as the equal alternative */
+    for (int i = 0; i < rep.nsteps && !found; i++)
+        for (int j = 0; j < rep.steps[i].nalt; j++) {
+            char nm[128];
+            diag_cand_name(&rep.steps[i].alts[j], nm, sizeof nm);
+            if (rep.steps[i].alts[j].vp && strcmp(nm, name) == 0) {
+                found = 1;
+                printf("            %s = %.6g (truth %.6g), the ambiguous alternative\n", nm, rep.steps[i].alts[j].value, want);
+                assert_true(fabs(rep.steps[i].alts[j].value - want) <= 0.03 * want);
+            }
+        }
     assert_true(found);
     assert_int_not_equal(rep.verdict, DIAG_ADEQUATE);
     diag_release(&P);

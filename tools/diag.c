@@ -573,6 +573,28 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
         int nfit = 0;
         for (int j = 0; j < d->n_params; j++) nfit += d->params[j].fit != 0;
         if (!nfit) continue;
+#ifdef AIRBRAKE_FX_HAS_channels
+        /* measured-output effects: every circuit, on all its channels, its
+         * chambers or its valve ports (a sensor fault is per channel group) */
+        if (ab_effect_kind_of(d) == AB_KIND_MEASURE) {
+            const unsigned groups[3] = {0, 1u << AB_CH_FRONT | 1u << AB_CH_REAR, 1u << AB_CH_21 | 1u << AB_CH_22};
+            for (int c = 0; c < 3; c++)
+                for (int g = 0; g < 3; g++) {
+                    diag_cand cd;
+                    memset(&cd, 0, sizeof cd);
+                    cd.fx.def = d;
+                    cd.fx.circuit = circ[c];
+                    cd.fx.channels = groups[g];
+                    for (int j = 0; j < d->n_params; j++) {
+                        double lo, hi;
+                        diag_param_range(d, j, mode, &lo, &hi);
+                        cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
+                    }
+                    if (ab_model_init(m, par, mode, &cd.fx, 1, err, sizeof err) == 0 && n < max) out[n++] = cd;
+                }
+            continue;
+        }
+#endif
         int ok[3];
         for (int c = 0; c < 3; c++) {
             diag_cand cd;

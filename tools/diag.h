@@ -140,7 +140,7 @@ typedef struct diag_target {
 int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
              diag_result *best, char *err, size_t errlen);
 
-#define DIAG_MAX_CAND 64
+#define DIAG_MAX_CAND 96
 #define DIAG_MAX_SEL 6               /* effects + recalibrated parameters in one model */
 #define DIAG_MAX_TG 16               /* fitted quantities in one model */
 #define DIAG_MAX_STEPS 12

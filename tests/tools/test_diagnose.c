@@ -9,9 +9,11 @@
  *   - the verdict is not "adequate", and the selected model brings the RMSE
  *     to the noise floor (verdict "explained");
  *   - the true value lies within 3.29 standard errors of the fitted one
- *     (the 99.9 % interval), and inside the 95 % interval for at least 90 %
- *     of all fitted values of the matrix (95 % intervals miss one value in
- *     twenty by design: asking every one to hold would fail by chance).
+ *     (the 99.9 % interval); and over the matrix, the number of true values
+ *     outside their 95 % intervals must not be improbable for intervals that
+ *     really cover 95 %: binomial tail P(X >= misses | n, 0.05) >= 1 % (95 %
+ *     intervals miss one value in twenty by design; a fixed share such as
+ *     "90 % inside" rejects correct intervals 12 % of the time at n = 24).
  * An effect without a documented test size fails the matrix: a new effect
  * must say how large it is tested.  With no hidden effect the verdict must
  * be "adequate".  Also: two effects at once (both selected), and a
@@ -168,6 +170,17 @@ static int hidden_ok(const char *vehicle, const char *spec, unsigned seed)
     return ok;
 }
 
+/* P(X >= k) for X ~ Binomial(n, p). */
+static double binomial_tail(int n, int k, double p)
+{
+    double below = 0, term = pow(1 - p, n);   /* P(X = 0) */
+    for (int i = 0; i < k; i++) {
+        below += term;
+        term *= (double)(n - i) / (double)(i + 1) * p / (1 - p);
+    }
+    return 1 - below;
+}
+
 static void test_matrix(void **s)
 {
     (void)s;
@@ -182,9 +195,12 @@ static void test_matrix(void **s)
             good += hidden_ok(veh[v], spec, (unsigned)(2 * i + v + 1));
         }
     }
-    printf("matrix: %d of %d cases pass; %d of %d true values inside their 95 %% intervals\n", good, n, g_in95, g_values);
+    int miss = g_values - g_in95;
+    double tail = binomial_tail(g_values, miss, 0.05);
+    printf("matrix: %d of %d cases pass; %d of %d true values inside their 95 %% intervals (P(>= %d misses) = %.3f)\n", good, n,
+           g_in95, g_values, miss, tail);
     assert_int_equal(good, n);
-    assert_true(g_in95 >= 0.9 * g_values);
+    assert_true(tail >= 0.01);
 }
 
 static void test_quick(void **s)

@@ -14,21 +14,23 @@ from the manifest alone:
             accepted registry names ("expect.effects") is selected (pairs:
             both), on the right circuit where the manifest gives one;
   values    the true value of every fitted parameter of a named effect lies
-            inside its 95 % interval (reported per value: a 95 % interval
-            misses one value in twenty by design, so the test requires 90 %
-            coverage over the matrix and lists every miss).
+            inside its 95 % interval (reported per value; a 95 % interval
+            misses one value in twenty by design, so over the matrix the
+            number of misses must not be improbable for true 95 % intervals:
+            binomial tail P(X >= misses | n, 0.05) >= 1 %; every miss listed).
   Hidden effects that no shipped effect or base parameter expresses (names
   not in `airbrake effects` nor among diagnose's candidates) cannot be
   named: there the only honest verdict is "unexplained" (or one of the
   accepted ones when the manifest accepts "adequate" for a near-noise size).
 
 Prints one line per case and the success rate.  Exit 0 when every case
-passes and the interval coverage is >= 90 %, else 1.
+passes and the interval misses pass the binomial test, else 1.
 
 usage: test_diagnose_indep.py --cases tests/indep/cases.py --binary build/airbrake [--quick] [--only S] [--keep DIR]
 """
 import argparse
 import json
+import math
 import os
 import re
 import subprocess
@@ -156,12 +158,13 @@ def main():
             print("FAIL %-45s %s\n       hidden: %s\n       why: %s" % (case["id"], text, hidden, "; ".join(why)))
             misses.append(case["id"])
         good += ok
-    cov = nin / nval if nval else 1.0
-    print("\nindep: %d of %d cases pass (%.0f %%); %d of %d true values inside their 95 %% intervals; data in %s"
-          % (good, n, 100.0 * good / max(n, 1), nin, nval, d))
+    miss = nval - nin
+    tail = 1.0 - sum(math.comb(nval, i) * 0.05 ** i * 0.95 ** (nval - i) for i in range(miss))
+    print("\nindep: %d of %d cases pass (%.0f %%); %d of %d true values inside their 95 %% intervals (P(>= %d misses) = %.3g); "
+          "data in %s" % (good, n, 100.0 * good / max(n, 1), nin, nval, miss, tail, d))
     if misses:
         print("misses: " + ", ".join(misses))
-    return 0 if good == n and cov >= 0.9 else 1
+    return 0 if good == n and tail >= 0.01 else 1
 
 
 if __name__ == "__main__":

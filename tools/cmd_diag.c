@@ -418,13 +418,14 @@ static void shell_word(char *buf, size_t len, const char *w)
 static void cat(char *buf, size_t len, size_t *u, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 static void cat(char *buf, size_t len, size_t *u, const char *fmt, ...)
 {
-    if (*u >= len) return;
     va_list ap;
     va_start(ap, fmt);
-    int w = vsnprintf(buf + *u, len - *u, fmt, ap);
+    if (*u < len) {
+        int w = vsnprintf(buf + *u, len - *u, fmt, ap);   // NOLINT(clang-analyzer-valist.Uninitialized): va_start is above
+        if (w > 0) *u += (size_t)w;
+        if (*u >= len) *u = len - 1;
+    }
     va_end(ap);
-    if (w > 0) *u += (size_t)w;
-    if (*u >= len) *u = len - 1;
 }
 
 /* "airbrake compare --vehicle V [--mode M] [--set ...] [--pedal P] [--t0 S] --measured F"

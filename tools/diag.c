@@ -882,6 +882,7 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
 static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, diag_rank *out,
                   diag_progress_fn progress, void *user)
 {
+    if (nc <= 0) return 0;
     diag_rank *tmp = malloc((size_t)nc * sizeof *tmp);
     int *ok = calloc((size_t)nc, sizeof *ok);
     if (!tmp || !ok) { free(tmp); free(ok); return -1; }

@@ -363,7 +363,7 @@ int meas_read_csv_buf(const char *buf, size_t len, const char *src, const meas_m
                     /* a column named for a channel by --channel elsewhere is not taken by name */
                     if (k >= 0 && map && map->column[k]) k = -1;
                 }
-                if (k < 0) continue;
+                if (k < 0 || k >= MEAS_NCH) continue;
                 if (ur < 0) {
                     snprintf(err, errlen, "%s:%u: column %d '%s': unknown pressure unit (valid: %s)", src, lineno, c + 1,
                              cell, UNIT_LIST);

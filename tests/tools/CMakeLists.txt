@@ -9,3 +9,11 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/guide_extract.cmake)
 guide_extract(${PROJECT_SOURCE_DIR}/docs/effects.md ${CMAKE_CURRENT_BINARY_DIR}/guide _guide_effects)
 airbrake_test(test_effect_guide SOURCES test_effect_guide.c ${_guide_effects} LIBS airbrake_diag)
 add_test(NAME cli_stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stop.sh $<TARGET_FILE:airbrake>)
+
+# diagnose on measurements made by the independent implementation
+# (tests/indep, Python with numpy/scipy): active where tests/indep/cases.py exists
+if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
+  add_test(NAME test_diagnose_indep COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
+           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake>)
+  set_tests_properties(test_diagnose_indep PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 900)
+endif()

@@ -880,7 +880,7 @@ int airbrake_cmd_fit(int argc, char **argv)
               "                        effect's EFFECT.PARAM (airbrake effects; the --effect of that name, else added)\n"))
         return 2;
     /* other ways of choosing what to fit dispatch here, before --param is required */
-    if (!o.nparams) { fprintf(stderr, "airbrake fit: --param NAME is required (e.g. fbv.orifice_area or line_volume.volume)\n"); return 2; }
+    if (!o.nparams) { fprintf(stderr, "airbrake fit: --param NAME is required (e.g. fbv.inlet_area or line_volume.volume)\n"); return 2; }
     static diag_set S;
     memset(&S, 0, sizeof S);
     for (int i = 0; i < o.nparams; i++)

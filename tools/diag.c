@@ -546,7 +546,8 @@ void diag_cand_name(const diag_cand *c, char *buf, size_t len)
 }
 
 /* The base parameters a user would refit when a vehicle file is not
- * calibrated: valve orifice areas, the relay's opening pressure, the tank
+ * calibrated: valve orifice areas (the thesis mode's orifice_area, the
+ * physical mode's inlet_area), the relay's opening pressure, the tank
  * volumes and the chamber dead volumes.  Searched a factor 3 either side
  * of the file's value (inside the documented range); the chamber dead
  * volume only downwards (more volume is the effect line_volume: the same
@@ -555,7 +556,8 @@ void diag_cand_name(const diag_cand *c, char *buf, size_t len)
  * or later than the file says). */
 typedef struct calib_spec { const char *name; double down, up; int thesis_only, physical_only; } calib_spec;
 static const calib_spec calib[] = {
-    {"fbv.orifice_area", 3, 3, 0, 0},           {"relay.orifice_area", 3, 3, 0, 0},
+    {"fbv.orifice_area", 3, 3, 1, 0},           {"relay.orifice_area", 3, 3, 1, 0},
+    {"fbv.inlet_area", 3, 3, 0, 1},             {"relay.inlet_area", 3, 3, 0, 1},
     {"relay.threshold", 0, 0, 1, 0},            {"relay.crack", 0, 0, 0, 1},
     {"supply.tank_volume_front", 3, 3, 0, 0},   {"supply.tank_volume_rear", 3, 3, 0, 0},
     {"front_chamber.volume0", 3, 1, 0, 0},      {"rear_chamber.volume0", 3, 1, 0, 0},

@@ -125,7 +125,10 @@ late = [r for r in rows if float(r["time_s"]) >= 1000.3]
 assert late and all(r["HIL_Status.Status_FailSafe []"] == "1" and r["HIL_Status.Status_InputInvalid []"] == "1"
                     and int(r["HIL_Status.Status_InputErrors []"]) & 1 for r in late), late[:2]
 p = [r for r in csv.DictReader(open(sys.argv[1])) if r["message"] == "HIL_Pressures1" and float(r["time_s"]) >= 1000.9]
-assert p and float(p[-1]["HIL_Pressures1.ChamberPressFront [kPa]"]) < 20, p[-1]   # released, not braking at 80 %
+# released, not braking at 80 % (which holds ~550 kPa): the delivery lines vent the chambers in
+# about a second, so 0.7 s after the fail-safe the front is below 10 % of that and still falling
+front = [float(r["HIL_Pressures1.ChamberPressFront [kPa]"]) for r in p]
+assert p and front[-1] < 55 and front[-1] < front[0], p[-1]
 PY
 expect_err "bad-frames '0'" "$ab" replay --in "$d/stuck.log" --out "$d/x.log" --bad-frames 0
 expect_err "rate-min-pct '101'" "$ab" replay --in "$d/stuck.log" --out "$d/x.log" --rate-min-pct 101

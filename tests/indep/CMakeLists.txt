@@ -8,8 +8,15 @@ if(AIRBRAKE_PY3)
   # (measured: 2.4 mbar at the 1 ms step, 1.2 mbar at 0.1 ms)
   add_test(NAME indep_vs_airbrake COMMAND ${AIRBRAKE_PY3} ${CMAKE_CURRENT_SOURCE_DIR}/brake.py --compare-binary
            --binary $<TARGET_FILE:airbrake> --max-mbar 5)
+  # our physical mode (delivery lines, issue 10) against the independent one, serial and
+  # prototype, the standard application and a ramp-hold-release to rest, at --dt 0.1 ms:
+  # every channel within 5 mbar, R13 times within 0.5 ms (measured: 3.4 mbar, 0.1 ms).
+  # --lumped-port drop: the prototype's lumped rear line without relay.port_volume, as the
+  # binary behaves and README does not say (with it, our reading: 143 mbar on P_r, R13 rear +11 ms)
+  add_test(NAME indep_physical_vs_airbrake COMMAND ${AIRBRAKE_PY3} ${CMAKE_CURRENT_SOURCE_DIR}/physical.py
+           --compare-binary --binary $<TARGET_FILE:airbrake> --max-mbar 5 --max-r13-ms 0.5 --lumped-port drop)
   # every generated file read by `airbrake compare`; nothing hidden = noise
   add_test(NAME indep_cases_compare COMMAND ${AIRBRAKE_PY3} ${CMAKE_CURRENT_SOURCE_DIR}/check_cases.py --quick
            --binary $<TARGET_FILE:airbrake>)
-  set_tests_properties(indep_selfcheck indep_vs_airbrake indep_cases_compare PROPERTIES LABELS "indep;no-sanitize")
+  set_tests_properties(indep_selfcheck indep_vs_airbrake indep_physical_vs_airbrake indep_cases_compare PROPERTIES LABELS "indep;no-sanitize")
 endif()

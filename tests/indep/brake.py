@@ -94,8 +94,8 @@ def _quantity(text, where):
     return float(m.group(1)) * _UNITS[unit]
 
 
-def read_ini(path):
-    """{section: {key: value-string}}, following `base =` (a list of changes)."""
+def read_ini_own(path):
+    """{section: {key: (value-string, "file:line")}} of one file alone (no `base =`)."""
     secs = {}
     cur = None
     with open(path, encoding="utf-8") as fh:
@@ -109,12 +109,24 @@ def read_ini(path):
                 continue
             k, v = (s.strip() for s in line.split("=", 1))
             secs[cur][k] = (v, f"{path}:{ln}")
+    return secs
+
+
+def _base_path(path, secs):
+    """The file `base =` names, or None."""
     base = secs.get("vehicle", {}).get("base")
-    if base:
-        bpath = base[0]
-        if not bpath.endswith(".ini"):
-            bpath += ".ini"
-        full = read_ini(os.path.join(os.path.dirname(path), bpath))
+    if not base:
+        return None
+    b = base[0] if base[0].endswith(".ini") else base[0] + ".ini"
+    return os.path.join(os.path.dirname(path), b)
+
+
+def read_ini(path):
+    """{section: {key: value-string}}, following `base =` (a list of changes)."""
+    secs = read_ini_own(path)
+    bpath = _base_path(path, secs)
+    if bpath:
+        full = read_ini(bpath)
         for s, kv in secs.items():
             full.setdefault(s, {}).update(kv)
         return full
@@ -142,19 +154,37 @@ def load_vehicle(name):
     pipes = []
     for p in ("d8x1", "d10x1", "d12x1_5", "hose_1_2in"):
         pipes.append((q("pipes", p + "_diameter"), q("pipes", p + "_length")))
+    def line(sec):
+        """A delivery line (physical mode, README "Delivery lines"); None if the file has none."""
+        if sec not in s:
+            return None
+        return dict(d=q(sec, "diameter"), L=q(sec, "length"), count=q(sec, "count", 1.0),
+                    k=q(sec, "k_minor", 0.0), segments=int(q(sec, "segments", 1.0)))
+
+    # the base-most vehicle file (`base =` followed to its end)
+    bp = path
+    while True:
+        nxt = _base_path(bp, read_ini_own(bp))
+        if not nxt:
+            break
+        bp = nxt
+    root = os.path.splitext(os.path.basename(bp))[0]
     veh = dict(
-        name=s["vehicle"]["name"][0],
+        name=s["vehicle"]["name"][0], root=root,
+        lines={c: line(c + "_line") for c in ("front", "rear", "control")},
         p_supply=q("supply", "pressure"), v_tank_f=q("supply", "tank_volume_front"),
         v_tank_r=q("supply", "tank_volume_rear"),
         front=chamber("front_chamber"), rear=chamber("rear_chamber"),
         fbv=dict(area=q("fbv", "orifice_area"), cd=q("fbv", "discharge_coeff"),
                  pred=q("fbv", "predominance"), t_act=q("fbv", "actuation_time"),
-                 exh_area=q("fbv", "exhaust_area", 30e-6), band=q("fbv", "band", 0.3e5)),
+                 exh_area=q("fbv", "exhaust_area", 30e-6), band=q("fbv", "band", 0.3e5),
+                 inlet_area=q("fbv", "inlet_area", 0.0), port_volume=q("fbv", "port_volume", 0.0)),
         relay=dict(m=q("relay", "mass"), b=q("relay", "damping"), k=q("relay", "spring_rate"),
                    fpl=q("relay", "preload"), xmax=q("relay", "stroke_max"), area=q("relay", "piston_area"),
                    v0=q("relay", "volume0"), orifice=q("relay", "orifice_area"), cd=q("relay", "discharge_coeff"),
                    threshold=q("relay", "threshold"), crack=q("relay", "crack", 0.1e5),
-                   exh_area=q("relay", "exhaust_area", 56e-6), band=q("relay", "band", 0.3e5)),
+                   exh_area=q("relay", "exhaust_area", 56e-6), band=q("relay", "band", 0.3e5),
+                   inlet_area=q("relay", "inlet_area", 0.0), port_volume=q("relay", "port_volume", 0.0)),
         control_line=(q("control_line", "diameter"), q("control_line", "length")),
         pipes=pipes, front_share=q("pipes", "front_share", 0.5),
         p_atm=q("ambient", "pressure", 1.0133e5), T=q("ambient", "temperature", 298.0),

@@ -8,11 +8,15 @@ CLI (stable):
     --quick       a subset for development (every kind of case once)
     --only SUBSTR only the cases whose id contains SUBSTR
     --list        prints the case ids and exits
-    --physical-lines lumped|pipes
-                  the structure of the phys_* cases: "lumped" (default; the
-                  physical mode of README at a4cecc1) or "pipes" (delivery
-                  lines as Darcy pipes, issue 10; physical.py's own default
-                  geometry, which a calibrated vehicle file may not share)
+    --physical-lines delivery|lumped|pipes
+                  the structure of the phys_* cases: "delivery" (default; the
+                  physical mode of main after issue 10: the delivery lines
+                  of the vehicle files, physical.py lines="delivery", the
+                  model's segment counts, a lumped line without the valve's
+                  delivery chamber as `airbrake sim` behaves), "lumped" (the
+                  physical mode of README at a4cecc1) or "pipes" (one Darcy
+                  pipe per line, physical.py's own geometry).  The
+                  phys_*_mismatch_lumped* cases are always "lumped" data.
   Deterministic: the same arguments give the same files (fixed seeds).
   Exit 0, or 1 with a message.
 
@@ -24,8 +28,9 @@ manifest.json (stable; "format": 1):
    "id"             unique name, also the file stem
    "file"           the CSV, relative to the manifest
    "vehicle"        serial | prototype  (built-in vehicle; serial = vehicle 1)
-   "mode"           the structure that made the data: "thesis" (the thesis
-                    convention of brake.py) | "physical" (physical.py)
+   "mode"           the convention that made the data: "thesis" (the thesis
+                    convention of brake.py) | "physical" (physical.py; which
+                    structure of it: "structure")
    "structure"      one line saying what that structure is
    "diagnose_mode"  the mode to run `airbrake diagnose --mode` in
    "kind"           none | single | pair | mismatch
@@ -220,7 +225,8 @@ def singles(vehicle, size, mode="thesis"):
         # thesis: P_th_rv just below P_st; "opens at 0.5 bar, not 6.6" (issue 11)
         early, late = (0.5e5 if r else p_th - 0.1e5), p_th + (0.06e5 if r else 0.02e5)
     s = [
-        ("dead_time_front", hidden("dead_time", "front", delay_s=0.030 if r else 0.008)),
+        # near noise: 8 ms (thesis), 5 ms (physical: its delivery lines make a front delay steeper)
+        ("dead_time_front", hidden("dead_time", "front", delay_s=0.030 if r else (0.005 if mode == "physical" else 0.008))),
         ("dead_time_rear", hidden("dead_time", "rear", delay_s=0.040 if r else 0.002)),
         ("relay_early", hidden("relay_opening", "rear", opening_pa=early)),
         ("relay_late", hidden("relay_opening", "rear", opening_pa=late)),
@@ -263,7 +269,8 @@ SINGLE_PROFILE = {
 }
 
 
-PHYSICAL_LINES = ["lumped"]          # --physical-lines
+PHYSICAL_LINES = ["delivery"]        # --physical-lines
+LUMPED_PORT = "drop"                 # lines="delivery": a lumped line as `airbrake sim` (tests/indep/README.md)
 
 
 def build_cases(quick=False):
@@ -271,12 +278,12 @@ def build_cases(quick=False):
     seed = 1000
 
     def add(cid, vehicle, hs, kind, size, profile, diagnose_mode="thesis", common_delay=False, mode="thesis",
-            **daq_over):
+            lines=None, **daq_over):
         nonlocal seed
         seed += 1
         cases.append(dict(id=cid, vehicle=vehicle, hidden=hs, kind=kind, size=size, profile=profile,
                           daq_over=daq_over, mode=mode, diagnose_mode=diagnose_mode, seed=seed,
-                          common_delay=common_delay))
+                          common_delay=common_delay, lines=lines or PHYSICAL_LINES[0]))
 
     for v in ("serial", "prototype"):
         add(f"{v}_none_A", v, [], "none", "none", "A")
@@ -312,8 +319,8 @@ def build_cases(quick=False):
         if not quick:
             add(f"{v}_mismatch_lining_wear_front", v, [hidden("lining_wear", "front", extra_stroke_m=0.006)],
                 "mismatch", "realistic", "B", diagnose_mode="physical")
-    # the physical mode (physical.py: the structure of README at a4cecc1,
-    # pipes lumped with the chambers, no delivery lines)
+    # the physical mode (physical.py, --physical-lines: by default the
+    # delivery lines of main after issue 10)
     P = dict(mode="physical", diagnose_mode="physical")
     for v in ("serial", "prototype"):
         if quick and v == "prototype":
@@ -328,7 +335,7 @@ def build_cases(quick=False):
                 continue
             if quick and (v == "prototype" or name not in ("lining_wear_front", "relay_early")):
                 continue
-            if name == "pipe_front" and PHYSICAL_LINES[0] == "pipes":
+            if name == "pipe_front" and PHYSICAL_LINES[0] != "lumped":
                 continue                # the lines are pipes already
             # the physical relay can open at most 0.1 bar earlier (crack 0.1 -> 0): record it quietly
             prof = "A" if name == "relay_early" else SINGLE_PROFILE[name]
@@ -347,6 +354,18 @@ def build_cases(quick=False):
         if quick and v == "prototype":
             continue
         add(f"phys_{v}_mismatch_none", v, [], "mismatch", "none", "A", mode="physical", diagnose_mode="thesis")
+    # data of the old physical structure (README at a4cecc1: no delivery
+    # lines, [pipes] lumped with the chambers) diagnosed in today's physical mode
+    if PHYSICAL_LINES[0] != "lumped":
+        for v in ("serial", "prototype"):
+            if quick and v == "prototype":
+                continue
+            add(f"phys_{v}_mismatch_lumped_none", v, [], "mismatch", "none", "A" if v == "serial" else "B",
+                mode="physical", diagnose_mode="physical", lines="lumped")
+        if not quick:
+            add("phys_serial_mismatch_lumped_lining_wear_front", "serial",
+                [hidden("lining_wear", "front", extra_stroke_m=0.006)], "mismatch", "realistic", "D",
+                mode="physical", diagnose_mode="physical", lines="lumped")
     return cases
 
 
@@ -358,17 +377,26 @@ _BASE = {}
 
 STRUCTURE = {
     "thesis": "thesis convention (brake.ThesisModel; thesis-notes.md)",
-    "physical": "physical mode as README at a4cecc1 (physical.PhysicalModel): [pipes] lumped with the "
-                "chambers, no delivery lines; R13 ramp pedal, full travel over 0.2 s from t = 0, held",
+    "delivery": "physical mode with the delivery lines of the vehicle files as main after issue 10 "
+                "(physical.PhysicalModel, lines='delivery', the model's segment counts, lumped_port='drop'); "
+                "R13 ramp pedal, full travel over 0.2 s from t = 0, held",
+    "lumped": "physical mode as README at a4cecc1 (physical.PhysicalModel, lines='lumped'): [pipes] lumped "
+              "with the chambers, no delivery lines; R13 ramp pedal, full travel over 0.2 s from t = 0, held",
+    "pipes": "physical mode with one Darcy pipe per line (physical.PhysicalModel, lines='pipes', its own "
+             "geometry); R13 ramp pedal",
 }
 
 
-def _trajectory(vehicle, fx, t_end, mode):
+def _structure(case):
+    return STRUCTURE["thesis" if case["mode"] == "thesis" else case["lines"]]
+
+
+def _trajectory(vehicle, fx, t_end, mode, lines):
     veh = brake.load_vehicle(vehicle)
     if mode == "thesis":
         model = brake.ThesisModel(veh, fx)
     else:
-        model = physical.PhysicalModel(veh, fx, lines=PHYSICAL_LINES[0])
+        model = physical.PhysicalModel(veh, fx, lines=lines, lumped_port=LUMPED_PORT)
     return model, brake.simulate(model, t_end=t_end)
 
 
@@ -377,12 +405,12 @@ def generate(case, outdir):
     d = make_daq(case["profile"], **case["daq_over"])
     fx, chain = apply_hidden(case["hidden"], vehicle)
     t_end = d.duration_s + 0.05
-    model, tr = _trajectory(vehicle, fx, t_end, case["mode"])
+    model, tr = _trajectory(vehicle, fx, t_end, case["mode"], case["lines"])
     ts, samp = daqm.measured(tr.outputs, chain, d)
     # the effects' own size: the same recording without them, noise-free
-    key = (vehicle, case["mode"], d.pretrigger_s, d.duration_s, d.rate_hz)
+    key = (vehicle, case["mode"], case["lines"], d.pretrigger_s, d.duration_s, d.rate_hz)
     if key not in _BASE:
-        m0, tr0 = _trajectory(vehicle, brake.Effects(), t_end, case["mode"])
+        m0, tr0 = _trajectory(vehicle, brake.Effects(), t_end, case["mode"], case["lines"])
         _BASE[key] = daqm.measured(tr0.outputs, daqm.Chain(), daqm.Daq(**{**d.__dict__, "channels": daqm.CHANNELS}))
     base = _BASE[key][1]
     diffs = np.concatenate([samp[c] - base[c] for c in d.channels]) / 1e5
@@ -405,7 +433,7 @@ def generate(case, outdir):
         verdict = ["adequate", "explained"]
     else:
         verdict = ["explained"]
-    return dict(id=case["id"], file=fname, vehicle=vehicle, mode=case["mode"], structure=STRUCTURE[case["mode"]],
+    return dict(id=case["id"], file=fname, vehicle=vehicle, mode=case["mode"], structure=_structure(case),
                 diagnose_mode=case["diagnose_mode"],
                 kind=case["kind"], size=case["size"], hidden=hs,
                 expect=dict(verdict=verdict, effects=expect_fx), common_delay=case["common_delay"],
@@ -419,13 +447,10 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="a subset for development")
     ap.add_argument("--only", default=None, help="only case ids containing this")
     ap.add_argument("--list", action="store_true", help="list the case ids")
-    ap.add_argument("--physical-lines", choices=("lumped", "pipes"), default="lumped",
+    ap.add_argument("--physical-lines", choices=("delivery", "lumped", "pipes"), default="delivery",
                     help="structure of the phys_* cases")
     a = ap.parse_args(argv)
     PHYSICAL_LINES[0] = a.physical_lines
-    if a.physical_lines == "pipes":
-        STRUCTURE["physical"] = ("physical mode with delivery lines as Darcy pipes (physical.PhysicalModel, "
-                                 "lines='pipes', its default geometry); R13 ramp pedal")
     cases = build_cases(a.quick)
     if a.only:
         cases = [c for c in cases if a.only in c["id"]]

@@ -31,8 +31,11 @@ of model/model.h; not from the C code.
     friction blend and root finder); P_21 / P_22 at the valve.  Segments:
     segments="model" (default) the counts README says the model takes with
     the calibrated files (MODEL_SEGMENTS; 0 = the line lumped with its
-    chambers), "file" the files' `segments` (3 / 3 / 2: 4-18 ms off in the
-    R13 times, up to 0.23 bar: the model's counts are not converged).
+    chambers), "file" the files' `segments` (3 / 3 / 2), or a dict.  The
+    model's counts are not converged: against 8 nodes per line they are
+    up to 0.15 bar (serial P_f) / 0.26 bar (prototype P_r) off, R13 times
+    serial 4.5 / 6.2 ms, prototype 1.9 / 19.7 ms (11.5 of it the dropped
+    delivery chamber, below).
     lumped_port="keep" (default: a lumped line's far node still holds the
     valve's delivery chamber) or "drop" (as `airbrake sim` behaves).
   - lines="lumped" (README at a4cecc1; data of a different structure): the [pipes] volume less

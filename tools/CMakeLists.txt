@@ -12,23 +12,6 @@ target_include_directories(airbrake_diag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # airbrake_rt for the built-in DBC and map only (rt_default_*_text), so that nothing is read from the source tree
 target_link_libraries(airbrake_diag PUBLIC airbrake_model airbrake_dbc airbrake_canlog airbrake_rt ${NLOPT_LIBRARY} Threads::Threads m)
 target_compile_definitions(airbrake_diag PRIVATE _POSIX_C_SOURCE=200809L)
-# fields of ab_effect_def that the effects layer adds (test size, thesis-mode
-# ranges): used when present, checked at every configure
-include(CheckStructHasMember)
-set(CMAKE_REQUIRED_INCLUDES ${PROJECT_SOURCE_DIR}/model)
-foreach(_m test_spec thesis_range)
-  unset(AIRBRAKE_FX_HAS_${_m} CACHE)
-  check_struct_has_member("struct ab_effect_def" ${_m} effect.h AIRBRAKE_FX_HAS_${_m} LANGUAGE C)
-  if(AIRBRAKE_FX_HAS_${_m})
-    target_compile_definitions(airbrake_diag PUBLIC AIRBRAKE_FX_HAS_${_m})
-  endif()
-endforeach()
-unset(AIRBRAKE_FX_HAS_channels CACHE)
-check_struct_has_member("struct ab_effect_inst" channels effect.h AIRBRAKE_FX_HAS_channels LANGUAGE C)
-if(AIRBRAKE_FX_HAS_channels)
-  target_compile_definitions(airbrake_diag PUBLIC AIRBRAKE_FX_HAS_channels)
-endif()
-unset(CMAKE_REQUIRED_INCLUDES)
 if(NOT AIRBRAKE_SANITIZE)
   target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose
 endif()

@@ -854,7 +854,7 @@ static int fit_target(diag_opts *o, const char *name, diag_target *tg)
             x.circuit = circ[c];
             for (int q = 0; q < e->n_params; q++) {
                 double lo, hi;
-                diag_param_range(e, q, o->m.mode, &lo, &hi);
+                ab_effect_param_range(e, q, o->m.mode, &lo, &hi);
                 x.p[q] = fmin(fmax(e->params[q].def, lo), hi);
             }
             if (ab_model_init(&m, &o->m.par, o->m.mode, &x, 1, err, sizeof err) == 0) {
@@ -865,7 +865,7 @@ static int fit_target(diag_opts *o, const char *name, diag_target *tg)
         if (fi < 0) { fprintf(stderr, "airbrake fit: --param '%s': the model refuses %s on any circuit: %s\n", name, e->name, err); return -1; }
     }
     double lo, hi;
-    diag_param_range(e, j, o->m.mode, &lo, &hi);
+    ab_effect_param_range(e, j, o->m.mode, &lo, &hi);
     *tg = (diag_target){.fx_i = fi, .fx_p = j, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
     return 0;
 }

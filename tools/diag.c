@@ -575,7 +575,6 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
         int nfit = 0;
         for (int j = 0; j < d->n_params; j++) nfit += d->params[j].fit != 0;
         if (!nfit) continue;
-#ifdef AIRBRAKE_FX_HAS_channels
         /* measured-output effects: every circuit, on all its channels, its
          * chambers or its valve ports (a sensor fault is per channel group) */
         if (ab_effect_kind_of(d) == AB_KIND_MEASURE) {
@@ -589,14 +588,13 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
                     cd.fx.channels = groups[g];
                     for (int j = 0; j < d->n_params; j++) {
                         double lo, hi;
-                        diag_param_range(d, j, mode, &lo, &hi);
+                        ab_effect_param_range(d, j, mode, &lo, &hi);
                         cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
                     }
                     if (ab_model_init(m, par, mode, &cd.fx, 1, err, sizeof err) == 0 && n < max) out[n++] = cd;
                 }
             continue;
         }
-#endif
         int ok[3];
         for (int c = 0; c < 3; c++) {
             diag_cand cd;
@@ -605,7 +603,7 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
             cd.fx.circuit = circ[c];
             for (int j = 0; j < d->n_params; j++) {
                 double lo, hi;
-                diag_param_range(d, j, mode, &lo, &hi);
+                ab_effect_param_range(d, j, mode, &lo, &hi);
                 cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
             }
             ok[c] = ab_model_init(m, par, mode, &cd.fx, 1, err, sizeof err) == 0;
@@ -686,20 +684,6 @@ static const char *find_hint(const char *a, const char *b)
 
 static const char *cand_kind(const diag_cand *c) { return c->vp ? c->vp->key : c->fx.def->name; }
 
-void diag_param_range(const ab_effect_def *d, int j, ab_mode mode, double *lo, double *hi)
-{
-    *lo = d->params[j].min;
-    *hi = d->params[j].max;
-#ifdef AIRBRAKE_FX_HAS_thesis_range
-    if (mode == AB_MODE_THESIS && d->thesis_range) {
-        *lo = d->thesis_range[j][0];
-        *hi = d->thesis_range[j][1];
-    }
-#else
-    (void)mode;
-#endif
-}
-
 /* ---- models built of selected items ---- */
 
 static void set_init(diag_set *S, const ab_params *par, ab_mode mode)
@@ -733,7 +717,7 @@ static int set_add(diag_set *S, const diag_cand *c, int known)
         for (int j = 0; j < d->n_params; j++) {
             if (!d->params[j].fit) continue;
             double lo, hi;
-            diag_param_range(d, j, S->mode, &lo, &hi);
+            ab_effect_param_range(d, j, S->mode, &lo, &hi);
             S->tg[S->nt++] = (diag_target){.fx_i = S->nfx, .fx_p = j, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
         }
         s->fx_index = S->nfx;

@@ -271,9 +271,6 @@ typedef struct diag_report {
 
 _Static_assert(offsetof(diag_rank, fx) == offsetof(diag_cand, fx), "diag_rank mirrors diag_cand");
 
-/* The fit range of an effect's parameter j in a mode (the effect's thesis
- * range where it declares one). */
-void diag_param_range(const ab_effect_def *d, int j, ab_mode mode, double *lo, double *hi);
 
 /* Every registered effect with a fitted parameter, on every circuit it
  * can act on, and (miscalibration) the base parameters a user would

@@ -38,27 +38,8 @@ static diag_problem P;
 static diag_report rep;
 static unsigned g_channels;   /* 0: all six */
 
-/* The effect at its documented test size: the definition's test_spec where
- * the effects layer declares it; before that, this table of the realistic
- * sizes from the effects' doc comments -- pipe K 40, 0.5 L of hose (8 m of
- * 12x1.5), 30 ms (10 m of line), 6 mm of wear, a 0.5 mm2 audible leak,
- * n = 1.25, +0.3 bar relay crack. */
-static const char *test_spec_of(const ab_effect_def *d)
-{
-#ifdef AIRBRAKE_FX_HAS_test_spec
-    return d->test_spec;
-#else
-    static const char *const sizes[][2] = {
-        {"pipe_friction", "pipe_friction:circuit=front,k_loss=40"}, {"line_volume", "line_volume:circuit=front,volume=0.5L"},
-        {"transport_delay", "transport_delay:circuit=front,tau=30ms"},
-        {"lining_wear", "lining_wear:circuit=front,extra_stroke=6mm"}, {"leak", "leak:circuit=front,area=0.5mm2"},
-        {"polytropic", "polytropic:circuit=front,n=1.25"}, {"relay_crack", "relay_crack:circuit=rear,crack=0.3bar"},
-    };
-    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
-        if (strcmp(sizes[i][0], d->name) == 0) return sizes[i][1];
-    return NULL;
-#endif
-}
+/* The effect at its documented test size (ab_effect_def.test_spec). */
+static const char *test_spec_of(const ab_effect_def *d) { return d->test_spec; }
 
 static void run_mode(const char *vehicle, ab_mode mode, const char *set, const char *const *specs, int nspec, unsigned seed,
                      measurement *m)

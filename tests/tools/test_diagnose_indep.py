@@ -29,6 +29,7 @@ passes and the interval misses pass the binomial test, else 1.
 usage: test_diagnose_indep.py --cases tests/indep/cases.py --binary build/airbrake [--quick] [--only S] [--keep DIR]
 """
 import argparse
+import concurrent.futures
 import json
 import math
 import os
@@ -126,6 +127,7 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only")
     ap.add_argument("--keep")
+    ap.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1, help="cases diagnosed at once")
     a = ap.parse_args()
     d = a.keep or tempfile.mkdtemp(prefix="airbrake-indep-")
     gen = ["/usr/bin/python3", a.cases, "--out", d] + (["--quick"] if a.quick else []) + (["--only", a.only] if a.only else [])
@@ -137,9 +139,11 @@ def main():
     names = shipped_effects(a.binary)
     n = good = nval = nin = 0
     misses = []
-    for case in man["cases"]:
+    # the cases are independent: diagnose them side by side, report in order
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+        results = list(pool.map(lambda c: diagnose(a.binary, c, d), man["cases"]))
+    for case, (res, err) in zip(man["cases"], results):
         n += 1
-        res, err = diagnose(a.binary, case, d)
         if res is None:
             print("FAIL %-45s diagnose: %s" % (case["id"], err))
             misses.append(case["id"])

@@ -231,6 +231,105 @@ extern const dbc_quantity rt_output_quantities[RT_OUT_COUNT];
 extern const char rt_default_dbc_text[];
 extern const char rt_default_map_text[];
 
+/* ---- Fault scenario (--scenario FILE) ------------------------------------------
+ *
+ * A timed fault script, parsed once before the loop starts into a fixed table
+ * (rt_scenario; no heap): rt_node_init resolves it, the cycle switches the
+ * faults at their scheduled model time (tick ceil(t / period); the model has
+ * been stepped to that tick when the fault takes effect) with no allocation.
+ * Same input + same scenario = the same output, byte for byte (replay).
+ *
+ * One event per line; '#' starts a comment; blank lines are skipped:
+ *   TIME ACTION
+ *   TIME     NUMBER [s|ms] (a bare number is seconds; "1.5 s", "1.5s", "1500 ms");
+ *            decimal only; times must not decrease from line to line
+ *   ACTION   leak CIRCUIT area=AREA        chambers of the circuit leak (effect leak, 0 .. 2 mm2)
+ *          | leak_tank CIRCUIT area=AREA   the circuit's supply tank leaks (leak_tank, 0 .. 5 mm2)
+ *          | leak_control area=AREA        the relay control line leaks (leak_control, 0 .. 0.5 mm2)
+ *          | loss CIRCUIT                  loss of one circuit (R13 "failure of a part of the
+ *                                          transmission"): a severed delivery line, effect
+ *                                          `burst` (registered by rt/, rt_fault.c) at
+ *                                          RT_LOSS_AREA_M2 per chamber (leak's range stops at 2 mm2)
+ *          | sensor CHANNEL offset=PRESSURE   reading + offset (effect sensor_offset, +-1.2 bar)
+ *          | sensor CHANNEL gain=NUMBER       reading x gain (effect sensor_gain, 0.5 .. 2)
+ *          | sensor CHANNEL stuck          every signal carrying the channel holds the value it
+ *                                          had when the fault switched on (the model goes on)
+ *          | sensor CHANNEL error|na       J1939 "error" / "not available" raw value (0xFE.. /
+ *                                          0xFF..) in every signal carrying the channel
+ *          | drop MESSAGE                  the output message is not sent (dropout)
+ *          | ramp FAULT PARAM=A..B over DURATION
+ *                                          FAULT one of leak CIRCUIT, leak_tank CIRCUIT,
+ *                                          leak_control, sensor CHANNEL; linear from A to B
+ *                                          (B's unit applies to a bare A), then holds B
+ *          | clear FAULT                   FAULT as above without a value (sensor CHANNEL clears
+ *                                          all of the channel's faults) | clear all
+ *   CIRCUIT  front | rear
+ *   CHANNEL  front | rear | p22 | p21 | control | tank_front | tank_rear (ab_channel_names)
+ * Errors name FILE:LINE:COLUMN, the token and what is valid.  Physical
+ * faults are effect instances (model/effect.h) enabled at init at a neutral
+ * size (area 0, offset 0, gain 1) and switched with ab_model_effect_set, so
+ * the air account still closes; stuck / error / na / drop act on the frame
+ * in the rt layer before sending (not effects: they are not a reading of
+ * the model but of the bus).  At most RT_SCN_MAX_EVENTS events and
+ * RT_SCN_MAX_FAULTS distinct faults; together with the vehicle's effects at
+ * most AB_MAX_EFFECTS instances.  Status_FaultsActive says how many faults
+ * are on, Status_FaultSwitched that one switched since the previous status
+ * frame (so the record and replay's output show when); stats.fault_switches
+ * counts the switches.
+ */
+#define RT_SCN_MAX_EVENTS 128
+#define RT_LOSS_AREA_M2 23e-6   /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
+#define RT_SCN_MAX_FAULTS 16
+#define RT_SCN_NAME 64
+
+typedef enum rt_fault_kind {
+    RT_FK_LEAK, RT_FK_LEAK_TANK, RT_FK_LEAK_CONTROL, RT_FK_LOSS, RT_FK_OFFSET, RT_FK_GAIN, RT_FK_STUCK,
+    RT_FK_ERROR, RT_FK_NA, RT_FK_DROP, RT_FK_KINDS
+} rt_fault_kind;
+
+typedef struct rt_fault {
+    rt_fault_kind kind;
+    int where;                   /* circuit (0 front, 1 rear), channel (AB_CH_*), or -1 */
+    char msg[RT_SCN_NAME];       /* drop: the message's name */
+    /* resolved by rt_node_init */
+    int inst[2];                 /* effect instances in the model, -1 none */
+    int tx;                      /* drop: index in rt_node.tx */
+    int q;                       /* stuck/error/na: RT_OUT_* quantity */
+    /* state (the cycle) */
+    bool active;
+    double value;                /* SI, the effect parameter now */
+    double ramp_a, ramp_b;
+    int64_t ramp_t0, ramp_ticks; /* ramp: from tick ramp_t0 over ramp_ticks; 0 = no ramp */
+    double held;                 /* stuck: the value frozen, SI */
+    bool held_set;
+} rt_fault;
+
+typedef enum rt_event_op { RT_EV_SET, RT_EV_RAMP, RT_EV_CLEAR, RT_EV_CLEAR_ALL } rt_event_op;
+
+typedef struct rt_event {
+    int64_t t_ns;                /* from tick 0 */
+    int64_t tick;                /* resolved: ceil(t / period) */
+    rt_event_op op;
+    int fault;                   /* index in rt_scenario.fault; -1 for clear all / clear sensor CHANNEL */
+    int clear_channel;           /* clear sensor CHANNEL: the channel, else -1 */
+    double a, b;                 /* SET: a; RAMP: a..b */
+    int64_t dur_ns;
+    int line;
+} rt_event;
+
+typedef struct rt_scenario {
+    char file[128];
+    int n_events, n_faults;
+    rt_event ev[RT_SCN_MAX_EVENTS];
+    rt_fault fault[RT_SCN_MAX_FAULTS];
+    int next;                    /* the cycle: next event to apply */
+} rt_scenario;
+
+/* Parse a scenario from text (`name` is used in messages) or from a file
+ * (a regular file of at most 1 MiB).  0, or -1 with "NAME:LINE:COL: ..." */
+int rt_scenario_parse(const char *text, size_t len, const char *name, rt_scenario *s, char *err, size_t errlen);
+int rt_scenario_load(const char *path, rt_scenario *s, char *err, size_t errlen);
+
 typedef struct rt_config {
     uint32_t period_us;          /* cycle period [RT_DEFAULT_PERIOD_US] */
     int prio;                    /* SCHED_FIFO priority 1..99, 0 = normal policy [80] */
@@ -250,6 +349,7 @@ typedef struct rt_config {
     FILE *record;                /* candump log of every frame, NULL = none */
     const char *record_ifname;   /* interface name written in the record ["vcan0"] */
     uint32_t record_flush_ms;    /* the record writer write()s its whole lines at least this often [20] */
+    const rt_scenario *scenario; /* timed faults (see "Fault scenario"), copied at init; NULL = none */
 } rt_config;
 
 void rt_config_defaults(rt_config *c);
@@ -300,6 +400,7 @@ typedef struct rt_stats {
     uint64_t tp_bad_size;       /* transport: odd-sized datagrams */
     uint64_t tp_kernel_drops;   /* transport: kernel receive-queue drops */
     uint64_t record_pushed, record_written, record_dropped;
+    uint64_t fault_switches;    /* scenario events applied (faults switched on, off, ramps started) */
     bool sched_fifo, mem_locked, cpu_pinned;
     bool input_timeout;         /* now */
     bool input_invalid;         /* now: a source is disqualified by the input monitor */
@@ -340,6 +441,7 @@ typedef struct rt_source {
 typedef struct rt_status_sigs {
     long running, fault, timeout, source, overruns, step_max, alive, checksum;
     long failsafe, invalid, input_errors, late, watchdog;
+    long faults_active, fault_switched;
 } rt_status_sigs;
 
 /* Kinds of bad input frames: bit numbers of Status_InputErrors. */
@@ -376,6 +478,9 @@ typedef struct rt_node {
     double pedal_hold[RT_IN_COUNT];
     unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
     bool latch_failsafe, latch_invalid, latch_late, latch_watchdog; /* since the last status frame */
+    bool latch_fault_switched;   /* a fault switched since the last status frame */
+    rt_scenario scn;             /* the scenario (a copy), n_events 0 = none */
+    ab_effect_inst fx_all[AB_MAX_EFFECTS]; /* the vehicle's effects + the scenario's */
     bool real_clock;             /* stamp sends with CLOCK_REALTIME (rt_start sets it) */
     struct can_rx_frame rx[RT_RX_BATCH];
     rt_stats stats;

@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "rt.h"
+#include "rt_fault.h"
 
 const dbc_quantity rt_input_quantities[RT_IN_COUNT] = {
     [RT_IN_PEDAL_TRAVEL_PCT] = {"pedal_travel_pct", "%"},
@@ -171,6 +172,14 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                  "minimum %u %% (valid 0 .. 100)", cfg->counter_max_delta, cfg->bad_frames_failsafe, cfg->rate_min_pct);
         return -1;
     }
+    int nfx_all = 0;
+    if (cfg->scenario != NULL) {
+        n->scn = *cfg->scenario;
+        if (rt_fault_prepare(&n->scn, fx, n_fx, n->fx_all, &nfx_all, err, errlen) != 0)
+            return -1;
+        fx = n->fx_all;
+        n_fx = nfx_all;
+    }
     if (ab_model_init(&n->model, params, mode, fx, n_fx, err, errlen) != 0)
         return -1;
     n->period_ns = (int64_t)cfg->period_us * 1000;
@@ -210,7 +219,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                                      find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum"),
                                      find_suffix(m, "FailSafe"), find_suffix(m, "InputInvalid"),
                                      find_suffix(m, "InputErrors"), find_suffix(m, "LateCycle"),
-                                     find_suffix(m, "Watchdog")};
+                                     find_suffix(m, "Watchdog"), find_suffix(m, "FaultsActive"),
+                                     find_suffix(m, "FaultSwitched")};
         }
     }
     for (int i = 0; i < n->n_tx; i++) {
@@ -220,6 +230,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                      l ? "; " : "", n->tx[i].msg->name);
         }
     }
+    if (n->scn.n_events > 0 && rt_fault_resolve(n, err, errlen) != 0)
+        return -1;
     if (cfg->record != NULL) {
         if (cfg->record_flush_ms < 1 || cfg->record_flush_ms > 10000) {
             snprintf(err, errlen, "record flush interval %u ms: valid 1 .. 10000 ms", cfg->record_flush_ms);
@@ -547,6 +559,10 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
         v[st->late] = n->latch_late ? 1.0 : 0.0;
     if (st->watchdog >= 0)
         v[st->watchdog] = n->latch_watchdog ? 1.0 : 0.0;
+    if (st->faults_active >= 0)
+        v[st->faults_active] = (double)rt_fault_active_count(n);   /* the codec saturates */
+    if (st->fault_switched >= 0)
+        v[st->fault_switched] = n->latch_fault_switched ? 1.0 : 0.0;
     if (st->step_max >= 0)
         v[st->step_max] = ceil((double)n->step_max_ns / 1000.0);
     if (st->alive >= 0) {
@@ -572,6 +588,11 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
 {
     ab_output o;
     ab_model_output(&n->model, &o);
+    double qv[RT_OUT_COUNT];
+    for (int q = 0; q < RT_OUT_COUNT; q++)
+        qv[q] = out_value(&o, q);
+    if (n->scn.n_faults > 0)
+        rt_fault_outputs(n, qv);
     for (int i = 0; i < n->n_tx; i++) {
         rt_tx_msg *x = &n->tx[i];
         if (x->cycle_ticks == 0 || (uint64_t)k < x->next_due_tick)
@@ -580,7 +601,7 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
         double v[RT_MAX_SIGNALS];
         for (size_t s = 0; s < m->n_signals; s++) {
             int q = x->quantity[s];
-            v[s] = q >= 0 ? out_value(&o, q) / x->si_per_unit[s] : 0.0;
+            v[s] = q >= 0 ? qv[q] / x->si_per_unit[s] : 0.0;
         }
         if (x->is_status)
             fill_status(n, m, v);
@@ -598,13 +619,29 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                     if (x->quantity[si] >= 0)
                         (void)dbc_raw_insert(&m->signals[si], j1939_error_raw(m->signals[si].length_bits), f.data, len);
             }
+            if (n->scn.n_faults > 0 && !x->is_status) {   /* scenario: J1939 error / not available */
+                for (size_t si = 0; si < m->n_signals; si++) {
+                    int raw = x->quantity[si] >= 0 ? rt_fault_raw(n, x->quantity[si]) : 0;
+                    unsigned bits = m->signals[si].length_bits;
+                    if (raw == 1)
+                        (void)dbc_raw_insert(&m->signals[si], j1939_error_raw(bits), f.data, len);
+                    else if (raw == 2)
+                        (void)dbc_raw_insert(&m->signals[si], bits >= 64 ? ~(uint64_t)0 : (1ull << bits) - 1u, f.data,
+                                             len);
+                }
+            }
             if (x->is_status && n->st.checksum >= 0) {
                 const dbc_signal *cs = &m->signals[n->st.checksum];
                 (void)dbc_raw_insert(cs, checksum_of(cs, f.data, len), f.data, len);
             }
             f.can_id = m->id | (m->extended ? CAN_EFF_FLAG : 0u);
             f.len = (uint8_t)len;
-            int r = can_transport_send(t, &f);
+            int r = n->scn.n_faults > 0 && rt_fault_dropped(n, i) ? -2 : can_transport_send(t, &f);
+            if (r == -2) {   /* scenario: message dropout (not sent, not counted as sent) */
+                uint64_t c = x->cycle_ticks;
+                x->next_due_tick += ((uint64_t)k - x->next_due_tick) / c * c + c;
+                continue;
+            }
             if (r == 0) {
                 n->stats.tx_busy++;
                 continue;   /* retry next cycle, with fresh values */
@@ -623,6 +660,7 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                     n->latch_invalid = n->stats.input_invalid;
                     n->latch_late = false;
                     n->latch_watchdog = false;
+                    n->latch_fault_switched = false;
                 }
                 if (n->in_pending_ts_ns != 0) {
                     int64_t now = wall_ns;
@@ -694,6 +732,9 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
 
     /* 2. the pedal, or its fail-safe */
     choose_input(n, k);
+
+    /* 2b. the scenario's faults due at this model time */
+    rt_fault_cycle(n);
 
     /* 3. the model, for the time that passed (bounded: at most
      * RT_MAX_CATCHUP_US / AB_MAX_DT_S = 10 steps) */

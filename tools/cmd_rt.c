@@ -26,11 +26,15 @@ static const char rt_usage[] =
     "  late cycles (rt/rt.h): the missed time is stepped (catch-up) or dropped\n"
     "  --catchup step|skip   step the model over the missed time, or only one period [step]\n"
     "  --max-catchup-ms N    most model time one late cycle catches up, 1 period .. 1000 ms [100]\n"
-    "  --watchdog-periods N  a cycle that missed N periods sends J1939 error values once, 0 = off [0]\n";
+    "  --watchdog-periods N  a cycle that missed N periods sends J1939 error values once, 0 = off [0]\n"
+    "  --scenario FILE       timed faults, one per line: '1.5 s leak front area=2mm2', '3 s sensor p22 stuck',\n"
+    "                        '4 s clear leak front', '2 s ramp leak rear area=0..2mm2 over 1 s', 'loss front',\n"
+    "                        'sensor p21 offset=0.2bar|gain=1.1|error|na', 'drop MESSAGE' (grammar: rt/rt.h)\n";
 
 typedef struct rt_opts {
     cli_model_opts m;
     rt_config cfg;
+    const char *scenario;
     const char *iface, *dbc, *map, *record, *stats_json, *in, *out, *expect, *tolerance;
     double duration_s, tail_s;
 } rt_opts;
@@ -76,7 +80,7 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
         static const char *const with_value[] = {"--dbc", "--map", "--period-us", "--input-timeout-ms",
                                                  "--failsafe", "--pedal-signal", "--status-msg", "--bad-frames",
                                                  "--counter-max-delta", "--rate-min-pct", "--catchup",
-                                                 "--max-catchup-ms", "--watchdog-periods", NULL};
+                                                 "--max-catchup-ms", "--watchdog-periods", "--scenario", NULL};
         int idx = -1;
         for (int k = 0; with_value[k] != NULL; k++)
             if (strcmp(a, with_value[k]) == 0)
@@ -131,10 +135,11 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                 if (cli_number(cmd, a, v, 0.05, RT_MAX_CATCHUP_US / 1000.0, &x)) return -1;
                 o->cfg.max_catchup_us = (uint32_t)(x * 1000.0 + 0.5);
                 break;
-            default:
+            case 12:
                 if (cli_number(cmd, a, v, 0, 1e6, &x)) return -1;
                 o->cfg.watchdog_periods = (uint32_t)x;
                 break;
+            default: o->scenario = v; break;
             }
             continue;
         }
@@ -167,6 +172,16 @@ static int setup(rt_opts *o, const char *cmd, rt_node *n, dbc_db **db, dbc_map *
     if (rt_load_dbc(o->dbc, o->map, db, map, err, sizeof err)) {
         fprintf(stderr, "airbrake %s: %s\n", cmd, err);
         return -1;
+    }
+    static rt_scenario scn;   /* large: static, not on the stack */
+    if (o->scenario) {
+        if (rt_scenario_load(o->scenario, &scn, err, sizeof err)) {
+            fprintf(stderr, "airbrake %s: --scenario %s\n", cmd, err);
+            dbc_map_free(*map);
+            dbc_free(*db);
+            return -1;
+        }
+        o->cfg.scenario = &scn;
     }
     if (rt_node_init(n, &o->cfg, *db, *map, &o->m.par, o->m.mode, o->m.fx, o->m.nfx, err, sizeof err)) {
         fprintf(stderr, "airbrake %s: %s\n", cmd, err);

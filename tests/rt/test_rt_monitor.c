@@ -394,6 +394,43 @@ static void check_latched_flag(const char *sig)
     rt_node_free(&node);
 }
 
+/* FaultsActive "Number of injected faults (scenario file) active now", FaultSwitched "1 when an injected
+ * fault switched ... since the previous status frame (latched until sent)": a scenario switches two
+ * faults on at 30 ms and one off at 70 ms; status frames every 20 ms. */
+static void check_fault_claims(void)
+{
+    assert_non_null(strstr(comment_of("Status_FaultsActive"), "Number of injected faults (scenario file) active now"));
+    assert_non_null(strstr(comment_of("Status_FaultSwitched"), "1 when an injected fault switched on, off or started a "
+                                                               "ramp at any time since the previous status frame "
+                                                               "(latched until sent)"));
+    static rt_scenario scn;
+    char err[256];
+    const char *text = "0.030 s sensor p22 stuck\n30 ms leak front area=1mm2\n0.070 s clear leak front\n";
+    if (rt_scenario_parse(text, strlen(text), "claims.scn", &scn, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.scenario = &scn;
+    start(&cfg);
+    good(0, 200, 20.0, 0);
+    run_to(21);   /* status at 0, 20: nothing yet */
+    assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 0);
+    assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 0);
+    run_to(41);   /* 40: both on, switched */
+    assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 2);
+    assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 1);
+    run_to(61);   /* 60: still on, the latch was sent */
+    assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 2);
+    assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 0);
+    run_to(81);   /* 80: the leak cleared at 70 */
+    assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 1);
+    assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 1);
+    run_to(101);
+    assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 0);
+    assert_int_equal((int)node.stats.fault_switches, 3);
+    rt_node_free(&node);
+}
+
 static void test_status_claims(void **state)
 {
     (void)state;
@@ -403,7 +440,7 @@ static void test_status_claims(void **state)
                                         "Status_PedalSource", "Status_FailSafe", "Status_InputInvalid",
                                         "Status_OverrunCount", "Status_StepTimeMax", "Status_AliveCounter",
                                         "Status_InputErrors", "Status_Checksum", "Status_LateCycle",
-                                        "Status_Watchdog", NULL};
+                                        "Status_Watchdog", "Status_FaultsActive", "Status_FaultSwitched", NULL};
     for (size_t i = 0; i < st->n_signals; i++) {
         bool found = false;
         for (int j = 0; known[j]; j++)
@@ -412,6 +449,7 @@ static void test_status_claims(void **state)
             fail_msg("HIL_Status.%s: its comment's claim is not checked by this test", st->signals[i].name);
     }
     check_input_errors_claim();
+    check_fault_claims();
     check_latched_flag("Status_FailSafe");
     check_latched_flag("Status_InputInvalid");
 

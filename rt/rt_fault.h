@@ -1,0 +1,28 @@
+/* rt_fault.h — internal to rt/: the fault scenario's hooks in the node
+ * (rt_fault.c; the manual is rt.h, "Fault scenario"). */
+#ifndef AIRBRAKE_RT_FAULT_H
+#define AIRBRAKE_RT_FAULT_H
+
+#include "rt.h"
+
+/* At init, before ab_model_init: fx = the vehicle's effects + the
+ * instances the scenario needs (neutral size); resolves the faults'
+ * instance indices.  0, or -1 with a message. */
+int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, ab_effect_inst *fx, int *nfx,
+                     char *err, size_t errlen);
+/* At init, after the model and the tx messages: message names, ticks,
+ * value ranges.  0, or -1 with FILE:LINE and what is valid. */
+int rt_fault_resolve(rt_node *n, char *err, size_t errlen);
+/* In the cycle, before the model step: applies the events that are due. */
+void rt_fault_cycle(rt_node *n);
+/* Faults on now. */
+int rt_fault_active_count(const rt_node *n);
+/* Is tx message `tx` dropped now? */
+bool rt_fault_dropped(const rt_node *n, int tx);
+/* Stuck channels: qv[RT_OUT_*] (SI) overridden by their held values. */
+void rt_fault_outputs(rt_node *n, double *qv);
+/* 0, or the raw value kind forced into signals of quantity q: 1 J1939
+ * error, 2 not available. */
+int rt_fault_raw(const rt_node *n, int q);
+
+#endif

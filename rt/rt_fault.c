@@ -56,13 +56,16 @@ static int quantity(const char *s, size_t len, ab_dim dim, double *si, char *msg
 {
     char buf[64];
     size_t n = decimal_len(s, len);
-    if (n == 0 || len >= sizeof buf) {
+    if (n == 0 || len + 1 >= sizeof buf || (n < len && (s[n] == 'x' || s[n] == 'X'))) {
         snprintf(msg, msglen, "'%.*s' is not a decimal number with a unit (units: %s)", (int)(len < 40 ? len : 40), s,
                  ab_dim_units(dim));
         return -1;
     }
-    memcpy(buf, s, len);
-    buf[len] = '\0';
+    /* the number, a space, the unit: strtod then cannot read hex ("0x10") */
+    memcpy(buf, s, n);
+    buf[n] = ' ';
+    memcpy(buf + n + 1, s + n, len - n);
+    buf[len + 1] = '\0';
     if (ab_parse_quantity(buf, dim, si, msg, msglen) != 0) return -1;
     return 0;
 }
@@ -106,8 +109,8 @@ static const char *kind_param(rt_fault_kind k) { return k == RT_FK_OFFSET ? "off
     } while (0)
 
 /* One line's tokens after the time: fills the event. */
-static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, const char *name, int line, char *err,
-                        size_t errlen)
+static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int col0, const char *name, int line,
+                        char *err, size_t errlen)
 {
     char msg[256];
     int i = 0;
@@ -117,7 +120,7 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, cons
     if (i < nt && teq(&t[i], "clear")) { ev->op = RT_EV_CLEAR; i++; }
     else if (i < nt && teq(&t[i], "ramp")) { ev->op = RT_EV_RAMP; i++; }
     if (i >= nt)
-        FAIL(i > 0 ? t[i - 1].col + (int)t[i - 1].len : 1, "missing fault (valid: leak, leak_tank, leak_control, loss, "
+        FAIL(i > 0 ? t[i - 1].col + (int)t[i - 1].len : col0, "missing fault (valid: leak, leak_tank, leak_control, loss, "
              "sensor, drop, clear, ramp)");
     const tok *w = &t[i++];
     rt_fault_kind kind;
@@ -274,7 +277,7 @@ int rt_scenario_parse(const char *text, size_t len, const char *name, rt_scenari
         memset(ev, 0, sizeof *ev);
         ev->t_ns = tns;
         ev->line = line;
-        if (parse_action(s, ev, t + i, nt - i, name, line, err, errlen)) return -1;
+        if (parse_action(s, ev, t + i, nt - i, t[i - 1].col + (int)t[i - 1].len, name, line, err, errlen)) return -1;
         s->n_events++;
     }
     return 0;

@@ -6,8 +6,9 @@ airbrake_test(test_rt_loop SOURCES test_rt_loop.c LIBS airbrake_rt)
 airbrake_test(test_rt_signals SOURCES test_rt_signals.c LIBS airbrake_rt)
 airbrake_test(test_rt_monitor SOURCES test_rt_monitor.c LIBS airbrake_rt)
 airbrake_test(test_rt_record SOURCES test_rt_record.c LIBS airbrake_rt)
+airbrake_test(test_rt_fault SOURCES test_rt_fault.c LIBS airbrake_rt)
 set_tests_properties(test_rt_cycle test_rt_replay test_rt_loop test_rt_signals test_rt_monitor test_rt_record
-                     PROPERTIES TIMEOUT 60)
+                     test_rt_fault PROPERTIES TIMEOUT 60)
 
 # Counts every malloc of the process, so it cannot run under ASan.
 if(NOT AIRBRAKE_SANITIZE)
@@ -19,6 +20,6 @@ endif()
 # status, and hil's error when the interface cannot be opened.
 add_test(NAME cli_rt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_rt.sh $<TARGET_FILE:airbrake>)
 set_tests_properties(cli_rt PROPERTIES TIMEOUT 60)
-foreach(t test_rt_cycle test_rt_replay test_rt_loop test_rt_signals test_rt_monitor test_rt_record)
+foreach(t test_rt_cycle test_rt_replay test_rt_loop test_rt_signals test_rt_monitor test_rt_record test_rt_fault)
   target_compile_definitions(${t} PRIVATE _GNU_SOURCE)
 endforeach()

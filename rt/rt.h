@@ -92,6 +92,8 @@
  *      Which quantity drives the foot brake valve: cfg.pedal_source
  *      (AB_PEDAL_TRAVEL: pedal_travel_pct / 100; AB_PEDAL_FORCE:
  *      pedal_force_n); a source that has only the other one uses that.
+ *   3b. faults: the events of cfg.scenario due at this model time (see
+ *      "Fault scenario") are applied, ramps moved on (rt_fault.c).
  *   4. step: ab_model_step(model, input, n * period) (see 1).
  *   5. output: every output message (a signal bound in [outputs], plus the
  *      status message) whose cycle time (GenMsgCycleTime) is due is encoded
@@ -113,6 +115,7 @@
  * found by the end of their names: ModelRunning (1 while stepping),
  * ModelFault (1 after ab_model_step failed; the model is not stepped again),
  * InputTimeout, PedalSource (0 none, 1 + index of the source in use),
+ * FaultsActive (scenario faults on now), FaultSwitched,
  * FailSafe, InputInvalid, InputErrors, LateCycle, Watchdog (latched since
  * the previous status frame, see 1. to 3.), OverrunCount (missed periods,
  * saturating),

@@ -286,18 +286,18 @@ int rt_scenario_parse(const char *text, size_t len, const char *name, rt_scenari
 int rt_scenario_load(const char *path, rt_scenario *s, char *err, size_t errlen)
 {
     struct stat st;
-    if (stat(path, &st) != 0) { snprintf(err, errlen, "scenario %s: %s", path, strerror(errno)); return -1; }
-    if (!S_ISREG(st.st_mode)) { snprintf(err, errlen, "scenario %s: not a regular file", path); return -1; }
-    if (st.st_size > (1 << 20)) { snprintf(err, errlen, "scenario %s: larger than 1 MiB", path); return -1; }
+    if (stat(path, &st) != 0) { snprintf(err, errlen, "%s: %s", path, strerror(errno)); return -1; }
+    if (!S_ISREG(st.st_mode)) { snprintf(err, errlen, "%s: not a regular file", path); return -1; }
+    if (st.st_size > (1 << 20)) { snprintf(err, errlen, "%s: larger than 1 MiB", path); return -1; }
     FILE *f = fopen(path, "rb");
-    if (!f) { snprintf(err, errlen, "scenario %s: %s", path, strerror(errno)); return -1; }
+    if (!f) { snprintf(err, errlen, "%s: %s", path, strerror(errno)); return -1; }
     char *buf = malloc((size_t)st.st_size + 1);
     size_t n = buf ? fread(buf, 1, (size_t)st.st_size, f) : 0;
     fclose(f);
-    if (!buf) { snprintf(err, errlen, "scenario %s: out of memory", path); return -1; }
+    if (!buf) { snprintf(err, errlen, "%s: out of memory", path); return -1; }
     if (memchr(buf, '\0', n)) {
         free(buf);
-        snprintf(err, errlen, "scenario %s: contains a NUL byte (text only)", path);
+        snprintf(err, errlen, "%s: contains a NUL byte (text only)", path);
         return -1;
     }
     int rc = rt_scenario_parse(buf, n, path, s, err, errlen);

@@ -102,6 +102,16 @@ expect_err "expected a number" "$ab" hil --iface vcan0 --prio 0x10
 expect_err "pedal-signal" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --pedal travel
 "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --pedal-signal force 2>/dev/null || fail "--pedal-signal force"
 
+# --scenario: errors name file:line:column and what is valid; a good one runs, byte-identical twice
+printf '# faults\n1 s leak frnt area=1mm2\n' > "$d/bad.scn"
+expect_err "bad.scn:2:10: unknown circuit 'frnt' (valid: front, rear)" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --scenario "$d/bad.scn"
+expect_err "bad.scn:2:10: unknown circuit" "$ab" hil --iface vcan0 --scenario "$d/bad.scn"
+expect_err "/dev/zero: not a regular file" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --scenario /dev/zero
+printf '0.2 s loss front\n0.3 s sensor p21 stuck\n0.4 s ramp leak rear area=0..1mm2 over 0.2 s\n' > "$d/ok.scn"
+"$ab" replay --in "$d/pedal.log" --out "$d/s1.log" --scenario "$d/ok.scn" 2>/dev/null || fail "replay --scenario"
+"$ab" replay --in "$d/pedal.log" --out "$d/s2.log" --scenario "$d/ok.scn" 2>/dev/null || fail "replay --scenario (2)"
+cmp -s "$d/s1.log" "$d/s2.log" || fail "replay --scenario: two runs differ"
+
 # ---- input monitor through replay: a frozen counter is a fault on the bus, not only in the stats ----
 python3 - "$d/stuck.log" <<'PY'
 import sys

@@ -27,9 +27,9 @@ static void test_counter_sees_allocations(void **state)
     assert_true(alloc_count_works());
 }
 
-static void test_loop_allocates_nothing(void **state)
+/* scn: faults switched while the loop runs (NULL: none) */
+static void run_loop(const rt_scenario *scn)
 {
-    (void)state;
     t_load(NULL, 0);
     ab_params par;
     t_params(&par);
@@ -40,6 +40,7 @@ static void test_loop_allocates_nothing(void **state)
     rt_config cfg;
     rt_config_defaults(&cfg);
     cfg.record = rec;
+    cfg.scenario = scn;
     t_node_init(&node, &cfg, &par);
     t_node_start(&node, &loop_end);
 
@@ -85,6 +86,8 @@ static void test_loop_allocates_nothing(void **state)
     assert_true(got >= 100);
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
+    if (scn != NULL)   /* every fault switched inside the armed window (the loop ran >= 400 ms) */
+        assert_int_equal(st->fault_switches, (uint64_t)scn->n_events);
     fclose(rec);          /* before rt_node_free: the record's stdio buffer is the node's */
     rt_node_free(&node);
     can_transport_close(&loop_end);
@@ -92,11 +95,35 @@ static void test_loop_allocates_nothing(void **state)
     t_unload();
 }
 
+static void test_loop_allocates_nothing(void **state)
+{
+    (void)state;
+    run_loop(NULL);
+}
+
+/* Every kind of fault switched on, ramped and off by the cycle: still no heap. */
+static void test_faults_allocate_nothing(void **state)
+{
+    (void)state;
+    static rt_scenario scn;
+    static const char text[] = "20 ms loss front\n30 ms sensor p22 stuck\n40 ms sensor p21 offset=0.1bar\n"
+                               "50 ms sensor control gain=1.2\n60 ms sensor tank_rear error\n70 ms sensor rear na\n"
+                               "80 ms drop HIL_Strokes\n90 ms ramp leak rear area=0..1mm2 over 100 ms\n"
+                               "100 ms leak_tank rear area=1mm2\n110 ms leak_control area=0.2mm2\n"
+                               "150 ms ramp sensor front offset=0..0.2bar over 50 ms\n200 ms clear sensor p21\n"
+                               "250 ms clear leak rear\n300 ms clear all\n";
+    char err[256];
+    if (rt_scenario_parse(text, sizeof text - 1, "noheap.scn", &scn, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    run_loop(&scn);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_counter_sees_allocations),
         cmocka_unit_test(test_loop_allocates_nothing),
+        cmocka_unit_test(test_faults_allocate_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

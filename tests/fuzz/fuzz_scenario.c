@@ -1,0 +1,47 @@
+/* libFuzzer target: the fault scenario parser (rt.h, "Fault scenario").  A
+ * rejected input must give a terminated message located as fuzz.scn:LINE:COL
+ * (or naming the table's limit); an accepted one a table that holds the
+ * parser's promises: times non-decreasing and in range, every event's fault
+ * in the table, every fault of a known kind. */
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "rt.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+static rt_scenario scn;
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    char err[512];
+    memset(err, 0x55, sizeof err);
+    if (rt_scenario_parse((const char *)data, size, "fuzz.scn", &scn, err, sizeof err) != 0) {
+        if (memchr(err, '\0', sizeof err) == NULL || strncmp(err, "fuzz.scn:", 9) != 0)
+            __builtin_trap();
+        return 0;
+    }
+    if (scn.n_events < 0 || scn.n_events > RT_SCN_MAX_EVENTS || scn.n_faults < 0 || scn.n_faults > RT_SCN_MAX_FAULTS)
+        __builtin_trap();
+    int64_t prev = 0;
+    for (int i = 0; i < scn.n_events; i++) {
+        const rt_event *e = &scn.ev[i];
+        if (e->t_ns < prev || e->t_ns > (int64_t)1e16 || e->line < 1)
+            __builtin_trap();
+        prev = e->t_ns;
+        if (e->fault < -1 || e->fault >= scn.n_faults)
+            __builtin_trap();
+        if (e->fault < 0 && e->op != RT_EV_CLEAR_ALL && !(e->op == RT_EV_CLEAR && e->clear_channel >= 0))
+            __builtin_trap();
+        if (e->op == RT_EV_RAMP && !(e->dur_ns > 0))
+            __builtin_trap();
+        if (e->a != e->a || e->b != e->b)
+            __builtin_trap();
+    }
+    for (int i = 0; i < scn.n_faults; i++)
+        if (scn.fault[i].kind < 0 || scn.fault[i].kind >= RT_FK_KINDS || memchr(scn.fault[i].msg, '\0', RT_SCN_NAME) == NULL)
+            __builtin_trap();
+    return 0;
+}

@@ -259,7 +259,8 @@ extern const char rt_default_map_text[];
  *                                          had when the fault switched on (the model goes on)
  *          | sensor CHANNEL error|na       J1939 "error" / "not available" raw value (0xFE.. /
  *                                          0xFF..) in every signal carrying the channel
- *          | drop MESSAGE                  the output message is not sent (dropout)
+ *          | drop MESSAGE                  the output message is not sent (dropout; the status
+ *                                          message too: its latches then wait for its return)
  *          | ramp FAULT PARAM=A..B over DURATION
  *                                          FAULT one of leak CIRCUIT, leak_tank CIRCUIT,
  *                                          leak_control, sensor CHANNEL; linear from A to B
@@ -281,26 +282,35 @@ extern const char rt_default_map_text[];
  * counts the switches.
  */
 #define RT_SCN_MAX_EVENTS 128
-#define RT_LOSS_AREA_M2 23e-6   /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
+#define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
 #define RT_SCN_MAX_FAULTS 16
 #define RT_SCN_NAME 64
 
 typedef enum rt_fault_kind {
-    RT_FK_LEAK, RT_FK_LEAK_TANK, RT_FK_LEAK_CONTROL, RT_FK_LOSS, RT_FK_OFFSET, RT_FK_GAIN, RT_FK_STUCK,
-    RT_FK_ERROR, RT_FK_NA, RT_FK_DROP, RT_FK_KINDS
+    RT_FK_LEAK,
+    RT_FK_LEAK_TANK,
+    RT_FK_LEAK_CONTROL,
+    RT_FK_LOSS,
+    RT_FK_OFFSET,
+    RT_FK_GAIN,
+    RT_FK_STUCK,
+    RT_FK_ERROR,
+    RT_FK_NA,
+    RT_FK_DROP,
+    RT_FK_KINDS
 } rt_fault_kind;
 
 typedef struct rt_fault {
     rt_fault_kind kind;
-    int where;                   /* circuit (0 front, 1 rear), channel (AB_CH_*), or -1 */
-    char msg[RT_SCN_NAME];       /* drop: the message's name */
+    int where;             /* circuit (0 front, 1 rear), channel (AB_CH_*), or -1 */
+    char msg[RT_SCN_NAME]; /* drop: the message's name */
     /* resolved by rt_node_init */
-    int inst[2];                 /* effect instances in the model, -1 none */
-    int tx;                      /* drop: index in rt_node.tx */
-    int q;                       /* stuck/error/na: RT_OUT_* quantity */
+    int inst[2]; /* effect instances in the model, -1 none */
+    int tx;      /* drop: index in rt_node.tx */
+    int q;       /* stuck/error/na: RT_OUT_* quantity */
     /* state (the cycle) */
     bool active;
-    double value;                /* SI, the effect parameter now */
+    double value; /* SI, the effect parameter now */
     double ramp_a, ramp_b;
     int64_t ramp_t0, ramp_ticks; /* ramp: from tick ramp_t0 over ramp_ticks; 0 = no ramp */
     double held;                 /* stuck: the value frozen, SI */
@@ -310,12 +320,12 @@ typedef struct rt_fault {
 typedef enum rt_event_op { RT_EV_SET, RT_EV_RAMP, RT_EV_CLEAR, RT_EV_CLEAR_ALL } rt_event_op;
 
 typedef struct rt_event {
-    int64_t t_ns;                /* from tick 0 */
-    int64_t tick;                /* resolved: ceil(t / period) */
+    int64_t t_ns; /* from tick 0 */
+    int64_t tick; /* resolved: ceil(t / period) */
     rt_event_op op;
-    int fault;                   /* index in rt_scenario.fault; -1 for clear all / clear sensor CHANNEL */
-    int clear_channel;           /* clear sensor CHANNEL: the channel, else -1 */
-    double a, b;                 /* SET: a; RAMP: a..b */
+    int fault;         /* index in rt_scenario.fault; -1 for clear all / clear sensor CHANNEL */
+    int clear_channel; /* clear sensor CHANNEL: the channel, else -1 */
+    double a, b;       /* SET: a; RAMP: a..b */
     int64_t dur_ns;
     int line;
 } rt_event;
@@ -325,7 +335,7 @@ typedef struct rt_scenario {
     int n_events, n_faults;
     rt_event ev[RT_SCN_MAX_EVENTS];
     rt_fault fault[RT_SCN_MAX_FAULTS];
-    int next;                    /* the cycle: next event to apply */
+    int next; /* the cycle: next event to apply */
 } rt_scenario;
 
 /* Parse a scenario from text (`name` is used in messages) or from a file
@@ -403,7 +413,7 @@ typedef struct rt_stats {
     uint64_t tp_bad_size;       /* transport: odd-sized datagrams */
     uint64_t tp_kernel_drops;   /* transport: kernel receive-queue drops */
     uint64_t record_pushed, record_written, record_dropped;
-    uint64_t fault_switches;    /* scenario events applied (faults switched on, off, ramps started) */
+    uint64_t fault_switches; /* scenario events applied (faults switched on, off, ramps started) */
     bool sched_fifo, mem_locked, cpu_pinned;
     bool input_timeout;         /* now */
     bool input_invalid;         /* now: a source is disqualified by the input monitor */
@@ -481,12 +491,12 @@ typedef struct rt_node {
     double pedal_hold[RT_IN_COUNT];
     unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
     bool latch_failsafe, latch_invalid, latch_late, latch_watchdog; /* since the last status frame */
-    bool latch_fault_switched;   /* a fault switched since the last status frame */
-    rt_scenario scn;             /* the scenario (a copy), n_events 0 = none */
-    ab_effect_inst fx_all[AB_MAX_EFFECTS]; /* the vehicle's effects + the scenario's */
+    bool latch_fault_switched;                                      /* a fault switched since the last status frame */
     bool real_clock;             /* stamp sends with CLOCK_REALTIME (rt_start sets it) */
     struct can_rx_frame rx[RT_RX_BATCH];
     rt_stats stats;
+    rt_scenario scn;                       /* the scenario (a copy), n_events 0 = none */
+    ab_effect_inst fx_all[AB_MAX_EFFECTS]; /* the vehicle's effects + the scenario's */
     /* record ring (SPSC: the cycle pushes, the writer pops) */
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */
     _Atomic uint64_t ring_head, ring_tail;

@@ -8,8 +8,8 @@
 /* At init, before ab_model_init: fx = the vehicle's effects + the
  * instances the scenario needs (neutral size); resolves the faults'
  * instance indices.  0, or -1 with a message. */
-int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, ab_effect_inst *fx, int *nfx,
-                     char *err, size_t errlen);
+int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, ab_effect_inst *fx, int *nfx, char *err,
+                     size_t errlen);
 /* At init, after the model and the tx messages: message names, ticks,
  * value ranges.  0, or -1 with FILE:LINE and what is valid. */
 int rt_fault_resolve(rt_node *n, char *err, size_t errlen);

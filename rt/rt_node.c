@@ -213,14 +213,12 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                 return -1;
             n->tx[t].is_status = true;
             n->status = m;
-            n->st = (rt_status_sigs){find_suffix(m, "ModelRunning"), find_suffix(m, "ModelFault"),
-                                     find_suffix(m, "InputTimeout"), find_suffix(m, "PedalSource"),
-                                     find_suffix(m, "OverrunCount"), find_suffix(m, "StepTimeMax"),
-                                     find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum"),
-                                     find_suffix(m, "FailSafe"), find_suffix(m, "InputInvalid"),
-                                     find_suffix(m, "InputErrors"), find_suffix(m, "LateCycle"),
-                                     find_suffix(m, "Watchdog"), find_suffix(m, "FaultsActive"),
-                                     find_suffix(m, "FaultSwitched")};
+            n->st = (rt_status_sigs){
+                find_suffix(m, "ModelRunning"), find_suffix(m, "ModelFault"),   find_suffix(m, "InputTimeout"),
+                find_suffix(m, "PedalSource"),  find_suffix(m, "OverrunCount"), find_suffix(m, "StepTimeMax"),
+                find_suffix(m, "AliveCounter"), find_suffix(m, "Checksum"),     find_suffix(m, "FailSafe"),
+                find_suffix(m, "InputInvalid"), find_suffix(m, "InputErrors"),  find_suffix(m, "LateCycle"),
+                find_suffix(m, "Watchdog"),     find_suffix(m, "FaultsActive"), find_suffix(m, "FaultSwitched")};
         }
     }
     for (int i = 0; i < n->n_tx; i++) {
@@ -560,7 +558,7 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
     if (st->watchdog >= 0)
         v[st->watchdog] = n->latch_watchdog ? 1.0 : 0.0;
     if (st->faults_active >= 0)
-        v[st->faults_active] = (double)rt_fault_active_count(n);   /* the codec saturates */
+        v[st->faults_active] = (double)rt_fault_active_count(n); /* the codec saturates */
     if (st->fault_switched >= 0)
         v[st->fault_switched] = n->latch_fault_switched ? 1.0 : 0.0;
     if (st->step_max >= 0)
@@ -619,7 +617,7 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                     if (x->quantity[si] >= 0)
                         (void)dbc_raw_insert(&m->signals[si], j1939_error_raw(m->signals[si].length_bits), f.data, len);
             }
-            if (n->scn.n_faults > 0 && !x->is_status) {   /* scenario: J1939 error / not available */
+            if (n->scn.n_faults > 0 && !x->is_status) { /* scenario: J1939 error / not available */
                 for (size_t si = 0; si < m->n_signals; si++) {
                     int raw = x->quantity[si] >= 0 ? rt_fault_raw(n, x->quantity[si]) : 0;
                     unsigned bits = m->signals[si].length_bits;
@@ -637,7 +635,7 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
             f.can_id = m->id | (m->extended ? CAN_EFF_FLAG : 0u);
             f.len = (uint8_t)len;
             int r = n->scn.n_faults > 0 && rt_fault_dropped(n, i) ? -2 : can_transport_send(t, &f);
-            if (r == -2) {   /* scenario: message dropout (not sent, not counted as sent) */
+            if (r == -2) { /* scenario: message dropout (not sent, not counted as sent) */
                 uint64_t c = x->cycle_ticks;
                 x->next_due_tick += ((uint64_t)k - x->next_due_tick) / c * c + c;
                 continue;

@@ -33,8 +33,9 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
     fprintf(f, "airbrake hil: %" PRIu64 " cycles of %u us, %" PRIu64 " ticks of model time; SCHED_FIFO %s, memory %s, CPU %s\n",
             s->cycles, period_us, s->ticks, s->sched_fifo ? "yes" : "no", s->mem_locked ? "locked" : "not locked",
             s->cpu_pinned ? "pinned" : "any");
-    fprintf(f, "  overruns %" PRIu64 " (missed ticks %" PRIu64 ", longest %" PRIu64 " us; model time caught up %" PRIu64
-               " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; scenario faults switched %" PRIu64 ")\n",
+    fprintf(f,
+            "  overruns %" PRIu64 " (missed ticks %" PRIu64 ", longest %" PRIu64 " us; model time caught up %" PRIu64
+            " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; scenario faults switched %" PRIu64 ")\n",
             s->overruns, s->missed_ticks, s->late_max_us, s->caught_up_us, s->dropped_model_us, s->watchdog_trips,
             s->fault_switches);
     hist_line(f, "wake-up latency", &s->latency);
@@ -90,8 +91,9 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
             s->overruns, s->missed_ticks, s->dropped_model_us);
     fprintf(f, "  \"caught_up_us\": %" PRIu64 ",\n  \"late_max_us\": %" PRIu64 ",\n  \"watchdog_trips\": %" PRIu64 ",\n",
             s->caught_up_us, s->late_max_us, s->watchdog_trips);
+    fprintf(f, "  \"fault_switches\": %" PRIu64 ",\n", s->fault_switches);
     const struct { const char *k; uint64_t v; } c[] = {
-        {"fault_switches", s->fault_switches}, {"rx_frames", s->rx_frames}, {"rx_accepted", s->rx_accepted}, {"rx_unknown_id", s->rx_unknown_id},
+        {"rx_frames", s->rx_frames}, {"rx_accepted", s->rx_accepted}, {"rx_unknown_id", s->rx_unknown_id},
         {"rx_ignored", s->rx_ignored}, {"rx_rtr", s->rx_rtr}, {"rx_err_frames", s->rx_err_frames},
         {"rx_dlc_errors", s->rx_dlc_errors}, {"rx_range_errors", s->rx_range_errors},
         {"rx_checksum_errors", s->rx_checksum_errors}, {"counter_errors", s->counter_errors},

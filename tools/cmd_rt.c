@@ -77,10 +77,21 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
         }
         if (matched)
             continue;
-        static const char *const with_value[] = {"--dbc", "--map", "--period-us", "--input-timeout-ms",
-                                                 "--failsafe", "--pedal-signal", "--status-msg", "--bad-frames",
-                                                 "--counter-max-delta", "--rate-min-pct", "--catchup",
-                                                 "--max-catchup-ms", "--watchdog-periods", "--scenario", NULL};
+        static const char *const with_value[] = {"--dbc",
+                                                 "--map",
+                                                 "--period-us",
+                                                 "--input-timeout-ms",
+                                                 "--failsafe",
+                                                 "--pedal-signal",
+                                                 "--status-msg",
+                                                 "--bad-frames",
+                                                 "--counter-max-delta",
+                                                 "--rate-min-pct",
+                                                 "--catchup",
+                                                 "--max-catchup-ms",
+                                                 "--watchdog-periods",
+                                                 "--scenario",
+                                                 NULL};
         int idx = -1;
         for (int k = 0; with_value[k] != NULL; k++)
             if (strcmp(a, with_value[k]) == 0)
@@ -139,7 +150,9 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                 if (cli_number(cmd, a, v, 0, 1e6, &x)) return -1;
                 o->cfg.watchdog_periods = (uint32_t)x;
                 break;
-            default: o->scenario = v; break;
+            default:
+                o->scenario = v;
+                break;
             }
             continue;
         }
@@ -173,7 +186,7 @@ static int setup(rt_opts *o, const char *cmd, rt_node *n, dbc_db **db, dbc_map *
         fprintf(stderr, "airbrake %s: %s\n", cmd, err);
         return -1;
     }
-    static rt_scenario scn;   /* large: static, not on the stack */
+    static rt_scenario scn; /* large: static, not on the stack */
     if (o->scenario) {
         if (rt_scenario_load(o->scenario, &scn, err, sizeof err)) {
             fprintf(stderr, "airbrake %s: --scenario %s\n", cmd, err);

@@ -41,7 +41,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             __builtin_trap();
     }
     for (int i = 0; i < scn.n_faults; i++)
-        if (scn.fault[i].kind < 0 || scn.fault[i].kind >= RT_FK_KINDS || memchr(scn.fault[i].msg, '\0', RT_SCN_NAME) == NULL)
+        if (scn.fault[i].kind < 0 || scn.fault[i].kind >= RT_FK_KINDS ||
+            memchr(scn.fault[i].msg, '\0', RT_SCN_NAME) == NULL)
             __builtin_trap();
     return 0;
 }

@@ -93,14 +93,14 @@ static void test_parse_good(void **state)
     assert_int_equal(scn.fault[e[1].fault].kind, RT_FK_STUCK);
     assert_int_equal(scn.fault[e[1].fault].where, AB_CH_22);
     assert_int_equal(e[2].op, RT_EV_CLEAR);
-    assert_int_equal(e[2].fault, e[0].fault);   /* the same fault */
+    assert_int_equal(e[2].fault, e[0].fault); /* the same fault */
     assert_int_equal(e[3].op, RT_EV_RAMP);
     assert_true(e[3].a == 0.0 && fabs(e[3].b - 1.5e-6) < 1e-15);
     assert_int_equal(e[3].dur_ns, 1000000000);
     assert_int_equal(e[4].t_ns, 4500000000);
     assert_int_equal(scn.fault[e[4].fault].kind, RT_FK_LOSS);
     assert_int_equal(scn.fault[e[4].fault].where, 1);
-    assert_int_equal(e[5].t_ns, 5000000000);   /* a bare time is seconds */
+    assert_int_equal(e[5].t_ns, 5000000000); /* a bare time is seconds */
     assert_true(fabs(e[5].a - 0.2e5) < 1e-9);
     assert_int_equal(scn.fault[e[6].fault].kind, RT_FK_GAIN);
     assert_true(fabs(e[6].a - 1.1) < 1e-12);
@@ -108,7 +108,7 @@ static void test_parse_good(void **state)
     assert_int_equal(scn.fault[e[8].fault].kind, RT_FK_NA);
     assert_int_equal(scn.fault[e[9].fault].kind, RT_FK_DROP);
     assert_string_equal(scn.fault[e[9].fault].msg, "HIL_Strokes");
-    assert_true(fabs(e[10].a + 0.1e5) < 1e-9 && fabs(e[10].b - 0.1e5) < 1e-9);   /* -0.1 takes bar */
+    assert_true(fabs(e[10].a + 0.1e5) < 1e-9 && fabs(e[10].b - 0.1e5) < 1e-9); /* -0.1 takes bar */
     assert_int_equal(e[10].dur_ns, 500000000);
     assert_int_equal(e[11].op, RT_EV_CLEAR);
     assert_int_equal(e[11].clear_channel, AB_CH_21);
@@ -121,7 +121,9 @@ static void test_parse_good(void **state)
 static void test_parse_bad(void **state)
 {
     (void)state;
-    static const struct { const char *text, *want; } bad[] = {
+    static const struct {
+        const char *text, *want;
+    } bad[] = {
         {"1.5 s leak middle area=2mm2\n", "t.scn:1:12: unknown circuit 'middle' (valid: front, rear)"},
         {"0x10 s loss front\n", "t.scn:1:1: time: '0x10 s' is not a decimal number"},
         {"inf loss front\n", "t.scn:1:1: time:"},
@@ -145,7 +147,9 @@ static void test_parse_bad(void **state)
         {"1 s\n", "t.scn:1:4: missing fault"},
         {"1 s drop\n", "'drop' needs an output message name"},
         {"1 s clear all now\n", "t.scn:1:15: unexpected 'now' after 'clear all'"},
-        {"1 s loss \001" "front\n", "t.scn:1:10: byte 0x01 is not allowed"},
+        {"1 s loss \001"
+         "front\n",
+         "t.scn:1:10: byte 0x01 is not allowed"},
         {"1 s sensor p22 offset=0x10bar\n", "t.scn:1:23: '0x10bar' is not a decimal number"},
     };
     int wrong = 0;
@@ -245,8 +249,10 @@ static double replay(const char *text, const char *out, double *air_err)
         memcpy(c.data, lf.frame.data, 8);
         double t = (double)(lf.ts_sec - 1700000000) + lf.ts_usec * 1e-6;
         if (t_is(&c, "HIL_Strokes")) {
-            if (t >= 1.01 && t < 2.0) n_strokes_1_2++;
-            if (t >= 2.01) n_strokes_after++;
+            if (t >= 1.01 && t < 2.0)
+                n_strokes_1_2++;
+            if (t >= 2.01)
+                n_strokes_after++;
         }
         if (t_is(&c, "HIL_Pressures2"))
             ctrl = t_sig(&c, "HIL_Pressures2", "RelayControlPress");
@@ -311,14 +317,14 @@ static void test_replay_signals_deterministic(void **state)
     const sample *e = at_t(0.6), *na = at_t(0.8), *ok = at_t(0.95);
     print_message("front: error %.3f, na %.3f, cleared %.1f kPa; rear offset at 1.25 s %.1f; air %.2e\n", e->front,
                   na->front, ok->front, at_t(1.25)->rear, air);
-    assert_true(e->front == 0xFE00 * fac);   /* J1939-71 5.1.4: 16-bit error 0xFExx */
-    assert_true(na->front == 0xFFFF * fac);  /* not available: all ones */
+    assert_true(e->front == 0xFE00 * fac);  /* J1939-71 5.1.4: 16-bit error 0xFExx */
+    assert_true(na->front == 0xFFFF * fac); /* not available: all ones */
     assert_true(ok->front > 300.0 && ok->front < 1000.0);
     assert_int_equal(n_strokes_1_2, 0);
     assert_true(n_strokes_after > 0);
     assert_true(fabs(air) < 1e-3);
     sample r_before = *at_t(1.19), r_after = *at_t(1.21);
-    assert_true(r_after.rear - r_before.rear > 45.0);   /* + 50 kPa offset (the leak moves it a little) */
+    assert_true(r_after.rear - r_before.rear > 45.0); /* + 50 kPa offset (the leak moves it a little) */
     sample c_before = *at_t(1.29), c_after = *at_t(1.35);
     print_message("control reading x gain 2: %.1f -> %.1f kPa\n", c_before.ctrl, c_after.ctrl);
     assert_true(fabs(c_after.ctrl / c_before.ctrl - 2.0) < 0.02);
@@ -341,7 +347,7 @@ static void test_replay_signals_deterministic(void **state)
     fclose(z);
     print_message("%ld bytes, identical %d\n", n, same);
     assert_true(same);
-    assert_true(differs_base);   /* the scenario did change the output */
+    assert_true(differs_base); /* the scenario did change the output */
     unlink("/tmp/test_rt_fault_a.log");
     unlink("/tmp/test_rt_fault_b.log");
     unlink("/tmp/test_rt_fault_c.log");

@@ -413,16 +413,16 @@ static void check_fault_claims(void)
     cfg.scenario = &scn;
     start(&cfg);
     good(0, 200, 20.0, 0);
-    run_to(21);   /* status at 0, 20: nothing yet */
+    run_to(21); /* status at 0, 20: nothing yet */
     assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 0);
     assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 0);
-    run_to(41);   /* 40: both on, switched */
+    run_to(41); /* 40: both on, switched */
     assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 2);
     assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 1);
-    run_to(61);   /* 60: still on, the latch was sent */
+    run_to(61); /* 60: still on, the latch was sent */
     assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 2);
     assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 0);
-    run_to(81);   /* 80: the leak cleared at 70 */
+    run_to(81); /* 80: the leak cleared at 70 */
     assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 1);
     assert_int_equal((int)status_sig(0, "Status_FaultSwitched"), 1);
     run_to(101);
@@ -436,11 +436,11 @@ static void test_status_claims(void **state)
     (void)state;
     const dbc_message *st = t_msg("HIL_Status");
     /* every signal's comment is one this test knows and checks */
-    static const char *const known[] = {"Status_ModelRunning", "Status_ModelFault", "Status_InputTimeout",
-                                        "Status_PedalSource", "Status_FailSafe", "Status_InputInvalid",
-                                        "Status_OverrunCount", "Status_StepTimeMax", "Status_AliveCounter",
-                                        "Status_InputErrors", "Status_Checksum", "Status_LateCycle",
-                                        "Status_Watchdog", "Status_FaultsActive", "Status_FaultSwitched", NULL};
+    static const char *const known[] = {
+        "Status_ModelRunning", "Status_ModelFault",   "Status_InputTimeout",  "Status_PedalSource",
+        "Status_FailSafe",     "Status_InputInvalid", "Status_OverrunCount",  "Status_StepTimeMax",
+        "Status_AliveCounter", "Status_InputErrors",  "Status_Checksum",      "Status_LateCycle",
+        "Status_Watchdog",     "Status_FaultsActive", "Status_FaultSwitched", NULL};
     for (size_t i = 0; i < st->n_signals; i++) {
         bool found = false;
         for (int j = 0; known[j]; j++)

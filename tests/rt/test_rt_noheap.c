@@ -86,7 +86,7 @@ static void run_loop(const rt_scenario *scn)
     assert_true(got >= 100);
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
-    if (scn != NULL)   /* every fault switched inside the armed window (the loop ran >= 400 ms) */
+    if (scn != NULL) /* every fault switched inside the armed window (the loop ran >= 400 ms) */
         assert_int_equal(st->fault_switches, (uint64_t)scn->n_events);
     fclose(rec);          /* before rt_node_free: the record's stdio buffer is the node's */
     rt_node_free(&node);

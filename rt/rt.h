@@ -252,7 +252,9 @@ extern const char rt_default_map_text[];
  *          | loss CIRCUIT                  loss of one circuit (R13 "failure of a part of the
  *                                          transmission"): a severed delivery line, effect
  *                                          `burst` (registered by rt/, rt_fault.c) at
- *                                          RT_LOSS_AREA_M2 per chamber (leak's range stops at 2 mm2)
+ *                                          RT_LOSS_AREA_M2 per chamber (leak's range stops at 2 mm2;
+ *                                          registered by the first rt_node_init that needs it:
+ *                                          call it from main, before any loop thread)
  *          | sensor CHANNEL offset=PRESSURE   reading + offset (effect sensor_offset, +-1.2 bar)
  *          | sensor CHANNEL gain=NUMBER       reading x gain (effect sensor_gain, 0.5 .. 2)
  *          | sensor CHANNEL stuck          every signal carrying the channel holds the value it
@@ -279,7 +281,9 @@ extern const char rt_default_map_text[];
  * most AB_MAX_EFFECTS instances.  Status_FaultsActive says how many faults
  * are on, Status_FaultSwitched that one switched since the previous status
  * frame (so the record and replay's output show when); stats.fault_switches
- * counts the switches.
+ * counts the switches.  Not switchable at run time (their parameters are
+ * read by the effects' setup at init): relay_opening (relay inlet stuck),
+ * pipe_friction / line_volume (blocked or restricted line).
  */
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */

@@ -250,9 +250,13 @@ static void phase_bounds(const diag_problem *P, const double *w, uint32_t stopf,
     for (int j = 0; j < DIAG_PH_N; j++) out[j] = j == 0 ? -INFINITY : t0 + (double)b[j] * P->dt_s;
 }
 
-/* Measured pedal onset: the last sample at rest before the pedal first
- * exceeds its resting value by 1 % of its travel (force: of its largest
- * value), or before the brake switch closes (> 0.5). */
+/* Measured pedal onset: the last sample at rest before the pedal leaves
+ * it.  The pedal first exceeds its resting value by 1 % of its travel
+ * (force: of its largest value) at sample k; from there back to the last
+ * sample within the resting noise (4 sigma of the samples before k/2, at
+ * least 1e-6 of the travel), so a ramp is not read late by the time it
+ * takes to reach 1 % (2 ms for R13's 0.2 s ramp).  A brake switch: the
+ * sample before it closes (> 0.5). */
 static double pedal_onset(const measurement *m)
 {
     const meas_channel *c = &m->pedal;
@@ -261,9 +265,23 @@ static double pedal_onset(const measurement *m)
     for (size_t i = 0; i < c->n; i++) mx = fmax(mx, c->p_pa[i]);
     double lvl = m->pedal_kind == MEAS_PEDAL_SWITCH ? 0.5 : rest + 0.01 * (mx - rest);
     if (!(mx > rest) || rest > lvl) return NAN;
-    for (size_t i = 1; i < c->n; i++)
-        if (c->p_pa[i] > lvl) return c->t_s[i - 1];
-    return NAN;
+    size_t k = 0;
+    for (size_t i = 1; i < c->n && !k; i++)
+        if (c->p_pa[i] > lvl) k = i;
+    if (!k) return NAN;
+    if (m->pedal_kind == MEAS_PEDAL_SWITCH) return c->t_s[k - 1];
+    size_t nr = k / 2;
+    double mean = rest, sd = 0.0;
+    if (nr >= 2) {
+        double s1 = 0.0, s2 = 0.0;
+        for (size_t i = 0; i < nr; i++) { s1 += c->p_pa[i]; s2 += c->p_pa[i] * c->p_pa[i]; }
+        mean = s1 / (double)nr;
+        sd = sqrt(fmax(0.0, s2 / (double)nr - mean * mean));
+    }
+    double tol = fmax(4.0 * sd, 1e-6 * (mx - rest));
+    size_t j = k;
+    while (j > 1 && c->p_pa[j - 1] > mean + tol) j--;
+    return c->t_s[j - 1];
 }
 
 int diag_prepare(diag_problem *P, char *err, size_t errlen)

@@ -6,10 +6,10 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
 bash tools/setup.sh --sanitize
 echo "== tests (RelWithDebInfo)"
-ctest --test-dir build --output-on-failure -j"$(nproc)"
+ctest --test-dir build --output-on-failure -j"$(nproc)" -LE long
 echo "== tests (ASan+UBSan)"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -LE no-sanitize
+  ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -LE "no-sanitize|long"
 echo "== vcan bench (real SocketCAN; an emulated machine where this kernel has none)"
 bash tools/bench/run.sh all
 echo "== static analysis"

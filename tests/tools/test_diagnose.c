@@ -68,9 +68,13 @@ static void run_mode(const char *vehicle, ab_mode mode, const char *set, const c
     if (!nspec && !set) assert_true(fabs(rep.base.t0_s - so.pretrigger_s) < 2e-3);
 }
 
+/* The mode the matrix group runs in ("matrix thesis|physical"; the quick
+ * test and the default: physical). */
+static ab_mode g_mode = AB_MODE_PHYSICAL;
+
 static void run(const char *vehicle, const char *const *specs, int nspec, unsigned seed, measurement *m)
 {
-    run_mode(vehicle, AB_MODE_PHYSICAL, NULL, specs, nspec, seed, m);
+    run_mode(vehicle, g_mode, NULL, specs, nspec, seed, m);
 }
 
 static void print_final(const char *label)
@@ -272,8 +276,9 @@ static void check_calibration(ab_mode mode, const char *set, const char *name, d
 static void test_calibration(void **s)
 {
     (void)s;
-    check_calibration(AB_MODE_THESIS, "relay.threshold=0.5bar", "relay.threshold", 0.5e5);
-    check_calibration(AB_MODE_PHYSICAL, "fbv.orifice_area=18mm2", "fbv.orifice_area", 18e-6);
+    if (g_mode == AB_MODE_THESIS) check_calibration(AB_MODE_THESIS, "relay.threshold=0.5bar", "relay.threshold", 0.5e5);
+    /* the physical mode's FBV seat (inlet_area; orifice_area is the thesis mode's) */
+    else check_calibration(AB_MODE_PHYSICAL, "fbv.inlet_area=25mm2", "fbv.inlet_area", 25e-6);
 }
 
 /* pipe friction without P_22 / P_21: still told apart from extra volume? */
@@ -299,6 +304,13 @@ int main(int argc, char **argv)
     const struct CMUnitTest quick[] = {cmocka_unit_test(test_quick)};
     const struct CMUnitTest matrix[] = {cmocka_unit_test(test_matrix), cmocka_unit_test(test_adequate), cmocka_unit_test(test_pair),
                                         cmocka_unit_test(test_calibration), cmocka_unit_test(test_pipe_friction_no_port)};
-    if (argc > 1 && strcmp(argv[1], "matrix") == 0) return cmocka_run_group_tests(matrix, NULL, NULL);
+    if (argc > 1 && strcmp(argv[1], "matrix") == 0) {
+        if (argc > 2 && ab_mode_parse(argv[2], &g_mode)) {
+            fprintf(stderr, "test_diagnose: unknown mode '%s' (valid: thesis, physical)\n", argv[2]);
+            return 2;
+        }
+        printf("matrix in the %s mode\n", ab_mode_name(g_mode));
+        return cmocka_run_group_tests(matrix, NULL, NULL);
+    }
     return cmocka_run_group_tests(quick, NULL, NULL);
 }

@@ -166,15 +166,32 @@ static double binomial_tail(int n, int k, double p)
     return 1 - below;
 }
 
+/* An effect's test size may not exist in every mode (relay_crack +0.3 bar
+ * lifts the thesis mode's P_th_rv above P_st: refused by ab_model_init,
+ * with the reason printed); such a case is skipped and said so. */
+static int valid_in_mode(const char *spec)
+{
+    static ab_model vm;
+    ab_params par;
+    ab_effect_inst fx;
+    char err[512];
+    if (ab_vehicle_load("serial", &par, err, sizeof err) || ab_effect_parse(spec, &fx, err, sizeof err) ||
+        ab_model_init(&vm, &par, g_mode, &fx, 1, err, sizeof err) == 0)
+        return 1;   /* (a spec that does not parse fails in hidden_ok) */
+    printf("  %s: skipped in the %s mode: %s\n", spec, ab_mode_name(g_mode), err);
+    return 0;
+}
+
 static void test_matrix(void **s)
 {
     (void)s;
-    int n = 0, good = 0;
+    int n = 0, good = 0, skipped = 0;
     const char *veh[2] = {"serial", "prototype"};
     for (int i = 0; i < ab_effect_count(); i++) {
         const ab_effect_def *d = ab_effect_at(i);
         const char *spec = test_spec_of(d);
         if (!spec) { printf("  %s: no documented test size: FAIL\n", d->name); n++; continue; }
+        if (!valid_in_mode(spec)) { skipped++; continue; }
         for (int v = 0; v < 2; v++) {
             n++;
             good += hidden_ok(veh[v], spec, (unsigned)(2 * i + v + 1));
@@ -182,6 +199,7 @@ static void test_matrix(void **s)
     }
     int miss = g_values - g_in95;
     double tail = binomial_tail(g_values, miss, 0.05);
+    printf("matrix (%s mode): %d effects skipped as not valid there (printed above)\n", ab_mode_name(g_mode), skipped);
     printf("matrix: %d of %d cases pass; %d of %d true values inside their 95 %% intervals (P(>= %d misses) = %.3f)\n", good, n,
            g_in95, g_values, miss, tail);
     assert_int_equal(good, n);
@@ -218,10 +236,14 @@ static void test_adequate(void **s)
 static void test_pair(void **s)
 {
     (void)s;
-    const char *specs[2] = {"line_volume:circuit=front,volume=0.5L", "relay_crack:circuit=rear,crack=0.3bar"};
+    /* a later relay: relay_crack in the physical mode; in the thesis mode its
+     * threshold already sits near P_st, so the relay opens earlier there */
+    const char *specs[2] = {"line_volume:circuit=front,volume=0.5L",
+                            g_mode == AB_MODE_THESIS ? "relay_opening:circuit=rear,pressure=5bar"
+                                                     : "relay_crack:circuit=rear,crack=0.3bar"};
     measurement m;
     run("serial", specs, 2, 5, &m);
-    print_final("serial line_volume front + relay_crack rear");
+    print_final(specs[1]);
     for (int i = 0; i < 2; i++) {
         ab_effect_inst t;
         char err[256];

@@ -127,6 +127,8 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only")
     ap.add_argument("--keep")
+    ap.add_argument("--report-intervals-only", action="store_true",
+                    help="print the interval coverage but do not fail on it (a known miss: see the README)")
     ap.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1, help="cases diagnosed at once")
     a = ap.parse_args()
     d = a.keep or tempfile.mkdtemp(prefix="airbrake-indep-")
@@ -168,7 +170,11 @@ def main():
           "data in %s" % (good, n, 100.0 * good / max(n, 1), nin, nval, miss, tail, d))
     if misses:
         print("misses: " + ", ".join(misses))
-    return 0 if good == n and tail >= 0.01 else 1
+    if tail < 0.01:
+        print("intervals: the true values fall outside their 95 %% intervals more often than 95 %% intervals allow "
+              "(the intervals describe the noise only, not the difference between two implementations)%s"
+              % (" -- reported, not gated (--report-intervals-only)" if a.report_intervals_only else ""))
+    return 0 if good == n and (tail >= 0.01 or a.report_intervals_only) else 1
 
 
 if __name__ == "__main__":

@@ -59,6 +59,9 @@ include(CPack)
 
 if(BUILD_TESTING)
   add_test(NAME package_deb COMMAND bash ${PROJECT_SOURCE_DIR}/tests/package/deb.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  # the package is made from the release build: a sanitizer build embeds source paths
+  # for its reports, which the test (rightly) refuses in an installed binary
+  set_tests_properties(package_deb PROPERTIES LABELS no-sanitize)
 endif()
 if(BUILD_TESTING)
   # the README's synopsis lines name only options the subcommands' --help shows

@@ -279,8 +279,8 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
             }
             if (quantity(joined.s, joined.len, AB_DIM_TIME, &d, msg, sizeof msg))
                 FAIL(dt->col, "%s", msg);
-            if (!(d > 0.0 && d <= 1e6))
-                FAIL(dt->col, "ramp duration %g s: valid > 0 .. 1e6 s", d);
+            if (!(d >= 1e-9 && d <= 1e6)) /* held as whole ns: a shorter ramp would be 0 ns */
+                FAIL(dt->col, "ramp duration %g s: valid 1 ns .. 1e6 s", d);
             ev->dur_ns = (int64_t)llround(d * 1e9);
         } else if (quantity(val, vlen, kind_dim(kind), &ev->a, msg, sizeof msg)) {
             FAIL(vcol, "%s", msg);

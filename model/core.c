@@ -1,6 +1,7 @@
 /* core.c — the air brake model: right-hand side, events, fixed-step solver.
  * Equation numbers are those of the thesis (see model.h). */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -122,6 +123,76 @@ double ab_pipe_flow(const ab_pipe_piece *q, double p1, double p2, int capped)
         re -= (phi - target) * re / (phi * s1);
     }
     return sign * re * q->w_per_re;
+}
+
+/* target = 2^e (1 + t') for the bits of a positive double: the octave e
+ * and the position in it, as the table's cells are laid out. */
+static double tab_target(int e0, int node)
+{
+    return ldexp(1.0 + (double)(node % AB_PIPE_TAB_PER_OCT) / AB_PIPE_TAB_PER_OCT, e0 + node / AB_PIPE_TAB_PER_OCT);
+}
+
+_Static_assert(AB_PIPE_TAB_PER_OCT == 16, "ab_line_flow reads the cell from 4 mantissa bits");
+
+void ab_pipe_tab_build(ab_line *ln, double target_max)
+{
+    ab_pipe_tab *tb = &ln->tab;
+    const ab_pipe_piece *q = &ln->piece[0];
+    tb->cells = 0;
+    /* from Re = 1 (deep laminar; below it the flow is capped or Newton's) */
+    int e0 = ilogb(pipe_phi(q, 1.0, NULL));
+    int top = ilogb(target_max) + 1;
+    if (!(target_max > 0.0) || top <= e0) return;
+    int cells = (top - e0 + 1) * AB_PIPE_TAB_PER_OCT;
+    if (cells > AB_PIPE_TAB_NODES - 1) cells = AB_PIPE_TAB_NODES - 1;
+    double re = 1.0;
+    for (int j = 0; j <= cells; j++) {
+        double target = tab_target(e0, j), s1 = 1.0, phi = pipe_phi(q, re, &s1);
+        re *= pow(target / phi, 1.0 / s1);             /* warm start from the last node */
+        for (int it = 0; it < 8; it++) {
+            phi = pipe_phi(q, re, &s1);
+            double dre = (phi - target) * re / (phi * s1);
+            re -= dre;
+            if (fabs(dre) < 1e-14 * re) break;
+        }
+        phi = pipe_phi(q, re, &s1);
+        tb->re[j] = re;
+        tb->dre[j] = re / (phi * s1);
+    }
+    tb->e0 = e0;
+    tb->cells = cells;
+}
+
+double ab_line_flow(const ab_line *ln, int piece, double p1, double p2)
+{
+    const ab_pipe_piece *q = &ln->piece[piece];
+    const ab_pipe_tab *tb = &ln->tab;
+    double sign = 1.0;
+    if (p2 > p1) { double t = p1; p1 = p2; p2 = t; sign = -1.0; }
+    double dp = p1 - p2;
+    if (!(dp > 0.0) || p2 < 0.0) return 0.0;
+    double target = (p1 + p2) * dp * q->q_scale;
+    uint64_t bits;
+    memcpy(&bits, &target, sizeof bits);
+    int e = (int)((bits >> 52) & 0x7ff) - 1023;
+    long c = (long)(e - tb->e0) * AB_PIPE_TAB_PER_OCT + (long)((bits >> 48) & 0xf);
+    double w;
+    if (c >= 0 && c < tb->cells) {
+        /* cubic Hermite on the cell [T_c, T_c + 2^(e-4)], t in [0, 1) */
+        double t = (double)(bits & 0xffffffffffffULL) * 0x1p-48, width = ldexp(1.0, e - 4), u = 1.0 - t;
+        double re = (1.0 + 2.0 * t) * u * u * tb->re[c] + t * t * (3.0 - 2.0 * t) * tb->re[c + 1] +
+                    width * t * u * (u * tb->dre[c] - t * tb->dre[c + 1]);
+        w = re * q->w_per_re;
+    } else if (c < 0) {
+        /* Re < 1: laminar (the Blasius part of the blend is < 1e-9 there) plus
+         * K, Phi = 64 l/d Re + K Re^2, solved without cancellation */
+        double a = 64.0 * q->l_over_d;
+        w = 2.0 * target / (a + sqrt(a * a + 4.0 * q->k * target)) * q->w_per_re;
+    } else {
+        w = ab_pipe_flow(q, p1, p2, 0);
+    }
+    double cap = q->cap_kg_s_pa * dp;        /* the law is concave in dP: min(law, cap dP) */
+    return sign * (cap < w ? cap : w);
 }
 
 /* ---- nodes ---------------------------------------------------------------- */
@@ -266,7 +337,7 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
             /* the valve feeds the line; the line's last piece feeds the chambers */
             for (int i = 0; i < ln->n; i++) {
                 double pd = i + 1 < ln->n ? y[ln->y0 + i + 1] : c->p;
-                ev->w_line[n][i] = flows ? ab_pipe_flow(&ln->piece[i], y[ln->y0 + i], pd, 1) : 0.0;
+                ev->w_line[n][i] = flows ? ab_line_flow(ln, i, y[ln->y0 + i], pd) : 0.0;
             }
             c->w_valve_kg_s = ev->w_line[n][ln->n - 1];
         }
@@ -549,6 +620,7 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
         }
         ln->cap_band_pa = worst;
         if (worst <= AB_LINE_CAP_BAND_PA) {
+            ab_pipe_tab_build(ln, 16.0 * p_hi * p_hi * ln->piece[0].q_scale);   /* (2 P1)^2 x 4: margin */
             ln->y0 = m->ny;
             m->ny += segs;
             line_caps(ln, v_chambers, 0.5 * v_piece, q->line_substep_s, m->gas.rt);
@@ -570,6 +642,7 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
         else hi = mid;
     }
     if (hi >= ln->cap_band_pa) {
+        ab_pipe_tab_build(ln, 16.0 * p_hi * p_hi * pp->q_scale);
         ln->y0 = m->ny;
         m->ny += 1;
         line_caps(ln, v_chambers, 0.5 * v_line, q->line_substep_s, m->gas.rt);

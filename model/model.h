@@ -330,6 +330,22 @@ typedef struct ab_pipe_piece {
     double cap_kg_s_pa;   /* conductance cap (stability at line_substep_s) */
 } ab_pipe_piece;
 
+/* The pipe-flow law of a line's pieces (they share l/d and K) as a table:
+ * Re(target), target = (P1^2 - P2^2) d^2 / (R T mu^2), on cells that split
+ * each octave of target in AB_PIPE_TAB_PER_OCT (indexed by the bits of the
+ * double, no log), cubic Hermite with the exact slope dRe/dtarget =
+ * Re / (target s).  Relative error < 1e-7 against the Newton solution
+ * (test_step); outside the table the Newton solution is used. */
+#define AB_PIPE_TAB_PER_OCT 16
+#define AB_PIPE_TAB_OCTAVES 48
+#define AB_PIPE_TAB_NODES (AB_PIPE_TAB_PER_OCT * AB_PIPE_TAB_OCTAVES + 1)
+typedef struct ab_pipe_tab {
+    int e0;                            /* target of node 0 = 2^e0 */
+    int cells;                         /* cells in use (0: no table) */
+    double re[AB_PIPE_TAB_NODES];      /* Re at the nodes */
+    double dre[AB_PIPE_TAB_NODES];     /* dRe/dtarget at the nodes */
+} ab_pipe_tab;
+
 /* A delivery line of the model. */
 typedef struct ab_line {
     int on;               /* 0: the node's valve delivers into the node itself */
@@ -338,11 +354,19 @@ typedef struct ab_line {
     double cap_band_pa;   /* dP below which the cap acts (<= AB_LINE_CAP_BAND_PA) */
     double v_m3[AB_LINE_MAX_SEGMENTS];      /* volume of each node, all pipes */
     ab_pipe_piece piece[AB_LINE_MAX_SEGMENTS]; /* piece i: node i -> node i+1 (the last: -> chambers) */
+    ab_pipe_tab tab;      /* the law of its pieces, tabulated at init */
 } ab_line;
 
 /* Mass flow through a pipe piece (isothermal Darcy-Weisbach, see the top),
- * positive from p1 to p2, without (cap = 0) or with the conductance cap. */
+ * positive from p1 to p2, without (cap = 0) or with the conductance cap:
+ * the Newton solution (the reference; used at init). */
 double ab_pipe_flow(const ab_pipe_piece *q, double p1, double p2, int capped);
+
+/* The same law from the line's table, capped: what the model steps with. */
+double ab_line_flow(const ab_line *ln, int piece, double p1, double p2);
+
+/* Fills ln->tab for its pieces' l/d and K, for targets up to target_max. */
+void ab_pipe_tab_build(ab_line *ln, double target_max);
 
 /* Gas constants derived from ab_params at init (eqs. 2.10-2.16). */
 typedef struct ab_gas {

@@ -110,6 +110,52 @@ static void test_pipe_flow_law(void **s)
     assert_true(worst < 1e-6);
 }
 
+/* The table the model steps with (ab_line_flow) against the Newton solution
+ * (checked above against bisection), capped as the model uses it: random
+ * lines of the documented geometry, pressure differences from 1e-4 Pa (below
+ * the table: the laminar + K closed form) to 1 MPa (the turbulent end). */
+static void test_pipe_flow_table(void **s)
+{
+    (void)s;
+    static ab_line ln;
+    unsigned st = 777;
+    double worst = 0, worst_dp = 0, rt = 287.0 * 298.0, mu = 1.8e-5;
+    int below = 0, inside = 0;
+    for (int k = 0; k < 400; k++) {
+        double u[4];
+        for (int j = 0; j < 4; j++) {
+            st = st * 1103515245u + 12345u;
+            u[j] = (st >> 8) / 16777216.0;
+        }
+        double d = 2e-3 * pow(10.0, u[0]), l = 0.1 / 8 * pow(4000.0, u[1]), kk = u[2] < 0.2 ? 0.0 : 50.0 * u[2];
+        double area = 3.14159265358979 / 4 * d * d, p_hi = 2.2e6;
+        memset(&ln, 0, sizeof ln);
+        ln.on = 1;
+        ln.n = 1;
+        ln.piece[0] = (ab_pipe_piece){.area_m2 = area, .d_m = d, .l_over_d = l / d, .k = kk,
+                                      .q_scale = d * d / (rt * mu * mu), .w_per_re = mu * area / d,
+                                      .cap_kg_s_pa = u[3] < 0.5 ? 1e30 : 1e-9 * pow(10.0, 4.0 * u[3])};
+        ab_pipe_tab_build(&ln, 16.0 * p_hi * p_hi * ln.piece[0].q_scale);
+        assert_true(ln.tab.cells > 0);
+        for (int i = 0; i < 200; i++) {
+            st = st * 1103515245u + 12345u;
+            double p2 = 1e5 + 1e6 * ((st >> 8) / 16777216.0);
+            st = st * 1103515245u + 12345u;
+            double p1 = p2 + pow(10.0, 10.0 * ((st >> 8) / 16777216.0) - 4.0);
+            double w = ab_line_flow(&ln, 0, p1, p2), w_ref = ab_pipe_flow(&ln.piece[0], p1, p2, 1);
+            double e = fabs(w - w_ref) / fabs(w_ref);
+            if (e > worst) { worst = e; worst_dp = p1 - p2; }
+            assert_true(ab_line_flow(&ln, 0, p2, p1) == -w);
+            double target = (p1 + p2) * (p1 - p2) * ln.piece[0].q_scale;
+            if (target < ldexp(1.0, ln.tab.e0)) below++; else inside++;
+        }
+    }
+    printf("[step] pipe-flow table: worst relative error %.2e (at dP %.3g Pa) against Newton, %d points below the "
+           "table, %d in it\n", worst, worst_dp, below, inside);
+    assert_true(below > 1000 && inside > 10000);
+    assert_true(worst < 1e-6);
+}
+
 static void test_deterministic(void **s)
 {
     (void)s;
@@ -214,7 +260,7 @@ static void test_sweep(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law), cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law), cmocka_unit_test(test_pipe_flow_table), cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_no_chatter), cmocka_unit_test(test_sweep),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,4 +1,5 @@
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:airbrake>)
+add_test(NAME cli_diag COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_diag.sh $<TARGET_FILE:airbrake>)
 
 airbrake_test(test_measure SOURCES test_measure.c LIBS airbrake_diag)
 airbrake_test(test_diagnose SOURCES test_diagnose.c LIBS airbrake_diag)

@@ -3,16 +3,7 @@
 # figures, exit codes, and errors for bad input (vehicle layer, issue 14).
 set -u
 ab=$1
-fail=0; n=0
-check() {  # check NAME EXPECTED_RC PATTERN -- command...
-  local name=$1 want=$2 pat=$3; shift 4
-  n=$((n+1))
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" != "$want" ] || ! grep -qE -- "$pat" <<<"$out"; then
-    echo "FAIL $name: rc=$rc (want $want), pattern '$pat' in:"; echo "$out" | head -20; fail=$((fail+1))
-  else echo "ok   $name"; fi
-}
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/check.sh"
 check stop-serial 0 'MFDD \[m/s2\] +5\.[0-9]+ +>= 5\.0 +pass' -- "$ab" stop
 check stop-proto 0 'stopping distance \[m\] +[0-9.]+ +<= 36\.7 +pass' -- "$ab" stop --vehicle prototype
 check stop-secondary 0 'MFDD \[m/s2\] +2\.[0-9]+ +>= 2\.2 +pass' -- "$ab" stop --fail-circuit rear
@@ -31,5 +22,4 @@ printf '[vehicle]\nbase = prototype\nname = p18\n[vehicle_dynamics]\nmass = 18 t
 check stop-bad-unit 2 'u.ini:5: \[vehicle_dynamics\]: vehicle_dynamics.mass' -- "$ab" stop --vehicle "$tmp/u.ini"
 check sim-speed 0 'v_kmh,a_m_s2,s_m,N_front_kN' -- "$ab" sim --out - --speed 60 --duration 0.1
 check sim-speed-bad 2 "--speed '-3'" -- "$ab" sim --out - --speed -3
-echo "cli_stop: $((n-fail))/$n ok"
-[ "$fail" = 0 ]
+check_done

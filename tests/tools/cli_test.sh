@@ -3,16 +3,7 @@
 # keys, exit codes and error messages for bad input.
 set -u
 ab=$1
-fail=0; n=0
-check() {  # check NAME EXPECTED_RC PATTERN -- command...
-  local name=$1 want=$2 pat=$3; shift 4
-  n=$((n+1))
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" != "$want" ] || ! grep -qE -- "$pat" <<<"$out"; then
-    echo "FAIL $name: rc=$rc (want $want), pattern '$pat' in:"; echo "$out" | head -20; fail=$((fail+1))
-  else echo "ok   $name"; fi
-}
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/check.sh"
 check response-default 0 'mode physical: full travel in a 0.2 s ramp' -- "$ab" response
 check response-thesis 0 'front +0\.58[0-9]+ +0\.6 +0\.6 +pass' -- "$ab" response --mode thesis
 check response-json 0 '"front": \{"response_time_s": 0\.7[0-9]+, "response_time_rounded_s": 0\.7, "pass": false' -- "$ab" response --mode thesis --vehicle prototype --json
@@ -53,39 +44,13 @@ check synth-header 0 '^t_s,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_tank_f_bar,P_tank
 check synth-hidden 1 '^0$' -- grep -c line_volume "$tmp/m.csv"
 check compare 0 'most of its error .* unchoked approach' -- "$ab" compare --measured "$tmp/m.csv"
 check compare-effect 0 '"with_effects": \{"rmse_bar": 0\.01[0-9]+' -- "$ab" compare --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.5L --json
-"$ab" diagnose --measured "$tmp/m.csv" > "$tmp/d.txt" 2>&1
-"$ab" diagnose --measured "$tmp/m.csv" --json > "$tmp/d.json" 2>&1
-check diagnose 0 '^1 +add +line_volume on front +volume=0\.[45][0-9]* L' -- cat "$tmp/d.txt"
-check diagnose-verdict 0 '^Verdict: explained' -- cat "$tmp/d.txt"
-check diagnose-interval 0 'line_volume\.volume +0\.[45][0-9]* L +\(95 %: 0\.[45][0-9]* \.\. 0\.[45][0-9]*\)' -- cat "$tmp/d.txt"
-check diagnose-no-pedal 0 'no pedal or brake-switch column' -- cat "$tmp/d.txt"
-# the printed model command pastes and runs
-cmdline=$(grep -A1 '^The model' "$tmp/d.txt" | tail -1 | sed "s#^ *airbrake #$ab #")
-check diagnose-paste 0 'With line_volume:circuit=front,volume=0\.000[45][0-9]*: RMSE 0\.01' -- bash -c "$cmdline"
-check diagnose-json-new 0 '"rmse_bar_final": 0\.01[0-9]+, "verdict": "explained".*"selected": \[.*"interval": \{"volume": \[0\.000[45][0-9]*, 0\.000[45][0-9]*\]\}.*"rmse_bar_after": 0\.01[0-9]*, "at_bound": false\}.*"steps": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
-check diagnose-known 0 'line_volume on front \(given with --effect\)' -- "$ab" diagnose --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.3L --max-effects 1
-check diagnose-cmd 0 'airbrake compare --vehicle serial --measured .*m.csv --effect line_volume:circuit=front,volume=0\.000' -- cat "$tmp/d.txt"
-check diagnose-json 0 '"adequate": false.*"ranking": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
-check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "params": \{"volume": 0\.000[45][0-9]*\}, "rmse_bar_before": 0\.[0-9]+, "rmse_bar_after": 0\.01' -- cat "$tmp/d.json"
 "$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null
-check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
-check fit 0 'fbv.inlet_area: 1\.88e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.inlet_area
-"$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --param fbv.inlet_area --effect line_volume:circuit=front,volume=0.2L > "$tmp/f.txt" 2>&1
-check fit-effect 0 'line_volume\.volume: 0\.0002 -> 0\.000[45][0-9]* m3 \(95 %: ' -- cat "$tmp/f.txt"
-check fit-mixed 0 'fbv\.inlet_area: 1\.88e-05 -> 1\.[0-9]+e-05 m2' -- cat "$tmp/f.txt"
-cmdline=$(grep -A1 '^use:' "$tmp/f.txt" | tail -1 | sed "s#^ *airbrake #$ab #")
-check fit-paste 0 'With line_volume:circuit=(front|both),volume=0\.000[0-9]*: RMSE 0\.0[0-9]+ bar' -- bash -c "$cmdline"
-check fit-json 0 '"line_volume\.volume": \{"before": 0\.0005, "after": 0\.000[0-9]+, "unit": "m3", "interval": \[' -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --json
-check fit-bad-effect-param 2 "effect line_volume has no parameter 'vol' \(valid: volume\)" -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.vol
-check fit-bad-param 2 "--param 'nosuch.x': unknown parameter" -- "$ab" fit --measured "$tmp/m.csv" --param nosuch.x
 check compare-t0 0 't0 = 0\.1000 s \(--t0\)' -- "$ab" compare --measured "$tmp/b.csv" --t0 0.1
 awk -F, 'BEGIN{OFS=","} /^[0-9]/{$6="6.00000"} {print}' "$tmp/m.csv" > "$tmp/const.csv"
 "$ab" compare --measured "$tmp/const.csv" --json > "$tmp/const.json" 2>&1
 check json-no-nan 0 '^0$' -- sh -c "grep -Eic 'nan|inf' '$tmp/const.json' || true"
 check json-null-reason 0 '"P_tank_f": \{[^}]*"fit_pct": null, "fit_pct_null": "constant channel' -- cat "$tmp/const.json"
 check json-parses 0 'ok' -- /usr/bin/python3 -c "import json,sys; json.load(open(sys.argv[1])); print('ok')" "$tmp/const.json"
-"$ab" diagnose --measured "$tmp/const.csv" --json > "$tmp/constd.json" 2>&1
-check diagnose-json-parses 0 'ok' -- /usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); assert 'verdict' in d and 'selected' in d and 'steps' in d and 'noise_bar' in d and 'rmse_bar_final' in d; print('ok')" "$tmp/constd.json"
 printf 'time;Druck vorne [kPa]\n0;0\n0,5;1,0\n' > "$tmp/c.csv"
 check compare-channel 2 'no chamber or delivery pressure rises' -- "$ab" compare --measured "$tmp/c.csv" --channel front="Druck vorne [kPa]"
 printf 't,P_f_bar\n0,0\n0.1,nan\n' > "$tmp/nan.csv"
@@ -102,8 +67,5 @@ check measured-missing 2 'measured FILE is required' -- "$ab" compare
 if command -v gnuplot >/dev/null; then
   check report 0 'report .*r.html' -- "$ab" compare --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.5L --report "$tmp/r.html"
   check report-svg 0 '^[3-9]|^1[0-9]' -- sh -c "grep -c '<svg' '$tmp/r.html'"
-  check diagnose-report 0 'report .*dr.html' -- "$ab" diagnose --measured "$tmp/m.csv" --report "$tmp/dr.html"
-  check diagnose-report-look 0 'report ok: 7 SVG plots, error fall with 1 steps' -- /usr/bin/python3 "$(dirname "$0")/check_report.py" "$tmp/dr.html" 1
 fi
-echo "$((n-fail)) passed, $fail failed"
-[ $fail -eq 0 ]
+check_done

@@ -650,7 +650,7 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
     }
     ln->on = 0;
     ln->n = 0;
-    return v_line;
+    return v_line + v_port;      /* the valve's delivery chamber joins the chambers too */
 }
 
 /* ---- init ------------------------------------------------------------------ */

@@ -123,13 +123,13 @@ void ab_params_default(ab_params *p)
                                  .exhaust_area_m2 = 56e-6, .band_pa = 0.3e5};
     p->compressor = (ab_compressor_params){.enabled = 0, .cut_out_pa = 8.2e5, .flow_kg_s = 5e-3};
     p->fbv.port_volume_m3 = 0.05e-3;
-    p->fbv.inlet_area_m2 = 18.80e-6;    /* physical mode, calibrated: vehicles/calibrate.sh */
-    p->relay.inlet_area_m2 = 23.48e-6;
+    p->fbv.inlet_area_m2 = 18.76e-6;    /* physical mode, calibrated: vehicles/calibrate.sh */
+    p->relay.inlet_area_m2 = 23.68e-6;
     p->relay.port_volume_m3 = 0.05e-3;
     /* Pdot_rv.m; the lines' split of the [pipes] totals: vehicles/serial.ini */
     p->control_line = (ab_line_params){.diameter_m = 0.006, .length_m = 9.666, .count = 1, .k_minor = 2, .segments = 3};
     p->front_line = (ab_line_params){.diameter_m = 0.009, .length_m = 7.09, .count = 1, .k_minor = 2, .segments = 3};
-    p->rear_line = (ab_line_params){.diameter_m = 0.008, .length_m = 3.85, .count = 2, .k_minor = 2, .segments = 2};
+    p->rear_line = (ab_line_params){.diameter_m = 0.008, .length_m = 4.05, .count = 2, .k_minor = 2, .segments = 2};
     p->pipes[AB_PIPE_8X1] = (ab_pipe_params){0.006, 13.183};
     p->pipes[AB_PIPE_10X1] = (ab_pipe_params){0.008, 5.436};
     p->pipes[AB_PIPE_12X1_5] = (ab_pipe_params){0.009, 11.831};

@@ -8,9 +8,10 @@ cd "$top"
 # effect is linted before its first commit
 mapfile -t srcs < <(git ls-files --cached --others --exclude-standard '*.c' | grep -v '^tests/fuzz/' | sort -u)
 echo "lint: clang-tidy on ${#srcs[@]} files"
-clang-tidy -p build --quiet --warnings-as-errors='*' "${srcs[@]}" 2>/dev/null
+# one clang-tidy per core, a few files each: xargs fails (123) if any of them finds anything
+printf '%s\n' "${srcs[@]}" | xargs -P"$(nproc)" -n 6 clang-tidy -p build --quiet --warnings-as-errors='*' 2>/dev/null
 echo "lint: cppcheck"
-cppcheck --quiet --error-exitcode=1 --enable=warning,portability,performance \
+cppcheck --quiet -j"$(nproc)" --error-exitcode=1 --enable=warning,portability,performance \
   --inline-suppr --suppress=missingIncludeSystem --std=c11 \
   -I model -I dbc -I can -I rt -I tools "${srcs[@]}"
 # clang-format (.clang-format) on the lines this branch changed since it left

@@ -14,11 +14,7 @@ static const ab_effect_param params[] = {
 static void measure(const ab_effect_inst *e, const ab_model *m, int ch, double t_s, const double *y, double *dydt,
                     double *value)
 {
-    (void)m;
-    (void)ch;
-    (void)t_s;
-    (void)y;
-    (void)dydt;
+    (void)m, (void)ch, (void)t_s, (void)y, (void)dydt;   /* a reading, not the physics: no state */
     *value += e->p[0];
 }
 

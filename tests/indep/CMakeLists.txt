@@ -11,10 +11,10 @@ if(AIRBRAKE_PY3)
   # our physical mode (delivery lines, issue 10) against the independent one, serial and
   # prototype, the standard application and a ramp-hold-release to rest, at --dt 0.1 ms:
   # every channel within 5 mbar, R13 times within 0.5 ms (measured: 3.4 mbar, 0.1 ms).
-  # --lumped-port drop: the prototype's lumped rear line without relay.port_volume, as the
-  # binary behaves and README does not say (with it, our reading: 143 mbar on P_r, R13 rear +11 ms)
+  # the independent reading: a lumped line keeps the valve's delivery chamber (relay.port_volume);
+  # the binary dropped it until this comparison found it (143 mbar on P_r, R13 rear 11 ms)
   add_test(NAME indep_physical_vs_airbrake COMMAND ${AIRBRAKE_PY3} ${CMAKE_CURRENT_SOURCE_DIR}/physical.py
-           --compare-binary --binary $<TARGET_FILE:airbrake> --max-mbar 5 --max-r13-ms 0.5 --lumped-port drop)
+           --compare-binary --binary $<TARGET_FILE:airbrake> --max-mbar 5 --max-r13-ms 0.5)
   # every generated file read by `airbrake compare`; nothing hidden = noise
   add_test(NAME indep_cases_compare COMMAND ${AIRBRAKE_PY3} ${CMAKE_CURRENT_SOURCE_DIR}/check_cases.py --quick
            --binary $<TARGET_FILE:airbrake>)

@@ -270,7 +270,7 @@ SINGLE_PROFILE = {
 
 
 PHYSICAL_LINES = ["delivery"]        # --physical-lines
-LUMPED_PORT = "drop"                 # lines="delivery": a lumped line as `airbrake sim` (tests/indep/README.md)
+LUMPED_PORT = "keep"                 # lines="delivery": a lumped line keeps the valve's delivery chamber (tests/indep/README.md)
 
 
 def build_cases(quick=False):
@@ -378,7 +378,7 @@ _BASE = {}
 STRUCTURE = {
     "thesis": "thesis convention (brake.ThesisModel; thesis-notes.md)",
     "delivery": "physical mode with the delivery lines of the vehicle files as main after issue 10 "
-                "(physical.PhysicalModel, lines='delivery', the model's segment counts, lumped_port='drop'); "
+                "(physical.PhysicalModel, lines='delivery', the model's segment counts, lumped_port='keep'); "
                 "R13 ramp pedal, full travel over 0.2 s from t = 0, held",
     "lumped": "physical mode as README at a4cecc1 (physical.PhysicalModel, lines='lumped'): [pipes] lumped "
               "with the chambers, no delivery lines; R13 ramp pedal, full travel over 0.2 s from t = 0, held",

@@ -37,7 +37,8 @@ of model/model.h; not from the C code.
     serial 4.5 / 6.2 ms, prototype 1.9 / 19.7 ms (11.5 of it the dropped
     delivery chamber, below).
     lumped_port="keep" (default: a lumped line's far node still holds the
-    valve's delivery chamber) or "drop" (as `airbrake sim` behaves).
+    valve's delivery chamber, as `airbrake sim` does) or "drop" (the binary
+    before the fix).
   - lines="lumped" (README at a4cecc1; data of a different structure): the [pipes] volume less
     the control line fills with the chambers, pipes.front_share of it on
     the front axle; lines="none" leaves it out; lines="pipes" (the

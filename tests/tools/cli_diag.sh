@@ -26,10 +26,10 @@ check diagnose-json 0 '"adequate": false.*"ranking": \[' -- sh -c "tr -d '\n' < 
 check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "params": \{"volume": 0\.000[45][0-9]*\}, "rmse_bar_before": 0\.[0-9]+, "rmse_bar_after": 0\.01' -- cat "$tmp/d.json"
 "$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null
 check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
-check fit 0 'fbv.inlet_area: 1\.88e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.inlet_area
+check fit 0 'fbv.inlet_area: 1\.876e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.inlet_area
 "$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --param fbv.inlet_area --effect line_volume:circuit=front,volume=0.2L > "$tmp/f.txt" 2>&1
 check fit-effect 0 'line_volume\.volume: 0\.0002 -> 0\.000[45][0-9]* m3 \(95 %: ' -- cat "$tmp/f.txt"
-check fit-mixed 0 'fbv\.inlet_area: 1\.88e-05 -> 1\.[0-9]+e-05 m2' -- cat "$tmp/f.txt"
+check fit-mixed 0 'fbv\.inlet_area: 1\.876e-05 -> 1\.[0-9]+e-05 m2' -- cat "$tmp/f.txt"
 cmdline=$(grep -A1 '^use:' "$tmp/f.txt" | tail -1 | sed "s#^ *airbrake #$ab #")
 check fit-paste 0 'With line_volume:circuit=(front|both),volume=0\.000[0-9]*: RMSE 0\.0[0-9]+ bar' -- bash -c "$cmdline"
 check fit-json 0 '"line_volume\.volume": \{"before": 0\.0005, "after": 0\.000[0-9]+, "unit": "m3", "interval": \[' -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --json

@@ -261,16 +261,46 @@ extern const char rt_default_map_text[];
  *                                          had when the fault switched on (the model goes on)
  *          | sensor CHANNEL error|na       J1939 "error" / "not available" raw value (0xFE.. /
  *                                          0xFF..) in every signal carrying the channel
+ *          | sensor CHANNEL noise=PRESSURE [seed=N]
+ *                                          + Gaussian noise of that standard deviation, drawn
+ *                                          per tick from a hash of (seed, fault, tick): the
+ *                                          same in every replay, whatever the cycle timing
+ *                                          (seed: decimal 0 .. 2^32-1, default 1)
+ *          | sensor CHANNEL drift=PRESSURE/s  + rate x time since the fault switched on
+ *                                          (integrated per tick, so a ramped rate is honest)
+ *          | signal MSG.SIG offset=X | gain=X | noise=X [seed=N] | drift=X/s | stuck | error | na
+ *                                          the same on one output signal only (any signal of
+ *                                          the node's output messages, B and AIR1 too); X is a
+ *                                          bare decimal in the DBC signal's unit ("kPa", "mm");
+ *                                          applied to the physical value before encoding
+ *          | freeze_counter MESSAGE        the message's rolling counter (a signal "...Counter"
+ *                                          the node fills: Status_AliveCounter in the default
+ *                                          DBC) keeps the value of the last frame sent
+ *          | bad_checksum MESSAGE          its "...Checksum" signal is sent as the right
+ *                                          value + 1 (mod 2^bits): always wrong
+ *          | delay MESSAGE by=DURATION     every frame leaves DURATION (rounded up to periods)
+ *                                          after it was computed, in order, through a delay
+ *                                          line of RT_DELAY_FRAMES frames per message (at
+ *                                          most RT_MAX_DELAYS delayed messages; init refuses a
+ *                                          delay that would need more frames in flight); on
+ *                                          clear, the frames still in the line are dropped
  *          | drop MESSAGE                  the output message is not sent (dropout; the status
  *                                          message too: its latches then wait for its return)
  *          | ramp FAULT PARAM=A..B over DURATION
  *                                          FAULT one of leak CIRCUIT, leak_tank CIRCUIT,
- *                                          leak_control, sensor CHANNEL; linear from A to B
- *                                          (B's unit applies to a bare A), then holds B
- *          | clear FAULT                   FAULT as above without a value (sensor CHANNEL clears
- *                                          all of the channel's faults) | clear all
+ *                                          leak_control, sensor CHANNEL (offset, gain, noise,
+ *                                          drift), signal MSG.SIG (the same); linear from A to
+ *                                          B (B's unit applies to a bare A), then holds B
+ *          | clear FAULT                   FAULT as above without a value (sensor CHANNEL and
+ *                                          signal MSG.SIG clear all of its faults) | clear all
  *   CIRCUIT  front | rear
  *   CHANNEL  front | rear | p22 | p21 | control | tank_front | tank_rear (ab_channel_names)
+ * Order on one value: the model's reading (offset/gain effects), then drift,
+ * noise (channel, SI), then the signal's offset, gain, drift, noise (DBC
+ * unit), then stuck holds what that gave in the first frame after it
+ * switched on (a channel: the cycle it switched on); error / na replace the
+ * raw bits last.  A value the codec cannot carry saturates at the signal's
+ * [min|max] (tx_saturated).
  * Errors name FILE:LINE:COLUMN, the token and what is valid.  Physical
  * faults are effect instances (model/effect.h) enabled at init at a neutral
  * size (area 0, offset 0, gain 1) and switched with ab_model_effect_set, so
@@ -287,7 +317,7 @@ extern const char rt_default_map_text[];
  */
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
-#define RT_SCN_MAX_FAULTS 16
+#define RT_SCN_MAX_FAULTS 32
 #define RT_SCN_NAME 64
 
 typedef enum rt_fault_kind {
@@ -297,21 +327,36 @@ typedef enum rt_fault_kind {
     RT_FK_LOSS,
     RT_FK_OFFSET,
     RT_FK_GAIN,
+    RT_FK_NOISE,
+    RT_FK_DRIFT,
     RT_FK_STUCK,
     RT_FK_ERROR,
     RT_FK_NA,
     RT_FK_DROP,
+    RT_FK_FREEZE_COUNTER,
+    RT_FK_BAD_CHECKSUM,
+    RT_FK_DELAY,
     RT_FK_KINDS
 } rt_fault_kind;
+
+#define RT_DELAY_FRAMES 256 /* frames in flight in one delay line */
+#define RT_MAX_DELAYS 4     /* delayed messages at once (rt_node.delay) */
 
 typedef struct rt_fault {
     rt_fault_kind kind;
     int where;             /* circuit (0 front, 1 rear), channel (AB_CH_*), or -1 */
-    char msg[RT_SCN_NAME]; /* drop: the message's name */
+    bool on_signal;        /* signal MSG.SIG: msg and sig name it */
+    char msg[RT_SCN_NAME]; /* drop, freeze_counter, bad_checksum, delay, signal: the message's name */
+    char sig[RT_SCN_NAME]; /* signal: the signal's name */
+    uint32_t seed;         /* noise */
     /* resolved by rt_node_init */
     int inst[2]; /* effect instances in the model, -1 none */
-    int tx;      /* drop: index in rt_node.tx */
-    int q;       /* stuck/error/na: RT_OUT_* quantity */
+    int tx;      /* message faults and signal: index in rt_node.tx */
+    int sig_index;    /* signal: index in the message */
+    int q;            /* channel faults of the rt layer: RT_OUT_* quantity */
+    int dline;        /* delay: index in rt_node.delay */
+    double acc;       /* drift: the offset accumulated so far (SI, or the signal's unit) */
+    int64_t acc_tick; /* drift: model tick acc is at */
     /* state (the cycle) */
     bool active;
     double value; /* SI, the effect parameter now */
@@ -329,6 +374,7 @@ typedef struct rt_event {
     rt_event_op op;
     int fault;         /* index in rt_scenario.fault; -1 for clear all / clear sensor CHANNEL */
     int clear_channel; /* clear sensor CHANNEL: the channel, else -1 */
+    bool clear_signal; /* clear signal MSG.SIG: every fault on the signal of `fault` */
     double a, b;       /* SET: a; RAMP: a..b */
     int64_t dur_ns;
     int line;
@@ -435,6 +481,8 @@ typedef struct rt_tx_msg {
     uint32_t cycle_ticks;        /* GenMsgCycleTime in periods (>= 1) */
     uint64_t next_due_tick;
     bool invalid_next;           /* watchdog: the next frame carries J1939 "error" values */
+    long counter_sig, checksum_sig;   /* unbound "...Counter" / "...Checksum" signals the node fills, -1 none */
+    uint64_t counter;                 /* frames sent (the status message's AliveCounter) */
     int16_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
@@ -486,7 +534,6 @@ typedef struct rt_node {
     rt_source src[RT_MAX_SOURCES];
     const dbc_message *status;
     rt_status_sigs st;
-    uint64_t alive;
     uint64_t step_max_ns;        /* since the last status frame */
     int64_t period_ns;
     int64_t t0_ns;               /* clock value of tick 0 */
@@ -500,6 +547,11 @@ typedef struct rt_node {
     struct can_rx_frame rx[RT_RX_BATCH];
     rt_stats stats;
     rt_scenario scn;                       /* the scenario (a copy), n_events 0 = none */
+    struct rt_delay_line {                 /* scenario: delay MESSAGE (FIFO of frames in flight) */
+        uint32_t head, count;
+        int64_t due[RT_DELAY_FRAMES]; /* tick at which the frame leaves */
+        struct can_frame frame[RT_DELAY_FRAMES];
+    } delay[RT_MAX_DELAYS];
     ab_effect_inst fx_all[AB_MAX_EFFECTS]; /* the vehicle's effects + the scenario's */
     /* record ring (SPSC: the cycle pushes, the writer pops) */
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */

@@ -22,11 +22,39 @@ typedef struct tok {
 } tok;
 
 static const char *const kind_word[RT_FK_KINDS] = {
-    [RT_FK_LEAK] = "leak",   [RT_FK_LEAK_TANK] = "leak_tank", [RT_FK_LEAK_CONTROL] = "leak_control",
-    [RT_FK_LOSS] = "loss",   [RT_FK_OFFSET] = "offset",       [RT_FK_GAIN] = "gain",
-    [RT_FK_STUCK] = "stuck", [RT_FK_ERROR] = "error",         [RT_FK_NA] = "na",
+    [RT_FK_LEAK] = "leak",
+    [RT_FK_LEAK_TANK] = "leak_tank",
+    [RT_FK_LEAK_CONTROL] = "leak_control",
+    [RT_FK_LOSS] = "loss",
+    [RT_FK_OFFSET] = "offset",
+    [RT_FK_GAIN] = "gain",
+    [RT_FK_NOISE] = "noise",
+    [RT_FK_DRIFT] = "drift",
+    [RT_FK_STUCK] = "stuck",
+    [RT_FK_ERROR] = "error",
+    [RT_FK_NA] = "na",
     [RT_FK_DROP] = "drop",
+    [RT_FK_FREEZE_COUNTER] = "freeze_counter",
+    [RT_FK_BAD_CHECKSUM] = "bad_checksum",
+    [RT_FK_DELAY] = "delay",
 };
+
+#define VALID_FAULTS                                                                                                   \
+    "leak, leak_tank, leak_control, loss, sensor, signal, drop, freeze_counter, bad_checksum, delay, "                 \
+    "clear, ramp"
+#define VALID_SENSOR "offset=PRESSURE, gain=NUMBER, noise=PRESSURE, drift=PRESSURE/s, stuck, error, na"
+#define VALID_SIGNAL "offset=X, gain=X, noise=X, drift=X/s, stuck, error, na (X in the signal's DBC unit)"
+
+/* kinds of a sensor channel or a signal */
+static bool is_value_kind(rt_fault_kind k) { return k >= RT_FK_OFFSET && k <= RT_FK_NA; }
+/* kinds that name a message (signal faults name one too) */
+static bool is_msg_kind(rt_fault_kind k) { return k >= RT_FK_DROP && k <= RT_FK_DELAY; }
+/* kinds that take PARAM=VALUE */
+static bool has_value(rt_fault_kind k)
+{
+    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_DELAY;
+}
+static bool can_ramp(rt_fault_kind k) { return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT); }
 
 static bool teq(const tok *t, const char *w) { return t->len == strlen(w) && strncmp(t->s, w, t->len) == 0; }
 
@@ -79,12 +107,18 @@ static int quantity(const char *s, size_t len, ab_dim dim, double *si, char *msg
     return 0;
 }
 
-static int find_fault(rt_scenario *s, rt_fault_kind kind, int where, const tok *msg)
+/* the fault of this kind on this target, added if new; -2 when the table is full */
+static int find_fault(rt_scenario *s, rt_fault_kind kind, int where, const tok *msg, const tok *sig)
 {
     for (int i = 0; i < s->n_faults; i++) {
-        rt_fault *f = &s->fault[i];
-        if (f->kind == kind && f->where == where && (kind != RT_FK_DROP || (msg && teq(msg, f->msg))))
-            return i;
+        const rt_fault *f = &s->fault[i];
+        if (f->kind != kind || f->where != where || f->on_signal != (sig != NULL))
+            continue;
+        if (msg && !teq(msg, f->msg))
+            continue;
+        if (sig && !teq(sig, f->sig))
+            continue;
+        return i;
     }
     if (s->n_faults >= RT_SCN_MAX_FAULTS)
         return -2;
@@ -92,11 +126,17 @@ static int find_fault(rt_scenario *s, rt_fault_kind kind, int where, const tok *
     memset(f, 0, sizeof *f);
     f->kind = kind;
     f->where = where;
+    f->on_signal = sig != NULL;
     f->inst[0] = f->inst[1] = -1;
     f->tx = -1;
+    f->sig_index = -1;
     f->q = -1;
+    f->dline = -1;
+    f->seed = 1;
     if (msg)
         snprintf(f->msg, sizeof f->msg, "%.*s", (int)msg->len, msg->s);
+    if (sig)
+        snprintf(f->sig, sizeof f->sig, "%.*s", (int)sig->len, sig->s);
     return s->n_faults++;
 }
 
@@ -110,14 +150,35 @@ static int parse_channel(const tok *t)
     return -1;
 }
 
-/* the dimension and neutral value of a kind's parameter */
+/* the dimension and the name of a kind's parameter */
 static ab_dim kind_dim(rt_fault_kind k)
 {
-    return k == RT_FK_OFFSET ? AB_DIM_PRESSURE : k == RT_FK_GAIN ? AB_DIM_NONE : AB_DIM_AREA;
+    return k == RT_FK_GAIN                                             ? AB_DIM_NONE
+           : k == RT_FK_OFFSET || k == RT_FK_NOISE || k == RT_FK_DRIFT ? AB_DIM_PRESSURE
+           : k == RT_FK_DELAY                                          ? AB_DIM_TIME
+                                                                       : AB_DIM_AREA;
 }
 static const char *kind_param(rt_fault_kind k)
 {
-    return k == RT_FK_OFFSET ? "offset" : k == RT_FK_GAIN ? "gain" : "area";
+    return k <= RT_FK_LOSS ? "area" : k == RT_FK_DELAY ? "by" : k < RT_FK_KINDS ? kind_word[k] : "value";
+}
+
+/* A value of a kind: a quantity with a unit, or (bare) a plain decimal in
+ * the DBC signal's unit.  -1 with a message (no location). */
+static int value_of(const char *s, size_t len, rt_fault_kind kind, bool bare, double *out, char *msg, size_t msglen)
+{
+    if (!bare)
+        return quantity(s, len, kind_dim(kind), out, msg, msglen);
+    char buf[64];
+    if (len == 0 || len >= sizeof buf || decimal_len(s, len) != len) {
+        snprintf(msg, msglen, "'%.*s' is not a bare decimal number (a signal's values are in its DBC unit)",
+                 (int)(len < 40 ? len : 40), s);
+        return -1;
+    }
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    *out = strtod(buf, NULL);
+    return 0;
 }
 
 #define FAIL(col, ...)                                                                                                 \
@@ -127,6 +188,20 @@ static const char *kind_param(rt_fault_kind k)
             snprintf(err + o_, errlen - (size_t)o_, __VA_ARGS__);                                                      \
         return -1;                                                                                                     \
     } while (0)
+
+/* "offset", "gain=1.1", "stuck" ...: the kind of a sensor / signal fault, RT_FK_KINDS if none */
+static rt_fault_kind value_kind(const tok *k, size_t *klen, const char **eq)
+{
+    *klen = k->len;
+    *eq = memchr(k->s, '=', k->len);
+    if (*eq)
+        *klen = (size_t)(*eq - k->s);
+    tok kw = {k->s, *klen, k->col};
+    for (int c = RT_FK_OFFSET; c <= RT_FK_NA; c++)
+        if (teq(&kw, kind_word[c]))
+            return (rt_fault_kind)c;
+    return RT_FK_KINDS;
+}
 
 /* One line's tokens after the time: fills the event. */
 static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int col0, const char *name, int line,
@@ -145,13 +220,13 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
         i++;
     }
     if (i >= nt)
-        FAIL(i > 0 ? t[i - 1].col + (int)t[i - 1].len : col0,
-             "missing fault (valid: leak, leak_tank, leak_control, loss, "
-             "sensor, drop, clear, ramp)");
+        FAIL(i > 0 ? t[i - 1].col + (int)t[i - 1].len : col0, "missing fault (valid: " VALID_FAULTS ")");
     const tok *w = &t[i++];
     rt_fault_kind kind = RT_FK_KINDS;
     int where = -1;
     const tok *mname = NULL;
+    tok mtok, stok;
+    bool on_signal = false;
     if (ev->op == RT_EV_CLEAR && teq(w, "all")) {
         if (i < nt)
             FAIL(t[i].col, "unexpected '%.*s' after 'clear all'", (int)t[i].len, t[i].s);
@@ -168,70 +243,86 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
         i++;
     } else if (teq(w, "leak_control")) {
         kind = RT_FK_LEAK_CONTROL;
-    } else if (teq(w, "drop")) {
-        kind = RT_FK_DROP;
+    } else if (teq(w, "drop") || teq(w, "freeze_counter") || teq(w, "bad_checksum") || teq(w, "delay")) {
+        for (int c = RT_FK_DROP; c <= RT_FK_DELAY; c++)
+            if (teq(w, kind_word[c]))
+                kind = (rt_fault_kind)c;
         if (i >= nt)
-            FAIL(w->col + (int)w->len, "'drop' needs an output message name (e.g. HIL_Pressures1)");
+            FAIL(w->col + (int)w->len, "'%s' needs an output message name (e.g. %s)", kind_word[kind],
+                 kind == RT_FK_DROP || kind == RT_FK_DELAY ? "HIL_Pressures1" : "HIL_Status");
         if (t[i].len >= RT_SCN_NAME)
             FAIL(t[i].col, "message name longer than %d characters", RT_SCN_NAME - 1);
         mname = &t[i++];
-    } else if (teq(w, "sensor")) {
+    } else if (teq(w, "sensor") || teq(w, "signal")) {
+        on_signal = teq(w, "signal");
         if (i >= nt)
-            FAIL(w->col + (int)w->len, "'sensor' needs a channel (valid: front, rear, p22, p21, control, "
-                                       "tank_front, tank_rear)");
-        where = parse_channel(&t[i]);
-        if (where < 0)
-            FAIL(t[i].col, "unknown channel '%.*s' (valid: front, rear, p22, p21, control, tank_front, tank_rear)",
-                 (int)t[i].len, t[i].s);
+            FAIL(w->col + (int)w->len,
+                 on_signal ? "'signal' needs MESSAGE.SIGNAL (e.g. HIL_Strokes.PushRodStrokeFront)"
+                           : "'sensor' needs a channel (valid: front, rear, p22, p21, control, tank_front, tank_rear)");
+        if (on_signal) {
+            const char *dot = memchr(t[i].s, '.', t[i].len);
+            size_t ml = dot ? (size_t)(dot - t[i].s) : 0;
+            if (!dot || ml == 0 || ml + 1 >= t[i].len)
+                FAIL(t[i].col, "'%.*s' is not MESSAGE.SIGNAL (e.g. HIL_Strokes.PushRodStrokeFront)", (int)t[i].len,
+                     t[i].s);
+            if (ml >= RT_SCN_NAME || t[i].len - ml - 1 >= RT_SCN_NAME)
+                FAIL(t[i].col, "message or signal name longer than %d characters", RT_SCN_NAME - 1);
+            mtok = (tok){t[i].s, ml, t[i].col};
+            stok = (tok){dot + 1, t[i].len - ml - 1, t[i].col + (int)ml + 1};
+            mname = &mtok;
+        } else {
+            where = parse_channel(&t[i]);
+            if (where < 0)
+                FAIL(t[i].col, "unknown channel '%.*s' (valid: front, rear, p22, p21, control, tank_front, tank_rear)",
+                     (int)t[i].len, t[i].s);
+        }
         i++;
         if (i >= nt) {
-            if (ev->op == RT_EV_CLEAR) {
+            if (ev->op == RT_EV_CLEAR && !on_signal) {
                 ev->clear_channel = where;
                 return 0;
             }
-            FAIL(t[i - 1].col + (int)t[i - 1].len, "missing sensor fault (valid: offset=PRESSURE, gain=NUMBER, stuck, "
-                                                   "error, na)");
+            if (ev->op == RT_EV_CLEAR) { /* every fault on the signal: one of them names it */
+                for (int f = 0; f < s->n_faults; f++)
+                    if (s->fault[f].on_signal && teq(&mtok, s->fault[f].msg) && teq(&stok, s->fault[f].sig)) {
+                        ev->fault = f;
+                        ev->clear_signal = true;
+                        return 0;
+                    }
+                FAIL(t[i - 1].col, "no fault on signal %.*s before this line", (int)t[i - 1].len, t[i - 1].s);
+            }
+            FAIL(t[i - 1].col + (int)t[i - 1].len, "missing %s fault (valid: %s)", on_signal ? "signal" : "sensor",
+                 on_signal ? VALID_SIGNAL : VALID_SENSOR);
         }
         const tok *k = &t[i];
-        size_t klen = k->len;
-        const char *eq = memchr(k->s, '=', k->len);
-        if (eq)
-            klen = (size_t)(eq - k->s);
-        tok kw = {k->s, klen, k->col};
-        if (teq(&kw, "offset"))
-            kind = RT_FK_OFFSET;
-        else if (teq(&kw, "gain"))
-            kind = RT_FK_GAIN;
-        else if (teq(&kw, "stuck"))
-            kind = RT_FK_STUCK;
-        else if (teq(&kw, "error"))
-            kind = RT_FK_ERROR;
-        else if (teq(&kw, "na"))
-            kind = RT_FK_NA;
-        else
-            FAIL(k->col, "unknown sensor fault '%.*s' (valid: offset=PRESSURE, gain=NUMBER, stuck, error, na)",
-                 (int)klen, k->s);
+        size_t klen;
+        const char *eq;
+        kind = value_kind(k, &klen, &eq);
+        if (kind == RT_FK_KINDS)
+            FAIL(k->col, "unknown %s fault '%.*s' (valid: %s)", on_signal ? "signal" : "sensor", (int)klen, k->s,
+                 on_signal ? VALID_SIGNAL : VALID_SENSOR);
         if (kind >= RT_FK_STUCK || ev->op == RT_EV_CLEAR) {
             if (eq)
                 FAIL(k->col, "'%.*s' takes no value here", (int)klen, k->s);
             i++;
         }
     } else {
-        FAIL(w->col, "unknown fault '%.*s' (valid: leak, leak_tank, leak_control, loss, sensor, drop, clear, ramp)",
-             (int)w->len, w->s);
+        FAIL(w->col, "unknown fault '%.*s' (valid: " VALID_FAULTS ")", (int)w->len, w->s);
     }
-    if (ev->op == RT_EV_RAMP && (kind == RT_FK_LOSS || kind >= RT_FK_STUCK))
-        FAIL(w->col, "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, sensor CHANNEL offset|gain)",
+    if (ev->op == RT_EV_RAMP && !can_ramp(kind))
+        FAIL(w->col,
+             "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, sensor CHANNEL or signal MSG.SIG with "
+             "offset|gain|noise|drift)",
              kind_word[kind]);
-    int f = find_fault(s, kind, where, mname);
+    int f = find_fault(s, kind, where, mname, on_signal ? &stok : NULL);
     if (f == -2)
         FAIL(w->col, "more than %d distinct faults", RT_SCN_MAX_FAULTS);
     ev->fault = f;
-    bool has_value = kind <= RT_FK_LEAK_CONTROL || kind == RT_FK_OFFSET || kind == RT_FK_GAIN;
-    if (ev->op != RT_EV_CLEAR && has_value) {
+    if (ev->op != RT_EV_CLEAR && has_value(kind)) {
         const char *p = kind_param(kind);
         if (i >= nt)
-            FAIL(t[i - 1].col + (int)t[i - 1].len, "missing %s=VALUE (%s)", p, ab_dim_units(kind_dim(kind)));
+            FAIL(t[i - 1].col + (int)t[i - 1].len, "missing %s=VALUE (%s)", p,
+                 on_signal ? "a bare decimal in the signal's DBC unit" : ab_dim_units(kind_dim(kind)));
         const tok *v = &t[i++];
         size_t pl = strlen(p);
         if (v->len <= pl || strncmp(v->s, p, pl) != 0 || v->s[pl] != '=')
@@ -239,6 +330,11 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
         const char *val = v->s + pl + 1;
         size_t vlen = v->len - pl - 1;
         int vcol = v->col + (int)pl + 1;
+        if (kind == RT_FK_DRIFT) { /* a rate: VALUE/s */
+            if (vlen < 3 || val[vlen - 2] != '/' || val[vlen - 1] != 's')
+                FAIL(vcol, "drift is a rate: drift=%s/s, got '%.*s'", on_signal ? "X" : "PRESSURE", (int)vlen, val);
+            vlen -= 2;
+        }
         if (ev->op == RT_EV_RAMP) {
             const char *dd = NULL;
             for (size_t j = 0; j + 1 < vlen; j++)
@@ -250,11 +346,11 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
                 FAIL(vcol, "a ramp needs %s=FROM..TO (e.g. area=0..3mm2)", p);
             size_t la = (size_t)(dd - val), lb = vlen - la - 2;
             const char *b = dd + 2;
-            if (quantity(b, lb, kind_dim(kind), &ev->b, msg, sizeof msg))
+            if (value_of(b, lb, kind, on_signal, &ev->b, msg, sizeof msg))
                 FAIL(vcol + (int)la + 2, "%s", msg);
             char abuf[64];
             size_t na = decimal_len(val, la);
-            if (na == la && la > 0) { /* a bare FROM takes TO's unit */
+            if (!on_signal && na == la && la > 0) { /* a bare FROM takes TO's unit */
                 size_t nb = decimal_len(b, lb);
                 if (la + (lb - nb) >= sizeof abuf)
                     FAIL(vcol, "value too long");
@@ -262,7 +358,7 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
                 memcpy(abuf + la, b + nb, lb - nb);
                 if (quantity(abuf, la + lb - nb, kind_dim(kind), &ev->a, msg, sizeof msg))
                     FAIL(vcol, "%s", msg);
-            } else if (quantity(val, la, kind_dim(kind), &ev->a, msg, sizeof msg)) {
+            } else if (value_of(val, la, kind, on_signal, &ev->a, msg, sizeof msg)) {
                 FAIL(vcol, "%s", msg);
             }
             if (i >= nt || !teq(&t[i], "over"))
@@ -282,8 +378,30 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
             if (!(d >= 1e-9 && d <= 1e6)) /* held as whole ns: a shorter ramp would be 0 ns */
                 FAIL(dt->col, "ramp duration %g s: valid 1 ns .. 1e6 s", d);
             ev->dur_ns = (int64_t)llround(d * 1e9);
-        } else if (quantity(val, vlen, kind_dim(kind), &ev->a, msg, sizeof msg)) {
-            FAIL(vcol, "%s", msg);
+        } else {
+            if (value_of(val, vlen, kind, on_signal, &ev->a, msg, sizeof msg))
+                FAIL(vcol, "%s", msg);
+            ev->b = ev->a;
+        }
+        if (!isfinite(ev->a) || !isfinite(ev->b) || fabs(ev->a) > 1e9 || fabs(ev->b) > 1e9)
+            FAIL(vcol, "%s: valid magnitude up to 1e9", p);
+        if (kind == RT_FK_NOISE && (ev->a < 0.0 || ev->b < 0.0))
+            FAIL(vcol, "noise is a standard deviation: valid >= 0");
+        if (kind == RT_FK_DELAY && !(ev->a > 0.0 && ev->a <= 60.0))
+            FAIL(vcol, "delay %g s: valid above 0 .. 60 s", ev->a);
+        if (kind == RT_FK_NOISE && i < nt && t[i].len > 5 && strncmp(t[i].s, "seed=", 5) == 0) {
+            const char *q = t[i].s + 5;
+            size_t ql = t[i].len - 5;
+            uint64_t seed = 0;
+            for (size_t j = 0; j < ql; j++) {
+                if (!isdigit((unsigned char)q[j]) || ql > 10)
+                    FAIL(t[i].col + 5, "seed '%.*s': a decimal integer 0 .. 4294967295", (int)ql, q);
+                seed = seed * 10u + (uint64_t)(q[j] - '0');
+            }
+            if (seed > 0xFFFFFFFFu)
+                FAIL(t[i].col + 5, "seed '%.*s': a decimal integer 0 .. 4294967295", (int)ql, q);
+            s->fault[f].seed = (uint32_t)seed;
+            i++;
         }
     }
     if (i < nt)
@@ -319,8 +437,12 @@ int rt_scenario_parse(const char *text, size_t len, const char *name, rt_scenari
             if (c < 0x20 || c >= 0x7f)
                 FAIL((int)j + 1, "byte 0x%02x is not allowed (text only)", c);
             size_t k = j;
-            while (k < ll && l[k] != ' ' && l[k] != '\t' && l[k] != '\r' && l[k] != '#')
+            while (k < ll && l[k] != ' ' && l[k] != '\t' && l[k] != '\r' && l[k] != '#') {
+                unsigned char b = (unsigned char)l[k];
+                if (b < 0x20 || b >= 0x7f) /* inside a word too: a name must not end at a NUL */
+                    FAIL((int)k + 1, "byte 0x%02x is not allowed (text only)", b);
                 k++;
+            }
             if (nt >= MAX_TOK)
                 FAIL((int)j + 1, "too many words on the line (at most %d)", MAX_TOK);
             t[nt++] = (tok){l + j, k - j, (int)j + 1};
@@ -470,7 +592,7 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
         const char *circ = f->where == 0 ? "front" : "rear";
         const char *chn = f->where >= 0 && f->where < AB_CH_COUNT ? ab_channel_names[f->where] : "";
         spec[0] = '\0';
-        switch (f->kind) {
+        switch (f->on_signal ? RT_FK_KINDS : f->kind) {
         case RT_FK_LEAK:
             snprintf(spec, sizeof spec, "leak:circuit=%s,area=0", circ);
             break;
@@ -501,7 +623,7 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
             if (f->inst[0] < 0)
                 return -1;
         }
-        if (f->kind == RT_FK_STUCK || f->kind == RT_FK_ERROR || f->kind == RT_FK_NA)
+        if (!f->on_signal && f->kind >= RT_FK_NOISE && f->kind <= RT_FK_NA)
             f->q = ch_quantity(f->where);
     }
     return 0;
@@ -509,27 +631,94 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
 
 static double neutral(const ab_effect_def *d) { return strcmp(d->name, "sensor_gain") == 0 ? 1.0 : 0.0; }
 
+/* a delay in periods, rounded up, at least one */
+static int64_t delay_ticks(const rt_node *n, double d_s)
+{
+    int64_t t = (int64_t)ceil(d_s * 1e9 / (double)n->period_ns - 1e-9);
+    return t < 1 ? 1 : t;
+}
+
+/* "A, B, C": the names of the node's output messages that pass `ok` */
+static void tx_names(const rt_node *n, bool (*ok)(const rt_tx_msg *), char *buf, size_t len)
+{
+    size_t o = 0;
+    buf[0] = '\0';
+    for (int t = 0; t < n->n_tx && o < len; t++)
+        if (ok(&n->tx[t]))
+            o += (size_t)snprintf(buf + o, len - o, "%s%s", o ? ", " : "", n->tx[t].msg->name);
+    if (o == 0)
+        snprintf(buf, len, "none");
+}
+static bool any_tx(const rt_tx_msg *x) { return x->msg != NULL; }
+static bool has_counter(const rt_tx_msg *x) { return x->counter_sig >= 0; }
+static bool has_checksum(const rt_tx_msg *x) { return x->checksum_sig >= 0; }
+
+static int resolve_target(rt_node *n, rt_fault *f, char *err, size_t errlen)
+{
+    const rt_scenario *s = &n->scn;
+    char valid[512];
+    for (int t = 0; t < n->n_tx; t++)
+        if (strcmp(n->tx[t].msg->name, f->msg) == 0)
+            f->tx = t;
+    if (f->tx < 0) {
+        tx_names(n, any_tx, valid, sizeof valid);
+        snprintf(err, errlen, "%s: %s %s: not an output message of the node (valid: %s)", s->file,
+                 f->on_signal ? "signal" : kind_word[f->kind], f->msg, valid);
+        return -1;
+    }
+    const rt_tx_msg *x = &n->tx[f->tx];
+    if (f->on_signal) {
+        for (size_t k = 0; k < x->msg->n_signals; k++)
+            if (x->quantity[k] >= 0 && strcmp(x->msg->signals[k].name, f->sig) == 0)
+                f->sig_index = (int)k;
+        if (f->sig_index < 0) {
+            size_t o = 0;
+            valid[0] = '\0';
+            for (size_t k = 0; k < x->msg->n_signals && o < sizeof valid; k++)
+                if (x->quantity[k] >= 0)
+                    o += (size_t)snprintf(valid + o, sizeof valid - o, "%s%s", o ? ", " : "", x->msg->signals[k].name);
+            snprintf(err, errlen, "%s: signal %s.%s: not a model signal of the message (valid: %s)", s->file, f->msg,
+                     f->sig, valid);
+            return -1;
+        }
+        if (x->is_status) /* not reached: the status message binds no model quantity */
+            return -1;
+    } else if ((f->kind == RT_FK_FREEZE_COUNTER && x->counter_sig < 0) ||
+               (f->kind == RT_FK_BAD_CHECKSUM && x->checksum_sig < 0)) {
+        bool ctr = f->kind == RT_FK_FREEZE_COUNTER;
+        tx_names(n, ctr ? has_counter : has_checksum, valid, sizeof valid);
+        snprintf(err, errlen, "%s: %s %s: the message has no %s the node fills (valid: %s)", s->file,
+                 kind_word[f->kind], f->msg,
+                 ctr ? "rolling counter (a signal \"...Counter\")" : "checksum (a signal \"...Checksum\")", valid);
+        return -1;
+    } else if (f->kind == RT_FK_DELAY) {
+        if (x->cycle_ticks == 0) {
+            snprintf(err, errlen, "%s: delay %s: the message is not sent (no GenMsgCycleTime)", s->file, f->msg);
+            return -1;
+        }
+        int lines = 0;
+        for (int i = 0; i < s->n_faults; i++)
+            if (&s->fault[i] != f && s->fault[i].kind == RT_FK_DELAY && s->fault[i].dline >= 0)
+                lines++;
+        if (lines >= RT_MAX_DELAYS) {
+            snprintf(err, errlen, "%s: delay %s: more than %d delayed messages (RT_MAX_DELAYS)", s->file, f->msg,
+                     RT_MAX_DELAYS);
+            return -1;
+        }
+        f->dline = lines;
+    }
+    return 0;
+}
+
 int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
 {
     rt_scenario *s = &n->scn;
+    memset(n->delay, 0, sizeof n->delay);
     for (int i = 0; i < s->n_faults; i++) {
         rt_fault *f = &s->fault[i];
-        if (f->kind == RT_FK_DROP) {
-            for (int t = 0; t < n->n_tx; t++)
-                if (strcmp(n->tx[t].msg->name, f->msg) == 0)
-                    f->tx = t;
-            if (f->tx < 0) {
-                char valid[512];
-                size_t o = 0;
-                valid[0] = '\0';
-                for (int t = 0; t < n->n_tx && o < sizeof valid; t++)
-                    o += (size_t)snprintf(valid + o, sizeof valid - o, "%s%s", t ? ", " : "", n->tx[t].msg->name);
-                snprintf(err, errlen, "%s: drop %s: not an output message of the node (valid: %s)", s->file, f->msg,
-                         valid);
-                return -1;
-            }
-        }
-        f->value = f->inst[0] >= 0 ? neutral(n->model.fx[f->inst[0]].def) : 0.0;
+        if ((f->on_signal || is_msg_kind(f->kind)) && resolve_target(n, f, err, errlen) != 0)
+            return -1;
+        f->value = f->inst[0] >= 0 ? neutral(n->model.fx[f->inst[0]].def) : f->kind == RT_FK_GAIN ? 1.0 : 0.0;
     }
     for (int e = 0; e < s->n_events; e++) {
         rt_event *ev = &s->ev[e];
@@ -537,6 +726,20 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
         if (ev->fault < 0 || (ev->op != RT_EV_SET && ev->op != RT_EV_RAMP))
             continue;
         const rt_fault *f = &s->fault[ev->fault];
+        if (f->kind == RT_FK_DELAY) { /* frames in flight: one per cycle time, and the one leaving */
+            const rt_tx_msg *x = &n->tx[f->tx];
+            int64_t ticks = delay_ticks(n, ev->a);
+            int64_t need = ticks / x->cycle_ticks + 1;
+            if (need > RT_DELAY_FRAMES) {
+                snprintf(err, errlen,
+                         "%s:%d: delay %s by %g s: %lld frames in flight (every %u ms); at most %d "
+                         "(RT_DELAY_FRAMES): valid up to %g s",
+                         s->file, ev->line, f->msg, ev->a, (long long)need, (unsigned)x->msg->cycle_time_ms,
+                         RT_DELAY_FRAMES, (double)(RT_DELAY_FRAMES - 1) * x->cycle_ticks * (double)n->period_ns * 1e-9);
+                return -1;
+            }
+            continue;
+        }
         if (f->inst[0] < 0 || f->kind == RT_FK_LOSS)
             continue;
         double lo, hi;
@@ -601,6 +804,20 @@ static void fault_off(rt_fault *f)
     f->held_set = false;
 }
 
+static void fault_on(rt_fault *f, int64_t now)
+{
+    if (!f->active) { /* drift starts from nothing; a ramp of a running drift goes on from where it is */
+        f->acc = 0.0;
+        f->acc_tick = now;
+    }
+    f->active = true;
+}
+
+static bool same_signal(const rt_fault *a, const rt_fault *b)
+{
+    return a->on_signal && b->on_signal && strcmp(a->msg, b->msg) == 0 && strcmp(a->sig, b->sig) == 0;
+}
+
 void rt_fault_cycle(rt_node *n)
 {
     rt_scenario *s = &n->scn;
@@ -619,24 +836,31 @@ void rt_fault_cycle(rt_node *n)
                 fault_off(&s->fault[i]);
             break;
         case RT_EV_CLEAR:
-            if (ev->fault >= 0)
-                fault_off(&s->fault[ev->fault]);
-            else
+            if (ev->fault >= 0 && ev->clear_signal) {
+                const rt_fault *g = &s->fault[ev->fault];
                 for (int i = 0; i < s->n_faults; i++)
-                    if (s->fault[i].kind >= RT_FK_OFFSET && s->fault[i].kind <= RT_FK_NA &&
+                    if (&s->fault[i] != g && same_signal(&s->fault[i], g))
+                        fault_off(&s->fault[i]);
+                fault_off(&s->fault[ev->fault]);
+            } else if (ev->fault >= 0) {
+                fault_off(&s->fault[ev->fault]);
+            } else {
+                for (int i = 0; i < s->n_faults; i++)
+                    if (is_value_kind(s->fault[i].kind) && !s->fault[i].on_signal &&
                         s->fault[i].where == ev->clear_channel)
                         fault_off(&s->fault[i]);
+            }
             break;
         case RT_EV_SET: {
             rt_fault *f = &s->fault[ev->fault];
-            f->active = true;
+            fault_on(f, now);
             f->ramp_ticks = 0;
             f->value = ev->a;
             break;
         }
         case RT_EV_RAMP: {
             rt_fault *f = &s->fault[ev->fault];
-            f->active = true;
+            fault_on(f, now);
             f->ramp_a = ev->a;
             f->ramp_b = ev->b;
             f->ramp_t0 = ev->tick;
@@ -652,6 +876,10 @@ void rt_fault_cycle(rt_node *n)
         rt_fault *f = &s->fault[i];
         if (!f->active || f->ramp_ticks == 0)
             continue;
+        if (f->kind == RT_FK_DRIFT) { /* the rate so far, before it changes */
+            f->acc += f->value * (double)(now - f->acc_tick) * (double)n->period_ns * 1e-9;
+            f->acc_tick = now;
+        }
         int64_t k = now - f->ramp_t0;
         double x = k >= f->ramp_ticks ? 1.0 : (double)k / (double)f->ramp_ticks;
         f->value = f->ramp_a + (f->ramp_b - f->ramp_a) * x;
@@ -671,21 +899,81 @@ int rt_fault_active_count(const rt_node *n)
     return c;
 }
 
-bool rt_fault_dropped(const rt_node *n, int tx)
+bool rt_fault_msg(const rt_node *n, rt_fault_kind kind, int tx)
 {
     for (int i = 0; i < n->scn.n_faults; i++) {
         const rt_fault *f = &n->scn.fault[i];
-        if (f->active && f->kind == RT_FK_DROP && f->tx == tx)
+        if (f->active && f->kind == kind && !f->on_signal && f->tx == tx)
             return true;
     }
     return false;
 }
 
-void rt_fault_outputs(rt_node *n, double *qv)
+int rt_fault_delay(const rt_node *n, int tx, int64_t *ticks)
 {
     for (int i = 0; i < n->scn.n_faults; i++) {
+        const rt_fault *f = &n->scn.fault[i];
+        if (f->active && f->kind == RT_FK_DELAY && f->tx == tx) {
+            *ticks = delay_ticks(n, f->value);
+            return f->dline;
+        }
+    }
+    return -1;
+}
+
+bool rt_fault_delay_on(const rt_node *n, int line)
+{
+    for (int i = 0; i < n->scn.n_faults; i++) {
+        const rt_fault *f = &n->scn.fault[i];
+        if (f->kind == RT_FK_DELAY && f->dline == line)
+            return f->active;
+    }
+    return false;
+}
+
+/* splitmix64 (Steele, Lea, Flood 2014): a stateless hash, so noise depends
+ * on (seed, fault, tick) only, never on how many cycles ran */
+static uint64_t mix64(uint64_t x)
+{
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
+
+/* a standard normal deviate (Box-Muller) for fault i at tick k */
+static double gauss(uint32_t seed, int i, int64_t k)
+{
+    uint64_t h1 = mix64(mix64(((uint64_t)seed << 8) ^ (uint64_t)i) ^ (uint64_t)k);
+    uint64_t h2 = mix64(h1);
+    double u1 = ((double)(h1 >> 11) + 1.0) * 0x1p-53; /* (0, 1] */
+    double u2 = (double)(h2 >> 11) * 0x1p-53;
+    return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
+}
+
+void rt_fault_outputs(rt_node *n, double *qv)
+{
+    int64_t now = (int64_t)n->stats.ticks;
+    double period_s = (double)n->period_ns * 1e-9;
+    for (int i = 0; i < n->scn.n_faults; i++) { /* drift: integrate the rate to now */
         rt_fault *f = &n->scn.fault[i];
-        if (f->kind != RT_FK_STUCK || !f->active)
+        if (f->kind == RT_FK_DRIFT && f->active) {
+            f->acc += f->value * (double)(now - f->acc_tick) * period_s;
+            f->acc_tick = now;
+        }
+    }
+    for (int i = 0; i < n->scn.n_faults; i++) {
+        const rt_fault *f = &n->scn.fault[i];
+        if (!f->active || f->on_signal)
+            continue;
+        if (f->kind == RT_FK_DRIFT)
+            qv[f->q] += f->acc;
+        else if (f->kind == RT_FK_NOISE)
+            qv[f->q] += f->value * gauss(f->seed, i, now);
+    }
+    for (int i = 0; i < n->scn.n_faults; i++) {
+        rt_fault *f = &n->scn.fault[i];
+        if (f->kind != RT_FK_STUCK || !f->active || f->on_signal)
             continue;
         if (!f->held_set) { /* the value of the cycle in which it switched on */
             f->held = qv[f->q];
@@ -695,12 +983,54 @@ void rt_fault_outputs(rt_node *n, double *qv)
     }
 }
 
-int rt_fault_raw(const rt_node *n, int q)
+double rt_fault_signal(rt_node *n, int tx, int sig, double v)
+{
+    double gain = 1.0, add = 0.0;
+    rt_fault *stuck = NULL;
+    int64_t now = (int64_t)n->stats.ticks;
+    for (int i = 0; i < n->scn.n_faults; i++) {
+        rt_fault *f = &n->scn.fault[i];
+        if (!f->active || !f->on_signal || f->tx != tx || f->sig_index != sig)
+            continue;
+        switch (f->kind) {
+        case RT_FK_GAIN:
+            gain *= f->value;
+            break;
+        case RT_FK_OFFSET:
+            add += f->value;
+            break;
+        case RT_FK_DRIFT:
+            add += f->acc;
+            break;
+        case RT_FK_NOISE:
+            add += f->value * gauss(f->seed, i, now);
+            break;
+        case RT_FK_STUCK:
+            stuck = f;
+            break;
+        default:
+            break;
+        }
+    }
+    v = v * gain + add;
+    if (stuck) {
+        if (!stuck->held_set) { /* the value of the first frame after it switched on */
+            stuck->held = v;
+            stuck->held_set = true;
+        }
+        v = stuck->held;
+    }
+    return v;
+}
+
+int rt_fault_raw(const rt_node *n, int q, int tx, int sig)
 {
     int r = 0;
     for (int i = 0; i < n->scn.n_faults; i++) {
         const rt_fault *f = &n->scn.fault[i];
-        if (f->active && f->q == q && (f->kind == RT_FK_ERROR || f->kind == RT_FK_NA))
+        if (!f->active || (f->kind != RT_FK_ERROR && f->kind != RT_FK_NA))
+            continue;
+        if (f->on_signal ? (f->tx == tx && f->sig_index == sig) : f->q == q)
             r = f->kind == RT_FK_ERROR ? 1 : 2;
     }
     return r;

@@ -17,12 +17,20 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen);
 void rt_fault_cycle(rt_node *n);
 /* Faults on now. */
 int rt_fault_active_count(const rt_node *n);
-/* Is tx message `tx` dropped now? */
-bool rt_fault_dropped(const rt_node *n, int tx);
-/* Stuck channels: qv[RT_OUT_*] (SI) overridden by their held values. */
+/* Is a message fault of this kind (drop, freeze_counter, bad_checksum) on for tx message `tx` now? */
+bool rt_fault_msg(const rt_node *n, rt_fault_kind kind, int tx);
+/* delay: the delay line of tx message `tx` and its delay in ticks, or -1 when not delayed now. */
+int rt_fault_delay(const rt_node *n, int tx, int64_t *ticks);
+/* Is the fault of delay line `line` on now (off: the line is emptied)? */
+bool rt_fault_delay_on(const rt_node *n, int line);
+/* Once per cycle before encoding: drift integrated to now; channel drift,
+ * noise and stuck applied to qv[RT_OUT_*] (SI). */
 void rt_fault_outputs(rt_node *n, double *qv);
-/* 0, or the raw value kind forced into signals of quantity q: 1 J1939
- * error, 2 not available. */
-int rt_fault_raw(const rt_node *n, int q);
+/* Signal faults of signal `sig` of tx message `tx` on its physical value v
+ * (the DBC unit): the value to encode. */
+double rt_fault_signal(rt_node *n, int tx, int sig, double v);
+/* 0, or the raw value kind forced into signal `sig` of tx message `tx`
+ * carrying quantity q: 1 J1939 error, 2 not available. */
+int rt_fault_raw(const rt_node *n, int q, int tx, int sig);
 
 #endif

@@ -112,6 +112,8 @@ static int add_tx(rt_node *n, const dbc_message *m, char *err, size_t errlen)
     t->msg = m;
     for (size_t s = 0; s < RT_MAX_SIGNALS; s++)
         t->quantity[s] = -1;
+    t->counter_sig = -1;
+    t->checksum_sig = -1;
     uint64_t cyc_us = (uint64_t)(m->cycle_time_ms > 0 ? m->cycle_time_ms : 0) * 1000u;
     t->cycle_ticks = (uint32_t)((cyc_us + n->cfg.period_us / 2) / n->cfg.period_us);
     if (cyc_us > 0 && t->cycle_ticks == 0)
@@ -220,6 +222,20 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                 find_suffix(m, "InputInvalid"), find_suffix(m, "InputErrors"),  find_suffix(m, "LateCycle"),
                 find_suffix(m, "Watchdog"),     find_suffix(m, "FaultsActive"), find_suffix(m, "FaultSwitched")};
         }
+    }
+    for (int i = 0; i < n->n_tx; i++) { /* counters and checksums the node fills */
+        rt_tx_msg *x = &n->tx[i];
+        if (x->is_status) {
+            x->counter_sig = n->st.alive;
+            x->checksum_sig = n->st.checksum;
+            continue;
+        }
+        x->counter_sig = find_suffix(x->msg, "Counter");
+        x->checksum_sig = find_suffix(x->msg, "Checksum");
+        if (x->counter_sig >= 0 && x->quantity[x->counter_sig] >= 0)
+            x->counter_sig = -1;
+        if (x->checksum_sig >= 0 && x->quantity[x->checksum_sig] >= 0)
+            x->checksum_sig = -1;
     }
     for (int i = 0; i < n->n_tx; i++) {
         if (n->tx[i].cycle_ticks == 0) {
@@ -534,7 +550,7 @@ static void choose_input(rt_node *n, int64_t k)
 
 /* ---- output ---- */
 
-static void fill_status(rt_node *n, const dbc_message *m, double *v)
+static void fill_status(rt_node *n, double *v)
 {
     const rt_status_sigs *st = &n->st;
     if (st->running >= 0)
@@ -563,11 +579,6 @@ static void fill_status(rt_node *n, const dbc_message *m, double *v)
         v[st->fault_switched] = n->latch_fault_switched ? 1.0 : 0.0;
     if (st->step_max >= 0)
         v[st->step_max] = ceil((double)n->step_max_ns / 1000.0);
-    if (st->alive >= 0) {
-        unsigned bits = m->signals[st->alive].length_bits;
-        uint64_t mod = bits >= 63 ? 0 : (1ull << bits);
-        v[st->alive] = (double)(mod ? n->alive % mod : n->alive);
-    }
 }
 
 /* J1939-71 5.1.4: the "error" indicator of a parameter: 0xFE in its most
@@ -582,6 +593,68 @@ static uint64_t j1939_error_raw(unsigned bits)
     return ((1ull << bits) - 1u) & ~1ull;
 }
 
+static uint64_t all_ones(unsigned bits) { return bits >= 64 ? ~(uint64_t)0 : (1ull << bits) - 1u; }
+
+/* A frame leaves: 1 sent (counted, recorded), 0 busy, -1 send error. */
+static int emit(rt_node *n, struct can_transport *t, const struct can_frame *f, int64_t wall_ns)
+{
+    int r = can_transport_send(t, f);
+    if (r == 0) {
+        n->stats.tx_busy++;
+        return 0;
+    }
+    if (r < 0) {
+        n->stats.tx_errors++;
+        return -1;
+    }
+    n->stats.tx_frames++;
+    record(n, f, wall_ns, 'T');
+    return 1;
+}
+
+static void in_out_sample(rt_node *n, int64_t wall_ns)
+{
+    if (n->in_pending_ts_ns == 0)
+        return;
+    int64_t now = wall_ns;
+    if (n->real_clock) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        now = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+    }
+    int64_t d = now - n->in_pending_ts_ns;
+    rt_hist *h = &n->stats.in_out;
+    uint64_t us = d > 0 ? (uint64_t)d / 1000u : 0;
+    h->bin[us < RT_HIST_US ? us : RT_HIST_US]++;
+    h->n++;
+    h->sum_ns += (double)(d > 0 ? d : 0);
+    if (d > 0 && (uint64_t)d > h->max_ns)
+        h->max_ns = (uint64_t)d;
+    n->in_pending_ts_ns = 0;
+}
+
+/* scenario: the delay lines' frames that are due leave, in order (a busy
+ * transport keeps them for the next cycle); a line whose fault is off is
+ * emptied */
+static void delay_drain(rt_node *n, struct can_transport *t, int64_t k, int64_t wall_ns)
+{
+    for (int l = 0; l < RT_MAX_DELAYS; l++) {
+        struct rt_delay_line *d = &n->delay[l];
+        if (d->count == 0)
+            continue;
+        if (!rt_fault_delay_on(n, l)) {
+            d->count = 0;
+            continue;
+        }
+        while (d->count > 0 && d->due[d->head] <= k) {
+            if (emit(n, t, &d->frame[d->head], wall_ns) == 0)
+                break;
+            d->head = (d->head + 1) % RT_DELAY_FRAMES;
+            d->count--;
+        }
+    }
+}
+
 static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wall_ns)
 {
     ab_output o;
@@ -589,8 +662,11 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
     double qv[RT_OUT_COUNT];
     for (int q = 0; q < RT_OUT_COUNT; q++)
         qv[q] = out_value(&o, q);
-    if (n->scn.n_faults > 0)
+    bool faults = n->scn.n_faults > 0;
+    if (faults) {
         rt_fault_outputs(n, qv);
+        delay_drain(n, t, k, wall_ns);
+    }
     for (int i = 0; i < n->n_tx; i++) {
         rt_tx_msg *x = &n->tx[i];
         if (x->cycle_ticks == 0 || (uint64_t)k < x->next_due_tick)
@@ -600,9 +676,17 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
         for (size_t s = 0; s < m->n_signals; s++) {
             int q = x->quantity[s];
             v[s] = q >= 0 ? qv[q] / x->si_per_unit[s] : 0.0;
+            if (faults && q >= 0)
+                v[s] = rt_fault_signal(n, i, (int)s, v[s]);
         }
         if (x->is_status)
-            fill_status(n, m, v);
+            fill_status(n, v);
+        bool frozen = faults && rt_fault_msg(n, RT_FK_FREEZE_COUNTER, i);
+        if (x->counter_sig >= 0) { /* +1 per frame sent; frozen: the last frame's value again */
+            uint64_t c = frozen && x->counter > 0 ? x->counter - 1 : x->counter;
+            unsigned bits = m->signals[x->counter_sig].length_bits;
+            v[x->counter_sig] = (double)(bits >= 63 ? c : c % (1ull << bits));
+        }
         struct can_frame f;
         memset(&f, 0, sizeof f);
         size_t len = 0, nsat = 0;
@@ -617,41 +701,54 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                     if (x->quantity[si] >= 0)
                         (void)dbc_raw_insert(&m->signals[si], j1939_error_raw(m->signals[si].length_bits), f.data, len);
             }
-            if (n->scn.n_faults > 0 && !x->is_status) { /* scenario: J1939 error / not available */
+            if (faults && !x->is_status) { /* scenario: J1939 error / not available */
                 for (size_t si = 0; si < m->n_signals; si++) {
-                    int raw = x->quantity[si] >= 0 ? rt_fault_raw(n, x->quantity[si]) : 0;
+                    int raw = x->quantity[si] >= 0 ? rt_fault_raw(n, x->quantity[si], i, (int)si) : 0;
                     unsigned bits = m->signals[si].length_bits;
                     if (raw == 1)
                         (void)dbc_raw_insert(&m->signals[si], j1939_error_raw(bits), f.data, len);
                     else if (raw == 2)
-                        (void)dbc_raw_insert(&m->signals[si], bits >= 64 ? ~(uint64_t)0 : (1ull << bits) - 1u, f.data,
-                                             len);
+                        (void)dbc_raw_insert(&m->signals[si], all_ones(bits), f.data, len);
                 }
             }
-            if (x->is_status && n->st.checksum >= 0) {
-                const dbc_signal *cs = &m->signals[n->st.checksum];
-                (void)dbc_raw_insert(cs, checksum_of(cs, f.data, len), f.data, len);
+            if (x->checksum_sig >= 0) {
+                const dbc_signal *cs = &m->signals[x->checksum_sig];
+                uint64_t sum = checksum_of(cs, f.data, len);
+                if (faults && rt_fault_msg(n, RT_FK_BAD_CHECKSUM, i)) /* scenario: always wrong */
+                    sum = (sum + 1u) & all_ones(cs->length_bits);
+                (void)dbc_raw_insert(cs, sum, f.data, len);
             }
             f.can_id = m->id | (m->extended ? CAN_EFF_FLAG : 0u);
             f.len = (uint8_t)len;
-            int r = n->scn.n_faults > 0 && rt_fault_dropped(n, i) ? -2 : can_transport_send(t, &f);
-            if (r == -2) { /* scenario: message dropout (not sent, not counted as sent) */
-                uint64_t c = x->cycle_ticks;
-                x->next_due_tick += ((uint64_t)k - x->next_due_tick) / c * c + c;
-                continue;
-            }
-            if (r == 0) {
-                n->stats.tx_busy++;
-                continue;   /* retry next cycle, with fresh values */
-            }
-            if (r < 0) {
-                n->stats.tx_errors++;
+            int64_t dticks = 0;
+            int line = faults ? rt_fault_delay(n, i, &dticks) : -1;
+            int r;
+            if (faults && rt_fault_msg(n, RT_FK_DROP, i)) {
+                r = -2;             /* scenario: message dropout (not sent, not counted as sent) */
+            } else if (line >= 0) { /* scenario: into the delay line (init bounded what is in flight) */
+                struct rt_delay_line *d = &n->delay[line];
+                if (d->count < RT_DELAY_FRAMES) {
+                    uint32_t slot = (d->head + d->count) % RT_DELAY_FRAMES;
+                    d->frame[slot] = f;
+                    d->due[slot] = k + dticks;
+                    d->count++;
+                    r = 1;
+                } else {
+                    n->stats.tx_errors++;
+                    r = -1;
+                }
             } else {
-                n->stats.tx_frames++;
+                r = emit(n, t, &f, wall_ns);
+                if (r == 0)
+                    continue; /* busy: retry next cycle, with fresh values */
+                if (r > 0)
+                    in_out_sample(n, wall_ns);
+            }
+            if (r > 0) {
                 x->invalid_next = false;
-                record(n, &f, wall_ns, 'T');
-                if (x->is_status) {   /* the latches were sent: start again from now */
-                    n->alive++;
+                if (!frozen)
+                    x->counter++;
+                if (x->is_status) { /* the latches were sent: start again from now */
                     n->step_max_ns = 0;
                     n->latch_input_errors = 0;
                     n->latch_failsafe = n->stats.failsafe;
@@ -659,23 +756,6 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                     n->latch_late = false;
                     n->latch_watchdog = false;
                     n->latch_fault_switched = false;
-                }
-                if (n->in_pending_ts_ns != 0) {
-                    int64_t now = wall_ns;
-                    if (n->real_clock) {
-                        struct timespec ts;
-                        clock_gettime(CLOCK_REALTIME, &ts);
-                        now = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-                    }
-                    int64_t d = now - n->in_pending_ts_ns;
-                    rt_hist *h = &n->stats.in_out;
-                    uint64_t us = d > 0 ? (uint64_t)d / 1000u : 0;
-                    h->bin[us < RT_HIST_US ? us : RT_HIST_US]++;
-                    h->n++;
-                    h->sum_ns += (double)(d > 0 ? d : 0);
-                    if (d > 0 && (uint64_t)d > h->max_ns)
-                        h->max_ns = (uint64_t)d;
-                    n->in_pending_ts_ns = 0;
                 }
             }
         }

@@ -2,7 +2,9 @@
  * rejected input must give a terminated message located as fuzz.scn:LINE:COL
  * (or naming the table's limit); an accepted one a table that holds the
  * parser's promises: times non-decreasing and in range, every event's fault
- * in the table, every fault of a known kind. */
+ * in the table, every fault of a known kind, values finite and in their
+ * stated ranges (noise >= 0, delay 0 .. 60 s), signal and message faults
+ * naming their target. */
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -39,10 +41,28 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             __builtin_trap();
         if (e->a != e->a || e->b != e->b)
             __builtin_trap();
-    }
-    for (int i = 0; i < scn.n_faults; i++)
-        if (scn.fault[i].kind < 0 || scn.fault[i].kind >= RT_FK_KINDS ||
-            memchr(scn.fault[i].msg, '\0', RT_SCN_NAME) == NULL)
+        if (e->clear_signal && (e->fault < 0 || !scn.fault[e->fault].on_signal))
             __builtin_trap();
+        if ((e->op == RT_EV_SET || e->op == RT_EV_RAMP) && e->fault >= 0) {
+            rt_fault_kind k = scn.fault[e->fault].kind;
+            if (k == RT_FK_NOISE && (e->a < 0 || e->b < 0))
+                __builtin_trap();
+            if (k == RT_FK_DELAY && !(e->a > 0 && e->a <= 60))
+                __builtin_trap();
+            if (!(e->a >= -1e9 && e->a <= 1e9 && e->b >= -1e9 && e->b <= 1e9))
+                __builtin_trap();
+        }
+    }
+    for (int i = 0; i < scn.n_faults; i++) {
+        const rt_fault *f = &scn.fault[i];
+        if (f->kind < 0 || f->kind >= RT_FK_KINDS || memchr(f->msg, '\0', RT_SCN_NAME) == NULL ||
+            memchr(f->sig, '\0', RT_SCN_NAME) == NULL)
+            __builtin_trap();
+        /* a signal fault names a message and a signal; a message fault a message */
+        if (f->on_signal && (f->msg[0] == '\0' || f->sig[0] == '\0' || f->kind < RT_FK_OFFSET || f->kind > RT_FK_NA))
+            __builtin_trap();
+        if (f->kind >= RT_FK_DROP && f->msg[0] == '\0')
+            __builtin_trap();
+    }
     return 0;
 }

@@ -114,6 +114,30 @@ static void test_parse_good(void **state)
     assert_int_equal(e[11].clear_channel, AB_CH_21);
     assert_int_equal(e[12].fault, e[9].fault);
     assert_int_equal(e[13].op, RT_EV_CLEAR_ALL);
+    /* the signal faults */
+    parse_ok("1 s sensor p22 noise=0.1bar seed=4294967295\n"
+             "1 s signal HIL_Strokes.PushRodStrokeFront drift=-2/s\n"
+             "2 s ramp signal B.BrakePrimaryPressure offset=0..-8 over 1 s\n"
+             "2 s ramp sensor rear drift=0..1bar/s over 2 s\n"
+             "3 s freeze_counter HIL_Status\n3 s bad_checksum HIL_Status\n3 s delay HIL_Pressures1 by=20ms\n"
+             "4 s clear signal HIL_Strokes.PushRodStrokeFront\n4 s signal HIL_Strokes.PushRodStrokeFront na\n"
+             "5 s clear delay HIL_Pressures1\n");
+    assert_int_equal(scn.n_events, 10);
+    const rt_fault *fz = &scn.fault[e[0].fault];
+    assert_int_equal(fz->kind, RT_FK_NOISE);
+    assert_true(fz->seed == 4294967295u && fabs(e[0].a - 1e4) < 1e-9 && !fz->on_signal);
+    fz = &scn.fault[e[1].fault];
+    assert_true(fz->kind == RT_FK_DRIFT && fz->on_signal && e[1].a == -2.0);
+    assert_string_equal(fz->msg, "HIL_Strokes");
+    assert_string_equal(fz->sig, "PushRodStrokeFront");
+    assert_true(e[2].op == RT_EV_RAMP && e[2].a == 0.0 && e[2].b == -8.0); /* a signal's bare DBC unit */
+    assert_true(e[3].op == RT_EV_RAMP && e[3].b == 1e5 && scn.fault[e[3].fault].where == AB_CH_REAR);
+    assert_int_equal(scn.fault[e[4].fault].kind, RT_FK_FREEZE_COUNTER);
+    assert_int_equal(scn.fault[e[5].fault].kind, RT_FK_BAD_CHECKSUM);
+    assert_true(scn.fault[e[6].fault].kind == RT_FK_DELAY && fabs(e[6].a - 0.02) < 1e-15);
+    assert_true(e[7].op == RT_EV_CLEAR && e[7].clear_signal && e[7].fault == e[1].fault);
+    assert_true(scn.fault[e[8].fault].kind == RT_FK_NA && scn.fault[e[8].fault].on_signal);
+    assert_true(e[9].fault == e[6].fault && e[9].op == RT_EV_CLEAR);
     parse_ok("");
     assert_int_equal(scn.n_events, 0);
 }
@@ -151,7 +175,29 @@ static void test_parse_bad(void **state)
         {"1 s loss \001"
          "front\n",
          "t.scn:1:10: byte 0x01 is not allowed"},
+        {"1 s drop HIL_\001Strokes\n", "t.scn:1:14: byte 0x01 is not allowed"}, /* inside a word too */
         {"1 s sensor p22 offset=0x10bar\n", "t.scn:1:23: '0x10bar' is not a decimal number"},
+        {"1 s sensor p22 drift=0.1bar\n", "t.scn:1:22: drift is a rate: drift=PRESSURE/s, got '0.1bar'"},
+        {"1 s sensor p22 noise=-1bar\n", "t.scn:1:22: noise is a standard deviation: valid >= 0"},
+        {"1 s sensor p22 noise=1bar seed=x1\n", "t.scn:1:32: seed 'x1': a decimal integer 0 .. 4294967295"},
+        {"1 s sensor p22 noise=1bar seed=4294967296\n", "t.scn:1:32: seed '4294967296': a decimal integer"},
+        {"1 s sensor p22 drift=1bar/s seed=1\n", "t.scn:1:29: unexpected 'seed=1'"},
+        {"1 s signal HIL_Strokes stuck\n", "t.scn:1:12: 'HIL_Strokes' is not MESSAGE.SIGNAL"},
+        {"1 s signal .X stuck\n", "t.scn:1:12: '.X' is not MESSAGE.SIGNAL"},
+        {"1 s signal\n", "t.scn:1:11: 'signal' needs MESSAGE.SIGNAL"},
+        {"1 s signal A.B\n", "t.scn:1:15: missing signal fault (valid: offset=X, gain=X, noise=X, drift=X/s, stuck"},
+        {"1 s signal A.B wobble\n", "t.scn:1:16: unknown signal fault 'wobble'"},
+        {"1 s signal A.B offset=1kPa\n", "t.scn:1:23: '1kPa' is not a bare decimal number (a signal's values are in "
+                                         "its DBC unit)"},
+        {"1 s signal A.B offset=1e999\n", "t.scn:1:23: offset: valid magnitude up to 1e9"},
+        {"1 s clear signal A.B\n", "t.scn:1:18: no fault on signal A.B before this line"},
+        {"1 s delay HIL_Pressures1\n", "t.scn:1:25: missing by=VALUE (s, ms"},
+        {"1 s delay HIL_Pressures1 by=0ms\n", "t.scn:1:29: delay 0 s: valid above 0 .. 60 s"},
+        {"1 s delay HIL_Pressures1 by=61s\n", "t.scn:1:29: delay 61 s: valid above 0 .. 60 s"},
+        {"1 s ramp delay HIL_Pressures1 by=0..1s over 1 s\n", "t.scn:1:10: 'delay' cannot be ramped"},
+        {"1 s ramp signal A.B stuck\n", "'stuck' cannot be ramped"},
+        {"1 s freeze_counter\n", "t.scn:1:19: 'freeze_counter' needs an output message name (e.g. HIL_Status)"},
+        {"1 s bad_checksum HIL_Status now\n", "t.scn:1:29: unexpected 'now' at the end of the line"},
     };
     int wrong = 0;
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
@@ -355,6 +401,359 @@ static void test_replay_signals_deterministic(void **state)
     unlink("/tmp/test_rt_fault_base.log");
 }
 
+/* ---- the signal faults: every frame of a replay, decoded through the DBC ---- */
+
+typedef struct rframe {
+    double t;
+    struct can_frame c;
+} rframe;
+
+#define MAXF 8192
+static rframe fr_base[MAXF], fr_got[MAXF];
+static int n_base, n_got;
+
+/* replay with `text` (NULL none) and keep every output frame in fr[] */
+static int replay_all(const char *text, rframe *fr, char *err_out, size_t errlen)
+{
+    static const char out[] = "/tmp/test_rt_fault_all.log";
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    if (text) {
+        parse_ok(text);
+        cfg.scenario = &scn;
+    }
+    char err[512];
+    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0) {
+        snprintf(err_out, errlen, "%s", err);
+        rt_node_free(&node);
+        return -1;
+    }
+    FILE *f = fopen(out, "w");
+    assert_non_null(f);
+    rt_replay_result res;
+    rt_replay_opts ro;
+    rt_replay_opts_defaults(&ro);
+    ro.tail_us = 500000;
+    if (rt_replay(&node, in_path, f, &ro, &res, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    assert_int_equal(fclose(f), 0);
+    rt_node_free(&node);
+    canlog_error ce;
+    canlog_reader *r = canlog_open(out, &ce);
+    assert_non_null(r);
+    canlog_frame lf;
+    int nf = 0;
+    while (canlog_next(r, &lf, &ce) == 1 && nf < MAXF) {
+        rframe *x = &fr[nf++];
+        memset(&x->c, 0, sizeof x->c);
+        x->c.can_id = lf.frame.can_id;
+        x->c.len = lf.frame.len;
+        memcpy(x->c.data, lf.frame.data, 8);
+        x->t = (double)(lf.ts_sec - 1700000000) + lf.ts_usec * 1e-6;
+    }
+    canlog_close(r);
+    unlink(out);
+    return nf;
+}
+
+static void replay_pair(const char *text)
+{
+    char err[512];
+    n_base = replay_all(NULL, fr_base, err, sizeof err);
+    n_got = replay_all(text, fr_got, err, sizeof err);
+    if (n_got < 0)
+        fail_msg("%s", err);
+    assert_true(n_base > 1000 && n_got > 1000);
+}
+
+/* the value of MSG.SIG in the k-th frame of MSG at or after time t, NAN if none */
+static double value_at(const rframe *fr, int nf, const char *msg, const char *sig, double t, double *t_frame)
+{
+    for (int i = 0; i < nf; i++)
+        if (fr[i].t >= t - 1e-9 && t_is(&fr[i].c, msg)) {
+            if (t_frame)
+                *t_frame = fr[i].t;
+            return t_sig(&fr[i].c, msg, sig);
+        }
+    return NAN;
+}
+
+static uint64_t raw_of(const struct can_frame *c, const char *msg, const char *sig)
+{
+    uint64_t raw = 0;
+    assert_int_equal(dbc_raw_extract(dbc_find_signal(t_msg(msg), sig), c->data, c->len, &raw), DBC_OK);
+    return raw;
+}
+
+/* noise: zero mean, the stated standard deviation, only on its channel /
+ * signal, only from its time; the same in every replay, another seed other */
+static void test_noise(void **state)
+{
+    (void)state;
+    const char *text = "1 s sensor front noise=0.2bar seed=7\n1 s signal HIL_Strokes.PushRodStrokeRear noise=0.5\n";
+    replay_pair(text);
+    assert_int_equal(n_got, n_base);
+    double sum = 0, sum2 = 0, ssum = 0, ssum2 = 0;
+    int n = 0, ns = 0, other_diff = 0, early_diff = 0;
+    for (int i = 0; i < n_got; i++) {
+        const struct can_frame *a = &fr_base[i].c, *b = &fr_got[i].c;
+        double t = fr_got[i].t;
+        assert_true(a->can_id == b->can_id && fr_base[i].t == fr_got[i].t);
+        if (t < 1.0 - 1e-9) {
+            early_diff += memcmp(a->data, b->data, 8) != 0;
+            continue;
+        }
+        if (t_is(a, "HIL_Pressures1")) {
+            other_diff +=
+                t_sig(a, "HIL_Pressures1", "ChamberPressRear") != t_sig(b, "HIL_Pressures1", "ChamberPressRear");
+            if (t < 2.0) { /* braking: far from the codec's 0 */
+                double d =
+                    t_sig(b, "HIL_Pressures1", "ChamberPressFront") - t_sig(a, "HIL_Pressures1", "ChamberPressFront");
+                sum += d;
+                sum2 += d * d;
+                n++;
+            }
+        }
+        if (t_is(a, "HIL_Strokes") && t < 2.0) {
+            double d = t_sig(b, "HIL_Strokes", "PushRodStrokeRear") - t_sig(a, "HIL_Strokes", "PushRodStrokeRear");
+            ssum += d;
+            ssum2 += d * d;
+            ns++;
+            other_diff +=
+                t_sig(a, "HIL_Strokes", "PushRodStrokeFront") != t_sig(b, "HIL_Strokes", "PushRodStrokeFront");
+        }
+    }
+    double mean = sum / n, sd = sqrt(sum2 / n - mean * mean);
+    double smean = ssum / ns, ssd = sqrt(ssum2 / ns - smean * smean);
+    print_message("front noise: %d frames, mean %.2f kPa, sd %.2f kPa (20); stroke: %d frames, mean %.3f, sd %.3f mm "
+                  "(0.5)\n",
+                  n, mean, sd, ns, smean, ssd);
+    assert_int_equal(early_diff, 0);
+    assert_int_equal(other_diff, 0);
+    assert_true(n == 200);
+    assert_true(fabs(sd - 20.0) < 0.15 * 20.0);           /* 200 samples: the sd's sd ~5 % */
+    assert_true(fabs(mean) < 4.0 * 20.0 / sqrt(n));       /* 4 standard errors */
+    assert_true(ns == 20 && fabs(ssd - 0.5) < 0.4 * 0.5); /* 20 samples: ~16 % */
+    /* deterministic: the same again; another seed: other values */
+    static rframe again[MAXF];
+    char err[256];
+    int n2 = replay_all(text, again, err, sizeof err);
+    assert_int_equal(n2, n_got);
+    assert_memory_equal(again, fr_got, sizeof(rframe) * (size_t)n_got);
+    n2 = replay_all("1 s sensor front noise=0.2bar seed=8\n1 s signal HIL_Strokes.PushRodStrokeRear noise=0.5\n", again,
+                    err, sizeof err);
+    int differ = 0;
+    for (int i = 0; i < n2; i++)
+        if (t_is(&again[i].c, "HIL_Pressures1") && again[i].t >= 1.0 && again[i].t < 2.0)
+            differ += t_sig(&again[i].c, "HIL_Pressures1", "ChamberPressFront") !=
+                      t_sig(&fr_got[i].c, "HIL_Pressures1", "ChamberPressFront");
+    assert_true(differ > 190);
+}
+
+/* drift: rate x time since it switched on, on the channel (every signal
+ * carrying it) or on one signal; ramped rate integrates */
+static void test_drift(void **state)
+{
+    (void)state;
+    replay_pair("1 s sensor rear drift=0.5bar/s\n1 s signal HIL_Strokes.PushRodStrokeFront drift=2/s\n"
+                "3 s clear sensor rear\n");
+    double worst = 0, worst_s = 0;
+    for (int step = 0; step < 20; step++) {
+        double t = 1.0 + 0.1 * step;
+        double tf = -1.0, tb = -2.0;
+        double got = value_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", t, &tf);
+        double base = value_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", t, &tb);
+        assert_true(tf == tb);
+        /* kPa: 0.5 bar/s over the model time since 1 s; a frame of tick k carries
+         * the model at k + 1 periods (rt.h, 1.) */
+        double want = 50.0 * (tf + 0.001 - 1.0);
+        if (fabs(got - base - want) > worst)
+            worst = fabs(got - base - want);
+        got = value_at(fr_got, n_got, "HIL_Strokes", "PushRodStrokeFront", t, &tf);
+        base = value_at(fr_base, n_base, "HIL_Strokes", "PushRodStrokeFront", t, NULL);
+        if (fabs(got - base - 2.0 * (tf + 0.001 - 1.0)) > worst_s)
+            worst_s = fabs(got - base - 2.0 * (tf + 0.001 - 1.0));
+    }
+    print_message("drift: worst error %.4f kPa (0.025 kPa/bit), stroke %.4f mm (0.005 mm/bit)\n", worst, worst_s);
+    assert_true(worst <= 0.0251); /* both values rounded to the bit: at most one bit apart */
+    assert_true(worst_s <= 0.0051);
+    double after = value_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 3.2, NULL);
+    assert_true(after == value_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", 3.2, NULL));
+    /* a ramped rate: 0 .. 1 bar/s over 1 s gives 50 kPa after that second */
+    replay_pair("1 s ramp sensor p21 drift=0..1bar/s over 1 s\n");
+    double tf = -1.0;
+    double d = value_at(fr_got, n_got, "HIL_Pressures1", "FBVDeliveryPress21", 2.0, &tf) -
+               value_at(fr_base, n_base, "HIL_Pressures1", "FBVDeliveryPress21", 2.0, NULL);
+    print_message("ramped drift after 1 s: %.3f kPa (50)\n", d);
+    assert_true(fabs(d - 50.0) < 0.2);
+}
+
+/* error / na / offset / gain / stuck on one signal: the other signals
+ * carrying the same quantity keep the true value */
+static void test_signal_values(void **state)
+{
+    (void)state;
+    replay_pair("0.5 s signal B.BrakePrimaryPressure error\n0.5 s signal AIR1.ServiceBrakeCircuit2AirPress na\n"
+                "0.5 s signal HIL_Pressures1.ChamberPressRear offset=10\n"
+                "0.5 s signal HIL_Pressures1.FBVDeliveryPress22 gain=0.5\n"
+                "0.5 s signal HIL_Pressures2.TankPressFront stuck\n");
+    int nb = 0;
+    for (int i = 0; i < n_got; i++) {
+        const struct can_frame *a = &fr_base[i].c, *b = &fr_got[i].c;
+        if (fr_got[i].t < 0.5)
+            continue;
+        if (t_is(b, "B")) {
+            nb++;
+            assert_true(raw_of(b, "B", "BrakePrimaryPressure") == 0xFE); /* J1939-71 5.1.4 */
+            assert_true(raw_of(b, "B", "BrakeSecondaryPressure") == raw_of(a, "B", "BrakeSecondaryPressure"));
+        }
+        if (t_is(b, "AIR1")) {
+            assert_true(raw_of(b, "AIR1", "ServiceBrakeCircuit2AirPress") == 0xFF);
+            assert_true(raw_of(b, "AIR1", "ServiceBrakeCircuit1AirPress") ==
+                        raw_of(a, "AIR1", "ServiceBrakeCircuit1AirPress"));
+        }
+        if (t_is(b, "HIL_Pressures1")) {
+            assert_true(fabs(t_sig(b, "HIL_Pressures1", "ChamberPressRear") -
+                             t_sig(a, "HIL_Pressures1", "ChamberPressRear") - 10.0) < 0.026);
+            assert_true(fabs(t_sig(b, "HIL_Pressures1", "FBVDeliveryPress22") -
+                             0.5 * t_sig(a, "HIL_Pressures1", "FBVDeliveryPress22")) < 0.026);
+            assert_true(t_sig(b, "HIL_Pressures1", "ChamberPressFront") ==
+                        t_sig(a, "HIL_Pressures1", "ChamberPressFront"));
+        }
+        if (t_is(b, "HIL_Pressures2")) {
+            assert_true(t_sig(b, "HIL_Pressures2", "TankPressFront") ==
+                        value_at(fr_base, n_base, "HIL_Pressures2", "TankPressFront", 0.5, NULL));
+            assert_true(t_sig(b, "HIL_Pressures2", "TankPressRear") == t_sig(a, "HIL_Pressures2", "TankPressRear"));
+        }
+    }
+    double t0 = value_at(fr_base, n_base, "HIL_Pressures2", "TankPressFront", 0.5, NULL),
+           t3 = value_at(fr_base, n_base, "HIL_Pressures2", "TankPressFront", 3.0, NULL);
+    print_message("%d B frames with 0xFE; tank front held at %.3f kPa (true value at 3 s %.3f)\n", nb, t0, t3);
+    assert_true(nb >= 4);
+    assert_true(t0 != t3); /* the stuck value differs from the true one */
+}
+
+/* the status message's rolling counter frozen and its checksum wrong, each
+ * until cleared; decoded as an ECU would check them */
+static void test_counter_checksum(void **state)
+{
+    (void)state;
+    replay_pair("1 s freeze_counter HIL_Status\n2 s clear freeze_counter HIL_Status\n"
+                "2.5 s bad_checksum HIL_Status\n3 s clear bad_checksum HIL_Status\n");
+    int last = -1, repeats_in = 0, steps_out = 0, bad_steps = 0, bad_in = 0, bad_out = 0, n_bad_window = 0;
+    for (int i = 0; i < n_got; i++) {
+        const struct can_frame *b = &fr_got[i].c;
+        if (!t_is(b, "HIL_Status"))
+            continue;
+        double t = fr_got[i].t;
+        int a = (int)raw_of(b, "HIL_Status", "Status_AliveCounter");
+        unsigned sum = 0;
+        for (int j = 0; j < 7; j++)
+            sum += b->data[j];
+        bool ck_ok = (sum & 0xFFu) == raw_of(b, "HIL_Status", "Status_Checksum");
+        bool in_freeze = t >= 1.0 && t < 2.0, in_bad = t >= 2.5 && t < 3.0;
+        if (last >= 0) {
+            if (in_freeze && t > 1.0)
+                repeats_in += a == last;
+            else if (!in_freeze && t > 1.0)
+                steps_out += a == (last + 1) % 16;
+            if (!in_freeze && t > 1.0 && a != (last + 1) % 16)
+                bad_steps++;
+        }
+        if (in_bad) {
+            n_bad_window++;
+            bad_in += !ck_ok;
+        } else {
+            bad_out += !ck_ok;
+        }
+        last = a;
+    }
+    print_message("frozen: %d repeats in 1..2 s; %d +1 steps outside; checksum wrong in %d of %d frames in 2.5..3 s, "
+                  "%d outside\n",
+                  repeats_in, steps_out, bad_in, n_bad_window, bad_out);
+    assert_int_equal(repeats_in, 49); /* 50 frames of 20 ms: the first repeats the last before it */
+    assert_int_equal(bad_steps, 0);   /* after the clear: +1 again from where it was */
+    assert_int_equal(bad_in, n_bad_window);
+    assert_int_equal(n_bad_window, 25);
+    assert_int_equal(bad_out, 0);
+}
+
+/* a delayed message: the same frames, 30 ms later, in order; none lost
+ * while delayed; on clear the frames in flight are dropped */
+static void test_delay(void **state)
+{
+    (void)state;
+    replay_pair("1 s delay HIL_Pressures1 by=30ms\n2 s clear delay HIL_Pressures1\n");
+    /* the k-th Pressures1 frame sent in [1.03, 2.0) is the baseline's sent 30 ms earlier */
+    int matched = 0, early = 0, after_ok = 0, after = 0;
+    for (int i = 0; i < n_got; i++) {
+        const rframe *g = &fr_got[i];
+        if (!t_is(&g->c, "HIL_Pressures1"))
+            continue;
+        if (g->t >= 1.0 - 1e-9 && g->t < 1.03 - 1e-9)
+            early++;
+        if (g->t >= 1.03 - 1e-9 && g->t < 2.0 - 1e-9) {
+            double t_b;
+            int j;
+            for (j = 0; j < n_base; j++)
+                if (t_is(&fr_base[j].c, "HIL_Pressures1") && fr_base[j].t >= g->t - 0.030 - 1e-9)
+                    break;
+            t_b = j < n_base ? fr_base[j].t : -1;
+            matched += j < n_base && fabs(t_b - (g->t - 0.030)) < 1e-6 && memcmp(fr_base[j].c.data, g->c.data, 8) == 0;
+        }
+        if (g->t >= 2.0 - 1e-9 && g->t < 2.5) {
+            after++;
+            double tb = -1.0;
+            double vb = value_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressFront", g->t, &tb);
+            after_ok += tb == g->t && vb == t_sig(&g->c, "HIL_Pressures1", "ChamberPressFront");
+        }
+    }
+    print_message("delay 30 ms: %d frames in the first 30 ms (0), %d of 194 matched 30 ms late, after clear %d of %d "
+                  "on time\n",
+                  early, matched, after_ok, after);
+    assert_int_equal(early, 0);
+    assert_int_equal(matched, 194); /* 1.03 .. 2.0 s every 5 ms */
+    assert_int_equal(after, 100);
+    assert_int_equal(after_ok, after);
+    /* the other messages were not delayed */
+    for (int i = 0; i < n_got; i++)
+        if (t_is(&fr_got[i].c, "HIL_Pressures2"))
+            assert_true(value_at(fr_base, n_base, "HIL_Pressures2", "TankPressFront", fr_got[i].t, NULL) ==
+                        t_sig(&fr_got[i].c, "HIL_Pressures2", "TankPressFront"));
+}
+
+/* init: targets that do not exist or cannot carry the fault, too long delays */
+static void test_init_signal_checks(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *text, *want;
+    } bad[] = {
+        {"1 s signal HIL_Nothing.X stuck\n", "t.scn: signal HIL_Nothing: not an output message of the node (valid: "
+                                             "HIL_Pressures1, HIL_Pressures2"},
+        {"1 s signal HIL_Strokes.PushRod stuck\n", "t.scn: signal HIL_Strokes.PushRod: not a model signal of the "
+                                                   "message (valid: PushRodStrokeFront, PushRodStrokeRear)"},
+        {"1 s signal HIL_Status.Status_FailSafe stuck\n", "not a model signal of the message (valid: )"},
+        {"1 s freeze_counter HIL_Pressures1\n", "t.scn: freeze_counter HIL_Pressures1: the message has no rolling "
+                                                "counter (a signal \"...Counter\") the node fills (valid: HIL_Status)"},
+        {"1 s bad_checksum B\n", "t.scn: bad_checksum B: the message has no checksum (a signal \"...Checksum\") the "
+                                 "node fills (valid: HIL_Status)"},
+        {"1 s delay HIL_Pressures1 by=1.5s\n", "t.scn:1: delay HIL_Pressures1 by 1.5 s: 301 frames in flight (every 5 "
+                                               "ms); at most 256 (RT_DELAY_FRAMES): valid up to 1.275 s"},
+        {"1 s delay HIL_Nothing by=1ms\n", "t.scn: delay HIL_Nothing: not an output message"},
+    };
+    int wrong = 0;
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char err[512] = "";
+        int rc = replay_all(bad[i].text, fr_got, err, sizeof err);
+        if (rc != -1 || strstr(err, bad[i].want) == NULL) {
+            print_error("'%s': rc %d, message '%s', expected '%s'\n", bad[i].text, rc, err, bad[i].want);
+            wrong++;
+        }
+    }
+    assert_int_equal(wrong, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -363,6 +762,12 @@ int main(void)
         cmocka_unit_test(test_init_checks),
         cmocka_unit_test(test_replay_loss_and_stuck),
         cmocka_unit_test(test_replay_signals_deterministic),
+        cmocka_unit_test(test_noise),
+        cmocka_unit_test(test_drift),
+        cmocka_unit_test(test_signal_values),
+        cmocka_unit_test(test_counter_checksum),
+        cmocka_unit_test(test_delay),
+        cmocka_unit_test(test_init_signal_checks),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -106,12 +106,22 @@ static void test_faults_allocate_nothing(void **state)
 {
     (void)state;
     static rt_scenario scn;
-    static const char text[] = "20 ms loss front\n30 ms sensor p22 stuck\n40 ms sensor p21 offset=0.1bar\n"
-                               "50 ms sensor control gain=1.2\n60 ms sensor tank_rear error\n70 ms sensor rear na\n"
-                               "80 ms drop HIL_Strokes\n90 ms ramp leak rear area=0..1mm2 over 100 ms\n"
-                               "100 ms leak_tank rear area=1mm2\n110 ms leak_control area=0.2mm2\n"
-                               "150 ms ramp sensor front offset=0..0.2bar over 50 ms\n200 ms clear sensor p21\n"
-                               "250 ms clear leak rear\n300 ms clear all\n";
+    static const char text[] =
+        "20 ms loss front\n30 ms sensor p22 stuck\n40 ms sensor p21 offset=0.1bar\n"
+        "50 ms sensor control gain=1.2\n60 ms sensor tank_rear error\n70 ms sensor rear na\n"
+        "80 ms drop HIL_Strokes\n90 ms ramp leak rear area=0..1mm2 over 100 ms\n"
+        "100 ms leak_tank rear area=1mm2\n110 ms leak_control area=0.2mm2\n"
+        "150 ms ramp sensor front offset=0..0.2bar over 50 ms\n"
+        "160 ms sensor p22 noise=0.1bar seed=3\n160 ms ramp sensor rear drift=0..1bar/s over 50 ms\n"
+        "170 ms signal HIL_Strokes.PushRodStrokeFront noise=0.2\n"
+        "170 ms signal HIL_Pressures2.TankPressRear drift=5/s\n"
+        "170 ms signal HIL_Pressures1.ChamberPressRear offset=3\n"
+        "170 ms signal HIL_Pressures1.ChamberPressFront gain=1.1\n"
+        "170 ms signal HIL_Pressures2.TankPressFront stuck\n170 ms signal B.BrakePrimaryPressure na\n"
+        "180 ms freeze_counter HIL_Status\n180 ms bad_checksum HIL_Status\n"
+        "180 ms delay HIL_Pressures1 by=12ms\n200 ms clear sensor p21\n220 ms clear signal "
+        "HIL_Strokes.PushRodStrokeFront\n"
+        "250 ms clear leak rear\n260 ms clear delay HIL_Pressures1\n300 ms clear all\n";
     char err[256];
     if (rt_scenario_parse(text, sizeof text - 1, "noheap.scn", &scn, err, sizeof err) != 0)
         fail_msg("%s", err);

@@ -312,6 +312,13 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
                     if (ab_effect_on_node(e, n)) e->def->port(e, m, n, &y[e->y0], &port[n]);
         }
         valve_areas(m, y, port, cmd, a_in, a_ex);
+        for (int i = 0; i < m->nfx; i++) { /* stuck seats (effect.h, valve) */
+            const ab_effect_inst *e = &m->fx[i];
+            if (e->def->valve)
+                for (int n = 0; n < AB_NODE_COUNT; n++)
+                    if (ab_effect_on_node(e, n))
+                        e->def->valve(e, m, n, &a_in[n], &a_ex[n]);
+        }
     }
     double supply[AB_NODE_COUNT] = {y[AB_Y_TANK_FRONT], y[AB_Y_TANK_REAR], y[AB_Y_TANK_REAR]};
 
@@ -353,8 +360,12 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
         /* protection valve: the lower tank takes the flow, shared smoothly
          * within ~0.05 bar of equal pressure */
         double share_f = 0.5 + 0.5 * tanh((y[AB_Y_TANK_REAR] - y[AB_Y_TANK_FRONT]) / 5e3);
-        ev->w_charge[0] = p->compressor.flow_kg_s * share_f;
-        ev->w_charge[1] = p->compressor.flow_kg_s * (1.0 - share_f);
+        double w = p->compressor.flow_kg_s;
+        for (int i = 0; i < m->nfx; i++) /* a failing compressor (effect.h, charge) */
+            if (m->fx[i].def->charge)
+                m->fx[i].def->charge(&m->fx[i], m, &w);
+        ev->w_charge[0] = w * share_f;
+        ev->w_charge[1] = w * (1.0 - share_f);
     }
     for (int i = 0; i < m->nfx; i++) {
         const ab_effect_inst *e = &m->fx[i];

@@ -21,6 +21,10 @@
  *                        air leaving the circuit's supply tank, kg/s (it is
  *                        vented: the air account counts it).
  *   mass(e, m, y)        air held in its own states, kg (for the air account).
+ *   valve(e, m, node, a_in, a_ex)  inside the right-hand side: the valve
+ *                        seat areas feeding a node (a stuck inlet seat).
+ *   charge(e, m, w)      inside the right-hand side: the compressor's
+ *                        delivery while it runs (a failed compressor).
  * command:
  *   command(e, m, circuit, y, dydt, value)
  *                        the pedal command (travel 0..1 or force N) the
@@ -169,6 +173,16 @@ typedef struct ab_effect_def {
     void (*measure)(const ab_effect_inst *e, const ab_model *m, int channel, double t_s, const double *y,
                     double *dydt, double *value);
     void (*step)(const ab_effect_inst *e, const ab_model *m, ab_step_ctx *s);
+    /* physics, inside the right-hand side: the seat areas (C_d A, m2) of the
+     * valve feeding `node` (AB_NODE_*: FBV port 22 / port 21, relay) as the
+     * valve's law set them, inlet from the tank and exhaust to atmosphere;
+     * may change them (a stuck seat).  The flows follow from the areas, so
+     * the air account holds. */
+    void (*valve)(const ab_effect_inst *e, const ab_model *m, int node, double *a_in_m2, double *a_ex_m2);
+    /* physics, inside the right-hand side while the compressor runs: its
+     * delivery into both tanks, kg/s (the protection valve splits it after);
+     * may change it (a failed compressor).  m_charged counts what is left. */
+    void (*charge)(const ab_effect_inst *e, const ab_model *m, double *w_kg_s);
 } ab_effect_def;
 
 /* The kind of an effect by its hooks: measure -> measured output, else

@@ -284,12 +284,26 @@ extern const char rt_default_map_text[];
  *                                          most RT_MAX_DELAYS delayed messages; init refuses a
  *                                          delay that would need more frames in flight); on
  *                                          clear, the frames still in the line are dropped
+ *          | stuck_closed VALVE | stuck_open VALVE
+ *                                          the valve's inlet (supply) seat held closed / fully
+ *                                          open whatever its law says; the exhaust seat still
+ *                                          works (a stuck-open inlet blows through it).  VALVE
+ *                                          fbv_front (port 22 seat) | fbv_rear (port 21) | relay.
+ *                                          Effects fbv_inlet_stuck / relay_inlet_stuck (rt_fault.c,
+ *                                          the model's valve hook: full area C_d x inlet_area,
+ *                                          thesis mode C_d x orifice_area)
+ *          | compressor fail | compressor delivery=FRACTION
+ *                                          the compressor delivers that fraction of its flow (0:
+ *                                          failed; rampable); effect compressor_fail (the model's
+ *                                          charge hook).  Init refuses it without a compressor
+ *                                          (physical mode, compressor.enabled = 1)
  *          | drop MESSAGE                  the output message is not sent (dropout; the status
  *                                          message too: its latches then wait for its return)
  *          | ramp FAULT PARAM=A..B over DURATION
  *                                          FAULT one of leak CIRCUIT, leak_tank CIRCUIT,
  *                                          leak_control, sensor CHANNEL (offset, gain, noise,
- *                                          drift), signal MSG.SIG (the same); linear from A to
+ *                                          drift), signal MSG.SIG (the same), compressor
+ *                                          (delivery); linear from A to
  *                                          B (B's unit applies to a bare A), then holds B
  *          | clear FAULT                   FAULT as above without a value (sensor CHANNEL and
  *                                          signal MSG.SIG clear all of its faults) | clear all
@@ -312,8 +326,10 @@ extern const char rt_default_map_text[];
  * are on, Status_FaultSwitched that one switched since the previous status
  * frame (so the record and replay's output show when); stats.fault_switches
  * counts the switches.  Not switchable at run time (their parameters are
- * read by the effects' setup at init): relay_opening (relay inlet stuck),
- * pipe_friction / line_volume (blocked or restricted line).
+ * read by the effects' setup at init): relay_opening, pipe_friction /
+ * line_volume (blocked or restricted line).  The effects the rt layer
+ * registers (burst, fbv_inlet_stuck, relay_inlet_stuck, compressor_fail)
+ * are not fitting candidates: diagnose never sees them.
  */
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
@@ -336,15 +352,20 @@ typedef enum rt_fault_kind {
     RT_FK_FREEZE_COUNTER,
     RT_FK_BAD_CHECKSUM,
     RT_FK_DELAY,
+    RT_FK_STUCK_CLOSED,
+    RT_FK_STUCK_OPEN,
+    RT_FK_COMPRESSOR,
     RT_FK_KINDS
 } rt_fault_kind;
+
+enum { RT_VALVE_FBV_FRONT, RT_VALVE_FBV_REAR, RT_VALVE_RELAY }; /* stuck_closed / stuck_open VALVE */
 
 #define RT_DELAY_FRAMES 256 /* frames in flight in one delay line */
 #define RT_MAX_DELAYS 4     /* delayed messages at once (rt_node.delay) */
 
 typedef struct rt_fault {
     rt_fault_kind kind;
-    int where;             /* circuit (0 front, 1 rear), channel (AB_CH_*), or -1 */
+    int where;             /* circuit (0 front, 1 rear), channel (AB_CH_*), valve (RT_VALVE_*), or -1 */
     bool on_signal;        /* signal MSG.SIG: msg and sig name it */
     char msg[RT_SCN_NAME]; /* drop, freeze_counter, bad_checksum, delay, signal: the message's name */
     char sig[RT_SCN_NAME]; /* signal: the signal's name */

@@ -37,11 +37,14 @@ static const char *const kind_word[RT_FK_KINDS] = {
     [RT_FK_FREEZE_COUNTER] = "freeze_counter",
     [RT_FK_BAD_CHECKSUM] = "bad_checksum",
     [RT_FK_DELAY] = "delay",
+    [RT_FK_STUCK_CLOSED] = "stuck_closed",
+    [RT_FK_STUCK_OPEN] = "stuck_open",
+    [RT_FK_COMPRESSOR] = "compressor",
 };
 
 #define VALID_FAULTS                                                                                                   \
-    "leak, leak_tank, leak_control, loss, sensor, signal, drop, freeze_counter, bad_checksum, delay, "                 \
-    "clear, ramp"
+    "leak, leak_tank, leak_control, loss, stuck_closed, stuck_open, compressor, sensor, signal, drop, "                \
+    "freeze_counter, bad_checksum, delay, clear, ramp"
 #define VALID_SENSOR "offset=PRESSURE, gain=NUMBER, noise=PRESSURE, drift=PRESSURE/s, stuck, error, na"
 #define VALID_SIGNAL "offset=X, gain=X, noise=X, drift=X/s, stuck, error, na (X in the signal's DBC unit)"
 
@@ -52,9 +55,13 @@ static bool is_msg_kind(rt_fault_kind k) { return k >= RT_FK_DROP && k <= RT_FK_
 /* kinds that take PARAM=VALUE */
 static bool has_value(rt_fault_kind k)
 {
-    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_DELAY;
+    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_DELAY ||
+           k == RT_FK_COMPRESSOR;
 }
-static bool can_ramp(rt_fault_kind k) { return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT); }
+static bool can_ramp(rt_fault_kind k)
+{
+    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_COMPRESSOR;
+}
 
 static bool teq(const tok *t, const char *w) { return t->len == strlen(w) && strncmp(t->s, w, t->len) == 0; }
 
@@ -142,6 +149,14 @@ static int find_fault(rt_scenario *s, rt_fault_kind kind, int where, const tok *
 
 static int parse_circuit(const tok *t) { return teq(t, "front") ? 0 : teq(t, "rear") ? 1 : -1; }
 
+static int parse_valve(const tok *t)
+{
+    return teq(t, "fbv_front")  ? RT_VALVE_FBV_FRONT
+           : teq(t, "fbv_rear") ? RT_VALVE_FBV_REAR
+           : teq(t, "relay")    ? RT_VALVE_RELAY
+                                : -1;
+}
+
 static int parse_channel(const tok *t)
 {
     for (int c = 0; c < AB_CH_COUNT; c++)
@@ -153,14 +168,18 @@ static int parse_channel(const tok *t)
 /* the dimension and the name of a kind's parameter */
 static ab_dim kind_dim(rt_fault_kind k)
 {
-    return k == RT_FK_GAIN                                             ? AB_DIM_NONE
+    return k == RT_FK_GAIN || k == RT_FK_COMPRESSOR                    ? AB_DIM_NONE
            : k == RT_FK_OFFSET || k == RT_FK_NOISE || k == RT_FK_DRIFT ? AB_DIM_PRESSURE
            : k == RT_FK_DELAY                                          ? AB_DIM_TIME
                                                                        : AB_DIM_AREA;
 }
 static const char *kind_param(rt_fault_kind k)
 {
-    return k <= RT_FK_LOSS ? "area" : k == RT_FK_DELAY ? "by" : k < RT_FK_KINDS ? kind_word[k] : "value";
+    return k <= RT_FK_LOSS         ? "area"
+           : k == RT_FK_DELAY      ? "by"
+           : k == RT_FK_COMPRESSOR ? "delivery"
+           : k < RT_FK_KINDS       ? kind_word[k]
+                                   : "value";
 }
 
 /* A value of a kind: a quantity with a unit, or (bare) a plain decimal in
@@ -226,7 +245,7 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
     int where = -1;
     const tok *mname = NULL;
     tok mtok, stok;
-    bool on_signal = false;
+    bool on_signal = false, fail_now = false;
     if (ev->op == RT_EV_CLEAR && teq(w, "all")) {
         if (i < nt)
             FAIL(t[i].col, "unexpected '%.*s' after 'clear all'", (int)t[i].len, t[i].s);
@@ -243,6 +262,24 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
         i++;
     } else if (teq(w, "leak_control")) {
         kind = RT_FK_LEAK_CONTROL;
+    } else if (teq(w, "stuck_closed") || teq(w, "stuck_open")) {
+        kind = teq(w, "stuck_closed") ? RT_FK_STUCK_CLOSED : RT_FK_STUCK_OPEN;
+        if (i >= nt)
+            FAIL(w->col + (int)w->len, "'%s' needs a valve (valid: fbv_front, fbv_rear, relay)", kind_word[kind]);
+        where = parse_valve(&t[i]);
+        if (where < 0)
+            FAIL(t[i].col, "unknown valve '%.*s' (valid: fbv_front (port 22 seat), fbv_rear (port 21), relay)",
+                 (int)t[i].len, t[i].s);
+        i++;
+    } else if (teq(w, "compressor")) {
+        kind = RT_FK_COMPRESSOR;
+        if (i < nt && teq(&t[i], "fail")) {
+            if (ev->op != RT_EV_SET)
+                FAIL(t[i].col, "'compressor fail' is switched on (ramp: compressor delivery=FROM..TO; clear: clear "
+                               "compressor)");
+            i++;
+            fail_now = true;
+        }
     } else if (teq(w, "drop") || teq(w, "freeze_counter") || teq(w, "bad_checksum") || teq(w, "delay")) {
         for (int c = RT_FK_DROP; c <= RT_FK_DELAY; c++)
             if (teq(w, kind_word[c]))
@@ -318,7 +355,7 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
     if (f == -2)
         FAIL(w->col, "more than %d distinct faults", RT_SCN_MAX_FAULTS);
     ev->fault = f;
-    if (ev->op != RT_EV_CLEAR && has_value(kind)) {
+    if (ev->op != RT_EV_CLEAR && has_value(kind) && !fail_now) {
         const char *p = kind_param(kind);
         if (i >= nt)
             FAIL(t[i - 1].col + (int)t[i - 1].len, "missing %s=VALUE (%s)", p,
@@ -387,6 +424,8 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
             FAIL(vcol, "%s: valid magnitude up to 1e9", p);
         if (kind == RT_FK_NOISE && (ev->a < 0.0 || ev->b < 0.0))
             FAIL(vcol, "noise is a standard deviation: valid >= 0");
+        if (kind == RT_FK_COMPRESSOR && !(ev->a >= 0.0 && ev->a <= 1.0 && ev->b >= 0.0 && ev->b <= 1.0))
+            FAIL(vcol, "delivery: valid 0 .. 1 (0 failed, 1 healthy)");
         if (kind == RT_FK_DELAY && !(ev->a > 0.0 && ev->a <= 60.0))
             FAIL(vcol, "delay %g s: valid above 0 .. 60 s", ev->a);
         if (kind == RT_FK_NOISE && i < nt && t[i].len > 5 && strncmp(t[i].s, "seed=", 5) == 0) {
@@ -549,6 +588,87 @@ static const ab_effect_def rt_effect_burst = {
     .node = burst_node,
 };
 
+/* fbv_inlet_stuck / relay_inlet_stuck — a valve's inlet (supply) seat held
+ * at a fraction of its full area whatever the valve's law (effect.h, valve
+ * hook): opening 0 stuck closed, 1 stuck open; `stuck` blends from the law
+ * (0, the neutral size the scenario enables it at) to the held seat (1).
+ * The exhaust seat keeps its law.  Full area: C_d x inlet_area (physical),
+ * C_d x orifice_area (thesis mode: the area of a unit command). */
+static const ab_effect_param seat_params[] = {
+    {"stuck", AB_DIM_NONE, 0.0, 0.0, 1.0, "0 the valve's law .. 1 the seat held at `opening`", 0},
+    {"opening", AB_DIM_NONE, 0.0, 0.0, 1.0, "held opening, fraction of the full inlet area: 0 closed, 1 open", 0},
+};
+
+static void seat_hold(const ab_effect_inst *e, const ab_model *m, int node, double *a_in)
+{
+    const ab_params *p = &m->par;
+    bool phys = m->mode != AB_MODE_THESIS;
+    double full = node == AB_NODE_REAR
+                      ? p->relay.discharge_coeff * (phys ? p->relay.inlet_area_m2 : p->relay.orifice_area_m2)
+                      : p->fbv.discharge_coeff * (phys ? p->fbv.inlet_area_m2 : p->fbv.orifice_area_m2);
+    *a_in = (1.0 - e->p[0]) * *a_in + e->p[0] * e->p[1] * full;
+}
+
+static void fbv_seat(const ab_effect_inst *e, const ab_model *m, int node, double *a_in, double *a_ex)
+{
+    (void)a_ex;
+    if (node != AB_NODE_REAR) /* port 22 (front circuit), port 21 (rear) */
+        seat_hold(e, m, node, a_in);
+}
+
+static void relay_seat(const ab_effect_inst *e, const ab_model *m, int node, double *a_in, double *a_ex)
+{
+    (void)a_ex;
+    if (node == AB_NODE_REAR)
+        seat_hold(e, m, node, a_in);
+}
+
+static const ab_effect_def rt_effect_fbv_seat = {
+    .name = "fbv_inlet_stuck",
+    .summary = "foot brake valve inlet seat held: A_in = (1 - stuck) A_law + stuck opening A_full",
+    .params = seat_params,
+    .n_params = 2,
+    .test_spec = "fbv_inlet_stuck:circuit=both,stuck=1,opening=0",
+    .valve = fbv_seat,
+};
+
+static const ab_effect_def rt_effect_relay_seat = {
+    .name = "relay_inlet_stuck",
+    .summary = "relay valve supply seat held: A_in = (1 - stuck) A_law + stuck opening A_full",
+    .params = seat_params,
+    .n_params = 2,
+    .test_spec = "relay_inlet_stuck:circuit=rear,stuck=1,opening=0",
+    .valve = relay_seat,
+};
+
+/* compressor_fail — the compressor delivers `delivery` of its flow while the
+ * governor runs it (effect.h, charge hook): 1 healthy (the neutral size), 0
+ * failed (a broken drive belt, a stuck unloader). */
+static const ab_effect_param compressor_params[] = {
+    {"delivery", AB_DIM_NONE, 1.0, 0.0, 1.0, "fraction of compressor.flow that reaches the tanks: 1 healthy, 0 failed",
+     0},
+};
+
+static void compressor_charge(const ab_effect_inst *e, const ab_model *m, double *w_kg_s)
+{
+    (void)m;
+    *w_kg_s *= e->p[0];
+}
+
+static const ab_effect_def rt_effect_compressor = {
+    .name = "compressor_fail",
+    .summary = "compressor delivery: w_charge = delivery x compressor.flow while it runs",
+    .params = compressor_params,
+    .n_params = 1,
+    .test_spec = "compressor_fail:delivery=0",
+    .charge = compressor_charge,
+};
+
+static int need_effect(const ab_effect_def *d, char *err, size_t errlen)
+{
+    return ab_effect_find(d->name) || ab_effect_register(d, err, errlen) == 0 ? 0 : -1;
+}
+
 static int ch_circuit(int ch) { return (ch == AB_CH_FRONT || ch == AB_CH_22 || ch == AB_CH_TANK_FRONT) ? 0 : 1; }
 
 static int ch_quantity(int ch)
@@ -565,7 +685,8 @@ static int want_inst(ab_effect_inst *fx, int *nfx, int n_user, const char *spec,
     if (ab_effect_parse(spec, &e, err, errlen) != 0)
         return -1;
     for (int i = n_user; i < *nfx; i++)
-        if (fx[i].def == e.def && fx[i].circuit == e.circuit && fx[i].channels == e.channels)
+        if (fx[i].def == e.def && fx[i].circuit == e.circuit && fx[i].channels == e.channels &&
+            (e.def->n_params < 2 || fx[i].p[1] == e.p[1])) /* stuck closed and open: two instances */
             return i;
     if (*nfx >= AB_MAX_EFFECTS) {
         snprintf(err, errlen, "the scenario needs more effect instances than fit beside the vehicle's %d (at most %d)",
@@ -595,6 +716,21 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
         switch (f->on_signal ? RT_FK_KINDS : f->kind) {
         case RT_FK_LEAK:
             snprintf(spec, sizeof spec, "leak:circuit=%s,area=0", circ);
+            break;
+        case RT_FK_STUCK_CLOSED:
+        case RT_FK_STUCK_OPEN: {
+            bool relay = f->where == RT_VALVE_RELAY;
+            if (need_effect(relay ? &rt_effect_relay_seat : &rt_effect_fbv_seat, err, errlen) != 0)
+                return -1;
+            snprintf(spec, sizeof spec, "%s:circuit=%s,stuck=0,opening=%d",
+                     relay ? "relay_inlet_stuck" : "fbv_inlet_stuck", f->where == RT_VALVE_FBV_FRONT ? "front" : "rear",
+                     f->kind == RT_FK_STUCK_OPEN);
+            break;
+        }
+        case RT_FK_COMPRESSOR:
+            if (need_effect(&rt_effect_compressor, err, errlen) != 0)
+                return -1;
+            snprintf(spec, sizeof spec, "compressor_fail:delivery=1");
             break;
         case RT_FK_LOSS:
             if (!ab_effect_find("burst") && ab_effect_register(&rt_effect_burst, err, errlen) != 0)
@@ -629,7 +765,10 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
     return 0;
 }
 
-static double neutral(const ab_effect_def *d) { return strcmp(d->name, "sensor_gain") == 0 ? 1.0 : 0.0; }
+static double neutral(const ab_effect_def *d)
+{
+    return strcmp(d->name, "sensor_gain") == 0 || strcmp(d->name, "compressor_fail") == 0 ? 1.0 : 0.0;
+}
 
 /* a delay in periods, rounded up, at least one */
 static int64_t delay_ticks(const rt_node *n, double d_s)
@@ -718,6 +857,13 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
         rt_fault *f = &s->fault[i];
         if ((f->on_signal || is_msg_kind(f->kind)) && resolve_target(n, f, err, errlen) != 0)
             return -1;
+        if (f->kind == RT_FK_COMPRESSOR && !(n->model.mode == AB_MODE_PHYSICAL && n->model.par.compressor.enabled)) {
+            snprintf(err, errlen,
+                     "%s: compressor: the model has no compressor to fail (valid: the physical mode with "
+                     "compressor.enabled = 1; %s mode, enabled = %g)",
+                     s->file, ab_mode_name(n->model.mode), (double)n->model.par.compressor.enabled);
+            return -1;
+        }
         f->value = f->inst[0] >= 0 ? neutral(n->model.fx[f->inst[0]].def) : f->kind == RT_FK_GAIN ? 1.0 : 0.0;
     }
     for (int e = 0; e < s->n_events; e++) {
@@ -740,7 +886,7 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
             }
             continue;
         }
-        if (f->inst[0] < 0 || f->kind == RT_FK_LOSS)
+        if (f->inst[0] < 0 || f->kind == RT_FK_LOSS || f->kind == RT_FK_STUCK_CLOSED || f->kind == RT_FK_STUCK_OPEN)
             continue;
         double lo, hi;
         const ab_effect_def *d = n->model.fx[f->inst[0]].def;
@@ -784,6 +930,8 @@ static void push_effects(rt_node *n)
                 continue;
             if (f->kind == RT_FK_LOSS) {
                 v[in] = RT_LOSS_AREA_M2;
+            } else if (f->kind == RT_FK_STUCK_CLOSED || f->kind == RT_FK_STUCK_OPEN) {
+                v[in] = 1.0; /* held */
             } else if (f->kind <= RT_FK_LEAK_CONTROL) {
                 if (f->value > v[in])
                     v[in] = f->value; /* leaks of one node: the larger opening */

@@ -198,6 +198,13 @@ static void test_parse_bad(void **state)
         {"1 s ramp signal A.B stuck\n", "'stuck' cannot be ramped"},
         {"1 s freeze_counter\n", "t.scn:1:19: 'freeze_counter' needs an output message name (e.g. HIL_Status)"},
         {"1 s bad_checksum HIL_Status now\n", "t.scn:1:29: unexpected 'now' at the end of the line"},
+        {"1 s stuck_closed\n", "t.scn:1:17: 'stuck_closed' needs a valve (valid: fbv_front, fbv_rear, relay)"},
+        {"1 s stuck_open fbv\n", "t.scn:1:16: unknown valve 'fbv' (valid: fbv_front (port 22 seat), fbv_rear"},
+        {"1 s ramp stuck_open relay\n", "t.scn:1:10: 'stuck_open' cannot be ramped"},
+        {"1 s compressor\n", "t.scn:1:15: missing delivery=VALUE"},
+        {"1 s compressor delivery=1.5\n", "t.scn:1:25: delivery: valid 0 .. 1 (0 failed, 1 healthy)"},
+        {"1 s ramp compressor fail\n", "t.scn:1:21: 'compressor fail' is switched on"},
+        {"1 s compressor fail now\n", "t.scn:1:21: unexpected 'now'"},
     };
     int wrong = 0;
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
@@ -411,6 +418,7 @@ typedef struct rframe {
 #define MAXF 8192
 static rframe fr_base[MAXF], fr_got[MAXF];
 static int n_base, n_got;
+static double all_air_err, all_m_charged; /* the last replay_all's air account (relative) and charged air, kg */
 
 /* replay with `text` (NULL none) and keep every output frame in fr[] */
 static int replay_all(const char *text, rframe *fr, char *err_out, size_t errlen)
@@ -430,6 +438,8 @@ static int replay_all(const char *text, rframe *fr, char *err_out, size_t errlen
     }
     FILE *f = fopen(out, "w");
     assert_non_null(f);
+    ab_output o0, o;
+    ab_model_output(&node.model, &o0);
     rt_replay_result res;
     rt_replay_opts ro;
     rt_replay_opts_defaults(&ro);
@@ -437,6 +447,10 @@ static int replay_all(const char *text, rframe *fr, char *err_out, size_t errlen
     if (rt_replay(&node, in_path, f, &ro, &res, err, sizeof err) != 0)
         fail_msg("%s", err);
     assert_int_equal(fclose(f), 0);
+    assert_false(node.stats.model_fault);
+    ab_model_output(&node.model, &o);
+    all_air_err = (o.m_air_kg + o.m_exhausted_kg - o.m_charged_kg - o0.m_air_kg) / o0.m_air_kg;
+    all_m_charged = o.m_charged_kg;
     rt_node_free(&node);
     canlog_error ce;
     canlog_reader *r = canlog_open(out, &ce);
@@ -754,6 +768,110 @@ static void test_init_signal_checks(void **state)
     assert_int_equal(wrong, 0);
 }
 
+/* ---- physical faults switched at run time: stuck valve seats, compressor ---- */
+
+static double sig_at(const rframe *fr, int nf, const char *msg, const char *sig, double t)
+{
+    return value_at(fr, nf, msg, sig, t, NULL);
+}
+
+/* relay supply seat stuck closed from 0.1 s: the rear chambers get no air
+ * although the control pressure is there; the front circuit brakes as
+ * without the fault; cleared at 1.5 s, the relay delivers again.  Stuck
+ * open: the rear chambers fill with the pedal released.  FBV port-22 seat
+ * stuck closed: no front pressure, the rear brakes.  The air account closes
+ * in every run. */
+static void test_valve_seats(void **state)
+{
+    (void)state;
+    char err[256];
+    n_base = replay_all(NULL, fr_base, err, sizeof err);
+    double base_air = all_air_err;
+    n_got = replay_all("0.1 s stuck_closed relay\n1.5 s clear stuck_closed relay\n", fr_got, err, sizeof err);
+    double rear1 = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 1.0),
+           rear1_base = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", 1.0),
+           ctrl1 = sig_at(fr_got, n_got, "HIL_Pressures2", "RelayControlPress", 1.0),
+           front1 = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 1.0),
+           front1_base = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressFront", 1.0),
+           rear2 = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 2.2);
+    double air_closed = all_air_err;
+    print_message("relay stuck closed: rear %.1f kPa (no fault %.1f) with control %.1f; front %.1f (%.1f); cleared: "
+                  "rear %.1f at 2.2 s; air %.1e (no fault %.1e)\n",
+                  rear1, rear1_base, ctrl1, front1, front1_base, rear2, air_closed, base_air);
+    assert_true(rear1_base > 400.0 && ctrl1 > 400.0);
+    assert_true(rear1 < 5.0);
+    assert_true(fabs(front1 - front1_base) < 1.0);
+    assert_true(rear2 > 0.9 * sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", 2.2));
+    assert_true(fabs(air_closed) < 1e-3);
+
+    n_got = replay_all("0.05 s stuck_open relay\n", fr_got, err, sizeof err);
+    double rear_open = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 0.19),
+           rear_rel = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 3.5),
+           rear_rel_base = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", 3.5);
+    double air_open = all_air_err;
+    print_message("relay stuck open: rear %.1f kPa before the pedal, %.1f after the release (no fault %.1f); air "
+                  "%.1e\n",
+                  rear_open, rear_rel, rear_rel_base, air_open);
+    assert_true(sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", 0.19) < 1.0);
+    assert_true(rear_open > 20.0); /* filling against the exhaust seat, which the law opens: blow-through */
+    assert_true(rear_rel > 100.0 && rear_rel_base < 20.0);
+    assert_true(fabs(air_open) < 1e-3);
+
+    n_got = replay_all("0.1 s stuck_closed fbv_front\n0.1 s stuck_open fbv_rear\n", fr_got, err, sizeof err);
+    double f_front = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 1.0),
+           p22 = sig_at(fr_got, n_got, "HIL_Pressures1", "FBVDeliveryPress22", 1.0),
+           p21_idle = sig_at(fr_got, n_got, "HIL_Pressures1", "FBVDeliveryPress21", 0.19),
+           f_rear = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 1.0);
+    print_message("fbv port-22 seat closed: front %.1f, p22 %.1f kPa; port-21 seat open: p21 %.1f kPa before the "
+                  "pedal, rear %.1f at 1 s; air %.1e\n",
+                  f_front, p22, p21_idle, f_rear, all_air_err);
+    assert_true(f_front < 5.0 && p22 < 5.0);
+    assert_true(p21_idle > 100.0);
+    assert_true(f_rear > 400.0);
+    assert_true(fabs(all_air_err) < 1e-3);
+}
+
+/* compressor failure at 0.1 s (a vehicle with a governed compressor): the
+ * tanks are not recharged after the application; without the fault they
+ * are.  The air account holds, and nothing is charged after the failure. */
+static void test_compressor_fail(void **state)
+{
+    (void)state;
+    char err[256];
+    double saved = par.compressor.enabled;
+    par.compressor.enabled = 1;
+    n_base = replay_all(NULL, fr_base, err, sizeof err);
+    double charged_base = all_m_charged, air_base = all_air_err;
+    n_got = replay_all("0.1 s compressor fail\n", fr_got, err, sizeof err);
+    double charged_fail = all_m_charged, air_fail = all_air_err;
+    int n_ramp = replay_all("0.1 s ramp compressor delivery=1..0.5 over 0.2 s\n", fr_base + 0, err, sizeof err);
+    double charged_half = all_m_charged;
+    n_base = replay_all(NULL, fr_base, err, sizeof err); /* fr_base again for the comparisons below */
+    n_got = replay_all("0.1 s compressor fail\n", fr_got, err, sizeof err);
+    char err2[256] = "";
+    par.compressor.enabled = 0; /* the vehicle file's default: no compressor */
+    static rframe none[MAXF];
+    int rc = replay_all("1 s compressor fail\n", none, err2, sizeof err2);
+    par.compressor.enabled = saved;
+    double tank_end_base = sig_at(fr_base, n_base, "HIL_Pressures2", "TankPressRear", 4.4),
+           tank_end = sig_at(fr_got, n_got, "HIL_Pressures2", "TankPressRear", 4.4),
+           tank_mid = sig_at(fr_got, n_got, "HIL_Pressures2", "TankPressRear", 2.4);
+    print_message(
+        "compressor: charged %.2f g (no fault), %.2f g (failed at 0.1 s), %.2f g (delivery 0.5); rear tank at "
+        "4.4 s %.1f kPa (no fault %.1f), at 2.4 s %.1f; air %.1e / %.1e\n",
+        charged_base * 1e3, charged_fail * 1e3, charged_half * 1e3, tank_end, tank_end_base, tank_mid, air_base,
+        air_fail);
+    assert_true(n_ramp > 0);
+    assert_true(charged_base > 1e-3);  /* the healthy compressor recharged the tanks */
+    assert_true(charged_fail < 1e-12); /* nothing after 0.1 s (it had not run before) */
+    assert_true(charged_half > 0.3 * charged_base && charged_half < 0.9 * charged_base);
+    assert_true(tank_end_base > tank_end + 10.0);
+    assert_true(tank_end <= tank_mid + 0.05); /* it only falls (within one bit) */
+    assert_true(fabs(air_base) < 1e-3 && fabs(air_fail) < 1e-3);
+    assert_int_equal(rc, -1);
+    assert_non_null(strstr(err2, "t.scn: compressor: the model has no compressor to fail (valid: the physical mode"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -768,6 +886,8 @@ int main(void)
         cmocka_unit_test(test_counter_checksum),
         cmocka_unit_test(test_delay),
         cmocka_unit_test(test_init_signal_checks),
+        cmocka_unit_test(test_valve_seats),
+        cmocka_unit_test(test_compressor_fail),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

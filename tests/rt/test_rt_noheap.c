@@ -33,6 +33,7 @@ static void run_loop(const rt_scenario *scn)
     t_load(NULL, 0);
     ab_params par;
     t_params(&par);
+    par.compressor.enabled = scn != NULL; /* the scenario fails it */
     FILE *rec = tmpfile();
     assert_non_null(rec);
     struct can_transport loop_end, bench_end;
@@ -128,12 +129,28 @@ static void test_faults_allocate_nothing(void **state)
     run_loop(&scn);
 }
 
+/* The stuck valve seats and the compressor failure (effects of their own:
+ * a second run, AB_MAX_EFFECTS instances do not hold them beside the above). */
+static void test_physical_faults_allocate_nothing(void **state)
+{
+    (void)state;
+    static rt_scenario scn;
+    static const char text[] = "30 ms stuck_closed relay\n30 ms stuck_open fbv_rear\n40 ms stuck_closed fbv_front\n"
+                               "50 ms compressor fail\n100 ms ramp compressor delivery=0..1 over 50 ms\n"
+                               "150 ms clear stuck_closed relay\n160 ms stuck_open relay\n200 ms clear all\n";
+    char err[256];
+    if (rt_scenario_parse(text, sizeof text - 1, "noheap.scn", &scn, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    run_loop(&scn);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_counter_sees_allocations),
         cmocka_unit_test(test_loop_allocates_nothing),
         cmocka_unit_test(test_faults_allocate_nothing),
+        cmocka_unit_test(test_physical_faults_allocate_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

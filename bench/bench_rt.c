@@ -208,7 +208,7 @@ static int cmp_i64(const void *a, const void *b)
  * emptied between cycles, outside the timing, as the writer thread would),
  * side by side in one run; then the writer's own cost per line (canlog_format
  * + write(2) of whole-line buffers), which is off the 1 kHz path. */
-static int cost_variant(long cycles, bool with_record, int64_t *t)
+static int cost_variant(long cycles, bool with_record, const rt_scenario *scn, int64_t *t)
 {
     struct can_transport loop_end, bench_end;
     if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
@@ -218,6 +218,7 @@ static int cost_variant(long cycles, bool with_record, int64_t *t)
     cfg.rate_min_pct = 0;   /* the pair's wall-clock stamps are not this virtual clock */
     FILE *rec = with_record ? tmpfile() : NULL;
     cfg.record = rec;
+    cfg.scenario = scn;
     init_node(&cfg);
     rt_node_set_t0(&node, 0);
     struct can_rx_frame rx[64];
@@ -243,8 +244,10 @@ static int cost_variant(long cycles, bool with_record, int64_t *t)
     int64_t t50 = t[(size_t)cycles / 2u];
     printf("  %-22s p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us (frames out %llu, in %llu, "
            "recorded %llu)\n",
-           with_record ? "with record:" : "without record:", (double)t50 / 1e3,
-           (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
+           scn           ? "with 15 faults on:"
+           : with_record ? "with record:"
+                         : "without record:",
+           (double)t50 / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
            (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3, (unsigned long long)node.stats.tx_frames,
            (unsigned long long)node.stats.rx_accepted, (unsigned long long)node.stats.record_pushed);
     rt_node_free(&node);
@@ -310,9 +313,27 @@ static int cost(long cycles)
         return 1;
     printf("cost: %ld cycles of rt_node_cycle (default DBC, input monitor on, pedal every 10 cycles, all outputs)\n",
            cycles);
-    for (int rep = 0; rep < 2; rep++)   /* alternating, twice: the ratio in one run */
-        for (int v = 0; v < 2; v++)
-            if (cost_variant(cycles, v == 1, t) != 0) {
+    /* faults switched on at 10 ms and left on: physical (leak, stuck seat) and every
+     * kind the frames carry (rt.h, "Fault scenario") */
+    static const char faults[] = "10 ms leak rear area=1mm2\n10 ms stuck_closed fbv_front\n"
+                                 "10 ms sensor p22 noise=0.1bar\n10 ms sensor rear drift=0.1bar/s\n"
+                                 "10 ms sensor p21 stuck\n10 ms sensor tank_rear error\n"
+                                 "10 ms signal HIL_Strokes.PushRodStrokeFront noise=0.2\n"
+                                 "10 ms signal HIL_Pressures1.ChamberPressFront drift=1/s\n"
+                                 "10 ms signal HIL_Pressures2.TankPressFront gain=1.1\n"
+                                 "10 ms signal B.BrakePrimaryPressure na\n10 ms freeze_counter HIL_Status\n"
+                                 "10 ms bad_checksum HIL_Status\n10 ms delay HIL_Pressures1 by=20ms\n"
+                                 "10 ms delay HIL_Pressures2 by=50ms\n10 ms drop HIL_Strokes\n";
+    static rt_scenario scn;
+    char err[256];
+    if (rt_scenario_parse(faults, sizeof faults - 1, "bench.scn", &scn, err, sizeof err) != 0) {
+        fprintf(stderr, "bench_rt: %s\n", err);
+        free(t);
+        return 1;
+    }
+    for (int rep = 0; rep < 2; rep++) /* alternating, twice: the ratios in one run */
+        for (int v = 0; v < 3; v++)
+            if (cost_variant(cycles, v == 1, v == 2 ? &scn : NULL, t) != 0) {
                 free(t);
                 return 1;
             }

@@ -41,7 +41,7 @@ endif()
 # model/embed.cmake); --dbc, --map and --vehicle FILE take the installed copies.
 include(GNUInstallDirs)
 install(TARGETS airbrake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES dbc/airbrake.dbc dbc/airbrake.map DESTINATION ${CMAKE_INSTALL_DATADIR}/airbrake/dbc)
+install(FILES dbc/airbrake.dbc dbc/airbrake.map dbc/airbrake_ecu.dbc dbc/airbrake_ecu.map DESTINATION ${CMAKE_INSTALL_DATADIR}/airbrake/dbc)
 install(DIRECTORY vehicles/ DESTINATION ${CMAKE_INSTALL_DATADIR}/airbrake/vehicles FILES_MATCHING PATTERN "*.ini")
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 

@@ -29,6 +29,9 @@
  *   ratio    "%":   % 1
  *   force    "N":   N 1, kN 1e3, daN 10
  *   time     "s":   s 1, ms 1e-3, us 1e-6
+ *   speed    "m/s": m/s 1, km/h 1/3.6
+ *   accel.   "m/s2": m/s2 1, m/s^2 1
+ *   number   "1":   "" (no unit) 1, % 1e-2 (slip, modes, solenoid commands)
  * All conversions are linear without offset: si = dbc_value * si_per_unit.
  * (Pressures are gauge on both sides; the binder does not convert gauge/absolute.)
  */

@@ -8,7 +8,7 @@ add_custom_command(OUTPUT ${_rt_data_c}
   COMMENT "Embedding the default DBC and map")
 
 find_package(Threads REQUIRED)
-add_library(airbrake_rt STATIC rt_node.c rt_fault.c rt_loop.c rt_stats.c rt_replay.c ${_rt_data_c})
+add_library(airbrake_rt STATIC rt_node.c rt_vehicle.c rt_fault.c rt_loop.c rt_stats.c rt_replay.c ${_rt_data_c})
 target_include_directories(airbrake_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_rt PUBLIC airbrake_model airbrake_dbc airbrake_canlog airbrake_can_transport Threads::Threads m)
 target_compile_definitions(airbrake_rt PRIVATE _GNU_SOURCE)

@@ -109,6 +109,41 @@
  * model step is bounded (model.h). tests/rt/test_rt_noheap.c proves zero
  * allocations while frames flow.
  *
+ * ---- Vehicle, XBR, ABS (rt_vehicle.c) ---------------------------------------
+ *
+ * With cfg.dyn (the vehicle file's dynamics, model/dynamics.h) the vehicle
+ * layer is stepped after every model step, from cfg.speed_m_s (--speed;
+ * 0 = standing). Its outputs are map quantities (v_m_s, a_m_s2, s_m,
+ * v_wheel_*_m_s, slip_*, slip_max, n_front_n, n_rear_n, and the EBC2
+ * quantities v_front_axle_m_s, v_rel_*_m_s); 0 without the layer.
+ *   XBR: the input message that binds xbr_demand_m_s2 and xbr_control_mode
+ * (dbc/airbrake_ecu.dbc: J1939 XBR, PGN 1024 to 0x0B) is not a pedal source:
+ * it goes through the same input monitor (DLC, range, counter, checksum:
+ * for PGN 1024 J1939-71's 4-bit checksum, dbc/j1939_xbr.h, instead of the
+ * byte sum; bad_frames_failsafe bad frames disqualify the sender), and times
+ * out after cfg.xbr_timeout_us (--xbr-timeout-ms; default three of its
+ * cycle times). While it is fresh, qualified and in addition (1) or maximum
+ * (2) mode, the EBS loop (model/ebs.h: feed-forward + integrator on the
+ * layer's deceleration) sets the pilot of one electro-pneumatic modulator
+ * per axle (a relay valve: seats open in proportion to the error, orifice
+ * flow from the circuit's tank, exhaust to atmosphere, the axle's chambers
+ * as its volume; rt_vehicle.h for the values). The axle's brakes see the
+ * larger of the pneumatic (pedal) and the modulator pressure; the target
+ * deceleration is the XBR demand plus (addition) or the larger of it and
+ * (maximum) the driver's, estimated from the pneumatic pressure through the
+ * feed-forward. The modulators' air is not taken from the core's tanks.
+ * Otherwise (timeout, disqualified, mode 0 or 3) XBR control is released
+ * at once. Feedback quantities: xbr_system_state (EBC5 SPN 2917: 0, or 2
+ * while the sender is disqualified), xbr_active_mode (SPN 2918: 0 none,
+ * 1 driver, 2 addition, 3 maximum), xbr_accel_limit_m_s2 (-mu_peak g),
+ * brake_control_sa (EBC1 SPN 1481: the XBR sender's SA, 255 none),
+ * abs_active, ebs_brake_switch, brake_pedal_pct.
+ *   ABS plant: the messages binding abs_cmd_fl .. abs_cmd_rr (bit 0 hold,
+ * bit 1 exhaust) drive the wheel modulators of the layer (dynamics.h); a
+ * command source timed out or disqualified leaves its solenoids off (apply).
+ *   dbc/airbrake_ecu.dbc + .map bind all of it (the node as the brakes, SA
+ * 0x0B); the default database has no room in its bus-load budget for it.
+ *
  * ---- Status message ----------------------------------------------------------
  *
  * cfg.status_msg (default "HIL_Status") is filled by the node, its signals
@@ -198,6 +233,7 @@
 #include "dbc.h"
 #include "dbc_map.h"
 #include "model.h"
+#include "rt_vehicle.h"
 #include "transport.h"
 
 #define RT_DEFAULT_PERIOD_US 1000u
@@ -220,11 +256,25 @@ typedef enum rt_catchup {
 } rt_catchup;
 
 /* Model quantities the map file may name (dbc_map.h), with their SI units. */
-enum { RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N, RT_IN_COUNT };
+enum {
+    RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N,
+    /* XBR and ABS (rt_vehicle.c; see "Vehicle, XBR, ABS") */
+    RT_IN_XBR_DEMAND, RT_IN_XBR_MODE, RT_IN_XBR_EBI, RT_IN_XBR_PRIORITY, RT_IN_XBR_URGENCY,
+    RT_IN_ABS_FL, RT_IN_ABS_FR, RT_IN_ABS_RL, RT_IN_ABS_RR,
+    RT_IN_COUNT
+};
 enum {
     RT_OUT_P_FRONT, RT_OUT_P_REAR, RT_OUT_P_21, RT_OUT_P_22, RT_OUT_P_CONTROL,
     RT_OUT_P_TANK_FRONT, RT_OUT_P_TANK_REAR, RT_OUT_X_FRONT, RT_OUT_X_REAR, RT_OUT_X_RELAY,
-    RT_OUT_T, RT_OUT_COUNT
+    RT_OUT_T,
+    /* the vehicle layer and the brake system's feedback (rt_vehicle.c) */
+    RT_OUT_V, RT_OUT_A, RT_OUT_S, RT_OUT_N_FRONT, RT_OUT_N_REAR,
+    RT_OUT_W_FL, RT_OUT_W_FR, RT_OUT_W_RL, RT_OUT_W_RR,
+    RT_OUT_SLIP_FL, RT_OUT_SLIP_FR, RT_OUT_SLIP_RL, RT_OUT_SLIP_RR,
+    RT_OUT_V_FRONT_AXLE, RT_OUT_REL_FL, RT_OUT_REL_FR, RT_OUT_REL_RL, RT_OUT_REL_RR,
+    RT_OUT_ABS_ACTIVE, RT_OUT_EBS_SWITCH, RT_OUT_PEDAL_POS, RT_OUT_CTRL_SA,
+    RT_OUT_XBR_STATE, RT_OUT_XBR_ACTIVE, RT_OUT_XBR_LIMIT, RT_OUT_SLIP_MAX,
+    RT_OUT_COUNT
 };
 extern const dbc_quantity rt_input_quantities[RT_IN_COUNT];
 extern const dbc_quantity rt_output_quantities[RT_OUT_COUNT];
@@ -367,6 +417,10 @@ typedef struct rt_config {
     const char *record_ifname;   /* interface name written in the record ["vcan0"] */
     uint32_t record_flush_ms;    /* the record writer write()s its whole lines at least this often [20] */
     const rt_scenario *scenario; /* timed faults (see "Fault scenario"), copied at init; NULL = none */
+    /* vehicle, XBR, ABS (see "Vehicle, XBR, ABS") */
+    const ab_dyn_params *dyn;    /* the vehicle layer's parameters, NULL (or !present) = no vehicle layer */
+    double speed_m_s;            /* initial vehicle speed [0: standing] */
+    uint32_t xbr_timeout_us;     /* XBR input timeout, 0 = three of its cycle times [0] */
 } rt_config;
 
 void rt_config_defaults(rt_config *c);
@@ -501,6 +555,7 @@ typedef struct rt_node {
     rt_stats stats;
     rt_scenario scn;                       /* the scenario (a copy), n_events 0 = none */
     ab_effect_inst fx_all[AB_MAX_EFFECTS]; /* the vehicle's effects + the scenario's */
+    rt_vehicle veh;                        /* vehicle layer, XBR/EBS, ABS plant (rt_vehicle.c) */
     /* record ring (SPSC: the cycle pushes, the writer pops) */
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */
     _Atomic uint64_t ring_head, ring_tail;

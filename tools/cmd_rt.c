@@ -29,7 +29,10 @@ static const char rt_usage[] =
     "  --watchdog-periods N  a cycle that missed N periods sends J1939 error values once, 0 = off [0]\n"
     "  --scenario FILE       timed faults, one per line: '1.5 s leak front area=2mm2', '3 s sensor p22 stuck',\n"
     "                        '4 s clear leak front', '2 s ramp leak rear area=0..2mm2 over 1 s', 'loss front',\n"
-    "                        'sensor p21 offset=0.2bar|gain=1.1|error|na', 'drop MESSAGE' (grammar: rt/rt.h)\n";
+    "                        'sensor p21 offset=0.2bar|gain=1.1|error|na', 'drop MESSAGE' (grammar: rt/rt.h)\n"
+    "  vehicle, XBR, ABS (rt/rt.h): the vehicle layer (model/dynamics.h) runs when the vehicle has it\n"
+    "  --speed KMH           initial vehicle speed, 0 .. 250 [0: standing]\n"
+    "  --xbr-timeout-ms N    XBR input timeout: XBR control is released [3 cycle times of the XBR message]\n";
 
 typedef struct rt_opts {
     cli_model_opts m;
@@ -91,6 +94,8 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                                                  "--max-catchup-ms",
                                                  "--watchdog-periods",
                                                  "--scenario",
+                                                 "--speed",
+                                                 "--xbr-timeout-ms",
                                                  NULL};
         int idx = -1;
         for (int k = 0; with_value[k] != NULL; k++)
@@ -150,8 +155,16 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                 if (cli_number(cmd, a, v, 0, 1e6, &x)) return -1;
                 o->cfg.watchdog_periods = (uint32_t)x;
                 break;
-            default:
+            case 13:
                 o->scenario = v;
+                break;
+            case 14:
+                if (cli_number(cmd, a, v, 0, 250, &x)) return -1;
+                o->cfg.speed_m_s = x / 3.6;
+                break;
+            default:
+                if (cli_number(cmd, a, v, 1, 60000, &x)) return -1;
+                o->cfg.xbr_timeout_us = (uint32_t)(x * 1000.0);
                 break;
             }
             continue;
@@ -186,6 +199,14 @@ static int setup(rt_opts *o, const char *cmd, rt_node *n, dbc_db **db, dbc_map *
         fprintf(stderr, "airbrake %s: %s\n", cmd, err);
         return -1;
     }
+    static ab_dyn_params dyn; /* the vehicle layer (none when the vehicle file has no dynamics) */
+    if (ab_dyn_load(o->m.vehicle, &dyn, err, sizeof err)) {
+        fprintf(stderr, "airbrake %s: vehicle dynamics: %s\n", cmd, err);
+        dbc_map_free(*map);
+        dbc_free(*db);
+        return -1;
+    }
+    o->cfg.dyn = &dyn;
     static rt_scenario scn; /* large: static, not on the stack */
     if (o->scenario) {
         if (rt_scenario_load(o->scenario, &scn, err, sizeof err)) {

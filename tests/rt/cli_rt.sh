@@ -142,4 +142,17 @@ assert p and front[-1] < 55 and front[-1] < front[0], p[-1]
 PY
 expect_err "bad-frames '0'" "$ab" replay --in "$d/stuck.log" --out "$d/x.log" --bad-frames 0
 expect_err "rate-min-pct '101'" "$ab" replay --in "$d/stuck.log" --out "$d/x.log" --rate-min-pct 101
+# --speed (rt/rt_vehicle.c): with the ECU database the vehicle layer is on the bus; the pedal log
+# above (full pedal 0.1 .. 0.6 s) brakes it from 80 km/h
+src=$(cd "$(dirname "$0")/../.." && pwd)
+"$ab" replay --in "$d/pedal.log" --out "$d/v.log" --speed 80 --dbc "$src/dbc/airbrake_ecu.dbc" \
+  --map "$src/dbc/airbrake_ecu.map" 2>/dev/null || fail "replay --speed 80"
+"$ab" dbc decode "$src/dbc/airbrake_ecu.dbc" "$d/v.log" --out "$d/v.csv" 2>/dev/null || fail "decode --speed"
+python3 - "$d/v.csv" <<'PY' || fail "vehicle speed on the bus"
+import csv, sys
+v = [(float(r["time_s"]), float(r["HIL_Vehicle.VehicleSpeed [km/h]"])) for r in csv.DictReader(open(sys.argv[1]))
+     if r["message"] == "HIL_Vehicle"]
+assert v and abs(v[0][1] - 80) < 0.1 and v[-1][1] < 75, (v[0], v[-1])
+PY
+expect_err "--speed '300'" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --speed 300
 echo "cli_rt: ok"

@@ -15,6 +15,8 @@
 
 #include <unistd.h>
 
+#include "dynamics.h"
+#include "j1939_xbr.h"
 #include "rt_test.h"
 
 
@@ -27,10 +29,19 @@ static void test_counter_sees_allocations(void **state)
     assert_true(alloc_count_works());
 }
 
-/* scn: faults switched while the loop runs (NULL: none) */
-static void run_loop(const rt_scenario *scn)
+/* scn: faults switched while the loop runs (NULL: none); ecu: the vehicle
+ * layer from 80 km/h with dbc/airbrake_ecu.dbc, XBR and ABS commands flowing */
+static void run_loop(const rt_scenario *scn, bool ecu)
 {
-    t_load(NULL, 0);
+    static ab_dyn_params dyn;
+    char err[512];
+    if (!ecu) {
+        t_load(NULL, 0);
+    } else if (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &t_db, &t_map, err,
+                           sizeof err) != 0 ||
+               ab_dyn_load(AB_DEFAULT_VEHICLE, &dyn, err, sizeof err) != 0) {
+        fail_msg("%s", err);
+    }
     ab_params par;
     t_params(&par);
     FILE *rec = tmpfile();
@@ -41,6 +52,10 @@ static void run_loop(const rt_scenario *scn)
     rt_config_defaults(&cfg);
     cfg.record = rec;
     cfg.scenario = scn;
+    if (ecu) {
+        cfg.dyn = &dyn;
+        cfg.speed_m_s = 80.0 / 3.6;
+    }
     t_node_init(&node, &cfg, &par);
     t_node_start(&node, &loop_end);
 
@@ -59,6 +74,22 @@ static void run_loop(const rt_scenario *scn)
         can_transport_send(&bench_end, &f);
         can_transport_send(&bench_end, &bad);
         can_transport_send(&bench_end, &e);
+        if (ecu) {   /* XBR -3 m/s^2 and an ABS command (hold / dump the front left wheel) */
+            uint32_t id = xbr_id(3, XBR_BRAKES_ADDRESS, 0x2A);
+            xbr_msg xm = {.demand_m_s2 = -3.0, .control_mode = XBR_MODE_MAXIMUM, .urgency_pct = 100, .counter = ctr & 15u};
+            struct can_frame x = {.can_id = id | CAN_EFF_FLAG, .len = 8};
+            assert_int_equal(xbr_encode(&xm, id, x.data), XBR_OK);
+            can_transport_send(&bench_end, &x);
+            const dbc_message *am = t_msg("HIL_AbsCmd");
+            struct can_frame a = t_frame_of(am);
+            dbc_signal_encode(dbc_find_signal(am, "AbsCmd_FL"), (double)(ctr % 4u), a.data, 8, NULL);
+            dbc_signal_encode(dbc_find_signal(am, "AbsCmd_Counter"), (double)(ctr & 15u), a.data, 8, NULL);
+            unsigned sum = 0;
+            for (int b = 0; b < 7; b++)
+                sum += a.data[b];
+            a.data[7] = (uint8_t)sum;
+            can_transport_send(&bench_end, &a);
+        }
         for (int k = 0; k < 10; k++) {
             int r = can_transport_recv_batch(&bench_end, rx, 64);
             if (r > 0)
@@ -78,14 +109,21 @@ static void run_loop(const rt_scenario *scn)
                   (unsigned long long)st->rx_accepted, (unsigned long long)st->tx_frames, (unsigned long long)got,
                   (unsigned long long)st->record_written);
     assert_int_equal(alloc_count(), 0);
-    assert_int_equal(st->rx_accepted, n_pedal);
+    assert_int_equal(st->rx_accepted, ecu ? 3 * n_pedal : n_pedal);
     assert_int_equal(st->rx_dlc_errors, n_pedal);
     assert_int_equal(st->rx_err_frames, n_pedal);
     assert_true(st->cycles >= 400);
-    assert_true(st->tx_frames >= 120);   /* 400 ms: 80 Pressures1, 20 Pressures2, 8 Strokes, 20 Status */
-    assert_true(got >= 100);
+    /* 400 ms: 80 Pressures1, 20 Pressures2, 8 Strokes, 20 Status; ecu: 40 WheelSpeeds, 8 Vehicle, 20 Status, 12 EBC */
+    assert_true(st->tx_frames >= (ecu ? 80u : 120u));
+    assert_true(got >= (ecu ? 60u : 100u));
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
+    if (ecu) {   /* the layer ran and XBR was executed */
+        print_message("vehicle layer: %.2f km/h after the run, %llu XBR checksum errors\n", 3.6 * node.veh.dyn.out.v_m_s,
+                      (unsigned long long)st->rx_checksum_errors);
+        assert_true(node.veh.on && node.veh.dyn.out.v_m_s < 80.0 / 3.6 - 0.5);
+        assert_int_equal(st->rx_checksum_errors, 0);
+    }
     if (scn != NULL) /* every fault switched inside the armed window (the loop ran >= 400 ms) */
         assert_int_equal(st->fault_switches, (uint64_t)scn->n_events);
     fclose(rec);          /* before rt_node_free: the record's stdio buffer is the node's */
@@ -98,7 +136,14 @@ static void run_loop(const rt_scenario *scn)
 static void test_loop_allocates_nothing(void **state)
 {
     (void)state;
-    run_loop(NULL);
+    run_loop(NULL, false);
+}
+
+/* The vehicle layer, the EBS loop, XBR and ABS commands in the cycle: no heap. */
+static void test_vehicle_allocates_nothing(void **state)
+{
+    (void)state;
+    run_loop(NULL, true);
 }
 
 /* Every kind of fault switched on, ramped and off by the cycle: still no heap. */
@@ -115,7 +160,7 @@ static void test_faults_allocate_nothing(void **state)
     char err[256];
     if (rt_scenario_parse(text, sizeof text - 1, "noheap.scn", &scn, err, sizeof err) != 0)
         fail_msg("%s", err);
-    run_loop(&scn);
+    run_loop(&scn, false);
 }
 
 int main(void)
@@ -124,6 +169,7 @@ int main(void)
         cmocka_unit_test(test_counter_sees_allocations),
         cmocka_unit_test(test_loop_allocates_nothing),
         cmocka_unit_test(test_faults_allocate_nothing),
+        cmocka_unit_test(test_vehicle_allocates_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

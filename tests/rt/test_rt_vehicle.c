@@ -1,0 +1,386 @@
+/* test_rt_vehicle — the vehicle layer, XBR/EBS and the ABS plant in the
+ * node's cycle (rt/rt_vehicle.c), on a virtual clock over the socketpair test
+ * transport, with dbc/airbrake_ecu.dbc + .map: the test plays the ACC ECU and
+ * the bench on the other end.  XBR frames are built by dbc/j1939_xbr.c
+ * (xbr_encode, J1939-71 checksum), not through the DBC the node decodes with. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "dynamics.h"
+#include "j1939_xbr.h"
+#include "rt_test.h"
+
+#define P_NS 1000000 /* 1 ms */
+#define T0 ((int64_t)5000000000)
+#define ACC_SA 0x2Au
+
+static rt_node node;
+static struct can_transport loop_end, bench_end;
+static ab_params par;
+static ab_dyn_params dyn;
+
+static int setup(void **state)
+{
+    (void)state;
+    char err[512];
+    if (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &t_db, &t_map, err,
+                    sizeof err) != 0)
+        fail_msg("%s", err);
+    t_params(&par);
+    if (ab_dyn_load(AB_DEFAULT_VEHICLE, &dyn, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    t_unload();
+    return 0;
+}
+
+static void start(double kmh, uint32_t xbr_timeout_ms)
+{
+    char err[256];
+    assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.dyn = &dyn;
+    cfg.speed_m_s = kmh / 3.6;
+    cfg.xbr_timeout_us = xbr_timeout_ms * 1000u;
+    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    rt_node_set_t0(&node, T0);
+}
+
+static void stop(void)
+{
+    rt_node_free(&node);
+    can_transport_close(&loop_end);
+    can_transport_close(&bench_end);
+}
+
+static void bench_send(struct can_frame f)
+{
+    assert_int_equal(can_transport_send(&bench_end, &f), 1);
+}
+
+static struct can_frame xbr_frame(double demand, unsigned mode, unsigned counter, bool bad_checksum)
+{
+    uint32_t id = xbr_id(3, XBR_BRAKES_ADDRESS, ACC_SA);
+    xbr_msg m = {.demand_m_s2 = demand, .control_mode = mode, .urgency_pct = 100.0, .counter = counter & 15u};
+    struct can_frame f;
+    memset(&f, 0, sizeof f);
+    assert_int_equal(xbr_encode(&m, id, f.data), XBR_OK);
+    if (bad_checksum)
+        f.data[7] ^= 0x10;
+    f.can_id = id | CAN_EFF_FLAG;
+    f.len = 8;
+    return f;
+}
+
+/* What the bench sees of the node. */
+typedef struct fb {
+    int ebc1, ebc2, ebc5, wheels, vehicle;
+    double v_kmh, a, wheel_kmh[4], front_axle_kmh, slip_max_pct;
+    double xbr_state, xbr_mode, ctrl_sa, abs_active;
+} fb;
+
+static void drain(fb *s)
+{
+    struct can_rx_frame rx[64];
+    int r;
+    static const char *const ws[4] = {"WheelSpeedFL", "WheelSpeedFR", "WheelSpeedRL", "WheelSpeedRR"};
+    while ((r = can_transport_recv_batch(&bench_end, rx, 64)) > 0) {
+        for (int i = 0; i < r; i++) {
+            const struct can_frame *f = &rx[i].frame;
+            if (t_is(f, "HIL_Vehicle")) {
+                s->vehicle++;
+                s->v_kmh = t_sig(f, "HIL_Vehicle", "VehicleSpeed");
+                s->a = t_sig(f, "HIL_Vehicle", "VehicleAccel");
+                s->slip_max_pct = t_sig(f, "HIL_Vehicle", "SlipMax");
+            } else if (t_is(f, "HIL_WheelSpeeds")) {
+                s->wheels++;
+                for (int w = 0; w < 4; w++)
+                    s->wheel_kmh[w] = t_sig(f, "HIL_WheelSpeeds", ws[w]);
+            } else if (t_is(f, "EBC5")) {
+                s->ebc5++;
+                s->xbr_state = t_sig(f, "EBC5", "XBRSystemState");
+                s->xbr_mode = t_sig(f, "EBC5", "XBRActiveControlMode");
+            } else if (t_is(f, "EBC1")) {
+                s->ebc1++;
+                s->ctrl_sa = t_sig(f, "EBC1", "SrcAddrCtrlDevBrakeCtrl");
+                s->abs_active = t_sig(f, "EBC1", "ABSActive");
+            } else if (t_is(f, "EBC2")) {
+                s->ebc2++;
+                s->front_axle_kmh = t_sig(f, "EBC2", "FrontAxleSpeed");
+            }
+        }
+    }
+}
+
+static void cycle(int64_t k, fb *s)
+{
+    rt_node_cycle(&node, &loop_end, T0 + k * P_NS, T0 + k * P_NS);
+    drain(s);
+}
+
+/* --speed: standing by default, rolling at the speed given; the layer's
+ * outputs reach the bus through the map at their cycle times. */
+static void test_speed(void **state)
+{
+    (void)state;
+    fb s = {0};
+    start(0.0, 0);
+    for (int64_t k = 0; k < 200; k++)
+        cycle(k, &s);
+    assert_true(s.vehicle >= 3 && s.wheels >= 19 && s.ebc2 >= 2 && s.ebc1 >= 2 && s.ebc5 >= 2);
+    assert_true(s.v_kmh == 0.0 && s.wheel_kmh[0] == 0.0);
+    stop();
+
+    memset(&s, 0, sizeof s);
+    start(80.0, 0);
+    for (int64_t k = 0; k < 1000; k++)
+        cycle(k, &s);
+    /* rolling resistance only: f_r g = ~0.06 m/s^2 (vehicle file) over 1 s is ~0.2 km/h */
+    print_message("from 80 km/h, 1 s unbraked: %.3f km/h, a %.3f m/s^2, wheels %.3f %.3f %.3f %.3f km/h, front axle %.3f\n",
+                  s.v_kmh, s.a, s.wheel_kmh[0], s.wheel_kmh[1], s.wheel_kmh[2], s.wheel_kmh[3], s.front_axle_kmh);
+    assert_true(s.v_kmh > 79.0 && s.v_kmh < 80.0);
+    assert_true(s.a < 0.0 && s.a > -0.2);
+    for (int w = 0; w < 4; w++)
+        assert_true(fabs(s.wheel_kmh[w] - s.v_kmh) < 0.1);
+    assert_true(fabs(s.front_axle_kmh - s.v_kmh) < 0.1);
+    assert_true(s.xbr_mode == RT_XBR_ACTIVE_NONE && s.ctrl_sa == 255.0);
+    stop();
+}
+
+/* The driver's pedal alone brakes the vehicle through the pneumatics. */
+static void test_pedal_stop(void **state)
+{
+    (void)state;
+    fb s = {0};
+    start(60.0, 0);
+    double amin = 0.0;
+    int64_t k = 0;
+    for (unsigned c = 0; k < 15000 && !node.veh.dyn.out.stopped; k++) {
+        if (k % 10 == 0)
+            bench_send(t_pedal(100.0, 0.0, c++));
+        cycle(k, &s);
+        amin = fmin(amin, node.veh.dyn.out.a_m_s2);
+    }
+    print_message("60 km/h, full pedal: stopped after %.3f s, %.2f m, strongest deceleration %.2f m/s^2; EBC5 mode %g\n",
+                  (double)k * 1e-3, node.veh.dyn.out.s_m, -amin, s.xbr_mode);
+    assert_true(node.veh.dyn.out.stopped);
+    assert_true(amin < -4.0);   /* README: serial's MFDD from 60 km/h is 5.5 m/s^2 */
+    assert_true(s.xbr_mode == RT_XBR_ACTIVE_DRIVER);
+    stop();
+}
+
+/* -3 m/s^2 demanded at 20 ms from 80 km/h (maximum mode): the time to reach
+ * the band +-0.3 m/s^2 and the largest error after it, until 10 km/h. */
+static void xbr_run(double *t_in, double *worst, double *t_01, fb *s)
+{
+    start(80.0, 0);
+    *t_in = NAN;
+    *t_01 = NAN;
+    *worst = 0.0;
+    unsigned c = 0;
+    for (int64_t k = 0; k < 20000 && node.veh.dyn.out.v_m_s > 10.0 / 3.6; k++) {
+        if (k % 20 == 0)
+            bench_send(xbr_frame(-3.0, XBR_MODE_MAXIMUM, c++, false));
+        cycle(k, s);
+        double e = fabs(node.veh.dyn.out.a_m_s2 + 3.0);
+        if (isnan(*t_in) && e <= 0.3)
+            *t_in = (double)k * 1e-3;
+        if (e > 0.1)
+            *t_01 = NAN;
+        else if (isnan(*t_01))
+            *t_01 = (double)k * 1e-3;   /* from when it stays within 0.1 */
+        if (!isnan(*t_in))
+            *worst = fmax(*worst, e);
+    }
+}
+
+static void test_xbr_decel(void **state)
+{
+    (void)state;
+    fb s = {0};
+    double t_in, worst, t_01;
+    xbr_run(&t_in, &worst, &t_01, &s);
+    print_message("XBR -3 m/s^2 from 80 km/h: within +-0.3 m/s^2 after %.3f s (first XBR frame at 0) and stays (largest "
+                  "error from then %.3f m/s^2 until 10 km/h), within +-0.1 from %.3f s; EBC5 mode %g state %g, EBC1 "
+                  "controller SA %g, bus accel %.3f\n", t_in, worst, t_01, s.xbr_mode, s.xbr_state, s.ctrl_sa, s.a);
+    assert_false(isnan(t_in));
+    assert_true(t_in < 1.0);   /* README: the time stated */
+    assert_true(worst <= 0.3);
+    assert_true(s.xbr_mode == RT_XBR_ACTIVE_MAXIMUM && s.xbr_state == RT_XBR_STATE_ANY);
+    assert_true(s.ctrl_sa == (double)ACC_SA);
+    assert_true(fabs(s.a + 3.0) <= 0.3);   /* the bus says so too (HIL_Vehicle, 1 mm/s^2 per bit) */
+    assert_true(node.stats.rx_checksum_errors == 0 && node.stats.counter_errors == 0);
+    stop();
+}
+
+/* After 2 s of XBR control: bad checksums (3 in a row disqualify the sender)
+ * or silence (the timeout) release it; EBC5 says so and the brakes release. */
+static void release_run(bool bad_checksum, uint32_t timeout_ms, double *t_release, fb *s)
+{
+    start(80.0, timeout_ms);
+    unsigned c = 0;
+    *t_release = NAN;
+    const int64_t k_fault = 2000;
+    for (int64_t k = 0; k < 4000; k++) {
+        if (k % 20 == 0 && (k < k_fault || bad_checksum))
+            bench_send(xbr_frame(-3.0, XBR_MODE_MAXIMUM, c++, k >= k_fault));
+        cycle(k, s);
+        if (k == k_fault - 1) {
+            assert_true(node.veh.xbr_active);
+            assert_true(s->xbr_mode == RT_XBR_ACTIVE_MAXIMUM);
+        }
+        if (k >= k_fault && isnan(*t_release) && !node.veh.xbr_active)
+            *t_release = (double)(k - k_fault) * 1e-3;
+    }
+}
+
+static void test_xbr_bad_checksum_releases(void **state)
+{
+    (void)state;
+    fb s = {0};
+    double t;
+    release_run(true, 0, &t, &s);
+    print_message("bad XBR checksums from 2 s: XBR released %.3f s later; EBC5 state %g mode %g; a %.3f m/s^2 after 2 s; "
+                  "%llu checksum errors\n", t, s.xbr_state, s.xbr_mode, node.veh.dyn.out.a_m_s2,
+                  (unsigned long long)node.stats.rx_checksum_errors);
+    /* the 3rd bad frame (40 ms after the first) disqualifies the sender */
+    assert_true(t >= 0.039 && t <= 0.042);
+    assert_true(s.xbr_state == RT_XBR_STATE_NONE && s.xbr_mode == RT_XBR_ACTIVE_NONE);
+    assert_true(node.stats.rx_checksum_errors >= 90);
+    assert_true(node.veh.dyn.out.a_m_s2 > -0.3);   /* the brakes released */
+    stop();
+}
+
+static void test_xbr_timeout_releases(void **state)
+{
+    (void)state;
+    fb s = {0};
+    double t;
+    release_run(false, 0, &t, &s);   /* default: 3 cycle times of 20 ms after the last frame (at 1.98 s) */
+    print_message("XBR silent from 2 s: released %.3f s later (default timeout); EBC5 state %g mode %g\n", t, s.xbr_state,
+                  s.xbr_mode);
+    assert_true(t >= 0.040 && t <= 0.042);
+    assert_true(s.xbr_state == RT_XBR_STATE_ANY && s.xbr_mode == RT_XBR_ACTIVE_NONE);
+    assert_true(node.veh.dyn.out.a_m_s2 > -0.3);
+    stop();
+    memset(&s, 0, sizeof s);
+    release_run(false, 250, &t, &s);   /* --xbr-timeout-ms 250 */
+    print_message("... with a 250 ms timeout: released %.3f s later\n", t);
+    assert_true(t >= 0.229 && t <= 0.232);
+    stop();
+}
+
+/* The default bus load of this database, by hand: every frame is 8 bytes
+ * extended, 160 bits worst case (Davis); frames per second: PedalCmd 100,
+ * XBR 50, AbsCmd 100, EBC1 + EBC2 + EBC5 30, WheelSpeeds 100, Vehicle 20,
+ * Status 50 = 450.  The budget is dbc/airbrake.dbc's: 30 % at 250 and 500 kbit/s. */
+static void test_bus_load(void **state)
+{
+    (void)state;
+    double l250 = dbc_bus_load(t_db, 250000.0, DBC_BITS_DAVIS, NULL), l500 = dbc_bus_load(t_db, 500000.0, DBC_BITS_DAVIS, NULL);
+    print_message("airbrake_ecu.dbc bus load: %.2f %% at 250 kbit/s, %.2f %% at 500 kbit/s\n", 100 * l250, 100 * l500);
+    assert_true(fabs(l250 - 450.0 * 160.0 / 250000.0) < 1e-12);
+    assert_true(l250 < 0.30 && l500 < 0.30);
+}
+
+/* replay on a virtual clock of a generated log: XBR -3 m/s^2 at 20 ms from
+ * 80 km/h for 3 s, then one second of frames with a wrong checksum.  What the
+ * node sent, read back from its output log through the DBC. */
+static void test_replay_xbr(void **state)
+{
+    (void)state;
+    const char *in = "/tmp/test_rt_vehicle_xbr_in.log", *out = "/tmp/test_rt_vehicle_xbr_out.log";
+    FILE *f = fopen(in, "w");
+    assert_non_null(f);
+    for (int i = 0; i < 200; i++) {
+        struct can_frame x = xbr_frame(-3.0, XBR_MODE_MAXIMUM, (unsigned)i, i >= 150);
+        fprintf(f, "(%d.%06d) vcan0 %08X#", 1000 + i / 50, (i % 50) * 20000, x.can_id & CAN_EFF_MASK);
+        for (int b = 0; b < 8; b++)
+            fprintf(f, "%02X", x.data[b]);
+        fprintf(f, "\n");
+    }
+    assert_int_equal(fclose(f), 0);
+    start(80.0, 0);
+    rt_node_set_t0(&node, 0);
+    FILE *o = fopen(out, "w");
+    assert_non_null(o);
+    rt_replay_opts ro;
+    rt_replay_opts_defaults(&ro);
+    ro.tail_us = 500000;
+    rt_replay_result res;
+    char err[256];
+    if (rt_replay(&node, in, o, &ro, &res, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    assert_int_equal(fclose(o), 0);
+    stop();
+    f = fopen(out, "r");
+    assert_non_null(f);
+    char line[256];
+    double t_in = NAN, worst = 0.0, t0 = 1000.0, a_end = NAN, t_rel = NAN;
+    int n_veh = 0, state_end = -1, mode_end = -1, mode_mid = -1;
+    while (fgets(line, sizeof line, f)) {
+        double ts;
+        char ifn[32], hex[32];
+        unsigned id;
+        if (sscanf(line, "(%lf) %31s %x#%31s", &ts, ifn, &id, hex) != 4)
+            continue;
+        struct can_frame fr = {.can_id = id | CAN_EFF_FLAG, .len = 8};
+        for (int b = 0; b < 8; b++)
+            sscanf(hex + 2 * b, "%2hhx", &fr.data[b]);
+        double t = ts - t0;
+        if (t_is(&fr, "HIL_Vehicle") && t < 3.0) {
+            n_veh++;
+            double e = fabs(t_sig(&fr, "HIL_Vehicle", "VehicleAccel") + 3.0);
+            if (isnan(t_in) && e <= 0.3)
+                t_in = t;
+            if (!isnan(t_in))
+                worst = fmax(worst, e);
+        } else if (t_is(&fr, "HIL_Vehicle")) {
+            a_end = t_sig(&fr, "HIL_Vehicle", "VehicleAccel");
+        } else if (t_is(&fr, "EBC5")) {
+            int st = (int)t_sig(&fr, "EBC5", "XBRSystemState"), md = (int)t_sig(&fr, "EBC5", "XBRActiveControlMode");
+            if (t > 1.0 && t < 3.0)
+                mode_mid = md;
+            if (t > 3.0 && isnan(t_rel) && md == RT_XBR_ACTIVE_NONE && st == RT_XBR_STATE_NONE)
+                t_rel = t - 3.0;
+            state_end = st;
+            mode_end = md;
+        }
+    }
+    fclose(f);
+    print_message("replay: %llu frames in, %llu out; HIL_Vehicle (50 ms) within +-0.3 m/s^2 of -3 from %.3f s, largest "
+                  "error then %.3f until 3 s; bad checksums from 3 s: EBC5 says released (state 2, mode 0) in the "
+                  "frame %.3f s later; acceleration at the end %.3f m/s^2\n", (unsigned long long)res.frames_in,
+                  (unsigned long long)res.frames_out, t_in, worst, t_rel, a_end);
+    assert_int_equal(res.frames_in, 200);
+    assert_true(n_veh >= 59);
+    assert_true(t_in <= 0.2 && worst <= 0.3);
+    assert_int_equal(mode_mid, RT_XBR_ACTIVE_MAXIMUM);
+    assert_true(t_rel >= 0.04 && t_rel <= 0.141);   /* disqualified at the 3rd bad frame (40 ms), next EBC5 <= 100 ms later */
+    assert_true(state_end == RT_XBR_STATE_NONE && mode_end == RT_XBR_ACTIVE_NONE);
+    assert_true(a_end > -0.3);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_speed),
+        cmocka_unit_test(test_pedal_stop),
+        cmocka_unit_test(test_xbr_decel),
+        cmocka_unit_test(test_xbr_bad_checksum_releases),
+        cmocka_unit_test(test_xbr_timeout_releases),
+        cmocka_unit_test(test_bus_load),
+        cmocka_unit_test(test_replay_xbr),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

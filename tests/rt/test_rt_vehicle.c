@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include "abs_ref.h"
 #include "dynamics.h"
 #include "j1939_xbr.h"
 #include "rt_test.h"
@@ -371,6 +372,131 @@ static void test_replay_xbr(void **state)
     assert_true(a_end > -0.3);
 }
 
+/* The ABS plant on the bus: full pedal from 60 km/h on mu = 0.2; the ABS
+ * ECU (tools/abs_ref.h, the reference client) sees only the wheel speeds of
+ * HIL_WheelSpeeds (10 ms) and answers with HIL_AbsCmd; without it, nobody
+ * sends HIL_AbsCmd (the solenoids stay off). */
+static void abs_run(bool with_abs, double dt_ecu, double *dist, double *slip_max, int *locked, double *t_stop)
+{
+    static ab_dyn_params saved;
+    saved = dyn;
+    dyn.mu_peak = 0.2;
+    start(60.0, 0);
+    dyn = saved;
+    abs_ref ecu;
+    abs_ref_init(&ecu);
+    unsigned c_ped = 0, c_abs = 0;
+    *slip_max = 0.0;
+    *locked = 0;
+    int64_t k = 0;
+    for (; k < 40000 && !node.veh.dyn.out.stopped; k++) {
+        if (k % 10 == 0)
+            bench_send(t_pedal(100.0, 0.0, c_ped++));
+        rt_node_cycle(&node, &loop_end, T0 + k * P_NS, T0 + k * P_NS);
+        struct can_rx_frame rx[64];
+        int r;
+        while ((r = can_transport_recv_batch(&bench_end, rx, 64)) > 0) {
+            for (int i = 0; i < r; i++) {
+                if (!with_abs || !t_is(&rx[i].frame, "HIL_WheelSpeeds"))
+                    continue;
+                static const char *const ws[4] = {"WheelSpeedFL", "WheelSpeedFR", "WheelSpeedRL", "WheelSpeedRR"};
+                static const char *const cs[4] = {"AbsCmd_FL", "AbsCmd_FR", "AbsCmd_RL", "AbsCmd_RR"};
+                ab_dyn_output seen;
+                memset(&seen, 0, sizeof seen);
+                for (int w = 0; w < 4; w++)
+                    seen.w[w].speed_m_s = t_sig(&rx[i].frame, "HIL_WheelSpeeds", ws[w]) / 3.6;
+                unsigned sol[AB_N_WHEELS];
+                abs_ref_step(&ecu, &seen, dt_ecu, sol);
+                const dbc_message *am = t_msg("HIL_AbsCmd");
+                struct can_frame a = t_frame_of(am);
+                for (int w = 0; w < 4; w++)
+                    dbc_signal_encode(dbc_find_signal(am, cs[w]), (double)sol[w], a.data, 8, NULL);
+                dbc_signal_encode(dbc_find_signal(am, "AbsCmd_Counter"), (double)(c_abs++ & 15u), a.data, 8, NULL);
+                unsigned sum = 0;
+                for (int b = 0; b < 7; b++)
+                    sum += a.data[b];
+                a.data[7] = (uint8_t)sum;
+                bench_send(a);
+            }
+        }
+        const ab_dyn_output *y = &node.veh.dyn.out;
+        if (y->v_m_s > 10.0 / 3.6)
+            for (int w = 0; w < 4; w++) {
+                *slip_max = fmax(*slip_max, y->w[w].slip);
+                *locked |= y->w[w].locked << w;
+            }
+    }
+    *dist = node.veh.dyn.out.s_m;
+    *t_stop = (double)k * 1e-3;
+    assert_true(node.veh.dyn.out.stopped);
+    assert_int_equal(node.stats.rx_checksum_errors + node.stats.counter_errors, 0);
+    stop();
+}
+
+/* dst = src with the first `from` replaced by `to` */
+static void replace_once(char *dst, size_t n, const char *src, const char *from, const char *to)
+{
+    const char *p = strstr(src, from);
+    assert_non_null(p);
+    snprintf(dst, n, "%.*s%s%s", (int)(p - src), src, to, p + strlen(from));
+}
+
+/* The database with HIL_AbsCmd and HIL_WheelSpeeds every `ms` (the shipped one: 10 ms). */
+static void load_ecu_rate(int ms)
+{
+    t_unload();
+    FILE *f = fopen(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", "rb");
+    assert_non_null(f);
+    static char text[32768], tmp[32768];
+    size_t n = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[n] = 0;
+    char to[64];
+    snprintf(to, sizeof to, "BO_ 2365526521 %d;", ms);
+    replace_once(tmp, sizeof tmp, text, "BO_ 2365526521 10;", to);
+    snprintf(to, sizeof to, "BO_ 2365530891 %d;", ms);
+    replace_once(text, sizeof text, tmp, "BO_ 2365530891 10;", to);
+    dbc_error e;
+    t_db = dbc_parse_string(text, strlen(text), "airbrake_ecu.dbc (test rates)", &e);
+    if (t_db == NULL)
+        fail_msg("%s", e.text);
+    t_map = dbc_map_parse_file(AB_SRC_DIR "/dbc/airbrake_ecu.map", t_db, rt_input_quantities, RT_IN_COUNT,
+                               rt_output_quantities, RT_OUT_COUNT, &e);
+    if (t_map == NULL)
+        fail_msg("%s", e.text);
+}
+
+static void test_abs_plant(void **state)
+{
+    (void)state;
+    double d0, s0, d1, s1, d2, s2, t0s, t1s, t2s;
+    int l0, l1, l2;
+    abs_run(false, 0.010, &d0, &s0, &l0, &t0s);
+    abs_run(true, 0.010, &d1, &s1, &l1, &t1s);
+    print_message("mu = 0.2, full pedal from 60 km/h: without ABS %.1f m in %.2f s (wheels locked above 10 km/h: 0x%x, "
+                  "largest slip %.2f); with the ABS ECU on the bus (wheel speeds and commands every 10 ms) %.1f m in "
+                  "%.2f s (locked 0x%x, largest slip %.2f above 10 km/h)\n", d0, t0s, (unsigned)l0, s0, d1, t1s,
+                  (unsigned)l1, s1);
+    assert_true(l0 != 0 && s0 > 0.99);
+    assert_int_equal(l1, 0);   /* no wheel locks; the slip is bounded below 1 but large (latency, see README) */
+    assert_true(s1 < 0.99);
+    assert_true(d1 < d0);
+    /* the same client with a 2 ms loop (a database with both messages at 2 ms):
+     * the latency, not the plant, is what limits it */
+    load_ecu_rate(2);
+    abs_run(true, 0.002, &d2, &s2, &l2, &t2s);
+    print_message("... with wheel speeds and commands every 2 ms: %.1f m in %.2f s (locked 0x%x, largest slip %.2f)\n", d2,
+                  t2s, (unsigned)l2, s2);
+    assert_int_equal(l2, 0);
+    assert_true(s2 < 0.6);
+    assert_true(d2 < 0.9 * d0);
+    t_unload();
+    char err[512];
+    if (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &t_db, &t_map, err,
+                    sizeof err) != 0)
+        fail_msg("%s", err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -381,6 +507,7 @@ int main(void)
         cmocka_unit_test(test_xbr_timeout_releases),
         cmocka_unit_test(test_bus_load),
         cmocka_unit_test(test_replay_xbr),
+        cmocka_unit_test(test_abs_plant),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

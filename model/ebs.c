@@ -26,7 +26,8 @@ void ab_ebs_step(ab_ebs *s, const ab_ebs_params *p, double demand_m_s2, double a
     double u = p->ff_pa_per_m_s2 * want + p->kp_pa_per_m_s2 * e + s->integ_pa;
     int sat_hi = u >= p->p_max_pa && e > 0, sat_lo = u <= 0.0 && e < 0;
     int in_band = !(p->i_band_m_s2 > 0.0) || fabs(e) <= p->i_band_m_s2;
-    if (!sat_hi && !sat_lo && in_band) s->integ_pa += p->ki_pa_per_m_s * e * dt_s;   /* anti-windup: conditional integration */
+    if (!sat_hi && !sat_lo && in_band)
+        s->integ_pa += p->ki_pa_per_m_s * e * dt_s; /* anti-windup: conditional integration */
     p_axle_pa[0] = clamp(p->front_gain * u, p->p_max_pa);
     p_axle_pa[1] = clamp(p->rear_gain * u, p->p_max_pa);
 }

@@ -257,23 +257,59 @@ typedef enum rt_catchup {
 
 /* Model quantities the map file may name (dbc_map.h), with their SI units. */
 enum {
-    RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N,
+    RT_IN_PEDAL_TRAVEL_PCT,
+    RT_IN_PEDAL_FORCE_N,
     /* XBR and ABS (rt_vehicle.c; see "Vehicle, XBR, ABS") */
-    RT_IN_XBR_DEMAND, RT_IN_XBR_MODE, RT_IN_XBR_EBI, RT_IN_XBR_PRIORITY, RT_IN_XBR_URGENCY,
-    RT_IN_ABS_FL, RT_IN_ABS_FR, RT_IN_ABS_RL, RT_IN_ABS_RR,
+    RT_IN_XBR_DEMAND,
+    RT_IN_XBR_MODE,
+    RT_IN_XBR_EBI,
+    RT_IN_XBR_PRIORITY,
+    RT_IN_XBR_URGENCY,
+    RT_IN_ABS_FL,
+    RT_IN_ABS_FR,
+    RT_IN_ABS_RL,
+    RT_IN_ABS_RR,
     RT_IN_COUNT
 };
 enum {
-    RT_OUT_P_FRONT, RT_OUT_P_REAR, RT_OUT_P_21, RT_OUT_P_22, RT_OUT_P_CONTROL,
-    RT_OUT_P_TANK_FRONT, RT_OUT_P_TANK_REAR, RT_OUT_X_FRONT, RT_OUT_X_REAR, RT_OUT_X_RELAY,
+    RT_OUT_P_FRONT,
+    RT_OUT_P_REAR,
+    RT_OUT_P_21,
+    RT_OUT_P_22,
+    RT_OUT_P_CONTROL,
+    RT_OUT_P_TANK_FRONT,
+    RT_OUT_P_TANK_REAR,
+    RT_OUT_X_FRONT,
+    RT_OUT_X_REAR,
+    RT_OUT_X_RELAY,
     RT_OUT_T,
     /* the vehicle layer and the brake system's feedback (rt_vehicle.c) */
-    RT_OUT_V, RT_OUT_A, RT_OUT_S, RT_OUT_N_FRONT, RT_OUT_N_REAR,
-    RT_OUT_W_FL, RT_OUT_W_FR, RT_OUT_W_RL, RT_OUT_W_RR,
-    RT_OUT_SLIP_FL, RT_OUT_SLIP_FR, RT_OUT_SLIP_RL, RT_OUT_SLIP_RR,
-    RT_OUT_V_FRONT_AXLE, RT_OUT_REL_FL, RT_OUT_REL_FR, RT_OUT_REL_RL, RT_OUT_REL_RR,
-    RT_OUT_ABS_ACTIVE, RT_OUT_EBS_SWITCH, RT_OUT_PEDAL_POS, RT_OUT_CTRL_SA,
-    RT_OUT_XBR_STATE, RT_OUT_XBR_ACTIVE, RT_OUT_XBR_LIMIT, RT_OUT_SLIP_MAX,
+    RT_OUT_V,
+    RT_OUT_A,
+    RT_OUT_S,
+    RT_OUT_N_FRONT,
+    RT_OUT_N_REAR,
+    RT_OUT_W_FL,
+    RT_OUT_W_FR,
+    RT_OUT_W_RL,
+    RT_OUT_W_RR,
+    RT_OUT_SLIP_FL,
+    RT_OUT_SLIP_FR,
+    RT_OUT_SLIP_RL,
+    RT_OUT_SLIP_RR,
+    RT_OUT_V_FRONT_AXLE,
+    RT_OUT_REL_FL,
+    RT_OUT_REL_FR,
+    RT_OUT_REL_RL,
+    RT_OUT_REL_RR,
+    RT_OUT_ABS_ACTIVE,
+    RT_OUT_EBS_SWITCH,
+    RT_OUT_PEDAL_POS,
+    RT_OUT_CTRL_SA,
+    RT_OUT_XBR_STATE,
+    RT_OUT_XBR_ACTIVE,
+    RT_OUT_XBR_LIMIT,
+    RT_OUT_SLIP_MAX,
     RT_OUT_COUNT
 };
 extern const dbc_quantity rt_input_quantities[RT_IN_COUNT];
@@ -418,9 +454,9 @@ typedef struct rt_config {
     uint32_t record_flush_ms;    /* the record writer write()s its whole lines at least this often [20] */
     const rt_scenario *scenario; /* timed faults (see "Fault scenario"), copied at init; NULL = none */
     /* vehicle, XBR, ABS (see "Vehicle, XBR, ABS") */
-    const ab_dyn_params *dyn;    /* the vehicle layer's parameters, NULL (or !present) = no vehicle layer */
-    double speed_m_s;            /* initial vehicle speed [0: standing] */
-    uint32_t xbr_timeout_us;     /* XBR input timeout, 0 = three of its cycle times [0] */
+    const ab_dyn_params *dyn; /* the vehicle layer's parameters, NULL (or !present) = no vehicle layer */
+    double speed_m_s;         /* initial vehicle speed [0: standing] */
+    uint32_t xbr_timeout_us;  /* XBR input timeout, 0 = three of its cycle times [0] */
 } rt_config;
 
 void rt_config_defaults(rt_config *c);

@@ -14,35 +14,56 @@ const dbc_quantity rt_input_quantities[RT_IN_COUNT] = {
     [RT_IN_PEDAL_TRAVEL_PCT] = {"pedal_travel_pct", "%"},
     [RT_IN_PEDAL_FORCE_N] = {"pedal_force_n", "N"},
     /* XBR (J1939-71 SPN 2920, 2916, 2914, 2915, 4099) and ABS modulator commands (rt_vehicle.c) */
-    [RT_IN_XBR_DEMAND] = {"xbr_demand_m_s2", "m/s2"},  [RT_IN_XBR_MODE] = {"xbr_control_mode", "1"},
-    [RT_IN_XBR_EBI] = {"xbr_ebi_mode", "1"},           [RT_IN_XBR_PRIORITY] = {"xbr_priority", "1"},
+    [RT_IN_XBR_DEMAND] = {"xbr_demand_m_s2", "m/s2"},
+    [RT_IN_XBR_MODE] = {"xbr_control_mode", "1"},
+    [RT_IN_XBR_EBI] = {"xbr_ebi_mode", "1"},
+    [RT_IN_XBR_PRIORITY] = {"xbr_priority", "1"},
     [RT_IN_XBR_URGENCY] = {"xbr_urgency_pct", "%"},
-    [RT_IN_ABS_FL] = {"abs_cmd_fl", "1"},              [RT_IN_ABS_FR] = {"abs_cmd_fr", "1"},
-    [RT_IN_ABS_RL] = {"abs_cmd_rl", "1"},              [RT_IN_ABS_RR] = {"abs_cmd_rr", "1"},
+    [RT_IN_ABS_FL] = {"abs_cmd_fl", "1"},
+    [RT_IN_ABS_FR] = {"abs_cmd_fr", "1"},
+    [RT_IN_ABS_RL] = {"abs_cmd_rl", "1"},
+    [RT_IN_ABS_RR] = {"abs_cmd_rr", "1"},
 };
 
 const dbc_quantity rt_output_quantities[RT_OUT_COUNT] = {
-    [RT_OUT_P_FRONT] = {"p_front_pa", "Pa"},         [RT_OUT_P_REAR] = {"p_rear_pa", "Pa"},
-    [RT_OUT_P_21] = {"p_21_pa", "Pa"},               [RT_OUT_P_22] = {"p_22_pa", "Pa"},
-    [RT_OUT_P_CONTROL] = {"p_control_pa", "Pa"},     [RT_OUT_P_TANK_FRONT] = {"p_tank_front_pa", "Pa"},
-    [RT_OUT_P_TANK_REAR] = {"p_tank_rear_pa", "Pa"}, [RT_OUT_X_FRONT] = {"x_front_m", "m"},
-    [RT_OUT_X_REAR] = {"x_rear_m", "m"},             [RT_OUT_X_RELAY] = {"x_relay_m", "m"},
+    [RT_OUT_P_FRONT] = {"p_front_pa", "Pa"},
+    [RT_OUT_P_REAR] = {"p_rear_pa", "Pa"},
+    [RT_OUT_P_21] = {"p_21_pa", "Pa"},
+    [RT_OUT_P_22] = {"p_22_pa", "Pa"},
+    [RT_OUT_P_CONTROL] = {"p_control_pa", "Pa"},
+    [RT_OUT_P_TANK_FRONT] = {"p_tank_front_pa", "Pa"},
+    [RT_OUT_P_TANK_REAR] = {"p_tank_rear_pa", "Pa"},
+    [RT_OUT_X_FRONT] = {"x_front_m", "m"},
+    [RT_OUT_X_REAR] = {"x_rear_m", "m"},
+    [RT_OUT_X_RELAY] = {"x_relay_m", "m"},
     [RT_OUT_T] = {"t_s", "s"},
     /* the vehicle layer (model/dynamics.h) and the brake system's feedback (rt_vehicle.c) */
-    [RT_OUT_V] = {"v_m_s", "m/s"},                     [RT_OUT_A] = {"a_m_s2", "m/s2"},
-    [RT_OUT_S] = {"s_m", "m"},                         [RT_OUT_N_FRONT] = {"n_front_n", "N"},
+    [RT_OUT_V] = {"v_m_s", "m/s"},
+    [RT_OUT_A] = {"a_m_s2", "m/s2"},
+    [RT_OUT_S] = {"s_m", "m"},
+    [RT_OUT_N_FRONT] = {"n_front_n", "N"},
     [RT_OUT_N_REAR] = {"n_rear_n", "N"},
-    [RT_OUT_W_FL] = {"v_wheel_fl_m_s", "m/s"},         [RT_OUT_W_FR] = {"v_wheel_fr_m_s", "m/s"},
-    [RT_OUT_W_RL] = {"v_wheel_rl_m_s", "m/s"},         [RT_OUT_W_RR] = {"v_wheel_rr_m_s", "m/s"},
-    [RT_OUT_SLIP_FL] = {"slip_fl", "1"},               [RT_OUT_SLIP_FR] = {"slip_fr", "1"},
-    [RT_OUT_SLIP_RL] = {"slip_rl", "1"},               [RT_OUT_SLIP_RR] = {"slip_rr", "1"},
+    [RT_OUT_W_FL] = {"v_wheel_fl_m_s", "m/s"},
+    [RT_OUT_W_FR] = {"v_wheel_fr_m_s", "m/s"},
+    [RT_OUT_W_RL] = {"v_wheel_rl_m_s", "m/s"},
+    [RT_OUT_W_RR] = {"v_wheel_rr_m_s", "m/s"},
+    [RT_OUT_SLIP_FL] = {"slip_fl", "1"},
+    [RT_OUT_SLIP_FR] = {"slip_fr", "1"},
+    [RT_OUT_SLIP_RL] = {"slip_rl", "1"},
+    [RT_OUT_SLIP_RR] = {"slip_rr", "1"},
     [RT_OUT_V_FRONT_AXLE] = {"v_front_axle_m_s", "m/s"},
-    [RT_OUT_REL_FL] = {"v_rel_fl_m_s", "m/s"},         [RT_OUT_REL_FR] = {"v_rel_fr_m_s", "m/s"},
-    [RT_OUT_REL_RL] = {"v_rel_rl_m_s", "m/s"},         [RT_OUT_REL_RR] = {"v_rel_rr_m_s", "m/s"},
-    [RT_OUT_ABS_ACTIVE] = {"abs_active", "1"},         [RT_OUT_EBS_SWITCH] = {"ebs_brake_switch", "1"},
-    [RT_OUT_PEDAL_POS] = {"brake_pedal_pct", "%"},     [RT_OUT_CTRL_SA] = {"brake_control_sa", "1"},
-    [RT_OUT_XBR_STATE] = {"xbr_system_state", "1"},    [RT_OUT_XBR_ACTIVE] = {"xbr_active_mode", "1"},
-    [RT_OUT_XBR_LIMIT] = {"xbr_accel_limit_m_s2", "m/s2"},  [RT_OUT_SLIP_MAX] = {"slip_max", "1"},
+    [RT_OUT_REL_FL] = {"v_rel_fl_m_s", "m/s"},
+    [RT_OUT_REL_FR] = {"v_rel_fr_m_s", "m/s"},
+    [RT_OUT_REL_RL] = {"v_rel_rl_m_s", "m/s"},
+    [RT_OUT_REL_RR] = {"v_rel_rr_m_s", "m/s"},
+    [RT_OUT_ABS_ACTIVE] = {"abs_active", "1"},
+    [RT_OUT_EBS_SWITCH] = {"ebs_brake_switch", "1"},
+    [RT_OUT_PEDAL_POS] = {"brake_pedal_pct", "%"},
+    [RT_OUT_CTRL_SA] = {"brake_control_sa", "1"},
+    [RT_OUT_XBR_STATE] = {"xbr_system_state", "1"},
+    [RT_OUT_XBR_ACTIVE] = {"xbr_active_mode", "1"},
+    [RT_OUT_XBR_LIMIT] = {"xbr_accel_limit_m_s2", "m/s2"},
+    [RT_OUT_SLIP_MAX] = {"slip_max", "1"},
 };
 
 void rt_config_defaults(rt_config *c)
@@ -426,7 +447,7 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
     if (s->checksum_sig >= 0) {
         uint64_t raw = 0;
         const dbc_signal *cs = &m->signals[s->checksum_sig];
-        long want = rt_vehicle_checksum(n, id, ext, f->data, f->len);   /* XBR: J1939-71's, else -1 */
+        long want = rt_vehicle_checksum(n, id, ext, f->data, f->len); /* XBR: J1939-71's, else -1 */
         if (dbc_raw_extract(cs, f->data, f->len, &raw) != DBC_OK ||
             raw != (want >= 0 ? (uint64_t)want : checksum_of(cs, f->data, f->len))) {
             n->stats.rx_checksum_errors++;
@@ -508,7 +529,7 @@ static void choose_input(rt_node *n, int64_t k)
     for (int i = 0; i < n->n_src; i++) {
         const rt_source *s = &n->src[i];
         if (!rt_vehicle_is_pedal_source(n, i))
-            continue;   /* XBR, ABS commands: rt_vehicle_input */
+            continue; /* XBR, ABS commands: rt_vehicle_input */
         bool fresh = s->last_tick >= 0 && (uint64_t)(k - s->last_tick) <= s->timeout_ticks;
         if (fresh)
             all_timed_out = false;

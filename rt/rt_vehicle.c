@@ -39,14 +39,18 @@ int rt_vehicle_init(rt_node *n, char *err, size_t errlen)
                 abs_bound = true;
             }
         if (rt_vehicle_is_pedal_source(n, i) && (s->sig[RT_IN_XBR_DEMAND] >= 0 || abs_bound)) {
-            snprintf(err, errlen, "input message %s carries a pedal quantity and XBR or ABS commands: bind them to "
-                     "separate messages (each has its own timeout and monitor)", s->msg->name);
+            snprintf(err, errlen,
+                     "input message %s carries a pedal quantity and XBR or ABS commands: bind them to "
+                     "separate messages (each has its own timeout and monitor)",
+                     s->msg->name);
             return -1;
         }
     }
     if (v->xbr_src >= 0 && n->src[v->xbr_src].sig[RT_IN_XBR_MODE] < 0) {
-        snprintf(err, errlen, "input message %s binds xbr_demand_m_s2 but not xbr_control_mode (both are needed: "
-                 "J1939-71 SPN 2920 and 2916)", n->src[v->xbr_src].msg->name);
+        snprintf(err, errlen,
+                 "input message %s binds xbr_demand_m_s2 but not xbr_control_mode (both are needed: "
+                 "J1939-71 SPN 2920 and 2916)",
+                 n->src[v->xbr_src].msg->name);
         return -1;
     }
     if (v->xbr_src >= 0 && n->cfg.xbr_timeout_us > 0) {
@@ -67,13 +71,17 @@ int rt_vehicle_init(rt_node *n, char *err, size_t errlen)
     ab_ebs_reset(&v->ebs);
     if (n->cfg.dyn == NULL || !n->cfg.dyn->present) {
         if (n->cfg.speed_m_s > 0.0) {
-            snprintf(err, errlen, "an initial speed needs the vehicle layer: vehicle %s has no vehicle dynamics "
-                     "(model/dynamics.h)", n->model.par.name);
+            snprintf(err, errlen,
+                     "an initial speed needs the vehicle layer: vehicle %s has no vehicle dynamics "
+                     "(model/dynamics.h)",
+                     n->model.par.name);
             return -1;
         }
         if (v->xbr_src >= 0 || abs_bound) {
-            snprintf(err, errlen, "the map binds XBR or ABS commands, but vehicle %s has no vehicle dynamics "
-                     "(model/dynamics.h): the EBS loop and the wheels need them", n->model.par.name);
+            snprintf(err, errlen,
+                     "the map binds XBR or ABS commands, but vehicle %s has no vehicle dynamics "
+                     "(model/dynamics.h): the EBS loop and the wheels need them",
+                     n->model.par.name);
             return -1;
         }
         return 0;
@@ -106,7 +114,7 @@ void rt_vehicle_input(rt_node *n, int64_t k)
         v->xbr_releases++;
     bool abs = false;
     for (int w = 0; w < AB_N_WHEELS; w++) {
-        v->sol[w] = 0;   /* no fresh command: solenoids off (apply) = braking without ABS */
+        v->sol[w] = 0; /* no fresh command: solenoids off (apply) = braking without ABS */
         if (v->abs_src[w] < 0)
             continue;
         const rt_source *s = &n->src[v->abs_src[w]];
@@ -135,7 +143,8 @@ static double modulator(const rt_node *n, double p_mod_g, double p_pilot_g, doub
         w -= ab_orifice_flow(g, RT_EBS_CD * RT_EBS_EXHAUST_AREA_M2 * open_ex, p, atm, NULL);
     double pn = p + g->rt * w / vol_m3 * h - atm;
     /* the seat closes at the pilot: the step cannot cross it (nor the tank, nor the atmosphere) */
-    double lo = e >= 0.0 ? p_mod_g : fmax(p_pilot_g, 0.0), hi = e >= 0.0 ? fmin(p_pilot_g, fmax(p_tank_g, p_mod_g)) : p_mod_g;
+    double lo = e >= 0.0 ? p_mod_g : fmax(p_pilot_g, 0.0),
+           hi = e >= 0.0 ? fmin(p_pilot_g, fmax(p_tank_g, p_mod_g)) : p_mod_g;
     return fmin(fmax(pn, lo), fmax(lo, hi));
 }
 
@@ -209,7 +218,7 @@ void rt_vehicle_outputs(const rt_node *n, double *qv)
     for (int w = 0; w < AB_N_WHEELS; w++) {
         qv[RT_OUT_W_FL + w] = on ? y->w[w].speed_m_s : 0.0;
         qv[RT_OUT_SLIP_FL + w] = on ? y->w[w].slip : 0.0;
-        qv[RT_OUT_REL_FL + w] = on ? y->w[w].speed_m_s - vfa : 0.0;   /* EBC2: relative to the front axle speed */
+        qv[RT_OUT_REL_FL + w] = on ? y->w[w].speed_m_s - vfa : 0.0; /* EBC2: relative to the front axle speed */
     }
     qv[RT_OUT_ABS_ACTIVE] = v->abs_active ? 1.0 : 0.0;
     bool pressed = n->input.pedal > 0.005 || n->input.pedal_force_n > 5.0;
@@ -222,11 +231,12 @@ void rt_vehicle_outputs(const rt_node *n, double *qv)
     /* XBR acceleration limit: what the road allows, -mu_peak g of the weaker side */
     double lim = 0.0;
     if (on) {
-        double pk = fmin(ab_burckhardt_peak(v->dyn.coef[AB_WHEEL_FL], NULL), ab_burckhardt_peak(v->dyn.coef[AB_WHEEL_FR], NULL));
+        double pk = fmin(ab_burckhardt_peak(v->dyn.coef[AB_WHEEL_FL], NULL),
+                         ab_burckhardt_peak(v->dyn.coef[AB_WHEEL_FR], NULL));
         lim = -pk * AB_DYN_G;
     }
     qv[RT_OUT_XBR_LIMIT] = lim;
-    double sa = 255.0;   /* SPN 1481: not available when no external device controls the brakes */
+    double sa = 255.0; /* SPN 1481: not available when no external device controls the brakes */
     if (v->xbr_active) {
         const dbc_message *m = n->src[v->xbr_src].msg;
         sa = (double)(m->id & 0xFFu);

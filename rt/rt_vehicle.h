@@ -20,10 +20,10 @@
 enum { RT_XBR_STATE_ANY = 0, RT_XBR_STATE_HIGHEST_ONLY = 1, RT_XBR_STATE_NONE = 2, RT_XBR_STATE_NA = 3 };
 /* XBR Active Control Mode (SPN 2918, EBC5 byte 2 bits 5-8). */
 enum {
-    RT_XBR_ACTIVE_NONE = 0,      /* no brake demand being executed */
-    RT_XBR_ACTIVE_DRIVER = 1,    /* the driver's demand, no external demand */
-    RT_XBR_ACTIVE_ADDITION = 2,  /* addition mode of XBR acceleration control */
-    RT_XBR_ACTIVE_MAXIMUM = 3    /* maximum mode of XBR acceleration control */
+    RT_XBR_ACTIVE_NONE = 0,     /* no brake demand being executed */
+    RT_XBR_ACTIVE_DRIVER = 1,   /* the driver's demand, no external demand */
+    RT_XBR_ACTIVE_ADDITION = 2, /* addition mode of XBR acceleration control */
+    RT_XBR_ACTIVE_MAXIMUM = 3   /* maximum mode of XBR acceleration control */
 };
 
 /* Electro-pneumatic axle modulator of the EBS (see rt.h): a relay valve whose
@@ -38,26 +38,26 @@ enum {
 #define RT_EBS_PILOT_TAU_S 0.02
 
 typedef struct rt_vehicle {
-    bool on;                      /* the vehicle layer is stepped (cfg.dyn with present) */
+    bool on; /* the vehicle layer is stepped (cfg.dyn with present) */
     ab_dyn dyn;
-    double a_filt;                /* deceleration the EBS loop measures (the layer's a) */
+    double a_filt; /* deceleration the EBS loop measures (the layer's a) */
     /* XBR (rt_node.src index of the message that carries xbr_demand_m_s2, -1 none) */
     int xbr_src;
-    bool xbr_active;              /* an external demand is being executed now */
-    uint64_t xbr_releases;        /* XBR control released (timeout, disqualified, mode 0) */
-    unsigned xbr_mode;            /* XBR_MODE_* of the frame in use */
-    unsigned active_mode;         /* RT_XBR_ACTIVE_* now */
-    unsigned system_state;        /* RT_XBR_STATE_* now */
-    double xbr_demand;            /* m/s^2, of the frame in use (0 when not active) */
-    double target;                /* the EBS loop's target deceleration, m/s^2 (+ = braking) */
+    bool xbr_active;       /* an external demand is being executed now */
+    uint64_t xbr_releases; /* XBR control released (timeout, disqualified, mode 0) */
+    unsigned xbr_mode;     /* XBR_MODE_* of the frame in use */
+    unsigned active_mode;  /* RT_XBR_ACTIVE_* now */
+    unsigned system_state; /* RT_XBR_STATE_* now */
+    double xbr_demand;     /* m/s^2, of the frame in use (0 when not active) */
+    double target;         /* the EBS loop's target deceleration, m/s^2 (+ = braking) */
     ab_ebs_params ep;
     ab_ebs ebs;
-    double p_pilot[2];            /* gauge, Pa: the modulators' electrical pilot (lagged demand) */
-    double p_mod[2];              /* gauge, Pa: the modulators' delivery (axle chambers) */
-    double p_axle[2];             /* gauge, Pa: what the axle's brakes see (max of the pneumatic and the EBS) */
+    double p_pilot[2]; /* gauge, Pa: the modulators' electrical pilot (lagged demand) */
+    double p_mod[2];   /* gauge, Pa: the modulators' delivery (axle chambers) */
+    double p_axle[2];  /* gauge, Pa: what the axle's brakes see (max of the pneumatic and the EBS) */
     /* ABS: rt_node.src index per wheel command, -1 unbound */
     int abs_src[AB_N_WHEELS];
-    unsigned sol[AB_N_WHEELS];    /* AB_MOD_* commanded now */
+    unsigned sol[AB_N_WHEELS]; /* AB_MOD_* commanded now */
     bool abs_active;
 } rt_vehicle;
 

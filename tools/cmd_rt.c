@@ -159,11 +159,13 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
                 o->scenario = v;
                 break;
             case 14:
-                if (cli_number(cmd, a, v, 0, 250, &x)) return -1;
+                if (cli_number(cmd, a, v, 0, 250, &x))
+                    return -1;
                 o->cfg.speed_m_s = x / 3.6;
                 break;
             default:
-                if (cli_number(cmd, a, v, 1, 60000, &x)) return -1;
+                if (cli_number(cmd, a, v, 1, 60000, &x))
+                    return -1;
                 o->cfg.xbr_timeout_us = (uint32_t)(x * 1000.0);
                 break;
             }

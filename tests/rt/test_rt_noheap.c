@@ -74,9 +74,10 @@ static void run_loop(const rt_scenario *scn, bool ecu)
         can_transport_send(&bench_end, &f);
         can_transport_send(&bench_end, &bad);
         can_transport_send(&bench_end, &e);
-        if (ecu) {   /* XBR -3 m/s^2 and an ABS command (hold / dump the front left wheel) */
+        if (ecu) { /* XBR -3 m/s^2 and an ABS command (hold / dump the front left wheel) */
             uint32_t id = xbr_id(3, XBR_BRAKES_ADDRESS, 0x2A);
-            xbr_msg xm = {.demand_m_s2 = -3.0, .control_mode = XBR_MODE_MAXIMUM, .urgency_pct = 100, .counter = ctr & 15u};
+            xbr_msg xm = {
+                .demand_m_s2 = -3.0, .control_mode = XBR_MODE_MAXIMUM, .urgency_pct = 100, .counter = ctr & 15u};
             struct can_frame x = {.can_id = id | CAN_EFF_FLAG, .len = 8};
             assert_int_equal(xbr_encode(&xm, id, x.data), XBR_OK);
             can_transport_send(&bench_end, &x);
@@ -118,9 +119,9 @@ static void run_loop(const rt_scenario *scn, bool ecu)
     assert_true(got >= (ecu ? 60u : 100u));
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
-    if (ecu) {   /* the layer ran and XBR was executed */
-        print_message("vehicle layer: %.2f km/h after the run, %llu XBR checksum errors\n", 3.6 * node.veh.dyn.out.v_m_s,
-                      (unsigned long long)st->rx_checksum_errors);
+    if (ecu) { /* the layer ran and XBR was executed */
+        print_message("vehicle layer: %.2f km/h after the run, %llu XBR checksum errors\n",
+                      3.6 * node.veh.dyn.out.v_m_s, (unsigned long long)st->rx_checksum_errors);
         assert_true(node.veh.on && node.veh.dyn.out.v_m_s < 80.0 / 3.6 - 0.5);
         assert_int_equal(st->rx_checksum_errors, 0);
     }

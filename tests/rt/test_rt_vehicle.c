@@ -64,10 +64,7 @@ static void stop(void)
     can_transport_close(&bench_end);
 }
 
-static void bench_send(struct can_frame f)
-{
-    assert_int_equal(can_transport_send(&bench_end, &f), 1);
-}
+static void bench_send(struct can_frame f) { assert_int_equal(can_transport_send(&bench_end, &f), 1); }
 
 static struct can_frame xbr_frame(double demand, unsigned mode, unsigned counter, bool bad_checksum)
 {
@@ -147,8 +144,9 @@ static void test_speed(void **state)
     for (int64_t k = 0; k < 1000; k++)
         cycle(k, &s);
     /* rolling resistance only: f_r g = ~0.06 m/s^2 (vehicle file) over 1 s is ~0.2 km/h */
-    print_message("from 80 km/h, 1 s unbraked: %.3f km/h, a %.3f m/s^2, wheels %.3f %.3f %.3f %.3f km/h, front axle %.3f\n",
-                  s.v_kmh, s.a, s.wheel_kmh[0], s.wheel_kmh[1], s.wheel_kmh[2], s.wheel_kmh[3], s.front_axle_kmh);
+    print_message(
+        "from 80 km/h, 1 s unbraked: %.3f km/h, a %.3f m/s^2, wheels %.3f %.3f %.3f %.3f km/h, front axle %.3f\n",
+        s.v_kmh, s.a, s.wheel_kmh[0], s.wheel_kmh[1], s.wheel_kmh[2], s.wheel_kmh[3], s.front_axle_kmh);
     assert_true(s.v_kmh > 79.0 && s.v_kmh < 80.0);
     assert_true(s.a < 0.0 && s.a > -0.2);
     for (int w = 0; w < 4; w++)
@@ -172,10 +170,11 @@ static void test_pedal_stop(void **state)
         cycle(k, &s);
         amin = fmin(amin, node.veh.dyn.out.a_m_s2);
     }
-    print_message("60 km/h, full pedal: stopped after %.3f s, %.2f m, strongest deceleration %.2f m/s^2; EBC5 mode %g\n",
-                  (double)k * 1e-3, node.veh.dyn.out.s_m, -amin, s.xbr_mode);
+    print_message(
+        "60 km/h, full pedal: stopped after %.3f s, %.2f m, strongest deceleration %.2f m/s^2; EBC5 mode %g\n",
+        (double)k * 1e-3, node.veh.dyn.out.s_m, -amin, s.xbr_mode);
     assert_true(node.veh.dyn.out.stopped);
-    assert_true(amin < -4.0);   /* README: serial's MFDD from 60 km/h is 5.5 m/s^2 */
+    assert_true(amin < -4.0); /* README: serial's MFDD from 60 km/h is 5.5 m/s^2 */
     assert_true(s.xbr_mode == RT_XBR_ACTIVE_DRIVER);
     stop();
 }
@@ -199,7 +198,7 @@ static void xbr_run(double *t_in, double *worst, double *t_01, fb *s)
         if (e > 0.1)
             *t_01 = NAN;
         else if (isnan(*t_01))
-            *t_01 = (double)k * 1e-3;   /* from when it stays within 0.1 */
+            *t_01 = (double)k * 1e-3; /* from when it stays within 0.1 */
         if (!isnan(*t_in))
             *worst = fmax(*worst, e);
     }
@@ -211,15 +210,17 @@ static void test_xbr_decel(void **state)
     fb s = {0};
     double t_in, worst, t_01;
     xbr_run(&t_in, &worst, &t_01, &s);
-    print_message("XBR -3 m/s^2 from 80 km/h: within +-0.3 m/s^2 after %.3f s (first XBR frame at 0) and stays (largest "
-                  "error from then %.3f m/s^2 until 10 km/h), within +-0.1 from %.3f s; EBC5 mode %g state %g, EBC1 "
-                  "controller SA %g, bus accel %.3f\n", t_in, worst, t_01, s.xbr_mode, s.xbr_state, s.ctrl_sa, s.a);
+    print_message(
+        "XBR -3 m/s^2 from 80 km/h: within +-0.3 m/s^2 after %.3f s (first XBR frame at 0) and stays (largest "
+        "error from then %.3f m/s^2 until 10 km/h), within +-0.1 from %.3f s; EBC5 mode %g state %g, EBC1 "
+        "controller SA %g, bus accel %.3f\n",
+        t_in, worst, t_01, s.xbr_mode, s.xbr_state, s.ctrl_sa, s.a);
     assert_false(isnan(t_in));
-    assert_true(t_in < 1.0);   /* README: the time stated */
+    assert_true(t_in < 1.0); /* README: the time stated */
     assert_true(worst <= 0.3);
     assert_true(s.xbr_mode == RT_XBR_ACTIVE_MAXIMUM && s.xbr_state == RT_XBR_STATE_ANY);
     assert_true(s.ctrl_sa == (double)ACC_SA);
-    assert_true(fabs(s.a + 3.0) <= 0.3);   /* the bus says so too (HIL_Vehicle, 1 mm/s^2 per bit) */
+    assert_true(fabs(s.a + 3.0) <= 0.3); /* the bus says so too (HIL_Vehicle, 1 mm/s^2 per bit) */
     assert_true(node.stats.rx_checksum_errors == 0 && node.stats.counter_errors == 0);
     stop();
 }
@@ -251,14 +252,15 @@ static void test_xbr_bad_checksum_releases(void **state)
     fb s = {0};
     double t;
     release_run(true, 0, &t, &s);
-    print_message("bad XBR checksums from 2 s: XBR released %.3f s later; EBC5 state %g mode %g; a %.3f m/s^2 after 2 s; "
-                  "%llu checksum errors\n", t, s.xbr_state, s.xbr_mode, node.veh.dyn.out.a_m_s2,
-                  (unsigned long long)node.stats.rx_checksum_errors);
+    print_message(
+        "bad XBR checksums from 2 s: XBR released %.3f s later; EBC5 state %g mode %g; a %.3f m/s^2 after 2 s; "
+        "%llu checksum errors\n",
+        t, s.xbr_state, s.xbr_mode, node.veh.dyn.out.a_m_s2, (unsigned long long)node.stats.rx_checksum_errors);
     /* the 3rd bad frame (40 ms after the first) disqualifies the sender */
     assert_true(t >= 0.039 && t <= 0.042);
     assert_true(s.xbr_state == RT_XBR_STATE_NONE && s.xbr_mode == RT_XBR_ACTIVE_NONE);
     assert_true(node.stats.rx_checksum_errors >= 90);
-    assert_true(node.veh.dyn.out.a_m_s2 > -0.3);   /* the brakes released */
+    assert_true(node.veh.dyn.out.a_m_s2 > -0.3); /* the brakes released */
     stop();
 }
 
@@ -267,15 +269,15 @@ static void test_xbr_timeout_releases(void **state)
     (void)state;
     fb s = {0};
     double t;
-    release_run(false, 0, &t, &s);   /* default: 3 cycle times of 20 ms after the last frame (at 1.98 s) */
-    print_message("XBR silent from 2 s: released %.3f s later (default timeout); EBC5 state %g mode %g\n", t, s.xbr_state,
-                  s.xbr_mode);
+    release_run(false, 0, &t, &s); /* default: 3 cycle times of 20 ms after the last frame (at 1.98 s) */
+    print_message("XBR silent from 2 s: released %.3f s later (default timeout); EBC5 state %g mode %g\n", t,
+                  s.xbr_state, s.xbr_mode);
     assert_true(t >= 0.040 && t <= 0.042);
     assert_true(s.xbr_state == RT_XBR_STATE_ANY && s.xbr_mode == RT_XBR_ACTIVE_NONE);
     assert_true(node.veh.dyn.out.a_m_s2 > -0.3);
     stop();
     memset(&s, 0, sizeof s);
-    release_run(false, 250, &t, &s);   /* --xbr-timeout-ms 250 */
+    release_run(false, 250, &t, &s); /* --xbr-timeout-ms 250 */
     print_message("... with a 250 ms timeout: released %.3f s later\n", t);
     assert_true(t >= 0.229 && t <= 0.232);
     stop();
@@ -288,7 +290,8 @@ static void test_xbr_timeout_releases(void **state)
 static void test_bus_load(void **state)
 {
     (void)state;
-    double l250 = dbc_bus_load(t_db, 250000.0, DBC_BITS_DAVIS, NULL), l500 = dbc_bus_load(t_db, 500000.0, DBC_BITS_DAVIS, NULL);
+    double l250 = dbc_bus_load(t_db, 250000.0, DBC_BITS_DAVIS, NULL),
+           l500 = dbc_bus_load(t_db, 500000.0, DBC_BITS_DAVIS, NULL);
     print_message("airbrake_ecu.dbc bus load: %.2f %% at 250 kbit/s, %.2f %% at 500 kbit/s\n", 100 * l250, 100 * l500);
     assert_true(fabs(l250 - 450.0 * 160.0 / 250000.0) < 1e-12);
     assert_true(l250 < 0.30 && l500 < 0.30);
@@ -361,13 +364,14 @@ static void test_replay_xbr(void **state)
     fclose(f);
     print_message("replay: %llu frames in, %llu out; HIL_Vehicle (50 ms) within +-0.3 m/s^2 of -3 from %.3f s, largest "
                   "error then %.3f until 3 s; bad checksums from 3 s: EBC5 says released (state 2, mode 0) in the "
-                  "frame %.3f s later; acceleration at the end %.3f m/s^2\n", (unsigned long long)res.frames_in,
-                  (unsigned long long)res.frames_out, t_in, worst, t_rel, a_end);
+                  "frame %.3f s later; acceleration at the end %.3f m/s^2\n",
+                  (unsigned long long)res.frames_in, (unsigned long long)res.frames_out, t_in, worst, t_rel, a_end);
     assert_int_equal(res.frames_in, 200);
     assert_true(n_veh >= 59);
     assert_true(t_in <= 0.2 && worst <= 0.3);
     assert_int_equal(mode_mid, RT_XBR_ACTIVE_MAXIMUM);
-    assert_true(t_rel >= 0.04 && t_rel <= 0.141);   /* disqualified at the 3rd bad frame (40 ms), next EBC5 <= 100 ms later */
+    assert_true(t_rel >= 0.04 &&
+                t_rel <= 0.141); /* disqualified at the 3rd bad frame (40 ms), next EBC5 <= 100 ms later */
     assert_true(state_end == RT_XBR_STATE_NONE && mode_end == RT_XBR_ACTIVE_NONE);
     assert_true(a_end > -0.3);
 }
@@ -475,18 +479,18 @@ static void test_abs_plant(void **state)
     abs_run(true, 0.010, &d1, &s1, &l1, &t1s);
     print_message("mu = 0.2, full pedal from 60 km/h: without ABS %.1f m in %.2f s (wheels locked above 10 km/h: 0x%x, "
                   "largest slip %.2f); with the ABS ECU on the bus (wheel speeds and commands every 10 ms) %.1f m in "
-                  "%.2f s (locked 0x%x, largest slip %.2f above 10 km/h)\n", d0, t0s, (unsigned)l0, s0, d1, t1s,
-                  (unsigned)l1, s1);
+                  "%.2f s (locked 0x%x, largest slip %.2f above 10 km/h)\n",
+                  d0, t0s, (unsigned)l0, s0, d1, t1s, (unsigned)l1, s1);
     assert_true(l0 != 0 && s0 > 0.99);
-    assert_int_equal(l1, 0);   /* no wheel locks; the slip is bounded below 1 but large (latency, see README) */
+    assert_int_equal(l1, 0); /* no wheel locks; the slip is bounded below 1 but large (latency, see README) */
     assert_true(s1 < 0.99);
     assert_true(d1 < d0);
     /* the same client with a 2 ms loop (a database with both messages at 2 ms):
      * the latency, not the plant, is what limits it */
     load_ecu_rate(2);
     abs_run(true, 0.002, &d2, &s2, &l2, &t2s);
-    print_message("... with wheel speeds and commands every 2 ms: %.1f m in %.2f s (locked 0x%x, largest slip %.2f)\n", d2,
-                  t2s, (unsigned)l2, s2);
+    print_message("... with wheel speeds and commands every 2 ms: %.1f m in %.2f s (locked 0x%x, largest slip %.2f)\n",
+                  d2, t2s, (unsigned)l2, s2);
     assert_int_equal(l2, 0);
     assert_true(s2 < 0.6);
     assert_true(d2 < 0.9 * d0);

@@ -1,6 +1,7 @@
 # Benchmarks: print figures, not run by ctest.
 add_executable(bench_model bench_model.c)
-target_link_libraries(bench_model PRIVATE airbrake_model)
+target_link_libraries(bench_model PRIVATE airbrake_model airbrake_rt)
+target_compile_definitions(bench_model PRIVATE AB_SRC_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 add_executable(bench_rt bench_rt.c)

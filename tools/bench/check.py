@@ -116,9 +116,9 @@ class Tools:
             raise RuntimeError("airbrake %s: exit %d: %s" % (" ".join(args), r.returncode, r.stderr.strip()))
         return r.stdout
 
-    def decode(self, log):
+    def decode(self, log, dbc=None):
         """rows: (t, message, {'SIG': value}) through `airbrake dbc decode`."""
-        text = self.run("dbc", "decode", self.dbc, log)
+        text = self.run("dbc", "decode", dbc or self.dbc, log)
         rd = csv.reader(io.StringIO(text))
         head = next(rd)
         names = [h.split(" [")[0] for h in head]
@@ -835,6 +835,73 @@ def check_socketcan(run, tools, out, plot):
     m = re.search(r"\[  PASSED  \] (\d+) test", txt)
     ok(rc == [["0"]] and m is not None and "SKIPPED" not in txt,
        "socketcan: test_socketcan_vcan passed on real vcan (exit %s, %s tests passed)" % (rc, m.group(1) if m else 0))
+
+
+XBR_ID = (3 << 26) | (0x04 << 16) | (0x0B << 8) | 0x2A   # tools/bench/xbr.py
+EBC5_PERIOD_S = 0.100
+XBR_TIMEOUT_S = 0.200   # scenarios/xbr.sh: --xbr-timeout-ms 200
+XBR_SETTLE_S = 0.5      # stated: within +-0.3 m/s^2 this long after the first XBR frame (test_rt_vehicle: 0.128 s)
+
+
+def check_xbr(run, tools, out, plot):
+    """ECU in the loop: decoded through dbc/airbrake_ecu.dbc (the node's own
+    record), the deceleration reaches -3 +- 0.3 m/s^2 and stays, EBC1/EBC5
+    say who controls; a wrong checksum and the timeout release XBR control
+    and EBC5 says so."""
+    if not common(run, 0):
+        return
+    ecu = os.path.join(os.path.dirname(tools.dbc), "airbrake_ecu.dbc")
+    rows = tools.decode(run.hil_log, ecu)
+    ser = lambda msg, sig: [(t, v[sig]) for t, m, v in rows if m == msg and sig in v]
+    acc = ser("HIL_Vehicle", "VehicleAccel")
+    mode = ser("EBC5", "XBRActiveControlMode")
+    state = ser("EBC5", "XBRSystemState")
+    sa = ser("EBC1", "SrcAddrCtrlDevBrakeCtrl")
+    xbr = [t for t, fid, _, kind, dr in run.raw if fid == XBR_ID and dr == "R"]
+    t_bad, t_good, t_stop = run.mark_time("bad_start"), run.mark_time("good_again"), run.mark_time("xbr_stopped")
+    if not ok(len(xbr) >= 270, "xbr: the node received %d XBR frames (the ACC sent 275 at 20 ms)" % len(xbr)):
+        return
+    t0 = xbr[0]
+    bad_first = min(t for t in xbr if t > t_bad)
+    good_first = min(t for t in xbr if t > t_good)
+    last = max(t for t in xbr if t < t_stop + 0.1)
+    t_in = next((t for t, a in acc if t > t0 and abs(a + 3.0) <= 0.3), None)
+    if ok(t_in is not None, "xbr: the deceleration reaches -3 +- 0.3 m/s^2"):
+        fig("xbr.within_0.3_after_ms", round((t_in - t0) * 1e3, 1))
+        ok(t_in - t0 <= XBR_SETTLE_S, "xbr: within +-0.3 m/s^2 %.0f ms after the first XBR frame (stated %.0f ms; HIL_Vehicle every 50 ms)"
+           % ((t_in - t0) * 1e3, XBR_SETTLE_S * 1e3), timing=True)
+        held = [a for t, a in acc if t_in <= t < bad_first]
+        worst = max(abs(a + 3.0) for a in held)
+        fig("xbr.largest_error_m_s2", round(worst, 3))
+        ok(worst <= 0.3, "xbr: stays within +-0.3 m/s^2 until the bad checksums (largest error %.3f in %d frames)" % (worst, len(held)))
+    m_on = [v for t, v in mode if t_in and t_in < t < bad_first]
+    ok(m_on and min(m_on) == 3 == max(m_on), "xbr: EBC5 XBR active control mode 3 (maximum) while XBR controls")
+    s_on = [v for t, v in sa if t_in and t_in < t < bad_first]
+    ok(s_on and min(s_on) == 0x2A == max(s_on), "xbr: EBC1 source address of the controlling device 0x2A (the ACC)")
+    rel = next((t for t, v in mode if t > bad_first and v == 0), None)
+    st2 = next((t for t, v in state if t > bad_first and v == 2), None)
+    lat = run.stats["latency"]["p999_us"] * 1e-6
+    hi = 2 * 0.020 + EBC5_PERIOD_S + lat + 0.02   # the 3rd bad frame disqualifies, then the next EBC5
+    if ok(rel is not None and st2 is not None, "xbr: EBC5 says released after the wrong checksums (mode 0, state 2)"):
+        fig("xbr.checksum_release_reported_ms", round((rel - bad_first) * 1e3, 1))
+        ok(rel - bad_first <= hi and st2 - bad_first <= hi,
+           "xbr: reported %.0f ms after the first bad frame (allowed %.0f ms: 3 frames + EBC5 period + wake-up p99.9 + 20 ms)"
+           % ((rel - bad_first) * 1e3, hi * 1e3), timing=True)
+    a_rel = [a for t, a in acc if bad_first + 1.0 - 0.3 < t < good_first]
+    ok(a_rel and max(abs(a) for a in a_rel) < 0.3, "xbr: the brakes released during the bad checksums (|a| %.3f m/s^2)"
+       % (max(abs(a) for a in a_rel) if a_rel else float("nan")))
+    ok(run.stats["rx_checksum_errors"] == 50, "xbr: 50 checksum errors counted (%d)" % run.stats["rx_checksum_errors"])
+    back = next((t for t, v in mode if t > good_first and v == 3), None)
+    ok(back is not None, "xbr: XBR control again after valid frames return")
+    off = next((t for t, v in mode if t > last and v == 0), None)
+    if ok(off is not None, "xbr: EBC5 mode 0 after the XBR frames stop (timeout)"):
+        d = off - last
+        hi = XBR_TIMEOUT_S + EBC5_PERIOD_S + lat + 0.002
+        fig("xbr.timeout_reported_ms", round(d * 1e3, 1))
+        ok(XBR_TIMEOUT_S - 0.002 <= d <= hi, "xbr: timeout reported %.0f ms after the last frame (allowed %.0f..%.0f ms)"
+           % (d * 1e3, (XBR_TIMEOUT_S - 0.002) * 1e3, hi * 1e3), timing=True)
+        st0 = [v for t, v in state if t > off]
+        ok(st0 and max(st0) == 0, "xbr: EBC5 state 0 after the timeout (the sender is not disqualified, only silent)")
 
 
 def main():

@@ -3,7 +3,8 @@
 # driven and recorded with can-utils, checked on the host through the DBC.
 #
 #   bash tools/bench/run.sh [options] [SCENARIO...|all|main]
-#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 (tools/bench/scenarios/)
+#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 (tools/bench/scenarios/);
+#                xbr (ECU in the loop, issue 14) runs only when named
 #     all        every scenario (the default; what CI runs)
 #     main       apply only, with the pressure table/plot and response times (README's main job)
 #     --out DIR  where the recordings go [build/bench]
@@ -78,6 +79,9 @@ $P 'hold:level=0,time=0.3/ramp:to=80,time=0.2/hold:level=80,time=0.3/stuck:level
   --log "$stage/bench/data/stuck.log" >/dev/null
 $P 'hold:level=0,time=0.3/ramp:to=60,time=0.2/hold:level=60,time=2.5' --log "$stage/bench/data/stall.log" >/dev/null
 python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.counts"
+# the xbr scenario (not in 'all'): the ACC ECU's XBR logs and the ECU-in-the-loop database
+python3 "$here/xbr.py" "$stage/bench/data/xbr"
+cp "$here/../../dbc/airbrake_ecu.dbc" "$here/../../dbc/airbrake_ecu.map" "$stage/bench/data/"
 cp "$stage/bench/data/"*.log "$out/"
 
 host_vcan() {  # 0 when this kernel gives us a vcan0 (up, MTU 72 for CAN FD) we may use

@@ -133,19 +133,23 @@ static double node_run(int layer)
     static ab_params p;
     static ab_dyn_params dp;
     char err[512];
-    if (db == NULL && (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &db, &map, err,
-                                   sizeof err) ||
+    if (db == NULL && (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &db, &map,
+                                   err, sizeof err) ||
                        ab_vehicle_load("serial", &p, err, sizeof err) || ab_dyn_load("serial", &dp, err, sizeof err))) {
         fprintf(stderr, "%s\n", err);
         exit(1);
     }
     struct can_transport a, b;
-    if (can_transport_pair(&a, &b, 0, false)) exit(1);
+    if (can_transport_pair(&a, &b, 0, false))
+        exit(1);
     rt_config cfg;
     rt_config_defaults(&cfg);
     cfg.dyn = &dp;
     cfg.speed_m_s = 80 / 3.6;
-    if (rt_node_init(&n, &cfg, db, map, &p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err)) { fprintf(stderr, "%s\n", err); exit(1); }
+    if (rt_node_init(&n, &cfg, db, map, &p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err)) {
+        fprintf(stderr, "%s\n", err);
+        exit(1);
+    }
     n.veh.on = layer != 0;
     rt_node_set_t0(&n, 0);
     double cpu = 0.0;
@@ -153,7 +157,10 @@ static double node_run(int layer)
     for (int k = 0; k < 2000; k++) {
         if (k % 20 == 0) {
             uint32_t id = xbr_id(3, XBR_BRAKES_ADDRESS, 0x2A);
-            xbr_msg m = {.demand_m_s2 = -3.0, .control_mode = XBR_MODE_MAXIMUM, .urgency_pct = 100, .counter = (unsigned)(k / 20) & 15u};
+            xbr_msg m = {.demand_m_s2 = -3.0,
+                         .control_mode = XBR_MODE_MAXIMUM,
+                         .urgency_pct = 100,
+                         .counter = (unsigned)(k / 20) & 15u};
             struct can_frame f = {.can_id = id | CAN_EFF_FLAG, .len = 8};
             xbr_encode(&m, id, f.data);
             can_transport_send(&b, &f);
@@ -161,9 +168,13 @@ static double node_run(int layer)
         double t0 = cpu_now_s();
         rt_node_cycle(&n, &a, (int64_t)k * 1000000, (int64_t)k * 1000000);
         cpu += cpu_now_s() - t0;
-        while (can_transport_recv_batch(&b, rx, 64) > 0) {}
+        while (can_transport_recv_batch(&b, rx, 64) > 0) {
+        }
     }
-    if (layer && !(n.veh.xbr_active && n.veh.dyn.out.a_m_s2 < -2.5)) { fprintf(stderr, "bench: XBR not executed\n"); exit(1); }
+    if (layer && !(n.veh.xbr_active && n.veh.dyn.out.a_m_s2 < -2.5)) {
+        fprintf(stderr, "bench: XBR not executed\n");
+        exit(1);
+    }
     rt_node_free(&n);
     can_transport_close(&a);
     can_transport_close(&b);
@@ -173,14 +184,18 @@ static double node_run(int layer)
 static void node_section(void)
 {
     double a[REPS], b[REPS];
-    for (int r = 0; r < REPS; r++) {   /* interleaved */
+    for (int r = 0; r < REPS; r++) { /* interleaved */
         a[r] = node_run(0);
         b[r] = node_run(1);
     }
     double ma = bench_median(a, REPS), mb = bench_median(b, REPS);
-    printf("node cycle (rt_node_cycle, dbc/airbrake_ecu.dbc, XBR -3 m/s^2 from 80 km/h), thread CPU time, median of %d runs:\n", REPS);
-    printf("  without the vehicle layer %6.0f ns per cycle, with it (layer + EBS loop + 2 modulators) %6.0f ns per cycle "
-           "(+%4.0f ns, ratio %.2f)\n", ma / 2000 * 1e9, mb / 2000 * 1e9, (mb - ma) / 2000 * 1e9, mb / ma);
+    printf("node cycle (rt_node_cycle, dbc/airbrake_ecu.dbc, XBR -3 m/s^2 from 80 km/h), thread CPU time, median of %d "
+           "runs:\n",
+           REPS);
+    printf(
+        "  without the vehicle layer %6.0f ns per cycle, with it (layer + EBS loop + 2 modulators) %6.0f ns per cycle "
+        "(+%4.0f ns, ratio %.2f)\n",
+        ma / 2000 * 1e9, mb / 2000 * 1e9, (mb - ma) / 2000 * 1e9, mb / ma);
 }
 
 int main(void)

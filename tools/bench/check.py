@@ -839,7 +839,7 @@ def check_socketcan(run, tools, out, plot):
 
 XBR_ID = (3 << 26) | (0x04 << 16) | (0x0B << 8) | 0x2A   # tools/bench/xbr.py
 EBC5_PERIOD_S = 0.100
-XBR_TIMEOUT_S = 0.200   # scenarios/xbr.sh: --xbr-timeout-ms 200
+XBR_TIMEOUT_S = 0.500   # scenarios/xbr.sh: --xbr-timeout-ms 500
 XBR_SETTLE_S = 0.5      # stated: within +-0.3 m/s^2 this long after the first XBR frame (test_rt_vehicle: 0.128 s)
 
 
@@ -865,19 +865,34 @@ def check_xbr(run, tools, out, plot):
     bad_first = min(t for t in xbr if t > t_bad)
     good_first = min(t for t in xbr if t > t_good)
     last = max(t for t in xbr if t < t_stop + 0.1)
+    # a gap in the ACC's own frames (canplayer starved by the machine) within the
+    # node's wake-up max of the timeout makes a release legitimate: the checks
+    # of XBR control then end at the gap, and the run's timing is unbounded
+    margin = run.stats["latency"]["max_us"] * 1e-6 + 0.001
+    gaps = [(b - a, a) for a, b in zip(xbr, xbr[1:])
+            if (b <= bad_first or a >= good_first) and b - a >= XBR_TIMEOUT_S - margin]
+    fig("xbr.acc_gap_max_ms", round(max([b - a for a, b in zip(xbr, xbr[1:]) if b < t_stop + 0.1] or [0]) * 1e3, 1))
+    if gaps:
+        unbounded.add(run.name)
+        print("  note: the ACC's frames had a %.0f ms gap at %.2f s (XBR timeout %.0f ms): a release there is the node doing its job"
+              % (gaps[0][0] * 1e3, gaps[0][1] - t0, XBR_TIMEOUT_S * 1e3))
+    end1 = min([a for _, a in gaps if a < bad_first] + [bad_first])
     t_in = next((t for t, a in acc if t > t0 and abs(a + 3.0) <= 0.3), None)
     if ok(t_in is not None, "xbr: the deceleration reaches -3 +- 0.3 m/s^2"):
         fig("xbr.within_0.3_after_ms", round((t_in - t0) * 1e3, 1))
         ok(t_in - t0 <= XBR_SETTLE_S, "xbr: within +-0.3 m/s^2 %.0f ms after the first XBR frame (stated %.0f ms; HIL_Vehicle every 50 ms)"
            % ((t_in - t0) * 1e3, XBR_SETTLE_S * 1e3), timing=True)
-        held = [a for t, a in acc if t_in <= t < bad_first]
+        held = [a for t, a in acc if t_in <= t < end1]
         worst = max(abs(a + 3.0) for a in held)
         fig("xbr.largest_error_m_s2", round(worst, 3))
         ok(worst <= 0.3, "xbr: stays within +-0.3 m/s^2 until the bad checksums (largest error %.3f in %d frames)" % (worst, len(held)))
-    m_on = [v for t, v in mode if t_in and t_in < t < bad_first]
+    m_on = [v for t, v in mode if t_in and t_in < t < end1]
     ok(m_on and min(m_on) == 3 == max(m_on), "xbr: EBC5 XBR active control mode 3 (maximum) while XBR controls")
-    s_on = [v for t, v in sa if t_in and t_in < t < bad_first]
+    s_on = [v for t, v in sa if t_in and t_in < t < end1]
     ok(s_on and min(s_on) == 0x2A == max(s_on), "xbr: EBC1 source address of the controlling device 0x2A (the ACC)")
+    before = [v for t, v in mode if t < bad_first]
+    ok(before and before[-1] == 3, "xbr: XBR in control (EBC5 mode 3) in the last EBC5 before the bad checksums",
+       timing=end1 < bad_first)
     rel = next((t for t, v in mode if t > bad_first and v == 0), None)
     st2 = next((t for t, v in state if t > bad_first and v == 2), None)
     lat = run.stats["latency"]["p999_us"] * 1e-6

@@ -857,13 +857,17 @@ def check_xbr(run, tools, out, plot):
     mode = ser("EBC5", "XBRActiveControlMode")
     state = ser("EBC5", "XBRSystemState")
     sa = ser("EBC1", "SrcAddrCtrlDevBrakeCtrl")
-    xbr = [t for t, fid, _, kind, dr in run.raw if fid == XBR_ID and dr == "R"]
-    t_bad, t_good, t_stop = run.mark_time("bad_start"), run.mark_time("good_again"), run.mark_time("xbr_stopped")
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import xbr as acc_ecu  # tools/bench/xbr.py: its checksum tells the bad frames
+    rx = [(t, acc_ecu.checksum_ok(bytes.fromhex(d))) for t, fid, d, kind, dr in run.raw
+          if fid == XBR_ID and dr == "R" and len(d) == 16]
+    xbr = [t for t, _ in rx]
+    t_stop = run.mark_time("xbr_stopped")
     if not ok(len(xbr) >= 270, "xbr: the node received %d XBR frames (the ACC sent 275 at 20 ms)" % len(xbr)):
         return
     t0 = xbr[0]
-    bad_first = min(t for t in xbr if t > t_bad)
-    good_first = min(t for t in xbr if t > t_good)
+    bad_first = min(t for t, good in rx if not good)
+    good_first = min(t for t, good in rx if good and t > bad_first)
     last = max(t for t in xbr if t < t_stop + 0.1)
     # a gap in the ACC's own frames (canplayer starved by the machine) within the
     # node's wake-up max of the timeout makes a release legitimate: the checks

@@ -80,7 +80,7 @@ $P 'hold:level=0,time=0.3/ramp:to=80,time=0.2/hold:level=80,time=0.3/stuck:level
 $P 'hold:level=0,time=0.3/ramp:to=60,time=0.2/hold:level=60,time=2.5' --log "$stage/bench/data/stall.log" >/dev/null
 python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.counts"
 # the xbr scenario (not in 'all'): the ACC ECU's XBR logs and the ECU-in-the-loop database
-python3 "$here/xbr.py" "$stage/bench/data/xbr"
+python3 "$here/xbr.py" "$stage/bench/data/xbr"   # data/xbr.log
 cp "$here/../../dbc/airbrake_ecu.dbc" "$here/../../dbc/airbrake_ecu.map" "$stage/bench/data/"
 cp "$stage/bench/data/"*.log "$out/"
 

@@ -1,6 +1,6 @@
 # airbrake: real-time HIL emulator of a heavy-vehicle air brake system.
 # Layers: model/ (physics), dbc/ (signals), can/ (frames), rt/ (1 kHz loop),
-# tools/ (the `airbrake` CLI and benchmarks), tests/ (cmocka, run by ctest).
+# tools/ (the `airbrake` CLI), perf/ (micro-benchmarks), tests/ (cmocka, run by ctest).
 cmake_minimum_required(VERSION 3.18)
 project(airbrake VERSION 0.1.0 LANGUAGES C)
 
@@ -28,7 +28,7 @@ add_subdirectory(dbc)
 add_subdirectory(can)
 add_subdirectory(rt)
 add_subdirectory(tools)
-add_subdirectory(bench)
+add_subdirectory(perf)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()

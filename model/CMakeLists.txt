@@ -18,5 +18,5 @@ target_include_directories(airbrake_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_model PUBLIC ${INIH_LIBRARY} m)
 target_compile_definitions(airbrake_model PRIVATE _POSIX_C_SOURCE=200809L)
 if(NOT AIRBRAKE_SANITIZE)
-  target_compile_options(airbrake_model PRIVATE -O3)   # the 1 kHz path; see bench_model
+  target_compile_options(airbrake_model PRIVATE -O3)   # the 1 kHz path; see perf_model
 endif()

@@ -182,7 +182,7 @@
  * wake-up latency after its arrival); the first frame that carries the
  * result is the next output message due, so with the default DBC
  * (HIL_Pressures1 every 5 ms) the pressures follow the pedal up to 5 ms
- * later by design of the DBC, not of the loop. bench/bench_rt.c measures
+ * later by design of the DBC, not of the loop. perf/perf_rt.c measures
  * both cases.
  */
 #ifndef AIRBRAKE_RT_RT_H

@@ -1,4 +1,4 @@
-# tools: the airbrake CLI (one program, subcommands) and benchmarks.
+# tools: the airbrake CLI (one program, subcommands).
 find_library(NLOPT_LIBRARY nlopt REQUIRED)
 find_package(Threads REQUIRED)
 add_library(airbrake_tools STATIC cli.c thesis.c stop.c abs_ref.c)
@@ -13,7 +13,7 @@ target_include_directories(airbrake_diag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(airbrake_diag PUBLIC airbrake_model airbrake_dbc airbrake_canlog airbrake_rt ${NLOPT_LIBRARY} Threads::Threads m)
 target_compile_definitions(airbrake_diag PRIVATE _POSIX_C_SOURCE=200809L)
 if(NOT AIRBRAKE_SANITIZE)
-  target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see bench_diagnose
+  target_compile_options(airbrake_diag PRIVATE -O3)   # the fitting loop; see perf_diagnose
 endif()
 
 # calibration against measured single numbers (airbrake fit --targets)

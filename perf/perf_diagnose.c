@@ -1,4 +1,4 @@
-/* bench_diagnose — wall time of `diagnose` (forward selection up to three
+/* perf_diagnose — wall time of `diagnose` (forward selection up to three
  * effects, joint refits, backward check, intervals) on a 2 s, 2 kHz,
  * six-channel recording synthesised with three hidden effects (line_volume
  * front 0.5 L, relay_crack rear 0.3 bar, leak front 0.3 mm2), candidates on
@@ -11,7 +11,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "bench_util.h"
+#include "perf_util.h"
 #include "diag.h"
 #include "vehicle.h"
 

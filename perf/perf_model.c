@@ -1,4 +1,4 @@
-/* bench_model — cost of the model core.  Prints ns per 1 ms step and the
+/* perf_model — cost of the model core.  Prints ns per 1 ms step and the
  * real-time factor of a 2 s standard application (median of repeated runs),
  * for the default sub-step and a 1 ms sub-step side by side, and the time
  * of the full thesis design study (CD + DP1..DP5).  Figures, not a test. */
@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <time.h>
 
-#include "bench_util.h"
+#include "perf_util.h"
 #include "dynamics.h"
 #include "model.h"
 #include "response.h"

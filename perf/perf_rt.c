@@ -1,15 +1,15 @@
-/* bench_rt: figures of the real-time HIL node (not a test; prints numbers).
+/* perf_rt: figures of the real-time HIL node (not a test; prints numbers).
  *
- *   bench_rt jitter SECONDS PRIO [CPU [record]]   the loop over the socketpair test
+ *   perf_rt jitter SECONDS PRIO [CPU [record]]   the loop over the socketpair test
  *       transport with a bench thread sending the pedal every 10 ms and
  *       draining the outputs: wake-up latency and compute time per cycle
  *       (p50/p99/p99.9/max), overruns, resident memory while running.
- *       tools/bench_rt.sh runs cyclictest beside it.
- *   bench_rt cost CYCLES                 compute time of rt_node_cycle alone
+ *       perf/rt_jitter.sh runs cyclictest beside it.
+ *   perf_rt cost CYCLES                 compute time of rt_node_cycle alone
  *       (virtual clock, default DBC, pedal every 10 cycles, all outputs),
  *       without and with the record's ring push, alternating, twice; then
  *       the record writer's cost per line (format + write(2)).
- *   bench_rt inout TRIALS PRIO [CYCLE_MS] pedal frame sent by the bench ->
+ *   perf_rt inout TRIALS PRIO [CYCLE_MS] pedal frame sent by the bench ->
  *       first HIL_Pressures1 frame at the bench that shows a pressure,
  *       each trial a fresh node at rest; CYCLE_MS overrides the
  *       GenMsgCycleTime of HIL_Pressures1 (default DBC: 5).
@@ -187,7 +187,7 @@ static int jitter(double seconds, int prio, int cpu, bool with_record)
     if (rec)
         printf("record: %llu frames passed, %llu written, %llu dropped\n", (unsigned long long)s->record_pushed,
                (unsigned long long)s->record_written, (unsigned long long)s->record_dropped);
-    /* machine-readable line for tools/bench_rt.sh */
+    /* machine-readable line for perf/rt_jitter.sh */
     printf("LAT %.0f %.0f %.0f %.1f\n", rt_hist_quantile_us(&s->latency, 0.5), rt_hist_quantile_us(&s->latency, 0.99),
            rt_hist_quantile_us(&s->latency, 0.999), (double)s->latency.max_ns / 1e3);
     if (rec)
@@ -419,6 +419,6 @@ int main(int argc, char **argv)
         return cost(atol(argv[2]));
     if (argc >= 3 && strcmp(argv[1], "inout") == 0)
         return inout(atoi(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : 0);
-    fprintf(stderr, "usage: bench_rt jitter SECONDS [PRIO [CPU [record]]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
+    fprintf(stderr, "usage: perf_rt jitter SECONDS [PRIO [CPU [record]]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
     return 2;
 }

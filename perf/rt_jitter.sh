@@ -3,10 +3,10 @@
 # (same period, priority, duration, in one run), cycle cost, input-to-output
 # latency, resident memory. Needs root for SCHED_FIFO and rt-tests
 # (apt-get install rt-tests) for cyclictest.
-#   bash tools/bench_rt.sh [SECONDS] [PRIO] [pin]
+#   bash perf/rt_jitter.sh [SECONDS] [PRIO] [pin]
 # With "pin", cyclictest runs on CPU 0 and our loop on CPU 1, "pinswap" the
 # other way round (to tell the loop's cost from one CPU's noise); else both float.
-# BENCH_RT_JITTER_ONLY=1 stops after the jitter comparison.
+# PERF_RT_JITTER_ONLY=1 stops after the jitter comparison.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
@@ -16,9 +16,9 @@ pin=${3:-}
 ct_aff=(); our_cpu=-1
 if [ "$pin" = pin ]; then ct_aff=(-a 0); our_cpu=1; fi
 if [ "$pin" = pinswap ]; then ct_aff=(-a 1); our_cpu=0; fi
-b=build/bench_rt
-[ -x "$b" ] || { echo "bench_rt: build first (cmake --build build)" >&2; exit 1; }
-command -v cyclictest >/dev/null || { echo "bench_rt: cyclictest not found (apt-get install rt-tests)" >&2; exit 1; }
+b=build/perf_rt
+[ -x "$b" ] || { echo "rt_jitter: build first (cmake --build build)" >&2; exit 1; }
+command -v cyclictest >/dev/null || { echo "rt_jitter: cyclictest not found (apt-get install rt-tests)" >&2; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -57,7 +57,7 @@ r99 = o[1] / c[1] if c[1] else float("inf")
 print("goal: our p99 within 1.2x of cyclictest's: %s (ratio %.2f)" % ("met" if r99 <= 1.2 else "NOT met", r99))
 PY
 
-[ "${BENCH_RT_JITTER_ONLY:-}" = 1 ] && exit 0
+[ "${PERF_RT_JITTER_ONLY:-}" = 1 ] && exit 0
 echo "== resident memory with --record (5 s)"
 "$b" jitter 5 "$prio" -1 record | grep -E "resident|record:"
 echo "== cycle cost (virtual clock, default DBC, full rate)"

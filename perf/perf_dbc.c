@@ -1,4 +1,4 @@
-/* bench_dbc: DBC parsing cost against file size.
+/* perf_dbc: DBC parsing cost against file size.
  *
  * Generates DBC texts with 1k, 8k and 32k messages (4 signals each, plus a
  * CM_ BO_, a BA_ BO_ and a VAL_ per message, so that references by ID are
@@ -8,13 +8,13 @@
  * 8k/1k time ratio near 8, 32k/1k near 32); the parser of a4cecc1 grew
  * quadratically (2.5 s at 8,000 messages).
  *
- * Usage: bench_dbc [RUNS]   (default 5) */
+ * Usage: perf_dbc [RUNS]   (default 5) */
 #define _POSIX_C_SOURCE 200809L /* clock_gettime */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "bench_util.h"
+#include "perf_util.h"
 #include "dbc.h"
 
 static char *make_text(unsigned n_msgs, size_t *len)
@@ -52,7 +52,7 @@ int main(int argc, char **argv)
 {
     int runs = argc > 1 ? atoi(argv[1]) : 5;
     if (runs < 1 || runs > 101) {
-        fprintf(stderr, "usage: bench_dbc [RUNS 1..101]\n");
+        fprintf(stderr, "usage: perf_dbc [RUNS 1..101]\n");
         return 2;
     }
     const unsigned sizes[] = {1000, 8000, 32000};
@@ -62,7 +62,7 @@ int main(int argc, char **argv)
         size_t len = 0;
         char *t = make_text(sizes[k], &len);
         if (!t) {
-            fprintf(stderr, "bench_dbc: out of memory\n");
+            fprintf(stderr, "perf_dbc: out of memory\n");
             return 1;
         }
         double v[101];
@@ -73,7 +73,7 @@ int main(int argc, char **argv)
             v[r] = bench_now_s() - t0;
             if (!db || db->n_messages != sizes[k] || db->n_warnings != 0 ||
                 db->messages[sizes[k] - 1].cycle_time_ms != 100) {
-                fprintf(stderr, "bench_dbc: parse of %u messages wrong: %s\n", sizes[k], db ? "content" : err.text);
+                fprintf(stderr, "perf_dbc: parse of %u messages wrong: %s\n", sizes[k], db ? "content" : err.text);
                 return 1;
             }
             dbc_free(db);

@@ -1,4 +1,4 @@
-/* bench_util.h — the timing helpers the benchmarks share. */
+/* perf_util.h — the timing helpers the benchmarks share. */
 #ifndef AIRBRAKE_BENCH_UTIL_H
 #define AIRBRAKE_BENCH_UTIL_H
 

@@ -1,5 +1,6 @@
 # perf/: micro-benchmarks of the layers (the model step, the rt cycle, DBC
 # parsing, diagnose). Programs that print figures; not run by ctest.
+# (The HIL test stand is bench/.)
 add_executable(perf_model perf_model.c)
 target_link_libraries(perf_model PRIVATE airbrake_model)
 set_target_properties(perf_model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

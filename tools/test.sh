@@ -11,7 +11,7 @@ echo "== tests (ASan+UBSan)"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -LE "no-sanitize|long"
 echo "== vcan bench (real SocketCAN; an emulated machine where this kernel has none)"
-bash tools/bench/run.sh all
+bash bench/run.sh all
 echo "== static analysis"
 bash tools/lint.sh
 bash tools/fuzz.sh 30

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""airbrake pedal against the bench's generator tools/bench/pedal.py: for every
-pedal profile tools/bench/run.sh makes, the candump log of `airbrake pedal`
+"""airbrake pedal against the bench's generator bench/pedal.py: for every
+pedal profile bench/run.sh makes, the candump log of `airbrake pedal`
 must be byte-identical to pedal.py's (time, ID, data: travel, counter,
 checksum).
 
@@ -46,10 +46,10 @@ def to_points(spec):
 
 def main():
     airbrake, src = sys.argv[1], sys.argv[2]
-    run_sh = open(os.path.join(src, "tools/bench/run.sh")).read()
+    run_sh = open(os.path.join(src, "bench/run.sh")).read()
     profiles = re.findall(r"\$P '([^']+)'", run_sh)
     if len(profiles) < 5:
-        sys.exit("pedal_vs_bench: found only %d profiles in tools/bench/run.sh" % len(profiles))
+        sys.exit("pedal_vs_bench: found only %d profiles in bench/run.sh" % len(profiles))
     tmp = tempfile.mkdtemp()
     bad, compared = [], 0
     cases = [(p, None) for p in profiles]
@@ -60,7 +60,7 @@ def main():
             print("skipped (bad_checksum frames are not a pedal profile): %s" % prof)
             continue
         ref = os.path.join(tmp, "ref.log")
-        subprocess.run(["python3", os.path.join(src, "tools/bench/pedal.py"), prof, "--log", ref], check=True,
+        subprocess.run(["python3", os.path.join(src, "bench/pedal.py"), prof, "--log", ref], check=True,
                        capture_output=True)
         if spec is None:
             csv = os.path.join(tmp, "p.csv")

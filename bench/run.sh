@@ -2,8 +2,8 @@
 # The vcan bench: the HIL node (airbrake hil) on a real SocketCAN vcan0,
 # driven and recorded with can-utils, checked on the host through the DBC.
 #
-#   bash tools/bench/run.sh [options] [SCENARIO...|all|main]
-#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 (tools/bench/scenarios/)
+#   bash bench/run.sh [options] [SCENARIO...|all|main]
+#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 (bench/scenarios/)
 #     all        every scenario (the default; what CI runs)
 #     main       apply only, with the pressure table/plot and response times (README's main job)
 #     --out DIR  where the recordings go [build/bench]
@@ -19,8 +19,8 @@
 # back through a raw virtio disk the guest writes a tar archive to.
 # Exit status: 0 all checks passed, 1 a check failed, 2 the bench could not run.
 set -euo pipefail
-top=$(cd "$(dirname "$0")/../.." && pwd)
-here="$top/tools/bench"
+top=$(cd "$(dirname "$0")/.." && pwd)
+here="$top/bench"
 out="$top/build/bench"
 build="$top/build"
 force_vm=0

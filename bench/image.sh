@@ -9,7 +9,7 @@
 # The project's own binaries are NOT in it: run.sh appends them as a second
 # cpio archive on every run (the kernel unpacks concatenated archives), so a
 # rebuild of airbrake never rebuilds this image.
-#   bash tools/bench/image.sh [--print-cache]
+#   bash bench/image.sh [--print-cache]
 # Cache: $AIRBRAKE_BENCH_CACHE or ~/.cache/airbrake-bench, then v<IMAGE_VERSION>/.
 # Delete it to rebuild.
 set -euo pipefail

@@ -3,7 +3,7 @@
 
   check.py --build BUILD --out OUT [--plot] SCENARIO...
 
-OUT/results/NAME/ holds what tools/bench/guest.sh recorded. Every recording
+OUT/results/NAME/ holds what bench/guest.sh recorded. Every recording
 is decoded through the DBC by `airbrake dbc decode` (dbc/airbrake.dbc); the
 references come from the offline tools of the same build: `airbrake response`
 and `airbrake sim` on the pedal profile's CSV (pedal.py), `airbrake replay` on
@@ -844,7 +844,7 @@ def main():
     ap.add_argument("--plot", action="store_true")
     ap.add_argument("scenarios", nargs="+")
     a = ap.parse_args()
-    top = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    top = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     tools = Tools(a.build, top)
     for name in a.scenarios:
         print("-- %s" % name)

@@ -19,7 +19,7 @@ if(NOT AIRBRAKE_SANITIZE)
   target_include_directories(alloc_count PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 endif()
 
-foreach(sub model dbc can rt tools indep)
+foreach(sub model dbc can rt diag tools indep)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -1,5 +1,5 @@
 /* cmd_diag.c — airbrake compare | diagnose | fit | synth: the model against
- * a measurement (tools/diag.h). */
+ * a measurement (diag/diag.h). */
 #include <errno.h>
 #include <stdarg.h>
 #include <math.h>

@@ -12,7 +12,7 @@ clang-tidy -p build --quiet --warnings-as-errors='*' "${srcs[@]}" 2>/dev/null
 echo "lint: cppcheck"
 cppcheck --quiet --error-exitcode=1 --enable=warning,portability,performance \
   --inline-suppr --suppress=missingIncludeSystem --std=c11 \
-  -I model -I dbc -I can -I rt -I tools "${srcs[@]}"
+  -I model -I dbc -I can -I rt -I diag -I tools "${srcs[@]}"
 # clang-format (.clang-format) on the lines this branch changed since it left
 # main, not on the whole tree: the tree predates the formatter.
 base=$(git merge-base HEAD main 2>/dev/null || git merge-base HEAD origin/main 2>/dev/null || true)

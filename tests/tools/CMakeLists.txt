@@ -1,34 +1,4 @@
+# tests of the airbrake command line (tools/)
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:airbrake>)
 
-airbrake_test(test_measure SOURCES test_measure.c LIBS airbrake_diag)
-airbrake_test(test_diagnose SOURCES test_diagnose.c LIBS airbrake_diag)
-# the hidden-effect matrix: every registry effect, both vehicles.  The
-# physical mode's run takes ~16 min here (its delivery lines make a
-# simulation ~30x dearer): label `long`, outside tools/test.sh and CI
-add_test(NAME test_diagnose_matrix COMMAND test_diagnose matrix thesis)
-add_test(NAME test_diagnose_matrix_physical COMMAND test_diagnose matrix physical)
-set_tests_properties(test_diagnose_matrix PROPERTIES LABELS no-sanitize)
-set_tests_properties(test_diagnose_matrix_physical PROPERTIES LABELS "no-sanitize;long" TIMEOUT 3600)
-# the guide's example effects, built from docs/effects.md itself
-include(${CMAKE_CURRENT_SOURCE_DIR}/guide_extract.cmake)
-guide_extract(${PROJECT_SOURCE_DIR}/docs/effects.md ${CMAKE_CURRENT_BINARY_DIR}/guide _guide_effects)
-airbrake_test(test_effect_guide SOURCES test_effect_guide.c ${_guide_effects} LIBS airbrake_diag)
-# four physical-mode diagnoses: minutes in the plain build, too slow for CI under ASan
-set_tests_properties(test_effect_guide PROPERTIES LABELS no-sanitize)
 add_test(NAME cli_stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stop.sh $<TARGET_FILE:airbrake>)
-
-# diagnose on measurements made by the independent implementation
-# (tests/indep, Python with numpy/scipy): active where tests/indep/cases.py exists
-if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
-  # CI: every kind of case once (--quick): verdicts and named effects gated; the
-  # interval coverage is printed but not gated there, because it is a known miss
-  # (3 of 7 true values inside their 95 % intervals: README).  The whole matrix
-  # (90 cases, `long`) gates both.
-  add_test(NAME test_diagnose_indep COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
-           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --quick
-           --report-intervals-only)
-  add_test(NAME test_diagnose_indep_full COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
-           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake>)
-  set_tests_properties(test_diagnose_indep PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)
-  set_tests_properties(test_diagnose_indep_full PROPERTIES LABELS "indep;no-sanitize;long" TIMEOUT 3600)
-endif()

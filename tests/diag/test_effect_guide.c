@@ -1,7 +1,7 @@
 /* test_effect_guide — docs/effects.md, done exactly as written.  The four
  * example effects of the page (one per kind: physics node, command, port,
  * measured output) are compiled from the page itself (CMake copies each
- * "/ * model/effects/NAME.c" block into NAME.c, tests/tools/guide_extract.cmake);
+ * "/ * model/effects/NAME.c" block into NAME.c, tests/diag/guide_extract.cmake);
  * this test registers them as step 2 says, checks each in both modes the
  * way test_effects checks the shipped ones, and then lets `diagnose` find
  * each one hidden at its test size in synthetic data: the error must fall. */

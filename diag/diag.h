@@ -36,8 +36,8 @@
  * an RMSE within 5 % of the best one's: both explain the data to about the
  * noise.
  */
-#ifndef AIRBRAKE_TOOLS_DIAG_H
-#define AIRBRAKE_TOOLS_DIAG_H
+#ifndef AIRBRAKE_DIAG_DIAG_H
+#define AIRBRAKE_DIAG_DIAG_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -3,8 +3,8 @@
  * over time with the model's phases shaded; tables of the figures.  Plots
  * are SVG drawn by gnuplot (Debian gnuplot-nox), embedded in one
  * self-contained HTML file. */
-#ifndef AIRBRAKE_TOOLS_REPORT_H
-#define AIRBRAKE_TOOLS_REPORT_H
+#ifndef AIRBRAKE_DIAG_REPORT_H
+#define AIRBRAKE_DIAG_REPORT_H
 
 #include "diag.h"
 

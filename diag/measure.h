@@ -39,8 +39,8 @@
  * rates); CSV channels share theirs.  Pressures are gauge, Pa.
  * Reading allocates; meas_free releases.  Not for the 1 kHz path.
  */
-#ifndef AIRBRAKE_TOOLS_MEASURE_H
-#define AIRBRAKE_TOOLS_MEASURE_H
+#ifndef AIRBRAKE_DIAG_MEASURE_H
+#define AIRBRAKE_DIAG_MEASURE_H
 
 #include <stddef.h>
 

@@ -6,7 +6,7 @@
 OUT/results/NAME/ holds what bench/guest.sh recorded. Every recording
 is decoded through the DBC by `airbrake dbc decode` (dbc/airbrake.dbc); the
 references come from the offline tools of the same build: `airbrake response`
-and `airbrake sim` on the pedal profile's CSV (pedal.py), `airbrake replay` on
+and `airbrake sim` on the pedal profile's CSV (from the played log), `airbrake replay` on
 the pedal log.
 
 Timing tolerance (tol_t). The bench differs from the offline model only in
@@ -420,6 +420,19 @@ def common(run, timeouts, tmo_s=0.5, intended=None):
 
 # ---------------------------------------------------------------- scenarios
 
+def log_pedal(path):
+    """(t, travel %) of the valid pedal frames of a pedal log the bench plays
+    (pedal_logs.sh): the profile as scheduled."""
+    out = []
+    for line in open(path):
+        ts, _, frame = line.split()
+        fid, d = frame.split("#")
+        b = bytes.fromhex(d)
+        if int(fid, 16) == PEDAL_ID and len(b) == 8 and sum(b[:7]) & 0xFF == b[7]:
+            out.append((float(ts.strip("()")), (b[2] | b[3] << 8) * 0.0025))
+    return out
+
+
 def staircase_csv(pedal, t_on, path):
     """The pedal as the node received it (kernel timestamps of its record) as
     a staircase CSV for airbrake response|sim, t = 0 at the onset."""
@@ -445,11 +458,14 @@ def check_apply(run, tools, out, plot):
     front = run.series(P1, "ChamberPressFront")
     rear = run.series(P1, "ChamberPressRear")
     ref = {}
-    # two references: the pedal profile as scheduled (pedal.py), and as the
+    # two references: the pedal profile as scheduled (the played log, pedal_logs.sh), and as the
     # node received it (its record), with the tolerance of each
     rcsv = os.path.join(out, "apply.received.csv")
     staircase_csv(pedal, t_on, rcsv)
-    for key, pcsv, received in (("profile", os.path.join(out, "apply.csv"), False), ("received", rcsv, True)):
+    played = log_pedal(os.path.join(out, "apply.log"))
+    pcsv0 = os.path.join(out, "apply.csv")
+    staircase_csv(played, onset(played), pcsv0)
+    for key, pcsv, received in (("profile", pcsv0, False), ("received", rcsv, True)):
         print("  reference: the pedal %s" % ("profile as scheduled" if not received else "as the node received it"))
         tol, t0 = tol_time(run, t_on, pedal, received=received)
         resp = tools.response(pcsv)

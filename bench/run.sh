@@ -63,20 +63,8 @@ mkdir -p "$stage/bench/bin" "$stage/bench/data" "$stage/bench/scenarios"
 cp "${bins[@]}" "$stage/bench/bin/"
 cp "$here"/scenarios/*.sh "$stage/bench/scenarios/"
 cp "$here/guest.sh" "$stage/bench/guest.sh"
-# pedal logs (profiles: see pedal.py); each also as the staircase CSV the offline model reads
-P="python3 $here/pedal.py"
-$P 'hold:level=0,time=0.5/ramp:to=100,time=0.2/hold:level=100,time=2/ramp:to=0,time=0.3/hold:level=0,time=1.5' \
-  --log "$stage/bench/data/apply.log" --csv "$out/apply.csv" > "$out/apply.pedal"
-$P 'hold:level=0,time=0.3/ramp:to=60,time=0.2/hold:level=60,time=1.5' --log "$stage/bench/data/timeout_a.log" >/dev/null
-$P 'hold:level=60,time=1.5/ramp:to=0,time=0.3/hold:level=0,time=0.5' --log "$stage/bench/data/timeout_b.log" >/dev/null
-$P 'hold:level=0,time=0.3/ramp:to=50,time=0.2/hold:level=50,time=8.5' \
-  --log "$stage/bench/data/steady.log" --csv "$out/steady.csv" >/dev/null
-$P 'hold:level=50,time=3' --log "$stage/bench/data/steady_short.log" >/dev/null
-$P 'hold:level=0,time=0.3/ramp:to=40,time=0.3/hold:level=40,time=1/ramp:to=80,time=0.2/hold:level=80,time=1/ramp:to=0,time=0.4/hold:level=0,time=1' \
-  --log "$stage/bench/data/replay.log" >/dev/null
-$P 'hold:level=0,time=0.3/ramp:to=80,time=0.2/hold:level=80,time=0.3/stuck:level=80,time=1/hold:level=80,time=1/ramp:to=0,time=0.3/hold:level=0,time=0.3' \
-  --log "$stage/bench/data/stuck.log" >/dev/null
-$P 'hold:level=0,time=0.3/ramp:to=60,time=0.2/hold:level=60,time=2.5' --log "$stage/bench/data/stall.log" >/dev/null
+# pedal logs: airbrake pedal, the --pedal grammar of response/sim (pedal_logs.sh)
+bash "$here/pedal_logs.sh" "$build/airbrake" "$stage/bench/data"
 python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.counts"
 cp "$stage/bench/data/"*.log "$out/"
 
@@ -168,7 +156,7 @@ check() {
   shift
   local args=()
   [ "$main" = 1 ] && args+=(--plot)
-  if [ "$dir" != "$out" ]; then cp "$out"/*.log "$out"/*.csv "$dir/"; fi
+  if [ "$dir" != "$out" ]; then cp "$out"/*.log "$dir/"; fi
   python3 "$here/check.py" --build "$build" --out "$dir" "${args[@]}" "$@"
 }
 verdicts() {  # verdicts DIR KIND SCENARIO...: the scenarios check.py judged KIND
@@ -207,7 +195,7 @@ if [ $rc = 0 ] && [ "${scen[*]}" = "${all[*]}" ]; then
     mkdir -p "$out/passing/results"
     cp -r "$out"/results/* "$out/passing/results/"
     cp -r "$out"/retry/results/* "$out/passing/results/"
-    cp "$out"/*.log "$out"/*.csv "$out/passing/"
+    cp "$out"/*.log "$out/passing/"
     src="$out/passing"
   fi
   python3 "$here/mutants.py" --build "$build" --out "$src" || rc=1

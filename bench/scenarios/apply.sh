@@ -1,5 +1,5 @@
 # A full brake application and release from a pedal log (data/apply.log,
-# pedal.py profile APPLY in run.sh): the node's pressures against the offline
+# pedal_logs.sh): the node's pressures against the offline
 # model of the same pedal (check.py apply).
 # --input-timeout-ms 500: canplayer under emulation delivers pedal frames up to
 # tens of ms late; the fail-safe is the timeout scenario's subject, not this one's.

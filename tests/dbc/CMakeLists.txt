@@ -55,7 +55,8 @@ add_test(NAME canlog_formats_xcheck
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/canlog_formats_xcheck.py $<TARGET_FILE:canlog_tool>)
 
 # airbrake pedal / drive (tools/cmd_pedal.c): the real-time sender through the
-# test transport, and the logs against the bench's pedal.py for its profiles.
+# test transport, and the bench's pedal logs (bench/pedal_logs.sh) frame by frame
+# against what its scenarios need.
 set(_pedal_libs airbrake_tools airbrake_rt airbrake_dbc airbrake_canlog)
 if(NOT AIRBRAKE_SANITIZE)
   list(APPEND _pedal_libs alloc_count)

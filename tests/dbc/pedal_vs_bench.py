@@ -1,15 +1,13 @@
 #!/usr/bin/python3
-"""airbrake pedal against the bench's generator bench/pedal.py: for every
-pedal profile bench/run.sh makes, the candump log of `airbrake pedal`
-must be byte-identical to pedal.py's (time, ID, data: travel, counter,
-checksum).
-
-pedal.py's segment grammar (hold/ramp, frame k = the level at the end of
-its 10 ms) is translated here into the one --pedal grammar: a csv: profile
-through the frame values (a ramp over n frames that starts at frame k0 is a
-line from ((k0-1) P, start) to ((k0+n-1) P, level)). The bench's main
-application is also given in the grammar's own words (ramp:at=...,hold=,
-release=) and must give the same log.
+"""The bench's pedal logs are what its scenarios need: bench/pedal_logs.sh
+(airbrake pedal, the one --pedal grammar, plus freeze_counter.py for the
+monitor's frozen counter) must write, for every log the scenarios play, the
+frames computed here independently from the scenario's plan: HIL_PedalCmd
+(extended ID 0x0CFF10F9) every 10 ms from t0 = 1700000000 s, PedalTravel raw
+= round(pct / 0.0025), PedalForce 0, the rolling counter 0..15 (frozen where
+the plan says, continuing from there), checksum = sum of bytes 0..6 mod 256
+(dbc/airbrake.dbc's comment). Frame k carries the level at the end of its
+10 ms; a ramp is linear from the previous level. Byte for byte.
 
 Usage: pedal_vs_bench.py AIRBRAKE SOURCE_DIR
 """
@@ -20,69 +18,83 @@ import sys
 import tempfile
 
 P = 0.010
+T0 = 1700000000.0
+PEDAL_ID = 0x0CFF10F9
+
+# (kind, level %, seconds) per scenario log (bench/scenarios/*.sh);
+# "stuck": the level held with the counter frozen after its first frame
+PLAN = {
+    "apply": [("hold", 0, 0.5), ("ramp", 100, 0.2), ("hold", 100, 2), ("ramp", 0, 0.3), ("hold", 0, 1.5)],
+    "timeout_a": [("hold", 0, 0.3), ("ramp", 60, 0.2), ("hold", 60, 1.5)],
+    "timeout_b": [("hold", 60, 1.5), ("ramp", 0, 0.3), ("hold", 0, 0.5)],
+    "steady": [("hold", 0, 0.3), ("ramp", 50, 0.2), ("hold", 50, 8.5)],
+    "steady_short": [("hold", 50, 3)],
+    "replay": [("hold", 0, 0.3), ("ramp", 40, 0.3), ("hold", 40, 1), ("ramp", 80, 0.2), ("hold", 80, 1),
+               ("ramp", 0, 0.4), ("hold", 0, 1)],
+    "stuck": [("hold", 0, 0.3), ("ramp", 80, 0.2), ("hold", 80, 0.3), ("stuck", 80, 1), ("hold", 80, 1),
+              ("ramp", 0, 0.3), ("hold", 0, 0.3)],
+    "stall": [("hold", 0, 0.3), ("ramp", 60, 0.2), ("hold", 60, 2.5)],
+}
 
 
-def to_points(spec):
-    pts, k, level = [], 0, 0.0
-    for part in spec.split("/"):
-        kind, _, args = part.partition(":")
-        kv = {a.split("=")[0]: float(a.split("=")[1]) for a in args.split(",") if a}
-        if kind == "hold":
-            n = int(round(kv["time"] / P))
-            level = kv["level"]
-            pts += [(k * P, level), ((k + n - 1) * P, level)]
-            k += n
-        elif kind == "ramp":
-            n = max(1, int(round(kv["time"] / P)))
-            if not pts:
-                pts.append(((k - 1) * P, level))
-            pts += [((k - 1) * P, level), ((k + n - 1) * P, kv["to"])]
-            level = kv["to"]
-            k += n
+def frames(plan):
+    """(pct, frozen) per 10 ms frame."""
+    out, level = [], 0.0
+    for kind, to, secs in plan:
+        n = max(1, int(round(secs / P)))
+        if kind == "ramp":
+            out += [(level + (to - level) * i / n, False) for i in range(1, n + 1)]
         else:
-            return None, k  # bad_checksum: frames the grammar does not make on purpose
-    return pts, k
+            out += [(float(to), kind == "stuck" and i > 0) for i in range(n)]
+        level = to
+    return out
+
+
+def expected_log(plan):
+    lines, ctr = [], -1
+    for k, (pct, frozen) in enumerate(frames(plan)):
+        if not frozen:
+            ctr += 1
+        raw = max(0, min(int(round(pct / 0.0025)), 0xFFFF))
+        b = [0, 0, raw & 0xFF, raw >> 8, ctr & 0x0F, 0, 0]
+        b.append(sum(b) & 0xFF)
+        lines.append("(%.6f) vcan0 %08X#%s" % (T0 + k * P, PEDAL_ID, bytes(b).hex().upper()))
+    return lines
 
 
 def main():
     airbrake, src = sys.argv[1], sys.argv[2]
-    run_sh = open(os.path.join(src, "bench/run.sh")).read()
-    profiles = re.findall(r"\$P '([^']+)'", run_sh)
-    if len(profiles) < 5:
-        sys.exit("pedal_vs_bench: found only %d profiles in bench/run.sh" % len(profiles))
     tmp = tempfile.mkdtemp()
-    bad, compared = [], 0
-    cases = [(p, None) for p in profiles]
-    cases.append((profiles[0], "ramp:at=0.49,time=0.2,level=100,hold=2,release=0.3"))
-    for prof, spec in cases:
-        pts, frames = to_points(prof)
-        if pts is None:
-            print("skipped (bad_checksum frames are not a pedal profile): %s" % prof)
+    r = subprocess.run(["bash", os.path.join(src, "bench/pedal_logs.sh"), airbrake, tmp], capture_output=True, text=True)
+    if r.returncode != 0:
+        print(r.stdout + r.stderr)
+        sys.exit("pedal_vs_bench: bench/pedal_logs.sh failed (exit %d)" % r.returncode)
+    made = sorted(f[:-4] for f in os.listdir(tmp) if f.endswith(".log"))
+    bad = []
+    if made != sorted(PLAN):
+        bad.append("logs made %s, planned %s" % (made, sorted(PLAN)))
+    played = set()
+    for f in os.listdir(os.path.join(src, "bench/scenarios")):
+        text = open(os.path.join(src, "bench/scenarios", f)).read()
+        played |= set(re.findall(r"\$DATA/(\w+)\.log", text)) - {"bad"}   # bad.log: badlog.py
+    if played != set(PLAN):
+        bad.append("the scenarios play %s, planned %s" % (sorted(played), sorted(PLAN)))
+    compared = 0
+    for name, plan in sorted(PLAN.items()):
+        path = os.path.join(tmp, name + ".log")
+        if not os.path.exists(path):
             continue
-        ref = os.path.join(tmp, "ref.log")
-        subprocess.run(["python3", os.path.join(src, "bench/pedal.py"), prof, "--log", ref], check=True,
-                       capture_output=True)
-        if spec is None:
-            csv = os.path.join(tmp, "p.csv")
-            with open(csv, "w") as f:
-                f.write("t_s,pedal_pct\n" + "".join("%.6f,%.10g\n" % pt for pt in pts))
-            spec = "csv:" + csv
-        ours = os.path.join(tmp, "ours.log")
-        p = subprocess.run([airbrake, "pedal", "--pedal", spec, "--duration", "%.3f" % (frames * P), "--out", ours],
-                           capture_output=True, text=True)
-        if p.returncode != 0:
-            bad.append("%s: airbrake pedal failed: %s" % (prof, p.stderr))
-            continue
-        a, b = open(ours).read().splitlines(), open(ref).read().splitlines()
+        a, b = open(path).read().splitlines(), expected_log(plan)
         diff = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
         if len(a) != len(b) or diff:
-            bad.append("%s (%s): %d vs %d frames, %d differ%s" % (prof, spec[:40], len(a), len(b), len(diff),
+            bad.append("%s: %d frames, %d planned, %d differ%s" % (name, len(a), len(b), len(diff),
                        ("; first: %s | %s" % (a[diff[0]], b[diff[0]])) if diff else ""))
+        else:
+            print("same %4d frames: %s" % (len(b), name))
         compared += len(b)
-        print("same %4d frames: %s%s" % (len(b), prof, "" if spec.startswith("csv:") else "  as  " + spec))
     for x in bad:
         print("MISMATCH", x)
-    print("pedal_vs_bench: %d profiles, %d frames compared" % (len(cases), compared))
+    print("pedal_vs_bench: %d logs, %d frames compared" % (len(PLAN), compared))
     return 1 if bad or compared == 0 else 0
 
 

@@ -52,7 +52,7 @@
  * ab_params.solver_substep_s (and shorter where the parameters are stiff:
  * ab_model_init estimates the stable step and refuses parameter sets that
  * would need more than AB_MAX_SUBSTEPS_PER_MS per millisecond), and locates every switching event (seat, hard
- * stop, valve switch) inside a sub-step by secant iteration, so contacts are
+ * stop, valve switch) inside a sub-step by Illinois regula falsi (a bracketed secant), so contacts are
  * inelastic and do not chatter.  The work per call is at most
  * ceil(dt/h_max) * (1 + AB_MAX_EVENTS_PER_SUBSTEP * (1 + AB_EVENT_ITER)) RK4 steps.
  */

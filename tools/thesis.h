@@ -1,5 +1,5 @@
 /* thesis.h — the thesis's published numbers beside this model's.
- * Source: ../shared/docs/thesis-notes.md "Numbers to reproduce" (thesis
+ * Source: docs/thesis-notes.md "Numbers to reproduce" (thesis
  * sections 5.1.1.2, 5.1.2.2, Tables 5.2, 5.4, 5.6). */
 #ifndef AIRBRAKE_TOOLS_THESIS_H
 #define AIRBRAKE_TOOLS_THESIS_H

@@ -44,7 +44,7 @@ static void test_bus_off(void **state)
     struct can_err_counters c;
     memset(&c, 0, sizeof c);
     struct can_frame f = err_frame(CAN_ERR_BUSOFF, NULL);
-    assert_int_equal(f.can_id, 0x20000040); /* as candump shows it (can-notes.md) */
+    assert_int_equal(f.can_id, 0x20000040); /* as candump shows it (docs/can-notes.md) */
     assert_int_equal(can_err_decode(&f, &c), 0);
     assert_int_equal(c.frames, 1);
     assert_int_equal(c.bus_off, 1);

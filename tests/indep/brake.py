@@ -2,7 +2,7 @@
 """brake.py -- a second, independent implementation of the air-brake physics.
 
 Written from the physics, not from the C code: the thesis (Guleryuz 2017,
-chapter 2, eqs. 2.1-2.28; Tables 5.1/5.3/5.5), ../shared/docs/thesis-notes.md
+chapter 2, eqs. 2.1-2.28; Tables 5.1/5.3/5.5), docs/thesis-notes.md
 (the reading that reproduces the thesis's tables), README.md, the comments of
 model/model.h and model/effect.h, and the parameter values of vehicles/*.ini.
 Its own integrator: scipy's solve_ivp (RK45) with located events for every

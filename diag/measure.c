@@ -12,9 +12,13 @@
 #include "canlog.h"
 #include "dbc.h"
 #include "dbc_map.h"
+#include "outputs.h"
 #include "rt.h" /* rt_default_dbc_text, rt_default_map_text: the built-in DBC and map */
 
-static const char *const stems[MEAS_NCH] = {"P_f", "P_r", "P_21", "P_22", "P_tank_f", "P_tank_r"};
+/* the model output each channel measures (model/outputs.h: its CSV stem is the channel's) */
+static const int ch_out[MEAS_NCH] = {AB_OUT_P_FRONT, AB_OUT_P_REAR, AB_OUT_P_21, AB_OUT_P_22, AB_OUT_P_TANK_FRONT,
+                                     AB_OUT_P_TANK_REAR};
+#define STEM(k) (ab_outputs[ch_out[k]].stem)
 static const char *const keys[MEAS_NCH] = {"front", "rear", "21", "22", "tank_front", "tank_rear"};
 /* other spellings of each channel's stem (compared case-insensitively) */
 static const char *const aliases[MEAS_NCH][3] = {
@@ -22,7 +26,15 @@ static const char *const aliases[MEAS_NCH][3] = {
     {"p_22", "port22", "P22"},       {"p_tank_front", "tank_f", "tank_front"}, {"p_tank_rear", "tank_r", "tank_rear"},
 };
 
-const char *meas_ch_name(int k) { return k >= 0 && k < MEAS_NCH ? stems[k] : "?"; }
+/* The channel that measures output quantity q (AB_OUT_*), or -1. */
+static int ch_of_quantity(int q)
+{
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (ch_out[k] == q) return k;
+    return -1;
+}
+
+const char *meas_ch_name(int k) { return k >= 0 && k < MEAS_NCH ? STEM(k) : "?"; }
 const char *meas_ch_key(int k) { return k >= 0 && k < MEAS_NCH ? keys[k] : "?"; }
 
 ab_circuit meas_ch_circuit(int k)
@@ -32,20 +44,13 @@ ab_circuit meas_ch_circuit(int k)
 
 double meas_ch_value(const ab_output *o, int k)
 {
-    switch (k) {
-    case MEAS_FRONT: return o->p_front_pa;
-    case MEAS_REAR: return o->p_rear_pa;
-    case MEAS_21: return o->p_21_pa;
-    case MEAS_22: return o->p_22_pa;
-    case MEAS_TANK_F: return o->p_tank_front_pa;
-    default: return o->p_tank_rear_pa;
-    }
+    return ab_output_value(o, ch_out[k >= 0 && k < MEAS_NCH ? k : MEAS_TANK_R]);
 }
 
 static int stem_channel(const char *s)
 {
     for (int k = 0; k < MEAS_NCH; k++) {
-        if (strcasecmp(s, stems[k]) == 0 || strcasecmp(s, keys[k]) == 0) return k;
+        if (strcasecmp(s, STEM(k)) == 0 || strcasecmp(s, keys[k]) == 0) return k;
         for (int a = 0; a < 3; a++)
             if (strcasecmp(s, aliases[k][a]) == 0) return k;
     }
@@ -373,7 +378,7 @@ int meas_read_csv_buf(const char *buf, size_t len, const char *src, const meas_m
                 for (int c2 = 0; c2 < c; c2++)
                     if (use[c2].channel == k) {
                         snprintf(err, errlen, "%s:%u: column %d '%s': channel %s already read from column %d '%s'", src,
-                                 lineno, c + 1, cell, stems[k], c2 + 1, head[c2]);
+                                 lineno, c + 1, cell, STEM(k), c2 + 1, head[c2]);
                         goto fail;
                     }
                 (void)explicit_map;
@@ -493,12 +498,7 @@ int meas_read_csv(const char *path, const meas_map *map, measurement *m, char *e
 
 /* ---- candump + DBC ---- */
 
-static const dbc_quantity out_q[] = {
-    {"p_front_pa", "Pa"}, {"p_rear_pa", "Pa"},       {"p_21_pa", "Pa"},  {"p_22_pa", "Pa"},
-    {"p_tank_front_pa", "Pa"}, {"p_tank_rear_pa", "Pa"}, {"p_control_pa", "Pa"}, {"x_front_m", "m"},
-    {"x_rear_m", "m"},
-};
-static const dbc_quantity in_q[] = {{"pedal_travel_pct", "%"}, {"pedal_force_n", "N"}};
+/* the quantities a map may bind are the rt node's (model/outputs.h): a map the node takes is one this takes */
 
 int meas_read_candump(const char *log_path, const char *dbc_path, const char *map_path, measurement *m, char *err,
                       size_t errlen)
@@ -511,9 +511,9 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
                                              "dbc/airbrake.dbc (built in)", &de);
     if (!db) { snprintf(err, errlen, "%s", de.text); return -1; }
     dbc_map *map =
-        map_path ? dbc_map_parse_file(map_path, db, in_q, 2, out_q, sizeof out_q / sizeof out_q[0], &de)
+        map_path ? dbc_map_parse_file(map_path, db, rt_input_quantities, RT_IN_COUNT, rt_output_quantities, RT_OUT_COUNT, &de)
                  : dbc_map_parse_string(rt_default_map_text, strlen(rt_default_map_text), "dbc/airbrake.map (built in)",
-                                        db, in_q, 2, out_q, sizeof out_q / sizeof out_q[0], &de);
+                                        db, rt_input_quantities, RT_IN_COUNT, rt_output_quantities, RT_OUT_COUNT, &de);
     if (!map) { snprintf(err, errlen, "%s", de.text); dbc_free(db); return -1; }
     canlog_error le = {0};
     canlog_fmt lf = canlog_fmt_of_path(log_path, NULL); /* .asc: Vector ASC; else candump -L */
@@ -540,7 +540,7 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
         double t = (double)(int64_t)(fr.ts_sec - sec0) + 1e-6 * ((double)fr.ts_usec - (double)usec0);
         for (size_t b = 0; b < nb; b++) {
             const dbc_binding *bd = &map->bindings[b];
-            if (bd->dir != DBC_MAP_OUTPUT || bd->msg != msg || bd->quantity >= MEAS_NCH) continue;
+            if (bd->dir != DBC_MAP_OUTPUT || bd->msg != msg || ch_of_quantity((int)bd->quantity) < 0) continue;
             double v;
             if (dbc_signal_decode(bd->sig, fr.frame.data, fr.frame.len, &v) != DBC_OK) continue;
             if (per[b].n && !(t > per[b].t_s[per[b].n - 1])) {
@@ -561,7 +561,7 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
     for (int k = 0; rc == 0 && k < MEAS_NCH; k++) {
         for (size_t b = 0; b < nb; b++) {
             const dbc_binding *bd = &map->bindings[b];
-            if (bd->dir != DBC_MAP_OUTPUT || (int)bd->quantity != k || per[b].n < 2) continue;
+            if (bd->dir != DBC_MAP_OUTPUT || (int)bd->quantity != ch_out[k] || per[b].n < 2) continue;
             m->ch[k] = per[b];
             m->ch[k].present = 1;
             snprintf(m->ch[k].column, sizeof m->ch[k].column, "%s.%s", bd->msg->name, bd->sig->name);

@@ -11,7 +11,7 @@ find_library(INIH_LIBRARY inih REQUIRED)
 # every effects/*.c is built: a new effect is its file plus one line in effects.c
 file(GLOB _effect_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/effects/*.c)
 add_library(airbrake_model STATIC
-  core.c params.c units.c effects.c vehicle.c response.c dynamics.c ebs.c
+  core.c params.c units.c effects.c vehicle.c response.c dynamics.c ebs.c outputs.c
   ${_effect_sources}
   ${_vehicles_c})
 target_include_directories(airbrake_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -198,6 +198,7 @@
 #include "dbc.h"
 #include "dbc_map.h"
 #include "model.h"
+#include "outputs.h"
 #include "transport.h"
 
 #define RT_DEFAULT_PERIOD_US 1000u
@@ -221,10 +222,12 @@ typedef enum rt_catchup {
 
 /* Model quantities the map file may name (dbc_map.h), with their SI units. */
 enum { RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N, RT_IN_COUNT };
+/* The outputs: every line of model/outputs.h (RT_OUT_P_22 = AB_OUT_P_22, ...). */
 enum {
-    RT_OUT_P_FRONT, RT_OUT_P_REAR, RT_OUT_P_21, RT_OUT_P_22, RT_OUT_P_CONTROL,
-    RT_OUT_P_TANK_FRONT, RT_OUT_P_TANK_REAR, RT_OUT_X_FRONT, RT_OUT_X_REAR, RT_OUT_X_RELAY,
-    RT_OUT_T, RT_OUT_COUNT
+#define RT_OUT_ENUM_(id, ...) RT_OUT_##id = AB_OUT_##id,
+    AB_OUTPUTS(RT_OUT_ENUM_)
+#undef RT_OUT_ENUM_
+    RT_OUT_COUNT = AB_OUT_COUNT
 };
 extern const dbc_quantity rt_input_quantities[RT_IN_COUNT];
 extern const dbc_quantity rt_output_quantities[RT_OUT_COUNT];

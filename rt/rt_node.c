@@ -16,12 +16,9 @@ const dbc_quantity rt_input_quantities[RT_IN_COUNT] = {
 };
 
 const dbc_quantity rt_output_quantities[RT_OUT_COUNT] = {
-    [RT_OUT_P_FRONT] = {"p_front_pa", "Pa"},         [RT_OUT_P_REAR] = {"p_rear_pa", "Pa"},
-    [RT_OUT_P_21] = {"p_21_pa", "Pa"},               [RT_OUT_P_22] = {"p_22_pa", "Pa"},
-    [RT_OUT_P_CONTROL] = {"p_control_pa", "Pa"},     [RT_OUT_P_TANK_FRONT] = {"p_tank_front_pa", "Pa"},
-    [RT_OUT_P_TANK_REAR] = {"p_tank_rear_pa", "Pa"}, [RT_OUT_X_FRONT] = {"x_front_m", "m"},
-    [RT_OUT_X_REAR] = {"x_rear_m", "m"},             [RT_OUT_X_RELAY] = {"x_relay_m", "m"},
-    [RT_OUT_T] = {"t_s", "s"},
+#define RT_OUT_Q_(id, field, unit, ...) [RT_OUT_##id] = {#field, unit},
+    AB_OUTPUTS(RT_OUT_Q_)
+#undef RT_OUT_Q_
 };
 
 void rt_config_defaults(rt_config *c)
@@ -39,24 +36,6 @@ void rt_config_defaults(rt_config *c)
     c->rate_min_pct = 0;   /* off: see rt.h, input monitor */
     c->record_ifname = "vcan0";
     c->record_flush_ms = 20;
-}
-
-static double out_value(const ab_output *o, int q)
-{
-    switch (q) {
-    case RT_OUT_P_FRONT: return o->p_front_pa;
-    case RT_OUT_P_REAR: return o->p_rear_pa;
-    case RT_OUT_P_21: return o->p_21_pa;
-    case RT_OUT_P_22: return o->p_22_pa;
-    case RT_OUT_P_CONTROL: return o->p_control_pa;
-    case RT_OUT_P_TANK_FRONT: return o->p_tank_front_pa;
-    case RT_OUT_P_TANK_REAR: return o->p_tank_rear_pa;
-    case RT_OUT_X_FRONT: return o->x_front_m;
-    case RT_OUT_X_REAR: return o->x_rear_m;
-    case RT_OUT_X_RELAY: return o->x_relay_m;
-    case RT_OUT_T: return o->t_s;
-    default: return 0.0;
-    }
 }
 
 static bool ends_with(const char *s, const char *suffix)
@@ -588,7 +567,7 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
     ab_model_output(&n->model, &o);
     double qv[RT_OUT_COUNT];
     for (int q = 0; q < RT_OUT_COUNT; q++)
-        qv[q] = out_value(&o, q);
+        qv[q] = ab_output_value(&o, q);
     if (n->scn.n_faults > 0)
         rt_fault_outputs(n, qv);
     for (int i = 0; i < n->n_tx; i++) {

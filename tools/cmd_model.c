@@ -7,6 +7,7 @@
 
 #include "cli.h"
 #include "dynamics.h"
+#include "outputs.h"
 #include "commands.h"
 #include "params.h"
 #include "response.h"
@@ -67,11 +68,13 @@ static void csv_row(void *user, const ab_output *o)
     csv_sink *s = user;
     FILE *f = s->f;
     double pv = ab_pedal_at(s->pd, o->t_s);
-    fprintf(f, "%.6f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%u", o->t_s,
-            s->pd->source == AB_PEDAL_FORCE ? pv : 100.0 * pv, o->p_front_pa / 1e5, o->p_rear_pa / 1e5, o->p_21_pa / 1e5, o->p_22_pa / 1e5,
-            o->p_control_pa / 1e5, o->p_tank_front_pa / 1e5, o->p_tank_rear_pa / 1e5, o->x_front_m * 1e3,
-            o->x_rear_m * 1e3, o->x_relay_m * 1e3, o->w_front_kg_s, o->w_rear_kg_s, o->w_control_kg_s, o->m_air_kg,
-            o->m_exhausted_kg, o->m_charged_kg, o->flags);
+    /* the columns of model/outputs.h, the pedal after t_s, flags last */
+    for (int k = 0; k < AB_OUT_COUNT; k++) {
+        if (k) fputc(',', f);
+        fprintf(f, ab_outputs[k].fmt, ab_output_value(o, k) * ab_outputs[k].mul / ab_outputs[k].div);
+        if (k == AB_OUT_T) fprintf(f, ",%.4f", s->pd->source == AB_PEDAL_FORCE ? pv : 100.0 * pv);
+    }
+    fprintf(f, ",%u", o->flags);
     if (s->dyn) sim_dyn_row(f, s->dyn, o, s->dt_s);
     fputc('\n', f);
 }
@@ -106,9 +109,11 @@ int airbrake_cmd_sim(int argc, char **argv)
             o.mode == AB_MODE_THESIS ? " (thesis convention: 0-based states)" : "");
     static ab_pedal pd;
     if (get_pedal(&o, o.mode, &pd, "sim")) { if (f != stdout) fclose(f); return 2; }
-    fprintf(f, "t_s,%s,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_control_bar,P_tank_f_bar,P_tank_r_bar,x_f_mm,x_r_mm,"
-               "x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,m_air_kg,m_vented_kg,m_charged_kg,flags%s\n", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct",
-            speed ? sim_dyn_header : "");
+    for (int k = 0; k < AB_OUT_COUNT; k++) {
+        fprintf(f, "%s%s_%s", k ? "," : "", ab_outputs[k].stem, ab_outputs[k].csv_unit);
+        if (k == AB_OUT_T) fprintf(f, ",%s", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct");
+    }
+    fprintf(f, ",flags%s\n", speed ? sim_dyn_header : "");
     csv_sink s = {.f = f, .pd = &pd, .dyn = speed ? &dyn : NULL, .dt_s = o.dt_s};
     ab_run_result r;
     char err[512];

@@ -30,3 +30,6 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
   set_tests_properties(test_diagnose_indep PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)
   set_tests_properties(test_diagnose_indep_full PROPERTIES LABELS "indep;no-sanitize;long" TIMEOUT 3600)
 endif()
+
+# the one table of model outputs (model/outputs.h) and its views: rt quantities, measurement channels
+airbrake_test(test_outputs SOURCES test_outputs.c LIBS airbrake_diag)

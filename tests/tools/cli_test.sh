@@ -36,7 +36,7 @@ check thesis 0 'DP5 +response time rear' -- "$ab" thesis
 check effect 0 'front +0\.8[0-9]+' -- "$ab" response --mode thesis --vehicle prototype --effect lining_wear:circuit=front,extra_stroke=6mm
 check set 0 'front +0\.[0-9]+' -- "$ab" response --vehicle prototype --set front_chamber.area=0.0129m2 --set front_chamber.volume0=0.2L --set front_chamber.volume_max=0.7L
 check sim 0 'steps to' -- "$ab" sim --out "$tmp/t.csv"
-check sim-header 0 '^t_s,pedal_pct,P_f_bar,P_r_bar,P_21_bar,P_22_bar' -- sed -n 2p "$tmp/t.csv"
+check sim-header 0 '^t_s,pedal_pct,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_control_bar,P_tank_f_bar,P_tank_r_bar,x_f_mm,x_r_mm,x_rv_mm,w_f_kg_s,w_rv_kg_s,w_r_kg_s,m_air_kg,m_vented_kg,m_charged_kg,flags$' -- sed -n 2p "$tmp/t.csv"
 check sim-rows 0 '^2003$' -- sh -c "wc -l < '$tmp/t.csv'"
 check bad-vehicle 2 "vehicle 'nosuch': not a built-in vehicle" -- "$ab" response --vehicle nosuch
 check bad-set 2 'unknown parameter .front_chamber.areaa.' -- "$ab" response --set front_chamber.areaa=1

@@ -1,6 +1,7 @@
 /* Map file parser and unit binder (see dbc_map.h). */
 #include "dbc_map.h"
 #include "dbc_internal.h"
+#include "units.h"
 
 #include <errno.h>
 #include <stdarg.h>
@@ -8,61 +9,33 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct unit_row {
-    const char *si;
-    const char *unit;
-    double factor;
-} unit_row;
-
-static const unit_row k_units[] = {
-    {"Pa", "Pa", 1.0},   {"Pa", "kPa", 1e3},  {"Pa", "MPa", 1e6},  {"Pa", "bar", 1e5},
-    {"Pa", "mbar", 1e2}, {"Pa", "psi", 6894.757293168361},
-    {"m", "m", 1.0},     {"m", "cm", 1e-2},   {"m", "mm", 1e-3},   {"m", "um", 1e-6},
-    {"%", "%", 1.0},
-    {"N", "N", 1.0},     {"N", "kN", 1e3},    {"N", "daN", 10.0},
-    {"s", "s", 1.0},     {"s", "ms", 1e-3},   {"s", "us", 1e-6},
-};
-
-/* "Pa, kPa, MPa, ..." for a given SI unit */
-static void units_of(const char *si, char *buf, size_t n)
-{
-    size_t k = 0;
-    buf[0] = '\0';
-    for (size_t i = 0; i < sizeof k_units / sizeof k_units[0]; i++) {
-        if (strcmp(k_units[i].si, si) == 0) {
-            int w = snprintf(buf + k, n - k, "%s%s", k ? ", " : "", k_units[i].unit);
-            if (w < 0 || (size_t)w >= n - k) {
-                return;
-            }
-            k += (size_t)w;
-        }
-    }
-}
-
+/* The units are model/units.h's: a quantity's SI unit names a dimension
+ * whose units are pure scales (not temperature: degC has an offset). */
 int dbc_unit_factor(const char *dbc_unit, const char *si_unit, double *si_per_unit, char *why, size_t why_len)
 {
-    char valid[160];
     if (!dbc_unit || !si_unit || !si_per_unit) {
         if (why && why_len) {
             (void)snprintf(why, why_len, "missing argument");
         }
         return 0;
     }
-    units_of(si_unit, valid, sizeof valid);
-    if (!valid[0]) {
+    int dim = ab_dim_of_si(si_unit);
+    double scale = 0;
+    double offset = 0;
+    if (dim < 0 || dim == AB_DIM_TEMPERATURE || dim == AB_DIM_NONE) {
         if (why && why_len) {
-            (void)snprintf(why, why_len, "'%s' is not a supported SI unit (Pa, m, %%, N, s)", si_unit);
+            (void)snprintf(why, why_len, "'%s' is not a supported SI unit (Pa, m, %%, N, s, kg, kg/s, m2, m3, ...)",
+                           si_unit);
         }
         return 0;
     }
-    for (size_t i = 0; i < sizeof k_units / sizeof k_units[0]; i++) {
-        if (strcmp(k_units[i].si, si_unit) == 0 && strcmp(k_units[i].unit, dbc_unit) == 0) {
-            *si_per_unit = k_units[i].factor;
-            return 1;
-        }
+    if (ab_unit_find((ab_dim)dim, dbc_unit, 0, &scale, &offset) == 0 && offset == 0) {
+        *si_per_unit = scale;
+        return 1;
     }
     if (why && why_len) {
-        (void)snprintf(why, why_len, "unit \"%.40s\" cannot be converted to %s (valid: %s)", dbc_unit, si_unit, valid);
+        (void)snprintf(why, why_len, "unit \"%.40s\" cannot be converted to %s (valid: %s)", dbc_unit, si_unit,
+                       ab_dim_units((ab_dim)dim));
     }
     return 0;
 }

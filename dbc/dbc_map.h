@@ -24,7 +24,8 @@
  *
  * Units (DBC unit string, exact spelling -> SI):
  *   pressure "Pa":  Pa 1, kPa 1e3, MPa 1e6, bar 1e5, mbar 1e2,
- *                   psi 6894.757293168361 (lbf/in^2 = 0.45359237 kg * 9.80665 m/s^2 / (0.0254 m)^2)
+ *                   psi 6894.757293168361 (lbf/in^2 = 0.45359237 kg * 9.80665 m/s^2 / (0.0254 m)^2);
+ *                   the table is model/units.h's
  *   length   "m":   m 1, cm 1e-2, mm 1e-3, um 1e-6
  *   ratio    "%":   % 1
  *   force    "N":   N 1, kN 1e3, daN 10

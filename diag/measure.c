@@ -12,12 +12,13 @@
 #include "canlog.h"
 #include "dbc.h"
 #include "dbc_map.h"
+#include "units.h"
 #include "outputs.h"
 #include "rt.h" /* rt_default_dbc_text, rt_default_map_text: the built-in DBC and map */
 
 /* the model output each channel measures (model/outputs.h: its CSV stem is the channel's) */
-static const int ch_out[MEAS_NCH] = {AB_OUT_P_FRONT, AB_OUT_P_REAR, AB_OUT_P_21, AB_OUT_P_22, AB_OUT_P_TANK_FRONT,
-                                     AB_OUT_P_TANK_REAR};
+static const int ch_out[MEAS_NCH] = {AB_OUT_P_FRONT, AB_OUT_P_REAR,       AB_OUT_P_21,
+                                     AB_OUT_P_22,    AB_OUT_P_TANK_FRONT, AB_OUT_P_TANK_REAR};
 #define STEM(k) (ab_outputs[ch_out[k]].stem)
 static const char *const keys[MEAS_NCH] = {"front", "rear", "21", "22", "tank_front", "tank_rear"};
 /* other spellings of each channel's stem (compared case-insensitively) */
@@ -30,7 +31,8 @@ static const char *const aliases[MEAS_NCH][3] = {
 static int ch_of_quantity(int q)
 {
     for (int k = 0; k < MEAS_NCH; k++)
-        if (ch_out[k] == q) return k;
+        if (ch_out[k] == q)
+            return k;
     return -1;
 }
 
@@ -50,7 +52,8 @@ double meas_ch_value(const ab_output *o, int k)
 static int stem_channel(const char *s)
 {
     for (int k = 0; k < MEAS_NCH; k++) {
-        if (strcasecmp(s, STEM(k)) == 0 || strcasecmp(s, keys[k]) == 0) return k;
+        if (strcasecmp(s, STEM(k)) == 0 || strcasecmp(s, keys[k]) == 0)
+            return k;
         for (int a = 0; a < 3; a++)
             if (strcasecmp(s, aliases[k][a]) == 0) return k;
     }
@@ -82,13 +85,24 @@ int meas_map_add(meas_map *map, const char *spec, char *err, size_t errlen)
 
 /* ---- units ---- */
 
-typedef struct unit_def { const char *name; double pa; int absolute; } unit_def;
+/* the DAQ spellings: gauge or absolute, each a pressure unit of model/units.h */
+typedef struct unit_def {
+    const char *name, *unit;
+    int absolute;
+} unit_def;
 static const unit_def units[] = {
-    {"bar", 1e5, 0},   {"barg", 1e5, 0},  {"bara", 1e5, 1},   {"bar(a)", 1e5, 1}, {"bar abs", 1e5, 1},
-    {"bar(g)", 1e5, 0}, {"mbar", 1e2, 0}, {"kpa", 1e3, 0},    {"kpa(a)", 1e3, 1}, {"kpaa", 1e3, 1},
-    {"kpa abs", 1e3, 1}, {"pa", 1.0, 0},  {"mpa", 1e6, 0},    {"psi", 6894.757293168361, 0},
-    {"psig", 6894.757293168361, 0},       {"psia", 6894.757293168361, 1},
+    {"bar", "bar", 0},     {"barg", "bar", 0},   {"bara", "bar", 1},    {"bar(a)", "bar", 1},
+    {"bar abs", "bar", 1}, {"bar(g)", "bar", 0}, {"mbar", "mbar", 0},   {"kpa", "kPa", 0},
+    {"kpa(a)", "kPa", 1},  {"kpaa", "kPa", 1},   {"kpa abs", "kPa", 1}, {"pa", "Pa", 0},
+    {"mpa", "MPa", 0},     {"psi", "psi", 0},    {"psig", "psi", 0},    {"psia", "psi", 1},
 };
+
+static double unit_pa(const unit_def *u)
+{
+    double scale = 1e5, offset = 0;
+    (void)ab_unit_find(AB_DIM_PRESSURE, u->unit, 0, &scale, &offset); /* every row names a pressure unit of the table */
+    return scale;
+}
 #define UNIT_LIST "bar, barg, bara, bar(a), mbar, kPa, kPa(a), Pa, MPa, psi, psig, psia"
 
 static const unit_def *find_unit(const char *s)
@@ -383,7 +397,7 @@ int meas_read_csv_buf(const char *buf, size_t len, const char *src, const meas_m
                     }
                 (void)explicit_map;
                 use[c].channel = k;
-                use[c].scale = u ? u->pa : 1e5;
+                use[c].scale = u ? unit_pa(u) : 1e5;
                 use[c].offset = (u && u->absolute) ? -MEAS_ATM_PA : 0.0;
                 m->ch[k].present = 1;
                 snprintf(m->ch[k].column, sizeof m->ch[k].column, "%s", cell);
@@ -511,7 +525,8 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
                                              "dbc/airbrake.dbc (built in)", &de);
     if (!db) { snprintf(err, errlen, "%s", de.text); return -1; }
     dbc_map *map =
-        map_path ? dbc_map_parse_file(map_path, db, rt_input_quantities, RT_IN_COUNT, rt_output_quantities, RT_OUT_COUNT, &de)
+        map_path ? dbc_map_parse_file(map_path, db, rt_input_quantities, RT_IN_COUNT, rt_output_quantities,
+                                      RT_OUT_COUNT, &de)
                  : dbc_map_parse_string(rt_default_map_text, strlen(rt_default_map_text), "dbc/airbrake.map (built in)",
                                         db, rt_input_quantities, RT_IN_COUNT, rt_output_quantities, RT_OUT_COUNT, &de);
     if (!map) { snprintf(err, errlen, "%s", de.text); dbc_free(db); return -1; }
@@ -540,7 +555,8 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
         double t = (double)(int64_t)(fr.ts_sec - sec0) + 1e-6 * ((double)fr.ts_usec - (double)usec0);
         for (size_t b = 0; b < nb; b++) {
             const dbc_binding *bd = &map->bindings[b];
-            if (bd->dir != DBC_MAP_OUTPUT || bd->msg != msg || ch_of_quantity((int)bd->quantity) < 0) continue;
+            if (bd->dir != DBC_MAP_OUTPUT || bd->msg != msg || ch_of_quantity((int)bd->quantity) < 0)
+                continue;
             double v;
             if (dbc_signal_decode(bd->sig, fr.frame.data, fr.frame.len, &v) != DBC_OK) continue;
             if (per[b].n && !(t > per[b].t_s[per[b].n - 1])) {
@@ -561,7 +577,8 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
     for (int k = 0; rc == 0 && k < MEAS_NCH; k++) {
         for (size_t b = 0; b < nb; b++) {
             const dbc_binding *bd = &map->bindings[b];
-            if (bd->dir != DBC_MAP_OUTPUT || (int)bd->quantity != ch_out[k] || per[b].n < 2) continue;
+            if (bd->dir != DBC_MAP_OUTPUT || (int)bd->quantity != ch_out[k] || per[b].n < 2)
+                continue;
             m->ch[k] = per[b];
             m->ch[k].present = 1;
             snprintf(m->ch[k].column, sizeof m->ch[k].column, "%s.%s", bd->msg->name, bd->sig->name);

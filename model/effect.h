@@ -88,12 +88,7 @@
 #define AIRBRAKE_EFFECT_H
 
 #include "model.h"
-
-typedef enum ab_dim {
-    AB_DIM_NONE, AB_DIM_PRESSURE, AB_DIM_VOLUME, AB_DIM_AREA, AB_DIM_LENGTH,
-    AB_DIM_MASS, AB_DIM_FORCE, AB_DIM_DAMPING, AB_DIM_STIFFNESS, AB_DIM_TIME,
-    AB_DIM_TEMPERATURE, AB_DIM_GAS_CONSTANT, AB_DIM_COUNT, AB_DIM_MASS_FLOW,
-} ab_dim;
+#include "units.h" /* ab_dim, ab_parse_quantity */
 
 typedef struct ab_effect_param {
     const char *name;
@@ -229,12 +224,5 @@ int ab_effect_format(const ab_effect_inst *e, char *buf, size_t len);
 
 /* Does the instance act on this node? */
 int ab_effect_on_node(const ab_effect_inst *e, int node);
-
-/* Units (model/units.c): parses "18 L", "7.427 bar", "15 mm2", "1.2e-3"
- * (a bare number is SI) for a dimension.  Returns 0, or -1 with a message
- * listing the units accepted for that dimension. */
-int ab_parse_quantity(const char *text, ab_dim dim, double *si, char *err, size_t errlen);
-const char *ab_dim_units(ab_dim dim);   /* "Pa, kPa, MPa, bar, mbar, psi" */
-const char *ab_dim_si(ab_dim dim);      /* "Pa" */
 
 #endif

@@ -17,9 +17,11 @@
 #define AIRBRAKE_MODEL_OUTPUTS_H
 
 #include <stddef.h>
+#include <string.h>
 
 #include "model.h"
 
+/* clang-format off */
 #define AB_OUTPUTS(X)                                                                \
     X(T,            t_s,             "s",    "t",         "s",    1.0, 1.0, "%.6f")  \
     X(P_FRONT,      p_front_pa,      "Pa",   "P_f",       "bar",  1.0, 1e5, "%.6f")  \
@@ -45,6 +47,7 @@ enum {
 #undef AB_OUT_ENUM_
     AB_OUT_COUNT
 };
+/* clang-format on */
 
 typedef struct ab_output_info {
     const char *name;     /* quantity: "p_front_pa" */
@@ -61,7 +64,9 @@ extern const ab_output_info ab_outputs[AB_OUT_COUNT];
 /* The output k (AB_OUT_*) of o, SI.  No allocation (the 1 kHz path uses it). */
 static inline double ab_output_value(const ab_output *o, int k)
 {
-    return *(const double *)((const char *)o + ab_outputs[k].offset);
+    double v;
+    memcpy(&v, (const char *)o + ab_outputs[k].offset, sizeof v);
+    return v;
 }
 
 /* Index of the output whose quantity name or sim column stem is s, or -1. */

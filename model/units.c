@@ -1,36 +1,81 @@
-/* units.c — physical quantities with units in text ("18 L", "7.427 bar"). */
+/* units.c — the one table of units and quantities with units in text ("18 L", "7.427 bar"); units.h. */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
-#include "effect.h"
+#include "units.h"
 
 typedef struct unit { ab_dim dim; const char *name; double scale, offset; } unit;
 
 /* si = value * scale + offset */
 static const unit units[] = {
-    {AB_DIM_PRESSURE, "Pa", 1.0, 0}, {AB_DIM_PRESSURE, "kPa", 1e3, 0},
-    {AB_DIM_PRESSURE, "MPa", 1e6, 0}, {AB_DIM_PRESSURE, "bar", 1e5, 0},
-    {AB_DIM_PRESSURE, "mbar", 1e2, 0}, {AB_DIM_PRESSURE, "psi", 6894.757293168, 0},
-    {AB_DIM_VOLUME, "m3", 1.0, 0}, {AB_DIM_VOLUME, "L", 1e-3, 0}, {AB_DIM_VOLUME, "l", 1e-3, 0},
-    {AB_DIM_VOLUME, "dm3", 1e-3, 0}, {AB_DIM_VOLUME, "cm3", 1e-6, 0}, {AB_DIM_VOLUME, "mL", 1e-6, 0},
-    {AB_DIM_AREA, "m2", 1.0, 0}, {AB_DIM_AREA, "cm2", 1e-4, 0}, {AB_DIM_AREA, "mm2", 1e-6, 0},
-    {AB_DIM_LENGTH, "m", 1.0, 0}, {AB_DIM_LENGTH, "cm", 1e-2, 0}, {AB_DIM_LENGTH, "mm", 1e-3, 0},
-    {AB_DIM_MASS, "kg", 1.0, 0}, {AB_DIM_MASS, "g", 1e-3, 0},
-    {AB_DIM_FORCE, "N", 1.0, 0}, {AB_DIM_FORCE, "kN", 1e3, 0},
-    {AB_DIM_DAMPING, "N*s/m", 1.0, 0}, {AB_DIM_DAMPING, "Ns/m", 1.0, 0}, {AB_DIM_DAMPING, "N.s/m", 1.0, 0},
-    {AB_DIM_STIFFNESS, "N/m", 1.0, 0}, {AB_DIM_STIFFNESS, "N/mm", 1e3, 0},
-    {AB_DIM_TIME, "s", 1.0, 0}, {AB_DIM_TIME, "ms", 1e-3, 0},
-    {AB_DIM_TEMPERATURE, "K", 1.0, 0}, {AB_DIM_TEMPERATURE, "degC", 1.0, 273.15},
-    {AB_DIM_GAS_CONSTANT, "J/(kg*K)", 1.0, 0}, {AB_DIM_GAS_CONSTANT, "J/kg/K", 1.0, 0},
+    {AB_DIM_PRESSURE, "Pa", 1.0, 0},
+    {AB_DIM_PRESSURE, "kPa", 1e3, 0},
+    {AB_DIM_PRESSURE, "MPa", 1e6, 0},
+    {AB_DIM_PRESSURE, "bar", 1e5, 0},
+    {AB_DIM_PRESSURE, "mbar", 1e2, 0},
+    {AB_DIM_PRESSURE, "psi", AB_PA_PER_PSI, 0},
+    {AB_DIM_VOLUME, "m3", 1.0, 0},
+    {AB_DIM_VOLUME, "L", 1e-3, 0},
+    {AB_DIM_VOLUME, "l", 1e-3, 0},
+    {AB_DIM_VOLUME, "dm3", 1e-3, 0},
+    {AB_DIM_VOLUME, "cm3", 1e-6, 0},
+    {AB_DIM_VOLUME, "mL", 1e-6, 0},
+    {AB_DIM_AREA, "m2", 1.0, 0},
+    {AB_DIM_AREA, "cm2", 1e-4, 0},
+    {AB_DIM_AREA, "mm2", 1e-6, 0},
+    {AB_DIM_LENGTH, "m", 1.0, 0},
+    {AB_DIM_LENGTH, "cm", 1e-2, 0},
+    {AB_DIM_LENGTH, "mm", 1e-3, 0},
+    {AB_DIM_LENGTH, "um", 1e-6, 0},
+    {AB_DIM_MASS, "kg", 1.0, 0},
+    {AB_DIM_MASS, "g", 1e-3, 0},
+    {AB_DIM_FORCE, "N", 1.0, 0},
+    {AB_DIM_FORCE, "kN", 1e3, 0},
+    {AB_DIM_FORCE, "daN", 10.0, 0},
+    {AB_DIM_DAMPING, "N*s/m", 1.0, 0},
+    {AB_DIM_DAMPING, "Ns/m", 1.0, 0},
+    {AB_DIM_DAMPING, "N.s/m", 1.0, 0},
+    {AB_DIM_STIFFNESS, "N/m", 1.0, 0},
+    {AB_DIM_STIFFNESS, "N/mm", 1e3, 0},
+    {AB_DIM_TIME, "s", 1.0, 0},
+    {AB_DIM_TIME, "ms", 1e-3, 0},
+    {AB_DIM_TIME, "us", 1e-6, 0},
+    {AB_DIM_TEMPERATURE, "K", 1.0, 0},
+    {AB_DIM_TEMPERATURE, "degC", 1.0, 273.15},
+    {AB_DIM_GAS_CONSTANT, "J/(kg*K)", 1.0, 0},
+    {AB_DIM_GAS_CONSTANT, "J/kg/K", 1.0, 0},
     {AB_DIM_GAS_CONSTANT, "N*m/(kg*K)", 1.0, 0},
-    {AB_DIM_NONE, "-", 1.0, 0}, {AB_DIM_COUNT, "pcs", 1.0, 0},
-    {AB_DIM_MASS_FLOW, "kg/s", 1.0, 0}, {AB_DIM_MASS_FLOW, "g/s", 1e-3, 0},
+    {AB_DIM_NONE, "-", 1.0, 0},
+    {AB_DIM_COUNT, "pcs", 1.0, 0},
+    {AB_DIM_MASS_FLOW, "kg/s", 1.0, 0},
+    {AB_DIM_MASS_FLOW, "g/s", 1e-3, 0},
+    {AB_DIM_PERCENT, "%", 1.0, 0},
 };
 enum { N_UNITS = sizeof units / sizeof units[0] };
+
+int ab_unit_find(ab_dim dim, const char *name, int nocase, double *scale, double *offset)
+{
+    for (int i = 0; i < N_UNITS; i++)
+        if (units[i].dim == dim && (nocase ? strcasecmp(units[i].name, name) : strcmp(units[i].name, name)) == 0) {
+            *scale = units[i].scale;
+            *offset = units[i].offset;
+            return 0;
+        }
+    return -1;
+}
+
+int ab_dim_of_si(const char *si)
+{
+    for (int i = 0; i < N_UNITS; i++)
+        if (strcmp(units[i].name, si) == 0 && units[i].scale == 1.0 && units[i].offset == 0)
+            return (int)units[i].dim;
+    return -1;
+}
 
 const char *ab_dim_si(ab_dim dim)
 {
@@ -45,17 +90,22 @@ const char *ab_dim_units(ab_dim dim)
     case AB_DIM_PRESSURE: return "Pa, kPa, MPa, bar, mbar, psi";
     case AB_DIM_VOLUME: return "m3, L, dm3, cm3, mL";
     case AB_DIM_AREA: return "m2, cm2, mm2";
-    case AB_DIM_LENGTH: return "m, cm, mm";
+    case AB_DIM_LENGTH:
+        return "m, cm, mm, um";
     case AB_DIM_MASS: return "kg, g";
-    case AB_DIM_FORCE: return "N, kN";
+    case AB_DIM_FORCE:
+        return "N, kN, daN";
     case AB_DIM_DAMPING: return "N*s/m";
     case AB_DIM_STIFFNESS: return "N/m, N/mm";
-    case AB_DIM_TIME: return "s, ms";
+    case AB_DIM_TIME:
+        return "s, ms, us";
     case AB_DIM_TEMPERATURE: return "K, degC";
     case AB_DIM_GAS_CONSTANT: return "J/(kg*K)";
     case AB_DIM_COUNT: return "a whole number (pcs)";
     case AB_DIM_NONE: return "a plain number";
     case AB_DIM_MASS_FLOW: return "kg/s, g/s";
+    case AB_DIM_PERCENT:
+        return "%";
     }
     return "?";
 }

@@ -419,6 +419,7 @@ int main(int argc, char **argv)
         return cost(atol(argv[2]));
     if (argc >= 3 && strcmp(argv[1], "inout") == 0)
         return inout(atoi(argv[2]), argc > 3 ? atoi(argv[3]) : 80, argc > 4 ? atoi(argv[4]) : 0);
-    fprintf(stderr, "usage: perf_rt jitter SECONDS [PRIO [CPU [record]]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
+    fprintf(stderr,
+            "usage: perf_rt jitter SECONDS [PRIO [CPU [record]]] | cost CYCLES | inout TRIALS [PRIO [CYCLE_MS]]\n");
     return 2;
 }

@@ -223,12 +223,14 @@ typedef enum rt_catchup {
 /* Model quantities the map file may name (dbc_map.h), with their SI units. */
 enum { RT_IN_PEDAL_TRAVEL_PCT, RT_IN_PEDAL_FORCE_N, RT_IN_COUNT };
 /* The outputs: every line of model/outputs.h (RT_OUT_P_22 = AB_OUT_P_22, ...). */
+/* clang-format off */
 enum {
 #define RT_OUT_ENUM_(id, ...) RT_OUT_##id = AB_OUT_##id,
     AB_OUTPUTS(RT_OUT_ENUM_)
 #undef RT_OUT_ENUM_
     RT_OUT_COUNT = AB_OUT_COUNT
 };
+/* clang-format on */
 extern const dbc_quantity rt_input_quantities[RT_IN_COUNT];
 extern const dbc_quantity rt_output_quantities[RT_OUT_COUNT];
 

@@ -70,9 +70,11 @@ static void csv_row(void *user, const ab_output *o)
     double pv = ab_pedal_at(s->pd, o->t_s);
     /* the columns of model/outputs.h, the pedal after t_s, flags last */
     for (int k = 0; k < AB_OUT_COUNT; k++) {
-        if (k) fputc(',', f);
+        if (k)
+            fputc(',', f);
         fprintf(f, ab_outputs[k].fmt, ab_output_value(o, k) * ab_outputs[k].mul / ab_outputs[k].div);
-        if (k == AB_OUT_T) fprintf(f, ",%.4f", s->pd->source == AB_PEDAL_FORCE ? pv : 100.0 * pv);
+        if (k == AB_OUT_T)
+            fprintf(f, ",%.4f", s->pd->source == AB_PEDAL_FORCE ? pv : 100.0 * pv);
     }
     fprintf(f, ",%u", o->flags);
     if (s->dyn) sim_dyn_row(f, s->dyn, o, s->dt_s);
@@ -111,7 +113,8 @@ int airbrake_cmd_sim(int argc, char **argv)
     if (get_pedal(&o, o.mode, &pd, "sim")) { if (f != stdout) fclose(f); return 2; }
     for (int k = 0; k < AB_OUT_COUNT; k++) {
         fprintf(f, "%s%s_%s", k ? "," : "", ab_outputs[k].stem, ab_outputs[k].csv_unit);
-        if (k == AB_OUT_T) fprintf(f, ",%s", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct");
+        if (k == AB_OUT_T)
+            fprintf(f, ",%s", pd.source == AB_PEDAL_FORCE ? "pedal_force_n" : "pedal_pct");
     }
     fprintf(f, ",flags%s\n", speed ? sim_dyn_header : "");
     csv_sink s = {.f = f, .pd = &pd, .dyn = speed ? &dyn : NULL, .dt_s = o.dt_s};

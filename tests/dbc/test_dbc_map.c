@@ -73,6 +73,10 @@ static void test_units(void **state)
     assert_true(dbc_unit_factor("mm", "m", &f, why, sizeof why) && f == 1e-3);
     assert_true(dbc_unit_factor("%", "%", &f, why, sizeof why) && f == 1.0);
     assert_true(dbc_unit_factor("N", "N", &f, why, sizeof why) && f == 1.0);
+    /* the units are model/units.h's: every dimension of an output quantity (model/outputs.h) */
+    assert_true(dbc_unit_factor("g/s", "kg/s", &f, why, sizeof why) && f == 1e-3);
+    assert_true(dbc_unit_factor("g", "kg", &f, why, sizeof why) && f == 1e-3);
+    assert_false(dbc_unit_factor("degC", "K", &f, why, sizeof why)); /* an offset is not a factor */
     assert_false(dbc_unit_factor("mm", "Pa", &f, why, sizeof why));
     assert_string_equal(why, "unit \"mm\" cannot be converted to Pa (valid: Pa, kPa, MPa, bar, mbar, psi)");
     assert_false(dbc_unit_factor("", "m", &f, why, sizeof why));

@@ -39,11 +39,26 @@ static ab_output filled(void)
     return o;
 }
 
-static const struct { const char *name, *unit; double v; } fields[] = {
-    {"t_s", "s", 1},           {"p_front_pa", "Pa", 2},      {"p_rear_pa", "Pa", 3},       {"p_22_pa", "Pa", 4},
-    {"p_21_pa", "Pa", 5},      {"p_control_pa", "Pa", 6},    {"p_tank_front_pa", "Pa", 7}, {"p_tank_rear_pa", "Pa", 8},
-    {"x_front_m", "m", 9},     {"x_rear_m", "m", 10},        {"x_relay_m", "m", 11},       {"w_front_kg_s", "kg/s", 12},
-    {"w_rear_kg_s", "kg/s", 13}, {"w_control_kg_s", "kg/s", 14}, {"m_air_kg", "kg", 15},   {"m_exhausted_kg", "kg", 16},
+static const struct {
+    const char *name, *unit;
+    double v;
+} fields[] = {
+    {"t_s", "s", 1},
+    {"p_front_pa", "Pa", 2},
+    {"p_rear_pa", "Pa", 3},
+    {"p_22_pa", "Pa", 4},
+    {"p_21_pa", "Pa", 5},
+    {"p_control_pa", "Pa", 6},
+    {"p_tank_front_pa", "Pa", 7},
+    {"p_tank_rear_pa", "Pa", 8},
+    {"x_front_m", "m", 9},
+    {"x_rear_m", "m", 10},
+    {"x_relay_m", "m", 11},
+    {"w_front_kg_s", "kg/s", 12},
+    {"w_rear_kg_s", "kg/s", 13},
+    {"w_control_kg_s", "kg/s", 14},
+    {"m_air_kg", "kg", 15},
+    {"m_exhausted_kg", "kg", 16},
     {"m_charged_kg", "kg", 17},
 };
 enum { N_FIELDS = sizeof fields / sizeof fields[0] };
@@ -52,12 +67,16 @@ static void table_is_ab_output(void **state)
 {
     (void)state;
     ab_output o = filled();
-    assert_int_equal(AB_OUT_COUNT, N_FIELDS);   /* every double of ab_output once */
+    assert_int_equal(AB_OUT_COUNT, N_FIELDS); /* every double of ab_output once */
     for (int k = 0; k < AB_OUT_COUNT; k++) {
         int f = -1;
         for (int i = 0; i < N_FIELDS; i++)
-            if (strcmp(fields[i].name, ab_outputs[k].name) == 0) f = i;
-        assert_true(f >= 0);
+            if (strcmp(fields[i].name, ab_outputs[k].name) == 0)
+                f = i;
+        if (f < 0) {
+            fail_msg("output %s is no double of ab_output", ab_outputs[k].name);
+            return;
+        }
         assert_string_equal(ab_outputs[k].unit, fields[f].unit);
         assert_true(ab_output_value(&o, k) == fields[f].v);
         assert_int_equal(ab_output_find(ab_outputs[k].name), k);
@@ -84,10 +103,10 @@ static void measurement_channels_are_outputs(void **state)
 {
     (void)state;
     ab_output o = filled();
-    static const char *const want[MEAS_NCH] = {"p_front_pa", "p_rear_pa", "p_21_pa", "p_22_pa", "p_tank_front_pa",
-                                               "p_tank_rear_pa"};
+    static const char *const want[MEAS_NCH] = {"p_front_pa", "p_rear_pa",       "p_21_pa",
+                                               "p_22_pa",    "p_tank_front_pa", "p_tank_rear_pa"};
     for (int k = 0; k < MEAS_NCH; k++) {
-        int q = ab_output_find(meas_ch_name(k));   /* the channel's CSV stem is the sim column's */
+        int q = ab_output_find(meas_ch_name(k)); /* the channel's CSV stem is the sim column's */
         assert_true(q >= 0);
         assert_string_equal(ab_outputs[q].name, want[k]);
         assert_true(meas_ch_value(&o, k) == ab_output_value(&o, q));

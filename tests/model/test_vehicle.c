@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "params.h"
+#include "units.h"
 #include "vehicle.h"
 
 static char err[1024];
@@ -144,7 +145,8 @@ static void test_set_and_units(void **s)
     assert_int_equal(ab_param_set(&p, "front_chamber.area=142 cm2", err, sizeof err), 0);
     assert_true(fabs(p.front.area_m2 - 0.0142) < 1e-15);
     assert_int_equal(ab_param_set(&p, "supply.pressure=116 psi", err, sizeof err), 0);
-    assert_true(fabs(p.supply_pa - 116 * 6894.757293168) < 1e-6);
+    /* psi = lbf/in^2, computed here independently of model/units.c's table */
+    assert_true(fabs(p.supply_pa - 116 * 0.45359237 * 9.80665 / (0.0254 * 0.0254)) < 1e-9);
     assert_int_equal(ab_param_set(&p, "ambient.temperature=25 degC", err, sizeof err), 0);
     assert_true(fabs(p.temperature_k - 298.15) < 1e-12);
     assert_int_equal(ab_param_set(&p, "fbv.orifice_area=15mm2", err, sizeof err), 0);
@@ -154,6 +156,33 @@ static void test_set_and_units(void **s)
     assert_int_equal(ab_param_set(&p, "area=1", err, sizeof err), -1);
     assert_int_equal(ab_param_set(&p, "relay.threshold=-1 bar", err, sizeof err), -1);
     assert_non_null(strstr(err, "out of range"));
+}
+
+/* The one unit table (model/units.h): the units the map files and DAQ headers
+ * use too, with the same factors there (test_dbc_map, test_measure). */
+static void test_unit_table(void **s)
+{
+    (void)s;
+    double sc = 0, off = 0;
+    assert_int_equal(ab_unit_find(AB_DIM_PRESSURE, "psi", 0, &sc, &off), 0);
+    assert_true(sc == AB_PA_PER_PSI && off == 0);
+    assert_true(fabs(AB_PA_PER_PSI - 0.45359237 * 9.80665 / (0.0254 * 0.0254)) < 1e-9);
+    assert_int_equal(ab_unit_find(AB_DIM_PRESSURE, "KPA", 1, &sc, &off), 0);
+    assert_true(sc == 1e3);
+    assert_int_equal(ab_unit_find(AB_DIM_PRESSURE, "KPA", 0, &sc, &off), -1);
+    assert_int_equal(ab_unit_find(AB_DIM_TEMPERATURE, "degC", 0, &sc, &off), 0);
+    assert_true(sc == 1.0 && off == 273.15);
+    assert_int_equal(ab_unit_find(AB_DIM_LENGTH, "bar", 0, &sc, &off), -1);
+    assert_int_equal(ab_dim_of_si("Pa"), AB_DIM_PRESSURE);
+    assert_int_equal(ab_dim_of_si("%"), AB_DIM_PERCENT);
+    assert_int_equal(ab_dim_of_si("kg/s"), AB_DIM_MASS_FLOW);
+    assert_int_equal(ab_dim_of_si("kPa"), -1); /* not an SI unit */
+    char err[256];
+    double v = 0;
+    assert_int_equal(ab_parse_quantity("3 daN", AB_DIM_FORCE, &v, err, sizeof err), 0);
+    assert_true(v == 30.0);
+    assert_int_equal(ab_parse_quantity("250 us", AB_DIM_TIME, &v, err, sizeof err), 0);
+    assert_true(fabs(v - 250e-6) < 1e-18);
 }
 
 static void test_missing_file(void **s)
@@ -169,9 +198,10 @@ static void test_missing_file(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_builtins), cmocka_unit_test(test_errors), cmocka_unit_test(test_inherit_name),
-        cmocka_unit_test(test_curve_and_effects),
+        cmocka_unit_test(test_builtins),      cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_inherit_name),  cmocka_unit_test(test_curve_and_effects),
         cmocka_unit_test(test_set_and_units), cmocka_unit_test(test_missing_file),
+        cmocka_unit_test(test_unit_table),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

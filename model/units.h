@@ -14,20 +14,31 @@
 #include <stddef.h>
 
 typedef enum ab_dim {
-    AB_DIM_NONE, AB_DIM_PRESSURE, AB_DIM_VOLUME, AB_DIM_AREA, AB_DIM_LENGTH,
-    AB_DIM_MASS, AB_DIM_FORCE, AB_DIM_DAMPING, AB_DIM_STIFFNESS, AB_DIM_TIME,
-    AB_DIM_TEMPERATURE, AB_DIM_GAS_CONSTANT, AB_DIM_COUNT, AB_DIM_MASS_FLOW,
+    AB_DIM_NONE,
+    AB_DIM_PRESSURE,
+    AB_DIM_VOLUME,
+    AB_DIM_AREA,
+    AB_DIM_LENGTH,
+    AB_DIM_MASS,
+    AB_DIM_FORCE,
+    AB_DIM_DAMPING,
+    AB_DIM_STIFFNESS,
+    AB_DIM_TIME,
+    AB_DIM_TEMPERATURE,
+    AB_DIM_GAS_CONSTANT,
+    AB_DIM_COUNT,
+    AB_DIM_MASS_FLOW,
     AB_DIM_PERCENT,
 } ab_dim;
 
-#define AB_PA_PER_PSI 6894.757293168361   /* 0.45359237 * 9.80665 / 0.0254^2 */
+#define AB_PA_PER_PSI 6894.757293168361 /* 0.45359237 * 9.80665 / 0.0254^2 */
 
 /* Parses "18 L", "7.427 bar", "15 mm2", "1.2e-3" (a bare number is SI) for
  * a dimension.  Returns 0, or -1 with a message listing the units accepted
  * for that dimension. */
 int ab_parse_quantity(const char *text, ab_dim dim, double *si, char *err, size_t errlen);
-const char *ab_dim_units(ab_dim dim);   /* "Pa, kPa, MPa, bar, mbar, psi" */
-const char *ab_dim_si(ab_dim dim);      /* "Pa" */
+const char *ab_dim_units(ab_dim dim); /* "Pa, kPa, MPa, bar, mbar, psi" */
+const char *ab_dim_si(ab_dim dim);    /* "Pa" */
 
 /* The unit NAME of DIM (nocase: compared ignoring case): 0 with its scale
  * and offset, or -1 if DIM has no such unit. */

@@ -217,7 +217,7 @@
  * wake-up latency after its arrival); the first frame that carries the
  * result is the next output message due, so with the default DBC
  * (HIL_Pressures1 every 5 ms) the pressures follow the pedal up to 5 ms
- * later by design of the DBC, not of the loop. bench/bench_rt.c measures
+ * later by design of the DBC, not of the loop. perf/perf_rt.c measures
  * both cases.
  */
 #ifndef AIRBRAKE_RT_RT_H
@@ -233,6 +233,7 @@
 #include "dbc.h"
 #include "dbc_map.h"
 #include "model.h"
+#include "outputs.h"
 #include "rt_vehicle.h"
 #include "transport.h"
 
@@ -271,20 +272,16 @@ enum {
     RT_IN_ABS_RR,
     RT_IN_COUNT
 };
+/* The outputs: every line of model/outputs.h (RT_OUT_P_22 = AB_OUT_P_22, ...),
+ * then the vehicle layer's and the brake system's feedback (rt_vehicle.c). */
+/* clang-format off */
 enum {
-    RT_OUT_P_FRONT,
-    RT_OUT_P_REAR,
-    RT_OUT_P_21,
-    RT_OUT_P_22,
-    RT_OUT_P_CONTROL,
-    RT_OUT_P_TANK_FRONT,
-    RT_OUT_P_TANK_REAR,
-    RT_OUT_X_FRONT,
-    RT_OUT_X_REAR,
-    RT_OUT_X_RELAY,
-    RT_OUT_T,
+#define RT_OUT_ENUM_(id, ...) RT_OUT_##id = AB_OUT_##id,
+    AB_OUTPUTS(RT_OUT_ENUM_)
+#undef RT_OUT_ENUM_
+    RT_OUT_MODEL_COUNT = AB_OUT_COUNT,
     /* the vehicle layer and the brake system's feedback (rt_vehicle.c) */
-    RT_OUT_V,
+    RT_OUT_V = RT_OUT_MODEL_COUNT,
     RT_OUT_A,
     RT_OUT_S,
     RT_OUT_N_FRONT,
@@ -312,6 +309,7 @@ enum {
     RT_OUT_SLIP_MAX,
     RT_OUT_COUNT
 };
+/* clang-format on */
 extern const dbc_quantity rt_input_quantities[RT_IN_COUNT];
 extern const dbc_quantity rt_output_quantities[RT_OUT_COUNT];
 

@@ -311,8 +311,12 @@ int airbrake_cmd_compare(int argc, char **argv)
         snprintf(summary + sl, sizeof summary - (size_t)sl, " With %s: RMSE %.4f bar (%+.0f %%).", fxs,
                  diag_rmse_pa(&a.res) / 1e5, 100 * (diag_rmse_pa(&a.res) / diag_rmse_pa(&b.res) - 1));
     if (o.m.json) {
-        printf("{\"vehicle\": \"%s\", \"mode\": \"%s\", \"measured\": \"%s\", \"t0_s\": %.6f, \"noise_bar\": %.6f,\n", P->par.name,
-               ab_mode_name(P->mode), g_meas.source, b.res.t0_s, P->noise_all_pa / 1e5);
+        printf("{\"vehicle\": \"%s\", \"mode\": \"%s\", \"measured\": \"%s\", \"t0_s\": %.6f, \"t0_source\": \"%s\", "
+               "\"noise_bar\": %.6f,\n", P->par.name, ab_mode_name(P->mode), g_meas.source, b.res.t0_s,
+               !isnan(o.t0) ? "--t0" : P->t0_from_pedal ? "pedal" : "pressure rise", P->noise_all_pa / 1e5);
+        if (!P->t0_from_pedal && isnan(o.t0))
+            printf(" \"note\": \"no pedal or brake-switch channel: a delay common to every channel cannot be told from a "
+                   "later trigger\",\n");
         printf(" \"model\": {\"rmse_bar\": %.6f, \"worst_phase\": \"%s\", \"channels\": ", diag_rmse_pa(&b.res) / 1e5, diag_phase_name(wb));
         json_metrics(&b);
         printf(", \"phases\": ");
@@ -481,6 +485,13 @@ static void json_cand_head(const diag_cand *c)
         char ps[512];
         params_text(&c->fx, ps, sizeof ps, 1);
         printf("\"effect\": \"%s\", \"circuit\": \"%s\", \"params\": {%s}", c->fx.def->name, circ_name(c->fx.circuit), ps);
+        if (ab_effect_kind_of(c->fx.def) == AB_KIND_MEASURE) {   /* the measured channels it reads */
+            unsigned b = diag_cand_measured(c, &g_meas);
+            printf(", \"channels\": [");
+            for (int k = 0, n = 0; k < MEAS_NCH; k++)
+                if (b & (1u << k)) printf("%s\"%s\"", n++ ? ", " : "", meas_ch_name(k));
+            printf("]");
+        }
     }
 }
 

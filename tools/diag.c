@@ -255,8 +255,9 @@ static void phase_bounds(const diag_problem *P, const double *w, uint32_t stopf,
  * (force: of its largest value) at sample k; from there back to the last
  * sample within the resting noise (4 sigma of the samples before k/2, at
  * least 1e-6 of the travel), so a ramp is not read late by the time it
- * takes to reach 1 % (2 ms for R13's 0.2 s ramp).  A brake switch: the
- * sample before it closes (> 0.5). */
+ * takes to reach 1 % (2 ms for R13's 0.2 s ramp), and between that
+ * sample and the next (below).  A brake switch: the sample before it
+ * closes (> 0.5). */
 static double pedal_onset(const measurement *m)
 {
     const meas_channel *c = &m->pedal;
@@ -281,7 +282,19 @@ static double pedal_onset(const measurement *m)
     double tol = fmax(4.0 * sd, 1e-6 * (mx - rest));
     size_t j = k;
     while (j > 1 && c->p_pa[j - 1] > mean + tol) j--;
-    return c->t_s[j - 1];
+    /* sample j is the first off rest: the pedal left it in (t[j-1], t[j]].
+     * A rise (samples j and j+1 below half the travel and rising): back
+     * along it to the resting level; a step (half the travel in one
+     * sample): the middle.  At 2 kHz this moves the onset by < 0.5 ms; a
+     * CAN pedal message every 10 ms would otherwise read it up to 10 ms
+     * early. */
+    double t0 = c->t_s[j - 1], t1 = c->t_s[j], half = mean + 0.5 * (mx - mean);
+    if (c->p_pa[j] >= half) return 0.5 * (t0 + t1);
+    if (j + 1 < c->n && c->p_pa[j + 1] > c->p_pa[j] && c->p_pa[j + 1] < half) {
+        double t = t1 - (c->p_pa[j] - mean) * (c->t_s[j + 1] - t1) / (c->p_pa[j + 1] - c->p_pa[j]);
+        return fmin(fmax(t, t0), t1);
+    }
+    return t0;
 }
 
 int diag_prepare(diag_problem *P, char *err, size_t errlen)
@@ -559,8 +572,30 @@ static const char *circ_word(ab_circuit c)
 
 void diag_cand_name(const diag_cand *c, char *buf, size_t len)
 {
-    if (c->vp) snprintf(buf, len, "%s.%s", c->vp->section, c->vp->key);
-    else snprintf(buf, len, "%s on %s", c->fx.def->name, circ_word(c->fx.circuit));
+    if (c->vp) { snprintf(buf, len, "%s.%s", c->vp->section, c->vp->key); return; }
+    int w = snprintf(buf, len, "%s on %s", c->fx.def->name, circ_word(c->fx.circuit));
+    if (!c->fx.channels || w < 0 || (size_t)w >= len) return;
+    /* a measured-output effect on a group: the channels of its circuit it reads */
+    const char *sep = " (";
+    for (int k = 0; k < AB_CH_COUNT && (size_t)w < len; k++)
+        if (ab_effect_on_channel(&c->fx, k)) { w += snprintf(buf + w, len - (size_t)w, "%s%s", sep, ab_channel_names[k]); sep = "+"; }
+    if ((size_t)w < len) snprintf(buf + w, len - (size_t)w, ")");
+}
+
+int diag_meas_ab_channel(int k)
+{
+    static const int map[MEAS_NCH] = {AB_CH_FRONT, AB_CH_REAR, AB_CH_21, AB_CH_22, AB_CH_TANK_FRONT, AB_CH_TANK_REAR};
+    return k >= 0 && k < MEAS_NCH ? map[k] : -1;
+}
+
+unsigned diag_cand_measured(const diag_cand *c, const measurement *m)
+{
+    unsigned b = 0;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (m->ch[k].present && (c->vp || ab_effect_kind_of(c->fx.def) != AB_KIND_MEASURE ||
+                                 ab_effect_on_channel(&c->fx, diag_meas_ab_channel(k))))
+            b |= 1u << k;
+    return b;
 }
 
 /* The base parameters a user would refit when a vehicle file is not
@@ -594,11 +629,16 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
         for (int j = 0; j < d->n_params; j++) nfit += d->params[j].fit != 0;
         if (!nfit) continue;
         /* measured-output effects: every circuit, on all its channels, its
-         * chambers or its valve ports (a sensor fault is per channel group) */
+         * chambers, its valve ports or both (a sensor fault is per channel
+         * group); diagnose drops those that read no measured channel or the
+         * same measured channels as another of the effect */
         if (ab_effect_kind_of(d) == AB_KIND_MEASURE) {
-            const unsigned groups[3] = {0, 1u << AB_CH_FRONT | 1u << AB_CH_REAR, 1u << AB_CH_21 | 1u << AB_CH_22};
+            /* all, chambers, ports, and chambers + ports (the brake-line sensors
+             * without the tanks': the tank sensors are often another module) */
+            const unsigned chp = 1u << AB_CH_FRONT | 1u << AB_CH_REAR, prt = 1u << AB_CH_21 | 1u << AB_CH_22;
+            const unsigned groups[4] = {0, chp, prt, chp | prt};
             for (int c = 0; c < 3; c++)
-                for (int g = 0; g < 3; g++) {
+                for (int g = 0; g < 4; g++) {
                     diag_cand cd;
                     memset(&cd, 0, sizeof cd);
                     cd.fx.def = d;
@@ -1245,6 +1285,21 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     int rc = -1;
     if (!cand || !rk || !S || !T || !R) { snprintf(err, errlen, "out of memory"); goto done; }
     int nc = diag_candidates(&P->par, P->mode, opt.miscalibration, cand, DIAG_MAX_CAND);
+    /* a measured-output candidate that reads no channel of this file, or the
+     * same ones as an earlier candidate of the same effect, is no candidate */
+    unsigned seen[DIAG_MAX_CAND];
+    int kept = 0;
+    for (int i = 0; i < nc; i++) {
+        unsigned b = diag_cand_measured(&cand[i], P->m);
+        int dup = !b;
+        if (!cand[i].vp && ab_effect_kind_of(cand[i].fx.def) == AB_KIND_MEASURE)
+            for (int j = 0; j < kept && !dup; j++)
+                dup = !cand[j].vp && cand[j].fx.def == cand[i].fx.def && seen[j] == b;
+        if (dup) continue;
+        seen[kept] = b;
+        cand[kept++] = cand[i];
+    }
+    nc = kept;
     /* the model with what the user knows, fitted */
     set_init(S, &P->par, P->mode);
     for (int i = 0; i < opt.nknown; i++) {

@@ -162,8 +162,13 @@ typedef struct diag_cand {
     ab_effect_inst fx;               /* effect: with its fitted values */
 } diag_cand;
 
-/* "line_volume on front" / "relay.threshold" */
+/* "line_volume on front" / "relay.threshold" / "sensor_lag on both (front+rear+p22+p21)" */
 void diag_cand_name(const diag_cand *c, char *buf, size_t len);
+/* The model's channel (AB_CH_*) of measured channel k (MEAS_*). */
+int diag_meas_ab_channel(int k);
+/* The measured channels of m (bit k = MEAS_* k) a candidate changes: for a
+ * measured-output effect those it reads, for anything else every present one. */
+unsigned diag_cand_measured(const diag_cand *c, const measurement *m);
 
 /* One fitted quantity of a model, with its uncertainty. */
 typedef struct diag_est {

@@ -33,7 +33,10 @@
  *  2. A candump log (`candump -L`) with a DBC and a map (dbc/dbc_map.h):
  *     every output binding of p_front_pa ... p_tank_rear_pa gives a channel
  *     at the timestamps of its message (the first binding that has frames
- *     in the log wins).  Times start at 0 at the first frame.
+ *     in the log wins).  Times start at 0 at the first frame.  The pedal:
+ *     the first input binding of pedal_travel_pct (stored 0..1), else of
+ *     pedal_force_n, that has frames in the log (diagnose aligns on it as
+ *     on a CSV pedal column).
  *
  * Every channel has its own sample times (CAN messages arrive at their own
  * rates); CSV channels share theirs.  Pressures are gauge, Pa.

@@ -7,6 +7,7 @@ CLI (stable):
     --out DIR     writes DIR/<id>.csv for every case and DIR/manifest.json
     --quick       a subset for development (every kind of case once)
     --only SUBSTR only the cases whose id contains SUBSTR
+    --ids A,B,..  only these cases (exact ids, of the whole matrix)
     --list        prints the case ids and exits
     --physical-lines delivery|lumped|pipes
                   the structure of the phys_* cases: "delivery" (default; the
@@ -328,7 +329,8 @@ def build_cases(quick=False):
         add(f"phys_{v}_none_A", v, [], "none", "none", "A", **P)
         if not quick:
             add(f"phys_{v}_none_B", v, [], "none", "none", "B", **P)
-    proto = ("dead_time_rear", "relay_late", "lining_wear_front", "leak_front", "sensor_lag", "channel_skew")
+    proto = ("dead_time_rear", "relay_late", "lining_wear_front", "leak_front", "sensor_lag", "sensor_offset_f",
+             "channel_skew")
     for v in ("serial", "prototype"):
         for name, h in singles(v, "realistic", "physical"):
             if v == "prototype" and name not in proto:
@@ -446,6 +448,7 @@ def main(argv=None):
     ap.add_argument("--out", help="output directory")
     ap.add_argument("--quick", action="store_true", help="a subset for development")
     ap.add_argument("--only", default=None, help="only case ids containing this")
+    ap.add_argument("--ids", default=None, help="only these case ids (comma-separated, exact; of the whole matrix)")
     ap.add_argument("--list", action="store_true", help="list the case ids")
     ap.add_argument("--physical-lines", choices=("delivery", "lumped", "pipes"), default="delivery",
                     help="structure of the phys_* cases")
@@ -454,6 +457,13 @@ def main(argv=None):
     cases = build_cases(a.quick)
     if a.only:
         cases = [c for c in cases if a.only in c["id"]]
+    if a.ids:
+        want = a.ids.split(",")
+        unknown = sorted(set(want) - {c["id"] for c in cases})
+        if unknown:
+            print("cases.py: --ids: no case " + ", ".join(unknown) + " (see --list)", file=sys.stderr)
+            return 1
+        cases = [c for c in cases if c["id"] in want]
     if a.list:
         for c in cases:
             print(c["id"])

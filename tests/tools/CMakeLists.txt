@@ -29,6 +29,22 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
            --report-intervals-only)
   add_test(NAME test_diagnose_indep_full COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
            --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake>)
+  # issue 15's check: a sensor lag, a sensor offset and a channel skew hidden
+  # one at a time by the independent implementation, both vehicles, physical
+  # mode: the measurement-chain effect named on exactly its channels, verdict
+  # explained (RMSE at the noise, white); its interval is reported, not gated
+  # (README: the fitted values sit 0.1-0.5 % from the truth, 2-4 of the
+  # noise-only sigmas)
+  add_test(NAME test_diagnose_indep_chain COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
+           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --report-intervals-only
+           --ids phys_serial_sensor_lag,phys_prototype_sensor_lag,phys_serial_sensor_offset_f,phys_prototype_sensor_offset_f,phys_serial_channel_skew,phys_prototype_channel_skew)
   set_tests_properties(test_diagnose_indep PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)
+  set_tests_properties(test_diagnose_indep_chain PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)
   set_tests_properties(test_diagnose_indep_full PROPERTIES LABELS "indep;no-sanitize;long" TIMEOUT 3600)
 endif()
+
+# the pedal in a candump log (airbrake pedal + replay, pressures 40 ms late)
+# is diagnose's pedal channel: t0 from it, the common delay identified
+add_test(NAME diagnose_canlog_pedal COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/diagnose_canlog_pedal.py
+         --binary $<TARGET_FILE:airbrake>)
+set_tests_properties(diagnose_canlog_pedal PROPERTIES LABELS no-sanitize)

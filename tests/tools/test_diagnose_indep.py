@@ -12,7 +12,9 @@ from the manifest alone:
             confident ("explained") answer;
   effects   with verdict "explained": for every hidden effect, one of its
             accepted registry names ("expect.effects") is selected (pairs:
-            both), on the right circuit where the manifest gives one;
+            both), on the right circuit where the manifest gives one, and a
+            measured-output effect on exactly the recorded channels the
+            hidden one acts on;
   values    the true value of every fitted parameter of a named effect lies
             inside its 95 % interval (reported per value; a 95 % interval
             misses one value in twenty by design, so over the matrix the
@@ -26,7 +28,8 @@ from the manifest alone:
 Prints one line per case and the success rate.  Exit 0 when every case
 passes and the interval misses pass the binomial test, else 1.
 
-usage: test_diagnose_indep.py --cases tests/indep/cases.py --binary build/airbrake [--quick] [--only S] [--keep DIR]
+usage: test_diagnose_indep.py --cases tests/indep/cases.py --binary build/airbrake [--quick] [--only S] [--ids A,B]
+       [--keep DIR] [--report-intervals-only] [-j N]
 """
 import argparse
 import concurrent.futures
@@ -60,13 +63,19 @@ def sel_name(s):
     return s["effect"]
 
 
-def matches(s, alt_name, hidden):
+def matches(s, alt_name, hidden, recorded=None):
+    """Selected item s is registry alternative alt_name of the hidden effect:
+    on its circuit, and (a measured-output effect) on exactly the recorded
+    channels the hidden one acts on."""
     if sel_name(s) != alt_name:
         return False
     for alt in hidden["registry"]:
         name = alt.get("effect") or alt.get("param")
         if name == alt_name and alt.get("circuit") and s.get("circuit") not in (alt["circuit"], "vehicle"):
             return False
+        if name == alt_name and alt.get("channels") and recorded is not None and "channels" in s:
+            if set(s["channels"]) != set(alt["channels"]) & set(recorded):
+                return False
     return True
 
 
@@ -98,7 +107,7 @@ def check(case, res, names):
     nval = nin = 0
     if verdict == "explained" and expressible:
         for h, alts in zip(case["hidden"], exp["effects"]):
-            hit = [(s, a) for s in res["selected"] for a in alts if matches(s, a, h)]
+            hit = [(s, a) for s in res["selected"] for a in alts if matches(s, a, h, case["daq"]["channels"])]
             if not hit:
                 why.append("%s not named" % "/".join(alts))
                 continue
@@ -126,13 +135,14 @@ def main():
     ap.add_argument("--binary", required=True)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only")
+    ap.add_argument("--ids", help="only these case ids (comma-separated, exact)")
     ap.add_argument("--keep")
     ap.add_argument("--report-intervals-only", action="store_true",
                     help="print the interval coverage but do not fail on it (a known miss: see the README)")
     ap.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1, help="cases diagnosed at once")
     a = ap.parse_args()
     d = a.keep or tempfile.mkdtemp(prefix="airbrake-indep-")
-    gen = ["/usr/bin/python3", a.cases, "--out", d] + (["--quick"] if a.quick else []) + (["--only", a.only] if a.only else [])
+    gen = ["/usr/bin/python3", a.cases, "--out", d] + (["--quick"] if a.quick else []) + (["--only", a.only] if a.only else []) + (["--ids", a.ids] if a.ids else [])
     g = subprocess.run(gen, capture_output=True, text=True)
     if g.returncode != 0:
         print("cases.py failed:\n" + g.stdout + g.stderr)

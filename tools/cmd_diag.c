@@ -312,11 +312,16 @@ int airbrake_cmd_compare(int argc, char **argv)
                  diag_rmse_pa(&a.res) / 1e5, 100 * (diag_rmse_pa(&a.res) / diag_rmse_pa(&b.res) - 1));
     if (o.m.json) {
         printf("{\"vehicle\": \"%s\", \"mode\": \"%s\", \"measured\": \"%s\", \"t0_s\": %.6f, \"t0_source\": \"%s\", "
-               "\"noise_bar\": %.6f,\n", P->par.name, ab_mode_name(P->mode), g_meas.source, b.res.t0_s,
-               !isnan(o.t0) ? "--t0" : P->t0_from_pedal ? "pedal" : "pressure rise", P->noise_all_pa / 1e5);
+               "\"noise_bar\": %.6f,\n",
+               P->par.name, ab_mode_name(P->mode), g_meas.source, b.res.t0_s,
+               !isnan(o.t0)       ? "--t0"
+               : P->t0_from_pedal ? "pedal"
+                                  : "pressure rise",
+               P->noise_all_pa / 1e5);
         if (!P->t0_from_pedal && isnan(o.t0))
-            printf(" \"note\": \"no pedal or brake-switch channel: a delay common to every channel cannot be told from a "
-                   "later trigger\",\n");
+            printf(
+                " \"note\": \"no pedal or brake-switch channel: a delay common to every channel cannot be told from a "
+                "later trigger\",\n");
         printf(" \"model\": {\"rmse_bar\": %.6f, \"worst_phase\": \"%s\", \"channels\": ", diag_rmse_pa(&b.res) / 1e5, diag_phase_name(wb));
         json_metrics(&b);
         printf(", \"phases\": ");
@@ -485,11 +490,12 @@ static void json_cand_head(const diag_cand *c)
         char ps[512];
         params_text(&c->fx, ps, sizeof ps, 1);
         printf("\"effect\": \"%s\", \"circuit\": \"%s\", \"params\": {%s}", c->fx.def->name, circ_name(c->fx.circuit), ps);
-        if (ab_effect_kind_of(c->fx.def) == AB_KIND_MEASURE) {   /* the measured channels it reads */
+        if (ab_effect_kind_of(c->fx.def) == AB_KIND_MEASURE) { /* the measured channels it reads */
             unsigned b = diag_cand_measured(c, &g_meas);
             printf(", \"channels\": [");
             for (int k = 0, n = 0; k < MEAS_NCH; k++)
-                if (b & (1u << k)) printf("%s\"%s\"", n++ ? ", " : "", meas_ch_name(k));
+                if (b & (1u << k))
+                    printf("%s\"%s\"", n++ ? ", " : "", meas_ch_name(k));
             printf("]");
         }
     }
@@ -663,8 +669,10 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
     }
     const diag_set *S = &rep->final;
     if (S->ns) {
-        printf("\nFinal model, fitted values with 95 %% intervals (Gauss-Newton covariance, residual variance inflated for its "
-               "autocorrelation r1 = %.2f):\n", rep->r1);
+        printf("\nFinal model, fitted values with 95 %% intervals (sandwich covariance over %.0f ms blocks of the "
+               "residual, "
+               "at least the white-noise one; residual lag-1 autocorrelation r1 = %.2f):\n",
+               DIAG_HAC_BLOCK_S * 1e3, rep->r1);
         for (int i = 0; i < S->ns; i++) {
             const diag_sel *sl = &S->s[i];
             char nm[128];
@@ -909,7 +917,7 @@ int airbrake_cmd_fit(int argc, char **argv)
     if (diag_fit(P, &S.par, S.fx, S.nfx, S.tg, S.nt, &S.res, err, sizeof err)) { fprintf(stderr, "airbrake fit: %s\n", err); return 2; }
     static diag_est est[DIAG_MAX_TG];
     static double corr[DIAG_MAX_TG][DIAG_MAX_TG];
-    diag_estimate(P, &S, diag_residual_r1(P, &S), est, corr);
+    diag_estimate(P, &S, est, corr);
     if (isatty(2)) fprintf(stderr, "\r%-60s\r", "");
     /* the command that uses the result: every fitted value as --set / --effect */
     static diag_set U;

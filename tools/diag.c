@@ -289,7 +289,8 @@ static double pedal_onset(const measurement *m)
      * CAN pedal message every 10 ms would otherwise read it up to 10 ms
      * early. */
     double t0 = c->t_s[j - 1], t1 = c->t_s[j], half = mean + 0.5 * (mx - mean);
-    if (c->p_pa[j] >= half) return 0.5 * (t0 + t1);
+    if (c->p_pa[j] >= half)
+        return 0.5 * (t0 + t1);
     if (j + 1 < c->n && c->p_pa[j + 1] > c->p_pa[j] && c->p_pa[j + 1] < half) {
         double t = t1 - (c->p_pa[j] - mean) * (c->t_s[j + 1] - t1) / (c->p_pa[j + 1] - c->p_pa[j]);
         return fmin(fmax(t, t0), t1);
@@ -572,14 +573,22 @@ static const char *circ_word(ab_circuit c)
 
 void diag_cand_name(const diag_cand *c, char *buf, size_t len)
 {
-    if (c->vp) { snprintf(buf, len, "%s.%s", c->vp->section, c->vp->key); return; }
+    if (c->vp) {
+        snprintf(buf, len, "%s.%s", c->vp->section, c->vp->key);
+        return;
+    }
     int w = snprintf(buf, len, "%s on %s", c->fx.def->name, circ_word(c->fx.circuit));
-    if (!c->fx.channels || w < 0 || (size_t)w >= len) return;
+    if (!c->fx.channels || w < 0 || (size_t)w >= len)
+        return;
     /* a measured-output effect on a group: the channels of its circuit it reads */
     const char *sep = " (";
     for (int k = 0; k < AB_CH_COUNT && (size_t)w < len; k++)
-        if (ab_effect_on_channel(&c->fx, k)) { w += snprintf(buf + w, len - (size_t)w, "%s%s", sep, ab_channel_names[k]); sep = "+"; }
-    if ((size_t)w < len) snprintf(buf + w, len - (size_t)w, ")");
+        if (ab_effect_on_channel(&c->fx, k)) {
+            w += snprintf(buf + w, len - (size_t)w, "%s%s", sep, ab_channel_names[k]);
+            sep = "+";
+        }
+    if ((size_t)w < len)
+        snprintf(buf + w, len - (size_t)w, ")");
 }
 
 int diag_meas_ab_channel(int k)
@@ -1048,17 +1057,78 @@ static void normal_matrix(const double *J, int p, size_t N, double *A)
 /* The derivative-free fit stops within ~1e-4 of the range; up to two
  * Gauss-Newton steps, u -= (J'J)^-1 J'e (kept only when the squared error
  * falls), take it to the optimum the intervals are centred on.  Then the
- * standard errors: cov_u = s^2 (J'J)^-1, s^2 = RSS / (N - p) times
- * (1 + r1) / (1 - r1), the variance inflation of an AR(1) residual with the
- * measured lag-1 autocorrelation r1 (a structured residual carries less
- * information than its sample count says).  95 % intervals u +- 1.96 sigma_u
- * mapped to the parameter (asymmetric on a log scale), clipped to the range. */
-static void uncertainty(diag_problem *P, diag_report *rep)
+ * covariance: the sandwich (J'J)^-1 Omega (J'J)^-1 with Omega from blocks of
+ * DIAG_HAC_BLOCK_S (block_omega: a residual that is not white noise -- a
+ * structure the model lacks, another implementation's physics -- counts
+ * with its correlation), never below the white-noise Gauss-Newton
+ * covariance s^2 (J'J)^-1, s^2 = RSS / (N - p).  95 % intervals u +- t sigma_u,
+ * t of Student with (blocks - p) degrees of freedom, mapped to the
+ * parameter (asymmetric on a log scale), clipped to the range. */
+/* The sandwich's meat from time blocks: G_b = sum of J_i e_i over the
+ * samples of every channel in block b (DIAG_HAC_BLOCK_S long), omega =
+ * nb / (nb - p) sum_b G_b G_b' (nb: blocks holding samples).  A residual
+ * correlated within a block (and across channels at the same time) counts
+ * as it is, not as independent samples.  0, or -1 (out of memory, or no
+ * more blocks than parameters). */
+static int block_omega(const diag_problem *P, const double *J, const double *e, int p, double *omega, int *nb_out)
 {
-    diag_estimate(P, &rep->final, rep->r1, rep->est, rep->corr);
+    const double block_s = DIAG_HAC_BLOCK_S;
+    size_t N = P->n_total, nb = (size_t)((P->t_last_s - P->t_first_s) / block_s) + 2;
+    double *G = calloc(nb * (size_t)p, sizeof *G);
+    unsigned char *used = calloc(nb, 1);
+    int rc = -1;
+    if (!G || !used)
+        goto out;
+    size_t u = 0;
+    for (int k = 0; k < MEAS_NCH; k++) {
+        const meas_channel *c = &P->m->ch[k];
+        if (!c->present)
+            continue;
+        for (size_t i = 0; i < c->n; i++, u++) {
+            double x = (c->t_s[i] - P->t_first_s) / block_s;
+            size_t b = x <= 0 ? 0 : (size_t)x;
+            if (b >= nb)
+                b = nb - 1;
+            used[b] = 1;
+            for (int a = 0; a < p; a++)
+                G[b * (size_t)p + (size_t)a] += J[(size_t)a * N + u] * e[u];
+        }
+    }
+    int n = 0;
+    for (int a = 0; a < p * p; a++)
+        omega[a] = 0;
+    for (size_t b = 0; b < nb; b++) {
+        n += used[b];
+        for (int a = 0; a < p; a++)
+            for (int q = 0; q < p; q++)
+                omega[a * p + q] += G[b * (size_t)p + (size_t)a] * G[b * (size_t)p + (size_t)q];
+    }
+    *nb_out = n;
+    if (n > p) {
+        for (int a = 0; a < p * p; a++)
+            omega[a] *= (double)n / (double)(n - p);
+        rc = 0;
+    }
+out:
+    free(G);
+    free(used);
+    return rc;
 }
 
-void diag_estimate(diag_problem *P, diag_set *S, double r1_in, diag_est *est, double (*corr)[DIAG_MAX_TG])
+/* The two-sided 95 % point of Student's t with nu degrees of freedom
+ * (Cornish-Fisher expansion about 1.96; 2.086 at nu = 20, exact to 1e-3
+ * from nu = 5). */
+static double t975(double nu)
+{
+    const double z = 1.959964;
+    if (!(nu >= 1))
+        nu = 1;
+    return z + (z * z * z + z) / (4 * nu) + (5 * pow(z, 5) + 16 * z * z * z + 3 * z) / (96 * nu * nu);
+}
+
+static void uncertainty(diag_problem *P, diag_report *rep) { diag_estimate(P, &rep->final, rep->est, rep->corr); }
+
+void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[DIAG_MAX_TG])
 {
     int p = S->nt;
     size_t N = P->n_total;
@@ -1104,21 +1174,41 @@ void diag_estimate(diag_problem *P, diag_set *S, double r1_in, diag_est *est, do
         *S = *U;
     }
     if (!fail && have_a) {
-        double r1 = fmin(fmax(r1_in, 0.0), 0.999);
-        double s2 = S->res.rss_pa2 / (double)(N > (size_t)p ? N - (size_t)p : 1) * (1 + r1) / (1 - r1);
-        if (invert(A, p) == 0) {
+        double s2 = S->res.rss_pa2 / (double)(N > (size_t)p ? N - (size_t)p : 1);
+        double Ai[DIAG_MAX_TG * DIAG_MAX_TG], om[DIAG_MAX_TG * DIAG_MAX_TG], V[DIAG_MAX_TG * DIAG_MAX_TG];
+        memcpy(Ai, A, sizeof(double) * (size_t)(p * p));
+        int nb = 0;
+        if (invert(Ai, p) == 0) {
+            int hac = block_omega(P, J, e0, p, om, &nb) == 0;
+            for (int j = 0; j < p; j++)
+                for (int i = 0; i < p; i++) {
+                    double v = 0;
+                    for (int a = 0; hac && a < p; a++)
+                        for (int c = 0; c < p; c++)
+                            v += Ai[j * p + a] * om[a * p + c] * Ai[c * p + i];
+                    V[j * p + i] = hac ? v : s2 * Ai[j * p + i];
+                }
+            /* never narrower than white noise alone: scale row and column j up
+             * (the correlations stay those of the sandwich) */
+            double f[DIAG_MAX_TG];
+            for (int j = 0; j < p; j++)
+                f[j] = V[j * p + j] < s2 * Ai[j * p + j] ? sqrt(s2 * Ai[j * p + j] / fmax(V[j * p + j], 1e-300)) : 1.0;
+            for (int j = 0; j < p; j++)
+                for (int i = 0; i < p; i++)
+                    V[j * p + i] *= f[j] * f[i];
+            double tq = hac ? t975((double)(nb - p)) : 1.959964;
             for (int j = 0; j < p; j++) {
                 diag_est *e = &est[j];
                 const diag_target *t = &S->tg[j];
                 double x = *target_ptr(S, j);
-                double su = sqrt(fmax(A[j * p + j], 0) * s2);
+                double su = sqrt(fmax(V[j * p + j], 0));
                 double u0 = u_of(t, x);
                 double dxdu = t->logscale ? x * log(t->hi / t->lo) : t->hi - t->lo;
                 e->sigma = su * dxdu;
-                e->ci_lo = u_to_x(t, u0 - 1.96 * su);
-                e->ci_hi = u_to_x(t, u0 + 1.96 * su);
+                e->ci_lo = u_to_x(t, u0 - tq * su);
+                e->ci_hi = u_to_x(t, u0 + tq * su);
                 for (int i = 0; i < p; i++)
-                    corr[j][i] = A[j * p + i] / sqrt(fmax(A[j * p + j] * A[i * p + i], 1e-300));
+                    corr[j][i] = V[j * p + i] / sqrt(fmax(V[j * p + j] * V[i * p + i], 1e-300));
             }
         }
     }
@@ -1295,7 +1385,8 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
         if (!cand[i].vp && ab_effect_kind_of(cand[i].fx.def) == AB_KIND_MEASURE)
             for (int j = 0; j < kept && !dup; j++)
                 dup = !cand[j].vp && cand[j].fx.def == cand[i].fx.def && seen[j] == b;
-        if (dup) continue;
+        if (dup)
+            continue;
         seen[kept] = b;
         cand[kept++] = cand[i];
     }

@@ -150,6 +150,9 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
 #define DIAG_R_WHITE 0.1             /* or every autocorrelation at lags 1..20 below 0.1 (a correlated part
                                         under ~10 % of the residual variance: detectable at 4000 samples,
                                         too small for any effect to be fitted to) */
+#define DIAG_HAC_BLOCK_S                                                                                               \
+    0.1                              /* blocks of the intervals' sandwich, s: about a filling phase, over
+                                        which the residual of a misfit stays correlated */
 #define DIAG_AT_BOUND_U 0.01         /* fitted within 1 % of the search range from a bound */
 
 /* A candidate: an effect instance (its fit-flagged parameters are fitted)
@@ -286,12 +289,14 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt, diag_report *rep
 /* diag_diagnose_opt with the default options, but effects only (no base
  * parameters among the candidates): the ranking callers knew. */
 int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen);
-/* Intervals of the fitted quantities (targets) of S: Gauss-Newton
- * covariance from the residual's Jacobian, the residual variance inflated
- * by (1 + r1) / (1 - r1) for its lag-1 autocorrelation r1; first polishes
- * the optimum by up to two Gauss-Newton steps (S updated when they help).
+/* Intervals of the fitted quantities (targets) of S: the sandwich
+ * covariance of the residual's Jacobian with the meat from time blocks of
+ * DIAG_HAC_BLOCK_S (robust to a residual correlated within a block), never
+ * below the white-noise Gauss-Newton covariance; 95 % with Student's t of
+ * (blocks - parameters) degrees of freedom.  First polishes the optimum by
+ * up to two Gauss-Newton steps (S updated when they help).
  * est[j], corr[j][i] for j, i < S->nt. */
-void diag_estimate(diag_problem *P, diag_set *S, double r1, diag_est *est, double (*corr)[DIAG_MAX_TG]);
+void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[DIAG_MAX_TG]);
 /* Lag-1 autocorrelation of S's residual, pooled over channels. */
 double diag_residual_r1(diag_problem *P, const diag_set *S);
 /* The model of a set with its residual at every sample (yhat as in diag_eval). */

@@ -540,7 +540,8 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
         double t = (double)(int64_t)(fr.ts_sec - sec0) + 1e-6 * ((double)fr.ts_usec - (double)usec0);
         for (size_t b = 0; b < nb; b++) {
             const dbc_binding *bd = &map->bindings[b];
-            if (bd->msg != msg || (bd->dir == DBC_MAP_OUTPUT ? bd->quantity >= MEAS_NCH : bd->quantity >= 2)) continue;
+            if (bd->msg != msg || (bd->dir == DBC_MAP_OUTPUT ? bd->quantity >= MEAS_NCH : bd->quantity >= 2))
+                continue;
             double v;
             if (dbc_signal_decode(bd->sig, fr.frame.data, fr.frame.len, &v) != DBC_OK) continue;
             if (per[b].n && !(t > per[b].t_s[per[b].n - 1])) {
@@ -575,12 +576,14 @@ int meas_read_candump(const char *log_path, const char *dbc_path, const char *ma
     for (size_t q = 0; rc == 0 && q < 2 && m->pedal_kind == MEAS_PEDAL_NONE; q++)
         for (size_t b = 0; b < nb; b++) {
             const dbc_binding *bd = &map->bindings[b];
-            if (bd->dir != DBC_MAP_INPUT || bd->quantity != q || per[b].n < 2) continue;
+            if (bd->dir != DBC_MAP_INPUT || bd->quantity != q || per[b].n < 2)
+                continue;
             m->pedal = per[b];
             m->pedal.present = 1;
             m->pedal_kind = q == 0 ? MEAS_PEDAL_TRAVEL : MEAS_PEDAL_FORCE;
             if (q == 0)
-                for (size_t i = 0; i < m->pedal.n; i++) m->pedal.p_pa[i] /= 100.0;
+                for (size_t i = 0; i < m->pedal.n; i++)
+                    m->pedal.p_pa[i] /= 100.0;
             snprintf(m->pedal.column, sizeof m->pedal.column, "%s.%s", bd->msg->name, bd->sig->name);
             memset(&per[b], 0, sizeof per[b]);
             break;

@@ -20,13 +20,12 @@ add_test(NAME cli_stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stop.sh $<TA
 # diagnose on measurements made by the independent implementation
 # (tests/indep, Python with numpy/scipy): active where tests/indep/cases.py exists
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
-  # CI: every kind of case once (--quick): verdicts and named effects gated; the
-  # interval coverage is printed but not gated there, because it is a known miss
-  # (3 of 7 true values inside their 95 % intervals: README).  The whole matrix
-  # (90 cases, `long`) gates both.
+  # CI: every kind of case once (--quick): verdicts, named effects and the
+  # interval coverage gated (sandwich intervals: 5 of 7 true values inside,
+  # binomial P = 0.044 >= 1 %; README).  The whole matrix (91 cases, `long`)
+  # gates the same.
   add_test(NAME test_diagnose_indep COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
-           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --quick
-           --report-intervals-only)
+           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --quick)
   add_test(NAME test_diagnose_indep_full COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
            --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake>)
   # issue 15's check: a sensor lag, a sensor offset and a channel skew hidden

@@ -13,8 +13,8 @@ from the manifest alone:
   effects   with verdict "explained": for every hidden effect, one of its
             accepted registry names ("expect.effects") is selected (pairs:
             both), on the right circuit where the manifest gives one, and a
-            measured-output effect on exactly the recorded channels the
-            hidden one acts on;
+            measured-output effect on the recorded channels the hidden one
+            acts on (tank channels besides them accepted);
   values    the true value of every fitted parameter of a named effect lies
             inside its 95 % interval (reported per value; a 95 % interval
             misses one value in twenty by design, so over the matrix the
@@ -74,7 +74,12 @@ def matches(s, alt_name, hidden, recorded=None):
         if name == alt_name and alt.get("circuit") and s.get("circuit") not in (alt["circuit"], "vehicle"):
             return False
         if name == alt_name and alt.get("channels") and recorded is not None and "channels" in s:
-            if set(s["channels"]) != set(alt["channels"]) & set(recorded):
+            # every recorded channel it acts on; a group with more channels is
+            # accepted only where they are tank channels (the thesis mode's tanks
+            # hold their pressure: a lag or skew there changes nothing measured)
+            want = set(alt["channels"]) & set(recorded)
+            got = set(s["channels"])
+            if not want <= got or not all(c.startswith("P_tank") for c in got - want):
                 return False
     return True
 

@@ -32,8 +32,7 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
   # one at a time by the independent implementation, both vehicles, physical
   # mode: the measurement-chain effect named on exactly its channels, verdict
   # explained (RMSE at the noise, white); its interval is reported, not gated
-  # (README: the fitted values sit 0.1-0.5 % from the truth, 2-4 of the
-  # noise-only sigmas)
+  # (README: 3 of 6 inside; the lag and skew fits sit 0.1-0.5 % from the truth)
   add_test(NAME test_diagnose_indep_chain COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
            --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --report-intervals-only
            --ids phys_serial_sensor_lag,phys_prototype_sensor_lag,phys_serial_sensor_offset_f,phys_prototype_sensor_offset_f,phys_serial_channel_skew,phys_prototype_channel_skew)

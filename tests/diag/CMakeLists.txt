@@ -18,18 +18,32 @@ set_tests_properties(test_effect_guide PROPERTIES LABELS no-sanitize)
 # diagnose on measurements made by the independent implementation
 # (tests/indep, Python with numpy/scipy): active where tests/indep/cases.py exists
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
-  # CI: every kind of case once (--quick): verdicts and named effects gated; the
-  # interval coverage is printed but not gated there, because it is a known miss
-  # (3 of 7 true values inside their 95 % intervals: README).  The whole matrix
-  # (90 cases, `long`) gates both.
+  # CI: every kind of case once (--quick): verdicts, named effects and the
+  # interval coverage gated (sandwich intervals: 5 of 7 true values inside,
+  # binomial P = 0.044 >= 1 %; README).  The whole matrix (91 cases, `long`)
+  # gates the same.
   add_test(NAME test_diagnose_indep COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
-           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --quick
-           --report-intervals-only)
+           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --quick)
   add_test(NAME test_diagnose_indep_full COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
            --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake>)
+  # issue 15's check: a sensor lag, a sensor offset and a channel skew hidden
+  # one at a time by the independent implementation, both vehicles, physical
+  # mode: the measurement-chain effect named on exactly its channels, verdict
+  # explained (RMSE at the noise, white); its interval is reported, not gated
+  # (README: 3 of 6 inside; the lag and skew fits sit 0.1-0.5 % from the truth)
+  add_test(NAME test_diagnose_indep_chain COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
+           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --report-intervals-only
+           --ids phys_serial_sensor_lag,phys_prototype_sensor_lag,phys_serial_sensor_offset_f,phys_prototype_sensor_offset_f,phys_serial_channel_skew,phys_prototype_channel_skew)
   set_tests_properties(test_diagnose_indep PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)
+  set_tests_properties(test_diagnose_indep_chain PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)
   set_tests_properties(test_diagnose_indep_full PROPERTIES LABELS "indep;no-sanitize;long" TIMEOUT 3600)
 endif()
+
+# the pedal in a candump log (airbrake pedal + replay, pressures 40 ms late)
+# is diagnose's pedal channel: t0 from it, the common delay identified
+add_test(NAME diagnose_canlog_pedal COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/diagnose_canlog_pedal.py
+         --binary $<TARGET_FILE:airbrake>)
+set_tests_properties(diagnose_canlog_pedal PROPERTIES LABELS no-sanitize)
 
 # the one table of model outputs (model/outputs.h) and its views: rt quantities, measurement channels
 airbrake_test(test_outputs SOURCES test_outputs.c LIBS airbrake_diag)

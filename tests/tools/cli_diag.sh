@@ -5,6 +5,9 @@
 # intervals, the printed commands pasted and run, JSON, the HTML report.
 set -u
 ab=$1
+# "sanitized": the ASan+UBSan build, ~10x slower: the diagnoses that exercise
+# no other code (nothing hidden; a constant channel) run in the plain build only
+sanitized=${2:-}
 . "$(dirname "$0")/check.sh"
 "$ab" synth --effect line_volume:circuit=front,volume=0.5L --seed 4 --out "$tmp/m.csv" 2>/dev/null
 # one run gives the text and the report (--report needs gnuplot, in .ci/packages)
@@ -25,7 +28,7 @@ check diagnose-cmd 0 'airbrake compare --vehicle serial --measured .*m.csv --eff
 check diagnose-json 0 '"adequate": false.*"ranking": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
 check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "params": \{"volume": 0\.000[45][0-9]*\}, "rmse_bar_before": 0\.[0-9]+, "rmse_bar_after": 0\.01' -- cat "$tmp/d.json"
 "$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null
-check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
+[ -n "$sanitized" ] || check diagnose-adequate 0 '"adequate": true' -- "$ab" diagnose --measured "$tmp/b.csv" --json
 check fit 0 'fbv.inlet_area: 1\.876e-05 -> 1\.[0-9]+e-05 m2' -- "$ab" fit --measured "$tmp/b.csv" --param fbv.inlet_area
 "$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --param fbv.inlet_area --effect line_volume:circuit=front,volume=0.2L > "$tmp/f.txt" 2>&1
 check fit-effect 0 'line_volume\.volume: 0\.0002 -> 0\.000[45][0-9]* m3 \(95 %: ' -- cat "$tmp/f.txt"
@@ -35,7 +38,9 @@ check fit-paste 0 'With line_volume:circuit=(front|both),volume=0\.000[0-9]*: RM
 check fit-json 0 '"line_volume\.volume": \{"before": 0\.0005, "after": 0\.000[0-9]+, "unit": "m3", "interval": \[' -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.volume --json
 check fit-bad-effect-param 2 "effect line_volume has no parameter 'vol' \(valid: volume\)" -- "$ab" fit --measured "$tmp/m.csv" --param line_volume.vol
 check fit-bad-param 2 "--param 'nosuch.x': unknown parameter" -- "$ab" fit --measured "$tmp/m.csv" --param nosuch.x
+if [ -z "$sanitized" ]; then
 awk -F, 'BEGIN{OFS=","} /^[0-9]/{$6="6.00000"} {print}' "$tmp/m.csv" > "$tmp/const.csv"
 "$ab" diagnose --measured "$tmp/const.csv" --json > "$tmp/constd.json" 2>&1
 check diagnose-json-parses 0 'ok' -- /usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); assert 'verdict' in d and 'selected' in d and 'steps' in d and 'noise_bar' in d and 'rmse_bar_final' in d; print('ok')" "$tmp/constd.json"
+fi
 check_done

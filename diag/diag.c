@@ -1263,25 +1263,43 @@ static int final_metrics(diag_problem *P, diag_report *rep, char *err, size_t er
     return 0;
 }
 
-double diag_residual_r1(diag_problem *P, const diag_set *S)
+/* The residual of S on every recorded channel: its lag-1 autocorrelation
+ * (mean over channels, weighted by samples) and whether every channel's is
+ * white (diag_metrics.white).  -1 if S cannot be evaluated. */
+static int set_residual(diag_problem *P, const diag_set *S, double *r1, int *white)
 {
     double *yh[MEAS_NCH] = {0}, r1s = 0;
     size_t n1 = 0;
     int fail = 0;
+    *r1 = 0;
+    *white = 1;
     for (int k = 0; k < MEAS_NCH; k++)
         if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
     diag_result r;
     char err[256];
-    if (!fail && diag_set_eval(P, S, &r, yh, err, sizeof err) == 0)
+    if (!fail && diag_set_eval(P, S, &r, yh, err, sizeof err) == 0) {
         for (int k = 0; k < MEAS_NCH; k++) {
             if (!P->m->ch[k].present) continue;
             diag_metrics mt;
             diag_channel_metrics(P, k, yh[k], r.t0_s, &mt);
             r1s += mt.r1 * (double)P->m->ch[k].n;
             n1 += P->m->ch[k].n;
+            *white &= mt.white;
         }
+    } else {
+        fail = 1;
+    }
     for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
-    return n1 ? r1s / (double)n1 : 0;
+    *r1 = n1 ? r1s / (double)n1 : 0;
+    return fail ? -1 : 0;
+}
+
+double diag_residual_r1(diag_problem *P, const diag_set *S)
+{
+    double r1;
+    int white;
+    (void)set_residual(P, S, &r1, &white);
+    return r1;
 }
 
 /* Which output tells two fitted models apart (RMS difference). */
@@ -1321,20 +1339,9 @@ static void separate(diag_problem *P, const diag_set *A, const diag_set *B, diag
 /* Is every channel's residual of S white (diag_metrics.white)? */
 static int set_white(diag_problem *P, const diag_set *S)
 {
-    double *yh[MEAS_NCH] = {0};
-    int fail = 0, white = 1;
-    for (int k = 0; k < MEAS_NCH; k++)
-        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
-    diag_result r;
-    char err[256];
-    if (!fail && diag_set_eval(P, S, &r, yh, err, sizeof err) == 0)
-        for (int k = 0; k < MEAS_NCH; k++) {
-            if (!P->m->ch[k].present) continue;
-            diag_metrics mt;
-            diag_channel_metrics(P, k, yh[k], r.t0_s, &mt);
-            white &= mt.white;
-        }
-    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    double r1;
+    int white;
+    (void)set_residual(P, S, &r1, &white);
     return white;
 }
 

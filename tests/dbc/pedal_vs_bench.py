@@ -76,7 +76,7 @@ def main():
     played = set()
     for f in os.listdir(os.path.join(src, "bench/scenarios")):
         text = open(os.path.join(src, "bench/scenarios", f)).read()
-        played |= set(re.findall(r"\$DATA/(\w+)\.log", text)) - {"bad"}   # bad.log: badlog.py
+        played |= set(re.findall(r"\$DATA/(\w+)\.log", text)) - {"bad", "xbr"}   # bad.log: badlog.py; xbr.log: the ACC ECU of xbr.py
     if played != set(PLAN):
         bad.append("the scenarios play %s, planned %s" % (sorted(played), sorted(PLAN)))
     compared = 0

@@ -194,16 +194,29 @@ static double rnd(uint64_t *st)
     return (double)(*st >> 11) / 9007199254740992.0;
 }
 
+/* Under AddressSanitizer (about 20x slower) fewer random profiles: the
+ * sanitizer looks at memory, which 200 profiles walk as 2000 do. */
+#if defined(__SANITIZE_ADDRESS__)
+#define RANDOM_PROFILES 200
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RANDOM_PROFILES 200
+#endif
+#endif
+#ifndef RANDOM_PROFILES
+#define RANDOM_PROFILES 2000
+#endif
+
 static void test_random_pedals(void **s)
 {
     (void)s;
-    /* 2000 seeded random pedal profiles (1 s each, a new level every
-     * 20-200 ms, some as forces), both vehicles, compressor on for half. */
+    /* RANDOM_PROFILES seeded random pedal profiles (1 s each, a new level
+     * every 20-200 ms, some as forces), both vehicles, compressor on for half. */
     uint64_t st = 12345;
     const char *veh[] = {"serial", "prototype"};
     double worst_over = 0;
     long steps = 0;
-    for (int k = 0; k < 2000; k++) {
+    for (int k = 0; k < RANDOM_PROFILES; k++) {
         ab_params p;
         load(veh[k % 2], &p);
         p.compressor.enabled = (k / 2) % 2;

@@ -113,9 +113,12 @@ const char *ab_dim_units(ab_dim dim)
     case AB_DIM_MASS_FLOW: return "kg/s, g/s";
     case AB_DIM_PERCENT:
         return "%";
-    case AB_DIM_SPEED: return "m/s, km/h";
-    case AB_DIM_ACCELERATION: return "m/s2, m/s^2";
-    case AB_DIM_RATIO: return "1 (or no unit), %";
+    case AB_DIM_SPEED:
+        return "m/s, km/h";
+    case AB_DIM_ACCELERATION:
+        return "m/s2, m/s^2";
+    case AB_DIM_RATIO:
+        return "1 (or no unit), %";
     }
     return "?";
 }

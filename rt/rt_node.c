@@ -25,6 +25,7 @@ const dbc_quantity rt_input_quantities[RT_IN_COUNT] = {
     [RT_IN_ABS_RR] = {"abs_cmd_rr", "1"},
 };
 
+/* clang-format off */
 const dbc_quantity rt_output_quantities[RT_OUT_COUNT] = {
 #define RT_OUT_Q_(id, field, unit, ...) [RT_OUT_##id] = {#field, unit},
     AB_OUTPUTS(RT_OUT_Q_)
@@ -57,6 +58,7 @@ const dbc_quantity rt_output_quantities[RT_OUT_COUNT] = {
     [RT_OUT_XBR_LIMIT] = {"xbr_accel_limit_m_s2", "m/s2"},
     [RT_OUT_SLIP_MAX] = {"slip_max", "1"},
 };
+/* clang-format on */
 
 void rt_config_defaults(rt_config *c)
 {

@@ -193,10 +193,8 @@ static void test_physical_faults_allocate_nothing(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_counter_sees_allocations),
-        cmocka_unit_test(test_loop_allocates_nothing),
-        cmocka_unit_test(test_faults_allocate_nothing),
-        cmocka_unit_test(test_physical_faults_allocate_nothing),
+        cmocka_unit_test(test_counter_sees_allocations),  cmocka_unit_test(test_loop_allocates_nothing),
+        cmocka_unit_test(test_faults_allocate_nothing),   cmocka_unit_test(test_physical_faults_allocate_nothing),
         cmocka_unit_test(test_vehicle_allocates_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

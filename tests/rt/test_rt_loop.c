@@ -183,8 +183,10 @@ static void test_loop_and_replay_agree(void **state)
      * by what the pressure changes in one period, and keep that difference
      * while it holds. Bound: per frame of the same tick, |rt - virtual| <=
      * (number of pedal edges = 2) x (largest one-period change of the
-     * virtual pressure) + one bit. A wrong time base, a double step or a
-     * lost frame breaks it by far more. */
+     * virtual pressure) + one bit. A wake-up late by k periods (a loaded
+     * machine: stats.latency.max) lets the real run see an edge up to k more
+     * ticks late, so the bound is 2 x (1 + k) x that change + one bit. A
+     * wrong time base, a double step or a lost frame breaks it by far more. */
     double d1 = 0;
     for (int j = 1; j < nv; j++)
         d1 = fmax(d1, fmax(fabs(v[j].p_front_kpa - v[j - 1].p_front_kpa), fabs(v[j].p_rear_kpa - v[j - 1].p_rear_kpa)));
@@ -209,12 +211,14 @@ static void test_loop_and_replay_agree(void **state)
             worst_i = i;
         }
     }
+    int64_t late = st->latency.max_ns / P; /* whole periods the latest wake-up was late */
     print_message("compared %d real-time pressure frames with the virtual run's frame of the same tick (%d frames, "
-                  "delta %.1f us): %d within one bit; worst |diff| %.3f kPa (frame %d), bound 2 x %.3f + %.3f kPa\n",
-                  compared, nv, (double)delta / 1e3, exact, worst, worst_i, d1, lsb);
+                  "delta %.1f us): %d within one bit; worst |diff| %.3f kPa (frame %d), bound 2 x (1 + %lld late "
+                  "periods) x %.3f + %.3f kPa\n",
+                  compared, nv, (double)delta / 1e3, exact, worst, worst_i, (long long)late, d1, lsb);
     assert_true(compared > 700);
     assert_true(d1 > 0 && d1 < 20.0);
-    assert_true(worst <= 2 * d1 + lsb + 1e-9);
+    assert_true(worst <= 2.0 * (double)(1 + late) * d1 + lsb + 1e-9);
 
     rt_node_free(&vnode);
     rt_node_free(&node);

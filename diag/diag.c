@@ -79,6 +79,7 @@ void diag_release(diag_problem *P)
     free(P->model);
     P->flags = NULL;
     P->model = NULL;
+    P->model_ready = 0;
 }
 
 static int alloc_work(diag_problem *P)
@@ -91,6 +92,7 @@ static int alloc_work(diag_problem *P)
         if (!(P->x[c] = malloc(P->cap * sizeof(double)))) return -1;
     P->flags = malloc(P->cap * sizeof *P->flags);
     P->model = malloc(sizeof *P->model);
+    P->model_ready = 0;
     return P->flags && P->model ? 0 : -1;
 }
 
@@ -110,12 +112,31 @@ int diag_clone(const diag_problem *P, diag_problem *Q)
 
 double diag_rmse_pa(const diag_result *r) { return r->n ? sqrt(r->rss_pa2 / (double)r->n) : NAN; }
 
+/* Model traces at the measured samples, one array per recorded channel
+ * (as diag_eval writes them); 0, or -1 out of memory (nothing kept). */
+static int yh_alloc(const diag_problem *P, double **yh)
+{
+    for (int k = 0; k < MEAS_NCH; k++) yh[k] = NULL;
+    for (int k = 0; k < MEAS_NCH; k++)
+        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) {
+            for (int j = 0; j < k; j++) free(yh[j]);
+            return -1;
+        }
+    return 0;
+}
+
+static void yh_free(double **yh)
+{
+    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+}
+
 /* Runs the model and fills P->tr; returns 0 / -1 (model refused). */
 static int simulate(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, int nfx, double *t0,
                     char *err, size_t errlen)
 {
     ab_model *m = P->model;
-    if (ab_model_init(m, par, P->mode, fx, nfx, err, errlen)) return -1;
+    if ((P->model_ready ? ab_model_reinit : ab_model_init)(m, par, P->mode, fx, nfx, err, errlen)) return -1;
+    P->model_ready = 1;
     P->evals++;
     ab_output o;
     ab_model_output(m, &o);
@@ -511,11 +532,79 @@ static double objective(unsigned n, const double *u, double *grad, void *data)
 
 #define FIT_GRID 9
 
+/* One parameter: Brent's minimisation (golden section with parabolic
+ * steps; R. P. Brent, Algorithms for Minimization without Derivatives,
+ * 1973, ch. 5) in u on [a, b], started at the grid's best point x with its
+ * neighbours w, v as the first parabola; stops when the bracket is within
+ * tol of x (the xtol the multi-parameter fit uses), or after max_eval. */
+static void brent_1d(fit_ctx *c, double a, double b, double x, double fx, double w, double fw, double v, double fv,
+                     double tol, int max_eval)
+{
+    const double cg = 0.3819660112501051;   /* (3 - sqrt 5) / 2 */
+    double d = 0, e = b - a;
+    for (int it = 0; it < max_eval; it++) {
+        double m = 0.5 * (a + b), tol1 = tol, tol2 = 2 * tol1;
+        if (fabs(x - m) <= tol2 - 0.5 * (b - a)) break;
+        int golden = 1;
+        if (fabs(e) > tol1) {
+            double r = (x - w) * (fx - fv), q = (x - v) * (fx - fw), p = (x - v) * q - (x - w) * r;
+            q = 2 * (q - r);
+            if (q > 0) p = -p;
+            else q = -q;
+            double etemp = e;
+            e = d;
+            if (fabs(p) < fabs(0.5 * q * etemp) && p > q * (a - x) && p < q * (b - x)) {
+                d = p / q;
+                double u = x + d;
+                if (u - a < tol2 || b - u < tol2) d = x < m ? tol1 : -tol1;
+                golden = 0;
+            }
+        }
+        if (golden) {
+            e = x < m ? b - x : a - x;
+            d = cg * e;
+        }
+        double u = x + (fabs(d) >= tol1 ? d : d > 0 ? tol1 : -tol1);
+        double fu = objective(1, &u, NULL, c);
+        if (fu <= fx) {
+            if (u < x) b = x;
+            else a = x;
+            v = w; fv = fw;
+            w = x; fw = fx;
+            x = u; fx = fu;
+        } else {
+            if (u < x) a = u;
+            else b = u;
+            if (fu <= fw || w == x) { v = w; fv = fw; w = u; fw = fu; }
+            else if (fu <= fv || v == x || v == w) { v = u; fv = fu; }
+        }
+    }
+}
+
 int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
              diag_result *best, char *err, size_t errlen)
 {
     if (nt < 1 || nt > AB_EFFECT_MAX_PARAMS + 8) { snprintf(err, errlen, "nothing to fit"); return -1; }
     fit_ctx c = {.P = P, .par = par, .fx = fx, .nfx = nfx, .tg = tg, .nt = nt, .best_f = INFINITY};
+    if (nt == 1) {
+        /* a grid over the whole range (the residual need not be unimodal in
+         * it), then Brent within the best point's two cells */
+        double fg[FIT_GRID];
+        int gb = -1;
+        for (int g = 0; g < FIT_GRID; g++) {
+            double ug = (double)g / (FIT_GRID - 1);
+            fg[g] = objective(1, &ug, NULL, &c);
+            if (fg[g] < 1e30 && (gb < 0 || fg[g] < fg[gb])) gb = g;
+        }
+        if (!c.have_best || gb < 0) { snprintf(err, errlen, "the model refused every value in the range"); return -1; }
+        const double h = 1.0 / (FIT_GRID - 1);
+        int gw = gb > 0 ? gb - 1 : gb + 1, gv = gb < FIT_GRID - 1 ? gb + 1 : gb - 2;
+        brent_1d(&c, gb > 0 ? (gb - 1) * h : 0.0, gb < FIT_GRID - 1 ? (gb + 1) * h : 1.0, gb * h, fg[gb], gw * h, fg[gw],
+                 gv * h, fg[gv], 1e-4, 16);
+        apply(&c, c.best_u);
+        *best = c.best;
+        return 0;
+    }
     double u[AB_EFFECT_MAX_PARAMS + 8], lb[AB_EFFECT_MAX_PARAMS + 8], ub[AB_EFFECT_MAX_PARAMS + 8];
     for (int j = 0; j < nt; j++) {
         double x0 = tg[j].vp ? ab_param_get(par, tg[j].vp) : fx[tg[j].fx_i].p[tg[j].fx_p];
@@ -523,23 +612,10 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
         lb[j] = 0;
         ub[j] = 1;
     }
-    nlopt_opt o;
-    if (nt == 1) {
-        for (int g = 0; g < FIT_GRID; g++) {
-            double ug = (double)g / (FIT_GRID - 1);
-            objective(1, &ug, NULL, &c);
-        }
-        if (!c.have_best) { snprintf(err, errlen, "the model refused every value in the range"); return -1; }
-        u[0] = c.best_u[0];
-        o = nlopt_create(NLOPT_LN_COBYLA, 1);
-        nlopt_set_initial_step1(o, 0.5 / (FIT_GRID - 1));
-        nlopt_set_maxeval(o, 24);
-    } else {
-        o = nlopt_create(NLOPT_LN_BOBYQA, (unsigned)nt);
-        nlopt_set_initial_step1(o, 0.1);
-        nlopt_set_maxeval(o, 40 * nt);
-    }
+    nlopt_opt o = nlopt_create(NLOPT_LN_BOBYQA, (unsigned)nt);
     if (!o) { snprintf(err, errlen, "nlopt: cannot create the optimiser"); return -1; }
+    nlopt_set_initial_step1(o, 0.1);
+    nlopt_set_maxeval(o, 40 * nt);
     nlopt_set_lower_bounds(o, lb);
     nlopt_set_upper_bounds(o, ub);
     nlopt_set_min_objective(o, objective, &c);
@@ -834,6 +910,12 @@ static int set_rebuild(const diag_set *S, const ab_params *base, int skip, diag_
     return 0;
 }
 
+static double *target_ptr(diag_set *S, int j)
+{
+    const diag_target *t = &S->tg[j];
+    return t->vp ? ab_param_ptr(&S->par, t->vp) : &S->fx[t->fx_i].p[t->fx_p];
+}
+
 /* Does the candidate duplicate something in the model? */
 static int set_has(const diag_set *S, const diag_cand *c)
 {
@@ -880,15 +962,6 @@ static void parallel_for(diag_problem *P, diag_problem *Q, int n, task_fn fn, vo
     if (Q) { P->evals += Q->evals; Q->evals = 0; }
 }
 
-typedef struct screen_ctx {
-    const diag_set *S;
-    const diag_cand *cand;
-    int nc;
-    diag_rank *out;
-    int *ok;
-    diag_progress_fn progress;
-    void *user;
-} screen_ctx;
 
 static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, diag_rank *r, int *ok)
 {
@@ -919,36 +992,164 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, d
     free(T);
 }
 
+static int residual(diag_problem *P, const diag_set *S, double *const *yh, double *e, diag_result *r);
+
+/* The coarse pass: the candidate's own parameters at three points of their
+ * fitted scale, u = 0, 1/4 and 3/4 (all of them together), each read as a
+ * step from S: with e the residual of S and d the change of the model
+ * trace the step makes, the best part alpha in [0, 1] of that step is
+ * alpha = d.e / d.d (linearised), which removes 2 alpha d.e - alpha^2 d.d
+ * of the squared error (alpha = 1 is the point itself).  The best of the
+ * three is the candidate's coarse score: 3 simulations instead of the ~20
+ * of a fit.  A small true size still scores (a leak of 0.1 mm2 under the
+ * point at 0.5 mm2), and u = 0 covers a change below the vehicle's value
+ * when S sits inside the range (a relay opening earlier than the file's
+ * crack pressure).  It only has to put the candidates that explain the
+ * residual ahead of those that do not; the best are then fitted. */
+#define DIAG_COARSE_N 3
+static const double coarse_u[DIAG_COARSE_N] = {0.0, 0.25, 0.75};
+static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok)
+{
+    *ok = 0;
+    memset(r, 0, sizeof *r);
+    if (set_has(S, c)) return;
+    size_t N = P->n_total;
+    diag_set *T = malloc(sizeof *T);
+    double *e = malloc(N * sizeof *e), *yh[MEAS_NCH];
+    int have_yh = yh_alloc(P, yh) == 0;
+    long e0 = P->evals;
+    double best_u = NAN, best_rss = INFINITY;
+    diag_result best;
+    if (T && e && have_yh) {
+        *T = *S;
+        if (set_add(T, c, 0) == 0)
+            for (int g = 0; g < DIAG_COARSE_N; g++) {
+                double u = coarse_u[g];
+                for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], u);
+                diag_result res;
+                if (residual(P, T, yh, e, &res)) continue;
+                double de = 0, dd = 0;
+                for (size_t i = 0; i < N; i++) {
+                    double d = eS[i] - e[i];
+                    de += d * eS[i];
+                    dd += d * d;
+                }
+                double a = dd > 0 ? fmin(fmax(de / dd, 0.0), 1.0) : 0.0;
+                double rss = fmax(S->res.rss_pa2 - 2 * a * de + a * a * dd, 0.0);
+                if (rss < best_rss) {
+                    best_rss = rss;
+                    best = res;
+                    best.rss_pa2 = rss;
+                    best_u = u;
+                }
+            }
+    }
+    if (!isnan(best_u)) {
+        for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
+        set_sync(T);
+        T->res = best;
+        T->bic = bic_of(&T->res, T->nt);
+        r->c = T->s[T->ns - 1].c;
+        r->k = T->nt - S->nt;
+        r->after = T->res;
+        r->evals = P->evals - e0;
+        r->rmse_before_pa = diag_rmse_pa(&S->res);
+        r->rmse_after_pa = diag_rmse_pa(&T->res);
+        r->dbic = T->bic - S->bic;
+        r->coarse = 1;
+        *ok = 1;
+    }
+    free(T);
+    free(e);
+    if (have_yh) yh_free(yh);
+}
+
+typedef struct screen_ctx {
+    const diag_set *S;
+    const diag_cand *cand;
+    const int *idx;     /* which candidates (NULL: all) */
+    const double *eS;   /* the coarse pass: the residual of S */
+    int nc, coarse;
+    diag_rank *out;
+    int *ok;
+    diag_progress_fn progress;
+    void *user;
+} screen_ctx;
+
 static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
 {
     screen_ctx *j = ctx;
+    const diag_cand *c = &j->cand[j->idx ? j->idx[i] : i];
     if (main_thread && j->progress) {
-        char what[128];
-        diag_cand_name(&j->cand[i], what, sizeof what);
+        char what[160];
+        diag_cand_name(c, what, sizeof what);
+        if (j->coarse) strncat(what, " (coarse)", sizeof what - strlen(what) - 1);
         j->progress(j->user, i, j->nc, what);
     }
-    screen_one(W, j->S, &j->cand[i], &j->out[i], &j->ok[i]);
+    if (j->coarse) coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i]);
+    else screen_one(W, j->S, c, &j->out[i], &j->ok[i]);
 }
 
-/* Fits every candidate on top of S (its own parameters only); the ones
- * that fit, best BIC first. */
+/* Ranks every candidate on top of S (its own parameters only, the others
+ * held): a coarse pass over all of them, then a full fit of the best
+ * DIAG_SCREEN_FINE (at most DIAG_SCREEN_PER_KIND of one effect or
+ * parameter, so one effect's circuits and channel groups cannot crowd the
+ * others out).  out: the fitted ones, best BIC first, then the coarse
+ * rest (coarse = 1: values and RMSE from the coarse pass only).  Returns
+ * how many are in out; *nfine how many of them were fitted. */
+#define DIAG_SCREEN_FINE 6
+#define DIAG_SCREEN_PER_KIND 2
 static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, diag_rank *out,
                   diag_progress_fn progress, void *user)
 {
     if (nc <= 0) return 0;
-    diag_rank *tmp = malloc((size_t)nc * sizeof *tmp);
-    int *ok = calloc((size_t)nc, sizeof *ok);
-    if (!tmp || !ok) { free(tmp); free(ok); return -1; }
-    screen_ctx job = {.S = S, .cand = cand, .nc = nc, .out = tmp, .ok = ok, .progress = progress, .user = user};
+    diag_rank *tmp = malloc((size_t)nc * sizeof *tmp), *fine = malloc(DIAG_SCREEN_FINE * sizeof *fine);
+    int *ok = calloc((size_t)nc, sizeof *ok), *idx = malloc((size_t)nc * sizeof *idx);
+    double *eS = malloc(P->n_total * sizeof *eS), *yh[MEAS_NCH];
+    int have_yh = yh_alloc(P, yh) == 0;
+    diag_result rS;
+    int fail = !tmp || !fine || !ok || !idx || !eS || !have_yh || residual(P, S, yh, eS, &rS);
+    if (have_yh) yh_free(yh);
+    if (fail) { free(tmp); free(fine); free(ok); free(idx); free(eS); return -1; }
+    screen_ctx job = {.S = S, .cand = cand, .eS = eS, .nc = nc, .coarse = 1, .out = tmp, .ok = ok, .progress = progress,
+                      .user = user};
     parallel_for(P, Q, nc, screen_task, &job);
+    free(eS);
     int n = 0;
     for (int i = 0; i < nc; i++)
-        if (ok[i]) out[n++] = tmp[i];
+        if (ok[i]) { tmp[n] = tmp[i]; idx[n++] = i; }
+    /* coarse order (indices sorted with their ranks) */
+    for (int x = 1; x < n; x++)
+        for (int y = x; y > 0 && tmp[y].dbic < tmp[y - 1].dbic; y--) {
+            diag_rank t = tmp[y]; tmp[y] = tmp[y - 1]; tmp[y - 1] = t;
+            int ti = idx[y]; idx[y] = idx[y - 1]; idx[y - 1] = ti;
+        }
+    int pick[DIAG_SCREEN_FINE], np = 0, taken[DIAG_MAX_CAND] = {0};
+    for (int x = 0; x < n && np < DIAG_SCREEN_FINE; x++) {
+        int same = 0;
+        for (int y = 0; y < np; y++) {
+            const diag_cand *a = &cand[pick[y]], *b = &cand[idx[x]];
+            same += a->vp == b->vp && (a->vp || a->fx.def == b->fx.def);
+        }
+        if (same >= DIAG_SCREEN_PER_KIND) continue;
+        taken[x] = 1;
+        pick[np++] = idx[x];
+    }
+    int fok[DIAG_SCREEN_FINE] = {0};
+    screen_ctx fj = {.S = S, .cand = cand, .idx = pick, .nc = np, .out = fine, .ok = fok, .progress = progress, .user = user};
+    parallel_for(P, Q, np, screen_task, &fj);
+    int m = 0;
+    for (int y = 0; y < np; y++)
+        if (fok[y]) out[m++] = fine[y];
+    qsort(out, (size_t)m, sizeof out[0], cmp_rank);
+    for (int x = 0; x < n; x++)
+        if (!taken[x]) out[m++] = tmp[x];
     free(tmp);
+    free(fine);
     free(ok);
-    qsort(out, (size_t)n, sizeof out[0], cmp_rank);
+    free(idx);
     if (progress) progress(user, nc, nc, "done");
-    return n;
+    return m;
 }
 
 /* The joint refit of S + each of the best screened candidates. */
@@ -964,15 +1165,21 @@ static void joint_task(diag_problem *W, int i, void *ctx, int main_thread)
     j->ok[i] = set_add(&j->T[i], &j->rk[i].c, 0) == 0 && set_fit(W, &j->T[i], 0, err, sizeof err) == 0;
 }
 
+/* The backward check's refits: S without item i (known items stay). */
+typedef struct back_ctx { const diag_set *S; const ab_params *base; diag_set *R; int *ok; } back_ctx;
+
+static void back_task(diag_problem *W, int i, void *ctx, int main_thread)
+{
+    (void)main_thread;
+    back_ctx *b = ctx;
+    char err[256];
+    b->ok[i] = !b->S->s[i].known && set_rebuild(b->S, b->base, i, &b->R[i]) == 0 && set_fit(W, &b->R[i], 0, err, sizeof err) == 0;
+}
+
 /* ---- uncertainty: Gauss-Newton covariance from the residual's Jacobian ---- */
 
 static double u_of(const diag_target *t, double x) { return x_to_u(t, x); }
 
-static double *target_ptr(diag_set *S, int j)
-{
-    const diag_target *t = &S->tg[j];
-    return t->vp ? ab_param_ptr(&S->par, t->vp) : &S->fx[t->fx_i].p[t->fx_p];
-}
 
 /* Residual at every sample of every channel into e (n_total). */
 static int residual(diag_problem *P, const diag_set *S, double *const *yh, double *e, diag_result *r)
@@ -1141,8 +1348,7 @@ void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[D
            *em = malloc(N * sizeof *em);
     double *yh[MEAS_NCH] = {0};
     int fail = !J || !e0 || !ep || !em;
-    for (int k = 0; k < MEAS_NCH; k++)
-        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
+    if (yh_alloc(P, yh)) fail = 1;
     diag_set *T = malloc(sizeof *T), *U = malloc(sizeof *U);
     fail |= T == NULL || U == NULL;
     double A[DIAG_MAX_TG * DIAG_MAX_TG];
@@ -1228,7 +1434,7 @@ void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[D
     free(em);
     free(T);
     free(U);
-    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    yh_free(yh);
 }
 
 /* Residual whiteness and the lag-1 autocorrelation of the final model. */
@@ -1236,12 +1442,11 @@ static int final_metrics(diag_problem *P, diag_report *rep, char *err, size_t er
 {
     double *yh[MEAS_NCH] = {0};
     int fail = 0;
-    for (int k = 0; k < MEAS_NCH; k++)
-        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
+    if (yh_alloc(P, yh)) fail = 1;
     diag_result r;
     if (fail || diag_set_eval(P, &rep->final, &r, yh, err, errlen)) {
         if (fail) snprintf(err, errlen, "out of memory");
-        for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+        yh_free(yh);
         return -1;
     }
     rep->all_white = 1;
@@ -1259,7 +1464,7 @@ static int final_metrics(diag_problem *P, diag_report *rep, char *err, size_t er
         n1 += P->m->ch[k].n;
     }
     rep->r1 = n1 ? r1s / (double)n1 : 0;
-    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    yh_free(yh);
     return 0;
 }
 
@@ -1273,8 +1478,7 @@ static int set_residual(diag_problem *P, const diag_set *S, double *r1, int *whi
     int fail = 0;
     *r1 = 0;
     *white = 1;
-    for (int k = 0; k < MEAS_NCH; k++)
-        if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) fail = 1;
+    if (yh_alloc(P, yh)) fail = 1;
     diag_result r;
     char err[256];
     if (!fail && diag_set_eval(P, S, &r, yh, err, sizeof err) == 0) {
@@ -1289,7 +1493,7 @@ static int set_residual(diag_problem *P, const diag_set *S, double *r1, int *whi
     } else {
         fail = 1;
     }
-    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    yh_free(yh);
     *r1 = n1 ? r1s / (double)n1 : 0;
     return fail ? -1 : 0;
 }
@@ -1490,25 +1694,29 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
         rep->nsteps++;
         *S = *T;
     }
-    /* backward check: does every selected item still pay for itself? */
+    /* backward check: does every selected item still pay for itself?  The
+     * model without each item is refitted (in parallel); the first in
+     * selection order whose removal the BIC accepts goes, and again */
     for (int changed = 1; changed && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS;) {
         changed = 0;
-        for (int i = 0; i < S->ns; i++) {
-            if (S->s[i].known) continue;
-            if (set_rebuild(S, &P->par, i, R) || set_fit(P, R, 0, err, errlen)) continue;
-            if (R->bic < S->bic - DIAG_SIGNIFICANT_DBIC) {
-                diag_step *st = &rep->steps[rep->nsteps++];
-                memset(st, 0, sizeof *st);
-                st->op = -1;
-                st->c = S->s[i].c;
-                st->model = *R;
-                st->rmse_pa = diag_rmse_pa(&R->res);
-                st->bic = R->bic;
-                *S = *R;
-                changed = 1;
-                break;
-            }
+        diag_set *B = malloc((size_t)S->ns * sizeof *B);
+        int bok[DIAG_MAX_SEL] = {0};
+        if (!B) { snprintf(err, errlen, "out of memory"); goto done; }
+        back_ctx bc = {.S = S, .base = &P->par, .R = B, .ok = bok};
+        parallel_for(P, have_q ? &Q : NULL, S->ns, back_task, &bc);
+        for (int i = 0; i < S->ns && !changed; i++) {
+            if (!bok[i] || !(B[i].bic < S->bic - DIAG_SIGNIFICANT_DBIC)) continue;
+            diag_step *st = &rep->steps[rep->nsteps++];
+            memset(st, 0, sizeof *st);
+            st->op = -1;
+            st->c = S->s[i].c;
+            st->model = B[i];
+            st->rmse_pa = diag_rmse_pa(&B[i].res);
+            st->bic = B[i].bic;
+            *S = B[i];
+            changed = 1;
         }
+        free(B);
     }
     rep->final = *S;
     if (final_metrics(P, rep, err, errlen)) goto done;   /* r1 for the intervals */

@@ -84,6 +84,7 @@ typedef struct diag_problem {
     double *w[3];                    /* flows into front, rear, control (port 21) */
     double *x[2];
     ab_model *model;                 /* work space of one simulation */
+    int model_ready;                 /* model initialised once (then re-initialised, keeping its tables) */
     int is_clone;                    /* diag_clone: shares the measurement and phases */
     size_t ntr;                      /* steps in the last run + 1 */
     long evals;                      /* simulations so far */
@@ -219,6 +220,7 @@ typedef struct diag_rank {
     int significant;
     int phase;                       /* where it removes most error */
     long evals;
+    int coarse;                      /* 1: not fitted, the best of the coarse pass's three points */
 } diag_rank;
 
 typedef struct diag_step {

@@ -138,6 +138,9 @@ void ab_pipe_tab_build(ab_line *ln, double target_max)
 {
     ab_pipe_tab *tb = &ln->tab;
     const ab_pipe_piece *q = &ln->piece[0];
+    const double key[3] = {q->l_over_d, q->k, target_max};
+    if (tb->cells > 0 && memcmp(key, tb->key, sizeof key) == 0) return;   /* kept by ab_model_reinit */
+    memcpy(tb->key, key, sizeof key);
     tb->cells = 0;
     /* from Re = 1 (deep laminar; below it the flow is capped or Newton's) */
     int e0 = ilogb(pipe_phi(q, 1.0, NULL));
@@ -678,10 +681,34 @@ int ab_mode_parse(const char *name, ab_mode *mode)
     return -1;
 }
 
+static int model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects, int n_effects,
+                      char *err, size_t errlen);
+
 int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects,
                   int n_effects, char *err, size_t errlen)
 {
     memset(m, 0, sizeof *m);
+    return model_init(m, p, mode, effects, n_effects, err, errlen);
+}
+
+int ab_model_reinit(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects,
+                    int n_effects, char *err, size_t errlen)
+{
+    /* everything zeroed but the lines' tables (ab_pipe_tab_build checks their key) */
+    unsigned char *b = (unsigned char *)m;
+    size_t at = 0;
+    for (int n = 0; n < AB_NODE_COUNT; n++) {
+        size_t t0 = (size_t)((unsigned char *)&m->line[n].tab - b);
+        memset(b + at, 0, t0 - at);
+        at = t0 + sizeof m->line[n].tab;
+    }
+    memset(b + at, 0, sizeof *m - at);
+    return model_init(m, p, mode, effects, n_effects, err, errlen);
+}
+
+static int model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects, int n_effects,
+                      char *err, size_t errlen)
+{
     if (mode != AB_MODE_THESIS && mode != AB_MODE_PHYSICAL) {
         snprintf(err, errlen, "unknown mode %d (valid: thesis, physical)", (int)mode);
         return -1;

@@ -342,6 +342,7 @@ typedef struct ab_pipe_piece {
 typedef struct ab_pipe_tab {
     int e0;                            /* target of node 0 = 2^e0 */
     int cells;                         /* cells in use (0: no table) */
+    double key[3];                     /* what it was built for: l/d, K, target_max */
     double re[AB_PIPE_TAB_NODES];      /* Re at the nodes */
     double dre[AB_PIPE_TAB_NODES];     /* dRe/dtarget at the nodes */
 } ab_pipe_tab;
@@ -425,6 +426,16 @@ typedef struct ab_model {
 int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode,
                   const ab_effect_inst *effects, int n_effects,
                   char *err, size_t errlen);
+
+/* The same on a model that ab_model_init (or this) has prepared before:
+ * what does not depend on the new parameters is kept instead of rebuilt
+ * (a delivery line's flow table when the line's l/d, K and pressure range
+ * are the same).  For callers that re-run one model thousands of times
+ * with a few parameters changed (the diagnosis); the result is identical
+ * to ab_model_init's. */
+int ab_model_reinit(ab_model *m, const ab_params *p, ab_mode mode,
+                    const ab_effect_inst *effects, int n_effects,
+                    char *err, size_t errlen);
 
 /* Advances model time by dt_s (0 < dt_s <= AB_MAX_DT_S) with the input held
  * constant.  Returns 0, or -1 if dt_s is out of range (state unchanged). */

@@ -171,6 +171,44 @@ static void test_deterministic(void **s)
     assert_memory_equal(m.y, m2.y, sizeof m.y);
 }
 
+/* ab_model_reinit keeps a line's flow table only when the line is the same:
+ * after a run with other lines (a longer rear line, an extra volume on the
+ * front) a reinit must step exactly as a fresh init, bit for bit. */
+static void reinit_run(ab_model *x, const ab_params *p, const ab_effect_inst *fx, int nfx, int re)
+{
+    assert_int_equal((re ? ab_model_reinit : ab_model_init)(x, p, AB_MODE_PHYSICAL, fx, nfx, err, sizeof err), 0);
+    for (int i = 0; i < 1200; i++) {
+        ab_input in = {.pedal = i > 20 ? 1.0 : 0.0};
+        ab_model_step(x, &in, 1e-3);
+    }
+}
+
+static void test_reinit_same_as_init(void **s)
+{
+    (void)s;
+    ab_params a, b;
+    assert_int_equal(ab_vehicle_load("serial", &a, err, sizeof err), 0);
+    b = a;
+    b.rear_line.length_m *= 2.5;
+    b.front_line.diameter_m *= 0.8;
+    ab_effect_inst fx;
+    assert_int_equal(ab_effect_parse("line_volume:circuit=front,volume=0.4L", &fx, err, sizeof err), 0);
+    const ab_params *seq[] = {&a, &b, &a, &b};
+    const int nfx[] = {0, 1, 1, 0};
+    reinit_run(&m2, &a, NULL, 0, 0);
+    for (int k = 0; k < 4; k++) {
+        reinit_run(&m, seq[k], &fx, nfx[k], 0);       /* fresh */
+        reinit_run(&m2, seq[k], &fx, nfx[k], 1);      /* reused */
+        assert_int_equal(m.ny, m2.ny);
+        assert_memory_equal(m.y, m2.y, sizeof m.y);
+        for (int n = 0; n < AB_NODE_COUNT; n++) {
+            assert_int_equal(m.line[n].tab.cells, m2.line[n].tab.cells);
+            if (m.line[n].on)   /* the nodes in use (beyond them a kept table may hold a longer one's) */
+                assert_memory_equal(m.line[n].tab.re, m2.line[n].tab.re, (size_t)(m.line[n].tab.cells + 1) * sizeof(double));
+        }
+    }
+}
+
 static void test_no_chatter(void **s)
 {
     (void)s;
@@ -260,7 +298,7 @@ static void test_sweep(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law), cmocka_unit_test(test_pipe_flow_table), cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law), cmocka_unit_test(test_pipe_flow_table), cmocka_unit_test(test_deterministic), cmocka_unit_test(test_reinit_same_as_init),
         cmocka_unit_test(test_no_chatter), cmocka_unit_test(test_sweep),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -182,7 +182,13 @@ double ab_line_flow(const ab_line *ln, int piece, double p1, double p2)
     double w;
     if (c >= 0 && c < tb->cells) {
         /* cubic Hermite on the cell [T_c, T_c + 2^(e-4)], t in [0, 1) */
-        double t = (double)(bits & 0xffffffffffffULL) * 0x1p-48, width = ldexp(1.0, e - 4), u = 1.0 - t;
+        /* the cell's width 2^(e-4): the target with its mantissa cleared, / 16
+         * (a normal double here: e >= e0; as ldexp, bit for bit, without the call) */
+        uint64_t eb = bits & 0x7ff0000000000000ULL;
+        double width;
+        memcpy(&width, &eb, sizeof width);
+        width *= 0x1p-4;
+        double t = (double)(bits & 0xffffffffffffULL) * 0x1p-48, u = 1.0 - t;
         double re = (1.0 + 2.0 * t) * u * u * tb->re[c] + t * t * (3.0 - 2.0 * t) * tb->re[c + 1] +
                     width * t * u * (u * tb->dre[c] - t * tb->dre[c + 1]);
         w = re * q->w_per_re;

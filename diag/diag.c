@@ -1020,6 +1020,10 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
     long e0 = P->evals;
     double best_u = NAN, best_rss = INFINITY;
     diag_result best;
+    /* a measured-output effect without states and step memory changes each
+     * reading by itself (effect.h): scored on S's readings, no simulation */
+    int pointwise = !c->vp && ab_effect_kind_of(c->fx.def) == AB_KIND_MEASURE && c->fx.def->n_states == 0 &&
+                    c->fx.def->n_mem == 0 && !c->fx.def->step;
     if (T && e && have_yh) {
         *T = *S;
         if (set_add(T, c, 0) == 0)
@@ -1027,12 +1031,35 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                 double u = coarse_u[g];
                 for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], u);
                 diag_result res;
-                if (residual(P, T, yh, e, &res)) continue;
                 double de = 0, dd = 0;
-                for (size_t i = 0; i < N; i++) {
-                    double d = eS[i] - e[i];
-                    de += d * eS[i];
-                    dd += d * d;
+                if (pointwise) {
+                    /* a reading's error without states or memory: applied to the
+                     * model's readings of S as the model would apply it last in
+                     * its chain (t0 held: a coarse score) */
+                    const ab_effect_inst *fi = &T->fx[T->nfx - 1];
+                    size_t at = 0;
+                    for (int k = 0; k < MEAS_NCH; k++) {
+                        const meas_channel *mc = &P->m->ch[k];
+                        if (!mc->present) continue;
+                        int abk = diag_meas_ab_channel(k);
+                        int on = ab_effect_on_channel(fi, abk);
+                        for (size_t i = 0; i < mc->n; i++, at++) {
+                            if (!on) continue;
+                            double y = mc->p_pa[i] - eS[at], v = y;
+                            fi->def->measure(fi, P->model, abk, mc->t_s[i], NULL, NULL, &v);
+                            double d = v - y;
+                            de += d * eS[at];
+                            dd += d * d;
+                        }
+                    }
+                    res = S->res;
+                } else {
+                    if (residual(P, T, yh, e, &res)) continue;
+                    for (size_t i = 0; i < N; i++) {
+                        double d = eS[i] - e[i];
+                        de += d * eS[i];
+                        dd += d * d;
+                    }
                 }
                 double a = dd > 0 ? fmin(fmax(de / dd, 0.0), 1.0) : 0.0;
                 double rss = fmax(S->res.rss_pa2 - 2 * a * de + a * a * dd, 0.0);

@@ -49,6 +49,10 @@
  *                        channels of its circuit(s) (front circuit: front,
  *                        p22, tank_front; rear: rear, p21, control,
  *                        tank_rear), narrowed by the user's "channels=".
+ *                        Without states, memory and step hook, the reading
+ *                        must depend on its parameters, ch, t and *value
+ *                        only: diagnose's coarse screen applies such a hook
+ *                        to recorded readings (y == NULL, m any model).
  * any kind, once per step (discrete time):
  *   step(e, m, s)        at the start of every ab_model_step, before it
  *                        integrates: s->t_s, s->dt_s (the step about to be

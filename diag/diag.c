@@ -994,20 +994,25 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, d
 
 static int residual(diag_problem *P, const diag_set *S, double *const *yh, double *e, diag_result *r);
 
-/* The coarse pass: the candidate's own parameters at three points of their
- * fitted scale, u = 0, 1/4 and 3/4 (all of them together), each read as a
- * step from S: with e the residual of S and d the change of the model
- * trace the step makes, the best part alpha in [0, 1] of that step is
+/* The coarse pass: an effect's own parameters at three points of their
+ * fitted scale, u = 0, 1/4 and 3/4 (all of them together), a base
+ * parameter at four: both ends and 1/32 either side of its value in S (or
+ * half the way to an end that is nearer).  Its value is known and inside
+ * the range, so the near points give the local derivative, the score test
+ * of the parameter: a relay that opens a little later than the file says
+ * is a small shift of the rear, which the trace of a far step (a threshold
+ * near the supply) does not resemble.  Each is read as a step from
+ * S: with e the residual of S and d the change of the model trace the
+ * step makes, the best part alpha in [0, 1] of that step is
  * alpha = d.e / d.d (linearised), which removes 2 alpha d.e - alpha^2 d.d
- * of the squared error (alpha = 1 is the point itself).  The best of the
- * three is the candidate's coarse score: 3 simulations instead of the ~20
- * of a fit.  A small true size still scores (a leak of 0.1 mm2 under the
+ * of the squared error (alpha = 1 is the point itself).  The best point
+ * is the candidate's coarse score: 3-4 simulations instead of the ~20 of
+ * a fit.  A small true size still scores (a leak of 0.1 mm2 under the
  * point at 0.5 mm2), and u = 0 covers a change below the vehicle's value
  * when S sits inside the range (a relay opening earlier than the file's
  * crack pressure).  It only has to put the candidates that explain the
  * residual ahead of those that do not; the best are then fitted. */
-#define DIAG_COARSE_N 3
-static const double coarse_u[DIAG_COARSE_N] = {0.0, 0.25, 0.75};
+#define DIAG_COARSE_MAX 4
 static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok)
 {
     *ok = 0;
@@ -1026,9 +1031,24 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     c->fx.def->n_mem == 0 && !c->fx.def->step;
     if (T && e && have_yh) {
         *T = *S;
-        if (set_add(T, c, 0) == 0)
-            for (int g = 0; g < DIAG_COARSE_N; g++) {
-                double u = coarse_u[g];
+        double pts[DIAG_COARSE_MAX] = {0.0, 0.25, 0.75}, uc = 0;
+        int np = 3;
+        int added = set_add(T, c, 0) == 0;
+        if (added && !c->vp && T->nt > S->nt) uc = x_to_u(&T->tg[S->nt], T->fx[T->tg[S->nt].fx_i].p[T->tg[S->nt].fx_p]);
+        if (added && c->vp) {
+            uc = x_to_u(&T->tg[S->nt], ab_param_get(&S->par, c->vp));
+            double cand_u[4] = {0.0, uc - fmin(1.0 / 32, 0.5 * uc), uc + fmin(1.0 / 32, 0.5 * (1 - uc)), 1.0};
+            np = 0;
+            for (int g = 0; g < 4; g++) {
+                double u = fmin(fmax(cand_u[g], 0.0), 1.0);
+                int dup = fabs(u - uc) < 1e-9;
+                for (int h = 0; h < np; h++) dup |= fabs(u - pts[h]) < 1e-9;
+                if (!dup) pts[np++] = u;
+            }
+        }
+        if (T->ns > S->ns)
+            for (int g = 0; g < np; g++) {
+                double u = pts[g];
                 for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], u);
                 diag_result res;
                 double de = 0, dd = 0;
@@ -1054,7 +1074,17 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     }
                     res = S->res;
                 } else {
-                    if (residual(P, T, yh, e, &res)) continue;
+                    /* a value may have a limit its range does not show (the
+                     * thesis relay's opening below P_st): halfway back towards
+                     * the candidate's start (its value in S; an effect's
+                     * default, which the model accepted), up to three times */
+                    int bad = residual(P, T, yh, e, &res);
+                    for (int h = 0; bad && h < 3; h++) {
+                        u = 0.5 * (u + uc);
+                        for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], u);
+                        bad = residual(P, T, yh, e, &res);
+                    }
+                    if (bad) continue;
                     for (size_t i = 0; i < N; i++) {
                         double d = eS[i] - e[i];
                         de += d * eS[i];

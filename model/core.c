@@ -138,9 +138,11 @@ void ab_pipe_tab_build(ab_line *ln, double target_max)
 {
     ab_pipe_tab *tb = &ln->tab;
     const ab_pipe_piece *q = &ln->piece[0];
-    const double key[3] = {q->l_over_d, q->k, target_max};
-    if (tb->cells > 0 && memcmp(key, tb->key, sizeof key) == 0) return;   /* kept by ab_model_reinit */
-    memcpy(tb->key, key, sizeof key);
+    if (tb->cells > 0 && tb->key[0] == q->l_over_d && tb->key[1] == q->k && tb->key[2] == target_max)
+        return;   /* kept by ab_model_reinit */
+    tb->key[0] = q->l_over_d;
+    tb->key[1] = q->k;
+    tb->key[2] = target_max;
     tb->cells = 0;
     /* from Re = 1 (deep laminar; below it the flow is capped or Newton's) */
     int e0 = ilogb(pipe_phi(q, 1.0, NULL));

@@ -1,30 +1,56 @@
-/* abs_ref.h — a simple reference ABS controller: a TEST CLIENT of the
- * vehicle layer (model/dynamics.h), not part of the node.  It sees only what
- * an ABS ECU sees, the four wheel speeds, and drives each wheel's modulator
- * solenoids (AB_MOD_HOLD, AB_MOD_EXHAUST) by slip thresholds against a
- * reference speed estimated from the wheels:
- *   v_ref = max(fastest wheel, v_ref - decel dt), decel = decel_max until a
- *   wheel has been dumped, then decel_ctrl
- *   slip = 1 - v_wheel / v_ref;  slip > dump_slip: dump (hold + exhaust),
- *   slip < apply_slip: apply (both off; after a wheel's first dump in pulses:
- *   apply pulse_s, hold 2 pulse_s), between: hold;
- *   below off_speed the controller lets the brakes apply (as ABS does).
+/* abs_ref.h — a reference ABS controller: a TEST CLIENT of the vehicle layer
+ * (model/dynamics.h), not part of the node.  It sees only what an ABS ECU
+ * sees, the four wheel speeds sampled every dt_s (1 ms offline, the wheel-speed
+ * message's period on the bus), and drives each wheel's modulator solenoids
+ * (AB_MOD_HOLD, AB_MOD_EXHAUST).  A threshold controller of the classic kind
+ * (wheel deceleration and slip thresholds, pressure held and rebuilt in pulses;
+ * e.g. Bosch, Automotive Handbook, "Antilock braking system", control cycle on
+ * a slippery road), with its own numbers:
+ *   v_ref  = max(fastest wheel, v_ref - decel dt), decel = decel_max until a
+ *            wheel has been dumped, then decel_ctrl (the reference may fall a
+ *            little faster than the truck brakes: slip is then underestimated)
+ *   a_w    = the wheel's acceleration, difference of two samples
+ *   a_ref  = the reference's own deceleration, low-passed (50 ms)
+ *   slip   = 1 - v_wheel / v_ref
+ * per wheel, phases:
+ *   APPLY    both off (the driver's pressure)  -> HOLD when a_w < -(a_ref + decel_margin),
+ *                                               -> DUMP when slip > dump_slip
+ *   HOLD     hold                              -> DUMP when slip > dump_slip,
+ *                                               -> APPLY/REAPPLY when the wheel is stable again
+ *   DUMP     hold + exhaust                    -> RECOVER when the wheel stops decelerating
+ *                                                 (a_w > 0) or slip < apply_slip
+ *   RECOVER  hold (the wheel spins up)          -> REAPPLY when a_w, having passed 2 recover_accel,
+ *                                                 falls below recover_accel, or slip < apply_slip
+ *   REAPPLY  pulses: apply pulse_s, hold 2 pulse_s -> DUMP at once when a_w < -(a_ref + decel_margin)
+ *                                                 or slip > dump_slip
+ * Below off_speed the controller lets the brakes apply (as ABS does).
+ * Pulses are whole samples and longer than the modulator's switching delay
+ * (a shorter command is lost, dynamics.h): pulse_s >= 20 ms for 15 ms.
  */
 #ifndef AIRBRAKE_TOOLS_ABS_REF_H
 #define AIRBRAKE_TOOLS_ABS_REF_H
 
 #include "dynamics.h"
 
+enum { ABS_REF_APPLY, ABS_REF_HOLD, ABS_REF_DUMP, ABS_REF_RECOVER, ABS_REF_REAPPLY };
+
 typedef struct abs_ref {
     double dump_slip, apply_slip, decel_max_m_s2, decel_ctrl_m_s2, off_speed_m_s;
-    double pulse_s;            /* re-apply pulse after the first dump: apply pulse_s, hold 2 pulse_s */
-    double v_ref;
+    double decel_margin_m_s2;  /* a wheel decelerating this much faster than the reference is unstable */
+    double recover_accel_m_s2; /* a recovering wheel whose acceleration falls below this has caught up */
+    double pulse_s;            /* re-apply pulse: apply pulse_s, hold 2 pulse_s */
+    double decel_min_m_s2, decel_margin_ref_m_s2; /* bounds of the measured reference slope */
+    double v_ref, a_ref, t_s, v_sync, t_sync_s;
     int started;
     int cycled[AB_N_WHEELS];
+    int phase[AB_N_WHEELS];
+    double v_prev[AB_N_WHEELS];
+    double aw_peak[AB_N_WHEELS];   /* largest acceleration since the dump ended */
     double phase_s[AB_N_WHEELS];
 } abs_ref;
 
-void abs_ref_init(abs_ref *a);   /* 0.15, 0.05, 10 m/s^2 (~1 g) then 4 m/s^2, 2 m/s, 20 ms */
+/* 0.12, 0.05, 10 m/s^2 (~1 g) then 4 m/s^2, 2 m/s, margin 3 m/s^2, recover 1 m/s^2, pulse 20 ms */
+void abs_ref_init(abs_ref *a);
 void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[AB_N_WHEELS]);
 
 #endif

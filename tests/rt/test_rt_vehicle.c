@@ -376,22 +376,28 @@ static void test_replay_xbr(void **state)
     assert_true(a_end > -0.3);
 }
 
-/* The ABS plant on the bus: full pedal from 60 km/h on mu = 0.2; the ABS
- * ECU (tools/abs_ref.h, the reference client) sees only the wheel speeds of
- * HIL_WheelSpeeds (10 ms) and answers with HIL_AbsCmd; without it, nobody
- * sends HIL_AbsCmd (the solenoids stay off). */
-static void abs_run(bool with_abs, double dt_ecu, double *dist, double *slip_max, int *locked, double *t_stop)
+/* The ABS plant on the bus: full pedal from v0 on mu = 0.2; the ABS ECU
+ * (tools/abs_ref.h, the reference client) sees only the wheel speeds of
+ * HIL_WheelSpeeds and answers each with HIL_AbsCmd; without it, nobody sends
+ * HIL_AbsCmd (the solenoids stay off).  Slip and locks are judged above
+ * 10 km/h; slip_late after the first cycle (1 s) and above 20 km/h (at lower
+ * speeds the same latency is a larger slip: 1 km/h is 0.08 at 12 km/h). */
+typedef struct abs_result {
+    double dist_m, t_s, slip_max, slip_late;
+    int locked;
+} abs_result;
+
+static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
 {
     static ab_dyn_params saved;
     saved = dyn;
     dyn.mu_peak = 0.2;
-    start(60.0, 0);
+    start(kmh, 0);
     dyn = saved;
     abs_ref ecu;
     abs_ref_init(&ecu);
     unsigned c_ped = 0, c_abs = 0;
-    *slip_max = 0.0;
-    *locked = 0;
+    memset(res, 0, sizeof *res);
     int64_t k = 0;
     for (; k < 40000 && !node.veh.dyn.out.stopped; k++) {
         if (k % 10 == 0)
@@ -426,12 +432,14 @@ static void abs_run(bool with_abs, double dt_ecu, double *dist, double *slip_max
         const ab_dyn_output *y = &node.veh.dyn.out;
         if (y->v_m_s > 10.0 / 3.6)
             for (int w = 0; w < 4; w++) {
-                *slip_max = fmax(*slip_max, y->w[w].slip);
-                *locked |= y->w[w].locked << w;
+                res->slip_max = fmax(res->slip_max, y->w[w].slip);
+                if (k >= 1000 && y->v_m_s > 20.0 / 3.6)
+                    res->slip_late = fmax(res->slip_late, y->w[w].slip);
+                res->locked |= y->w[w].locked << w;
             }
     }
-    *dist = node.veh.dyn.out.s_m;
-    *t_stop = (double)k * 1e-3;
+    res->dist_m = node.veh.dyn.out.s_m;
+    res->t_s = (double)k * 1e-3;
     assert_true(node.veh.dyn.out.stopped);
     assert_int_equal(node.stats.rx_checksum_errors + node.stats.counter_errors, 0);
     stop();
@@ -470,31 +478,42 @@ static void load_ecu_rate(int ms)
         fail_msg("%s", e.text);
 }
 
+static void print_abs(const char *what, const abs_result *r)
+{
+    print_message("  %-34s %6.1f m in %5.2f s, locked above 10 km/h 0x%x, largest slip %.2f, after 1 s above 20 km/h "
+                  "%.2f\n",
+                  what, r->dist_m, r->t_s, (unsigned)r->locked, r->slip_max, r->slip_late);
+}
+
 static void test_abs_plant(void **state)
 {
     (void)state;
-    double d0, s0, d1, s1, d2, s2, t0s, t1s, t2s;
-    int l0, l1, l2;
-    abs_run(false, 0.010, &d0, &s0, &l0, &t0s);
-    abs_run(true, 0.010, &d1, &s1, &l1, &t1s);
-    print_message("mu = 0.2, full pedal from 60 km/h: without ABS %.1f m in %.2f s (wheels locked above 10 km/h: 0x%x, "
-                  "largest slip %.2f); with the ABS ECU on the bus (wheel speeds and commands every 10 ms) %.1f m in "
-                  "%.2f s (locked 0x%x, largest slip %.2f above 10 km/h)\n",
-                  d0, t0s, (unsigned)l0, s0, d1, t1s, (unsigned)l1, s1);
-    assert_true(l0 != 0 && s0 > 0.99);
-    assert_int_equal(l1, 0); /* no wheel locks; the slip is bounded below 1 but large (latency, see README) */
-    assert_true(s1 < 0.99);
-    assert_true(d1 < d0);
-    /* the same client with a 2 ms loop (a database with both messages at 2 ms):
-     * the latency, not the plant, is what limits it */
+    abs_result r0[2], r1[2], r5, r2;
+    for (int i = 0; i < 2; i++) {
+        double kmh = i ? 80.0 : 60.0;
+        abs_run(false, kmh, 0.010, &r0[i]);
+        abs_run(true, kmh, 0.010, &r1[i]);
+        print_message("mu = 0.2, full pedal from %.0f km/h:\n", kmh);
+        print_abs("without ABS", &r0[i]);
+        print_abs("ABS ECU on the bus, 10 ms (shipped)", &r1[i]);
+        assert_true(r0[i].locked != 0 && r0[i].slip_max > 0.99);
+        assert_int_equal(r1[i].locked, 0); /* no wheel locks */
+        /* the bound the controller keeps on the bus after its first cycle (README) */
+        assert_true(r1[i].slip_late < 0.3);
+        assert_true(r1[i].dist_m < 0.85 * r0[i].dist_m); /* clearly shorter than locked wheels */
+    }
+    /* the same client with faster loops (a database with HIL_AbsCmd and
+     * HIL_WheelSpeeds at 5 and 2 ms; 5 ms does not fit the bus-load budget,
+     * README): what the message rate is worth */
+    load_ecu_rate(5);
+    abs_run(true, 60.0, 0.005, &r5);
     load_ecu_rate(2);
-    abs_run(true, 0.002, &d2, &s2, &l2, &t2s);
-    print_message("... with wheel speeds and commands every 2 ms: %.1f m in %.2f s (locked 0x%x, largest slip %.2f)\n",
-                  d2, t2s, (unsigned)l2, s2);
-    /* the peak slips (printed) are the client's transients: offline at 1 ms
-     * `airbrake stop --mu 0.2 --abs` peaks at 0.54; not a threshold here */
-    assert_int_equal(l2, 0);
-    assert_true(d2 < 0.9 * d0);
+    abs_run(true, 60.0, 0.002, &r2);
+    print_message("from 60 km/h with faster loops:\n");
+    print_abs("wheel speeds and commands 5 ms", &r5);
+    print_abs("wheel speeds and commands 2 ms", &r2);
+    assert_int_equal(r5.locked | r2.locked, 0);
+    assert_true(r5.slip_late < 0.3 && r2.slip_late < 0.3);
     t_unload();
     char err[512];
     if (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &t_db, &t_map, err,

@@ -3,7 +3,7 @@
 # ash, started by the bench's /init) or the host itself when its kernel has
 # vcan (bash, started by run.sh). POSIX sh only.
 #   guest.sh BENCH_DIR OUT_DIR SCENARIO...
-# BENCH_DIR holds bin/ (airbrake, canerr-inject, test_socketcan_vcan),
+# BENCH_DIR holds bin/ (airbrake, canerr-inject, abs-ecu, test_socketcan_vcan),
 # scenarios/NAME.sh and data/ (pedal logs made on the host by pedal_logs.sh).
 # Each scenario runs in OUT_DIR/NAME/ and leaves there what it recorded:
 #   hil.log     airbrake hil --record (every frame received ' R' and sent ' T')

@@ -26,3 +26,4 @@ pedal replay "csv:$here/profiles/replay.csv" 4.2                         # a par
 pedal stuck ramp:at=0.29,time=0.2,level=80,hold=2.3,release=0.3 3.4      # monitor: 80 %, ...
 python3 "$here/freeze_counter.py" "$dir/stuck.log" 0.8 1.8               # ... its counter frozen 0.8-1.8 s
 pedal stall ramp:at=0.29,time=0.2,level=60 3.0                           # 60 %, SIGSTOP of the node
+pedal abs ramp:at=0.29,time=0.2,level=100 13.2                           # abs: a full stop from 60 km/h on mu 0.2

@@ -46,7 +46,7 @@ if [ "${scen[*]}" = main ]; then scen=(apply); main=1; fi
 for s in "${scen[@]}"; do
   [ -f "$here/scenarios/$s.sh" ] || { echo "bench: unknown scenario '$s' (valid: ${all[*]}, all, main)" >&2; exit 2; }
 done
-bins=("$build/airbrake" "$build/canerr-inject" "$build/tests/can/test_socketcan_vcan")
+bins=("$build/airbrake" "$build/canerr-inject" "$build/abs-ecu" "$build/tests/can/test_socketcan_vcan")
 for b in "${bins[@]}"; do
   [ -x "$b" ] || { echo "bench: $b missing (build first: bash tools/setup.sh)" >&2; exit 2; }
 done
@@ -70,6 +70,7 @@ python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.cou
 # the xbr scenario (not in 'all'): the ACC ECU's XBR logs and the ECU-in-the-loop database
 python3 "$here/xbr.py" "$stage/bench/data/xbr"   # data/xbr.log
 cp "$here/../dbc/airbrake_ecu.dbc" "$here/../dbc/airbrake_ecu.map" "$stage/bench/data/"
+cp "$here/profiles/snow_mu02.ini" "$stage/bench/data/"   # the abs scenario's road
 cp "$stage/bench/data/"*.log "$out/"
 
 host_vcan() {  # 0 when this kernel gives us a vcan0 (up, MTU 72 for CAN FD) we may use

@@ -21,3 +21,9 @@ target_link_libraries(airbrake_can_transport PUBLIC airbrake_socketcan)
 add_executable(canerr-inject ${PROJECT_SOURCE_DIR}/tools/canerr_inject.c)
 target_link_libraries(canerr-inject PRIVATE airbrake_socketcan)
 set_target_properties(canerr-inject PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# abs-ecu: the vcan bench's "ABS ECU" (the reference client tools/abs_ref.h on
+# a real bus, issue 14). Lives in tools/ and is built here for the same reason.
+add_executable(abs-ecu ${PROJECT_SOURCE_DIR}/tools/abs_ecu.c)
+target_link_libraries(abs-ecu PRIVATE airbrake_socketcan airbrake_tools airbrake_dbc)
+set_target_properties(abs-ecu PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

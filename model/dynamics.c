@@ -357,6 +357,7 @@ static const dyn_key keys[] = {
     {"road", "surface_left", K_SURFACE, AB_DIM_NONE, F(surface_left), 0, 3, "dry, wet, snow or ice"},
     {"road", "surface_right", K_SURFACE, AB_DIM_NONE, F(surface_right), 0, 3, "dry, wet, snow or ice"},
     {"road", "truck_scale", K_DIM, AB_DIM_NONE, F(truck_scale), 0.3, 1.2, "truck tyre mu / car tyre mu"},
+    {"road", "mu_peak", K_DIM, AB_DIM_NONE, F(mu_peak), 0, 1.5, "peak friction both sides are rescaled to, 0 = the surfaces' own (optional)"},
     {"modulator", "inlet_area", K_DIM, AB_DIM_AREA, F(mod_inlet_area_m2), 1e-6, 3e-4, "hold (inlet) valve area"},
     {"modulator", "exhaust_area", K_DIM, AB_DIM_AREA, F(mod_exhaust_area_m2), 1e-6, 3e-4, "exhaust valve area"},
     {"modulator", "discharge_coeff", K_DIM, AB_DIM_NONE, F(mod_discharge_coeff), 0.1, 1, "C_d of both valves"},
@@ -539,7 +540,7 @@ static int parse_dyn(const char *text, FILE *f, const char *source, ab_dyn_param
     if (any) dp->present = 1;
     if (!c.has_base && any) {
         for (int i = 0; i < N_KEYS; i++) {
-            if (!c.seen[i] && strcmp(keys[i].section, "modulator") != 0) {
+            if (!c.seen[i] && strcmp(keys[i].section, "modulator") != 0 && keys[i].off != offsetof(ab_dyn_params, mu_peak)) {
                 snprintf(err, errlen, "%s: %s.%s is missing (a file without vehicle.base that gives vehicle dynamics "
                          "must give every key of [vehicle_dynamics], [front_brake], [rear_brake] and [road])", source,
                          keys[i].section, keys[i].key);

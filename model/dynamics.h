@@ -81,7 +81,8 @@
  *                      kg*m2), rolling_resistance, grade (% , + = uphill), substep
  *   [front_brake] [rear_brake]  type = disc|scam|wedge, chambers_per_wheel,
  *                      lever_ratio, efficiency, brake_factor, radius, threshold
- *   [road]             surface_left, surface_right = dry|wet|snow|ice, truck_scale
+ *   [road]             surface_left, surface_right = dry|wet|snow|ice, truck_scale,
+ *                      mu_peak (optional, default 0: the surfaces' own peaks)
  *   [modulator]        inlet_area, exhaust_area, discharge_coeff, delay (optional:
  *                      defaults 40 mm2, 60 mm2, 0.7, 15 ms)
  * A file with vehicle.base inherits the base's values; a file without
@@ -129,7 +130,7 @@ typedef struct ab_dyn_params {
     ab_brake_params front, rear;
     double surface_left, surface_right;   /* ab_surface */
     double truck_scale;        /* k */
-    double mu_peak;            /* > 0: rescale both sides to this peak (not in the file; tools set it) */
+    double mu_peak;            /* > 0: rescale both sides to this peak ([road] mu_peak, or `stop --mu`) */
     double mod_inlet_area_m2, mod_exhaust_area_m2, mod_discharge_coeff, mod_delay_s;
 } ab_dyn_params;
 

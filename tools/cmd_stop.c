@@ -68,7 +68,7 @@ int airbrake_cmd_stop(int argc, char **argv)
         else if (ab_surface_parse(surface, &s) == 0) so.dyn.surface_left = so.dyn.surface_right = s;
         else { fprintf(stderr, "airbrake stop: --surface '%s' (valid: dry, wet, snow, ice, split)\n", surface); return 2; }
     }
-    so.dyn.mu_peak = mu;
+    if (mu > 0.0) so.dyn.mu_peak = mu;   /* else the vehicle file's [road] mu_peak, if any */
     if (fail) {
         if (strcmp(fail, "front") == 0) so.failed_axle = 1;
         else if (strcmp(fail, "rear") == 0) so.failed_axle = 2;
@@ -95,14 +95,14 @@ int airbrake_cmd_stop(int argc, char **argv)
     int rc = stop_run(&so, &r, err, sizeof err);
     if (tr.f && tr.f != stdout) fclose(tr.f);
     if (rc) { fprintf(stderr, "airbrake stop: %s\n", err); return 2; }
-    int dry = so.dyn.surface_left == AB_SURF_DRY && so.dyn.surface_right == AB_SURF_DRY && mu == 0.0;
+    int dry = so.dyn.surface_left == AB_SURF_DRY && so.dyn.surface_right == AB_SURF_DRY && so.dyn.mu_peak == 0.0;
     int secondary = so.failed_axle != 0;
     double lim_s = secondary ? stop_limit_secondary_m(kmh) : stop_limit_service_m(kmh);
     double lim_dm = secondary ? STOP_R13_SECONDARY_DM : STOP_R13_SERVICE_DM;
     FILE *f = csv && strcmp(csv, "-") == 0 ? stderr : stdout;
     fprintf(f, "Stop from %.0f km/h: %s, mode %s, road %s/%s", kmh, o.par.name, ab_mode_name(o.mode),
             ab_surface_name((ab_surface)(int)so.dyn.surface_left), ab_surface_name((ab_surface)(int)so.dyn.surface_right));
-    if (mu > 0) fprintf(f, " rescaled to peak mu %.3g", mu);
+    if (so.dyn.mu_peak > 0) fprintf(f, " rescaled to peak mu %.3g", so.dyn.mu_peak);
     if (secondary) fprintf(f, ", %s circuit failed (zero pressure at its axle)", so.failed_axle == 1 ? "front" : "rear");
     fprintf(f, "%s\n", abs ? ", reference ABS client" : "");
     fprintf(f, "  %s braking, R13 Annex 4 %s (category N3, test speed %s km/h)\n", secondary ? "secondary" : "service",

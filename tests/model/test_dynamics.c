@@ -327,6 +327,7 @@ static void test_bad_input(void **s)
         {"[vehicle]\nbase = serial\n[road]\nsurface_left = mud\n", "x.ini:4: [road]: road.surface_left: 'mud'"},
         {"[vehicle]\nbase = serial\n[road]\nfriction = 1\n", "x.ini:4: [road]: unknown key road.friction (valid: surface_left"},
         {"[vehicle]\nbase = serial\n[vehicle_dynamics]\ngrade = 40 %\n", "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.grade: 40 is out of range"},
+        {"[vehicle]\nbase = serial\n[road]\nmu_peak = 2\n", "x.ini:4: [road]: road.mu_peak: 2 is out of range (valid: 0 .. 1.5"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         assert_int_equal(ab_vehicle_parse(bad[i][0], "x.ini", &p, err, sizeof err), -1);
@@ -337,6 +338,16 @@ static void test_bad_input(void **s)
     assert_int_equal(ab_dyn_load("DP3", &dp, err, sizeof err), 0);
     assert_int_equal(dp.present, 1);
     assert_true(dp.front.type == AB_ACT_DISC);
+    /* [road] mu_peak is optional (the built-in files do not give it) and read from a file */
+    assert_true(dp.mu_peak == 0.0);
+    const char *path = "/tmp/test_dynamics_mu02.ini";
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("[vehicle]\nbase = serial\n[road]\nsurface_left = snow\nsurface_right = snow\nmu_peak = 0.2\n", f);
+    assert_int_equal(fclose(f), 0);
+    if (ab_dyn_load(path, &dp, err, sizeof err)) fail_msg("%s", err);
+    assert_true(dp.mu_peak == 0.2 && dp.surface_left == AB_SURF_SNOW);
+    remove(path);
 }
 
 #else

@@ -347,8 +347,10 @@ static const dyn_key keys[] = {
     {"vehicle_dynamics", "wheelbase", K_DIM, AB_DIM_LENGTH, F(wheelbase_m), 1.5, 8, "wheelbase"},
     {"vehicle_dynamics", "cog_to_front", K_DIM, AB_DIM_LENGTH, F(cog_to_front_m), 0.1, 8, "CoG behind the front axle"},
     {"vehicle_dynamics", "wheel_radius", K_DIM, AB_DIM_LENGTH, F(wheel_radius_m), 0.2, 0.8, "rolling radius"},
-    {"vehicle_dynamics", "wheel_inertia_front", K_INERTIA, AB_DIM_NONE, F(wheel_inertia_front_kgm2), 0.5, 200, "per axle side, kg*m2"},
-    {"vehicle_dynamics", "wheel_inertia_rear", K_INERTIA, AB_DIM_NONE, F(wheel_inertia_rear_kgm2), 0.5, 200, "per axle side, kg*m2"},
+    {"vehicle_dynamics", "wheel_inertia_front", K_INERTIA, AB_DIM_NONE, F(wheel_inertia_front_kgm2), 0.5, 200,
+     "per axle side, kg*m2"},
+    {"vehicle_dynamics", "wheel_inertia_rear", K_INERTIA, AB_DIM_NONE, F(wheel_inertia_rear_kgm2), 0.5, 200,
+     "per axle side, kg*m2"},
     {"vehicle_dynamics", "rolling_resistance", K_DIM, AB_DIM_NONE, F(rolling_resistance), 0, 0.05, "coefficient f_r"},
     {"vehicle_dynamics", "grade", K_PERCENT, AB_DIM_NONE, F(grade), -0.3, 0.3, "road grade, % (+ = uphill)"},
     {"vehicle_dynamics", "substep", K_DIM, AB_DIM_TIME, F(substep_s), 1e-5, 1e-3, "longest sub-step"},
@@ -357,7 +359,8 @@ static const dyn_key keys[] = {
     {"road", "surface_left", K_SURFACE, AB_DIM_NONE, F(surface_left), 0, 3, "dry, wet, snow or ice"},
     {"road", "surface_right", K_SURFACE, AB_DIM_NONE, F(surface_right), 0, 3, "dry, wet, snow or ice"},
     {"road", "truck_scale", K_DIM, AB_DIM_NONE, F(truck_scale), 0.3, 1.2, "truck tyre mu / car tyre mu"},
-    {"road", "mu_peak", K_DIM, AB_DIM_NONE, F(mu_peak), 0, 1.5, "peak friction both sides are rescaled to, 0 = the surfaces' own (optional)"},
+    {"road", "mu_peak", K_DIM, AB_DIM_NONE, F(mu_peak), 0, 1.5,
+     "peak friction both sides are rescaled to, 0 = the surfaces' own (optional)"},
     {"modulator", "inlet_area", K_DIM, AB_DIM_AREA, F(mod_inlet_area_m2), 1e-6, 3e-4, "hold (inlet) valve area"},
     {"modulator", "exhaust_area", K_DIM, AB_DIM_AREA, F(mod_exhaust_area_m2), 1e-6, 3e-4, "exhaust valve area"},
     {"modulator", "discharge_coeff", K_DIM, AB_DIM_NONE, F(mod_discharge_coeff), 0.1, 1, "C_d of both valves"},
@@ -540,7 +543,8 @@ static int parse_dyn(const char *text, FILE *f, const char *source, ab_dyn_param
     if (any) dp->present = 1;
     if (!c.has_base && any) {
         for (int i = 0; i < N_KEYS; i++) {
-            if (!c.seen[i] && strcmp(keys[i].section, "modulator") != 0 && keys[i].off != offsetof(ab_dyn_params, mu_peak)) {
+            if (!c.seen[i] && strcmp(keys[i].section, "modulator") != 0 &&
+                keys[i].off != offsetof(ab_dyn_params, mu_peak)) {
                 snprintf(err, errlen, "%s: %s.%s is missing (a file without vehicle.base that gives vehicle dynamics "
                          "must give every key of [vehicle_dynamics], [front_brake], [rear_brake] and [road])", source,
                          keys[i].section, keys[i].key);

@@ -125,13 +125,13 @@ int main(int argc, char **argv)
         csig[w] = by_suffix(cm, suf);
         double off = 0.0;
         if (!wsig[w] || !csig[w]) {
-            fprintf(stderr, "abs-ecu: %s: message %s has no signal ending in %s\n", dbc_path, !wsig[w] ? ws_name : cmd_name,
-                    !wsig[w] ? wheel_suffix[w] : suf);
+            fprintf(stderr, "abs-ecu: %s: message %s has no signal ending in %s\n", dbc_path,
+                    !wsig[w] ? ws_name : cmd_name, !wsig[w] ? wheel_suffix[w] : suf);
             goto out;
         }
         if (ab_unit_find(AB_DIM_SPEED, wsig[w]->unit, 1, &wscale[w], &off) != 0 || off != 0.0) {
-            fprintf(stderr, "abs-ecu: %s: %s.%s: unit '%s' is not a speed (valid: %s)\n", dbc_path, ws_name, wsig[w]->name,
-                    wsig[w]->unit, ab_dim_units(AB_DIM_SPEED));
+            fprintf(stderr, "abs-ecu: %s: %s.%s: unit '%s' is not a speed (valid: %s)\n", dbc_path, ws_name,
+                    wsig[w]->name, wsig[w]->unit, ab_dim_units(AB_DIM_SPEED));
             goto out;
         }
     }
@@ -211,13 +211,13 @@ int main(int argc, char **argv)
             if (counter) /* +1 per frame the kernel took: a refused one is not a gap in the count */
                 (void)dbc_signal_encode(counter, (double)(cnt & cmask), c.data, c.len, NULL);
             if (checksum)
-                (void)dbc_signal_encode(checksum, (double)dbc_checksum_sum8(checksum, c.data, c.len), c.data, c.len, NULL);
+                (void)dbc_signal_encode(checksum, (double)dbc_checksum_sum8(checksum, c.data, c.len), c.data, c.len,
+                                        NULL);
             int s = can_sock_send(&sock, &c);
             if (s == 1) {
                 n_out++;
                 cnt++;
-            }
-            else if (s == 0)
+            } else if (s == 0)
                 n_busy++;
             else {
                 fprintf(stderr, "abs-ecu: %s\n", sock.err);

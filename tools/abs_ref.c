@@ -31,16 +31,17 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
         a->v_ref = vmax;
         a->a_ref = 0.0;
         a->started = 1;
-        for (int w = 0; w < AB_N_WHEELS; w++) a->v_prev[w] = o->w[w].speed_m_s;
+        for (int w = 0; w < AB_N_WHEELS; w++)
+            a->v_prev[w] = o->w[w].speed_m_s;
     }
     int any = 0;
     for (int w = 0; w < AB_N_WHEELS; w++) any |= a->cycled[w];
     /* once a wheel cycles the reference falls at the truck's deceleration measured between two
      * wheels that caught up with it (below), x 1.15 + a margin: at a fixed 4 m/s^2 it fell 2 m/s^2
      * faster than a truck on mu 0.2 while every wheel slipped and read slipping wheels as stable */
-    double slope = any ? fmin(fmax(1.15 * a->decel_ctrl_m_s2 + a->decel_margin_ref_m_s2, a->decel_min_m_s2),
-                              a->decel_max_m_s2)
-                       : a->decel_max_m_s2;
+    double slope =
+        any ? fmin(fmax(1.15 * a->decel_ctrl_m_s2 + a->decel_margin_ref_m_s2, a->decel_min_m_s2), a->decel_max_m_s2)
+            : a->decel_max_m_s2;
     double v_ref0 = a->v_ref;
     a->t_s += dt_s;
     a->v_ref = fmax(vmax, a->v_ref - slope * dt_s);
@@ -49,46 +50,64 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
     for (int w = 0; w < AB_N_WHEELS; w++) {
         double v = o->w[w].speed_m_s, aw = first ? 0.0 : (v - a->v_prev[w]) / dt_s;
         a->v_prev[w] = v;
-        if (a->v_ref < a->off_speed_m_s) { sol[w] = 0; a->phase[w] = ABS_REF_APPLY; continue; }
+        if (a->v_ref < a->off_speed_m_s) {
+            sol[w] = 0;
+            a->phase[w] = ABS_REF_APPLY;
+            continue;
+        }
         double slip = 1.0 - v / a->v_ref;
         int *ph = &a->phase[w];
         switch (*ph) {
         case ABS_REF_APPLY:
         case ABS_REF_HOLD:
-            if (slip > a->dump_slip) *ph = ABS_REF_DUMP;
-            else if (aw < unstable) *ph = ABS_REF_HOLD;
-            else if (*ph == ABS_REF_HOLD && slip < a->apply_slip) *ph = a->cycled[w] ? ABS_REF_REAPPLY : ABS_REF_APPLY;
+            if (slip > a->dump_slip)
+                *ph = ABS_REF_DUMP;
+            else if (aw < unstable)
+                *ph = ABS_REF_HOLD;
+            else if (*ph == ABS_REF_HOLD && slip < a->apply_slip)
+                *ph = a->cycled[w] ? ABS_REF_REAPPLY : ABS_REF_APPLY;
             break;
         case ABS_REF_DUMP:
             /* the wheel stopped decelerating; or it is stable and not slipping (a dump on a
              * reference error).  Not on slip alone: a wheel that decelerates hard at small slip
              * flipped DUMP, RECOVER, REAPPLY every sample, and commands that revert within the
              * switching delay are lost (the brakes stayed applied) */
-            if (aw > 0.0 || (aw > unstable && slip < a->apply_slip)) { *ph = ABS_REF_RECOVER; a->aw_peak[w] = aw; }
+            if (aw > 0.0 || (aw > unstable && slip < a->apply_slip)) {
+                *ph = ABS_REF_RECOVER;
+                a->aw_peak[w] = aw;
+            }
             break;
         case ABS_REF_RECOVER:
-            if (slip > a->dump_slip && aw < 0.0) *ph = ABS_REF_DUMP;
-            else if (aw < a->recover_accel_m_s2 && (a->aw_peak[w] > 2.0 * a->recover_accel_m_s2 || slip < a->apply_slip)) {
-                *ph = ABS_REF_REAPPLY;   /* spun up and caught up, or back under the apply slip */
+            if (slip > a->dump_slip && aw < 0.0)
+                *ph = ABS_REF_DUMP;
+            else if (aw < a->recover_accel_m_s2 &&
+                     (a->aw_peak[w] > 2.0 * a->recover_accel_m_s2 || slip < a->apply_slip)) {
+                *ph = ABS_REF_REAPPLY; /* spun up and caught up, or back under the apply slip */
                 a->phase_s[w] = 0.0;
-                if (a->aw_peak[w] > 2.0 * a->recover_accel_m_s2) {   /* caught up: at the truck's speed */
+                if (a->aw_peak[w] > 2.0 * a->recover_accel_m_s2) { /* caught up: at the truck's speed */
                     if (a->t_sync_s > 0.0 && a->t_s - a->t_sync_s >= 0.15)
                         a->decel_ctrl_m_s2 = fmax((a->v_sync - v) / (a->t_s - a->t_sync_s), 0.0);
-                    if (a->t_sync_s <= 0.0 || a->t_s - a->t_sync_s >= 0.15) { a->v_sync = v; a->t_sync_s = a->t_s; }
+                    if (a->t_sync_s <= 0.0 || a->t_s - a->t_sync_s >= 0.15) {
+                        a->v_sync = v;
+                        a->t_sync_s = a->t_s;
+                    }
                 }
             }
             a->aw_peak[w] = fmax(a->aw_peak[w], aw);
             break;
-        default:   /* ABS_REF_REAPPLY */
+        default: /* ABS_REF_REAPPLY */
             /* a wheel decelerating hard is held, not dumped: each re-apply pulse's pressure step
              * decelerates a stable wheel for a moment (~20 m/s^2 for 1 kN m on 25 kg m^2 at 10 ms
              * sampling), and dumping then kept the brakes under-applied (108.9 m on mu 0.2) */
-            if (slip > a->dump_slip) *ph = ABS_REF_DUMP;
-            else if (aw < unstable) *ph = ABS_REF_HOLD;
+            if (slip > a->dump_slip)
+                *ph = ABS_REF_DUMP;
+            else if (aw < unstable)
+                *ph = ABS_REF_HOLD;
             break;
         }
-        if (*ph == ABS_REF_DUMP) a->cycled[w] = 1;
-        if (*ph == ABS_REF_REAPPLY) {   /* apply pulse_s, hold 2 pulse_s, from the phase's start */
+        if (*ph == ABS_REF_DUMP)
+            a->cycled[w] = 1;
+        if (*ph == ABS_REF_REAPPLY) { /* apply pulse_s, hold 2 pulse_s, from the phase's start */
             sol[w] = fmod(a->phase_s[w], 3.0 * a->pulse_s) < a->pulse_s - 1e-9 ? 0 : AB_MOD_HOLD;
             a->phase_s[w] += dt_s;
         } else

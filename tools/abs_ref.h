@@ -45,7 +45,7 @@ typedef struct abs_ref {
     int cycled[AB_N_WHEELS];
     int phase[AB_N_WHEELS];
     double v_prev[AB_N_WHEELS];
-    double aw_peak[AB_N_WHEELS];   /* largest acceleration since the dump ended */
+    double aw_peak[AB_N_WHEELS]; /* largest acceleration since the dump ended */
     double phase_s[AB_N_WHEELS];
 } abs_ref;
 

@@ -68,7 +68,8 @@ int airbrake_cmd_stop(int argc, char **argv)
         else if (ab_surface_parse(surface, &s) == 0) so.dyn.surface_left = so.dyn.surface_right = s;
         else { fprintf(stderr, "airbrake stop: --surface '%s' (valid: dry, wet, snow, ice, split)\n", surface); return 2; }
     }
-    if (mu > 0.0) so.dyn.mu_peak = mu;   /* else the vehicle file's [road] mu_peak, if any */
+    if (mu > 0.0)
+        so.dyn.mu_peak = mu; /* else the vehicle file's [road] mu_peak, if any */
     if (fail) {
         if (strcmp(fail, "front") == 0) so.failed_axle = 1;
         else if (strcmp(fail, "rear") == 0) so.failed_axle = 2;
@@ -102,7 +103,8 @@ int airbrake_cmd_stop(int argc, char **argv)
     FILE *f = csv && strcmp(csv, "-") == 0 ? stderr : stdout;
     fprintf(f, "Stop from %.0f km/h: %s, mode %s, road %s/%s", kmh, o.par.name, ab_mode_name(o.mode),
             ab_surface_name((ab_surface)(int)so.dyn.surface_left), ab_surface_name((ab_surface)(int)so.dyn.surface_right));
-    if (so.dyn.mu_peak > 0) fprintf(f, " rescaled to peak mu %.3g", so.dyn.mu_peak);
+    if (so.dyn.mu_peak > 0)
+        fprintf(f, " rescaled to peak mu %.3g", so.dyn.mu_peak);
     if (secondary) fprintf(f, ", %s circuit failed (zero pressure at its axle)", so.failed_axle == 1 ? "front" : "rear");
     fprintf(f, "%s\n", abs ? ", reference ABS client" : "");
     fprintf(f, "  %s braking, R13 Annex 4 %s (category N3, test speed %s km/h)\n", secondary ? "secondary" : "service",

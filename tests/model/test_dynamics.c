@@ -322,12 +322,17 @@ static void test_bad_input(void **s)
     (void)s;
     ab_params p;
     const char *bad[][2] = {
-        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\nmass = 3 bar\n", "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.mass"},
-        {"[vehicle]\nbase = serial\n[front_brake]\ntype = drum\n", "x.ini:4: [front_brake]: front_brake.type: 'drum' is not a brake type"},
+        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\nmass = 3 bar\n",
+         "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.mass"},
+        {"[vehicle]\nbase = serial\n[front_brake]\ntype = drum\n",
+         "x.ini:4: [front_brake]: front_brake.type: 'drum' is not a brake type"},
         {"[vehicle]\nbase = serial\n[road]\nsurface_left = mud\n", "x.ini:4: [road]: road.surface_left: 'mud'"},
-        {"[vehicle]\nbase = serial\n[road]\nfriction = 1\n", "x.ini:4: [road]: unknown key road.friction (valid: surface_left"},
-        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\ngrade = 40 %\n", "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.grade: 40 is out of range"},
-        {"[vehicle]\nbase = serial\n[road]\nmu_peak = 2\n", "x.ini:4: [road]: road.mu_peak: 2 is out of range (valid: 0 .. 1.5"},
+        {"[vehicle]\nbase = serial\n[road]\nfriction = 1\n",
+         "x.ini:4: [road]: unknown key road.friction (valid: surface_left"},
+        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\ngrade = 40 %\n",
+         "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.grade: 40 is out of range"},
+        {"[vehicle]\nbase = serial\n[road]\nmu_peak = 2\n",
+         "x.ini:4: [road]: road.mu_peak: 2 is out of range (valid: 0 .. 1.5"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         assert_int_equal(ab_vehicle_parse(bad[i][0], "x.ini", &p, err, sizeof err), -1);
@@ -345,7 +350,8 @@ static void test_bad_input(void **s)
     assert_non_null(f);
     fputs("[vehicle]\nbase = serial\n[road]\nsurface_left = snow\nsurface_right = snow\nmu_peak = 0.2\n", f);
     assert_int_equal(fclose(f), 0);
-    if (ab_dyn_load(path, &dp, err, sizeof err)) fail_msg("%s", err);
+    if (ab_dyn_load(path, &dp, err, sizeof err))
+        fail_msg("%s", err);
     assert_true(dp.mu_peak == 0.2 && dp.surface_left == AB_SURF_SNOW);
     remove(path);
 }

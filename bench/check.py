@@ -946,15 +946,14 @@ ABS_STOP_RATIO = 0.85     # stated: the stop with the ABS ECU is this much of th
 # reach the ECU late by the wake-up latency, and its commands as late again (the
 # loop's budget is 10 ms + 15 ms of solenoid delay); with a wake-up p99 beyond
 # half the wheel-speed period the run cannot be judged (run.sh runs it again).
+# (The locked reference is the replay, which has no clock to miss.)
 ABS_WAKEUP_P99_MAX_US = 5000
 
 
-def abs_stop(run, rows):
-    """What one abs run did, from the node's record decoded through the ECU
-    DBC: pedal onset, stop time and distance from it, per-wheel slip from
-    HIL_WheelSpeeds (10 ms) against HIL_Vehicle's speed (50 ms, linear between)."""
-    ped = run.pedal_rx()
-    t_on = next(t for t, p in ped if p > 0)
+def abs_stop(t_on, rows):
+    """What one abs run did, decoded through the ECU DBC: stop time and distance
+    from the pedal onset t_on, per-wheel slip from HIL_WheelSpeeds (10 ms)
+    against HIL_Vehicle's speed (50 ms, linear between)."""
     veh = [(t, v["VehicleSpeed"], v["Distance"]) for t, m, v in rows if m == "HIL_Vehicle"]
     before = [r for r in veh if r[0] <= t_on]
     s_on = before[-1][2] if before else veh[0][2]
@@ -978,40 +977,47 @@ def abs_stop(run, rows):
                 locked += 1
             if t > t_on + 1.0 and vref > 20.0:
                 slip_late = max(slip_late, sl)
-    return {"t_on": t_on, "stopped": stop is not None, "t_stop_s": (stop[0] - t_on) if stop else float("nan"),
+    return {"stopped": stop is not None, "t_stop_s": (stop[0] - t_on) if stop else float("nan"),
             "s_stop_m": (stop[2] - s_on) if stop else float("nan"), "slip_max": slip_max, "slip_late": slip_late,
             "locked_samples": locked, "t_end": t_end, "wheel_frames": n_ws}
 
 
 def check_abs(run, tools, out, plot):
     """ECU in the loop: the ABS ECU (abs-ecu) on mu = 0.2 from 60 km/h, checked
-    through dbc/airbrake_ecu.dbc against the same run without it (plain/):
-    without it a wheel locks; with it none locks above 10 km/h, the slip stays
-    below ABS_SLIP_BOUND after the first cycle above 20 km/h, the stop is
-    shorter by ABS_STOP_RATIO; the node took every command (counter, checksum)."""
-    plain = Run(out, os.path.join(run.name, "plain"), tools)
-    plain.name = run.name + ".plain"
-    if not common(plain, 0) or not common(run, 0):
+    through dbc/airbrake_ecu.dbc against the same run without it: `airbrake
+    replay` of the pedal log the bench played, with the same database, vehicle
+    and speed (nobody sends HIL_AbsCmd there). Without it a wheel locks; with it
+    none locks above 10 km/h, the slip stays below ABS_SLIP_BOUND after the
+    first cycle above 20 km/h, the stop is ABS_STOP_RATIO of the locked one or
+    less; the node took every command (counter, checksum) and said ABS active."""
+    if not common(run, 0):
         return
-    if plain.name in unbounded:
-        unbounded.add(run.name)
-    p99 = max(plain.stats["latency"]["p99_us"], run.stats["latency"]["p99_us"])
+    top = os.path.dirname(os.path.dirname(tools.dbc))
+    ecu = os.path.join(top, "dbc", "airbrake_ecu.dbc")
+    inlog = os.path.join(out, "abs.log")
+    off = os.path.join(out, "abs.offline.log")
+    tools.run("replay", "--in", inlog, "--out", off, "--dbc", ecu, "--map", os.path.join(top, "dbc", "airbrake_ecu.map"),
+              "--vehicle", os.path.join(top, "bench", "profiles", "snow_mu02.ini"), "--speed", "60",
+              "--input-timeout-ms", "500")   # as scenarios/abs.sh
+    r0 = abs_stop(onset(log_pedal(inlog)), tools.decode(off, ecu))
     slow = run.stats["latency"]["p99_us"] > ABS_WAKEUP_P99_MAX_US
+    fig("abs.wakeup_p99_us", run.stats["latency"]["p99_us"])
     if slow:
         unbounded.add(run.name)
         print("  note: the node's wake-up p99 was %d us (the loop is judged below %d us): the ABS loop's checks depend on it"
               % (run.stats["latency"]["p99_us"], ABS_WAKEUP_P99_MAX_US))
-    fig("abs.wakeup_p99_us_worst", p99)
-    ecu = os.path.join(os.path.dirname(tools.dbc), "airbrake_ecu.dbc")
-    r0 = abs_stop(plain, tools.decode(plain.hil_log, ecu))
     rows = tools.decode(run.hil_log, ecu)
-    r1 = abs_stop(run, rows)
+    r1 = abs_stop(onset(run.pedal_rx()), rows)
+    t_on = onset(run.pedal_rx())
+    for k, r in (("replay, no ECU", r0), ("bench, ABS ECU", r1)):
+        print("  %-14s stop %.1f m in %.2f s from the pedal, largest slip above 10 km/h %.2f, after 1 s above 20 km/h "
+              "%.2f, %d wheel samples locked" % (k, r["s_stop_m"], r["t_stop_s"], r["slip_max"], r["slip_late"],
+                                                 r["locked_samples"]))
     for k, r in (("plain", r0), ("abs", r1)):
-        print("  %-5s stop %.1f m in %.2f s from the pedal, largest slip above 10 km/h %.2f, after 1 s above 20 km/h %.2f, "
-              "%d wheel samples locked" % (k, r["s_stop_m"], r["t_stop_s"], r["slip_max"], r["slip_late"], r["locked_samples"]))
         for f in ("s_stop_m", "t_stop_s", "slip_max", "slip_late"):
             fig("abs.%s.%s" % (k, f), round(r[f], 3))
-    ok(r0["stopped"] and r1["stopped"], "abs: both runs stop while the pedal is held (plain %s, abs %s)" % (r0["stopped"], r1["stopped"]))
+    ok(r0["stopped"] and r1["stopped"], "abs: both runs stop while the pedal is held (replay %s, bench %s)"
+       % (r0["stopped"], r1["stopped"]))
     ok(r0["locked_samples"] > 0, "abs: without the ABS ECU the wheels lock (%d wheel samples at slip >= 0.99 above 10 km/h)"
        % r0["locked_samples"])
     ok(r1["locked_samples"] == 0, "abs: with the ABS ECU no wheel locks above 10 km/h (%d samples at slip >= 0.99)"
@@ -1020,14 +1026,14 @@ def check_abs(run, tools, out, plot):
        % (r1["slip_late"], ABS_SLIP_BOUND), timing=slow)
     ok(r1["s_stop_m"] < ABS_STOP_RATIO * r0["s_stop_m"], "abs: stop %.1f m with the ABS ECU, %.1f m without (%.0f %%, bound %.0f %%)"
        % (r1["s_stop_m"], r0["s_stop_m"], 100 * r1["s_stop_m"] / r0["s_stop_m"], 100 * ABS_STOP_RATIO), timing=slow)
-    cmds = [t for t, fid, d, kind, dr in run.raw if fid == ABS_CMD_ID and dr == "R" and r1["t_on"] < t < r1["t_end"]]
+    cmds = [t for t, fid, d, kind, dr in run.raw if fid == ABS_CMD_ID and dr == "R" and t_on < t < r1["t_end"]]
     fig("abs.commands_per_wheel_frame", round(len(cmds) / max(1, r1["wheel_frames"]), 3))
     ok(len(cmds) >= 0.9 * r1["wheel_frames"], "abs: the node received %d commands for %d wheel-speed frames during the stop"
        % (len(cmds), r1["wheel_frames"]))
     ok(run.stats["counter_errors"] == 0 and run.stats["rx_checksum_errors"] == 0,
        "abs: the ECU's counter and checksum right (%d counter, %d checksum errors)"
        % (run.stats["counter_errors"], run.stats["rx_checksum_errors"]))
-    act = [v["ABSActive"] for t, m, v in rows if m == "EBC1" and r1["t_on"] < t < r1["t_end"]]
+    act = [v["ABSActive"] for t, m, v in rows if m == "EBC1" and t_on < t < r1["t_end"]]
     ok(act and max(act) == 1, "abs: EBC1 says ABS active during the stop")
     ok(run.rc.get("abs-ecu") == [["0"]], "abs: abs-ecu exited 0 after SIGTERM (got %s)" % run.rc.get("abs-ecu"))
 

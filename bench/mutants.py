@@ -83,6 +83,24 @@ def rc_edit(name, value):
     return fn
 
 
+def lock_wheel_fl(every):
+    """HIL_WheelSpeeds (0x0CFF230B, sent): every `every`-th frame says the front left wheel stands."""
+    n = [0]
+
+    def fn(t, fid, d, dr):
+        if fid == 0x0CFF230B and dr == "T":
+            n[0] += 1
+            if n[0] % every == 0:
+                d = "0000" + d[4:]
+        return (t, fid, d, dr)
+    return fn
+
+
+def drop_abs_cmds(t, fid, d, dr):
+    """the ABS ECU's HIL_AbsCmd (0x0CFF11F9) never reached the node"""
+    return None if fid == 0x0CFF11F9 and dr == "R" else (t, fid, d, dr)
+
+
 # (scenario, what breaks, edit of the scenario's directory, text a failing check contains; '|' = or)
 MUTANTS = [
     ("apply", "pressures on CAN 60 ms late", lambda d: edit_log(os.path.join(d, "hil.log"), shift_p1(0.060)), "response time"),
@@ -94,6 +112,11 @@ MUTANTS = [
     ("shutdown", "record cut short", truncate_record, "record|hil.log"),
     ("shutdown", "non-zero exit after SIGTERM", rc_edit("hil", "1"), "exited 0"),
     ("socketcan", "test_socketcan_vcan skipped (77)", rc_edit("test_socketcan_vcan", "77"), "test_socketcan_vcan"),
+    ("xbr", "a wrong checksum not counted", stats_edit("rx_checksum_errors", -1), "checksum errors"),
+    ("abs", "the front left wheel stands now and then", lambda d: edit_log(os.path.join(d, "hil.log"), lock_wheel_fl(100)),
+     "no wheel locks"),
+    ("abs", "the ECU's commands never reached the node", lambda d: edit_log(os.path.join(d, "hil.log"), drop_abs_cmds),
+     "commands for"),
 ]
 
 

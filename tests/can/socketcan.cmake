@@ -39,6 +39,21 @@ canerr_cli(canerr_inject_bad_bit "-a 256 vcan0 lostarb" "bad bit number '-a 256'
 canerr_cli(canerr_inject_bad_kind "vcan0 bus-off busoff" "unknown kind 'busoff' \\(argument 3\\); valid: bus-off passive .*rx-overflow\nrc=2")
 canerr_cli(canerr_inject_no_iface "nosuchcan9 bus-off" "canerr-inject: nosuchcan9: no such network interface \\(if_nametoindex\\)\nrc=1")
 
+# abs-ecu (the bench's ABS ECU, tools/abs_ecu.c) command line and database
+# errors; its loop on a real bus is the vcan bench's abs scenario.
+function(abs_ecu_cli name args regex)
+  add_test(NAME ${name}
+    COMMAND sh -c "\"$0\" ${args} 2>&1; echo \"rc=$?\"" $<TARGET_FILE:abs-ecu>)
+  set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}" TIMEOUT 30)
+endfunction()
+set(ecu_dbc ${PROJECT_SOURCE_DIR}/dbc/airbrake_ecu.dbc)
+abs_ecu_cli(abs_ecu_help "-h" "usage: abs-ecu --iface IFACE --dbc FILE.*rc=0")
+abs_ecu_cli(abs_ecu_no_args "" "--iface and --dbc are required.*rc=2")
+abs_ecu_cli(abs_ecu_bad_duration "--iface vcan0 --dbc ${ecu_dbc} --duration 0" "--duration '0': expected seconds, 0 < S <= 1e6\nrc=2")
+abs_ecu_cli(abs_ecu_no_message "--iface vcan0 --dbc ${ecu_dbc} --cmd NoSuchMsg" "no message NoSuchMsg\nrc=2")
+abs_ecu_cli(abs_ecu_no_wheels "--iface vcan0 --dbc ${ecu_dbc} --speeds HIL_Vehicle" "message HIL_Vehicle has no signal ending in FL\nrc=2")
+abs_ecu_cli(abs_ecu_default_dbc "--iface vcan0 --dbc ${PROJECT_SOURCE_DIR}/dbc/airbrake.dbc" "airbrake.dbc: no message HIL_WheelSpeeds\nrc=2")
+
 # On a real vcan (qemu bench): the same socketcan.c without fakes. Exits 77
 # (ctest: Skipped, not Passed) where the kernel has no CAN or vcan0 is absent.
 airbrake_test(test_socketcan_vcan SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_socketcan_vcan.c

@@ -8,8 +8,11 @@ void abs_ref_init(abs_ref *a)
     /* v_ref may fall no faster than the truck can brake: before any wheel is in control about
      * 1 g (truck tyres' dry peak mu 0.85-0.95, dynamics.h; at 4 m/s^2 it fell behind a 5.5 m/s^2
      * dry stop, read that as slip and dumped the brakes: MFDD 4.15, test_abs_dry), once a wheel
-     * cycles (all wheels may be low together) 4 m/s^2.  dump_slip: above the peak of mu on snow
-     * (Burckhardt's snow curve peaks at 0.06, dynamics.h) and below the dry one (0.17). */
+     * cycles (all wheels may be low together) the measured slope (abs_ref.h), 4 m/s^2 until it is
+     * measured.  dump_slip: above the peak of mu on snow (Burckhardt's snow curve peaks at 0.06,
+     * dynamics.h) and below the dry one (0.17).  lookahead: 15 ms keeps the slip on mu 0.2 below
+     * 0.3 with up to 10 ms more latency than the bus's 10 ms + 15 ms solenoid delay (0.48 without
+     * it, test_abs_plant); longer dumps earlier and stops longer (25 ms: 90.1 m against 87.6 m) */
     *a = (abs_ref){.dump_slip = 0.12,
                    .apply_slip = 0.05,
                    .decel_max_m_s2 = 10.0,
@@ -19,7 +22,8 @@ void abs_ref_init(abs_ref *a)
                    .off_speed_m_s = 2.0,
                    .decel_margin_m_s2 = 3.0,
                    .recover_accel_m_s2 = 1.0,
-                   .pulse_s = 0.02};
+                   .pulse_s = 0.02,
+                   .lookahead_s = 0.015};
 }
 
 void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[AB_N_WHEELS])
@@ -56,11 +60,14 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
             continue;
         }
         double slip = 1.0 - v / a->v_ref;
+        /* the slip one loop latency ahead (d slip / dt = -(a_w + a_ref (1 - slip)) / v_ref): a wheel
+         * decelerating fast is dumped before its slip is there */
+        double ahead = slip - a->lookahead_s * (aw + fmax(a->a_ref, 0.0) * (1.0 - slip)) / a->v_ref;
         int *ph = &a->phase[w];
         switch (*ph) {
         case ABS_REF_APPLY:
         case ABS_REF_HOLD:
-            if (slip > a->dump_slip)
+            if (fmax(slip, ahead) > a->dump_slip)
                 *ph = ABS_REF_DUMP;
             else if (aw < unstable)
                 *ph = ABS_REF_HOLD;
@@ -99,7 +106,7 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
             /* a wheel decelerating hard is held, not dumped: each re-apply pulse's pressure step
              * decelerates a stable wheel for a moment (~20 m/s^2 for 1 kN m on 25 kg m^2 at 10 ms
              * sampling), and dumping then kept the brakes under-applied (108.9 m on mu 0.2) */
-            if (slip > a->dump_slip)
+            if (fmax(slip, ahead) > a->dump_slip)
                 *ph = ABS_REF_DUMP;
             else if (aw < unstable)
                 *ph = ABS_REF_HOLD;

@@ -7,22 +7,30 @@
  * e.g. Bosch, Automotive Handbook, "Antilock braking system", control cycle on
  * a slippery road), with its own numbers:
  *   v_ref  = max(fastest wheel, v_ref - decel dt), decel = decel_max until a
- *            wheel has been dumped, then decel_ctrl (the reference may fall a
- *            little faster than the truck brakes: slip is then underestimated)
+ *            wheel has been dumped, then 1.15 x the deceleration measured between
+ *            two wheels that caught up with the truck (RECOVER -> REAPPLY after
+ *            spinning up, >= 0.15 s apart) + decel_margin_ref, within
+ *            [decel_min, decel_max]; decel_ctrl (4 m/s^2) until the first one
  *   a_w    = the wheel's acceleration, difference of two samples
  *   a_ref  = the reference's own deceleration, low-passed (50 ms)
  *   slip   = 1 - v_wheel / v_ref
+ *   ahead  = slip + lookahead d slip/dt, d slip/dt = -(a_w + a_ref (1 - slip)) / v_ref: the
+ *            slip one loop latency ahead
+ *   unstable: a_w < -(a_ref + decel_margin)
  * per wheel, phases:
- *   APPLY    both off (the driver's pressure)  -> HOLD when a_w < -(a_ref + decel_margin),
- *                                               -> DUMP when slip > dump_slip
- *   HOLD     hold                              -> DUMP when slip > dump_slip,
- *                                               -> APPLY/REAPPLY when the wheel is stable again
- *   DUMP     hold + exhaust                    -> RECOVER when the wheel stops decelerating
- *                                                 (a_w > 0) or slip < apply_slip
- *   RECOVER  hold (the wheel spins up)          -> REAPPLY when a_w, having passed 2 recover_accel,
- *                                                 falls below recover_accel, or slip < apply_slip
- *   REAPPLY  pulses: apply pulse_s, hold 2 pulse_s -> DUMP at once when a_w < -(a_ref + decel_margin)
- *                                                 or slip > dump_slip
+ *   APPLY    both off (the driver's pressure)  -> DUMP when max(slip, ahead) > dump_slip,
+ *                                               -> HOLD when unstable
+ *   HOLD     hold                              -> DUMP as APPLY; -> REAPPLY (APPLY before the
+ *                                                 first dump) when slip < apply_slip
+ *   DUMP     hold + exhaust                    -> RECOVER when a_w > 0 (the wheel stopped
+ *                                                 decelerating), or not unstable and slip < apply_slip
+ *   RECOVER  hold (the wheel spins up)          -> DUMP when slip > dump_slip and a_w < 0;
+ *                                               -> REAPPLY when a_w < recover_accel after it passed
+ *                                                 2 recover_accel, or a_w < recover_accel and
+ *                                                 slip < apply_slip
+ *   REAPPLY  pulses: apply pulse_s, hold 2 pulse_s -> DUMP when max(slip, ahead) > dump_slip,
+ *                                               -> HOLD when unstable (a pulse's pressure step
+ *                                                 decelerates a stable wheel for a moment)
  * Below off_speed the controller lets the brakes apply (as ABS does).
  * Pulses are whole samples and longer than the modulator's switching delay
  * (a shorter command is lost, dynamics.h): pulse_s >= 20 ms for 15 ms.
@@ -39,6 +47,7 @@ typedef struct abs_ref {
     double decel_margin_m_s2;  /* a wheel decelerating this much faster than the reference is unstable */
     double recover_accel_m_s2; /* a recovering wheel whose acceleration falls below this has caught up */
     double pulse_s;            /* re-apply pulse: apply pulse_s, hold 2 pulse_s */
+    double lookahead_s;        /* the slip is judged this far ahead (the loop's latency) */
     double decel_min_m_s2, decel_margin_ref_m_s2; /* bounds of the measured reference slope */
     double v_ref, a_ref, t_s, v_sync, t_sync_s;
     int started;
@@ -49,7 +58,8 @@ typedef struct abs_ref {
     double phase_s[AB_N_WHEELS];
 } abs_ref;
 
-/* 0.12, 0.05, 10 m/s^2 (~1 g) then 4 m/s^2, 2 m/s, margin 3 m/s^2, recover 1 m/s^2, pulse 20 ms */
+/* 0.12, 0.05, 10 m/s^2 (~1 g) then the measured slope, 2 m/s, margin 3 m/s^2, recover 1 m/s^2,
+ * pulse 20 ms, lookahead 15 ms */
 void abs_ref_init(abs_ref *a);
 void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[AB_N_WHEELS]);
 

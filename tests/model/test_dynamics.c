@@ -266,8 +266,8 @@ static void test_r13_stops(void **s)
 
 /* mu = 0.2 (snow curve rescaled): without ABS the wheels lock; with the
  * reference ABS client at 1 ms no wheel locks above 10 km/h, the slip stays
- * below 0.35 (0.25 in the first cycle, 0.31 near 10 km/h) and the stop is
- * clearly shorter than on locked wheels (README: 78.2 m against 100.5 m). */
+ * below 0.3 (0.23 at most) and the stop is clearly shorter than on locked
+ * wheels (README: 78.6 m against 100.5 m). */
 static void test_abs_low_mu(void **s)
 {
     (void)s;
@@ -286,7 +286,7 @@ static void test_abs_low_mu(void **s)
         assert_int_equal(plain.ever_locked[w], 1);
         assert_int_equal(plain.lock_events[w], 1);   /* locked once and stayed locked: no chatter */
         assert_int_equal(abs.ever_locked[w], 0);
-        assert_true(abs.max_slip[w] < 0.35);
+        assert_true(abs.max_slip[w] < 0.3);
     }
     assert_true(abs.s_stop_m < 0.85 * plain.s_stop_m);
 }

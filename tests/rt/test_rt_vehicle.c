@@ -387,8 +387,13 @@ typedef struct abs_result {
     int locked;
 } abs_result;
 
+/* the ABS ECU's commands go out this many ms after the wheel-speed frame */
+static int g_cmd_delay_ms;
 static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
 {
+    struct can_frame q[64]; /* commands waiting for their time (g_cmd_delay_ms) */
+    int64_t qk[64];
+    int qn = 0;
     static ab_dyn_params saved;
     saved = dyn;
     dyn.mu_peak = 0.2;
@@ -402,6 +407,12 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
     for (; k < 40000 && !node.veh.dyn.out.stopped; k++) {
         if (k % 10 == 0)
             bench_send(t_pedal(100.0, 0.0, c_ped++));
+        while (qn > 0 && qk[0] <= k) {
+            bench_send(q[0]);
+            memmove(q, q + 1, (size_t)(qn - 1) * sizeof q[0]);
+            memmove(qk, qk + 1, (size_t)(qn - 1) * sizeof qk[0]);
+            qn--;
+        }
         rt_node_cycle(&node, &loop_end, T0 + k * P_NS, T0 + k * P_NS);
         struct can_rx_frame rx[64];
         int r;
@@ -426,7 +437,9 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
                 for (int b = 0; b < 7; b++)
                     sum += a.data[b];
                 a.data[7] = (uint8_t)sum;
-                bench_send(a);
+                assert_true(qn < 64);
+                q[qn] = a;
+                qk[qn++] = k + g_cmd_delay_ms;
             }
         }
         const ab_dyn_output *y = &node.veh.dyn.out;
@@ -505,6 +518,18 @@ static void test_abs_plant(void **state)
     /* the same client with faster loops (a database with HIL_AbsCmd and
      * HIL_WheelSpeeds at 5 and 2 ms; 5 ms does not fit the bus-load budget,
      * README): what the message rate is worth */
+    /* the bench's loop is slower than this one (the emulated machine's wake-up
+     * latency, bench/check.py): with 10 ms more between a wheel-speed frame and
+     * its command, the bound still holds (the client's lookahead, abs_ref.h) */
+    abs_result rd;
+    g_cmd_delay_ms = 10;
+    abs_run(true, 60.0, 0.010, &rd);
+    g_cmd_delay_ms = 0;
+    print_message("from 60 km/h, commands 10 ms late:\n");
+    print_abs("10 ms + 10 ms command delay", &rd);
+    assert_int_equal(rd.locked, 0);
+    assert_true(rd.slip_late < 0.3);
+    assert_true(rd.dist_m < 0.85 * r0[0].dist_m);
     load_ecu_rate(5);
     abs_run(true, 60.0, 0.005, &r5);
     load_ecu_rate(2);

@@ -940,8 +940,8 @@ def check_xbr(run, tools, out, plot):
 
 
 ABS_CMD_ID = 0x0CFF11F9   # dbc/airbrake_ecu.dbc HIL_AbsCmd (2365526521 without bit 31)
-ABS_SLIP_BOUND = 0.3      # stated: after the first cycle (1 s) above 20 km/h (test_rt_vehicle: 0.23)
-ABS_STOP_RATIO = 0.85     # stated: the stop with the ABS ECU is this much of the locked one or less (test: 0.81)
+ABS_SLIP_BOUND = 0.3      # stated: after the first cycle (1 s) above 20 km/h (test_rt_vehicle: 0.19, 0.17 with 10 ms more latency)
+ABS_STOP_RATIO = 0.85     # stated: the stop with the ABS ECU is this much of the locked one or less (test: 0.83)
 # The loop is judged only when the node kept its cycle: wheel speeds every 10 ms
 # reach the ECU late by the wake-up latency, and its commands as late again (the
 # loop's budget is 10 ms + 15 ms of solenoid delay); with a wake-up p99 beyond

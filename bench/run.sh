@@ -3,9 +3,9 @@
 # driven and recorded with can-utils, checked on the host through the DBC.
 #
 #   bash bench/run.sh [options] [SCENARIO...|all|main]
-#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 (bench/scenarios/);
-#                xbr (ECU in the loop, issue 14) runs only when named
-#     all        every scenario (the default; what CI runs)
+#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr (bench/scenarios/);
+#                abs (ECU in the loop: an ABS ECU, issue 14) runs only when named
+#     all        every scenario but abs (the default; what CI runs)
 #     main       apply only, with the pressure table/plot and response times (README's main job)
 #     --out DIR  where the recordings go [build/bench]
 #     --build DIR  the build whose binaries run [build]
@@ -38,13 +38,13 @@ while [ $# -gt 0 ]; do
 done
 out=$(realpath -m "$out")
 build=$(realpath -m "$build")
-all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9)
+all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr)
 main=0
 [ ${#scen[@]} -eq 0 ] && scen=(all)
 if [ "${scen[*]}" = all ]; then scen=("${all[@]}"); fi
 if [ "${scen[*]}" = main ]; then scen=(apply); main=1; fi
 for s in "${scen[@]}"; do
-  [ -f "$here/scenarios/$s.sh" ] || { echo "bench: unknown scenario '$s' (valid: ${all[*]}, all, main)" >&2; exit 2; }
+  [ -f "$here/scenarios/$s.sh" ] || { echo "bench: unknown scenario '$s' (valid: ${all[*]} abs, all, main)" >&2; exit 2; }
 done
 bins=("$build/airbrake" "$build/canerr-inject" "$build/abs-ecu" "$build/tests/can/test_socketcan_vcan")
 for b in "${bins[@]}"; do
@@ -67,7 +67,7 @@ cp "$here/guest.sh" "$stage/bench/guest.sh"
 # pedal logs: airbrake pedal, the --pedal grammar of response/sim (pedal_logs.sh)
 bash "$here/pedal_logs.sh" "$build/airbrake" "$stage/bench/data"
 python3 "$here/badlog.py" "$stage/bench/data/bad.log" "$stage/bench/data/bad.counts"
-# the xbr scenario (not in 'all'): the ACC ECU's XBR logs and the ECU-in-the-loop database
+# ECU in the loop (xbr, abs): the ACC ECU's XBR logs and the ECU-in-the-loop database
 python3 "$here/xbr.py" "$stage/bench/data/xbr"   # data/xbr.log
 cp "$here/../dbc/airbrake_ecu.dbc" "$here/../dbc/airbrake_ecu.map" "$stage/bench/data/"
 cp "$here/profiles/snow_mu02.ini" "$stage/bench/data/"   # the abs scenario's road

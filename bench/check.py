@@ -1030,9 +1030,13 @@ def check_abs(run, tools, out, plot):
     fig("abs.commands_per_wheel_frame", round(len(cmds) / max(1, r1["wheel_frames"]), 3))
     ok(len(cmds) >= 0.9 * r1["wheel_frames"], "abs: the node received %d commands for %d wheel-speed frames during the stop"
        % (len(cmds), r1["wheel_frames"]))
-    ok(run.stats["counter_errors"] == 0 and run.stats["rx_checksum_errors"] == 0,
-       "abs: the ECU's counter and checksum right (%d counter, %d checksum errors)"
-       % (run.stats["counter_errors"], run.stats["rx_checksum_errors"]))
+    # the ECU's counter, from the record (the node's counter_errors also counts the pedal's
+    # frames, which canplayer under emulation now and then delivers out of order)
+    ctr = [bytes.fromhex(d)[4] & 15 for t, fid, d, kind, dr in run.raw if fid == ABS_CMD_ID and dr == "R" and len(d) == 16]
+    steps = sum(1 for a, b in zip(ctr, ctr[1:]) if (b - a) % 16 != 1)
+    ok(ctr and steps == 0 and run.stats["rx_checksum_errors"] == 0,
+       "abs: the ECU's counter and checksum right (%d of %d commands not +1, %d checksum errors)"
+       % (steps, len(ctr), run.stats["rx_checksum_errors"]))
     act = [v["ABSActive"] for t, m, v in rows if m == "EBC1" and t_on < t < r1["t_end"]]
     ok(act and max(act) == 1, "abs: EBC1 says ABS active during the stop")
     ok(run.rc.get("abs-ecu") == [["0"]], "abs: abs-ecu exited 0 after SIGTERM (got %s)" % run.rc.get("abs-ecu"))

@@ -487,6 +487,14 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
             vent += w;
         }
     }
+    for (int k = 0; k < 2; k++) { /* consumers outside the core (ab_input.w_draw_kg_s) */
+        double w = m->in.w_draw_kg_s[k];
+        if (w > 0.0) {
+            dydt[k == 0 ? AB_Y_TANK_FRONT : AB_Y_TANK_REAR] -=
+                rt / (k == 0 ? m->par.tank_volume_front_m3 : m->par.tank_volume_rear_m3) * w;
+            vent += w;
+        }
+    }
     if (m->fx_measure_rhs) {                /* sensor states integrate the true readings */
         double ch[AB_CH_COUNT];
         true_channels(m, &ev, y, ch);
@@ -982,6 +990,10 @@ int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
      * (section 5.1.1.1); the travel input reads as that unit force. */
     if (m->in.source == AB_PEDAL_FORCE && m->mode == AB_MODE_THESIS) pedal = force > 1.0 ? 1.0 : force;
     m->in.pedal = pedal;
+    for (int k = 0; k < 2; k++) {
+        double w = in ? in->w_draw_kg_s[k] : 0.0;
+        m->in.w_draw_kg_s[k] = isfinite(w) && w > 0.0 ? w : 0.0;
+    }
     m->g_valid = 0;       /* the caller may have changed y or the effects' inputs */
     if (m->fx_step) {     /* the discrete hooks, once per step (effect.h) */
         double ch[AB_CH_COUNT];

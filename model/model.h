@@ -271,6 +271,10 @@ typedef struct ab_input {
     double pedal;          /* pedal travel, 0 (released) .. 1 (full); clamped; non-finite = 0 */
     double pedal_force_n;  /* pedal force, N, used when source == AB_PEDAL_FORCE */
     ab_pedal_source source;/* which of the two drives the foot brake valve (default travel) */
+    double w_draw_kg_s[2]; /* air drawn from the front and rear supply tanks by consumers outside the
+                              core (the HIL node's EBS axle modulators, rt/rt_vehicle.c), kg/s, held
+                              over the step; it leaves the tank and is counted in m_exhausted_kg, as
+                              the tank hooks of effects are; non-finite or negative = 0 */
 } ab_input;
 
 typedef struct ab_output {

@@ -131,7 +131,13 @@
  * larger of the pneumatic (pedal) and the modulator pressure; the target
  * deceleration is the XBR demand plus (addition) or the larger of it and
  * (maximum) the driver's, estimated from the pneumatic pressure through the
- * feed-forward. The modulators' air is not taken from the core's tanks.
+ * feed-forward. The modulators' air comes out of the axle's supply tank: what
+ * a modulator's node gains over a step is drawn (rt_vehicle_draw puts it in
+ * ab_input.w_draw_kg_s, the tank loses it over the next model step, counted
+ * in m_exhausted_kg), what it loses is vented; rt_vehicle's m_drawn_kg,
+ * m_tank_kg and m_vented_kg keep the account (test_xbr_air). The ABS wheel
+ * modulators (dynamics.h) do not draw yet: their node repeats the axle's
+ * chamber volume of the core, so their air has to move into the core first.
  * Otherwise (timeout, disqualified, mode 0 or 3) XBR control is released
  * at once. Feedback quantities: xbr_system_state (EBC5 SPN 2917: 0, or 2
  * while the sender is disqualified), xbr_active_mode (SPN 2918: 0 none,

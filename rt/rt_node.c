@@ -853,6 +853,7 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
         uint64_t left = dt_ticks;
         while (left > 0) {
             uint64_t d = left < chunk ? left : chunk;
+            rt_vehicle_draw(n, (double)d * (double)n->cfg.period_us * 1e-6); /* EBS air out of the tanks */
             if (ab_model_step(&n->model, &n->input, (double)d * (double)n->cfg.period_us * 1e-6) != 0) {
                 n->stats.model_fault = true;
                 break;

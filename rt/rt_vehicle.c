@@ -148,6 +148,16 @@ static double modulator(const rt_node *n, double p_mod_g, double p_pilot_g, doub
     return fmin(fmax(pn, lo), fmax(lo, hi));
 }
 
+void rt_vehicle_draw(rt_node *n, double dt_s)
+{
+    rt_vehicle *v = &n->veh;
+    for (int a = 0; a < 2; a++) {
+        n->input.w_draw_kg_s[a] = v->on ? v->m_draw_pending_kg[a] / dt_s : 0.0;
+        v->m_tank_kg += v->on ? v->m_draw_pending_kg[a] : 0.0;
+        v->m_draw_pending_kg[a] = 0.0;
+    }
+}
+
 void rt_vehicle_step(rt_node *n, double dt_s)
 {
     rt_vehicle *v = &n->veh;
@@ -177,7 +187,16 @@ void rt_vehicle_step(rt_node *n, double dt_s)
         double vol = ch[a]->count * ch[a]->volume_max_m3;
         for (int i = 0; i < nsub; i++) {
             v->p_pilot[a] += (dem[a] - v->p_pilot[a]) * fmin(1.0, h / RT_EBS_PILOT_TAU_S);
+            double p0 = v->p_mod[a];
             v->p_mod[a] = modulator(n, v->p_mod[a], v->p_pilot[a], p_tank[a], vol, h);
+            /* isothermal node: the mass it gained came from the tank (inlet seat), what it
+             * lost went out of its exhaust (the seats are never open together, modulator()) */
+            double dm = (v->p_mod[a] - p0) * vol / n->model.gas.rt;
+            if (dm > 0.0) {
+                v->m_draw_pending_kg[a] += dm;
+                v->m_drawn_kg += dm;
+            } else
+                v->m_vented_kg -= dm;
         }
         v->p_axle[a] = fmax(p_core[a], v->p_mod[a]);
     }

@@ -55,6 +55,10 @@ typedef struct rt_vehicle {
     double p_pilot[2]; /* gauge, Pa: the modulators' electrical pilot (lagged demand) */
     double p_mod[2];   /* gauge, Pa: the modulators' delivery (axle chambers) */
     double p_axle[2];  /* gauge, Pa: what the axle's brakes see (max of the pneumatic and the EBS) */
+    /* the modulators' air (rt.h): drawn from the axle's supply tank (the core takes it out over
+     * the next model step: ab_input.w_draw_kg_s), vented by their exhausts; kg since init */
+    double m_draw_pending_kg[2];               /* drawn in the last step, not yet out of the tank */
+    double m_drawn_kg, m_tank_kg, m_vented_kg; /* drawn; taken out of the tanks; vented */
     /* ABS: rt_node.src index per wheel command, -1 unbound */
     int abs_src[AB_N_WHEELS];
     unsigned sol[AB_N_WHEELS]; /* AB_MOD_* commanded now */
@@ -69,6 +73,9 @@ struct can_frame;
 int rt_vehicle_init(struct rt_node *n, char *err, size_t errlen);
 /* The cycle, after the input was chosen: XBR state and the solenoids. */
 void rt_vehicle_input(struct rt_node *n, int64_t k);
+/* The cycle, before each model step of dt_s: the modulators' pending draw
+ * into the model's input (ab_input.w_draw_kg_s), so the tanks lose it over dt_s. */
+void rt_vehicle_draw(struct rt_node *n, double dt_s);
 /* The cycle, after each model step of dt_s. */
 void rt_vehicle_step(struct rt_node *n, double dt_s);
 /* The output quantities of the layer into qv[RT_OUT_COUNT] (others untouched). */

@@ -225,6 +225,45 @@ static void test_xbr_decel(void **state)
     stop();
 }
 
+/* The EBS modulators' air comes out of the tanks (ab_input.w_draw_kg_s): over
+ * an XBR stop without the pedal the tanks lose what the modulators took, the
+ * core's air account closes with it (m_air + m_exhausted - m_charged), and so
+ * does the modulators' own (drawn - vented = the air they hold now). */
+static void test_xbr_air(void **state)
+{
+    (void)state;
+    fb s = {0};
+    ab_output o0, o1;
+    start(80.0, 0);
+    ab_model_output(&node.model, &o0);
+    stop();
+    double t_in, worst, t_01;
+    xbr_run(&t_in, &worst, &t_01, &s);
+    ab_model_output(&node.model, &o1);
+    const rt_vehicle *v = &node.veh;
+    const ab_params *mp = &node.model.par;
+    double rt = node.model.gas.rt;
+    double tank = ((o1.p_tank_front_pa - o0.p_tank_front_pa) * mp->tank_volume_front_m3 +
+                   (o1.p_tank_rear_pa - o0.p_tank_rear_pa) * mp->tank_volume_rear_m3) /
+                  rt;
+    double held = 0.0;
+    const ab_chamber_params *ch[2] = {&mp->front, &mp->rear};
+    for (int a = 0; a < 2; a++)
+        held += v->p_mod[a] * ch[a]->count * ch[a]->volume_max_m3 / rt;
+    double bal0 = o0.m_air_kg + o0.m_exhausted_kg - o0.m_charged_kg,
+           bal1 = o1.m_air_kg + o1.m_exhausted_kg - o1.m_charged_kg;
+    print_message("XBR stop from 80 km/h: the modulators drew %.4f g (%.4f g out of the tanks, %.2e g pending), vented "
+                  "%.4f g, hold %.4f g; the tanks lost %.4f g; core account %.3e g off\n",
+                  1e3 * v->m_drawn_kg, 1e3 * v->m_tank_kg, 1e3 * (v->m_draw_pending_kg[0] + v->m_draw_pending_kg[1]),
+                  1e3 * v->m_vented_kg, 1e3 * held, -1e3 * tank, 1e3 * (bal1 - bal0));
+    assert_true(v->m_drawn_kg > 1e-3); /* grams: two axles' chambers at a few bar */
+    assert_true(fabs(v->m_drawn_kg - v->m_tank_kg - v->m_draw_pending_kg[0] - v->m_draw_pending_kg[1]) < 1e-12);
+    assert_true(fabs(-tank - v->m_tank_kg) < 1e-3 * v->m_tank_kg); /* no pedal: only the EBS takes air */
+    assert_true(fabs(bal1 - bal0) < 1e-6 * o0.m_air_kg);
+    assert_true(fabs(v->m_drawn_kg - v->m_vented_kg - held) < 1e-9 * v->m_drawn_kg);
+    stop();
+}
+
 /* After 2 s of XBR control: bad checksums (3 in a row disqualify the sender)
  * or silence (the timeout) release it; EBC5 says so and the brakes release. */
 static void release_run(bool bad_checksum, uint32_t timeout_ms, double *t_release, fb *s)
@@ -552,6 +591,7 @@ int main(void)
         cmocka_unit_test(test_speed),
         cmocka_unit_test(test_pedal_stop),
         cmocka_unit_test(test_xbr_decel),
+        cmocka_unit_test(test_xbr_air),
         cmocka_unit_test(test_xbr_bad_checksum_releases),
         cmocka_unit_test(test_xbr_timeout_releases),
         cmocka_unit_test(test_bus_load),

@@ -265,8 +265,9 @@ static void test_r13_stops(void **s)
 }
 
 /* mu = 0.2 (snow curve rescaled): without ABS the wheels lock; with the
- * reference ABS client no wheel locks above 10 km/h, slip stays below 0.7
- * and the stop is shorter. */
+ * reference ABS client at 1 ms no wheel locks above 10 km/h, the slip stays
+ * below 0.3 (0.23 at most) and the stop is clearly shorter than on locked
+ * wheels (README: 78.6 m against 100.5 m). */
 static void test_abs_low_mu(void **s)
 {
     (void)s;
@@ -285,9 +286,9 @@ static void test_abs_low_mu(void **s)
         assert_int_equal(plain.ever_locked[w], 1);
         assert_int_equal(plain.lock_events[w], 1);   /* locked once and stayed locked: no chatter */
         assert_int_equal(abs.ever_locked[w], 0);
-        assert_true(abs.max_slip[w] < 0.7);
+        assert_true(abs.max_slip[w] < 0.3);
     }
-    assert_true(abs.s_stop_m < plain.s_stop_m);
+    assert_true(abs.s_stop_m < 0.85 * plain.s_stop_m);
 }
 
 /* On a dry road the wheels stay below the peak of mu without ABS (slip
@@ -321,11 +322,17 @@ static void test_bad_input(void **s)
     (void)s;
     ab_params p;
     const char *bad[][2] = {
-        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\nmass = 3 bar\n", "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.mass"},
-        {"[vehicle]\nbase = serial\n[front_brake]\ntype = drum\n", "x.ini:4: [front_brake]: front_brake.type: 'drum' is not a brake type"},
+        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\nmass = 3 bar\n",
+         "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.mass"},
+        {"[vehicle]\nbase = serial\n[front_brake]\ntype = drum\n",
+         "x.ini:4: [front_brake]: front_brake.type: 'drum' is not a brake type"},
         {"[vehicle]\nbase = serial\n[road]\nsurface_left = mud\n", "x.ini:4: [road]: road.surface_left: 'mud'"},
-        {"[vehicle]\nbase = serial\n[road]\nfriction = 1\n", "x.ini:4: [road]: unknown key road.friction (valid: surface_left"},
-        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\ngrade = 40 %\n", "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.grade: 40 is out of range"},
+        {"[vehicle]\nbase = serial\n[road]\nfriction = 1\n",
+         "x.ini:4: [road]: unknown key road.friction (valid: surface_left"},
+        {"[vehicle]\nbase = serial\n[vehicle_dynamics]\ngrade = 40 %\n",
+         "x.ini:4: [vehicle_dynamics]: vehicle_dynamics.grade: 40 is out of range"},
+        {"[vehicle]\nbase = serial\n[road]\nmu_peak = 2\n",
+         "x.ini:4: [road]: road.mu_peak: 2 is out of range (valid: 0 .. 1.5"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         assert_int_equal(ab_vehicle_parse(bad[i][0], "x.ini", &p, err, sizeof err), -1);
@@ -336,6 +343,17 @@ static void test_bad_input(void **s)
     assert_int_equal(ab_dyn_load("DP3", &dp, err, sizeof err), 0);
     assert_int_equal(dp.present, 1);
     assert_true(dp.front.type == AB_ACT_DISC);
+    /* [road] mu_peak is optional (the built-in files do not give it) and read from a file */
+    assert_true(dp.mu_peak == 0.0);
+    const char *path = "/tmp/test_dynamics_mu02.ini";
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("[vehicle]\nbase = serial\n[road]\nsurface_left = snow\nsurface_right = snow\nmu_peak = 0.2\n", f);
+    assert_int_equal(fclose(f), 0);
+    if (ab_dyn_load(path, &dp, err, sizeof err))
+        fail_msg("%s", err);
+    assert_true(dp.mu_peak == 0.2 && dp.surface_left == AB_SURF_SNOW);
+    remove(path);
 }
 
 #else

@@ -225,6 +225,45 @@ static void test_xbr_decel(void **state)
     stop();
 }
 
+/* The EBS modulators' air comes out of the tanks (ab_input.w_draw_kg_s): over
+ * an XBR stop without the pedal the tanks lose what the modulators took, the
+ * core's air account closes with it (m_air + m_exhausted - m_charged), and so
+ * does the modulators' own (drawn - vented = the air they hold now). */
+static void test_xbr_air(void **state)
+{
+    (void)state;
+    fb s = {0};
+    ab_output o0, o1;
+    start(80.0, 0);
+    ab_model_output(&node.model, &o0);
+    stop();
+    double t_in, worst, t_01;
+    xbr_run(&t_in, &worst, &t_01, &s);
+    ab_model_output(&node.model, &o1);
+    const rt_vehicle *v = &node.veh;
+    const ab_params *mp = &node.model.par;
+    double rt = node.model.gas.rt;
+    double tank = ((o1.p_tank_front_pa - o0.p_tank_front_pa) * mp->tank_volume_front_m3 +
+                   (o1.p_tank_rear_pa - o0.p_tank_rear_pa) * mp->tank_volume_rear_m3) /
+                  rt;
+    double held = 0.0;
+    const ab_chamber_params *ch[2] = {&mp->front, &mp->rear};
+    for (int a = 0; a < 2; a++)
+        held += v->p_mod[a] * ch[a]->count * ch[a]->volume_max_m3 / rt;
+    double bal0 = o0.m_air_kg + o0.m_exhausted_kg - o0.m_charged_kg,
+           bal1 = o1.m_air_kg + o1.m_exhausted_kg - o1.m_charged_kg;
+    print_message("XBR stop from 80 km/h: the modulators drew %.4f g (%.4f g out of the tanks, %.2e g pending), vented "
+                  "%.4f g, hold %.4f g; the tanks lost %.4f g; core account %.3e g off\n",
+                  1e3 * v->m_drawn_kg, 1e3 * v->m_tank_kg, 1e3 * (v->m_draw_pending_kg[0] + v->m_draw_pending_kg[1]),
+                  1e3 * v->m_vented_kg, 1e3 * held, -1e3 * tank, 1e3 * (bal1 - bal0));
+    assert_true(v->m_drawn_kg > 1e-3); /* grams: two axles' chambers at a few bar */
+    assert_true(fabs(v->m_drawn_kg - v->m_tank_kg - v->m_draw_pending_kg[0] - v->m_draw_pending_kg[1]) < 1e-12);
+    assert_true(fabs(-tank - v->m_tank_kg) < 1e-3 * v->m_tank_kg); /* no pedal: only the EBS takes air */
+    assert_true(fabs(bal1 - bal0) < 1e-6 * o0.m_air_kg);
+    assert_true(fabs(v->m_drawn_kg - v->m_vented_kg - held) < 1e-9 * v->m_drawn_kg);
+    stop();
+}
+
 /* After 2 s of XBR control: bad checksums (3 in a row disqualify the sender)
  * or silence (the timeout) release it; EBC5 says so and the brakes release. */
 static void release_run(bool bad_checksum, uint32_t timeout_ms, double *t_release, fb *s)
@@ -376,26 +415,43 @@ static void test_replay_xbr(void **state)
     assert_true(a_end > -0.3);
 }
 
-/* The ABS plant on the bus: full pedal from 60 km/h on mu = 0.2; the ABS
- * ECU (tools/abs_ref.h, the reference client) sees only the wheel speeds of
- * HIL_WheelSpeeds (10 ms) and answers with HIL_AbsCmd; without it, nobody
- * sends HIL_AbsCmd (the solenoids stay off). */
-static void abs_run(bool with_abs, double dt_ecu, double *dist, double *slip_max, int *locked, double *t_stop)
+/* The ABS plant on the bus: full pedal from v0 on mu = 0.2; the ABS ECU
+ * (tools/abs_ref.h, the reference client) sees only the wheel speeds of
+ * HIL_WheelSpeeds and answers each with HIL_AbsCmd; without it, nobody sends
+ * HIL_AbsCmd (the solenoids stay off).  Slip and locks are judged above
+ * 10 km/h; slip_late after the first cycle (1 s) and above 20 km/h (at lower
+ * speeds the same latency is a larger slip: 1 km/h is 0.08 at 12 km/h). */
+typedef struct abs_result {
+    double dist_m, t_s, slip_max, slip_late;
+    int locked;
+} abs_result;
+
+/* the ABS ECU's commands go out this many ms after the wheel-speed frame */
+static int g_cmd_delay_ms;
+static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
 {
+    struct can_frame q[64]; /* commands waiting for their time (g_cmd_delay_ms) */
+    int64_t qk[64];
+    int qn = 0;
     static ab_dyn_params saved;
     saved = dyn;
     dyn.mu_peak = 0.2;
-    start(60.0, 0);
+    start(kmh, 0);
     dyn = saved;
     abs_ref ecu;
     abs_ref_init(&ecu);
     unsigned c_ped = 0, c_abs = 0;
-    *slip_max = 0.0;
-    *locked = 0;
+    memset(res, 0, sizeof *res);
     int64_t k = 0;
     for (; k < 40000 && !node.veh.dyn.out.stopped; k++) {
         if (k % 10 == 0)
             bench_send(t_pedal(100.0, 0.0, c_ped++));
+        while (qn > 0 && qk[0] <= k) {
+            bench_send(q[0]);
+            memmove(q, q + 1, (size_t)(qn - 1) * sizeof q[0]);
+            memmove(qk, qk + 1, (size_t)(qn - 1) * sizeof qk[0]);
+            qn--;
+        }
         rt_node_cycle(&node, &loop_end, T0 + k * P_NS, T0 + k * P_NS);
         struct can_rx_frame rx[64];
         int r;
@@ -420,18 +476,22 @@ static void abs_run(bool with_abs, double dt_ecu, double *dist, double *slip_max
                 for (int b = 0; b < 7; b++)
                     sum += a.data[b];
                 a.data[7] = (uint8_t)sum;
-                bench_send(a);
+                assert_true(qn < 64);
+                q[qn] = a;
+                qk[qn++] = k + g_cmd_delay_ms;
             }
         }
         const ab_dyn_output *y = &node.veh.dyn.out;
         if (y->v_m_s > 10.0 / 3.6)
             for (int w = 0; w < 4; w++) {
-                *slip_max = fmax(*slip_max, y->w[w].slip);
-                *locked |= y->w[w].locked << w;
+                res->slip_max = fmax(res->slip_max, y->w[w].slip);
+                if (k >= 1000 && y->v_m_s > 20.0 / 3.6)
+                    res->slip_late = fmax(res->slip_late, y->w[w].slip);
+                res->locked |= y->w[w].locked << w;
             }
     }
-    *dist = node.veh.dyn.out.s_m;
-    *t_stop = (double)k * 1e-3;
+    res->dist_m = node.veh.dyn.out.s_m;
+    res->t_s = (double)k * 1e-3;
     assert_true(node.veh.dyn.out.stopped);
     assert_int_equal(node.stats.rx_checksum_errors + node.stats.counter_errors, 0);
     stop();
@@ -470,31 +530,54 @@ static void load_ecu_rate(int ms)
         fail_msg("%s", e.text);
 }
 
+static void print_abs(const char *what, const abs_result *r)
+{
+    print_message("  %-34s %6.1f m in %5.2f s, locked above 10 km/h 0x%x, largest slip %.2f, after 1 s above 20 km/h "
+                  "%.2f\n",
+                  what, r->dist_m, r->t_s, (unsigned)r->locked, r->slip_max, r->slip_late);
+}
+
 static void test_abs_plant(void **state)
 {
     (void)state;
-    double d0, s0, d1, s1, d2, s2, t0s, t1s, t2s;
-    int l0, l1, l2;
-    abs_run(false, 0.010, &d0, &s0, &l0, &t0s);
-    abs_run(true, 0.010, &d1, &s1, &l1, &t1s);
-    print_message("mu = 0.2, full pedal from 60 km/h: without ABS %.1f m in %.2f s (wheels locked above 10 km/h: 0x%x, "
-                  "largest slip %.2f); with the ABS ECU on the bus (wheel speeds and commands every 10 ms) %.1f m in "
-                  "%.2f s (locked 0x%x, largest slip %.2f above 10 km/h)\n",
-                  d0, t0s, (unsigned)l0, s0, d1, t1s, (unsigned)l1, s1);
-    assert_true(l0 != 0 && s0 > 0.99);
-    assert_int_equal(l1, 0); /* no wheel locks; the slip is bounded below 1 but large (latency, see README) */
-    assert_true(s1 < 0.99);
-    assert_true(d1 < d0);
-    /* the same client with a 2 ms loop (a database with both messages at 2 ms):
-     * the latency, not the plant, is what limits it */
+    abs_result r0[2], r1[2], r5, r2;
+    for (int i = 0; i < 2; i++) {
+        double kmh = i ? 80.0 : 60.0;
+        abs_run(false, kmh, 0.010, &r0[i]);
+        abs_run(true, kmh, 0.010, &r1[i]);
+        print_message("mu = 0.2, full pedal from %.0f km/h:\n", kmh);
+        print_abs("without ABS", &r0[i]);
+        print_abs("ABS ECU on the bus, 10 ms (shipped)", &r1[i]);
+        assert_true(r0[i].locked != 0 && r0[i].slip_max > 0.99);
+        assert_int_equal(r1[i].locked, 0); /* no wheel locks */
+        /* the bound the controller keeps on the bus after its first cycle (README) */
+        assert_true(r1[i].slip_late < 0.3);
+        assert_true(r1[i].dist_m < 0.85 * r0[i].dist_m); /* clearly shorter than locked wheels */
+    }
+    /* the same client with faster loops (a database with HIL_AbsCmd and
+     * HIL_WheelSpeeds at 5 and 2 ms; 5 ms does not fit the bus-load budget,
+     * README): what the message rate is worth */
+    /* the bench's loop is slower than this one (the emulated machine's wake-up
+     * latency, bench/check.py): with 10 ms more between a wheel-speed frame and
+     * its command, the bound still holds (the client's lookahead, abs_ref.h) */
+    abs_result rd;
+    g_cmd_delay_ms = 10;
+    abs_run(true, 60.0, 0.010, &rd);
+    g_cmd_delay_ms = 0;
+    print_message("from 60 km/h, commands 10 ms late:\n");
+    print_abs("10 ms + 10 ms command delay", &rd);
+    assert_int_equal(rd.locked, 0);
+    assert_true(rd.slip_late < 0.3);
+    assert_true(rd.dist_m < 0.85 * r0[0].dist_m);
+    load_ecu_rate(5);
+    abs_run(true, 60.0, 0.005, &r5);
     load_ecu_rate(2);
-    abs_run(true, 0.002, &d2, &s2, &l2, &t2s);
-    print_message("... with wheel speeds and commands every 2 ms: %.1f m in %.2f s (locked 0x%x, largest slip %.2f)\n",
-                  d2, t2s, (unsigned)l2, s2);
-    /* the peak slips (printed) are the client's transients: offline at 1 ms
-     * `airbrake stop --mu 0.2 --abs` peaks at 0.54; not a threshold here */
-    assert_int_equal(l2, 0);
-    assert_true(d2 < 0.9 * d0);
+    abs_run(true, 60.0, 0.002, &r2);
+    print_message("from 60 km/h with faster loops:\n");
+    print_abs("wheel speeds and commands 5 ms", &r5);
+    print_abs("wheel speeds and commands 2 ms", &r2);
+    assert_int_equal(r5.locked | r2.locked, 0);
+    assert_true(r5.slip_late < 0.3 && r2.slip_late < 0.3);
     t_unload();
     char err[512];
     if (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &t_db, &t_map, err,
@@ -508,6 +591,7 @@ int main(void)
         cmocka_unit_test(test_speed),
         cmocka_unit_test(test_pedal_stop),
         cmocka_unit_test(test_xbr_decel),
+        cmocka_unit_test(test_xbr_air),
         cmocka_unit_test(test_xbr_bad_checksum_releases),
         cmocka_unit_test(test_xbr_timeout_releases),
         cmocka_unit_test(test_bus_load),

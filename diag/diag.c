@@ -1025,6 +1025,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
     long e0 = P->evals;
     double best_u = NAN, best_rss = INFINITY;
     diag_result best;
+    memset(&best, 0, sizeof best);
     /* a measured-output effect without states and step memory changes each
      * reading by itself (effect.h): scored on S's readings, no simulation */
     int pointwise = !c->vp && ab_effect_kind_of(c->fx.def) == AB_KIND_MEASURE && c->fx.def->n_states == 0 &&
@@ -1101,7 +1102,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                 }
             }
     }
-    if (!isnan(best_u)) {
+    if (T && !isnan(best_u)) {
         for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
         set_sync(T);
         T->res = best;

@@ -606,7 +606,17 @@ static void print_diag_json(const diag_opts *o, const diag_problem *P, const dia
         json_cand_head(&st->c);
         printf(", \"rmse_bar\": ");
         jnum("%.6f", st->rmse_pa / 1e5);
-        printf(", \"bic\": %.2f, \"ambiguous\": %s}", st->bic, st->ambiguous ? "true" : "false");
+        printf(", \"bic\": %.2f, \"ambiguous\": %s", st->bic, st->ambiguous ? "true" : "false");
+        if (st->ambiguous) { /* the explanations that fit as well, each on top of the same model */
+            printf(", \"alternatives\": [");
+            for (int a = 0; a < st->nalt; a++) {
+                printf("%s{", a ? ", " : "");
+                json_cand_head(&st->alts[a]);
+                printf("}");
+            }
+            printf("]");
+        }
+        printf("}");
     }
     printf("\n ],\n \"command\": \"");
     for (const char *c = cmdline; *c; c++) {

@@ -97,6 +97,7 @@ def check(case, res, names):
     """(ok, text, values, inside) for one case."""
     exp = case["expect"]
     why = []
+    ambiguous_named = []
     verdict = res["verdict"]
     accepted = list(exp["verdict"])
     expressible = all(any(n in names for n in alts) for alts in exp["effects"])
@@ -114,6 +115,16 @@ def check(case, res, names):
         for h, alts in zip(case["hidden"], exp["effects"]):
             hit = [(s, a) for s in res["selected"] for a in alts if matches(s, a, h, case["daq"]["channels"])]
             if not hit:
+                # an honest answer too: the step that took another explanation
+                # says it is ambiguous and names this one as fitting as well
+                # (e.g. a dead time on both commands and a skew of every sensor,
+                # the same on these channels); counted apart, no interval
+                amb = [(st, a) for st in res.get("steps", []) if st.get("ambiguous")
+                       for alt in st.get("alternatives", []) for a in alts
+                       if matches(alt, a, h, case["daq"]["channels"])]
+                if amb:
+                    ambiguous_named.append("%s (ambiguous with %s)" % (amb[0][1], amb[0][0]["effect"]))
+                    continue
                 why.append("%s not named" % "/".join(alts))
                 continue
             s, a = hit[0]
@@ -127,9 +138,10 @@ def check(case, res, names):
                 if not inside:
                     why.append("%s.%s truth %.4g outside 95 %% %.4g .. %.4g" % (a, pname, want, iv[0], iv[1]))
     sel = " + ".join("%s%s" % (s["effect"], "" if s["circuit"] == "vehicle" else "@" + s["circuit"]) for s in res["selected"])
-    text = "%-11s %-40s rmse %.4f -> %.4f (noise %.4f)%s" % (
+    text = "%-11s %-40s rmse %.4f -> %.4f (noise %.4f)%s%s" % (
         verdict, sel or "-", res["rmse_bar_base"], res["rmse_bar_final"], res["noise_bar"],
-        " AT BOUND" if res.get("any_at_bound") else "")
+        " AT BOUND" if res.get("any_at_bound") else "",
+        "".join("\n       named as an alternative: " + x for x in ambiguous_named))
     interval_only = all(w.startswith(tuple(a for alts in exp["effects"] for a in alts)) and "outside" in w for w in why)
     return (not why) or (bool(why) and interval_only), text, why, nval, nin
 
@@ -154,7 +166,7 @@ def main():
         return 1
     man = json.load(open(os.path.join(d, "manifest.json")))
     names = shipped_effects(a.binary)
-    n = good = nval = nin = 0
+    n = good = nval = nin = n_alt = 0
     misses = []
     # the cases are independent: diagnose them side by side, report in order
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
@@ -179,10 +191,12 @@ def main():
             print("FAIL %-45s %s\n       hidden: %s\n       why: %s" % (case["id"], text, hidden, "; ".join(why)))
             misses.append(case["id"])
         good += ok
+        n_alt += ok and "named as an alternative" in text
     miss = nval - nin
     tail = 1.0 - sum(math.comb(nval, i) * 0.05 ** i * 0.95 ** (nval - i) for i in range(miss))
-    print("\nindep: %d of %d cases pass (%.0f %%); %d of %d true values inside their 95 %% intervals (P(>= %d misses) = %.3g); "
-          "data in %s" % (good, n, 100.0 * good / max(n, 1), nin, nval, miss, tail, d))
+    print("\nindep: %d of %d cases pass (%.0f %%; %d of them with the hidden effect named as an ambiguous alternative, "
+          "not selected); %d of %d true values inside their 95 %% intervals (P(>= %d misses) = %.3g); "
+          "data in %s" % (good, n, 100.0 * good / max(n, 1), n_alt, nin, nval, miss, tail, d))
     if misses:
         print("misses: " + ", ".join(misses))
     if tail < 0.01:

@@ -8,28 +8,64 @@
 #include <string.h>
 
 #include "canlog.h"
+#include "cli.h"
 #include "commands.h"
 #include "dbc.h"
 
-static void print_usage(FILE *f)
+static const char k_dbc_usage[] =
+    "usage: airbrake dbc show FILE.dbc [--strict]\n"
+    "       airbrake dbc decode FILE.dbc LOG [--format F] [--out CSV] [--j1939] [--strict]\n"
+    "\n"
+    "The DBC is loaded as far as it can be: a line or message that cannot be\n"
+    "read is skipped with a warning (file:line:column: what was wrong);\n"
+    "--strict makes any warning an error (exit status 2).\n"
+    "\n"
+    "show    lists messages (ID, DLC, cycle time, send type), their signals\n"
+    "        (position, scaling, unit, range) and the bus load at 250 and 500 kbit/s.\n"
+    "decode  turns a CAN log into CSV (stdout unless --out): one row per\n"
+    "        frame whose ID the DBC defines, one column per DBC signal (header\n"
+    "        'MESSAGE.SIGNAL [unit]'); cells of signals not in that frame stay empty.\n"
+    "        Frames with unknown IDs, RTR and error frames are counted, not written.\n";
+
+typedef struct dbc_cli {
+    int strict, j1939;
+    const char *out;
+    canlog_fmt fmt;
+} dbc_cli;
+
+static int fmt_fn(void *target, const char *v, char *err, size_t errlen)
 {
-    fprintf(f, "usage: airbrake dbc show FILE.dbc [--strict]\n"
-               "       airbrake dbc decode FILE.dbc LOG [--format F] [--out CSV] [--j1939] [--strict]\n"
-               "\n"
-               "The DBC is loaded as far as it can be: a line or message that cannot be\n"
-               "read is skipped with a warning (file:line:column: what was wrong);\n"
-               "--strict makes any warning an error (exit status 2).\n"
-               "\n"
-               "show    lists messages (ID, DLC, cycle time, send type), their signals\n"
-               "        (position, scaling, unit, range) and the bus load at 250 and 500 kbit/s.\n"
-               "decode  turns a CAN log into CSV (stdout unless --out): one row per\n"
-               "        frame whose ID the DBC defines, one column per DBC signal (header\n"
-               "        'MESSAGE.SIGNAL [unit]'); cells of signals not in that frame stay empty.\n"
-               "        Frames with unknown IDs, RTR and error frames are counted, not written.\n"
-               "        The log format comes from the extension (.log candump -L, .asc Vector\n"
-               "        ASC, .csv python-can CSV) or --format candump|asc|csv.\n"
-               "        --j1939: a 29-bit frame without an exact ID match is matched by its PGN\n"
-               "        (priority and source address ignored) when exactly one message has it.\n");
+    canlog_fmt f = canlog_fmt_parse(v);
+    if (f == CANLOG_FMT_UNKNOWN) {
+        snprintf(err, errlen, "not a log format (valid: " CANLOG_FMT_NAMES ")");
+        return -1;
+    }
+    *(canlog_fmt *)target = f;
+    return 0;
+}
+
+/* The options of show and of decode, targets in o. */
+static void dbc_tables(dbc_cli *o, cli_opt show[3], cli_opt decode[6])
+{
+    const cli_opt s[] = {
+        CLI_OPT_TEXT("\nshow options:"),
+        CLI_OPT_FLAG("--strict", &o->strict, "any warning is an error"),
+        CLI_OPT_END,
+    };
+    const cli_opt d[] = {
+        CLI_OPT_TEXT("\ndecode options:"),
+        CLI_OPT_FN("--format", "candump|asc|csv", fmt_fn, &o->fmt,
+                   "the log's format [from the extension: .log candump -L, .asc Vector ASC,\n"
+                   ".csv python-can CSV]"),
+        CLI_OPT_STR("--out", "CSV", &o->out, "the CSV [stdout]"),
+        CLI_OPT_FLAG("--j1939", &o->j1939,
+                     "a 29-bit frame without an exact ID match is matched by its PGN\n"
+                     "(priority and source address ignored) when exactly one message has it"),
+        CLI_OPT_FLAG("--strict", &o->strict, "any warning is an error"),
+        CLI_OPT_END,
+    };
+    memcpy(show, s, sizeof s);
+    memcpy(decode, d, sizeof d);
 }
 
 static const char *bo_name(dbc_byte_order b) { return b == DBC_INTEL ? "Intel" : "Motorola"; }
@@ -320,53 +356,28 @@ static int cmd_decode(const char *dbc_path, const char *log_path, canlog_fmt fmt
 
 int airbrake_cmd_dbc(int argc, char **argv)
 {
+    dbc_cli o = {.fmt = CANLOG_FMT_AUTO};
+    cli_opt show[3], decode[6];
+    dbc_tables(&o, show, decode);
+    const cli_opt *all[] = {show, decode, NULL};
     if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
-        print_usage(stdout);
+        cli_help(stdout, k_dbc_usage, all);
         return 0;
     }
     if (argc >= 3 && strcmp(argv[1], "show") == 0) {
-        bool strict = false;
-        for (int i = 3; i < argc; i++) {
-            if (strcmp(argv[i], "--strict") == 0) {
-                strict = true;
-            } else {
-                fprintf(stderr, "airbrake dbc show: unexpected argument '%s' (valid: --strict)\n", argv[i]);
-                return 2;
-            }
-        }
-        return cmd_show(argv[2], strict);
+        const cli_opt *tabs[] = {show, NULL};
+        int pr = cli_parse("dbc show", k_dbc_usage, tabs, argc, argv, 3);
+        return pr ? (pr > 0 ? 0 : 2) : cmd_show(argv[2], o.strict != 0);
     }
     if (argc >= 4 && strcmp(argv[1], "decode") == 0) {
-        const char *out = NULL;
-        bool j1939 = false, strict = false;
-        canlog_fmt fmt = CANLOG_FMT_AUTO;
-        for (int i = 4; i < argc; i++) {
-            if (strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
-                out = argv[++i];
-            } else if (strcmp(argv[i], "--format") == 0 && i + 1 < argc) {
-                fmt = canlog_fmt_parse(argv[++i]);
-                if (fmt == CANLOG_FMT_UNKNOWN) {
-                    fprintf(stderr, "airbrake dbc decode: --format '%s' is not known (valid: " CANLOG_FMT_NAMES ")\n",
-                            argv[i]);
-                    return 2;
-                }
-            } else if (strcmp(argv[i], "--j1939") == 0) {
-                j1939 = true;
-            } else if (strcmp(argv[i], "--strict") == 0) {
-                strict = true;
-            } else {
-                fprintf(
-                    stderr,
-                    "airbrake dbc decode: unexpected argument '%s' (valid: --format F, --out CSV, --j1939, --strict)\n",
-                    argv[i]);
-                return 2;
-            }
-        }
-        return cmd_decode(argv[2], argv[3], fmt, out, j1939, strict);
+        const cli_opt *tabs[] = {decode, NULL};
+        int pr = cli_parse("dbc decode", k_dbc_usage, tabs, argc, argv, 4);
+        return pr ? (pr > 0 ? 0 : 2) : cmd_decode(argv[2], argv[3], o.fmt, o.out, o.j1939 != 0, o.strict != 0);
     }
     if (argc >= 2) {
-        fprintf(stderr, "airbrake dbc: unknown or incomplete subcommand '%s' (valid: show, decode)\n", argv[1]);
+        fprintf(stderr, "airbrake dbc: unknown or incomplete subcommand '%s' (valid: show FILE, decode FILE LOG)\n",
+                argv[1]);
     }
-    print_usage(stderr);
+    cli_help(stderr, k_dbc_usage, all);
     return 2;
 }

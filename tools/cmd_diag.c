@@ -2,6 +2,7 @@
  * a measurement (diag/diag.h). */
 #include <errno.h>
 #include <stdarg.h>
+#include <stdbool.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,26 +27,45 @@ typedef struct diag_opts {
     int max_effects, threads, no_calibration;   /* diagnose */
 } diag_opts;
 
-static const char diag_usage[] =
-    "  --measured FILE       measurement: CSV (t_s,P_f_bar,...) or candump log (with --dbc, --map)\n"
-    "  --channel CH=COLUMN   take channel CH (front, rear, 21, 22, tank_front, tank_rear) from COLUMN\n"
-    "  --t0 S                start of actuation in the recording [found from the pressure rise]\n"
-    "  --dbc FILE --map FILE DBC and binding for candump logs [built-in dbc/airbrake.dbc, .map]\n";
+static int channel_fn(void *t, const char *v, char *err, size_t errlen) { return meas_map_add(t, v, err, errlen); }
 
-static int num(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v)
+static int pressure_fn(void *t, const char *v, char *err, size_t errlen)
 {
-    char *end = NULL;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (end == s || *end || errno || !isfinite(x) || x < lo || x > hi) {
-        fprintf(stderr, "airbrake %s: %s '%s': expected a number in %g .. %g\n", cmd, opt, s, lo, hi);
+    return ab_parse_quantity(v, AB_DIM_PRESSURE, t, err, errlen);
+}
+
+static int param_fn(void *t, const char *v, char *err, size_t errlen)
+{
+    diag_opts *o = t;
+    if (o->nparams >= (int)(sizeof o->params / sizeof o->params[0])) {
+        snprintf(err, errlen, "more than %d --param", (int)(sizeof o->params / sizeof o->params[0]));
         return -1;
     }
-    *v = x;
+    o->params[o->nparams++] = v;
     return 0;
 }
 
-static int parse(diag_opts *o, int argc, char **argv, const char *cmd, const char *extra)
+static int channels_fn(void *t, const char *v, char *err, size_t errlen)
+{
+    unsigned *channels = t;
+    char lst[256];
+    snprintf(lst, sizeof lst, "%s", v);
+    char *sv = NULL;
+    *channels = 0;
+    for (char *tok = strtok_r(lst, ",", &sv); tok; tok = strtok_r(NULL, ",", &sv)) {
+        int k = meas_ch_parse(tok);
+        if (k < 0) {
+            snprintf(err, errlen, "unknown channel '%s' (valid: front, rear, 21, 22, tank_front, tank_rear)", tok);
+            return -1;
+        }
+        *channels |= 1u << k;
+    }
+    return 0;
+}
+
+/* The options of compare, diagnose, fit (a measurement) and synth (one
+ * written), then the vehicle loaded. 0; 1 (--help printed); -1 (error printed). */
+static int parse(diag_opts *o, int argc, char **argv, const char *cmd)
 {
     memset(o, 0, sizeof *o);
     cli_model_defaults(&o->m);
@@ -55,65 +75,80 @@ static int parse(diag_opts *o, int argc, char **argv, const char *cmd, const cha
     diag_synth_defaults(&o->syn);
     o->max_effects = 3;
     o->threads = 2;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            printf("usage: airbrake %s [options]\n%s%s%s", cmd, cli_model_usage, strcmp(cmd, "synth") ? diag_usage : "", extra);
-            exit(0);
-        }
-        int rc = cli_model_option(&o->m, argc, argv, &i, cmd);
-        if (rc < 0) return -1;
-        if (rc == 1) continue;
-        if (strcmp(cmd, "diagnose") == 0 && strcmp(a, "--no-calibration") == 0) { o->no_calibration = 1; continue; }
-        if (i + 1 >= argc) { fprintf(stderr, "airbrake %s: unknown option '%s' or missing value (see --help)\n", cmd, a); return -1; }
-        const char *v = argv[++i];
-        char err[256];
-        double x;
-        if (strcmp(a, "--measured") == 0) o->measured = v;
-        else if (strcmp(a, "--report") == 0) o->report = v;
-        else if (strcmp(a, "--dbc") == 0) o->dbc = v;
-        else if (strcmp(a, "--map") == 0) o->map = v;
-        else if (strcmp(a, "--channel") == 0) {
-            if (meas_map_add(&o->chmap, v, err, sizeof err)) { fprintf(stderr, "airbrake %s: %s\n", cmd, err); return -1; }
-        } else if (strcmp(a, "--t0") == 0) {
-            if (num(cmd, a, v, -3600, 3600, &o->t0)) return -1;
-        } else if (strcmp(a, "--param") == 0) {
-            if (o->nparams >= 16) { fprintf(stderr, "airbrake %s: more than 16 --param\n", cmd); return -1; }
-            o->params[o->nparams++] = v;
-        } else if (strcmp(cmd, "diagnose") == 0 && strcmp(a, "--max-effects") == 0) {
-            if (num(cmd, a, v, 0, DIAG_MAX_SEL - 1, &x)) return -1;
-            o->max_effects = (int)x;
-        } else if (strcmp(cmd, "diagnose") == 0 && strcmp(a, "--threads") == 0) {
-            if (num(cmd, a, v, 1, 2, &x)) return -1;
-            o->threads = (int)x;
-        } else if (strcmp(a, "--rate") == 0) {
-            if (num(cmd, a, v, 10, 1e5, &o->syn.rate_hz)) return -1;
-        } else if (strcmp(a, "--noise") == 0) {
-            if (ab_parse_quantity(v, AB_DIM_PRESSURE, &o->syn.noise_pa, err, sizeof err)) { fprintf(stderr, "airbrake %s: --noise: %s\n", cmd, err); return -1; }
-        } else if (strcmp(a, "--quant") == 0) {
-            if (ab_parse_quantity(v, AB_DIM_PRESSURE, &o->syn.quant_pa, err, sizeof err)) { fprintf(stderr, "airbrake %s: --quant: %s\n", cmd, err); return -1; }
-        } else if (strcmp(a, "--pretrigger") == 0) {
-            if (num(cmd, a, v, 0, 60, &o->syn.pretrigger_s)) return -1;
-            o->pretrigger_given = 1;
-        } else if (strcmp(a, "--channels") == 0) {
-            char lst[256];
-            snprintf(lst, sizeof lst, "%s", v);
-            char *sv = NULL;
-            o->syn.channels = 0;
-            for (char *tok = strtok_r(lst, ",", &sv); tok; tok = strtok_r(NULL, ",", &sv)) {
-                int k = meas_ch_parse(tok);
-                if (k < 0) { fprintf(stderr, "airbrake %s: --channels: unknown channel '%s' (valid: front, rear, 21, 22, tank_front, tank_rear)\n", cmd, tok); return -1; }
-                o->syn.channels |= 1u << k;
+    double max_effects = 3, threads = 2, seed = (double)o->syn.seed, pretrigger = NAN;
+    const bool synth = strcmp(cmd, "synth") == 0;
+    cli_opt model[CLI_MODEL_MAX + 1];
+    cli_model_table(&o->m, synth ? CLI_M_MODEL | CLI_M_OUT : (CLI_M_MODEL & ~CLI_M_DURATION) | CLI_M_JSON,
+                    "CSV to write ('-' = stdout) [required]", model);
+    if (strcmp(cmd, "diagnose") == 0) {
+        for (cli_opt *e = model; e->kind != CLI_END; e++) {
+            if (strcmp(e->name, "--effect") == 0) {
+                e->arg = "SPEC";
+                e->help = "an effect you already know: fitted first, then the others are selected";
             }
-        } else if (strcmp(a, "--seed") == 0) {
-            if (num(cmd, a, v, 0, 4e9, &x)) return -1;
-            o->syn.seed = (uint64_t)x;
-        } else {
-            fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, a, cmd);
-            return -1;
         }
     }
-    if (o->m.both_modes) { fprintf(stderr, "airbrake %s: --mode both is for response\n", cmd); return -1; }
+    const cli_opt measured[] = {
+        CLI_OPT_STR("--measured", "FILE", &o->measured,
+                    "measurement: CSV (t_s,P_f_bar,...) or CAN log (.asc, or candump with --dbc, --map)"),
+        CLI_OPT_FN("--channel", "CH=COLUMN", channel_fn, &o->chmap,
+                   "take channel CH (front, rear, 21, 22, tank_front, tank_rear) from COLUMN"),
+        CLI_OPT_NUM("--t0", "S", -3600, 3600, &o->t0,
+                    "start of actuation in the recording [found from the pressure rise]"),
+        CLI_OPT_STR("--dbc", "FILE", &o->dbc, "DBC for CAN logs [built-in dbc/airbrake.dbc]"),
+        CLI_OPT_STR("--map", "FILE", &o->map, "binding of its signals to the channels [built-in dbc/airbrake.map]"),
+        CLI_OPT_END,
+    };
+    const cli_opt compare[] = {
+        CLI_OPT_STR("--report", "FILE.html", &o->report, "plots (gnuplot SVG) and tables in one HTML page"),
+        CLI_OPT_END,
+    };
+    const cli_opt diagnose[] = {
+        CLI_OPT_INT("--max-effects", "N", 0, DIAG_MAX_SEL - 1, &max_effects,
+                    "forward selection adds at most N items [3]"),
+        CLI_OPT_INT("--threads", "N", 1, 2, &threads, "candidates fitted on N threads (1 or 2) [2]"),
+        CLI_OPT_FLAG("--no-calibration", &o->no_calibration,
+                     "do not offer base parameters (orifice areas, relay opening, volumes) as candidates"),
+        CLI_OPT_STR("--report", "FILE.html", &o->report,
+                    "error-fall chart, measured vs model before/after, residuals, fitted values"),
+        CLI_OPT_END,
+    };
+    const cli_opt fit[] = {
+        CLI_OPT_FN("--param", "NAME", param_fn, o,
+                   "what to fit, repeatable: a vehicle parameter SECTION.KEY (airbrake params) or an\n"
+                   "effect's EFFECT.PARAM (airbrake effects; the --effect of that name, else added)"),
+        CLI_OPT_TEXT("  --targets FILE        instead: calibrate the base vehicle against a file of targets\n"
+                     "                        (airbrake fit --targets FILE --help: its own options)"),
+        CLI_OPT_END,
+    };
+    const cli_opt synth_opts[] = {
+        CLI_OPT_NUM("--rate", "HZ", 10, 1e5, &o->syn.rate_hz, "DAQ sample rate [2000]"),
+        CLI_OPT_FN("--noise", "P", pressure_fn, &o->syn.noise_pa, "sensor noise, rms (units allowed) [0.01bar]"),
+        CLI_OPT_FN("--quant", "P", pressure_fn, &o->syn.quant_pa, "quantisation step [0.005bar]"),
+        CLI_OPT_NUM("--pretrigger", "S", 0, 60, &pretrigger,
+                    "recording starts S before the pedal [0.05 .. 0.25 s from the seed]"),
+        CLI_OPT_INT("--seed", "N", 0, 4e9, &seed, "[1]"),
+        CLI_OPT_FN("--channels", "LIST", channels_fn, &o->syn.channels, "channels to write, e.g. front,rear [all six]"),
+        CLI_OPT_TEXT("The effects (--effect) and the pre-trigger time go to stderr, not into the file."),
+        CLI_OPT_END,
+    };
+    const cli_opt *own = synth                          ? synth_opts
+                         : strcmp(cmd, "diagnose") == 0 ? diagnose
+                         : strcmp(cmd, "fit") == 0      ? fit
+                                                        : compare;
+    const cli_opt *tabs[] = {model, synth ? own : measured, synth ? NULL : own, NULL};
+    char usage[128];
+    snprintf(usage, sizeof usage, "usage: airbrake %s [options]\n", cmd);
+    int rc = cli_parse(cmd, usage, tabs, argc, argv, 1);
+    if (rc)
+        return rc;
+    o->max_effects = (int)max_effects;
+    o->threads = (int)threads;
+    o->syn.seed = (uint64_t)seed;
+    if (!isnan(pretrigger)) {
+        o->syn.pretrigger_s = pretrigger;
+        o->pretrigger_given = 1;
+    }
     o->out = o->m.out;
     return cli_model_load(&o->m, cmd);
 }
@@ -279,7 +314,9 @@ static void effects_text(const ab_effect_inst *fx, int n, char *buf, size_t len)
 int airbrake_cmd_compare(int argc, char **argv)
 {
     diag_opts o;
-    if (parse(&o, argc, argv, "compare", "  --report FILE.html    plots (gnuplot SVG) and tables in one HTML page\n")) return 2;
+    int pr = parse(&o, argc, argv, "compare");
+    if (pr)
+        return pr > 0 ? 0 : 2;
     if (setup(&o, "compare")) return 2;
     diag_problem *P = &g_prob;
     char err[1024];
@@ -764,13 +801,9 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
 int airbrake_cmd_diagnose(int argc, char **argv)
 {
     diag_opts o;
-    if (parse(&o, argc, argv, "diagnose",
-              "  --effect SPEC         an effect you already know: fitted first, then the others are selected\n"
-              "  --max-effects N       forward selection adds at most N items [3]\n"
-              "  --threads N           candidates fitted on N threads (1 or 2) [2]\n"
-              "  --no-calibration      do not offer base parameters (orifice areas, relay opening, volumes) as candidates\n"
-              "  --report FILE.html    error-fall chart, measured vs model before/after, residuals, fitted values\n"))
-        return 2;
+    int pr = parse(&o, argc, argv, "diagnose");
+    if (pr)
+        return pr > 0 ? 0 : 2;
     if (setup(&o, "diagnose")) return 2;
     diag_problem *P = &g_prob;
     char err[1024];
@@ -894,10 +927,9 @@ int airbrake_cmd_fit(int argc, char **argv)
     for (int i = 1; i < argc; i++)
         if (strcmp(argv[i], "--targets") == 0) return ab_calib_cmd(argc, argv);   /* calib.h */
     diag_opts o;
-    if (parse(&o, argc, argv, "fit",
-              "  --param NAME          what to fit, repeatable: a vehicle parameter SECTION.KEY (airbrake params) or an\n"
-              "                        effect's EFFECT.PARAM (airbrake effects; the --effect of that name, else added)\n"))
-        return 2;
+    int pr = parse(&o, argc, argv, "fit");
+    if (pr)
+        return pr > 0 ? 0 : 2;
     /* other ways of choosing what to fit dispatch here, before --param is required */
     if (!o.nparams) { fprintf(stderr, "airbrake fit: --param NAME is required (e.g. fbv.inlet_area or line_volume.volume)\n"); return 2; }
     static diag_set S;
@@ -993,16 +1025,9 @@ int airbrake_cmd_fit(int argc, char **argv)
 int airbrake_cmd_synth(int argc, char **argv)
 {
     diag_opts o;
-    if (parse(&o, argc, argv, "synth",
-              "  --out FILE            CSV to write ('-' = stdout) [required]\n"
-              "  --rate HZ             DAQ sample rate [2000]\n"
-              "  --noise P             sensor noise, rms (units allowed) [0.01bar]\n"
-              "  --quant P             quantisation step [0.005bar]\n"
-              "  --pretrigger S        recording starts S before the pedal [0.05 .. 0.25 s from the seed]\n"
-              "  --seed N              [1]\n"
-              "  --channels LIST       channels to write, e.g. front,rear [all six]\n"
-              "The effects (--effect) and the pre-trigger time go to stderr, not into the file.\n"))
-        return 2;
+    int pr = parse(&o, argc, argv, "synth");
+    if (pr)
+        return pr > 0 ? 0 : 2;
     if (!o.out) { fprintf(stderr, "airbrake synth: --out FILE is required\n"); return 2; }
     o.syn.duration_s = o.m.duration_s;
     if (!o.pretrigger_given) {

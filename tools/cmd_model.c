@@ -14,24 +14,25 @@
 #include "thesis.h"
 #include "vehicle.h"
 
-static int parse_common(cli_model_opts *o, int argc, char **argv, const char *cmd, const char *usage_extra,
-                        const char **extra_opt, const char **extra_val)
+/* Parses the model options in `which` and the command's own (`own`, may be
+ * NULL), then loads the vehicle. 0; 1 --help printed; -1 error printed. */
+static int parse_common(cli_model_opts *o, int argc, char **argv, const char *cmd, unsigned which, const char *out_help,
+                        const cli_opt *own)
 {
     cli_model_defaults(o);
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            printf("usage: airbrake %s [options]\n%s%s", cmd, cli_model_usage, usage_extra ? usage_extra : "");
-            exit(0);
-        }
-        int rc = cli_model_option(o, argc, argv, &i, cmd);
-        if (rc < 0) return -1;
-        if (rc == 1) continue;
-        if (extra_opt && strcmp(argv[i], *extra_opt) == 0 && i + 1 < argc) { *extra_val = argv[++i]; continue; }
-        fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, argv[i], cmd);
-        return -1;
-    }
+    cli_opt model[CLI_MODEL_MAX + 1];
+    cli_model_table(o, which, out_help, model);
+    const cli_opt *tabs[] = {model, own, NULL};
+    char usage[128];
+    snprintf(usage, sizeof usage, "usage: airbrake %s [options]\n", cmd);
+    int rc = cli_parse(cmd, usage, tabs, argc, argv, 1);
+    if (rc)
+        return rc;
     return cli_model_load(o, cmd);
 }
+
+/* parse_common's result as the exit status of a command that stops here */
+#define PARSED(rc) ((rc) > 0 ? 0 : 2)
 
 /* ---- sim ---- */
 
@@ -84,21 +85,25 @@ static void csv_row(void *user, const ab_output *o)
 int airbrake_cmd_sim(int argc, char **argv)
 {
     cli_model_opts o;
-    const char *speed_opt = "--speed", *speed = NULL;
-    if (parse_common(&o, argc, argv, "sim", "  --out FILE            trace CSV ('-' = stdout) [required]\n"
-                     "  --speed KMH           initial speed; adds the vehicle layer's columns (dynamics.h)\n", &speed_opt, &speed)) return 2;
+    double kmh = NAN;
+    const cli_opt own[] = {
+        CLI_OPT_NUM("--speed", "KMH", 0, 250, &kmh, "initial speed; adds the vehicle layer's columns (dynamics.h)"),
+        CLI_OPT_END,
+    };
+    int pr = parse_common(&o, argc, argv, "sim", CLI_M_MODEL | CLI_M_OUT, "trace CSV ('-' = stdout) [required]", own);
+    if (pr)
+        return PARSED(pr);
     static ab_dyn dyn;
     static ab_model m0;
-    double kmh = 0.0;
+    const int speed = !isnan(kmh);
     char derr[512] = "";
     ab_dyn_params dp;
-    if (speed && (cli_number("sim", "--speed", speed, 0, 250, &kmh) || ab_dyn_load(o.vehicle, &dp, derr, sizeof derr)
-                  || ab_model_init(&m0, &o.par, o.mode, o.fx, o.nfx, derr, sizeof derr)
-                  || ab_dyn_init(&dyn, &dp, &o.par, &m0, kmh / 3.6, derr, sizeof derr))) {
+    if (speed && (ab_dyn_load(o.vehicle, &dp, derr, sizeof derr) ||
+                  ab_model_init(&m0, &o.par, o.mode, o.fx, o.nfx, derr, sizeof derr) ||
+                  ab_dyn_init(&dyn, &dp, &o.par, &m0, kmh / 3.6, derr, sizeof derr))) {
         if (derr[0]) fprintf(stderr, "airbrake sim: --speed: %s\n", derr);
         return 2;
     }
-    if (o.both_modes) { fprintf(stderr, "airbrake sim: --mode both is for response\n"); return 2; }
     if (!o.out) { fprintf(stderr, "airbrake sim: --out FILE is required ('-' for stdout)\n"); return 2; }
     FILE *f = strcmp(o.out, "-") == 0 ? stdout : fopen(o.out, "w");
     if (!f) { fprintf(stderr, "airbrake sim: cannot write %s: %s\n", o.out, strerror(errno)); return 2; }
@@ -182,9 +187,9 @@ static void print_table(const cli_model_opts *o, ab_mode mode, const ab_run_resu
 int airbrake_cmd_response(int argc, char **argv)
 {
     cli_model_opts o;
-    if (parse_common(&o, argc, argv, "response", "  --mode both           print the physical and the thesis mode side by side\n",
-                     NULL, NULL))
-        return 2;
+    int pr = parse_common(&o, argc, argv, "response", CLI_M_MODEL | CLI_M_MODE_BOTH | CLI_M_JSON, NULL, NULL);
+    if (pr)
+        return PARSED(pr);
     ab_mode modes[2] = {o.mode, AB_MODE_THESIS};
     int nmodes = o.both_modes ? 2 : 1;
     if (o.both_modes) modes[0] = AB_MODE_PHYSICAL;
@@ -221,10 +226,14 @@ int airbrake_cmd_response(int argc, char **argv)
 int airbrake_cmd_study(int argc, char **argv)
 {
     cli_model_opts o;
-    const char *opt = "--design-points", *dps = "DP1,DP2,DP3,DP4,DP5";
-    if (parse_common(&o, argc, argv, "study", "  --design-points A,B   vehicles compared with --vehicle [DP1,DP2,DP3,DP4,DP5]\n",
-                     &opt, &dps))
-        return 2;
+    const char *dps = "DP1,DP2,DP3,DP4,DP5";
+    const cli_opt own[] = {
+        CLI_OPT_STR("--design-points", "A,B", &dps, "vehicles compared with --vehicle [DP1,DP2,DP3,DP4,DP5]"),
+        CLI_OPT_END,
+    };
+    int pr = parse_common(&o, argc, argv, "study", CLI_M_MODEL | CLI_M_JSON, NULL, own);
+    if (pr)
+        return PARSED(pr);
     char list[512];
     snprintf(list, sizeof list, "%s", dps);
     char err[1024];
@@ -290,16 +299,16 @@ int airbrake_cmd_study(int argc, char **argv)
 int airbrake_cmd_thesis(int argc, char **argv)
 {
     double dt = 1e-3;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            printf("usage: airbrake thesis [--dt S] [--mode thesis]\n");
-            return 0;
-        }
-        if (strcmp(argv[i], "--dt") == 0 && i + 1 < argc) dt = atof(argv[++i]);
-        else if (strcmp(argv[i], "--mode") == 0 && i + 1 < argc && strcmp(argv[i + 1], "thesis") == 0) i++;
-        else { fprintf(stderr, "usage: airbrake thesis [--dt S] [--mode thesis]\n"); return 2; }
-    }
-    if (!(dt > 0 && dt <= AB_MAX_DT_S)) { fprintf(stderr, "airbrake thesis: --dt %g out of range\n", dt); return 2; }
+    int mode = 0;
+    const cli_opt opts[] = {
+        CLI_OPT_NUM("--dt", "S", 1e-6, AB_MAX_DT_S, &dt, "fixed step [0.001]"),
+        CLI_OPT_CHOICE("--mode", "thesis", &mode, "the thesis's numbers are of the thesis convention only [thesis]"),
+        CLI_OPT_END,
+    };
+    const cli_opt *tabs[] = {opts, NULL};
+    int pr = cli_parse("thesis", "usage: airbrake thesis [options]\n", tabs, argc, argv, 1);
+    if (pr)
+        return PARSED(pr);
     thesis_row rows[THESIS_MAX_ROWS];
     char err[512];
     int n = thesis_compute(dt, rows, THESIS_MAX_ROWS, err, sizeof err);
@@ -326,7 +335,9 @@ int airbrake_cmd_thesis(int argc, char **argv)
 int airbrake_cmd_params(int argc, char **argv)
 {
     cli_model_opts o;
-    if (parse_common(&o, argc, argv, "params", NULL, NULL, NULL)) return 2;
+    int pr = parse_common(&o, argc, argv, "params", CLI_M_VEHICLE | CLI_M_SET, NULL, NULL);
+    if (pr)
+        return PARSED(pr);
     printf("# vehicle %s: %s\n", o.par.name, o.par.description);
     const char *sec = "";
     for (int i = 0; i < ab_n_params; i++) {
@@ -359,8 +370,12 @@ int airbrake_cmd_params(int argc, char **argv)
 
 int airbrake_cmd_effects(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
+    const cli_opt none[] = {CLI_OPT_END};
+    const cli_opt *tabs[] = {none, NULL};
+    int pr = cli_parse("effects", "usage: airbrake effects   (the effects that --effect enables, their parameters)\n",
+                       tabs, argc, argv, 1);
+    if (pr)
+        return PARSED(pr);
     printf("Effects (enable with --effect NAME[:circuit=front|rear|both,param=value,...]; measured-output effects\n"
            "also take channels=front|rear|p22|p21|control|tank_front|tank_rear|chambers|ports|tanks|all, joined by '+'):\n");
     for (int i = 0; i < ab_effect_count(); i++) {

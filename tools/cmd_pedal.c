@@ -136,13 +136,7 @@ static const char k_pedal_usage[] =
     "message of the map's first pedal_travel_pct binding (pedal_force_n for force);\n"
     "a '...Counter' signal rolls, a '...Checksum' signal is the sum of the other bytes.\n"
     "\n"
-    "options:\n"
-    "  --dbc FILE --map FILE  DBC and map [the built-in dbc/airbrake.dbc and .map]\n"
-    "  --period-ms MS         [the message's GenMsgCycleTime, else 10]\n"
-    "  --duration S           [the profile's last point + 1 s]\n"
-    "  --t0 EPOCH_S           pedal: time of the first frame in the log [1700000000]\n"
-    "  --log-iface NAME       pedal: interface name written in the log [vcan0]\n"
-    "  --vehicle V --mode M   for 'standard' (see airbrake response --help)\n";
+    "options:\n";
 
 typedef struct pedal_opts {
     cli_model_opts m;
@@ -151,6 +145,18 @@ typedef struct pedal_opts {
     double period_ms, duration_s, t0_s;
 } pedal_opts;
 
+static int fmt_fn(void *target, const char *v, char *err, size_t errlen)
+{
+    canlog_fmt f = canlog_fmt_parse(v);
+    if (f == CANLOG_FMT_UNKNOWN) {
+        snprintf(err, errlen, "not a log format (valid: " CANLOG_FMT_NAMES ")");
+        return -1;
+    }
+    *(canlog_fmt *)target = f;
+    return 0;
+}
+
+/* pedal (to a log) or drive (live): the options of `cmd`. 0, 1 (--help), -1. */
 static int parse_opts(pedal_opts *o, int argc, char **argv, const char *cmd)
 {
     memset(o, 0, sizeof *o);
@@ -159,51 +165,31 @@ static int parse_opts(pedal_opts *o, int argc, char **argv, const char *cmd)
     o->t0_s = 1700000000.0;
     o->log_iface = "vcan0";
     o->duration_s = -1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            fputs(k_pedal_usage, stdout);
-            exit(0);
-        }
-        bool has = i + 1 < argc;
-        if (has && strcmp(a, "--dbc") == 0) {
-            o->dbc = argv[++i];
-        } else if (has && strcmp(a, "--map") == 0) {
-            o->map = argv[++i];
-        } else if (has && strcmp(a, "--out") == 0) {
-            o->out = argv[++i];
-        } else if (has && strcmp(a, "--iface") == 0) {
-            o->iface = argv[++i];
-        } else if (has && strcmp(a, "--log-iface") == 0) {
-            o->log_iface = argv[++i];
-        } else if (has && strcmp(a, "--format") == 0) {
-            o->fmt = canlog_fmt_parse(argv[++i]);
-            if (o->fmt == CANLOG_FMT_UNKNOWN) {
-                fprintf(stderr, "airbrake %s: --format '%s' (valid: " CANLOG_FMT_NAMES ")\n", cmd, argv[i]);
-                return -1;
-            }
-        } else if (has && strcmp(a, "--period-ms") == 0) {
-            if (cli_number(cmd, a, argv[++i], 0.1, 60000, &o->period_ms)) {
-                return -1;
-            }
-        } else if (has && strcmp(a, "--duration") == 0) {
-            if (cli_number(cmd, a, argv[++i], 0, 86400, &o->duration_s)) {
-                return -1;
-            }
-        } else if (has && strcmp(a, "--t0") == 0) {
-            if (cli_number(cmd, a, argv[++i], 0, 1e11, &o->t0_s)) {
-                return -1;
-            }
-        } else {
-            int rc = cli_model_option(&o->m, argc, argv, &i, cmd);
-            if (rc < 0) {
-                return -1;
-            }
-            if (rc == 0) {
-                fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, a, cmd);
-                return -1;
-            }
-        }
+    bool live = strcmp(cmd, "drive") == 0;
+    cli_opt model[CLI_MODEL_MAX + 1];
+    cli_model_table(&o->m, CLI_M_VEHICLE | CLI_M_MODE | CLI_M_PEDAL | CLI_M_SET, NULL, model);
+    const cli_opt own[] = {
+        CLI_OPT_STR("--dbc", "FILE", &o->dbc, "CAN database [dbc/airbrake.dbc, built in]"),
+        CLI_OPT_STR("--map", "FILE", &o->map, "map of DBC signals to model quantities [dbc/airbrake.map, built in]"),
+        CLI_OPT_NUM("--period-ms", "MS", 0.1, 60000, &o->period_ms, "[the message's GenMsgCycleTime, else 10]"),
+        CLI_OPT_NUM("--duration", "S", 0, 86400, &o->duration_s, "[the profile's last point + 1 s]"),
+        CLI_OPT_END,
+    };
+    const cli_opt to_log[] = {
+        CLI_OPT_STR("--out", "FILE", &o->out, "the log: .log, .asc, .csv, or '-' (stdout) with --format [required]"),
+        CLI_OPT_FN("--format", "candump|asc|csv", fmt_fn, &o->fmt, "[from the extension of --out]"),
+        CLI_OPT_NUM("--t0", "EPOCH_S", 0, 1e11, &o->t0_s, "time of the first frame in the log [1700000000]"),
+        CLI_OPT_STR("--log-iface", "NAME", &o->log_iface, "interface name written in the log [vcan0]"),
+        CLI_OPT_END,
+    };
+    const cli_opt to_bus[] = {
+        CLI_OPT_STR("--iface", "IFACE", &o->iface, "SocketCAN interface, e.g. vcan0 [required]"),
+        CLI_OPT_END,
+    };
+    const cli_opt *tabs[] = {live ? to_bus : to_log, own, model, NULL};
+    int rc = cli_parse(cmd, k_pedal_usage, tabs, argc, argv, 1);
+    if (rc) {
+        return rc;
     }
     if (!o->m.pedal) {
         fprintf(stderr, "airbrake %s: --pedal SPEC is required (e.g. ramp:at=0.5,time=0.2,level=100,hold=2)\n", cmd);
@@ -239,8 +225,9 @@ static int setup(pedal_opts *o, const char *cmd, ab_pedal *pd, dbc_db **db, dbc_
 int airbrake_cmd_pedal(int argc, char **argv)
 {
     pedal_opts o;
-    if (parse_opts(&o, argc, argv, "pedal")) {
-        return 2;
+    int pr = parse_opts(&o, argc, argv, "pedal");
+    if (pr) {
+        return pr > 0 ? 0 : 2;
     }
     if (!o.out) {
         fprintf(stderr, "airbrake pedal: --out FILE is required (.log, .asc, .csv, or '-' with --format)\n");
@@ -309,8 +296,9 @@ static void wait_monotonic(void *ctx, int64_t deadline_ns)
 int airbrake_cmd_drive(int argc, char **argv)
 {
     pedal_opts o;
-    if (parse_opts(&o, argc, argv, "drive")) {
-        return 2;
+    int pr = parse_opts(&o, argc, argv, "drive");
+    if (pr) {
+        return pr > 0 ? 0 : 2;
     }
     if (!o.iface) {
         fprintf(stderr, "airbrake drive: --iface IFACE is required (e.g. vcan0)\n");

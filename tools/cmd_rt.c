@@ -11,184 +11,103 @@
 #include "commands.h"
 #include "rt.h"
 
-static const char rt_usage[] =
-    "  --dbc FILE            CAN database [dbc/airbrake.dbc, built in]\n"
-    "  --map FILE            map of DBC signals to model quantities [dbc/airbrake.map, built in]\n"
-    "  --period-us N         cycle period [1000]\n"
-    "  --input-timeout-ms N  pedal input timeout [3 cycle times of each pedal message]\n"
-    "  --failsafe release|hold  pedal on input timeout [release]\n"
-    "  --pedal-signal travel|force  which pedal quantity drives the foot brake valve [travel]\n"
-    "  --status-msg NAME     status message filled by the loop [HIL_Status]\n"
-    "  input monitor (rt/rt.h): a source is disqualified (fail-safe) after N bad frames in a row\n"
-    "  --bad-frames N        bad frames in a row that disqualify a pedal source [3]\n"
-    "  --counter-max-delta N rolling counter steps 1 .. N are good (N > 1 tolerates lost frames) [1]\n"
-    "  --rate-min-pct N      a frame sooner than N %% of its cycle time is a rate error, 0 = off [0]\n"
-    "  late cycles (rt/rt.h): the missed time is stepped (catch-up) or dropped\n"
-    "  --catchup step|skip   step the model over the missed time, or only one period [step]\n"
-    "  --max-catchup-ms N    most model time one late cycle catches up, 1 period .. 1000 ms [100]\n"
-    "  --watchdog-periods N  a cycle that missed N periods sends J1939 error values once, 0 = off [0]\n"
-    "  --scenario FILE       timed faults, one per line: '1.5 s leak front area=2mm2', '3 s sensor p22 stuck',\n"
-    "                        '4 s clear leak front', '2 s ramp leak rear area=0..2mm2 over 1 s', 'loss front',\n"
-    "                        'sensor p21 offset=0.2bar|gain=1.1|error|na', 'drop MESSAGE' (grammar: rt/rt.h)\n"
-    "  vehicle, XBR, ABS (rt/rt.h): the vehicle layer (model/dynamics.h) runs when the vehicle has it\n"
-    "  --speed KMH           initial vehicle speed, 0 .. 250 [0: standing]\n"
-    "  --xbr-timeout-ms N    XBR input timeout: XBR control is released [3 cycle times of the XBR message]\n";
+/* The numbers of the node's options as given (NAN: not given), before they
+ * become rt_config's integers. */
+typedef struct rt_nums {
+    double period_us, input_timeout_ms, bad_frames, counter_max_delta, rate_min_pct, max_catchup_ms, watchdog_periods,
+        speed_kmh, xbr_timeout_ms;
+} rt_nums;
 
 typedef struct rt_opts {
     cli_model_opts m;
     rt_config cfg;
+    rt_nums num;
+    int failsafe, pedal_signal, catchup; /* CLI_CHOICE indices, -1: not given */
     const char *scenario;
     const char *iface, *dbc, *map, *record, *stats_json, *in, *out, *expect, *tolerance;
-    double duration_s, tail_s;
 } rt_opts;
 
-/* Options common to hil and replay, plus the command's own (names listed in
- * `own`, stored through `dst`). Returns 0, 1 (--help printed), -1. */
-static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char *usage, const char *const *own,
-                 const char **const *dst)
+/* Options common to hil and replay (the shared model options without those
+ * of the offline simulations, and the node's), then the command's own
+ * table. Returns 0, 1 (--help printed), -1. */
+static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char *usage, const cli_opt *own)
 {
-    memset(o, 0, sizeof *o);
     cli_model_defaults(&o->m);
     o->m.mode = AB_MODE_DEFAULT;
     rt_config_defaults(&o->cfg);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            /* the shared model options, without those of the offline simulations */
-            printf("%s", usage);
-            for (const char *l = cli_model_usage; *l;) {
-                const char *e = strchr(l, '\n');
-                size_t len = e ? (size_t)(e - l + 1) : strlen(l);
-                if (strncmp(l, "  --dt ", 7) != 0 && strncmp(l, "  --duration ", 13) != 0 &&
-                    strncmp(l, "  --json ", 9) != 0)
-                    printf("%.*s", (int)len, l);
-                l += len;
-            }
-            printf("%s", rt_usage);
-            return 1;
-        }
-        bool matched = false;
-        for (int k = 0; own[k] != NULL; k++) {
-            if (strcmp(a, own[k]) == 0) {
-                if (i + 1 >= argc) {
-                    fprintf(stderr, "airbrake %s: %s needs a value\n", cmd, a);
-                    return -1;
-                }
-                *dst[k] = argv[++i];
-                matched = true;
-            }
-        }
-        if (matched)
-            continue;
-        static const char *const with_value[] = {"--dbc",
-                                                 "--map",
-                                                 "--period-us",
-                                                 "--input-timeout-ms",
-                                                 "--failsafe",
-                                                 "--pedal-signal",
-                                                 "--status-msg",
-                                                 "--bad-frames",
-                                                 "--counter-max-delta",
-                                                 "--rate-min-pct",
-                                                 "--catchup",
-                                                 "--max-catchup-ms",
-                                                 "--watchdog-periods",
-                                                 "--scenario",
-                                                 "--speed",
-                                                 "--xbr-timeout-ms",
-                                                 NULL};
-        int idx = -1;
-        for (int k = 0; with_value[k] != NULL; k++)
-            if (strcmp(a, with_value[k]) == 0)
-                idx = k;
-        if (idx >= 0) {
-            if (i + 1 >= argc) {
-                fprintf(stderr, "airbrake %s: %s needs a value\n", cmd, a);
-                return -1;
-            }
-            const char *v = argv[++i];
-            double x;
-            switch (idx) {
-            case 0: o->dbc = v; break;
-            case 1: o->map = v; break;
-            case 2:
-                if (cli_number(cmd, a, v, 50, 100000, &x)) return -1;
-                o->cfg.period_us = (uint32_t)x;
-                break;
-            case 3:
-                if (cli_number(cmd, a, v, 1, 60000, &x)) return -1;
-                o->cfg.input_timeout_us = (uint32_t)(x * 1000.0);
-                break;
-            case 4:
-                if (strcmp(v, "release") == 0) o->cfg.failsafe = RT_FAILSAFE_RELEASE;
-                else if (strcmp(v, "hold") == 0) o->cfg.failsafe = RT_FAILSAFE_HOLD;
-                else { fprintf(stderr, "airbrake %s: --failsafe '%s' (valid: release, hold)\n", cmd, v); return -1; }
-                break;
-            case 5:
-                if (strcmp(v, "travel") == 0) o->cfg.pedal_source = AB_PEDAL_TRAVEL;
-                else if (strcmp(v, "force") == 0) o->cfg.pedal_source = AB_PEDAL_FORCE;
-                else { fprintf(stderr, "airbrake %s: --pedal-signal '%s' (valid: travel, force)\n", cmd, v); return -1; }
-                break;
-            case 6: o->cfg.status_msg = v; break;
-            case 7:
-                if (cli_number(cmd, a, v, 1, 1e6, &x)) return -1;
-                o->cfg.bad_frames_failsafe = (uint32_t)x;
-                break;
-            case 8:
-                if (cli_number(cmd, a, v, 1, 1000, &x)) return -1;
-                o->cfg.counter_max_delta = (uint32_t)x;
-                break;
-            case 9:
-                if (cli_number(cmd, a, v, 0, 100, &x)) return -1;
-                o->cfg.rate_min_pct = (uint32_t)x;
-                break;
-            case 10:
-                if (strcmp(v, "step") == 0) o->cfg.catchup = RT_CATCHUP_STEP;
-                else if (strcmp(v, "skip") == 0) o->cfg.catchup = RT_CATCHUP_SKIP;
-                else { fprintf(stderr, "airbrake %s: --catchup '%s' (valid: step, skip)\n", cmd, v); return -1; }
-                break;
-            case 11:
-                if (cli_number(cmd, a, v, 0.05, RT_MAX_CATCHUP_US / 1000.0, &x)) return -1;
-                o->cfg.max_catchup_us = (uint32_t)(x * 1000.0 + 0.5);
-                break;
-            case 12:
-                if (cli_number(cmd, a, v, 0, 1e6, &x)) return -1;
-                o->cfg.watchdog_periods = (uint32_t)x;
-                break;
-            case 13:
-                o->scenario = v;
-                break;
-            case 14:
-                if (cli_number(cmd, a, v, 0, 250, &x))
-                    return -1;
-                o->cfg.speed_m_s = x / 3.6;
-                break;
-            default:
-                if (cli_number(cmd, a, v, 1, 60000, &x))
-                    return -1;
-                o->cfg.xbr_timeout_us = (uint32_t)(x * 1000.0);
-                break;
-            }
-            continue;
-        }
-        if (strcmp(a, "--pedal") == 0) {
-            fprintf(stderr, "airbrake %s: --pedal is a pedal profile of the offline commands; the pedal signal of the "
-                            "node is chosen with --pedal-signal travel|force\n", cmd);
-            return -1;
-        }
-        if (strcmp(a, "--duration") == 0 || strcmp(a, "--dt") == 0 || strcmp(a, "--out") == 0 ||
-            strcmp(a, "--json") == 0) {
-            fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, a, cmd);
-            return -1;
-        }
-        int rc = cli_model_option(&o->m, argc, argv, &i, cmd);
-        if (rc < 0)
-            return -1;
-        if (rc == 1)
-            continue;
-        fprintf(stderr, "airbrake %s: unknown option '%s' (see airbrake %s --help)\n", cmd, a, cmd);
-        return -1;
+    rt_nums *u = &o->num;
+    u->period_us = u->input_timeout_ms = u->bad_frames = u->counter_max_delta = u->rate_min_pct = NAN;
+    u->max_catchup_ms = u->watchdog_periods = u->speed_kmh = u->xbr_timeout_ms = NAN;
+    o->failsafe = o->pedal_signal = o->catchup = -1;
+    cli_opt model[CLI_MODEL_MAX + 1];
+    cli_model_table(&o->m, CLI_M_VEHICLE | CLI_M_MODE | CLI_M_SET | CLI_M_EFFECT, NULL, model);
+    const cli_opt node[] = {
+        CLI_OPT_STR("--dbc", "FILE", &o->dbc, "CAN database [dbc/airbrake.dbc, built in]"),
+        CLI_OPT_STR("--map", "FILE", &o->map, "map of DBC signals to model quantities [dbc/airbrake.map, built in]"),
+        CLI_OPT_INT("--period-us", "N", 50, 100000, &u->period_us, "cycle period [1000]"),
+        CLI_OPT_NUM("--input-timeout-ms", "N", 1, 60000, &u->input_timeout_ms,
+                    "pedal input timeout [3 cycle times of each pedal message]"),
+        CLI_OPT_CHOICE("--failsafe", "release|hold", &o->failsafe, "pedal on input timeout [release]"),
+        CLI_OPT_CHOICE("--pedal-signal", "travel|force", &o->pedal_signal,
+                       "which pedal quantity drives the foot brake valve [travel]"),
+        CLI_OPT_STR("--status-msg", "NAME", &o->cfg.status_msg, "status message filled by the loop [HIL_Status]"),
+        CLI_OPT_TEXT("  input monitor (rt/rt.h): a source is disqualified (fail-safe) after N bad frames in a row"),
+        CLI_OPT_INT("--bad-frames", "N", 1, 1e6, &u->bad_frames,
+                    "bad frames in a row that disqualify a pedal source [3]"),
+        CLI_OPT_INT("--counter-max-delta", "N", 1, 1000, &u->counter_max_delta,
+                    "rolling counter steps 1 .. N are good (N > 1 tolerates lost frames) [1]"),
+        CLI_OPT_INT("--rate-min-pct", "N", 0, 100, &u->rate_min_pct,
+                    "a frame sooner than N % of its cycle time is a rate error, 0 = off [0]"),
+        CLI_OPT_TEXT("  late cycles (rt/rt.h): the missed time is stepped (catch-up) or dropped"),
+        CLI_OPT_CHOICE("--catchup", "step|skip", &o->catchup,
+                       "step the model over the missed time, or only one period [step]"),
+        CLI_OPT_NUM("--max-catchup-ms", "N", 0.05, RT_MAX_CATCHUP_US / 1000.0, &u->max_catchup_ms,
+                    "most model time one late cycle catches up, 1 period .. 1000 ms [100]"),
+        CLI_OPT_INT("--watchdog-periods", "N", 0, 1e6, &u->watchdog_periods,
+                    "a cycle that missed N periods sends J1939 error values once, 0 = off [0]"),
+        CLI_OPT_STR("--scenario", "FILE", &o->scenario,
+                    "timed faults, one per line: '1.5 s leak front area=2mm2', '3 s sensor p22 stuck',\n"
+                    "'4 s clear leak front', '2 s ramp leak rear area=0..2mm2 over 1 s', 'loss front',\n"
+                    "'sensor p21 offset=0.2bar|gain=1.1|error|na', 'drop MESSAGE' (grammar: rt/rt.h)"),
+        CLI_OPT_TEXT(
+            "  vehicle, XBR, ABS (rt/rt.h): the vehicle layer (model/dynamics.h) runs when the vehicle has it"),
+        CLI_OPT_NUM("--speed", "KMH", 0, 250, &u->speed_kmh, "initial vehicle speed, 0 .. 250 [0: standing]"),
+        CLI_OPT_NUM("--xbr-timeout-ms", "N", 1, 60000, &u->xbr_timeout_ms,
+                    "XBR input timeout: XBR control is released [3 cycle times of the XBR message]"),
+        CLI_OPT_REFUSED("--pedal", "a pedal profile of the offline commands; the pedal signal of the node is chosen "
+                                   "with --pedal-signal travel|force"),
+        CLI_OPT_END,
+    };
+    const cli_opt *tabs[] = {own, model, node, NULL};
+    int rc = cli_parse(cmd, usage, tabs, argc, argv, 1);
+    if (rc) {
+        return rc;
     }
+    rt_config *c = &o->cfg;
+    if (!isnan(u->period_us))
+        c->period_us = (uint32_t)u->period_us;
+    if (!isnan(u->input_timeout_ms))
+        c->input_timeout_us = (uint32_t)(u->input_timeout_ms * 1000.0);
+    if (!isnan(u->bad_frames))
+        c->bad_frames_failsafe = (uint32_t)u->bad_frames;
+    if (!isnan(u->counter_max_delta))
+        c->counter_max_delta = (uint32_t)u->counter_max_delta;
+    if (!isnan(u->rate_min_pct))
+        c->rate_min_pct = (uint32_t)u->rate_min_pct;
+    if (!isnan(u->max_catchup_ms))
+        c->max_catchup_us = (uint32_t)(u->max_catchup_ms * 1000.0 + 0.5);
+    if (!isnan(u->watchdog_periods))
+        c->watchdog_periods = (uint32_t)u->watchdog_periods;
+    if (!isnan(u->speed_kmh))
+        c->speed_m_s = u->speed_kmh / 3.6;
+    if (!isnan(u->xbr_timeout_ms))
+        c->xbr_timeout_us = (uint32_t)(u->xbr_timeout_ms * 1000.0);
+    if (o->failsafe >= 0)
+        c->failsafe = o->failsafe == 0 ? RT_FAILSAFE_RELEASE : RT_FAILSAFE_HOLD;
+    if (o->pedal_signal >= 0)
+        c->pedal_source = o->pedal_signal == 0 ? AB_PEDAL_TRAVEL : AB_PEDAL_FORCE;
+    if (o->catchup >= 0)
+        c->catchup = o->catchup == 0 ? RT_CATCHUP_STEP : RT_CATCHUP_SKIP;
     return 0;
 }
 
@@ -238,43 +157,34 @@ int airbrake_cmd_hil(int argc, char **argv)
 {
     rt_opts o;
     memset(&o, 0, sizeof o);
-    const char *prio = NULL, *cpu = NULL, *dur = NULL;
-    const char *flush = NULL;
-    static const char *const own[] = {"--iface", "--record", "--stats-json", "--prio", "--cpu", "--duration",
-                                      "--record-flush-ms", NULL};
-    const char **const dst[] = {&o.iface, &o.record, &o.stats_json, &prio, &cpu, &dur, &flush};
-    static const char usage[] =
-        "usage: airbrake hil --iface IFACE [options]\n"
-        "  the real-time HIL node: pedal from CAN, pressures to CAN, every period\n"
-        "  --iface IFACE         SocketCAN interface, e.g. vcan0 [required]\n"
-        "  --prio N              SCHED_FIFO priority 1..99, 0 = normal policy [80]\n"
-        "  --cpu N               pin the cycle thread to CPU N [any]\n"
-        "  --record FILE         candump log of every frame received (error and CAN FD frames too) and sent;\n"
-        "                        whole lines only: after kill -9 at most the last flush interval + 2 ms is lost\n"
-        "  --record-flush-ms N   hand the record's lines to the kernel at least every N ms [20]\n"
-        "  --stats-json FILE     statistics as JSON at exit\n"
-        "  --duration S          stop after S seconds [until SIGINT/SIGTERM]\n"
-        "  SIGUSR1 prints the statistics; SIGINT/SIGTERM end the loop within one period.\n";
-    int pr = parse(&o, argc, argv, "hil", usage, own, dst);
+    double prio = NAN, cpu = NAN, dur = NAN, flush = NAN;
+    const cli_opt own[] = {
+        CLI_OPT_STR("--iface", "IFACE", &o.iface, "SocketCAN interface, e.g. vcan0 [required]"),
+        CLI_OPT_INT("--prio", "N", 0, 99, &prio, "SCHED_FIFO priority 1..99, 0 = normal policy [80]"),
+        CLI_OPT_INT("--cpu", "N", 0, 1023, &cpu, "pin the cycle thread to CPU N [any]"),
+        CLI_OPT_STR("--record", "FILE", &o.record,
+                    "candump log of every frame received (error and CAN FD frames too) and sent;\n"
+                    "whole lines only: after kill -9 at most the last flush interval + 2 ms is lost"),
+        CLI_OPT_INT("--record-flush-ms", "N", 1, 10000, &flush,
+                    "hand the record's lines to the kernel at least every N ms [20]"),
+        CLI_OPT_STR("--stats-json", "FILE", &o.stats_json, "statistics as JSON at exit"),
+        CLI_OPT_NUM("--duration", "S", 0.001, 1e7, &dur, "stop after S seconds [until SIGINT/SIGTERM]"),
+        CLI_OPT_END,
+    };
+    static const char usage[] = "usage: airbrake hil --iface IFACE [options]\n"
+                                "  the real-time HIL node: pedal from CAN, pressures to CAN, every period;\n"
+                                "  SIGUSR1 prints the statistics, SIGINT/SIGTERM end the loop within one period\n";
+    int pr = parse(&o, argc, argv, "hil", usage, own);
     if (pr)
         return pr > 0 ? 0 : 2;
-    double x;
-    if (prio) {
-        if (cli_number("hil", "--prio", prio, 0, 99, &x)) return 2;
-        o.cfg.prio = (int)x;
-    }
-    if (cpu) {
-        if (cli_number("hil", "--cpu", cpu, 0, 1023, &x)) return 2;
-        o.cfg.cpu = (int)x;
-    }
-    if (flush) {
-        if (cli_number("hil", "--record-flush-ms", flush, 1, 10000, &x)) return 2;
-        o.cfg.record_flush_ms = (uint32_t)x;
-    }
-    if (dur) {
-        if (cli_number("hil", "--duration", dur, 0.001, 1e7, &x)) return 2;
-        o.cfg.duration_us = (uint64_t)(x * 1e6);
-    }
+    if (!isnan(prio))
+        o.cfg.prio = (int)prio;
+    if (!isnan(cpu))
+        o.cfg.cpu = (int)cpu;
+    if (!isnan(flush))
+        o.cfg.record_flush_ms = (uint32_t)flush;
+    if (!isnan(dur))
+        o.cfg.duration_us = (uint64_t)(dur * 1e6);
     if (o.iface == NULL) {
         fprintf(stderr, "airbrake hil: --iface IFACE is required (e.g. vcan0)\n");
         return 2;
@@ -356,61 +266,48 @@ int airbrake_cmd_replay(int argc, char **argv)
 {
     rt_opts o;
     memset(&o, 0, sizeof o);
-    const char *tail = NULL, *time_tol = NULL, *iface = NULL, *max_gap = NULL, *max_out = NULL;
+    double tail = 0, tt = 0, max_gap = NAN, max_out = NAN;
     int sort = 0;
-    for (int i = 1; i < argc; i++)   /* the one flag without a value */
-        if (strcmp(argv[i], "--sort") == 0) {
-            sort = 1;
-            for (int j = i; j + 1 < argc; j++)
-                argv[j] = argv[j + 1];
-            argc--;
-            i--;
-        }
-    static const char *const own[] = {"--in", "--out", "--expect", "--tolerance", "--tail", "--time-tolerance-us",
-                                      "--stats-json", "--iface", "--max-gap", "--max-out-mb", NULL};
-    const char **const dst[] = {&o.in, &o.out, &o.expect, &o.tolerance, &tail, &time_tol, &o.stats_json,
-                                &iface, &max_gap, &max_out};
+    const char *iface = NULL;
+    const cli_opt own[] = {
+        CLI_OPT_STR("--in", "FILE", &o.in, "CAN log of inputs (frames marked ' T' are skipped) [required]"),
+        CLI_OPT_STR("--out", "FILE", &o.out, "candump log of every frame the node sends [required]"),
+        CLI_OPT_NUM("--tail", "S", 0, 3600, &tail, "keep running S seconds after the last input frame [0]"),
+        CLI_OPT_STR("--iface", "NAME", &iface, "replay the frames of interface NAME [the log must have only one]"),
+        CLI_OPT_FLAG("--sort", &sort, "order the frames by timestamp [a decreasing timestamp is an error]"),
+        CLI_OPT_NUM("--max-gap", "S", 0.001, 864000, &max_gap, "longest gap between consecutive frames [60]"),
+        CLI_OPT_NUM("--max-out-mb", "N", 0.001, 1e7, &max_out,
+                    "refuse a replay whose output log could exceed N MB [1073.7 = 1 GiB]"),
+        CLI_OPT_STR("--expect", "FILE", &o.expect,
+                    "compare --out with FILE signal by signal (decoded through the DBC);\n"
+                    "prints the first and the largest deviation; exit status 1 on mismatch"),
+        CLI_OPT_STR("--tolerance", "T", &o.tolerance,
+                    "VALUE (every signal) or SIGNAL=VALUE,MSG.SIGNAL=VALUE,...[,VALUE],\n"
+                    "in the signal's DBC unit [0: exact]"),
+        CLI_OPT_NUM("--time-tolerance-us", "N", 0, 1e9, &tt, "allowed timestamp difference [0]"),
+        CLI_OPT_STR("--stats-json", "FILE", &o.stats_json, "statistics as JSON"),
+        CLI_OPT_END,
+    };
     static const char usage[] =
         "usage: airbrake replay --in INPUTS.log --out OUT.log [--expect GOLDEN.log [--tolerance T]] [options]\n"
         "  runs the HIL node's cycle on a virtual clock from the log's timestamps, as fast as possible;\n"
-        "  the same input gives the same output, byte for byte\n"
-        "  --in FILE             candump log of inputs (frames marked ' T' are skipped) [required]\n"
-        "  --out FILE            candump log of every frame the node sends [required]\n"
-        "  --tail S              keep running S seconds after the last input frame [0]\n"
-        "  --iface NAME          replay the frames of interface NAME [the log must have only one]\n"
-        "  --sort                order the frames by timestamp [a decreasing timestamp is an error]\n"
-        "  --max-gap S           longest gap between consecutive frames [60]\n"
-        "  --max-out-mb N        refuse a replay whose output log could exceed N MB [1073.7 = 1 GiB]\n"
-        "  --expect FILE         compare --out with FILE signal by signal (decoded through the DBC);\n"
-        "                        prints the first and the largest deviation; exit status 1 on mismatch\n"
-        "  --tolerance T         VALUE (every signal) or SIGNAL=VALUE,MSG.SIGNAL=VALUE,...[,VALUE],\n"
-        "                        in the signal's DBC unit [0: exact]\n"
-        "  --time-tolerance-us N allowed timestamp difference [0]\n"
-        "  --stats-json FILE     statistics as JSON\n";
-    int pr = parse(&o, argc, argv, "replay", usage, own, dst);
+        "  the same input gives the same output, byte for byte\n";
+    int pr = parse(&o, argc, argv, "replay", usage, own);
     if (pr)
         return pr > 0 ? 0 : 2;
     if (!o.in || !o.out) {
         fprintf(stderr, "airbrake replay: --in FILE and --out FILE are required\n");
         return 2;
     }
-    double x = 0;
-    if (tail && cli_number("replay", "--tail", tail, 0, 3600, &x)) return 2;
     rt_replay_opts ro;
     rt_replay_opts_defaults(&ro);
-    ro.tail_us = (uint64_t)(x * 1e6);
+    ro.tail_us = (uint64_t)(tail * 1e6);
     ro.iface = iface;
     ro.sort = sort != 0;
-    if (max_gap) {
-        if (cli_number("replay", "--max-gap", max_gap, 0.001, 864000, &x)) return 2;
-        ro.max_gap_us = (uint64_t)(x * 1e6);
-    }
-    if (max_out) {
-        if (cli_number("replay", "--max-out-mb", max_out, 0.001, 1e7, &x)) return 2;
-        ro.max_out_bytes = (uint64_t)(x * 1e6);
-    }
-    double tt = 0;
-    if (time_tol && cli_number("replay", "--time-tolerance-us", time_tol, 0, 1e9, &tt)) return 2;
+    if (!isnan(max_gap))
+        ro.max_gap_us = (uint64_t)(max_gap * 1e6);
+    if (!isnan(max_out))
+        ro.max_out_bytes = (uint64_t)(max_out * 1e6);
     o.cfg.prio = 0;
     dbc_db *db = NULL;
     dbc_map *map = NULL;

@@ -9,14 +9,6 @@
 #include "commands.h"
 #include "stop.h"
 
-static const char usage_extra[] =
-    "  --speed KMH           initial speed [60; 40 with --fail-circuit: R13 Annex 4 2.2.4, N3]\n"
-    "  --surface S           dry, wet, snow, ice, or split (left dry, right snow) [from the vehicle file]\n"
-    "  --mu PEAK             rescale the surface's tyre curve to this peak friction (e.g. 0.2)\n"
-    "  --fail-circuit C      front or rear: that axle's brakes get no pressure (secondary braking)\n"
-    "  --abs                 the reference ABS client (tools/abs_ref.h) drives the modulators\n"
-    "  --csv FILE            trace: t, speed, deceleration, distance, per wheel speed, slip, torque, lock\n";
-
 typedef struct trace { FILE *f; } trace;
 
 static void trace_row(void *user, const ab_output *o, const ab_dyn_output *d)
@@ -35,45 +27,45 @@ int airbrake_cmd_stop(int argc, char **argv)
     cli_model_opts o;
     cli_model_defaults(&o);
     double kmh = NAN, mu = 0.0;
-    const char *surface = NULL, *fail = NULL, *csv = NULL;
-    int abs = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            printf("usage: airbrake stop [options]\n%s%s", cli_model_usage, usage_extra);
-            return 0;
-        }
-        int rc = cli_model_option(&o, argc, argv, &i, "stop");
-        if (rc < 0) return 2;
-        if (rc == 1) continue;
-        int has = i + 1 < argc;
-        if (strcmp(a, "--speed") == 0 && has) { if (cli_number("stop", a, argv[++i], 1, 200, &kmh)) return 2; }
-        else if (strcmp(a, "--mu") == 0 && has) { if (cli_number("stop", a, argv[++i], 0.01, 1.5, &mu)) return 2; }
-        else if (strcmp(a, "--surface") == 0 && has) surface = argv[++i];
-        else if (strcmp(a, "--fail-circuit") == 0 && has) fail = argv[++i];
-        else if (strcmp(a, "--csv") == 0 && has) csv = argv[++i];
-        else if (strcmp(a, "--abs") == 0) abs = 1;
-        else { fprintf(stderr, "airbrake stop: unknown option or missing value '%s' (see airbrake stop --help)\n", a); return 2; }
-    }
-    if (o.both_modes) { fprintf(stderr, "airbrake stop: --mode both is for response\n"); return 2; }
-    if (isnan(kmh)) kmh = fail ? 40.0 : 60.0;   /* R13 Annex 4 2.1.1 / 2.2.4, category N3 */
+    const char *csv = NULL;
+    int abs = 0, surface = -1, fail = -1;
+    cli_opt model[CLI_MODEL_MAX + 1];
+    cli_model_table(&o, CLI_M_VEHICLE | CLI_M_MODE | CLI_M_PEDAL | CLI_M_SET | CLI_M_EFFECT | CLI_M_DT, NULL, model);
+    const cli_opt own[] = {
+        CLI_OPT_NUM("--speed", "KMH", 1, 200, &kmh,
+                    "initial speed [60; 40 with --fail-circuit: R13 Annex 4 2.2.4, N3]"),
+        CLI_OPT_CHOICE("--surface", "dry|wet|snow|ice|split", &surface,
+                       "the road; split: left dry, right snow [from the vehicle file]"),
+        CLI_OPT_NUM("--mu", "PEAK", 0.01, 1.5, &mu,
+                    "rescale the surface's tyre curve to this peak friction (e.g. 0.2)"),
+        CLI_OPT_CHOICE("--fail-circuit", "front|rear", &fail, "that axle's brakes get no pressure (secondary braking)"),
+        CLI_OPT_FLAG("--abs", &abs, "the reference ABS client (tools/abs_ref.h) drives the modulators"),
+        CLI_OPT_STR("--csv", "FILE", &csv,
+                    "trace: t, speed, deceleration, distance, per wheel speed, slip, torque, lock"),
+        CLI_OPT_END,
+    };
+    const cli_opt *tabs[] = {model, own, NULL};
+    int pr = cli_parse("stop", "usage: airbrake stop [options]\n", tabs, argc, argv, 1);
+    if (pr)
+        return pr > 0 ? 0 : 2;
+    if (isnan(kmh))
+        kmh = fail >= 0 ? 40.0 : 60.0; /* R13 Annex 4 2.1.1 / 2.2.4, category N3 */
     if (cli_model_load(&o, "stop")) return 2;
     char err[1024];
     stop_opts so = {.par = &o.par, .mode = o.mode, .fx = o.fx, .nfx = o.nfx, .v0_m_s = kmh / 3.6, .abs = abs,
                     .dt_s = o.dt_s, .t_max_s = 120.0};
     if (ab_dyn_load(o.vehicle, &so.dyn, err, sizeof err)) { fprintf(stderr, "airbrake stop: %s\n", err); return 2; }
-    if (surface) {
-        ab_surface s;
-        if (strcmp(surface, "split") == 0) { so.dyn.surface_left = AB_SURF_DRY; so.dyn.surface_right = AB_SURF_SNOW; }
-        else if (ab_surface_parse(surface, &s) == 0) so.dyn.surface_left = so.dyn.surface_right = s;
-        else { fprintf(stderr, "airbrake stop: --surface '%s' (valid: dry, wet, snow, ice, split)\n", surface); return 2; }
-    }
+    /* --surface's choices are the ab_surface values in their order, then split */
+    _Static_assert(AB_SURF_DRY == 0 && AB_SURF_WET == 1 && AB_SURF_SNOW == 2 && AB_SURF_ICE == 3 && AB_N_SURFACES == 4,
+                   "--surface choices follow ab_surface");
+    if (surface == AB_N_SURFACES) {
+        so.dyn.surface_left = AB_SURF_DRY;
+        so.dyn.surface_right = AB_SURF_SNOW;
+    } else if (surface >= 0)
+        so.dyn.surface_left = so.dyn.surface_right = (ab_surface)surface;
     so.dyn.mu_peak = mu;
-    if (fail) {
-        if (strcmp(fail, "front") == 0) so.failed_axle = 1;
-        else if (strcmp(fail, "rear") == 0) so.failed_axle = 2;
-        else { fprintf(stderr, "airbrake stop: --fail-circuit '%s' (valid: front, rear)\n", fail); return 2; }
-    }
+    if (fail >= 0)
+        so.failed_axle = fail + 1; /* 1 front, 2 rear */
     static ab_pedal pd;
     if (o.pedal) {
         if (ab_pedal_parse(o.pedal, &o.par, o.mode, &pd, err, sizeof err)) { fprintf(stderr, "airbrake stop: --pedal: %s\n", err); return 2; }

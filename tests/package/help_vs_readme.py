@@ -1,11 +1,18 @@
 #!/usr/bin/python3
-"""The README's synopsis lines against `airbrake CMD --help`.
+"""The README's synopsis lines against `airbrake CMD --help`, and the help
+against what the parser takes.
 
 Every line of a ```sh block of README.md that starts with `airbrake CMD`
 names options; each of them must appear in the help text of that
 subcommand (`airbrake dbc show ...` is checked against `airbrake dbc --help`),
 and `airbrake --help` must list every subcommand the README shows. Lines
-with `...` continue the previous command's options.
+with `...` continue the previous command's options. Every subcommand of
+`airbrake --help` must have a synopsis line in the README.
+
+The help is generated from the subcommand's option table (tools/cli.h), and
+so is what it accepts: every option the help shows with a value
+(`  --dt S   ...`) is given without one, and must be refused as needing a
+value, not as unknown.
 
 Usage: help_vs_readme.py AIRBRAKE README.md
 """
@@ -49,7 +56,29 @@ def main():
             checked += 1
             if not re.search(r"(?<![a-z0-9-])%s(?![a-z0-9-])" % re.escape(opt), h):
                 problems.append("README: `%s` has %s, `airbrake %s --help` does not" % (line.strip()[:70], opt, cmd))
-    print("help_vs_readme: %d synopsis lines, %d subcommands, %d options checked" % (len(lines), len(helps), checked))
+    listed = re.findall(r"^  ([a-z]+) ", top, re.M)
+    for cmd in listed:
+        if cmd not in helps:
+            problems.append("README has no synopsis line of `airbrake %s` (listed by airbrake --help)" % cmd)
+    # every option with a value in a subcommand's help is one its parser takes
+    refused = 0
+    for cmd in listed:
+        p = subprocess.run([airbrake, cmd, "--help"], capture_output=True, text=True)
+        # dbc: the options are those of `dbc decode FILE LOG` (and show's --strict, a flag)
+        pre = ["decode", "x.dbc", "x.log"] if cmd == "dbc" else []
+        for opt, val in re.findall(r"^  (--[a-z][a-z0-9-]*)(?: (\S+))?(?:\s{2,}|\n|$)", p.stdout, re.M):
+            if not val or (cmd == "fit" and opt == "--targets"):   # flags run the job; --targets: calib's own
+                continue
+            refused += 1
+            r = subprocess.run([airbrake, cmd] + pre + [opt], capture_output=True, text=True)
+            if r.returncode != 2 or "%s needs a value" % opt not in r.stderr:
+                problems.append("airbrake %s --help shows `%s %s`, but `airbrake %s %s` says (exit %d): %s"
+                                % (cmd, opt, val, cmd, opt, r.returncode, r.stderr.strip()[:120]))
+        r = subprocess.run([airbrake, cmd] + pre + ["--no-such-option"], capture_output=True, text=True)
+        if r.returncode != 2 or "unknown option '--no-such-option'" not in r.stderr:
+            problems.append("airbrake %s --no-such-option: exit %d, %s" % (cmd, r.returncode, r.stderr.strip()[:120]))
+    print("help_vs_readme: %d synopsis lines, %d subcommands, %d options checked, %d help options refused without "
+          "their value" % (len(lines), len(helps), checked, refused))
     for p in problems:
         print("MISMATCH", p)
     return 1 if problems else 0

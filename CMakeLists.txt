@@ -1,7 +1,8 @@
 # airbrake: real-time HIL emulator of a heavy-vehicle air brake system.
 # Layers: model/ (physics), dbc/ (signals), can/ (frames), rt/ (1 kHz loop),
 # diag/ (the model against measurements),
-# tools/ (the `airbrake` CLI), perf/ (micro-benchmarks), tests/ (cmocka, run by ctest).
+# tools/ (the `airbrake` CLI), bench/ (the HIL test stand and its test peers),
+# perf/ (micro-benchmarks), tests/ (cmocka, run by ctest).
 cmake_minimum_required(VERSION 3.18)
 project(airbrake VERSION 0.1.0 LANGUAGES C)
 
@@ -29,6 +30,7 @@ add_subdirectory(dbc)
 add_subdirectory(can)
 add_subdirectory(rt)
 add_subdirectory(diag)
+add_subdirectory(bench)
 add_subdirectory(tools)
 add_subdirectory(perf)
 if(BUILD_TESTING)

@@ -17,6 +17,7 @@ target_link_libraries(airbrake_units PUBLIC m)
 file(GLOB _effect_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/effects/*.c)
 add_library(airbrake_model STATIC
   core.c params.c effects.c vehicle.c response.c dynamics.c ebs.c outputs.c
+  thesis.c stop.c
   ${_effect_sources}
   ${_vehicles_c})
 target_include_directories(airbrake_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

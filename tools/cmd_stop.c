@@ -5,11 +5,18 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "abs_ref.h"
 #include "cli.h"
 #include "commands.h"
 #include "stop.h"
 
 typedef struct trace { FILE *f; } trace;
+
+/* --abs: the reference ABS client drives the modulators (stop.h stop_client_fn) */
+static void abs_client(void *ctx, const ab_dyn_output *d, double dt_s, unsigned sol[AB_N_WHEELS])
+{
+    abs_ref_step(ctx, d, dt_s, sol);
+}
 
 static void trace_row(void *user, const ab_output *o, const ab_dyn_output *d)
 {
@@ -39,7 +46,7 @@ int airbrake_cmd_stop(int argc, char **argv)
         CLI_OPT_NUM("--mu", "PEAK", 0.01, 1.5, &mu,
                     "rescale the surface's tyre curve to this peak friction (e.g. 0.2)"),
         CLI_OPT_CHOICE("--fail-circuit", "front|rear", &fail, "that axle's brakes get no pressure (secondary braking)"),
-        CLI_OPT_FLAG("--abs", &abs, "the reference ABS client (tools/abs_ref.h) drives the modulators"),
+        CLI_OPT_FLAG("--abs", &abs, "the reference ABS client (bench/abs_ref.h) drives the modulators"),
         CLI_OPT_STR("--csv", "FILE", &csv,
                     "trace: t, speed, deceleration, distance, per wheel speed, slip, torque, lock"),
         CLI_OPT_END,
@@ -52,8 +59,14 @@ int airbrake_cmd_stop(int argc, char **argv)
         kmh = fail >= 0 ? 40.0 : 60.0; /* R13 Annex 4 2.1.1 / 2.2.4, category N3 */
     if (cli_model_load(&o, "stop")) return 2;
     char err[1024];
-    stop_opts so = {.par = &o.par, .mode = o.mode, .fx = o.fx, .nfx = o.nfx, .v0_m_s = kmh / 3.6, .abs = abs,
+    stop_opts so = {.par = &o.par, .mode = o.mode, .fx = o.fx, .nfx = o.nfx, .v0_m_s = kmh / 3.6,
                     .dt_s = o.dt_s, .t_max_s = 120.0};
+    static abs_ref ecu;
+    if (abs) {
+        abs_ref_init(&ecu);
+        so.client = abs_client;
+        so.client_ctx = &ecu;
+    }
     if (ab_dyn_load(o.vehicle, &so.dyn, err, sizeof err)) { fprintf(stderr, "airbrake stop: %s\n", err); return 2; }
     /* --surface's choices are the ab_surface values in their order, then split */
     _Static_assert(AB_SURF_DRY == 0 && AB_SURF_WET == 1 && AB_SURF_SNOW == 2 && AB_SURF_ICE == 3 && AB_N_SURFACES == 4,

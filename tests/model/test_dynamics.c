@@ -1,7 +1,7 @@
 /* test_dynamics — the vehicle layer (model/dynamics.h) against analytic
  * answers: textbook stopping distance at constant deceleration, the lock
  * threshold mu N r, the energy balance of a stop, no heap in the step, and
- * the stops of both thesis vehicles against R13 (tools/stop.h).
+ * the stops of both thesis vehicles against R13 (model/stop.h).
  * Built twice: test_dynamics (everything but the heap count) and, outside
  * ASan, test_dynamics_noheap (DYN_ALLOC_COUNT: the heap count only). */
 #include <math.h>
@@ -12,6 +12,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "abs_ref.h"
 #include "dynamics.h"
 #include "response.h"
 #include "stop.h"
@@ -264,6 +265,20 @@ static void test_r13_stops(void **s)
     }
 }
 
+/* The reference ABS client (bench/abs_ref.h), fresh for each stop, drives the
+ * modulators (on), or none does (off). */
+static abs_ref g_ecu;
+static void abs_client(void *ctx, const ab_dyn_output *d, double dt_s, unsigned sol[AB_N_WHEELS])
+{
+    abs_ref_step(ctx, d, dt_s, sol);
+}
+static void with_abs(stop_opts *so, int on)
+{
+    abs_ref_init(&g_ecu);
+    so->client = on ? abs_client : NULL;
+    so->client_ctx = &g_ecu;
+}
+
 /* mu = 0.2 (snow curve rescaled): without ABS the wheels lock; with the
  * reference ABS client no wheel locks above 10 km/h, slip stays below 0.7
  * and the stop is shorter. */
@@ -277,7 +292,7 @@ static void test_abs_low_mu(void **s)
     so.dyn.mu_peak = 0.2;
     stop_result plain, abs;
     if (stop_run(&so, &plain, err, sizeof err)) fail_msg("%s", err);
-    so.abs = 1;
+    with_abs(&so, 1);
     if (stop_run(&so, &abs, err, sizeof err)) fail_msg("%s", err);
     printf("  mu 0.2: without ABS s %.1f m, wheels locked %.1f s (%d lock event); with ABS s %.1f m, max slip %.2f, locked %.2f s\n",
            plain.s_stop_m, plain.locked_s[0], plain.lock_events[0], abs.s_stop_m, abs.max_slip[0], abs.locked_s[0]);
@@ -302,9 +317,9 @@ static void test_abs_dry(void **s)
     stop_result plain, abs;
     for (int v = 0; v < 2; v++) {
         load(v ? "prototype" : "serial", &p, &so.dyn);
-        so.abs = 0;
+        with_abs(&so, 0);
         if (stop_run(&so, &plain, err, sizeof err)) fail_msg("%s", err);
-        so.abs = 1;
+        with_abs(&so, 1);
         if (stop_run(&so, &abs, err, sizeof err)) fail_msg("%s", err);
         printf("  %s dry: without ABS s %.2f m, MFDD %.2f m/s2; with ABS s %.2f m, MFDD %.2f m/s2\n", p.name,
                plain.s_stop_m, plain.mfdd_m_s2, abs.s_stop_m, abs.mfdd_m_s2);

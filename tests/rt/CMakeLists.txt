@@ -8,7 +8,7 @@ airbrake_test(test_rt_monitor SOURCES test_rt_monitor.c LIBS airbrake_rt)
 airbrake_test(test_rt_record SOURCES test_rt_record.c LIBS airbrake_rt)
 airbrake_test(test_rt_fault SOURCES test_rt_fault.c LIBS airbrake_rt)
 # the vehicle layer, XBR/EBS and the ABS plant in the cycle, with dbc/airbrake_ecu.dbc + .map
-airbrake_test(test_rt_vehicle SOURCES test_rt_vehicle.c LIBS airbrake_rt airbrake_tools)
+airbrake_test(test_rt_vehicle SOURCES test_rt_vehicle.c LIBS airbrake_rt airbrake_abs_ref)
 target_compile_definitions(test_rt_vehicle PRIVATE _GNU_SOURCE AB_SRC_DIR="${PROJECT_SOURCE_DIR}")
 set_tests_properties(test_rt_vehicle PROPERTIES TIMEOUT 120)
 set_tests_properties(test_rt_cycle test_rt_replay test_rt_loop test_rt_signals test_rt_monitor test_rt_record

@@ -1,6 +1,8 @@
 /* stop.h — a straight-line stop of the pneumatic model with the vehicle layer
  * (model/dynamics.h) and its UNECE R13 Annex 4 analysis (used by
- * `airbrake stop` and the tests).
+ * `airbrake stop` and the tests). An ABS ECU is a client: a function that
+ * sees the vehicle layer's output and sets the modulator solenoids
+ * (bench/abs_ref.h is the reference one); the physics knows none.
  *
  * R13 Annex 4, 1.1.2: the stopping distance runs from the moment the driver
  * begins to actuate the control until the vehicle stops; the mean fully
@@ -12,8 +14,8 @@
  *   secondary (from 40 km/h, 2.2.4):  s <= 0.15 v + 2 v^2 / 115,  dm >= 2.2 m/s^2
  * (v in km/h, s in m).  They apply on a dry road.
  */
-#ifndef AIRBRAKE_TOOLS_STOP_H
-#define AIRBRAKE_TOOLS_STOP_H
+#ifndef AIRBRAKE_MODEL_STOP_H
+#define AIRBRAKE_MODEL_STOP_H
 
 #include <stddef.h>
 
@@ -25,6 +27,9 @@
 #define STOP_JUDGE_MIN_M_S (10.0 / 3.6)   /* slip and lock are recorded above 10 km/h */
 
 typedef void (*stop_sample_fn)(void *user, const ab_output *o, const ab_dyn_output *d);
+/* Every step, before the vehicle layer's: the solenoid commands (AB_MOD_HOLD,
+ * AB_MOD_EXHAUST per wheel) from the last output. */
+typedef void (*stop_client_fn)(void *ctx, const ab_dyn_output *d, double dt_s, unsigned sol[AB_N_WHEELS]);
 
 typedef struct stop_opts {
     const ab_params *par;
@@ -35,7 +40,8 @@ typedef struct stop_opts {
     const ab_pedal *pedal;    /* NULL: the mode's standard application (full travel) */
     double v0_m_s;
     int failed_axle;          /* 0, 1 front, 2 rear: zero pressure at that axle's brakes */
-    int abs;                  /* 1: the reference ABS client (abs_ref.h) drives the modulators */
+    stop_client_fn client;    /* non-NULL: it drives the modulators (an ABS ECU), with client_ctx */
+    void *client_ctx;
     double dt_s;              /* 1e-3 */
     double t_max_s;           /* give up after this (no stop) */
     stop_sample_fn on_sample;

@@ -1,8 +1,8 @@
 /* thesis.h — the thesis's published numbers beside this model's.
  * Source: docs/thesis-notes.md "Numbers to reproduce" (thesis
  * sections 5.1.1.2, 5.1.2.2, Tables 5.2, 5.4, 5.6). */
-#ifndef AIRBRAKE_TOOLS_THESIS_H
-#define AIRBRAKE_TOOLS_THESIS_H
+#ifndef AIRBRAKE_MODEL_THESIS_H
+#define AIRBRAKE_MODEL_THESIS_H
 
 typedef enum thesis_kind {
     TK_RESPONSE,   /* response time, s (thesis rounds to 0.01 s) */

@@ -3,7 +3,6 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "abs_ref.h"
 #include "stop.h"
 
 double stop_limit_service_m(double v_kmh) { return 0.15 * v_kmh + v_kmh * v_kmh / 130.0; }
@@ -27,11 +26,9 @@ int stop_run(const stop_opts *o, stop_result *r, char *err, size_t errlen)
     if (ab_model_init(&m, o->par, o->mode, o->fx, o->nfx, err, errlen)) return -1;
     if (ab_dyn_init(&d, &o->dyn, o->par, &m, o->v0_m_s, err, errlen)) return -1;
     d.failed_axle = o->failed_axle;
-    d.modulators_on = o->abs;
+    d.modulators_on = o->client != NULL;
     const ab_pedal *pd = o->pedal;
     if (!pd) { ab_pedal_standard(o->par, o->mode, &std_pedal); pd = &std_pedal; }
-    abs_ref abs;
-    abs_ref_init(&abs);
     ab_output out;
     ab_dyn_input in;
     ab_dyn_output dy;
@@ -48,7 +45,7 @@ int stop_run(const stop_opts *o, stop_result *r, char *err, size_t errlen)
         if (ab_model_step(&m, &mi, o->dt_s)) { snprintf(err, errlen, "model step failed at t = %g s", t); return -1; }
         ab_model_output(&m, &out);
         ab_dyn_input_from(&in, &out);
-        if (o->abs) abs_ref_step(&abs, &dy, o->dt_s, in.solenoid);
+        if (o->client) o->client(o->client_ctx, &dy, o->dt_s, in.solenoid);
         double v_prev = dy.v_m_s, s_prev = dy.s_m;
         ab_dyn_step(&d, &in, o->dt_s);
         ab_dyn_output_get(&d, &dy);

@@ -28,7 +28,10 @@ int stop_run(const stop_opts *o, stop_result *r, char *err, size_t errlen)
     d.failed_axle = o->failed_axle;
     d.modulators_on = o->client != NULL;
     const ab_pedal *pd = o->pedal;
-    if (!pd) { ab_pedal_standard(o->par, o->mode, &std_pedal); pd = &std_pedal; }
+    if (!pd) {
+        ab_pedal_standard(o->par, o->mode, &std_pedal);
+        pd = &std_pedal;
+    }
     ab_output out;
     ab_dyn_input in;
     ab_dyn_output dy;
@@ -45,7 +48,8 @@ int stop_run(const stop_opts *o, stop_result *r, char *err, size_t errlen)
         if (ab_model_step(&m, &mi, o->dt_s)) { snprintf(err, errlen, "model step failed at t = %g s", t); return -1; }
         ab_model_output(&m, &out);
         ab_dyn_input_from(&in, &out);
-        if (o->client) o->client(o->client_ctx, &dy, o->dt_s, in.solenoid);
+        if (o->client)
+            o->client(o->client_ctx, &dy, o->dt_s, in.solenoid);
         double v_prev = dy.v_m_s, s_prev = dy.s_m;
         ab_dyn_step(&d, &in, o->dt_s);
         ab_dyn_output_get(&d, &dy);

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "canlog.h"
 #include "cli.h"
 #include "params.h"
 #include "vehicle.h"
@@ -208,6 +209,17 @@ void cli_help(FILE *f, const char *usage, const cli_opt *const *tabs)
             fputc('\n', f);
         }
     }
+}
+
+int cli_log_format(void *target, const char *v, char *err, size_t errlen)
+{
+    canlog_fmt f = canlog_fmt_parse(v);
+    if (f == CANLOG_FMT_UNKNOWN) {
+        snprintf(err, errlen, "not a log format (valid: " CANLOG_FMT_NAMES ")");
+        return -1;
+    }
+    *(canlog_fmt *)target = f;
+    return 0;
 }
 
 /* ---- the model options ----------------------------------------------------------- */

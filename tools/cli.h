@@ -49,6 +49,7 @@ typedef struct cli_opt {
     const char *help; /* one line; a '\n' continues it under the help column */
 } cli_opt;
 
+/* clang-format off: one entry a line */
 #define CLI_OPT_FLAG(n, t, h)                                                                                          \
     {                                                                                                                  \
         .name = (n), .kind = CLI_FLAG, .target = (t), .help = (h)                                                      \
@@ -85,6 +86,11 @@ typedef struct cli_opt {
     {                                                                                                                  \
         .kind = CLI_END                                                                                                \
     }
+/* --dbc FILE and --map FILE of the commands that read or write CAN (two entries) */
+#define CLI_OPT_DBC_MAP(dbc, map)                                                                                      \
+    CLI_OPT_STR("--dbc", "FILE", (dbc), "CAN database [dbc/airbrake.dbc, built in]"),                                  \
+        CLI_OPT_STR("--map", "FILE", (map), "map of DBC signals to model quantities [dbc/airbrake.map, built in]")
+/* clang-format on */
 
 /* Reads argv[first .. argc-1] with the tables (`tabs`: NULL-terminated list of
  * CLI_END-terminated tables; an option given twice keeps the last value, a
@@ -99,6 +105,10 @@ void cli_help(FILE *f, const char *usage, const cli_opt *const *tabs);
 /* Parses a number option value in [lo, hi]; prints
  * "airbrake CMD: OPT 'S': expected a number in LO .. HI" and returns -1 if not. */
 int cli_number(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v);
+
+/* A CLI_FN for --format: a CAN log format name (can/canlog.h canlog_fmt_parse)
+ * into *(canlog_fmt *)target. */
+int cli_log_format(void *target, const char *value, char *err, size_t errlen);
 
 /* ---- the model options ---------------------------------------------------------- */
 

@@ -33,17 +33,6 @@ typedef struct dbc_cli {
     canlog_fmt fmt;
 } dbc_cli;
 
-static int fmt_fn(void *target, const char *v, char *err, size_t errlen)
-{
-    canlog_fmt f = canlog_fmt_parse(v);
-    if (f == CANLOG_FMT_UNKNOWN) {
-        snprintf(err, errlen, "not a log format (valid: " CANLOG_FMT_NAMES ")");
-        return -1;
-    }
-    *(canlog_fmt *)target = f;
-    return 0;
-}
-
 /* The options of show and of decode, targets in o. */
 static void dbc_tables(dbc_cli *o, cli_opt show[3], cli_opt decode[6])
 {
@@ -54,7 +43,7 @@ static void dbc_tables(dbc_cli *o, cli_opt show[3], cli_opt decode[6])
     };
     const cli_opt d[] = {
         CLI_OPT_TEXT("\ndecode options:"),
-        CLI_OPT_FN("--format", "candump|asc|csv", fmt_fn, &o->fmt,
+        CLI_OPT_FN("--format", "candump|asc|csv", cli_log_format, &o->fmt,
                    "the log's format [from the extension: .log candump -L, .asc Vector ASC,\n"
                    ".csv python-can CSV]"),
         CLI_OPT_STR("--out", "CSV", &o->out, "the CSV [stdout]"),

@@ -94,29 +94,49 @@ int pedal_gen_frame(const pedal_gen *g, uint64_t k, struct can_frame *out)
     return 0;
 }
 
-long pedal_drive(struct can_transport *t, const pedal_gen *g, uint64_t n_frames, int64_t start_ns,
-                 pedal_wait_fn wait_until, void *ctx, unsigned long *busy)
+long pedal_frames(const pedal_gen *g, uint64_t n_frames, int64_t start_ns, pedal_wait_fn wait_until, void *wait_ctx,
+                  pedal_put_fn put, void *put_ctx)
 {
-    long sent = 0;
+    long taken = 0;
     for (uint64_t k = 0; k < n_frames; k++) {
-        wait_until(ctx, start_ns + (int64_t)k * (int64_t)g->period_us * 1000);
+        if (wait_until) {
+            wait_until(wait_ctx, start_ns + (int64_t)k * (int64_t)g->period_us * 1000);
+        }
         struct can_frame f;
         if (pedal_gen_frame(g, k, &f) != 0) {
             return -1;
         }
-        int rc = can_transport_send(t, &f);
+        int rc = put(put_ctx, k, &f);
         if (rc < 0) {
             return -1;
         }
-        if (rc == 0) {
-            if (busy) {
-                (*busy)++;
-            }
-        } else {
-            sent++;
-        }
+        taken += rc > 0;
     }
-    return sent;
+    return taken;
+}
+
+typedef struct bus_sink {
+    struct can_transport *t;
+    unsigned long *busy;
+} bus_sink;
+
+/* pedal_put_fn of the live sender: 1 sent, 0 not taken (queue full, counted), -1 error */
+static int put_bus(void *ctx, uint64_t k, const struct can_frame *f)
+{
+    (void)k;
+    bus_sink *s = ctx;
+    int rc = can_transport_send(s->t, f);
+    if (rc == 0 && s->busy) {
+        (*s->busy)++;
+    }
+    return rc < 0 ? -1 : rc > 0;
+}
+
+long pedal_drive(struct can_transport *t, const pedal_gen *g, uint64_t n_frames, int64_t start_ns,
+                 pedal_wait_fn wait_until, void *ctx, unsigned long *busy)
+{
+    bus_sink s = {.t = t, .busy = busy};
+    return pedal_frames(g, n_frames, start_ns, wait_until, ctx, put_bus, &s);
 }
 
 /* ---- the commands ------------------------------------------------------------------ */
@@ -145,17 +165,6 @@ typedef struct pedal_opts {
     double period_ms, duration_s, t0_s;
 } pedal_opts;
 
-static int fmt_fn(void *target, const char *v, char *err, size_t errlen)
-{
-    canlog_fmt f = canlog_fmt_parse(v);
-    if (f == CANLOG_FMT_UNKNOWN) {
-        snprintf(err, errlen, "not a log format (valid: " CANLOG_FMT_NAMES ")");
-        return -1;
-    }
-    *(canlog_fmt *)target = f;
-    return 0;
-}
-
 /* pedal (to a log) or drive (live): the options of `cmd`. 0, 1 (--help), -1. */
 static int parse_opts(pedal_opts *o, int argc, char **argv, const char *cmd)
 {
@@ -169,24 +178,23 @@ static int parse_opts(pedal_opts *o, int argc, char **argv, const char *cmd)
     cli_opt model[CLI_MODEL_MAX + 1];
     cli_model_table(&o->m, CLI_M_VEHICLE | CLI_M_MODE | CLI_M_PEDAL | CLI_M_SET, NULL, model);
     const cli_opt own[] = {
-        CLI_OPT_STR("--dbc", "FILE", &o->dbc, "CAN database [dbc/airbrake.dbc, built in]"),
-        CLI_OPT_STR("--map", "FILE", &o->map, "map of DBC signals to model quantities [dbc/airbrake.map, built in]"),
+        CLI_OPT_DBC_MAP(&o->dbc, &o->map),
         CLI_OPT_NUM("--period-ms", "MS", 0.1, 60000, &o->period_ms, "[the message's GenMsgCycleTime, else 10]"),
         CLI_OPT_NUM("--duration", "S", 0, 86400, &o->duration_s, "[the profile's last point + 1 s]"),
         CLI_OPT_END,
     };
-    const cli_opt to_log[] = {
+    const cli_opt log_opts[] = {
         CLI_OPT_STR("--out", "FILE", &o->out, "the log: .log, .asc, .csv, or '-' (stdout) with --format [required]"),
-        CLI_OPT_FN("--format", "candump|asc|csv", fmt_fn, &o->fmt, "[from the extension of --out]"),
+        CLI_OPT_FN("--format", "candump|asc|csv", cli_log_format, &o->fmt, "[from the extension of --out]"),
         CLI_OPT_NUM("--t0", "EPOCH_S", 0, 1e11, &o->t0_s, "time of the first frame in the log [1700000000]"),
         CLI_OPT_STR("--log-iface", "NAME", &o->log_iface, "interface name written in the log [vcan0]"),
         CLI_OPT_END,
     };
-    const cli_opt to_bus[] = {
+    const cli_opt bus_opts[] = {
         CLI_OPT_STR("--iface", "IFACE", &o->iface, "SocketCAN interface, e.g. vcan0 [required]"),
         CLI_OPT_END,
     };
-    const cli_opt *tabs[] = {live ? to_bus : to_log, own, model, NULL};
+    const cli_opt *tabs[] = {live ? bus_opts : log_opts, own, model, NULL};
     int rc = cli_parse(cmd, k_pedal_usage, tabs, argc, argv, 1);
     if (rc) {
         return rc;
@@ -222,68 +230,100 @@ static int setup(pedal_opts *o, const char *cmd, ab_pedal *pd, dbc_db **db, dbc_
     return 0;
 }
 
-int airbrake_cmd_pedal(int argc, char **argv)
-{
+/* What pedal and drive work from: options, profile, DBC, map, generator,
+ * number of frames. */
+typedef struct pedal_job {
     pedal_opts o;
-    int pr = parse_opts(&o, argc, argv, "pedal");
+    ab_pedal pd;
+    dbc_db *db;
+    dbc_map *map;
+    pedal_gen g;
+    uint64_t n;
+} pedal_job;
+
+/* pedal and drive: the options (and the one `cmd` requires), the job set
+ * up, then `emit` (the log, or the bus), then freed. The exit status. */
+static int run(int argc, char **argv, const char *cmd, int (*emit)(pedal_job *j))
+{
+    static pedal_job j; /* the profile is large: static, not on the stack */
+    memset(&j, 0, sizeof j);
+    int pr = parse_opts(&j.o, argc, argv, cmd);
     if (pr) {
         return pr > 0 ? 0 : 2;
     }
-    if (!o.out) {
-        fprintf(stderr, "airbrake pedal: --out FILE is required (.log, .asc, .csv, or '-' with --format)\n");
+    const bool live = strcmp(cmd, "drive") == 0;
+    if (live ? !j.o.iface : !j.o.out) {
+        fprintf(stderr, "airbrake %s: %s\n", cmd,
+                live ? "--iface IFACE is required (e.g. vcan0)"
+                     : "--out FILE is required (.log, .asc, .csv, or '-' with --format)");
         return 2;
     }
-    static ab_pedal pd;
-    dbc_db *db = NULL;
-    dbc_map *map = NULL;
-    pedal_gen g;
-    uint64_t n = 0;
-    if (setup(&o, "pedal", &pd, &db, &map, &g, &n)) {
-        dbc_map_free(map);
-        dbc_free(db);
-        return 2;
-    }
+    int rc = setup(&j.o, cmd, &j.pd, &j.db, &j.map, &j.g, &j.n) ? 2 : emit(&j);
+    dbc_map_free(j.map);
+    dbc_free(j.db);
+    return rc;
+}
+
+typedef struct log_sink {
+    canlog_writer *w;
+    uint64_t t0_us, period_us;
+    const char *ifname;
+    canlog_error *err;
+} log_sink;
+
+/* pedal_put_fn of the log: frame k at t0 + k * period */
+static int put_log(void *ctx, uint64_t k, const struct can_frame *cf)
+{
+    log_sink *s = ctx;
+    canlog_frame f;
+    memset(&f, 0, sizeof f);
+    uint64_t us = s->t0_us + k * s->period_us;
+    f.ts_sec = us / 1000000u;
+    f.ts_usec = (uint32_t)(us % 1000000u);
+    snprintf(f.ifname, sizeof f.ifname, "%s", s->ifname);
+    f.frame.can_id = cf->can_id;
+    f.frame.len = cf->len;
+    memcpy(f.frame.data, cf->data, cf->len);
+    return canlog_put(s->w, &f, s->err) != 0 ? -1 : 1;
+}
+
+/* airbrake pedal: the frames into a log */
+static int to_log(pedal_job *j)
+{
+    const pedal_gen *g = &j->g;
     canlog_error le = {0};
-    canlog_writer *w = canlog_create(o.out, o.fmt, &le);
-    int rc = w ? 0 : 2;
+    canlog_writer *w = canlog_create(j->o.out, j->o.fmt, &le);
     if (!w) {
         fprintf(stderr, "airbrake pedal: %s\n", le.text);
+        return 2;
     }
-    uint64_t t0_us = (uint64_t)llround(o.t0_s * 1e6);
-    for (uint64_t k = 0; w && k < n && rc == 0; k++) {
-        canlog_frame f;
-        memset(&f, 0, sizeof f);
-        uint64_t us = t0_us + k * g.period_us;
-        f.ts_sec = us / 1000000u;
-        f.ts_usec = (uint32_t)(us % 1000000u);
-        snprintf(f.ifname, sizeof f.ifname, "%s", o.log_iface);
-        struct can_frame cf;
-        if (pedal_gen_frame(&g, k, &cf) != 0) {
-            fprintf(stderr, "airbrake pedal: message %s cannot be encoded\n", g.msg->name);
-            rc = 2;
-            break;
-        }
-        f.frame.can_id = cf.can_id;
-        f.frame.len = cf.len;
-        memcpy(f.frame.data, cf.data, cf.len);
-        if (canlog_put(w, &f, &le) != 0) {
+    int rc = 0;
+    log_sink sink = {.w = w,
+                     .t0_us = (uint64_t)llround(j->o.t0_s * 1e6),
+                     .period_us = g->period_us,
+                     .ifname = j->o.log_iface,
+                     .err = &le};
+    if (pedal_frames(g, j->n, 0, NULL, NULL, put_log, &sink) < 0) {
+        if (le.text[0]) {
             fprintf(stderr, "airbrake pedal: %s\n", le.text);
-            rc = 2;
+        } else {
+            fprintf(stderr, "airbrake pedal: message %s cannot be encoded\n", g->msg->name);
         }
+        rc = 2;
     }
-    if (w && canlog_finish(w, &le) != 0) {
+    if (canlog_finish(w, &le) != 0) {
         fprintf(stderr, "airbrake pedal: %s\n", le.text);
         rc = 2;
     }
     if (rc == 0) {
         fprintf(stderr, "airbrake pedal: %llu frames of %s (%s.%s) every %.3f ms, onset at %.6f s\n",
-                (unsigned long long)n, g.msg->name, g.msg->name, g.msg->signals[g.value_sig].name, g.period_us / 1000.0,
-                o.t0_s + pd.t_actuation_s);
+                (unsigned long long)j->n, g->msg->name, g->msg->name, g->msg->signals[g->value_sig].name,
+                g->period_us / 1000.0, j->o.t0_s + j->pd.t_actuation_s);
     }
-    dbc_map_free(map);
-    dbc_free(db);
     return rc;
 }
+
+int airbrake_cmd_pedal(int argc, char **argv) { return run(argc, argv, "pedal", to_log); }
 
 static void wait_monotonic(void *ctx, int64_t deadline_ns)
 {
@@ -293,58 +333,39 @@ static void wait_monotonic(void *ctx, int64_t deadline_ns)
     }
 }
 
-int airbrake_cmd_drive(int argc, char **argv)
+/* airbrake drive: the frames sent live, each when its period is due */
+static int to_bus(pedal_job *j)
 {
-    pedal_opts o;
-    int pr = parse_opts(&o, argc, argv, "drive");
-    if (pr) {
-        return pr > 0 ? 0 : 2;
-    }
-    if (!o.iface) {
-        fprintf(stderr, "airbrake drive: --iface IFACE is required (e.g. vcan0)\n");
-        return 2;
-    }
-    static ab_pedal pd;
-    dbc_db *db = NULL;
-    dbc_map *map = NULL;
-    pedal_gen g;
-    uint64_t n = 0;
-    if (setup(&o, "drive", &pd, &db, &map, &g, &n)) {
-        dbc_map_free(map);
-        dbc_free(db);
-        return 2;
-    }
+    const char *iface = j->o.iface;
     struct can_sock_config cfg;
     memset(&cfg, 0, sizeof cfg);
-    cfg.ifname = o.iface;
+    cfg.ifname = iface;
     struct can_transport t;
     memset(&t, 0, sizeof t);
     if (can_transport_socketcan(&t, &cfg) != 0) {
         if (t.sock.err[0]) {
             fprintf(stderr, "airbrake drive: %s\n", t.sock.err);
         } else {
-            fprintf(stderr, "airbrake drive: %s: %s\n", o.iface, strerror(errno));
+            fprintf(stderr, "airbrake drive: %s: %s\n", iface, strerror(errno));
         }
-        dbc_map_free(map);
-        dbc_free(db);
         return 2;
     }
     struct timespec now;
     clock_gettime(CLOCK_MONOTONIC, &now);
     int64_t start = (int64_t)now.tv_sec * 1000000000 + now.tv_nsec + 10000000; /* 10 ms lead */
     unsigned long busy = 0;
-    long sent = pedal_drive(&t, &g, n, start, wait_monotonic, NULL, &busy);
+    long sent = pedal_drive(&t, &j->g, j->n, start, wait_monotonic, NULL, &busy);
     int rc = 0;
     if (sent < 0) {
-        fprintf(stderr, "airbrake drive: %s: %s\n", o.iface, can_transport_error(&t));
+        fprintf(stderr, "airbrake drive: %s: %s\n", iface, can_transport_error(&t));
         rc = 2;
     } else {
         fprintf(stderr,
                 "airbrake drive: %ld of %llu frames of %s sent on %s every %.3f ms (%lu not taken: queue full)\n", sent,
-                (unsigned long long)n, g.msg->name, o.iface, g.period_us / 1000.0, busy);
+                (unsigned long long)j->n, j->g.msg->name, iface, j->g.period_us / 1000.0, busy);
     }
     can_transport_close(&t);
-    dbc_map_free(map);
-    dbc_free(db);
     return rc;
 }
+
+int airbrake_cmd_drive(int argc, char **argv) { return run(argc, argv, "drive", to_bus); }

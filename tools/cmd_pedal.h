@@ -53,4 +53,15 @@ typedef void (*pedal_wait_fn)(void *ctx, int64_t deadline_ns);
 long pedal_drive(struct can_transport *t, const pedal_gen *g, uint64_t n_frames, int64_t start_ns,
                  pedal_wait_fn wait_until, void *ctx, unsigned long *busy);
 
+/* The loop of both: frame k of 0..n_frames-1 is made and handed to
+ * put(put_ctx, k, frame) — after wait_until(wait_ctx, start_ns + k * period)
+ * when wait_until is not NULL. put returns 1 (taken), 0 (not taken) or -1
+ * (error: the loop stops). Returns the frames taken, or -1 (put's error, or
+ * a frame that cannot be encoded). No allocation of its own: pedal_drive is
+ * this loop with a put that sends on the transport; `airbrake pedal` puts
+ * into a log. */
+typedef int (*pedal_put_fn)(void *ctx, uint64_t k, const struct can_frame *f);
+long pedal_frames(const pedal_gen *g, uint64_t n_frames, int64_t start_ns, pedal_wait_fn wait_until, void *wait_ctx,
+                  pedal_put_fn put, void *put_ctx);
+
 #endif

@@ -42,8 +42,7 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
     cli_opt model[CLI_MODEL_MAX + 1];
     cli_model_table(&o->m, CLI_M_VEHICLE | CLI_M_MODE | CLI_M_SET | CLI_M_EFFECT, NULL, model);
     const cli_opt node[] = {
-        CLI_OPT_STR("--dbc", "FILE", &o->dbc, "CAN database [dbc/airbrake.dbc, built in]"),
-        CLI_OPT_STR("--map", "FILE", &o->map, "map of DBC signals to model quantities [dbc/airbrake.map, built in]"),
+        CLI_OPT_DBC_MAP(&o->dbc, &o->map),
         CLI_OPT_INT("--period-us", "N", 50, 100000, &u->period_us, "cycle period [1000]"),
         CLI_OPT_NUM("--input-timeout-ms", "N", 1, 60000, &u->input_timeout_ms,
                     "pedal input timeout [3 cycle times of each pedal message]"),

@@ -59,15 +59,18 @@ int airbrake_cmd_stop(int argc, char **argv)
         kmh = fail >= 0 ? 40.0 : 60.0; /* R13 Annex 4 2.1.1 / 2.2.4, category N3 */
     if (cli_model_load(&o, "stop")) return 2;
     char err[1024];
-    stop_opts so = {.par = &o.par, .mode = o.mode, .fx = o.fx, .nfx = o.nfx, .v0_m_s = kmh / 3.6,
-                    .dt_s = o.dt_s, .t_max_s = 120.0};
+    stop_opts so = {
+        .par = &o.par, .mode = o.mode, .fx = o.fx, .nfx = o.nfx, .v0_m_s = kmh / 3.6, .dt_s = o.dt_s, .t_max_s = 120.0};
     static abs_ref ecu;
     if (abs) {
         abs_ref_init(&ecu);
         so.client = abs_client;
         so.client_ctx = &ecu;
     }
-    if (ab_dyn_load(o.vehicle, &so.dyn, err, sizeof err)) { fprintf(stderr, "airbrake stop: %s\n", err); return 2; }
+    if (ab_dyn_load(o.vehicle, &so.dyn, err, sizeof err)) {
+        fprintf(stderr, "airbrake stop: %s\n", err);
+        return 2;
+    }
     /* --surface's choices are the ab_surface values in their order, then split */
     _Static_assert(AB_SURF_DRY == 0 && AB_SURF_WET == 1 && AB_SURF_SNOW == 2 && AB_SURF_ICE == 3 && AB_N_SURFACES == 4,
                    "--surface choices follow ab_surface");

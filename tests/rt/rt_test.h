@@ -1,5 +1,7 @@
 /* Helpers shared by the rt tests: the default database, pedal frames as the
- * bench sends them, decoding of the node's frames. Header-only. */
+ * bench sends them, decoding of the node's frames, the fixtures (group
+ * setup, the node on a socketpair transport, a pedal log). Header-only;
+ * include it after cmocka.h. */
 #ifndef AIRBRAKE_TESTS_RT_TEST_H
 #define AIRBRAKE_TESTS_RT_TEST_H
 
@@ -9,6 +11,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "canlog.h"
 #include "rt.h"
 #include "vehicle.h"
 
@@ -140,6 +143,91 @@ static inline void t_params(ab_params *p)
     char err[256];
     if (ab_vehicle_load(AB_DEFAULT_VEHICLE, p, err, sizeof err) != 0)
         abort();
+}
+
+/* ---- fixtures ------------------------------------------------------------------ */
+
+/* The usual group setup: the default DBC and map (t_load), the default
+ * vehicle into *par. 0 (cmocka: set up). */
+static inline int t_setup(ab_params *par)
+{
+    t_load(NULL, 0);
+    t_params(par);
+    return 0;
+}
+
+/* The usual group teardown (a cmocka group teardown). */
+static inline int t_teardown(void **state)
+{
+    (void)state;
+    t_unload();
+    return 0;
+}
+
+/* Defines the usual cmocka group setup and teardown, `setup` and `teardown`,
+ * on the test's own ab_params `par`. */
+#define T_GROUP_FIXTURE(par)                                                                                           \
+    static int setup(void **state)                                                                                     \
+    {                                                                                                                  \
+        (void)state;                                                                                                   \
+        return t_setup(&(par));                                                                                        \
+    }                                                                                                                  \
+    static int teardown(void **state) { return t_teardown(state); }
+
+/* The pair fixture: the node under test on loop_end of a socketpair test
+ * transport (can/transport.h), the test playing the bench on bench_end; the
+ * node on a virtual clock from t0_ns (the test calls rt_node_cycle). */
+static inline void t_pair_start(rt_node *n, const rt_config *cfg, const ab_params *par, struct can_transport *loop_end,
+                                struct can_transport *bench_end, int64_t t0_ns)
+{
+    assert_int_equal(can_transport_pair(loop_end, bench_end, 0, false), 0);
+    t_node_init(n, cfg, par);
+    rt_node_set_t0(n, t0_ns);
+}
+
+static inline void t_pair_stop(rt_node *n, struct can_transport *loop_end, struct can_transport *bench_end)
+{
+    rt_node_free(n);
+    can_transport_close(loop_end);
+    can_transport_close(bench_end);
+}
+
+/* The bench sends one frame; the transport must take it. */
+static inline void t_send(struct can_transport *bench_end, struct can_frame f)
+{
+    assert_int_equal(can_transport_send(bench_end, &f), 1);
+}
+
+/* A pedal log for the replays: n HIL_PedalCmd frames (t_pedal; travel(i) %,
+ * force 5 N per %, counter i), one every 10 ms from 1700000000 s + us_offset,
+ * as a candump log into a new temporary file (`path`: a mkstemp template,
+ * filled in). `tweak`, if not NULL, may change frame i before it is written,
+ * and write frames of its own before it. 0, or -1. */
+static inline int t_pedal_log(char *path, int n, double (*travel)(double t_s), uint32_t us_offset,
+                              void (*tweak)(FILE *f, int i, canlog_frame *lf))
+{
+    int fd = mkstemp(path);
+    if (fd < 0)
+        return -1;
+    FILE *f = fdopen(fd, "w");
+    if (f == NULL)
+        return -1;
+    canlog_frame lf;
+    memset(&lf, 0, sizeof lf);
+    strcpy(lf.ifname, "vcan0");
+    for (int i = 0; i < n; i++) {
+        double tr = travel(i * 0.01);
+        struct can_frame c = t_pedal(tr, tr * 5.0, (unsigned)i);
+        lf.ts_sec = 1700000000 + (uint64_t)(i / 100);
+        lf.ts_usec = (uint32_t)((i % 100) * 10000) + us_offset;
+        lf.frame.can_id = c.can_id;
+        lf.frame.len = c.len;
+        memcpy(lf.frame.data, c.data, 8);
+        if (tweak)
+            tweak(f, i, &lf);
+        canlog_write(f, &lf);
+    }
+    return fclose(f) == 0 ? 0 : -1;
 }
 
 #endif

@@ -20,48 +20,21 @@ static rt_node node;
 static struct can_transport loop_end, bench_end;
 static ab_params par;
 
-static int setup(void **state)
-{
-    (void)state;
-    t_load(NULL, 0);
-    t_params(&par);
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    t_unload();
-    return 0;
-}
+T_GROUP_FIXTURE(par)
 
 static void start(const rt_config *cfg_in)
 {
-    char err[256];
-    assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
     /* The pair stamps frames with the wall clock, which this virtual clock
      * does not follow: no rate monitor here (test_rt_monitor.c tests it with
      * timestamps of its own). */
-    rt_config cfg_v = *cfg_in;
-    cfg_v.rate_min_pct = 0;
-    const rt_config *cfg = &cfg_v;
-    int rc = rt_node_init(&node, cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err);
-    if (rc != 0)
-        fail_msg("%s", err);
-    rt_node_set_t0(&node, T0);
+    rt_config cfg = *cfg_in;
+    cfg.rate_min_pct = 0;
+    t_pair_start(&node, &cfg, &par, &loop_end, &bench_end, T0);
 }
 
-static void stop(void)
-{
-    rt_node_free(&node);
-    can_transport_close(&loop_end);
-    can_transport_close(&bench_end);
-}
+static void stop(void) { t_pair_stop(&node, &loop_end, &bench_end); }
 
-static void bench_send(struct can_frame f)
-{
-    assert_int_equal(can_transport_send(&bench_end, &f), 1);
-}
+static void bench_send(struct can_frame f) { t_send(&bench_end, f); }
 
 typedef struct seen {
     int n, pressures1, pressures2, strokes, status, b, air1;

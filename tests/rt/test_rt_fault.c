@@ -21,39 +21,19 @@ static rt_scenario scn;
 static char in_path[] = "/tmp/test_rt_fault_in_XXXXXX";
 
 /* 4 s of pedal every 10 ms: 80 % from 0.2 s, released at 2.5 s */
+static double travel_of(double t) { return t >= 0.2 && t < 2.5 ? 80.0 : 0.0; }
+
 static int setup(void **state)
 {
     (void)state;
-    t_load(NULL, 0);
-    t_params(&par);
-    int fd = mkstemp(in_path);
-    if (fd < 0)
-        return -1;
-    FILE *f = fdopen(fd, "w");
-    canlog_frame lf;
-    memset(&lf, 0, sizeof lf);
-    strcpy(lf.ifname, "vcan0");
-    for (int i = 0; i < 400; i++) {
-        double t = i * 0.01;
-        double travel = t >= 0.2 && t < 2.5 ? 80.0 : 0.0;
-        struct can_frame c = t_pedal(travel, travel * 5.0, (unsigned)i);
-        lf.ts_sec = 1700000000 + (uint64_t)(i / 100);
-        lf.ts_usec = (uint32_t)((i % 100) * 10000);
-        lf.frame.can_id = c.can_id;
-        lf.frame.len = c.len;
-        memcpy(lf.frame.data, c.data, 8);
-        canlog_write(f, &lf);
-    }
-    fclose(f);
-    return 0;
+    t_setup(&par);
+    return t_pedal_log(in_path, 400, travel_of, 0, NULL);
 }
 
 static int teardown(void **state)
 {
-    (void)state;
     unlink(in_path);
-    t_unload();
-    return 0;
+    return t_teardown(state);
 }
 
 static void parse_ok(const char *text)

@@ -58,20 +58,7 @@ static rt_node node;
 static ab_params par;
 static int64_t k_now;
 
-static int setup(void **state)
-{
-    (void)state;
-    t_load(NULL, 0);
-    t_params(&par);
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    t_unload();
-    return 0;
-}
+T_GROUP_FIXTURE(par)
 
 static void start(const rt_config *cfg)
 {

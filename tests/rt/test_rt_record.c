@@ -28,20 +28,7 @@
 
 static ab_params par;
 
-static int setup(void **state)
-{
-    (void)state;
-    t_load(NULL, 0);
-    t_params(&par);
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    t_unload();
-    return 0;
-}
+T_GROUP_FIXTURE(par)
 
 static void child(struct can_transport *loop_end, const char *path)
 {

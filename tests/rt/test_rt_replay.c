@@ -16,47 +16,31 @@ static rt_node node;
 static ab_params par;
 static char in_path[] = "/tmp/test_rt_replay_in_XXXXXX";
 
+/* 2 s of pedal every 10 ms: ramp to 80 % over 0.3 s, hold, release at 1.2 s;
+ * with some noise a bench log has: an unknown ID, a bad checksum */
+static double travel_of(double t) { return t < 0.2 ? 0 : t < 0.5 ? (t - 0.2) / 0.3 * 80.0 : t < 1.2 ? 80.0 : 0.0; }
+
+static void noise(FILE *f, int i, canlog_frame *lf)
+{
+    if (i == 77)
+        lf->frame.data[7] ^= 1;
+    if (i == 50) { /* frame 50, then a copy with an ID the DBC does not know */
+        canlog_write(f, lf);
+        lf->frame.can_id = 0x321;
+    }
+}
+
 static int setup(void **state)
 {
     (void)state;
-    t_load(NULL, 0);
-    t_params(&par);
-    int fd = mkstemp(in_path);
-    if (fd < 0)
-        return -1;
-    FILE *f = fdopen(fd, "w");
-    /* 2 s of pedal every 10 ms: ramp to 80 % over 0.3 s, hold, release at 1.2 s;
-     * with some noise a bench log has: an unknown ID, a bad checksum */
-    canlog_frame lf;
-    memset(&lf, 0, sizeof lf);
-    strcpy(lf.ifname, "vcan0");
-    for (int i = 0; i < 200; i++) {
-        double t = i * 0.01;
-        double travel = t < 0.2 ? 0 : t < 0.5 ? (t - 0.2) / 0.3 * 80.0 : t < 1.2 ? 80.0 : 0.0;
-        struct can_frame c = t_pedal(travel, travel * 5.0, (unsigned)i);
-        if (i == 77)
-            c.data[7] ^= 1;
-        lf.ts_sec = 1700000000 + (uint64_t)(i / 100);
-        lf.ts_usec = (uint32_t)((i % 100) * 10000 + 123);
-        lf.frame.can_id = c.can_id;
-        lf.frame.len = c.len;
-        memcpy(lf.frame.data, c.data, 8);
-        canlog_write(f, &lf);
-        if (i == 50) {
-            lf.frame.can_id = 0x321;
-            canlog_write(f, &lf);
-        }
-    }
-    fclose(f);
-    return 0;
+    t_setup(&par);
+    return t_pedal_log(in_path, 200, travel_of, 123, noise);
 }
 
 static int teardown(void **state)
 {
-    (void)state;
     unlink(in_path);
-    t_unload();
-    return 0;
+    return t_teardown(state);
 }
 
 static char *slurp(const char *path, size_t *len)

@@ -36,35 +36,21 @@ static int setup(void **state)
     return 0;
 }
 
-static int teardown(void **state)
-{
-    (void)state;
-    t_unload();
-    return 0;
-}
+static int teardown(void **state) { return t_teardown(state); }
 
 static void start(double kmh, uint32_t xbr_timeout_ms)
 {
-    char err[256];
-    assert_int_equal(can_transport_pair(&loop_end, &bench_end, 0, false), 0);
     rt_config cfg;
     rt_config_defaults(&cfg);
     cfg.dyn = &dyn;
     cfg.speed_m_s = kmh / 3.6;
     cfg.xbr_timeout_us = xbr_timeout_ms * 1000u;
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0)
-        fail_msg("%s", err);
-    rt_node_set_t0(&node, T0);
+    t_pair_start(&node, &cfg, &par, &loop_end, &bench_end, T0);
 }
 
-static void stop(void)
-{
-    rt_node_free(&node);
-    can_transport_close(&loop_end);
-    can_transport_close(&bench_end);
-}
+static void stop(void) { t_pair_stop(&node, &loop_end, &bench_end); }
 
-static void bench_send(struct can_frame f) { assert_int_equal(can_transport_send(&bench_end, &f), 1); }
+static void bench_send(struct can_frame f) { t_send(&bench_end, f); }
 
 static struct can_frame xbr_frame(double demand, unsigned mode, unsigned counter, bool bad_checksum)
 {

@@ -317,19 +317,6 @@ static int parse_target_param(problem *P, const char *spec, int *veh, const ab_p
     return 0;
 }
 
-static void print_usage(void)
-{
-    fprintf(stderr,
-            "usage: airbrake fit --targets FILE [options]\n"
-            "  --targets FILE        measured single numbers (vehicles/thesis_tests.csv)\n"
-            "  --free [VEH:]SEC.KEY=MIN..MAX  fit this parameter (units allowed), shared by every vehicle\n"
-            "                        or one vehicle's; VEH:pedal.time = the test's pedal ramp time [0.2 s],\n"
-            "                        VEH:pedal.delay = when the ramp starts after the test's time 0 [0 s]\n"
-            "  --set [VEH:]SEC.KEY=VALUE      hold a parameter at a value\n"
-            "  --mode physical|thesis   [physical]\n"
-            "  --maxeval N           simulations of the fit [300]\n");
-}
-
 static int parse_value(problem *P, const ab_param_def *d, const char *text, double *v)
 {
     char e2[256];
@@ -346,38 +333,13 @@ bad:
     return -1;
 }
 
-int ab_calib_cmd(int argc, char **argv)
+int ab_calib_run(const ab_calib_opts *o)
 {
     static problem P;
     memset(&P, 0, sizeof P);
-    P.mode = AB_MODE_PHYSICAL;
-    const char *tfile = NULL, *frees[AB_CALIB_MAX_FREE], *sets[32];
-    int nfr = 0, nset = 0, maxeval = 300;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "fit") == 0 && i == 1) continue;
-        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) { print_usage(); return 0; }
-        if (!v) { fprintf(stderr, "airbrake fit: %s needs a value\n", a); print_usage(); return 2; }
-        if (strcmp(a, "--targets") == 0) tfile = v;
-        else if (strcmp(a, "--free") == 0) {
-            if (nfr >= AB_CALIB_MAX_FREE) { fprintf(stderr, "airbrake fit: more than %d --free\n", AB_CALIB_MAX_FREE); return 2; }
-            frees[nfr++] = v;
-        } else if (strcmp(a, "--set") == 0) {
-            if (nset >= 32) { fprintf(stderr, "airbrake fit: more than 32 --set\n"); return 2; }
-            sets[nset++] = v;
-        } else if (strcmp(a, "--mode") == 0) {
-            if (ab_mode_parse(v, &P.mode)) { fprintf(stderr, "airbrake fit: --mode %s (valid: physical, thesis)\n", v); return 2; }
-        } else if (strcmp(a, "--maxeval") == 0) {
-            maxeval = atoi(v);
-            if (maxeval < 1 || maxeval > 100000) { fprintf(stderr, "airbrake fit: --maxeval %s (valid: 1 .. 100000)\n", v); return 2; }
-        } else {
-            fprintf(stderr, "airbrake fit: unknown option %s\n", a);
-            print_usage();
-            return 2;
-        }
-        i++;
-    }
+    P.mode = o->mode;
+    const char *tfile = o->targets, *const *frees = o->frees, *const *sets = o->sets;
+    int nfr = o->nfree, nset = o->nset, maxeval = o->maxeval;
     if (!tfile) { fprintf(stderr, "airbrake fit: --targets FILE is required\n"); return 2; }
     char err[512];
     P.nt = ab_targets_load(tfile, P.t, AB_CALIB_MAX_TARGETS, err, sizeof err);

@@ -55,7 +55,20 @@ int ab_targets_load(const char *path, ab_target *t, int max, char *err, size_t e
 int ab_calib_eval(const ab_params *p, ab_mode mode, double pedal_delay_s, double pedal_time_s, double *value, char *err,
                   size_t errlen);
 
-/* airbrake fit --targets ...: the CLI. */
-int ab_calib_cmd(int argc, char **argv);
+/* What `airbrake fit --targets` was given (its options: tools/cmd_diag.c). */
+#define AB_CALIB_MAX_SETS 32
+typedef struct ab_calib_opts {
+    const char *targets;                  /* the targets CSV */
+    const char *frees[AB_CALIB_MAX_FREE]; /* [VEH:]SEC.KEY=MIN..MAX */
+    int nfree;
+    const char *sets[AB_CALIB_MAX_SETS]; /* [VEH:]SEC.KEY=VALUE */
+    int nset;
+    ab_mode mode;
+    int maxeval; /* simulations of the fit */
+} ab_calib_opts;
+
+/* airbrake fit --targets: loads, fits and prints; the exit status (0, or 2
+ * with the error printed as "airbrake fit: ..."). */
+int ab_calib_run(const ab_calib_opts *o);
 
 #endif

@@ -926,10 +926,63 @@ static int fit_target(diag_opts *o, const char *name, diag_target *tg)
     return 0;
 }
 
+static int free_fn(void *t, const char *v, char *err, size_t errlen)
+{
+    ab_calib_opts *c = t;
+    if (c->nfree >= AB_CALIB_MAX_FREE) {
+        snprintf(err, errlen, "more than %d --free", AB_CALIB_MAX_FREE);
+        return -1;
+    }
+    c->frees[c->nfree++] = v;
+    return 0;
+}
+
+static int calib_set_fn(void *t, const char *v, char *err, size_t errlen)
+{
+    ab_calib_opts *c = t;
+    if (c->nset >= AB_CALIB_MAX_SETS) {
+        snprintf(err, errlen, "more than %d --set", AB_CALIB_MAX_SETS);
+        return -1;
+    }
+    c->sets[c->nset++] = v;
+    return 0;
+}
+
+/* airbrake fit --targets FILE: several parameters against measured single numbers (calib.h). */
+static int fit_targets(int argc, char **argv)
+{
+    ab_calib_opts c = {.mode = AB_MODE_PHYSICAL, .maxeval = 300};
+    int mode = 0;
+    double maxeval = 300;
+    const cli_opt opts[] = {
+        CLI_OPT_STR("--targets", "FILE", &c.targets, "measured single numbers (vehicles/thesis_tests.csv) [required]"),
+        CLI_OPT_FN("--free", "[VEH:]SEC.KEY=MIN..MAX", free_fn, &c,
+                   "fit this parameter (units allowed), shared by every vehicle\n"
+                   "or one vehicle's; VEH:pedal.time = the test's pedal ramp time [0.2 s],\n"
+                   "VEH:pedal.delay = when the ramp starts after the test's time 0 [0 s]"),
+        CLI_OPT_FN("--set", "[VEH:]SEC.KEY=VALUE", calib_set_fn, &c, "hold a parameter at a value"),
+        CLI_OPT_CHOICE("--mode", "physical|thesis", &mode, "[physical]"),
+        CLI_OPT_INT("--maxeval", "N", 1, 100000, &maxeval, "simulations of the fit [300]"),
+        CLI_OPT_END,
+    };
+    const cli_opt *tabs[] = {opts, NULL};
+    int pr = cli_parse("fit", "usage: airbrake fit --targets FILE [options]\n", tabs, argc, argv, 1);
+    if (pr)
+        return pr > 0 ? 0 : 2;
+    if (!c.targets) {
+        fprintf(stderr, "airbrake fit: --targets FILE is required\n");
+        return 2;
+    }
+    c.mode = mode == 0 ? AB_MODE_PHYSICAL : AB_MODE_THESIS;
+    c.maxeval = (int)maxeval;
+    return ab_calib_run(&c);
+}
+
 int airbrake_cmd_fit(int argc, char **argv)
 {
     for (int i = 1; i < argc; i++)
-        if (strcmp(argv[i], "--targets") == 0) return ab_calib_cmd(argc, argv);   /* calib.h */
+        if (strcmp(argv[i], "--targets") == 0)
+            return fit_targets(argc, argv);
     diag_opts o;
     int pr = parse(&o, argc, argv, "fit");
     if (pr)

@@ -260,8 +260,9 @@ static void test_sweep(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law), cmocka_unit_test(test_pipe_flow_table), cmocka_unit_test(test_deterministic),
-        cmocka_unit_test(test_no_chatter), cmocka_unit_test(test_sweep),
+        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law),
+        cmocka_unit_test(test_pipe_flow_table),  cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_no_chatter),       cmocka_unit_test(test_sweep),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

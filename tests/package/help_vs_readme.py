@@ -67,7 +67,7 @@ def main():
         # dbc: the options are those of `dbc decode FILE LOG` (and show's --strict, a flag)
         pre = ["decode", "x.dbc", "x.log"] if cmd == "dbc" else []
         for opt, val in re.findall(r"^  (--[a-z][a-z0-9-]*)(?: (\S+))?(?:\s{2,}|\n|$)", p.stdout, re.M):
-            if not val or (cmd == "fit" and opt == "--targets"):   # flags run the job; --targets: calib's own
+            if not val:   # flags run the job
                 continue
             refused += 1
             r = subprocess.run([airbrake, cmd] + pre + [opt], capture_output=True, text=True)

@@ -37,6 +37,17 @@ check bad-mode 2 "--mode 'fancy'" -- "$ab" response --mode fancy
 check bad-dt 2 "--dt '0'" -- "$ab" response --dt 0
 check bad-option 2 "unknown option '--frobnicate'" -- "$ab" response --frobnicate
 check bad-command 2 "unknown command 'fly'" -- "$ab" fly
+# the one option parser (tools/cli.h): which option, what was given, what is valid
+check needs-value 2 "airbrake stop: --speed needs a value \(KMH\)" -- "$ab" stop --speed
+check bad-integer 2 "airbrake hil: --prio '2\.5': expected a number in 0 \.\. 99 \(an integer\)" -- "$ab" hil --iface vcan0 --prio 2.5
+check bad-choice 2 "airbrake replay: --failsafe 'keep' \(valid: release, hold\)" -- "$ab" replay --in x.log --out y.log --failsafe keep
+check not-this-command 2 "airbrake sim: unknown option '--json'" -- "$ab" sim --json --out -
+check stray-argument 2 "airbrake response: unexpected argument 'thesis'" -- "$ab" response thesis
+check thesis-dt-strict 2 "airbrake thesis: --dt '1e-3x'" -- "$ab" thesis --dt 1e-3x
+targets="$(dirname "$0")/../../vehicles/thesis_tests.csv"
+check fit-targets 0 'fitted fbv\.inlet_area += 1\.[0-9]+e-05 m2' -- "$ab" fit --targets "$targets" --maxeval 5 --free fbv.inlet_area=5mm2..80mm2
+check fit-targets-bad 2 "airbrake fit: --maxeval '0': expected a number in 1 \.\. 100000 \(an integer\)" -- "$ab" fit --targets "$targets" --maxeval 0
+check fit-targets-help 0 'free \[VEH:\]SEC\.KEY=MIN\.\.MAX' -- "$ab" fit --targets "$targets" --help
 printf '[vehicle]\nbase = serial\nname = t\n[relay]\nthreshold = 6.5 bra\n' > "$tmp/v.ini"
 check bad-file 2 "v.ini:5: relay.threshold: unit 'bra' is not a unit of pressure" -- "$ab" response --vehicle "$tmp/v.ini"
 check synth 0 'pre-trigger 0\.[0-9]+ s' -- "$ab" synth --effect line_volume:circuit=front,volume=0.5L --seed 4 --out "$tmp/m.csv"

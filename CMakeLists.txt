@@ -68,7 +68,8 @@ if(BUILD_TESTING)
   set_tests_properties(package_deb PROPERTIES LABELS no-sanitize)
 endif()
 if(BUILD_TESTING)
-  # the README's synopsis lines name only options the subcommands' --help shows
+  # the README's synopsis lines name only options the subcommands' --help shows,
+  # and every option a --help shows is one the parser takes
   add_test(NAME help_vs_readme COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/package/help_vs_readme.py
-           $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR}/README.md)
+           $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR}/README.md $<$<BOOL:${AIRBRAKE_SANITIZE}>:sanitized>)
 endif()

@@ -14,7 +14,9 @@ so is what it accepts: every option the help shows with a value
 (`  --dt S   ...`) is given without one, and must be refused as needing a
 value, not as unknown.
 
-Usage: help_vs_readme.py AIRBRAKE README.md
+Usage: help_vs_readme.py AIRBRAKE README.md [sanitized]
+("sanitized": the ASan build, ~10x slower to start: the per-option check
+only for the first value option of each subcommand.)
 """
 import re
 import subprocess
@@ -23,6 +25,7 @@ import sys
 
 def main():
     airbrake, readme = sys.argv[1], sys.argv[2]
+    sanitized = len(sys.argv) > 3 and sys.argv[3] == "sanitized"
     text = open(readme).read()
     blocks = re.findall(r"```sh\n(.*?)```", text, re.S)
     lines = []
@@ -66,9 +69,11 @@ def main():
         p = subprocess.run([airbrake, cmd, "--help"], capture_output=True, text=True)
         # dbc: the options are those of `dbc decode FILE LOG` (and show's --strict, a flag)
         pre = ["decode", "x.dbc", "x.log"] if cmd == "dbc" else []
+        refused_here = False
         for opt, val in re.findall(r"^  (--[a-z][a-z0-9-]*)(?: (\S+))?(?:\s{2,}|\n|$)", p.stdout, re.M):
-            if not val:   # flags run the job
+            if not val or (sanitized and refused_here):   # flags run the job
                 continue
+            refused_here = True
             refused += 1
             r = subprocess.run([airbrake, cmd] + pre + [opt], capture_output=True, text=True)
             if r.returncode != 2 or "%s needs a value" % opt not in r.stderr:

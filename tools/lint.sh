@@ -13,7 +13,7 @@ printf '%s\n' "${srcs[@]}" | xargs -P"$(nproc)" -n 6 clang-tidy -p build --quiet
 echo "lint: cppcheck"
 cppcheck --quiet -j"$(nproc)" --error-exitcode=1 --enable=warning,portability,performance \
   --inline-suppr --suppress=missingIncludeSystem --std=c11 \
-  -I model -I dbc -I can -I rt -I diag -I tools "${srcs[@]}"
+  -I model -I dbc -I can -I rt -I diag -I tools -I bench "${srcs[@]}"
 # clang-format (.clang-format) on the lines this branch changed since it left
 # main, not on the whole tree: the tree predates the formatter.
 base=$(git merge-base HEAD main 2>/dev/null || git merge-base HEAD origin/main 2>/dev/null || true)

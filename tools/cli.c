@@ -222,6 +222,16 @@ int cli_log_format(void *target, const char *v, char *err, size_t errlen)
     return 0;
 }
 
+int cli_append(const char **list, int *n, int max, const char *value, const char *opt, char *err, size_t errlen)
+{
+    if (*n >= max) {
+        snprintf(err, errlen, "more than %d %s", max, opt);
+        return -1;
+    }
+    list[(*n)++] = value;
+    return 0;
+}
+
 /* ---- the model options ----------------------------------------------------------- */
 
 void cli_model_defaults(cli_model_opts *o)
@@ -252,13 +262,8 @@ static int mode_both_fn(void *t, const char *v, char *err, size_t errlen) { retu
 
 static int set_fn(void *t, const char *v, char *err, size_t errlen)
 {
-    cli_model_opts *o = t;
-    if (o->nsets >= CLI_MAX_SETS) {
-        snprintf(err, errlen, "more than %d --set", CLI_MAX_SETS);
-        return -1;
-    }
-    o->sets[o->nsets++] = v; /* applied by cli_model_load, after the vehicle is loaded */
-    return 0;
+    cli_model_opts *o = t; /* applied by cli_model_load, after the vehicle is loaded */
+    return cli_append(o->sets, &o->nsets, CLI_MAX_SETS, v, "--set", err, errlen);
 }
 
 static int effect_fn(void *t, const char *v, char *err, size_t errlen)

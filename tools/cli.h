@@ -106,6 +106,10 @@ void cli_help(FILE *f, const char *usage, const cli_opt *const *tabs);
  * "airbrake CMD: OPT 'S': expected a number in LO .. HI" and returns -1 if not. */
 int cli_number(const char *cmd, const char *opt, const char *s, double lo, double hi, double *v);
 
+/* For a repeatable option's CLI_FN: appends value to list[*n] (at most max
+ * entries); 0, or -1 with "more than MAX OPT" in err. */
+int cli_append(const char **list, int *n, int max, const char *value, const char *opt, char *err, size_t errlen);
+
 /* A CLI_FN for --format: a CAN log format name (can/canlog.h canlog_fmt_parse)
  * into *(canlog_fmt *)target. */
 int cli_log_format(void *target, const char *value, char *err, size_t errlen);

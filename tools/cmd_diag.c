@@ -37,12 +37,7 @@ static int pressure_fn(void *t, const char *v, char *err, size_t errlen)
 static int param_fn(void *t, const char *v, char *err, size_t errlen)
 {
     diag_opts *o = t;
-    if (o->nparams >= (int)(sizeof o->params / sizeof o->params[0])) {
-        snprintf(err, errlen, "more than %d --param", (int)(sizeof o->params / sizeof o->params[0]));
-        return -1;
-    }
-    o->params[o->nparams++] = v;
-    return 0;
+    return cli_append(o->params, &o->nparams, (int)(sizeof o->params / sizeof o->params[0]), v, "--param", err, errlen);
 }
 
 static int channels_fn(void *t, const char *v, char *err, size_t errlen)
@@ -929,23 +924,13 @@ static int fit_target(diag_opts *o, const char *name, diag_target *tg)
 static int free_fn(void *t, const char *v, char *err, size_t errlen)
 {
     ab_calib_opts *c = t;
-    if (c->nfree >= AB_CALIB_MAX_FREE) {
-        snprintf(err, errlen, "more than %d --free", AB_CALIB_MAX_FREE);
-        return -1;
-    }
-    c->frees[c->nfree++] = v;
-    return 0;
+    return cli_append(c->frees, &c->nfree, AB_CALIB_MAX_FREE, v, "--free", err, errlen);
 }
 
 static int calib_set_fn(void *t, const char *v, char *err, size_t errlen)
 {
     ab_calib_opts *c = t;
-    if (c->nset >= AB_CALIB_MAX_SETS) {
-        snprintf(err, errlen, "more than %d --set", AB_CALIB_MAX_SETS);
-        return -1;
-    }
-    c->sets[c->nset++] = v;
-    return 0;
+    return cli_append(c->sets, &c->nset, AB_CALIB_MAX_SETS, v, "--set", err, errlen);
 }
 
 /* airbrake fit --targets FILE: several parameters against measured single numbers (calib.h). */

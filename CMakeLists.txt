@@ -1,7 +1,8 @@
 # airbrake: real-time HIL emulator of a heavy-vehicle air brake system.
 # Layers: model/ (physics), dbc/ (signals), can/ (frames), rt/ (1 kHz loop),
 # diag/ (the model against measurements),
-# tools/ (the `airbrake` CLI), perf/ (micro-benchmarks), tests/ (cmocka, run by ctest).
+# tools/ (the `airbrake` CLI), bench/ (the HIL test stand and its test peers),
+# perf/ (micro-benchmarks), tests/ (cmocka, run by ctest).
 cmake_minimum_required(VERSION 3.18)
 project(airbrake VERSION 0.1.0 LANGUAGES C)
 
@@ -29,6 +30,7 @@ add_subdirectory(dbc)
 add_subdirectory(can)
 add_subdirectory(rt)
 add_subdirectory(diag)
+add_subdirectory(bench)
 add_subdirectory(tools)
 add_subdirectory(perf)
 if(BUILD_TESTING)
@@ -66,7 +68,8 @@ if(BUILD_TESTING)
   set_tests_properties(package_deb PROPERTIES LABELS no-sanitize)
 endif()
 if(BUILD_TESTING)
-  # the README's synopsis lines name only options the subcommands' --help shows
+  # the README's synopsis lines name only options the subcommands' --help shows,
+  # and every option a --help shows is one the parser takes
   add_test(NAME help_vs_readme COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/package/help_vs_readme.py
-           $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR}/README.md)
+           $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR}/README.md $<$<BOOL:${AIRBRAKE_SANITIZE}>:sanitized>)
 endif()

@@ -1030,7 +1030,13 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
      * reading by itself (effect.h): scored on S's readings, no simulation */
     int pointwise = !c->vp && ab_effect_kind_of(c->fx.def) == AB_KIND_MEASURE && c->fx.def->n_states == 0 &&
                     c->fx.def->n_mem == 0 && !c->fx.def->step;
-    if (T && e && have_yh) {
+    if (!T || !e || !have_yh) {
+        free(T);
+        free(e);
+        if (have_yh) yh_free(yh);
+        return;
+    }
+    {
         *T = *S;
         double pts[DIAG_COARSE_MAX] = {0.0, 0.25, 0.75}, uc = 0;
         int np = 3;
@@ -1102,7 +1108,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                 }
             }
     }
-    if (T && !isnan(best_u)) {
+    if (!isnan(best_u)) {
         for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
         set_sync(T);
         T->res = best;

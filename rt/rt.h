@@ -232,6 +232,7 @@
 #include "canlog.h"
 #include "dbc.h"
 #include "dbc_map.h"
+#include "effect.h"
 #include "model.h"
 #include "outputs.h"
 #include "rt_vehicle.h"
@@ -270,6 +271,12 @@ enum {
     RT_IN_ABS_FR,
     RT_IN_ABS_RL,
     RT_IN_ABS_RR,
+    /* the runtime fault command (see "Fault command") */
+    RT_IN_FAULT_ID,
+    RT_IN_FAULT_TARGET,
+    RT_IN_FAULT_ENABLE,
+    RT_IN_FAULT_VALUE,
+    RT_IN_FAULT_RAMP,
     RT_IN_COUNT
 };
 /* The outputs: every line of model/outputs.h (RT_OUT_P_22 = AB_OUT_P_22, ...),
@@ -415,6 +422,63 @@ extern const char rt_default_map_text[];
  * registers (burst, fbv_inlet_stuck, relay_inlet_stuck, compressor_fail)
  * are not fitting candidates: diagnose never sees them.
  */
+/* ---- Fault command (HIL_FaultCmd -> HIL_FaultStatus) -----------------------------
+ *
+ * The input message that binds fault_id (dbc/airbrake.map: HIL_FaultCmd) is
+ * not a pedal source: each of its frames is one command.  It goes through
+ * the input monitor as the pedal does (DLC, checksum, range, rolling
+ * counter: a repeated counter value is rejected, a skipped one counted and
+ * the frame used; cfg.bad_frames_failsafe bad frames in a row disqualify the
+ * sender, whose frames are then rejected until a good one qualifies it
+ * again).  A frame that passes is applied in the cycle that read it, before
+ * the model step, through the scenario's fault table (no heap):
+ *   id (fault_id)   target (fault_target)      value (fault_value)
+ *   0 clear all     -                          - (every fault off, scenario's too)
+ *   1 loss          circuit 0 front, 1 rear    -   (effect burst, RT_LOSS_AREA_M2)
+ *   2 leak          circuit                    mm2 (effect leak, its range)
+ *   3 leak_tank     circuit                    mm2 (effect leak_tank, its range)
+ *   4 compressor    0                          delivered fraction 0..1 (physical
+ *                                              mode with a compressor only)
+ *   5 stuck, 6 error, 7 na (sensor CHANNEL)    channel: ab_channel_names order
+ *   8 noise         channel                    kPa standard deviation (>= 0; seed 1)
+ *   9 drift         channel                    kPa/s
+ * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
+ * ramps ids 2, 3, 4, 8, 9 from their present value (neutral when off) to the
+ * value.  These are the faults of the scenario grammar with the same
+ * semantics: a command and a scenario line on the same fault switch the same
+ * entry.  The physical ones need effect instances, made at init at neutral
+ * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS in
+ * all, in the order of the table: loss front, loss rear, leak front, leak
+ * rear, leak_tank front, leak_tank rear, compressor); a command on a fault
+ * without one is refused.  Results: accepted, refused (unknown id, target
+ * or value out of range, no instance), rejected (the input monitor); counted
+ * in stats.cmd_accepted / cmd_refused / cmd_rejected.
+ *   The acknowledgement is cfg.fault_status_msg (default "HIL_FaultStatus"):
+ * sent at its GenMsgCycleTime and in the cycle that handled a command frame
+ * (the next one a cycle time later); signals by the end of their names:
+ * ActiveMask (bit id-1 while a fault of that id is on; bit 15 another
+ * scenario fault), ActiveCount, LastResult (0 none, 1 accepted, 2 refused,
+ * 3 rejected), LastCmdSeq / LastId / LastTarget (of the last frame that
+ * passed the monitor), RefusedCount (refused + rejected, saturating),
+ * AliveCounter, Checksum.
+ */
+enum {
+    RT_CMD_CLEAR_ALL,
+    RT_CMD_LOSS,
+    RT_CMD_LEAK,
+    RT_CMD_LEAK_TANK,
+    RT_CMD_COMPRESSOR,
+    RT_CMD_STUCK,
+    RT_CMD_ERROR,
+    RT_CMD_NA,
+    RT_CMD_NOISE,
+    RT_CMD_DRIFT,
+    RT_CMD_IDS
+};
+enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
+#define RT_CMD_OTHER_BIT 15 /* FaultStatus_ActiveMask: a scenario fault of no command id */
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7) /* the faults a command can switch (the table above) */
+
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
 #define RT_SCN_MAX_FAULTS 32
@@ -469,6 +533,8 @@ typedef struct rt_fault {
     int64_t ramp_t0, ramp_ticks; /* ramp: from tick ramp_t0 over ramp_ticks; 0 = no ramp */
     double held;                 /* stuck: the value frozen, SI */
     bool held_set;
+    bool cmd;                    /* added for the fault command (not in the scenario file) */
+    bool unavailable;            /* cmd: no effect instance was left for it (commands refused) */
 } rt_fault;
 
 typedef enum rt_event_op { RT_EV_SET, RT_EV_RAMP, RT_EV_CLEAR, RT_EV_CLEAR_ALL } rt_event_op;
@@ -489,7 +555,7 @@ typedef struct rt_scenario {
     char file[128];
     int n_events, n_faults;
     rt_event ev[RT_SCN_MAX_EVENTS];
-    rt_fault fault[RT_SCN_MAX_FAULTS];
+    rt_fault fault[RT_SCN_MAX_FAULTS + RT_CMD_MAX_FAULTS]; /* the scenario's, then the command's */
     int next; /* the cycle: next event to apply */
 } rt_scenario;
 
@@ -510,6 +576,7 @@ typedef struct rt_config {
     uint32_t max_catchup_us;     /* most model time a late cycle catches up [RT_DEFAULT_MAX_CATCHUP_US] */
     uint32_t watchdog_periods;   /* a cycle that missed this many periods marks the outputs invalid, 0 = off [0] */
     const char *status_msg;      /* status message name ["HIL_Status"]; "" = none */
+    const char *fault_status_msg;/* fault command acknowledgement ["HIL_FaultStatus"]; "" = none */
     /* input monitor (see "Input monitor" above) */
     uint32_t counter_max_delta;  /* rolling counter steps accepted as good: 1 .. this [1] */
     uint32_t bad_frames_failsafe;/* consecutive bad frames that disqualify a source [3] */
@@ -572,7 +639,8 @@ typedef struct rt_stats {
     uint64_t tp_bad_size;       /* transport: odd-sized datagrams */
     uint64_t tp_kernel_drops;   /* transport: kernel receive-queue drops */
     uint64_t record_pushed, record_written, record_dropped;
-    uint64_t fault_switches; /* scenario events applied (faults switched on, off, ramps started) */
+    uint64_t fault_switches; /* scenario events and fault commands applied (switched on, off, ramps started) */
+    uint64_t cmd_accepted, cmd_refused, cmd_rejected; /* fault command frames (see "Fault command") */
     bool sched_fifo, mem_locked, cpu_pinned;
     bool input_timeout;         /* now */
     bool input_invalid;         /* now: a source is disqualified by the input monitor */
@@ -595,6 +663,7 @@ typedef struct rt_tx_msg {
     int16_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
+    bool is_fault_status;             /* cfg.fault_status_msg */
 } rt_tx_msg;
 
 typedef struct rt_source {
@@ -663,6 +732,13 @@ typedef struct rt_node {
     } delay[RT_MAX_DELAYS];
     ab_effect_inst fx_all[AB_MAX_EFFECTS]; /* the vehicle's effects + the scenario's */
     rt_vehicle veh;                        /* vehicle layer, XBR/EBS, ABS plant (rt_vehicle.c) */
+    struct rt_cmd {                        /* fault command (see "Fault command") */
+        int src;                           /* index in src[], -1 none */
+        int ack_tx;                        /* index in tx[] of the acknowledgement, -1 none */
+        long mask, count, result, seq, target, id, refused; /* its signals, -1 absent */
+        int fault[RT_CMD_IDS][AB_CH_COUNT];/* index in scn.fault per id and target, -1 none */
+        int last_result, last_seq, last_id, last_target;
+    } cmd;
     /* record ring (SPSC: the cycle pushes, the writer pops) */
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */
     _Atomic uint64_t ring_head, ring_tail;

@@ -756,8 +756,11 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
         }
         if (spec[0]) {
             f->inst[0] = want_inst(fx, nfx, n_user, spec, err, errlen);
-            if (f->inst[0] < 0)
+            if (f->inst[0] < 0 && !f->cmd)
                 return -1;
+            f->unavailable = f->inst[0] < 0; /* a command's fault: refused, the node still runs */
+            if (f->unavailable)
+                err[0] = '\0';
         }
         if (!f->on_signal && f->kind >= RT_FK_NOISE && f->kind <= RT_FK_NA)
             f->q = ch_quantity(f->where);
@@ -969,7 +972,7 @@ static bool same_signal(const rt_fault *a, const rt_fault *b)
 void rt_fault_cycle(rt_node *n)
 {
     rt_scenario *s = &n->scn;
-    if (s->n_events == 0)
+    if (s->n_faults == 0)
         return;
     int64_t now = (int64_t)n->stats.ticks; /* model time in periods */
     bool changed = false;
@@ -1182,4 +1185,177 @@ int rt_fault_raw(const rt_node *n, int q, int tx, int sig)
             r = f->kind == RT_FK_ERROR ? 1 : 2;
     }
     return r;
+}
+
+/* ---- the fault command (rt.h, "Fault command") ---- */
+
+/* the kind and target count of each command id */
+static const struct {
+    rt_fault_kind kind;
+    int targets; /* 2 circuits, 1, or AB_CH_COUNT channels */
+} cmd_kind[RT_CMD_IDS] = {
+    [RT_CMD_LOSS] = {RT_FK_LOSS, 2},          [RT_CMD_LEAK] = {RT_FK_LEAK, 2},
+    [RT_CMD_LEAK_TANK] = {RT_FK_LEAK_TANK, 2}, [RT_CMD_COMPRESSOR] = {RT_FK_COMPRESSOR, 1},
+    [RT_CMD_STUCK] = {RT_FK_STUCK, AB_CH_COUNT}, [RT_CMD_ERROR] = {RT_FK_ERROR, AB_CH_COUNT},
+    [RT_CMD_NA] = {RT_FK_NA, AB_CH_COUNT},     [RT_CMD_NOISE] = {RT_FK_NOISE, AB_CH_COUNT},
+    [RT_CMD_DRIFT] = {RT_FK_DRIFT, AB_CH_COUNT},
+};
+
+int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT])
+{
+    for (int id = 0; id < RT_CMD_IDS; id++)
+        for (int w = 0; w < AB_CH_COUNT; w++)
+            table[id][w] = -1;
+    int max = (int)(sizeof s->fault / sizeof s->fault[0]);
+    for (int id = 1; id < RT_CMD_IDS; id++) {
+        if (id == RT_CMD_COMPRESSOR && !compressor)
+            continue;
+        for (int w = 0; w < cmd_kind[id].targets; w++) {
+            rt_fault_kind kind = cmd_kind[id].kind;
+            int where = kind == RT_FK_COMPRESSOR ? -1 : w;
+            int i = 0;
+            while (i < s->n_faults && (s->fault[i].kind != kind || s->fault[i].where != where || s->fault[i].on_signal))
+                i++;
+            if (i == s->n_faults) { /* new: as find_fault makes one */
+                if (s->n_faults >= max)
+                    return -1; /* not reached: the table has room for RT_CMD_MAX_FAULTS */
+                rt_fault *f = &s->fault[s->n_faults++];
+                memset(f, 0, sizeof *f);
+                f->kind = kind;
+                f->where = where;
+                f->inst[0] = f->inst[1] = -1;
+                f->tx = f->sig_index = f->q = f->dline = -1;
+                f->seed = 1;
+                f->cmd = true;
+            }
+            table[id][w] = i;
+        }
+    }
+    return 0;
+}
+
+/* the command id of a fault (FaultStatus_ActiveMask), RT_CMD_OTHER_BIT + 1 for none */
+static int cmd_id_of(const rt_fault *f)
+{
+    if (!f->on_signal)
+        for (int id = 1; id < RT_CMD_IDS; id++)
+            if (cmd_kind[id].kind == f->kind)
+                return id;
+    return RT_CMD_OTHER_BIT + 1;
+}
+
+static void cmd_result(rt_node *n, int result, int64_t k)
+{
+    n->cmd.last_result = result;
+    if (result == RT_CMD_ACCEPTED)
+        n->stats.cmd_accepted++;
+    else if (result == RT_CMD_REFUSED)
+        n->stats.cmd_refused++;
+    else
+        n->stats.cmd_rejected++;
+    if (n->cmd.ack_tx >= 0) { /* answered in this cycle */
+        rt_tx_msg *x = &n->tx[n->cmd.ack_tx];
+        if (x->cycle_ticks > 0 && x->next_due_tick > (uint64_t)k)
+            x->next_due_tick = (uint64_t)k;
+    }
+}
+
+void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
+{
+    if (!passed || src->invalid) {
+        cmd_result(n, RT_CMD_REJECTED, k);
+        return;
+    }
+    const double *v = src->value;
+    double id_d = v[RT_IN_FAULT_ID], tg_d = v[RT_IN_FAULT_TARGET];
+    int id = isfinite(id_d) ? (int)id_d : -1;
+    int target = isfinite(tg_d) ? (int)tg_d : 0;
+    bool enable = v[RT_IN_FAULT_ENABLE] > 0.5;
+    double value = isfinite(v[RT_IN_FAULT_VALUE]) ? v[RT_IN_FAULT_VALUE] : 0.0;
+    double ramp_s = isfinite(v[RT_IN_FAULT_RAMP]) ? v[RT_IN_FAULT_RAMP] : 0.0;
+    n->cmd.last_id = id;
+    n->cmd.last_target = target;
+    n->cmd.last_seq = (int)(src->last_counter >= 0 ? src->last_counter : 0);
+    rt_scenario *s = &n->scn;
+    int64_t now = (int64_t)n->stats.ticks;
+    if (id == RT_CMD_CLEAR_ALL) {
+        for (int i = 0; i < s->n_faults; i++)
+            fault_off(&s->fault[i]);
+    } else {
+        if (id < 0 || id >= RT_CMD_IDS || target < 0 || target >= AB_CH_COUNT || n->cmd.fault[id][target] < 0) {
+            cmd_result(n, RT_CMD_REFUSED, k);
+            return;
+        }
+        rt_fault *f = &s->fault[n->cmd.fault[id][target]];
+        if (f->unavailable) {
+            cmd_result(n, RT_CMD_REFUSED, k);
+            return;
+        }
+        /* the value in SI (rt.h's table), checked as the scenario's are at init */
+        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK ? value * 1e-6
+                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT  ? value * 1e3
+                                                                : value;
+        if (enable && has_value(f->kind)) {
+            bool ok = true;
+            if (f->inst[0] >= 0) {
+                double lo, hi;
+                ab_effect_param_range(n->model.fx[f->inst[0]].def, 0, n->model.mode, &lo, &hi);
+                ok = si >= lo && si <= hi;
+            } else if (f->kind == RT_FK_NOISE) {
+                ok = si >= 0.0;
+            }
+            if (!ok) {
+                cmd_result(n, RT_CMD_REFUSED, k);
+                return;
+            }
+        }
+        if (!enable) {
+            fault_off(f);
+        } else if (can_ramp(f->kind) && ramp_s > 0.0) {
+            double from = f->active ? f->value : f->inst[0] >= 0 ? neutral(n->model.fx[f->inst[0]].def) : 0.0;
+            fault_on(f, now);
+            f->ramp_a = from;
+            f->ramp_b = si;
+            f->ramp_t0 = now;
+            f->ramp_ticks = (int64_t)ceil(ramp_s * 1e9 / (double)n->period_ns - 1e-9);
+            if (f->ramp_ticks < 1)
+                f->ramp_ticks = 1;
+            f->value = from;
+        } else {
+            fault_on(f, now);
+            f->ramp_ticks = 0;
+            if (has_value(f->kind))
+                f->value = si;
+        }
+    }
+    n->stats.fault_switches++;
+    n->latch_fault_switched = true;
+    push_effects(n);
+    cmd_result(n, RT_CMD_ACCEPTED, k);
+}
+
+void rt_fault_fill_ack(const rt_node *n, double *v)
+{
+    const struct rt_cmd *c = &n->cmd;
+    unsigned mask = 0;
+    int count = 0;
+    for (int i = 0; i < n->scn.n_faults; i++)
+        if (n->scn.fault[i].active) {
+            mask |= 1u << (cmd_id_of(&n->scn.fault[i]) - 1);
+            count++;
+        }
+    if (c->mask >= 0)
+        v[c->mask] = (double)mask;
+    if (c->count >= 0)
+        v[c->count] = (double)count; /* the codec saturates */
+    if (c->result >= 0)
+        v[c->result] = (double)c->last_result;
+    if (c->seq >= 0)
+        v[c->seq] = (double)c->last_seq;
+    if (c->target >= 0)
+        v[c->target] = (double)c->last_target;
+    if (c->id >= 0)
+        v[c->id] = (double)c->last_id;
+    if (c->refused >= 0)
+        v[c->refused] = (double)(n->stats.cmd_refused + n->stats.cmd_rejected);
 }

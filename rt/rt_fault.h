@@ -33,4 +33,15 @@ double rt_fault_signal(rt_node *n, int tx, int sig, double v);
  * carrying quantity q: 1 J1939 error, 2 not available. */
 int rt_fault_raw(const rt_node *n, int q, int tx, int sig);
 
+/* At init, before rt_fault_prepare: the faults a command can switch (rt.h,
+ * "Fault command") added to s (sharing the scenario's own entries);
+ * table[id][target] = index in s->fault, -1 none.  compressor: the model has
+ * one to fail.  0, or -1 if the table is full (not reached). */
+int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT]);
+/* A frame of the command source: passed = it passed the input monitor
+ * (values in src->value); applies it or refuses it, at tick k. */
+void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k);
+/* The acknowledgement message's signals into v. */
+void rt_fault_fill_ack(const rt_node *n, double *v);
+
 #endif

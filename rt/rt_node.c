@@ -23,6 +23,12 @@ const dbc_quantity rt_input_quantities[RT_IN_COUNT] = {
     [RT_IN_ABS_FR] = {"abs_cmd_fr", "1"},
     [RT_IN_ABS_RL] = {"abs_cmd_rl", "1"},
     [RT_IN_ABS_RR] = {"abs_cmd_rr", "1"},
+    /* the runtime fault command (rt.h, "Fault command") */
+    [RT_IN_FAULT_ID] = {"fault_id", "1"},
+    [RT_IN_FAULT_TARGET] = {"fault_target", "1"},
+    [RT_IN_FAULT_ENABLE] = {"fault_enable", "1"},
+    [RT_IN_FAULT_VALUE] = {"fault_value", "1"},
+    [RT_IN_FAULT_RAMP] = {"fault_ramp_s", "s"},
 };
 
 /* clang-format off */
@@ -70,6 +76,7 @@ void rt_config_defaults(rt_config *c)
     c->pedal_source = AB_PEDAL_TRAVEL;
     c->max_catchup_us = RT_DEFAULT_MAX_CATCHUP_US;
     c->status_msg = "HIL_Status";
+    c->fault_status_msg = "HIL_FaultStatus";
     c->counter_max_delta = 1;
     c->bad_frames_failsafe = 3;
     c->rate_min_pct = 0;   /* off: see rt.h, input monitor */
@@ -193,8 +200,20 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         return -1;
     }
     int nfx_all = 0;
-    if (cfg->scenario != NULL) {
-        n->scn = *cfg->scenario;
+    bool has_cmd = false; /* the map binds the fault command (rt.h, "Fault command") */
+    for (size_t i = 0; i < map->n_bindings; i++)
+        has_cmd |= map->bindings[i].dir == DBC_MAP_INPUT && map->bindings[i].quantity == RT_IN_FAULT_ID;
+    n->cmd.src = n->cmd.ack_tx = -1;
+    if (cfg->scenario != NULL || has_cmd) {
+        if (cfg->scenario != NULL)
+            n->scn = *cfg->scenario;
+        else
+            snprintf(n->scn.file, sizeof n->scn.file, "fault command");
+        if (has_cmd && rt_fault_add_commands(&n->scn, mode == AB_MODE_PHYSICAL && params->compressor.enabled,
+                                             n->cmd.fault) != 0) {
+            snprintf(err, errlen, "the fault table is full");
+            return -1;
+        }
         if (rt_fault_prepare(&n->scn, fx, n_fx, n->fx_all, &nfx_all, err, errlen) != 0)
             return -1;
         fx = n->fx_all;
@@ -241,6 +260,36 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                 find_suffix(m, "Watchdog"),     find_suffix(m, "FaultsActive"), find_suffix(m, "FaultSwitched")};
         }
     }
+    if (has_cmd) {
+        for (int i = 0; i < n->n_src; i++)
+            if (n->src[i].sig[RT_IN_FAULT_ID] >= 0)
+                n->cmd.src = i;
+        const rt_source *cs = &n->src[n->cmd.src];
+        for (int q = 0; q < RT_IN_COUNT; q++)
+            if (cs->sig[q] >= 0 && (q < RT_IN_FAULT_ID || q > RT_IN_FAULT_RAMP)) {
+                snprintf(err, errlen,
+                         "input message %s carries the fault command and %s: bind them to separate messages (each "
+                         "frame of the command is one command)",
+                         cs->msg->name, rt_input_quantities[q].name);
+                return -1;
+            }
+        const char *am = cfg->fault_status_msg;
+        const dbc_message *m = am != NULL && am[0] != '\0' ? dbc_find_message(db, am) : NULL;
+        if (m != NULL) {
+            int t = add_tx(n, m, err, errlen);
+            if (t < 0)
+                return -1;
+            n->tx[t].is_fault_status = true;
+            n->cmd.ack_tx = t;
+            n->cmd.mask = find_suffix(m, "ActiveMask");
+            n->cmd.count = find_suffix(m, "ActiveCount");
+            n->cmd.result = find_suffix(m, "LastResult");
+            n->cmd.seq = find_suffix(m, "LastCmdSeq");
+            n->cmd.target = find_suffix(m, "LastTarget");
+            n->cmd.id = find_suffix(m, "LastId");
+            n->cmd.refused = find_suffix(m, "RefusedCount");
+        }
+    }
     for (int i = 0; i < n->n_tx; i++) { /* counters and checksums the node fills */
         rt_tx_msg *x = &n->tx[i];
         if (x->is_status) {
@@ -264,7 +313,7 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                      l ? "; " : "", n->tx[i].msg->name);
         }
     }
-    if (n->scn.n_events > 0 && rt_fault_resolve(n, err, errlen) != 0)
+    if (n->scn.n_faults > 0 && rt_fault_resolve(n, err, errlen) != 0)
         return -1;
     if (cfg->record != NULL) {
         if (cfg->record_flush_ms < 1 || cfg->record_flush_ms > 10000) {
@@ -392,6 +441,8 @@ static bool is_output(const rt_node *n, const dbc_message *m)
     return false;
 }
 
+static bool monitor_frame(rt_node *n, rt_source *s, const dbc_message *m, const struct can_rx_frame *rx, int64_t k);
+
 static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
 {
     const struct can_frame *f = &rx->frame;
@@ -424,17 +475,29 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         }
         return;
     }
+    bool passed = monitor_frame(n, s, m, rx, k);
+    if (n->cmd.src >= 0 && s == &n->src[n->cmd.src])
+        rt_fault_command(n, s, passed, k); /* one frame, one command */
+}
+
+/* The input monitor (rt.h, 2.) on a frame of source s: true when the frame
+ * was used (its values are in s->value). */
+static bool monitor_frame(rt_node *n, rt_source *s, const dbc_message *m, const struct can_rx_frame *rx, int64_t k)
+{
+    const struct can_frame *f = &rx->frame;
+    bool ext = (f->can_id & CAN_EFF_FLAG) != 0;
+    uint32_t id = f->can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
     if (f->len != m->dlc_bytes || f->len > CAN_MAX_DLEN) {
         n->stats.rx_dlc_errors++;
         bad_frame(n, s, RT_MON_DLC);
-        return;
+        return false;
     }
     double v[RT_MAX_SIGNALS];
     uint8_t present[RT_MAX_SIGNALS];
     if (dbc_message_decode(m, f->data, f->len, v, present) < 0) {
         n->stats.rx_dlc_errors++;
         bad_frame(n, s, RT_MON_DLC);
-        return;
+        return false;
     }
     if (s->checksum_sig >= 0) {
         uint64_t raw = 0;
@@ -444,7 +507,7 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
             raw != (want >= 0 ? (uint64_t)want : checksum_of(cs, f->data, f->len))) {
             n->stats.rx_checksum_errors++;
             bad_frame(n, s, RT_MON_CHECKSUM);
-            return;
+            return false;
         }
     }
     for (int q = 0; q < RT_IN_COUNT; q++) {
@@ -455,12 +518,12 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
         if (!present[si] || !isfinite(v[si])) {
             n->stats.rx_dlc_errors++;
             bad_frame(n, s, RT_MON_DLC);
-            return;
+            return false;
         }
         if (sg->min < sg->max && (v[si] < sg->min || v[si] > sg->max)) {
             n->stats.rx_range_errors++;
             bad_frame(n, s, RT_MON_RANGE);
-            return;
+            return false;
         }
     }
     bool bad = false;
@@ -479,7 +542,7 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
                     n->stats.rx_counter_repeated++;
                 n->stats.counter_errors++;
                 bad_frame(n, s, RT_MON_COUNTER);
-                return;
+                return false;
             }
             if (d > n->cfg.counter_max_delta) {
                 n->stats.rx_counter_skipped++;
@@ -510,8 +573,9 @@ static void input_frame(rt_node *n, const struct can_rx_frame *rx, int64_t k)
             s->value[q] = v[s->sig[q]] * s->si_per_unit[q];
     s->last_tick = k;
     n->stats.rx_accepted++;
-    if (n->in_pending_ts_ns == 0)
+    if (n->in_pending_ts_ns == 0 && (n->cmd.src < 0 || s != &n->src[n->cmd.src])) /* not a fault command */
         n->in_pending_ts_ns = rx->ts_ns;
+    return true;
 }
 
 static void choose_input(rt_node *n, int64_t k)
@@ -706,6 +770,8 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
         }
         if (x->is_status)
             fill_status(n, v);
+        if (x->is_fault_status)
+            rt_fault_fill_ack(n, v);
         bool frozen = faults && rt_fault_msg(n, RT_FK_FREEZE_COUNTER, i);
         if (x->counter_sig >= 0) { /* +1 per frame sent; frozen: the last frame's value again */
             uint64_t c = frozen && x->counter > 0 ? x->counter - 1 : x->counter;

@@ -35,9 +35,10 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
             s->cpu_pinned ? "pinned" : "any");
     fprintf(f,
             "  overruns %" PRIu64 " (missed ticks %" PRIu64 ", longest %" PRIu64 " us; model time caught up %" PRIu64
-            " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; scenario faults switched %" PRIu64 ")\n",
+            " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; faults switched %" PRIu64 "; fault commands accepted %" PRIu64 ", refused %" PRIu64
+            ", rejected %" PRIu64 ")\n",
             s->overruns, s->missed_ticks, s->late_max_us, s->caught_up_us, s->dropped_model_us, s->watchdog_trips,
-            s->fault_switches);
+            s->fault_switches, s->cmd_accepted, s->cmd_refused, s->cmd_rejected);
     hist_line(f, "wake-up latency", &s->latency);
     hist_line(f, "compute per cycle", &s->compute);
     hist_line(f, "pedal in -> frame out", &s->in_out);
@@ -92,6 +93,8 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
     fprintf(f, "  \"caught_up_us\": %" PRIu64 ",\n  \"late_max_us\": %" PRIu64 ",\n  \"watchdog_trips\": %" PRIu64 ",\n",
             s->caught_up_us, s->late_max_us, s->watchdog_trips);
     fprintf(f, "  \"fault_switches\": %" PRIu64 ",\n", s->fault_switches);
+    fprintf(f, "  \"cmd_accepted\": %" PRIu64 ",\n  \"cmd_refused\": %" PRIu64 ",\n  \"cmd_rejected\": %" PRIu64 ",\n",
+            s->cmd_accepted, s->cmd_refused, s->cmd_rejected);
     const struct { const char *k; uint64_t v; } c[] = {
         {"rx_frames", s->rx_frames}, {"rx_accepted", s->rx_accepted}, {"rx_unknown_id", s->rx_unknown_id},
         {"rx_ignored", s->rx_ignored}, {"rx_rtr", s->rx_rtr}, {"rx_err_frames", s->rx_err_frames},

@@ -38,7 +38,8 @@ static void test_clean(void **state)
         assert_true(m->extended);
         assert_int_equal(m->dlc_bytes, 8);
         assert_true(m->cycle_time_ms > 0);
-        assert_string_equal(m->send_type, "Cyclic");
+        /* the fault command is sent on demand, at most every GenMsgCycleTime */
+        assert_string_equal(m->send_type, strcmp(m->name, "HIL_FaultCmd") == 0 ? "IfActive" : "Cyclic");
         for (size_t k = 0; k < m->n_signals; k++) {
             assert_true(m->signals[k].bytes_needed <= 8);
         }
@@ -77,8 +78,9 @@ static void test_j1939(void **state)
                      dbc_find_signal(air1, "ServiceBrakeCircuit1AirPress")->n_attrs, "SPN");
     assert_true(spn && spn->number == 1087.0);
     /* proprietary outputs: PGNs 0xFF00..0xFFFF, fine resolution */
-    const char *prop[] = {"HIL_PedalCmd", "HIL_Pressures1", "HIL_Pressures2", "HIL_Strokes", "HIL_Status"};
-    for (unsigned i = 0; i < 5; i++) {
+    const char *prop[] = {"HIL_PedalCmd",   "HIL_Pressures1", "HIL_Pressures2", "HIL_Strokes",
+                          "HIL_Status",     "HIL_FaultCmd",   "HIL_FaultStatus"};
+    for (unsigned i = 0; i < 7; i++) {
         unsigned p = pgn(msg(prop[i]));
         assert_true(p >= 0xFF00 && p <= 0xFFFF);
     }
@@ -86,6 +88,7 @@ static void test_j1939(void **state)
     assert_true(s->factor * 1000.0 <= 25.0 + 1e-9); /* <= 25 Pa per bit */
     /* a 4-bit rolling counter on the pedal input */
     assert_int_equal(dbc_find_signal(msg("HIL_PedalCmd"), "PedalCmd_Counter")->length_bits, 4);
+    assert_int_equal(dbc_find_signal(msg("HIL_FaultCmd"), "FaultCmd_Counter")->length_bits, 4);
 }
 
 static void test_bus_load(void **state)
@@ -101,9 +104,10 @@ static void test_bus_load(void **state)
     assert_int_equal(unc, 0);
     /* By hand: all 8 frames are 8-byte extended = 160 bits (Davis) / 154 bits
      * (can-utils). Frames per second: PedalCmd 100 + EBC1 10 + Pressures1 200
-     * + Pressures2 50 + Strokes 20 + Status 50 + B 1 + AIR1 1 = 432. */
-    assert_true(fabs(davis - 432.0 * 160.0 / 500000.0) < 1e-12);
-    assert_true(fabs(cu - 432.0 * 154.0 / 500000.0) < 1e-12);
+     * + Pressures2 50 + Strokes 20 + Status 50 + B 1 + AIR1 1 + FaultCmd 10
+     * (its most) + FaultStatus 2 = 444. */
+    assert_true(fabs(davis - 444.0 * 160.0 / 500000.0) < 1e-12);
+    assert_true(fabs(cu - 444.0 * 154.0 / 500000.0) < 1e-12);
     /* the budget (airbrake.dbc's comment): 30 % at 250 and 500 kbit/s */
     assert_true(davis250 < 0.30);
     assert_true(davis < 0.30);

@@ -85,9 +85,9 @@ expect_err "two.log:101: a frame of interface 'vcan1' after frames of 'vcan0' (l
 "$ab" replay --in "$d/two.log" --out "$d/i.log" --iface vcan0 2>/dev/null || fail "--iface vcan0"
 cmp "$d/i.log" "$d/a.log" || fail "--iface vcan0 differs from the one-interface log"
 expect_err "no frames of interface 'can9'" "$ab" replay --in "$d/two.log" --out "$d/x.log" --iface can9
-# two frames 1 h apart: the output bound (60.3 MB: 322 frames/s of 52 bytes) is refused under a 10 MB limit before anything is written
+# two frames 1 h apart: the output bound (60.7 MB: 324 frames/s of 52 bytes) is refused under a 10 MB limit before anything is written
 { sed -n 1p "$d/pedal.log"; sed -n 1p "$d/pedal.log" | sed 's/^(0000001000/(0000004600/'; } > "$d/hour.log"
-expect_err "hour.log: 3600.000 s of frames (line 1 to 2) would write up to 60.3 MB: more than the limit of 10.0 MB" \
+expect_err "hour.log: 3600.000 s of frames (line 1 to 2) would write up to 60.7 MB: more than the limit of 10.0 MB" \
   "$ab" replay --in "$d/hour.log" --out "$d/x.log" --max-gap 4000 --max-out-mb 10
 # files that never end are not read
 expect_err "/dev/zero: not a regular file" "$ab" replay --in /dev/zero --out "$d/x.log"

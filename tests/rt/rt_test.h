@@ -91,6 +91,25 @@ static inline struct can_frame t_pedal(double travel_pct, double force_n, unsign
     return f;
 }
 
+/* HIL_FaultCmd (rt.h, "Fault command") with its rolling counter and checksum. */
+static inline struct can_frame t_fault_cmd(int id, int target, int enable, double value, double ramp_s,
+                                           unsigned counter)
+{
+    const dbc_message *m = t_msg("HIL_FaultCmd");
+    struct can_frame f = t_frame_of(m);
+    dbc_signal_encode(dbc_find_signal(m, "FaultCmd_Id"), id, f.data, 8, NULL);
+    dbc_signal_encode(dbc_find_signal(m, "FaultCmd_Target"), target, f.data, 8, NULL);
+    dbc_signal_encode(dbc_find_signal(m, "FaultCmd_Enable"), enable, f.data, 8, NULL);
+    dbc_signal_encode(dbc_find_signal(m, "FaultCmd_Value"), value, f.data, 8, NULL);
+    dbc_signal_encode(dbc_find_signal(m, "FaultCmd_RampTime"), ramp_s, f.data, 8, NULL);
+    dbc_signal_encode(dbc_find_signal(m, "FaultCmd_Counter"), (double)(counter & 15u), f.data, 8, NULL);
+    unsigned sum = 0;
+    for (int i = 0; i < 7; i++)
+        sum += f.data[i];
+    f.data[7] = (uint8_t)(sum & 0xFFu);
+    return f;
+}
+
 static inline bool t_is(const struct can_frame *f, const char *msg)
 {
     const dbc_message *m = t_msg(msg);

@@ -64,7 +64,7 @@ static void bench_send(struct can_frame f)
 }
 
 typedef struct seen {
-    int n, pressures1, pressures2, strokes, status, b, air1;
+    int n, pressures1, pressures2, strokes, status, b, air1, fault_status;
     double p_front_kpa, p_rear_kpa;   /* last HIL_Pressures1 */
     double timeout, source, alive;    /* last HIL_Status */
     int bad_status_checksum;
@@ -83,6 +83,8 @@ static void bench_drain(seen *s)
                 s->pressures1++;
                 s->p_front_kpa = t_sig(f, "HIL_Pressures1", "ChamberPressFront");
                 s->p_rear_kpa = t_sig(f, "HIL_Pressures1", "ChamberPressRear");
+            } else if (t_is(f, "HIL_FaultStatus")) {
+                s->fault_status++;
             } else if (t_is(f, "HIL_Pressures2")) {
                 s->pressures2++;
             } else if (t_is(f, "HIL_Strokes")) {
@@ -177,7 +179,7 @@ static void test_pressures_follow_the_model(void **state)
     stop();
 }
 
-/* GenMsgCycleTime of the default DBC: 5, 10, 10, 20, 1000, 1000 ms. */
+/* GenMsgCycleTime of the default DBC's outputs: 5, 20, 50, 20, 500, 1000, 1000 ms. */
 static void test_cycle_times(void **state)
 {
     (void)state;
@@ -198,7 +200,7 @@ static void test_cycle_times(void **state)
     assert_int_equal(s.bad_status_checksum, 0);
     assert_int_equal(s.alive_errors, 0);
     assert_int_equal((int)s.alive, 49 % 16);   /* 50 status frames: 0 .. 49, wrapping at 16 */
-    assert_int_equal(node.stats.tx_frames, 322);
+    assert_int_equal(node.stats.tx_frames, 324); /* + 2 HIL_FaultStatus (500 ms) */
     assert_int_equal(node.stats.tx_busy + node.stats.tx_errors, 0);
     stop();
 }
@@ -527,7 +529,7 @@ static void test_tx_busy_retried(void **state)
     seen s2 = {0};
     bench_drain(&s2);
     assert_true(s2.n >= 1);                          /* the refused message went out */
-    assert_int_equal(s2.pressures1, 1);              /* (HIL_Pressures1, due at tick 5, refused) */
+    assert_int_equal(s2.fault_status, 1);            /* (HIL_FaultStatus, due at tick 0, refused) */
     assert_int_equal(node.stats.tx_busy, busy);
     assert_int_equal(node.stats.tx_errors, 0);
     print_message("buffer full after %llu frames; %llu busy refusals, then %d frames in the next cycle\n",

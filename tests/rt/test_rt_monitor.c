@@ -3,8 +3,10 @@
  * rolling counter (repeated, stuck, skipped, tolerance), checksum, DLC,
  * range, rate, impostor; each counted, latched in Status_InputErrors and
  * leading to the fail-safe after bad_frames_failsafe frames in a row. The
- * last test reads the claims of the DBC's CM_ comments on HIL_Status and
- * checks each against what the node sends. */
+ * last tests read the claims of the DBC's CM_ comments on HIL_Status and
+ * checks each against what the node sends; the fault command (HIL_FaultCmd)
+ * through the same monitor and its acknowledgement HIL_FaultStatus, whose
+ * comments' claims are checked the same way. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -399,7 +401,8 @@ static void check_latched_flag(const char *sig)
  * faults on at 30 ms and one off at 70 ms; status frames every 20 ms. */
 static void check_fault_claims(void)
 {
-    assert_non_null(strstr(comment_of("Status_FaultsActive"), "Number of injected faults (scenario file) active now"));
+    assert_non_null(
+        strstr(comment_of("Status_FaultsActive"), "Number of injected faults (scenario file and HIL_FaultCmd) active now"));
     assert_non_null(strstr(comment_of("Status_FaultSwitched"), "1 when an injected fault switched on, off or started a "
                                                                "ramp at any time since the previous status frame "
                                                                "(latched until sent)"));
@@ -586,6 +589,218 @@ static void test_late_and_watchdog(void **state)
     rt_node_free(&node);
 }
 
+/* ---- the fault command HIL_FaultCmd and its acknowledgement HIL_FaultStatus ---- */
+
+static const char *ack_comment(const char *sig)
+{
+    const dbc_signal *s = dbc_find_signal(t_msg("HIL_FaultStatus"), sig);
+    assert_non_null(s);
+    assert_non_null(s->comment);
+    return s->comment;
+}
+
+/* the last HIL_FaultStatus frame's signal, and how many were sent at tick k0 or later */
+static double ack_sig(const char *sig)
+{
+    for (size_t i = sc.nsent; i-- > 0;)
+        if (t_is(&sc.sent[i], "HIL_FaultStatus"))
+            return t_sig(&sc.sent[i], "HIL_FaultStatus", sig);
+    fail_msg("no HIL_FaultStatus frame");
+    return NAN;
+}
+static int acks_since(size_t from)
+{
+    int c = 0;
+    for (size_t i = from; i < sc.nsent; i++)
+        c += t_is(&sc.sent[i], "HIL_FaultStatus");
+    return c;
+}
+static double last_p1(const char *sig)
+{
+    for (size_t i = sc.nsent; i-- > 0;)
+        if (t_is(&sc.sent[i], "HIL_Pressures1"))
+            return t_sig(&sc.sent[i], "HIL_Pressures1", sig);
+    return NAN;
+}
+
+/* one command at tick k (+200 us); returns the sent index before the cycle that reads it */
+static size_t command(int64_t k, int id, int target, int enable, double value, double ramp_s, unsigned ctr)
+{
+    at(k, 200, t_fault_cmd(id, target, enable, value, ramp_s, ctr));
+    run_to(k + 1);
+    size_t before = sc.nsent;
+    run_to(k + 2); /* the cycle at k + 1 reads it */
+    return before;
+}
+
+/* Loss of the front circuit switched on and off by HIL_FaultCmd while an 80 %
+ * pedal brakes: the rear circuit keeps braking, the acknowledgement comes in
+ * the cycle that read the command with the active set; a repeated counter
+ * and a bad checksum are rejected by the monitor, an unknown id, a target
+ * out of range and a value out of range refused; all counted. */
+static void test_fault_command(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg); /* the reference: no command */
+    good(0, 3000, 80.0, 0);
+    run_to(1000);
+    double rear_ref = last_p1("ChamberPressRear");
+    run_to(2000);
+    double front_ref = last_p1("ChamberPressFront");
+    rt_node_free(&node);
+    start(&cfg);
+    assert_true(node.cmd.src >= 0 && node.cmd.ack_tx >= 0);
+    good(0, 3000, 80.0, 0);
+    run_to(500);
+    double front0 = last_p1("ChamberPressFront"), rear0 = last_p1("ChamberPressRear");
+    assert_true(front0 > 400.0 && rear0 > 400.0);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_NONE);
+    /* loss front, counter 3 */
+    size_t b = command(500, RT_CMD_LOSS, 0, 1, 0, 0, 3);
+    assert_int_equal(acks_since(b), 1); /* answered in the cycle that read it */
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << (RT_CMD_LOSS - 1));
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 1);
+    assert_int_equal((int)ack_sig("FaultStatus_LastCmdSeq"), 3);
+    assert_int_equal((int)ack_sig("FaultStatus_LastId"), RT_CMD_LOSS);
+    assert_int_equal((int)ack_sig("FaultStatus_LastTarget"), 0);
+    run_to(1000);
+    assert_int_equal((int)status_sig(0, "Status_FaultsActive"), 1);
+    double front1 = last_p1("ChamberPressFront"), rear1 = last_p1("ChamberPressRear");
+    print_message("loss front by command: front %.1f -> %.1f kPa, rear %.1f -> %.1f kPa (no fault %.1f)\n", front0,
+                  front1, rear0, rear1, rear_ref);
+    assert_true(front1 < 0.1 * front0);       /* the failed circuit */
+    assert_true(fabs(rear1 - rear_ref) < 1.0); /* the other one brakes as without the fault */
+    /* the same counter again: rejected by the monitor, nothing switched */
+    b = command(1000, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 3);
+    assert_int_equal(acks_since(b), 1);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REJECTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 1);
+    assert_int_equal((int)ack_sig("FaultStatus_LastCmdSeq"), 3);
+    assert_int_equal(node.stats.rx_counter_repeated, 1);
+    /* a bad checksum: rejected */
+    struct can_frame bad = t_fault_cmd(RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 4);
+    bad.data[7] ^= 1;
+    at(1010, 200, bad);
+    run_to(1020);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REJECTED);
+    assert_int_equal(node.stats.rx_checksum_errors, 1);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 1);
+    /* refused: unknown id, a loss of circuit 2, a leak larger than the effect's range */
+    command(1020, 12, 0, 1, 0, 0, 4);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
+    assert_int_equal((int)ack_sig("FaultStatus_LastId"), 12);
+    command(1030, RT_CMD_LOSS, 2, 1, 0, 0, 5);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
+    assert_int_equal((int)ack_sig("FaultStatus_LastTarget"), 2);
+    command(1040, RT_CMD_LEAK, 1, 1, 50.0, 0, 6);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
+    assert_int_equal((int)ack_sig("FaultStatus_RefusedCount"), 5);
+    assert_int_equal((int)node.stats.cmd_refused, 3);
+    assert_int_equal((int)node.stats.cmd_rejected, 2);
+    /* a leak of the rear tank ramped 0 -> 2 mm2 over 0.4 s: half-way at 0.2 s */
+    command(1050, RT_CMD_LEAK_TANK, 1, 1, 2.0, 0.4, 7);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), (1 << (RT_CMD_LOSS - 1)) | (1 << (RT_CMD_LEAK_TANK - 1)));
+    const rt_fault *lt = &node.scn.fault[node.cmd.fault[RT_CMD_LEAK_TANK][1]];
+    run_to(1252);
+    assert_true(fabs(node.model.fx[lt->inst[0]].p[0] - 1e-6) < 0.02e-6);
+    run_to(1500);
+    assert_true(node.model.fx[lt->inst[0]].p[0] == 2e-6);
+    /* loss front off: the front circuit brakes again */
+    command(1500, RT_CMD_LOSS, 0, 0, 0, 0, 8);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << (RT_CMD_LEAK_TANK - 1));
+    run_to(2000);
+    double front2 = last_p1("ChamberPressFront");
+    print_message("loss front off: front %.1f kPa (no fault %.1f; the front tank lost air in the 1 s of loss)\n",
+                  front2, front_ref);
+    assert_true(front2 > 10.0 * front1 && front2 > 0.5 * front_ref); /* brakes again */
+    /* clear all */
+    command(2000, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 9);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 0);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 0);
+    assert_true(node.model.fx[lt->inst[0]].p[0] == 0.0);
+    assert_int_equal((int)node.stats.cmd_accepted, 4);
+    /* cyclic: every 500 ms after the last one (2001) */
+    size_t from = sc.nsent;
+    run_to(3000);
+    assert_int_equal(acks_since(from), 1);
+    rt_node_free(&node);
+}
+
+/* Every HIL_FaultStatus comment's claim, checked by test_fault_command or here. */
+static void test_fault_status_claims(void **state)
+{
+    (void)state;
+    const dbc_message *m = t_msg("HIL_FaultStatus");
+    static const struct {
+        const char *sig, *claim;
+    } claims[] = {
+        {"FaultStatus_ActiveMask", "Bit (id - 1) set while a fault of that FaultCmd_Id is on at any target, switched "
+                                   "by HIL_FaultCmd or the scenario file; bit 15: another scenario fault is on."},
+        {"FaultStatus_ActiveCount", "Number of injected faults on now, HIL_FaultCmd and scenario file together"},
+        {"FaultStatus_LastResult", "0 none yet, 1 accepted (switched), 2 refused (unknown id or target, value out of "
+                                   "range, or no effect instance left), 3 rejected by the input monitor"},
+        {"FaultStatus_LastCmdSeq", "FaultCmd_Counter of the last HIL_FaultCmd frame that passed the input monitor."},
+        {"FaultStatus_LastTarget", "FaultCmd_Target of the last HIL_FaultCmd frame that passed the input monitor."},
+        {"FaultStatus_LastId", "FaultCmd_Id of the last HIL_FaultCmd frame that passed the input monitor."},
+        {"FaultStatus_AliveCounter", "Incremented by one in every HIL_FaultStatus frame (0..15)."},
+        {"FaultStatus_RefusedCount", "HIL_FaultCmd frames refused or rejected since start (saturates at 15)."},
+        {"FaultStatus_Checksum", "Sum of bytes 0..6 modulo 256."},
+    };
+    size_t nc = sizeof claims / sizeof claims[0];
+    for (size_t i = 0; i < m->n_signals; i++) {
+        bool found = false;
+        for (size_t j = 0; j < nc; j++)
+            if (strcmp(claims[j].sig, m->signals[i].name) == 0) {
+                found = true;
+                if (strstr(ack_comment(claims[j].sig), claims[j].claim) == NULL)
+                    fail_msg("%s: the comment no longer says \"%s\"", claims[j].sig, claims[j].claim);
+            }
+        if (!found)
+            fail_msg("HIL_FaultStatus.%s: its comment's claim is not checked by this test", m->signals[i].name);
+    }
+    /* scenario faults in the mask and the count: a sensor stuck (id 5), a message drop (bit 15) */
+    static rt_scenario scn;
+    char err[256];
+    const char *text = "10 ms sensor p22 stuck\n10 ms drop HIL_Strokes\n";
+    if (rt_scenario_parse(text, strlen(text), "ack.scn", &scn, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.scenario = &scn;
+    start(&cfg);
+    good(0, 1200, 20.0, 0);
+    run_to(20);
+    /* 20 ms of frames: AliveCounter +1, checksum; refusals saturate at 15 */
+    for (unsigned c = 0; c < 20; c++)
+        command(20 + 10 * c, 13, 0, 1, 0, 0, c);
+    run_to(1200);
+    int n = 0, last = -1;
+    for (size_t i = 0; i < sc.nsent; i++) {
+        const struct can_frame *f = &sc.sent[i];
+        if (!t_is(f, "HIL_FaultStatus"))
+            continue;
+        unsigned sum = 0;
+        for (int b = 0; b < 7; b++)
+            sum += f->data[b];
+        assert_int_equal(f->data[7], sum & 0xFF);
+        int alive = (int)t_sig(f, "HIL_FaultStatus", "FaultStatus_AliveCounter");
+        if (last >= 0)
+            assert_int_equal(alive, (last + 1) % 16);
+        last = alive;
+        n++;
+    }
+    assert_true(n >= 22); /* 20 answers + the cyclic ones */
+    assert_int_equal((int)ack_sig("FaultStatus_RefusedCount"), 15);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), (1 << (RT_CMD_STUCK - 1)) | (1 << RT_CMD_OTHER_BIT));
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 2);
+    rt_node_free(&node);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -596,6 +811,8 @@ int main(void)
         cmocka_unit_test(test_impostor),
         cmocka_unit_test(test_status_claims),
         cmocka_unit_test(test_late_and_watchdog),
+        cmocka_unit_test(test_fault_command),
+        cmocka_unit_test(test_fault_status_claims),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -31,7 +31,9 @@ static void test_counter_sees_allocations(void **state)
 
 /* scn: faults switched while the loop runs (NULL: none); ecu: the vehicle
  * layer from 80 km/h with dbc/airbrake_ecu.dbc, XBR and ABS commands flowing */
-static void run_loop(const rt_scenario *scn, bool ecu)
+/* cmds: HIL_FaultCmd frames switch faults on, ramp and off (rt.h, "Fault command"), one
+ * per 10 ms round, some refused or rejected */
+static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
 {
     static ab_dyn_params dyn;
     char err[512];
@@ -44,7 +46,7 @@ static void run_loop(const rt_scenario *scn, bool ecu)
     }
     ab_params par;
     t_params(&par);
-    par.compressor.enabled = scn != NULL; /* the scenario fails it */
+    par.compressor.enabled = scn != NULL || cmds; /* the scenario / a command fails it */
     FILE *rec = tmpfile();
     assert_non_null(rec);
     struct can_transport loop_end, bench_end;
@@ -67,14 +69,31 @@ static void run_loop(const rt_scenario *scn, bool ecu)
     struct can_rx_frame rx[64];
     uint64_t got = 0;
     alloc_count_arm(1);
-    unsigned ctr = 0;
+    unsigned ctr = 0, cmd_ctr = 0;
     const unsigned n_pedal = 40;
+    static const struct {
+        int id, target, enable;
+        double value, ramp_s;
+    } cmd[] = {
+        {RT_CMD_LOSS, 0, 1, 0, 0},      {RT_CMD_LEAK, 1, 1, 1.0, 0.05}, {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0},
+        {RT_CMD_STUCK, 2, 1, 0, 0},     {RT_CMD_NOISE, 3, 1, 5.0, 0},  {RT_CMD_DRIFT, 4, 1, 10.0, 0.02},
+        {RT_CMD_ERROR, 6, 1, 0, 0},     {RT_CMD_NA, 1, 1, 0, 0},       {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02},
+        {12, 0, 1, 0, 0},               {RT_CMD_LEAK, 0, 1, 99.0, 0},  {RT_CMD_LOSS, 0, 0, 0, 0},
+        {RT_CMD_STUCK, 2, 0, 0, 0},     {RT_CMD_CLEAR_ALL, 0, 0, 0, 0},
+    };
+    const unsigned n_cmd = sizeof cmd / sizeof cmd[0];
     for (unsigned i = 0; i < n_pedal; i++) {   /* ~10 ms per round: at least 400 cycles */
         struct can_frame f = t_pedal(ctr & 8 ? 100.0 : 0.0, 0, ctr);
         ctr++;
         can_transport_send(&bench_end, &f);
         can_transport_send(&bench_end, &bad);
         can_transport_send(&bench_end, &e);
+        if (cmds && i < n_cmd + 1) { /* the last one repeats the counter: rejected */
+            unsigned c = i < n_cmd ? i : n_cmd - 1;
+            struct can_frame fc = t_fault_cmd(cmd[c].id, cmd[c].target, cmd[c].enable, cmd[c].value, cmd[c].ramp_s,
+                                              i < n_cmd ? cmd_ctr++ : cmd_ctr - 1);
+            can_transport_send(&bench_end, &fc);
+        }
         if (ecu) { /* XBR -3 m/s^2 and an ABS command (hold / dump the front left wheel) */
             uint32_t id = xbr_id(3, XBR_BRAKES_ADDRESS, 0x2A);
             xbr_msg xm = {
@@ -111,7 +130,12 @@ static void run_loop(const rt_scenario *scn, bool ecu)
                   (unsigned long long)st->rx_accepted, (unsigned long long)st->tx_frames, (unsigned long long)got,
                   (unsigned long long)st->record_written);
     assert_int_equal(alloc_count(), 0);
-    assert_int_equal(st->rx_accepted, ecu ? 3 * n_pedal : n_pedal);
+    assert_int_equal(st->rx_accepted, (ecu ? 3 * n_pedal : n_pedal) + (cmds ? n_cmd : 0));
+    if (cmds) { /* 12 switched (the compressor too: the run has one), 2 refused, 1 rejected */
+        assert_int_equal(st->cmd_accepted, n_cmd - 2);
+        assert_int_equal(st->cmd_refused, 2);
+        assert_int_equal(st->cmd_rejected, 1);
+    }
     assert_int_equal(st->rx_dlc_errors, n_pedal);
     assert_int_equal(st->rx_err_frames, n_pedal);
     assert_true(st->cycles >= 400);
@@ -126,8 +150,8 @@ static void run_loop(const rt_scenario *scn, bool ecu)
         assert_true(node.veh.on && node.veh.dyn.out.v_m_s < 80.0 / 3.6 - 0.5);
         assert_int_equal(st->rx_checksum_errors, 0);
     }
-    if (scn != NULL) /* every fault switched inside the armed window (the loop ran >= 400 ms) */
-        assert_int_equal(st->fault_switches, (uint64_t)scn->n_events);
+    if (scn != NULL || cmds) /* every fault switched inside the armed window (the loop ran >= 400 ms) */
+        assert_int_equal(st->fault_switches, (uint64_t)(scn ? scn->n_events : 0) + (cmds ? n_cmd - 2 : 0));
     fclose(rec);          /* before rt_node_free: the record's stdio buffer is the node's */
     rt_node_free(&node);
     can_transport_close(&loop_end);
@@ -138,14 +162,14 @@ static void run_loop(const rt_scenario *scn, bool ecu)
 static void test_loop_allocates_nothing(void **state)
 {
     (void)state;
-    run_loop(NULL, false);
+    run_loop(NULL, false, false);
 }
 
 /* The vehicle layer, the EBS loop, XBR and ABS commands in the cycle: no heap. */
 static void test_vehicle_allocates_nothing(void **state)
 {
     (void)state;
-    run_loop(NULL, true);
+    run_loop(NULL, true, false);
 }
 
 /* Every kind of fault switched on, ramped and off by the cycle: still no heap. */
@@ -172,7 +196,7 @@ static void test_faults_allocate_nothing(void **state)
     char err[256];
     if (rt_scenario_parse(text, sizeof text - 1, "noheap.scn", &scn, err, sizeof err) != 0)
         fail_msg("%s", err);
-    run_loop(&scn, false);
+    run_loop(&scn, false, false);
 }
 
 /* The stuck valve seats and the compressor failure (effects of their own:
@@ -187,7 +211,14 @@ static void test_physical_faults_allocate_nothing(void **state)
     char err[256];
     if (rt_scenario_parse(text, sizeof text - 1, "noheap.scn", &scn, err, sizeof err) != 0)
         fail_msg("%s", err);
-    run_loop(&scn, false);
+    run_loop(&scn, false, false);
+}
+
+/* Faults switched by HIL_FaultCmd frames while the loop runs: no heap. */
+static void test_fault_commands_allocate_nothing(void **state)
+{
+    (void)state;
+    run_loop(NULL, false, true);
 }
 
 int main(void)
@@ -195,7 +226,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_counter_sees_allocations),  cmocka_unit_test(test_loop_allocates_nothing),
         cmocka_unit_test(test_faults_allocate_nothing),   cmocka_unit_test(test_physical_faults_allocate_nothing),
-        cmocka_unit_test(test_vehicle_allocates_nothing),
+        cmocka_unit_test(test_vehicle_allocates_nothing), cmocka_unit_test(test_fault_commands_allocate_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

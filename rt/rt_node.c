@@ -266,7 +266,7 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                 n->cmd.src = i;
         const rt_source *cs = &n->src[n->cmd.src];
         for (int q = 0; q < RT_IN_COUNT; q++)
-            if (cs->sig[q] >= 0 && (q < RT_IN_FAULT_ID || q > RT_IN_FAULT_RAMP)) {
+            if ((q < RT_IN_FAULT_ID || q > RT_IN_FAULT_RAMP) && cs->sig[q] >= 0) {
                 snprintf(err, errlen,
                          "input message %s carries the fault command and %s: bind them to separate messages (each "
                          "frame of the command is one command)",

@@ -476,7 +476,7 @@ enum {
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
-#define RT_CMD_OTHER_BIT 15 /* FaultStatus_ActiveMask: a scenario fault of no command id */
+#define RT_CMD_OTHER_BIT 15               /* FaultStatus_ActiveMask: a scenario fault of no command id */
 #define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7) /* the faults a command can switch (the table above) */
 
 #define RT_SCN_MAX_EVENTS 128
@@ -533,8 +533,8 @@ typedef struct rt_fault {
     int64_t ramp_t0, ramp_ticks; /* ramp: from tick ramp_t0 over ramp_ticks; 0 = no ramp */
     double held;                 /* stuck: the value frozen, SI */
     bool held_set;
-    bool cmd;                    /* added for the fault command (not in the scenario file) */
-    bool unavailable;            /* cmd: no effect instance was left for it (commands refused) */
+    bool cmd;         /* added for the fault command (not in the scenario file) */
+    bool unavailable; /* cmd: no effect instance was left for it (commands refused) */
 } rt_fault;
 
 typedef enum rt_event_op { RT_EV_SET, RT_EV_RAMP, RT_EV_CLEAR, RT_EV_CLEAR_ALL } rt_event_op;
@@ -576,7 +576,7 @@ typedef struct rt_config {
     uint32_t max_catchup_us;     /* most model time a late cycle catches up [RT_DEFAULT_MAX_CATCHUP_US] */
     uint32_t watchdog_periods;   /* a cycle that missed this many periods marks the outputs invalid, 0 = off [0] */
     const char *status_msg;      /* status message name ["HIL_Status"]; "" = none */
-    const char *fault_status_msg;/* fault command acknowledgement ["HIL_FaultStatus"]; "" = none */
+    const char *fault_status_msg; /* fault command acknowledgement ["HIL_FaultStatus"]; "" = none */
     /* input monitor (see "Input monitor" above) */
     uint32_t counter_max_delta;  /* rolling counter steps accepted as good: 1 .. this [1] */
     uint32_t bad_frames_failsafe;/* consecutive bad frames that disqualify a source [3] */
@@ -663,7 +663,7 @@ typedef struct rt_tx_msg {
     int16_t quantity[RT_MAX_SIGNALS]; /* RT_OUT_* per signal, -1 unbound */
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
-    bool is_fault_status;             /* cfg.fault_status_msg */
+    bool is_fault_status; /* cfg.fault_status_msg */
 } rt_tx_msg;
 
 typedef struct rt_source {
@@ -736,7 +736,7 @@ typedef struct rt_node {
         int src;                           /* index in src[], -1 none */
         int ack_tx;                        /* index in tx[] of the acknowledgement, -1 none */
         long mask, count, result, seq, target, id, refused; /* its signals, -1 absent */
-        int fault[RT_CMD_IDS][AB_CH_COUNT];/* index in scn.fault per id and target, -1 none */
+        int fault[RT_CMD_IDS][AB_CH_COUNT];                 /* index in scn.fault per id and target, -1 none */
         int last_result, last_seq, last_id, last_target;
     } cmd;
     /* record ring (SPSC: the cycle pushes, the writer pops) */

@@ -1194,10 +1194,14 @@ static const struct {
     rt_fault_kind kind;
     int targets; /* 2 circuits, 1, or AB_CH_COUNT channels */
 } cmd_kind[RT_CMD_IDS] = {
-    [RT_CMD_LOSS] = {RT_FK_LOSS, 2},          [RT_CMD_LEAK] = {RT_FK_LEAK, 2},
-    [RT_CMD_LEAK_TANK] = {RT_FK_LEAK_TANK, 2}, [RT_CMD_COMPRESSOR] = {RT_FK_COMPRESSOR, 1},
-    [RT_CMD_STUCK] = {RT_FK_STUCK, AB_CH_COUNT}, [RT_CMD_ERROR] = {RT_FK_ERROR, AB_CH_COUNT},
-    [RT_CMD_NA] = {RT_FK_NA, AB_CH_COUNT},     [RT_CMD_NOISE] = {RT_FK_NOISE, AB_CH_COUNT},
+    [RT_CMD_LOSS] = {RT_FK_LOSS, 2},
+    [RT_CMD_LEAK] = {RT_FK_LEAK, 2},
+    [RT_CMD_LEAK_TANK] = {RT_FK_LEAK_TANK, 2},
+    [RT_CMD_COMPRESSOR] = {RT_FK_COMPRESSOR, 1},
+    [RT_CMD_STUCK] = {RT_FK_STUCK, AB_CH_COUNT},
+    [RT_CMD_ERROR] = {RT_FK_ERROR, AB_CH_COUNT},
+    [RT_CMD_NA] = {RT_FK_NA, AB_CH_COUNT},
+    [RT_CMD_NOISE] = {RT_FK_NOISE, AB_CH_COUNT},
     [RT_CMD_DRIFT] = {RT_FK_DRIFT, AB_CH_COUNT},
 };
 

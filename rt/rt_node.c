@@ -209,8 +209,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
             n->scn = *cfg->scenario;
         else
             snprintf(n->scn.file, sizeof n->scn.file, "fault command");
-        if (has_cmd && rt_fault_add_commands(&n->scn, mode == AB_MODE_PHYSICAL && params->compressor.enabled,
-                                             n->cmd.fault) != 0) {
+        if (has_cmd &&
+            rt_fault_add_commands(&n->scn, mode == AB_MODE_PHYSICAL && params->compressor.enabled, n->cmd.fault) != 0) {
             snprintf(err, errlen, "the fault table is full");
             return -1;
         }

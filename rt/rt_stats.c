@@ -35,8 +35,8 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
             s->cpu_pinned ? "pinned" : "any");
     fprintf(f,
             "  overruns %" PRIu64 " (missed ticks %" PRIu64 ", longest %" PRIu64 " us; model time caught up %" PRIu64
-            " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; faults switched %" PRIu64 "; fault commands accepted %" PRIu64 ", refused %" PRIu64
-            ", rejected %" PRIu64 ")\n",
+            " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; faults switched %" PRIu64
+            "; fault commands accepted %" PRIu64 ", refused %" PRIu64 ", rejected %" PRIu64 ")\n",
             s->overruns, s->missed_ticks, s->late_max_us, s->caught_up_us, s->dropped_model_us, s->watchdog_trips,
             s->fault_switches, s->cmd_accepted, s->cmd_refused, s->cmd_rejected);
     hist_line(f, "wake-up latency", &s->latency);

@@ -78,8 +78,8 @@ static void test_j1939(void **state)
                      dbc_find_signal(air1, "ServiceBrakeCircuit1AirPress")->n_attrs, "SPN");
     assert_true(spn && spn->number == 1087.0);
     /* proprietary outputs: PGNs 0xFF00..0xFFFF, fine resolution */
-    const char *prop[] = {"HIL_PedalCmd",   "HIL_Pressures1", "HIL_Pressures2", "HIL_Strokes",
-                          "HIL_Status",     "HIL_FaultCmd",   "HIL_FaultStatus"};
+    const char *prop[] = {"HIL_PedalCmd", "HIL_Pressures1", "HIL_Pressures2", "HIL_Strokes",
+                          "HIL_Status",   "HIL_FaultCmd",   "HIL_FaultStatus"};
     for (unsigned i = 0; i < 7; i++) {
         unsigned p = pgn(msg(prop[i]));
         assert_true(p >= 0xFF00 && p <= 0xFFFF);

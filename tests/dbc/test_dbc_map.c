@@ -14,8 +14,8 @@
 #include "dbc_fixture.h"
 #include "dbc_map.h"
 
-static const dbc_quantity k_in[] = {{"pedal_travel_pct", "%"}, {"pedal_force_n", "N"},  {"fault_id", "1"},
-                                    {"fault_target", "1"},     {"fault_enable", "1"},   {"fault_value", "1"},
+static const dbc_quantity k_in[] = {{"pedal_travel_pct", "%"}, {"pedal_force_n", "N"}, {"fault_id", "1"},
+                                    {"fault_target", "1"},     {"fault_enable", "1"},  {"fault_value", "1"},
                                     {"fault_ramp_s", "s"}};
 static const dbc_quantity k_out[] = {
     {"p_front_pa", "Pa"},      {"p_rear_pa", "Pa"},     {"p_22_pa", "Pa"},  {"p_21_pa", "Pa"},  {"p_control_pa", "Pa"},
@@ -98,9 +98,10 @@ static const bad k_bad[] = {
     {"[outputs]\np_fromt_pa = B.BrakePrimaryPressure\n",
      "m.map:2:1: unknown output quantity 'p_fromt_pa' (valid: p_front_pa, p_rear_pa, p_22_pa, p_21_pa,"},
     {"[inputs]\np_front_pa = B.BrakePrimaryPressure\n",
-     "m.map:2:1: unknown input quantity 'p_front_pa' (valid: pedal_travel_pct, pedal_force_n, fault_id, fault_target, fault_enable, fault_value, fault_ramp_s)"},
-    {"[outputs]\nx_front_m = B.BrakePrimaryPressure\n",
-     "m.map:2:15: B.BrakePrimaryPressure for 'x_front_m': unit \"kPa\" cannot be converted to m (valid: m, cm, mm, um)"},
+     "m.map:2:1: unknown input quantity 'p_front_pa' (valid: pedal_travel_pct, pedal_force_n, fault_id, fault_target, "
+     "fault_enable, fault_value, fault_ramp_s)"},
+    {"[outputs]\nx_front_m = B.BrakePrimaryPressure\n", "m.map:2:15: B.BrakePrimaryPressure for 'x_front_m': unit "
+                                                        "\"kPa\" cannot be converted to m (valid: m, cm, mm, um)"},
     {"[outputs]\np_front_pa = HIL_Status.Status_ModelRunning\n", "unit \"\" cannot be converted to Pa"},
     {"[outputs]\np_front_pa B.X\n", "m.map:2:12: expected '=' after the quantity name"},
     {"[outputs]\np_front_pa = B\n", "m.map:2:15: expected MESSAGE.SIGNAL after '='"},

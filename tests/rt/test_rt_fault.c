@@ -748,8 +748,9 @@ static void test_init_signal_checks(void **state)
         {"1 s signal HIL_Strokes.PushRod stuck\n", "t.scn: signal HIL_Strokes.PushRod: not a model signal of the "
                                                    "message (valid: PushRodStrokeFront, PushRodStrokeRear)"},
         {"1 s signal HIL_Status.Status_FailSafe stuck\n", "not a model signal of the message (valid: )"},
-        {"1 s freeze_counter HIL_Pressures1\n", "t.scn: freeze_counter HIL_Pressures1: the message has no rolling "
-                                                "counter (a signal \"...Counter\") the node fills (valid: HIL_Status, HIL_FaultStatus)"},
+        {"1 s freeze_counter HIL_Pressures1\n",
+         "t.scn: freeze_counter HIL_Pressures1: the message has no rolling "
+         "counter (a signal \"...Counter\") the node fills (valid: HIL_Status, HIL_FaultStatus)"},
         {"1 s bad_checksum B\n", "t.scn: bad_checksum B: the message has no checksum (a signal \"...Checksum\") the "
                                  "node fills (valid: HIL_Status, HIL_FaultStatus)"},
         {"1 s delay HIL_Pressures1 by=1.5s\n", "t.scn:1: delay HIL_Pressures1 by 1.5 s: 301 frames in flight (every 5 "

@@ -401,8 +401,8 @@ static void check_latched_flag(const char *sig)
  * faults on at 30 ms and one off at 70 ms; status frames every 20 ms. */
 static void check_fault_claims(void)
 {
-    assert_non_null(
-        strstr(comment_of("Status_FaultsActive"), "Number of injected faults (scenario file and HIL_FaultCmd) active now"));
+    assert_non_null(strstr(comment_of("Status_FaultsActive"),
+                           "Number of injected faults (scenario file and HIL_FaultCmd) active now"));
     assert_non_null(strstr(comment_of("Status_FaultSwitched"), "1 when an injected fault switched on, off or started a "
                                                                "ramp at any time since the previous status frame "
                                                                "(latched until sent)"));
@@ -671,7 +671,7 @@ static void test_fault_command(void **state)
     double front1 = last_p1("ChamberPressFront"), rear1 = last_p1("ChamberPressRear");
     print_message("loss front by command: front %.1f -> %.1f kPa, rear %.1f -> %.1f kPa (no fault %.1f)\n", front0,
                   front1, rear0, rear1, rear_ref);
-    assert_true(front1 < 0.1 * front0);       /* the failed circuit */
+    assert_true(front1 < 0.1 * front0);        /* the failed circuit */
     assert_true(fabs(rear1 - rear_ref) < 1.0); /* the other one brakes as without the fault */
     /* the same counter again: rejected by the monitor, nothing switched */
     b = command(1000, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 3);

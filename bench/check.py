@@ -796,6 +796,56 @@ def check_monitor(run, tools, out, plot):
     fig("monitor.status_frames_in_freeze", len(st))
 
 
+FAULTCMD_ID = 0x18FF11F9  # HIL_FaultCmd (dbc/airbrake.dbc)
+
+
+def check_faultcmd(run, tools, out, plot):
+    """scenarios/faultcmd.sh: loss of the front circuit switched on and off by HIL_FaultCmd."""
+    if not common(run, 0):
+        return
+    s = run.stats
+    ok(s["cmd_accepted"] == 2 and s["cmd_refused"] == 0 and s["cmd_rejected"] == 0,
+       "faultcmd: 2 commands accepted, none refused or rejected (%d, %d, %d)"
+       % (s["cmd_accepted"], s["cmd_refused"], s["cmd_rejected"]))
+    cmds = [t for t, fid, d, kind, dr in run.raw if fid == FAULTCMD_ID and dr == "R" and kind == "can"]
+    ok(len(cmds) == 2, "faultcmd: the node received 2 HIL_FaultCmd frames (%d)" % len(cmds))
+    if len(cmds) != 2:
+        return
+    t_on, t_off = cmds
+    acks = run.series("HIL_FaultStatus", "FaultStatus_ActiveMask")
+    rows = [(t, v) for t, m, v in run.rows if m == "HIL_FaultStatus"]
+    def first_after(t0):
+        return next(((t, v) for t, v in rows if t >= t0), (None, None))
+    ta, va = first_after(t_on)
+    ok(ta is not None and ta - t_on < 0.1 and va["FaultStatus_LastResult"] == 1 and va["FaultStatus_ActiveMask"] == 1
+       and va["FaultStatus_ActiveCount"] == 1 and va["FaultStatus_LastId"] == 1 and va["FaultStatus_LastCmdSeq"] == 0,
+       "faultcmd: the on command acknowledged %.1f ms after it: accepted, loss (bit 0) active, 1 fault, counter 0 (%s)"
+       % ((ta - t_on) * 1e3 if ta else -1, va))
+    tb, vb = first_after(t_off)
+    ok(tb is not None and tb - t_off < 0.1 and vb["FaultStatus_LastResult"] == 1 and vb["FaultStatus_ActiveMask"] == 0
+       and vb["FaultStatus_ActiveCount"] == 0 and vb["FaultStatus_LastCmdSeq"] == 1,
+       "faultcmd: the off command acknowledged %.1f ms after it: accepted, nothing active, counter 1 (%s)"
+       % ((tb - t_off) * 1e3 if tb else -1, vb))
+    held = [v for t, v in acks if ta is not None and ta <= t < t_off]
+    ok(held and all(v == 1 for v in held), "faultcmd: every HIL_FaultStatus between the commands says loss active (%d)"
+       % len(held))
+    st = [v["Status_FaultsActive"] for t, v in status_rows(run, t_on + 0.05, t_off)]
+    ok(st and all(v == 1 for v in st), "faultcmd: HIL_Status says 1 fault active between the commands (%d frames)"
+       % len(st))
+    front = run.series("HIL_Pressures1", "ChamberPressFront")
+    rear = run.series("HIL_Pressures1", "ChamberPressRear")
+    f0, r0 = mean_between(front, t_on - 0.2, t_on), mean_between(rear, t_on - 0.2, t_on)
+    f1, r1 = mean_between(front, t_off - 0.3, t_off), mean_between(rear, t_off - 0.3, t_off)
+    f2 = mean_between(front, t_off + 0.8, t_off + 1.2)
+    ok(f0 > 400 and f1 < 0.15 * f0, "faultcmd: the front circuit lost: %.1f kPa before, %.1f at the end of the loss" % (f0, f1))
+    ok(r0 > 400 and abs(r1 - r0) < 0.05 * r0, "faultcmd: the rear circuit keeps braking: %.1f kPa before, %.1f at the "
+       "end of the loss" % (r0, r1))
+    ok(f2 > 200, "faultcmd: the front brakes again after the off: %.1f kPa 0.8-1.2 s later" % f2)
+    fig("faultcmd.ack_on_ms", round((ta - t_on) * 1e3, 1) if ta else None)
+    fig("faultcmd.front_kpa", [round(f0, 1), round(f1, 1), round(f2, 1)])
+    fig("faultcmd.rear_kpa", [round(r0, 1), round(r1, 1)])
+
+
 def check_stall(run, tools, out, plot):
     if not common(run, 0, tmo_s=1.0):
         return

@@ -25,4 +25,5 @@ pedal steady_short step:at=0,level=50 3.0                                # shutd
 pedal replay "csv:$here/profiles/replay.csv" 4.2                         # a partial application: 40 %, 80 %
 pedal stuck ramp:at=0.29,time=0.2,level=80,hold=2.3,release=0.3 3.4      # monitor: 80 %, ...
 python3 "$here/freeze_counter.py" "$dir/stuck.log" 0.8 1.8               # ... its counter frozen 0.8-1.8 s
+pedal faultcmd ramp:at=0.29,time=0.2,level=80 6.0                       # faultcmd: 80 %, loss front on/off
 pedal stall ramp:at=0.29,time=0.2,level=60 3.0                           # 60 %, SIGSTOP of the node

@@ -3,7 +3,7 @@
 # driven and recorded with can-utils, checked on the host through the DBC.
 #
 #   bash bench/run.sh [options] [SCENARIO...|all|main]
-#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 (bench/scenarios/);
+#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 faultcmd (bench/scenarios/);
 #                xbr (ECU in the loop, issue 14) runs only when named
 #     all        every scenario (the default; what CI runs)
 #     main       apply only, with the pressure table/plot and response times (README's main job)
@@ -38,7 +38,7 @@ while [ $# -gt 0 ]; do
 done
 out=$(realpath -m "$out")
 build=$(realpath -m "$build")
-all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9)
+all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 faultcmd)
 main=0
 [ ${#scen[@]} -eq 0 ] && scen=(all)
 if [ "${scen[*]}" = all ]; then scen=("${all[@]}"); fi

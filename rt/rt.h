@@ -150,7 +150,7 @@
  * found by the end of their names: ModelRunning (1 while stepping),
  * ModelFault (1 after ab_model_step failed; the model is not stepped again),
  * InputTimeout, PedalSource (0 none, 1 + index of the source in use),
- * FaultsActive (scenario faults on now), FaultSwitched,
+ * FaultsActive (scenario and command faults on now), FaultSwitched,
  * FailSafe, InputInvalid, InputErrors, LateCycle, Watchdog (latched since
  * the previous status frame, see 1. to 3.), OverrunCount (missed periods,
  * saturating),

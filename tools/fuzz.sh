@@ -11,9 +11,9 @@ cd "$top"
 secs=${1:-30}
 CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DAIRBRAKE_FUZZ=ON \
   -DCMAKE_C_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all" >/dev/null
-cmake --build build-fuzz -j"$(nproc)" --target fuzz_dbc fuzz_canlog fuzz_canlog_fmt fuzz_measure fuzz_scenario
+cmake --build build-fuzz -j"$(nproc)" --target fuzz_dbc fuzz_canlog fuzz_canlog_fmt fuzz_measure fuzz_scenario fuzz_faultcmd
 mkdir -p build-fuzz/artifacts
-for t in dbc canlog canlog_fmt measure scenario; do
+for t in dbc canlog canlog_fmt measure scenario faultcmd; do
   work=build-fuzz/corpus-$t
   mkdir -p "$work"
   echo "== fuzz_$t for ${secs} s"

@@ -1,5 +1,5 @@
 # libFuzzer targets (clang): built with -DAIRBRAKE_FUZZ=ON, run by tools/fuzz.sh.
-foreach(t dbc canlog canlog_fmt measure scenario)
+foreach(t dbc canlog canlog_fmt measure scenario faultcmd)
   add_executable(fuzz_${t} fuzz_${t}.c)
   target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined)
@@ -9,3 +9,4 @@ target_link_libraries(fuzz_canlog PRIVATE airbrake_canlog)
 target_link_libraries(fuzz_canlog_fmt PRIVATE airbrake_canlog)
 target_link_libraries(fuzz_measure PRIVATE airbrake_diag)
 target_link_libraries(fuzz_scenario PRIVATE airbrake_rt)
+target_link_libraries(fuzz_faultcmd PRIVATE airbrake_rt)

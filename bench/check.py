@@ -627,10 +627,14 @@ def check_badtraffic(run, tools, out, plot):
     ok(run.rc.get("cangen") == [["0"]], "badtraffic: cangen flood ran (exit %s)" % run.rc.get("cangen"))
     pedal_sent = sum(1 for l in open(os.path.join(out, "steady.log")) if l.startswith("("))
     marks = run.markers_seen_by_node()
-    drops = s["transport_kernel_drops"]
-    print("  sent: %s; %d pedal frames, %d marker frames seen; kernel receive-queue drops %d"
-          % (", ".join("%s %d" % kv for kv in sent.items()), pedal_sent, marks, drops))
+    # flood protection (rt.h, rt_node_input_filters): the node's IDs on their own socket, the
+    # rest on a counting one, whose kernel queue is what a flood overflows
+    in_drops, drops = s["transport_kernel_drops"], s["transport_kernel_drops"] + s.get("monitor_kernel_drops", 0)
+    print("  sent: %s; %d pedal frames, %d marker frames seen; kernel receive-queue drops %d (input socket %d, "
+          "counting socket %d)" % (", ".join("%s %d" % kv for kv in sent.items()), pedal_sent, marks, drops, in_drops,
+                                   s.get("monitor_kernel_drops", 0)))
     fig("badtraffic.kernel_drops", drops)
+    fig("badtraffic.input_socket_drops", in_drops)
     for kind, key in (("dlc", "rx_dlc_errors"), ("rtr", "rx_rtr"), ("range", "rx_range_errors"),
                       ("checksum", "rx_checksum_errors"), ("fd", "transport_fd_rejected"), ("err", "rx_err_frames")):
         ok(s[key] == sent[kind], "badtraffic: %s = %d, %d sent" % (key, s[key], sent[kind]))
@@ -640,7 +644,9 @@ def check_badtraffic(run, tools, out, plot):
     ok(got <= exp_unknown and got + drops == exp_unknown + lost_pedal,
        "badtraffic: rx_unknown_id %d + kernel drops %d = %d unknown + %d flood + %d markers + %d pedal frames lost"
        % (got, drops, sent["unknown"], sent["flood"], marks, lost_pedal))
-    ok(lost_pedal <= drops, "badtraffic: %d of %d pedal frames accepted (%d lost, all in kernel drops)" % (s["rx_accepted"], pedal_sent, lost_pedal))
+    ok(lost_pedal == 0 and in_drops == 0,
+       "badtraffic: %d of %d pedal frames accepted in the flood: %d lost (input socket kernel drops %d)"
+       % (s["rx_accepted"], pedal_sent, lost_pedal, in_drops))
     ok((lost_pedal == 0 and s["counter_errors"] == 0) or 1 <= s["counter_errors"] <= lost_pedal,
        "badtraffic: counter errors %d for %d lost pedal frames (a run of lost frames is one error)" % (s["counter_errors"], lost_pedal))
     # outputs stay correct: front/rear during the bad traffic and the flood against the offline model at 50 %

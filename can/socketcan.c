@@ -118,6 +118,13 @@ int can_sock_open(struct can_sock *s, const struct can_sock_config *cfg)
         return open_fail(s, e);
     }
     can_err_mask_t err_mask = cfg->err_mask & CAN_ERR_MASK;
+    int join = 1;
+    if (cfg->join_filters && cfg->n_filters > 0 &&
+        setsockopt(s->fd, SOL_CAN_RAW, CAN_RAW_JOIN_FILTERS, &join, sizeof join) < 0) {
+        const int e = errno;
+        snprintf(s->err, sizeof s->err, "%s: setsockopt(CAN_RAW_JOIN_FILTERS): %s", s->ifname, strerror(e));
+        return open_fail(s, e);
+    }
     if (setsockopt(s->fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
         const int e = errno;
         snprintf(s->err, sizeof s->err, "%s: setsockopt(CAN_RAW_ERR_FILTER, 0x%08x): %s",

@@ -190,6 +190,10 @@ struct can_sock_config {
                                          with 0 it stays zero. */
     bool deliver_error_frames;        /* also hand error frames to the caller
                                          (after decoding them); default: decode only */
+    bool join_filters;                /* CAN_RAW_JOIN_FILTERS: a frame passes only
+                                         when it matches every filter (with
+                                         CAN_INV_FILTER entries: "none of these
+                                         IDs"); default: any one filter */
 };
 
 /* A raw CAN socket. Caller-owned; all fields are readable, none writable. */

@@ -638,6 +638,8 @@ typedef struct rt_stats {
     uint64_t tp_fd_rejected;    /* transport: CAN FD frames dropped */
     uint64_t tp_bad_size;       /* transport: odd-sized datagrams */
     uint64_t tp_kernel_drops;   /* transport: kernel receive-queue drops */
+    uint64_t mon_frames;        /* frames read from the monitor transport (rt_node_set_monitor) */
+    uint64_t mon_kernel_drops;  /* its kernel receive-queue drops: frames of other IDs lost in a flood */
     uint64_t record_pushed, record_written, record_dropped;
     uint64_t fault_switches; /* scenario events and fault commands applied (switched on, off, ramps started) */
     uint64_t cmd_accepted, cmd_refused, cmd_rejected; /* fault command frames (see "Fault command") */
@@ -749,6 +751,7 @@ typedef struct rt_node {
     atomic_bool running;
     atomic_bool started;         /* set once by the cycle thread when it has set t0 */
     struct can_transport *tp;    /* the loop's transport (rt_start) */
+    struct can_transport *mon;   /* the counting transport of every other ID (rt_node_set_monitor), NULL none */
     atomic_int snapshot_req;     /* 1 requested, 2 ready */
     rt_stats *snapshot;          /* allocated at init */
     rt_stats *snapshot2;         /* rt_supervise's copy, allocated at init */
@@ -768,6 +771,20 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                  const ab_params *params, ab_mode mode, const ab_effect_inst *fx, int n_fx,
                  char *err, size_t errlen);
 void rt_node_free(rt_node *n);
+
+/* Flood protection (the input ID filters): the node's own IDs (every input
+ * message and every output message, data frames; 29-bit IDs as
+ * CAN_EFF_FLAG | id) as kernel acceptance filters (socketcan.h).  inverted:
+ * each entry with CAN_INV_FILTER, for a socket opened with join_filters, which
+ * then receives everything else.  The node reads its input transport (these
+ * IDs: its own receive queue, which a flood of other IDs cannot fill) and,
+ * after it, at most RT_RX_CALLS x RT_RX_BATCH frames per cycle from the
+ * monitor transport (rt_node_set_monitor: the other IDs, RTR frames, counted
+ * as unknown / ignored / rtr; its kernel drops in stats.mon_kernel_drops).
+ * `airbrake hil` opens both on --iface.  Returns the number of filters, or
+ * -1 when more than max would be needed. */
+int rt_node_input_filters(const rt_node *n, struct can_filter *f, size_t max, bool inverted);
+void rt_node_set_monitor(rt_node *n, struct can_transport *mon);
 
 /* Set the clock value of tick 0 (rt_start does this; replay uses the first
  * frame's time). */

@@ -196,7 +196,11 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
     }
     n->tp = t;
     if (n->cfg.record != NULL)   /* FD frames reach the record before the transport rejects them */
+    {
         can_sock_set_fd_sink(&t->sock, rt_record_fd_frame, n);
+        if (n->mon != NULL)
+            can_sock_set_fd_sink(&n->mon->sock, rt_record_fd_frame, n);
+    }
     atomic_store(&n->started, false);
     int rc = EPERM;
     if (n->cfg.prio > 0) {

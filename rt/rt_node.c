@@ -361,6 +361,30 @@ void rt_node_free(rt_node *n)
     n->rec_buf = NULL;
 }
 
+static int add_filter(struct can_filter *f, size_t max, int k, const dbc_message *m, bool inverted)
+{
+    for (int i = 0; i < k; i++) /* one entry per ID */
+        if ((f[i].can_id & ~(canid_t)CAN_INV_FILTER) == (m->id | (m->extended ? CAN_EFF_FLAG : 0u)))
+            return k;
+    if ((size_t)k >= max)
+        return -1;
+    f[k].can_id = m->id | (m->extended ? CAN_EFF_FLAG : 0u) | (inverted ? CAN_INV_FILTER : 0u);
+    f[k].can_mask = (m->extended ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
+    return k + 1;
+}
+
+int rt_node_input_filters(const rt_node *n, struct can_filter *f, size_t max, bool inverted)
+{
+    int k = 0;
+    for (int i = 0; i < n->n_src && k >= 0; i++)
+        k = add_filter(f, max, k, n->src[i].msg, inverted);
+    for (int i = 0; i < n->n_tx && k >= 0; i++) /* impostors on our output IDs are seen too */
+        k = add_filter(f, max, k, n->tx[i].msg, inverted);
+    return k;
+}
+
+void rt_node_set_monitor(rt_node *n, struct can_transport *mon) { n->mon = mon; }
+
 void rt_node_set_t0(rt_node *n, int64_t t0_ns)
 {
     n->t0_ns = t0_ns;
@@ -898,6 +922,25 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
     n->stats.tp_fd_rejected = ts->fd_rejected;
     n->stats.tp_bad_size = ts->bad_size;
     n->stats.tp_kernel_drops = ts->rx_kernel_drops;
+    if (n->mon != NULL) { /* 1b. every other ID, bounded: counted, never in the way of the inputs */
+        for (int call = 0; call < RT_RX_CALLS; call++) {
+            int r = can_transport_recv_batch(n->mon, n->rx, RT_RX_BATCH);
+            if (r < 0) {
+                n->stats.rx_transport_errors++;
+                break;
+            }
+            n->stats.mon_frames += (uint64_t)r;
+            for (int i = 0; i < r; i++)
+                input_frame(n, &n->rx[i], k);
+            if (r < (int)RT_RX_BATCH)
+                break;
+        }
+        const struct can_io_stats *ms = can_transport_stats(n->mon);
+        n->stats.tp_dlc_rejected += ms->dlc_rejected;
+        n->stats.tp_fd_rejected += ms->fd_rejected;
+        n->stats.tp_bad_size += ms->bad_size;
+        n->stats.mon_kernel_drops = ms->rx_kernel_drops;
+    }
 
     /* 2. the pedal, or its fail-safe */
     choose_input(n, k);

@@ -296,24 +296,52 @@ int airbrake_cmd_hil(int argc, char **argv)
         if (rec) fclose(rec);
         return 2;
     }
-    struct can_transport t;
+    struct can_transport t, mon;
     memset(&t, 0, sizeof t);
+    memset(&mon, 0, sizeof mon);
+    mon.sock.fd = -1;
+    /* flood protection (rt.h, rt_node_input_filters): the node's IDs on a
+     * socket of their own, every other ID on a counting one */
+    static struct can_filter filt[CAN_SOCK_FILTERS_MAX], inv[CAN_SOCK_FILTERS_MAX];
+    int nf = rt_node_input_filters(n, filt, CAN_SOCK_FILTERS_MAX, false);
+    (void)rt_node_input_filters(n, inv, CAN_SOCK_FILTERS_MAX, true);
     struct can_sock_config sc;
     memset(&sc, 0, sizeof sc);
     sc.ifname = o.iface;
     sc.err_mask = CAN_ERR_MASK;
     sc.deliver_error_frames = o.record != NULL;   /* so that the record has them */
+    sc.filters = filt;
+    sc.n_filters = nf > 0 ? (size_t)nf : 0;
     int rc = 2;
+    if (nf < 0) {
+        fprintf(stderr, "airbrake hil: the node has more than %d message IDs for the kernel's input filters\n",
+                CAN_SOCK_FILTERS_MAX);
+        goto out;
+    }
     if (can_transport_socketcan(&t, &sc) != 0) {
         fprintf(stderr, "airbrake hil: %s\n", can_transport_error(&t));
         goto out;
     }
+    struct can_sock_config mc = sc;
+    mc.filters = inv;
+    mc.join_filters = true;
+    mc.err_mask = 0;
+    mc.deliver_error_frames = false;
+    if (nf > 0 && can_transport_socketcan(&mon, &mc) != 0) {
+        fprintf(stderr, "airbrake hil: the counting socket: %s\n", can_transport_error(&mon));
+        can_transport_close(&t);
+        can_transport_close(&mon);
+        goto out;
+    }
+    if (nf > 0)
+        rt_node_set_monitor(n, &mon);
     /* signals are handled by rt_supervise (sigtimedwait), never in the cycle thread */
     rt_block_signals();
     char err[512];
     if (rt_start(n, &t, err, sizeof err)) {
         fprintf(stderr, "airbrake hil: %s\n", err);
         can_transport_close(&t);
+        can_transport_close(&mon);
         goto out;
     }
     fprintf(stderr, "airbrake hil: running on %s, period %u us, vehicle %s, mode %s (SIGUSR1: stats, SIGINT: stop)\n",
@@ -323,11 +351,13 @@ int airbrake_cmd_hil(int argc, char **argv)
         rt_stop(n);
         rt_join(n);
         can_transport_close(&t);
+        can_transport_close(&mon);
         goto out;
     }
     (void)rt_supervise(n, stderr);
     rt_join(n);
     can_transport_close(&t);
+    can_transport_close(&mon);
     *s = n->stats;
     rt_stats_print(stderr, s, o.cfg.period_us);
     rc = 0;

@@ -563,6 +563,97 @@ static void test_force_source(void **state)
     stop();
 }
 
+/* The kernel's CAN_RAW_FILTER rule (linux/can.h: a frame passes an entry
+ * when (id & mask) == (can_id & mask), negated by CAN_INV_FILTER; any entry,
+ * or every entry with CAN_RAW_JOIN_FILTERS), written here from its
+ * documentation to check the node's tables; vcan0 checks the kernel itself
+ * (bench/scenarios/badtraffic.sh: no pedal frame lost in a flood). */
+static bool passes(const struct can_filter *f, int n, canid_t id, bool join)
+{
+    for (int i = 0; i < n; i++) {
+        canid_t want = f[i].can_id & ~(canid_t)CAN_INV_FILTER;
+        bool m = (id & f[i].can_mask) == (want & f[i].can_mask);
+        if (f[i].can_id & CAN_INV_FILTER)
+            m = !m;
+        if (join && !m)
+            return false;
+        if (!join && m)
+            return true;
+    }
+    return join;
+}
+
+/* Flood protection: the input filters take exactly the node's own data
+ * frames, the counting socket's joined inverse everything else; a node with
+ * a monitor transport counts what comes there and still takes every pedal
+ * frame from its own. */
+static void test_input_filters(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    struct can_filter f[CAN_SOCK_FILTERS_MAX], inv[CAN_SOCK_FILTERS_MAX];
+    int nf = rt_node_input_filters(&node, f, CAN_SOCK_FILTERS_MAX, false);
+    int ni = rt_node_input_filters(&node, inv, CAN_SOCK_FILTERS_MAX, true);
+    assert_int_equal(nf, 10); /* 3 inputs (HIL_PedalCmd, EBC1, HIL_FaultCmd) + 7 outputs */
+    assert_int_equal(ni, nf);
+    assert_int_equal(rt_node_input_filters(&node, f, 4, false), -1);
+    int own = 0;
+    uint32_t x = 12345;
+    for (size_t i = 0; i < t_db->n_messages + 20000; i++) {
+        canid_t id;
+        bool known = i < t_db->n_messages;
+        if (known) {
+            const dbc_message *m = &t_db->messages[i];
+            id = m->id | (m->extended ? CAN_EFF_FLAG : 0u);
+        } else { /* random 11- and 29-bit IDs, some RTR, some one bit off a known one */
+            x = x * 1103515245u + 12345u;
+            const dbc_message *m = &t_db->messages[x % t_db->n_messages];
+            id = (x >> 3) & 1u ? (m->id ^ (1u << (x >> 8) % 29)) | CAN_EFF_FLAG
+                               : (x >> 4) & 1u ? ((x >> 5) & CAN_SFF_MASK) : (((x >> 5) & CAN_EFF_MASK) | CAN_EFF_FLAG);
+            if ((x >> 30) & 1u)
+                id |= CAN_RTR_FLAG;
+        }
+        bool a = passes(f, nf, id, false), b = passes(inv, ni, id, true);
+        assert_true(a != b); /* exactly one of the two sockets gets it */
+        own += a;
+        if (known) /* every message of the default DBC is an input or an output of the node */
+            assert_true(a);
+    }
+    print_message("%d filters; of %zu IDs %d to the input socket, the rest to the counting one\n", nf,
+                  t_db->n_messages + 20000, own);
+    /* the node with a monitor transport */
+    struct can_transport mon_loop, mon_bench;
+    assert_int_equal(can_transport_pair(&mon_loop, &mon_bench, 0, false), 0);
+    rt_node_set_monitor(&node, &mon_loop);
+    int64_t k = 0;
+    unsigned unknown = 0;
+    for (unsigned i = 0; i < 100; i++) {
+        bench_send(t_pedal(40.0, 0, i));
+        for (int j = 0; j < 3; j++) { /* other traffic on the counting socket, as the kernel would split it */
+            struct can_frame u = {.can_id = 0x555, .len = 8};
+            if (can_transport_send(&mon_bench, &u) == 1)
+                unknown++;
+        }
+        struct can_frame r = t_frame_of(t_msg("HIL_PedalCmd"));
+        r.can_id |= CAN_RTR_FLAG;
+        r.len = 0;
+        if (i % 50 == 0)
+            assert_int_equal(can_transport_send(&mon_bench, &r), 1);
+        for (int c = 0; c < 10; c++, k++)
+            rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    }
+    assert_int_equal(node.stats.rx_accepted, 100);
+    assert_int_equal(node.stats.rx_unknown_id, unknown);
+    assert_int_equal(node.stats.rx_rtr, 2);
+    assert_int_equal(node.stats.mon_frames, unknown + 2);
+    assert_int_equal(node.stats.mon_kernel_drops, 0);
+    can_transport_close(&mon_loop);
+    can_transport_close(&mon_bench);
+    stop();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -575,6 +666,7 @@ int main(void)
         cmocka_unit_test(test_random_frames),
         cmocka_unit_test(test_tx_busy_retried),
         cmocka_unit_test(test_force_source),
+        cmocka_unit_test(test_input_filters),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -601,6 +601,7 @@ static void test_input_filters(void **state)
     assert_int_equal(rt_node_input_filters(&node, f, 4, false), -1);
     int own = 0;
     uint32_t x = 12345;
+    assert_true(t_db->n_messages > 0);
     for (size_t i = 0; i < t_db->n_messages + 20000; i++) {
         canid_t id;
         bool known = i < t_db->n_messages;

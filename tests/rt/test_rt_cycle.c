@@ -602,6 +602,7 @@ static void test_input_filters(void **state)
     int own = 0;
     uint32_t x = 12345;
     assert_true(t_db->n_messages > 0);
+    size_t nm = t_db->n_messages > 0 ? t_db->n_messages : 1; /* (for the analyzer, which does not know cmocka) */
     for (size_t i = 0; i < t_db->n_messages + 20000; i++) {
         canid_t id;
         bool known = i < t_db->n_messages;
@@ -610,7 +611,7 @@ static void test_input_filters(void **state)
             id = m->id | (m->extended ? CAN_EFF_FLAG : 0u);
         } else { /* random 11- and 29-bit IDs, some RTR, some one bit off a known one */
             x = x * 1103515245u + 12345u;
-            const dbc_message *m = &t_db->messages[x % t_db->n_messages];
+            const dbc_message *m = &t_db->messages[x % nm];
             id = (x >> 3) & 1u ? (m->id ^ (1u << (x >> 8) % 29)) | CAN_EFF_FLAG
                                : (x >> 4) & 1u ? ((x >> 5) & CAN_SFF_MASK) : (((x >> 5) & CAN_EFF_MASK) | CAN_EFF_FLAG);
             if ((x >> 30) & 1u)

@@ -195,7 +195,7 @@ int rt_start(rt_node *n, struct can_transport *t, char *err, size_t errlen)
             n->stats.cpu_pinned = true;
     }
     n->tp = t;
-    if (n->cfg.record != NULL)   /* FD frames reach the record before the transport rejects them */
+    if (n->cfg.record != NULL) /* FD frames reach the record before the transport rejects them */
     {
         can_sock_set_fd_sink(&t->sock, rt_record_fd_frame, n);
         if (n->mon != NULL)

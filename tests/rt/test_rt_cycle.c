@@ -612,8 +612,9 @@ static void test_input_filters(void **state)
         } else { /* random 11- and 29-bit IDs, some RTR, some one bit off a known one */
             x = x * 1103515245u + 12345u;
             const dbc_message *m = &t_db->messages[x % nm];
-            id = (x >> 3) & 1u ? (m->id ^ (1u << (x >> 8) % 29)) | CAN_EFF_FLAG
-                               : (x >> 4) & 1u ? ((x >> 5) & CAN_SFF_MASK) : (((x >> 5) & CAN_EFF_MASK) | CAN_EFF_FLAG);
+            id = (x >> 3) & 1u   ? (m->id ^ (1u << (x >> 8) % 29)) | CAN_EFF_FLAG
+                 : (x >> 4) & 1u ? ((x >> 5) & CAN_SFF_MASK)
+                                 : (((x >> 5) & CAN_EFF_MASK) | CAN_EFF_FLAG);
             if ((x >> 30) & 1u)
                 id |= CAN_RTR_FLAG;
         }

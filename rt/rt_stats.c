@@ -45,13 +45,13 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
     fprintf(f, "  frames in %" PRIu64 " (accepted %" PRIu64 ", unknown id %" PRIu64 ", ignored %" PRIu64 ", rtr %" PRIu64
                ", error frames %" PRIu64 ")\n",
             s->rx_frames, s->rx_accepted, s->rx_unknown_id, s->rx_ignored, s->rx_rtr, s->rx_err_frames);
-    fprintf(f,
-            "  decode errors: dlc %" PRIu64 ", range %" PRIu64 ", checksum %" PRIu64 ", counter %" PRIu64
-            "; transport: dlc>8 %" PRIu64 ", fd %" PRIu64 ", bad size %" PRIu64 ", kernel drops %" PRIu64
-            " (other IDs: %" PRIu64 " read, %" PRIu64 " dropped), recv errors %" PRIu64 "\n",
+    fprintf(f, "  decode errors: dlc %" PRIu64 ", range %" PRIu64 ", checksum %" PRIu64 ", counter %" PRIu64
+               "; transport: dlc>8 %" PRIu64 ", fd %" PRIu64 ", bad size %" PRIu64 ", kernel drops %" PRIu64
+               ", recv errors %" PRIu64 "\n",
             s->rx_dlc_errors, s->rx_range_errors, s->rx_checksum_errors, s->counter_errors, s->tp_dlc_rejected,
-            s->tp_fd_rejected, s->tp_bad_size, s->tp_kernel_drops, s->mon_frames, s->mon_kernel_drops,
-            s->rx_transport_errors);
+            s->tp_fd_rejected, s->tp_bad_size, s->tp_kernel_drops, s->rx_transport_errors);
+    fprintf(f, "  counting socket (every other ID): %" PRIu64 " frames read, %" PRIu64 " kernel drops\n",
+            s->mon_frames, s->mon_kernel_drops);
     fprintf(f, "  input monitor: counter repeated %" PRIu64 ", stuck %" PRIu64 ", skipped %" PRIu64 ", rate %" PRIu64
                ", impostor frames %" PRIu64 ", sources disqualified %" PRIu64 " times%s\n",
             s->rx_counter_repeated, s->rx_counter_stuck, s->rx_counter_skipped, s->rx_rate_errors, s->rx_impostor,
@@ -97,39 +97,22 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
     fprintf(f, "  \"fault_switches\": %" PRIu64 ",\n", s->fault_switches);
     fprintf(f, "  \"cmd_accepted\": %" PRIu64 ",\n  \"cmd_refused\": %" PRIu64 ",\n  \"cmd_rejected\": %" PRIu64 ",\n",
             s->cmd_accepted, s->cmd_refused, s->cmd_rejected);
-    const struct { const char *k; uint64_t v;
-    } c[] = {
-        {"rx_frames", s->rx_frames},
-        {"rx_accepted", s->rx_accepted},
-        {"rx_unknown_id", s->rx_unknown_id},
-        {"rx_ignored", s->rx_ignored},
-        {"rx_rtr", s->rx_rtr},
-        {"rx_err_frames", s->rx_err_frames},
-        {"rx_dlc_errors", s->rx_dlc_errors},
-        {"rx_range_errors", s->rx_range_errors},
-        {"rx_checksum_errors", s->rx_checksum_errors},
-        {"counter_errors", s->counter_errors},
-        {"rx_counter_repeated", s->rx_counter_repeated},
-        {"rx_counter_stuck", s->rx_counter_stuck},
-        {"rx_counter_skipped", s->rx_counter_skipped},
-        {"rx_rate_errors", s->rx_rate_errors},
-        {"rx_impostor", s->rx_impostor},
-        {"input_invalid_episodes", s->input_invalid_episodes},
-        {"rx_transport_errors", s->rx_transport_errors},
-        {"transport_dlc_rejected", s->tp_dlc_rejected},
-        {"transport_fd_rejected", s->tp_fd_rejected},
-        {"transport_bad_size", s->tp_bad_size},
-        {"transport_kernel_drops", s->tp_kernel_drops},
-        {"monitor_frames", s->mon_frames},
-        {"monitor_kernel_drops", s->mon_kernel_drops},
-        {"input_timeouts", s->input_timeouts},
-        {"tx_frames", s->tx_frames},
-        {"tx_busy", s->tx_busy},
-        {"tx_errors", s->tx_errors},
-        {"tx_saturated", s->tx_saturated},
-        {"record_pushed", s->record_pushed},
-        {"record_written", s->record_written},
-        {"record_dropped", s->record_dropped},
+    fprintf(f, "  \"monitor_frames\": %" PRIu64 ",\n  \"monitor_kernel_drops\": %" PRIu64 ",\n", s->mon_frames,
+            s->mon_kernel_drops);
+    const struct { const char *k; uint64_t v; } c[] = {
+        {"rx_frames", s->rx_frames}, {"rx_accepted", s->rx_accepted}, {"rx_unknown_id", s->rx_unknown_id},
+        {"rx_ignored", s->rx_ignored}, {"rx_rtr", s->rx_rtr}, {"rx_err_frames", s->rx_err_frames},
+        {"rx_dlc_errors", s->rx_dlc_errors}, {"rx_range_errors", s->rx_range_errors},
+        {"rx_checksum_errors", s->rx_checksum_errors}, {"counter_errors", s->counter_errors},
+        {"rx_counter_repeated", s->rx_counter_repeated}, {"rx_counter_stuck", s->rx_counter_stuck},
+        {"rx_counter_skipped", s->rx_counter_skipped}, {"rx_rate_errors", s->rx_rate_errors},
+        {"rx_impostor", s->rx_impostor}, {"input_invalid_episodes", s->input_invalid_episodes},
+        {"rx_transport_errors", s->rx_transport_errors}, {"transport_dlc_rejected", s->tp_dlc_rejected},
+        {"transport_fd_rejected", s->tp_fd_rejected}, {"transport_bad_size", s->tp_bad_size},
+        {"transport_kernel_drops", s->tp_kernel_drops}, {"input_timeouts", s->input_timeouts},
+        {"tx_frames", s->tx_frames}, {"tx_busy", s->tx_busy}, {"tx_errors", s->tx_errors},
+        {"tx_saturated", s->tx_saturated}, {"record_pushed", s->record_pushed},
+        {"record_written", s->record_written}, {"record_dropped", s->record_dropped},
     };
     for (size_t i = 0; i < sizeof c / sizeof c[0]; i++)
         fprintf(f, "  \"%s\": %" PRIu64 ",\n", c[i].k, c[i].v);

@@ -50,8 +50,8 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
                ", recv errors %" PRIu64 "\n",
             s->rx_dlc_errors, s->rx_range_errors, s->rx_checksum_errors, s->counter_errors, s->tp_dlc_rejected,
             s->tp_fd_rejected, s->tp_bad_size, s->tp_kernel_drops, s->rx_transport_errors);
-    fprintf(f, "  counting socket (every other ID): %" PRIu64 " frames read, %" PRIu64 " kernel drops\n",
-            s->mon_frames, s->mon_kernel_drops);
+    fprintf(f, "  counting socket (every other ID): %" PRIu64 " frames read, %" PRIu64 " kernel drops\n", s->mon_frames,
+            s->mon_kernel_drops);
     fprintf(f, "  input monitor: counter repeated %" PRIu64 ", stuck %" PRIu64 ", skipped %" PRIu64 ", rate %" PRIu64
                ", impostor frames %" PRIu64 ", sources disqualified %" PRIu64 " times%s\n",
             s->rx_counter_repeated, s->rx_counter_stuck, s->rx_counter_skipped, s->rx_rate_errors, s->rx_impostor,

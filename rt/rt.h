@@ -778,8 +778,9 @@ void rt_node_free(rt_node *n);
  * each entry with CAN_INV_FILTER, for a socket opened with join_filters, which
  * then receives everything else.  The node reads its input transport (these
  * IDs: its own receive queue, which a flood of other IDs cannot fill) and,
- * after it, at most RT_RX_CALLS x RT_RX_BATCH frames per cycle from the
- * monitor transport (rt_node_set_monitor: the other IDs, RTR frames, counted
+ * after it, at most RT_RX_BATCH frames per cycle (64 000 frames/s at 1 kHz,
+ * more than a 1 Mbit/s bus carries; the rest of a vcan flood is dropped by
+ * the kernel and counted) from the monitor transport (rt_node_set_monitor: the other IDs, RTR frames, counted
  * as unknown / ignored / rtr; its kernel drops in stats.mon_kernel_drops).
  * `airbrake hil` opens both on --iface.  Returns the number of filters, or
  * -1 when more than max would be needed. */

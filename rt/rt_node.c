@@ -922,19 +922,13 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
     n->stats.tp_fd_rejected = ts->fd_rejected;
     n->stats.tp_bad_size = ts->bad_size;
     n->stats.tp_kernel_drops = ts->rx_kernel_drops;
-    if (n->mon != NULL) { /* 1b. every other ID, bounded: counted, never in the way of the inputs */
-        for (int call = 0; call < RT_RX_CALLS; call++) {
-            int r = can_transport_recv_batch(n->mon, n->rx, RT_RX_BATCH);
-            if (r < 0) {
-                n->stats.rx_transport_errors++;
-                break;
-            }
-            n->stats.mon_frames += (uint64_t)r;
-            for (int i = 0; i < r; i++)
-                input_frame(n, &n->rx[i], k);
-            if (r < (int)RT_RX_BATCH)
-                break;
-        }
+    if (n->mon != NULL) { /* 1b. every other ID, one batch: counted, never in the way of the inputs */
+        int r = can_transport_recv_batch(n->mon, n->rx, RT_RX_BATCH);
+        if (r < 0)
+            n->stats.rx_transport_errors++;
+        for (int i = 0; i < r; i++)
+            input_frame(n, &n->rx[i], k);
+        n->stats.mon_frames += r > 0 ? (uint64_t)r : 0u;
         const struct can_io_stats *ms = can_transport_stats(n->mon);
         n->stats.tp_dlc_rejected += ms->dlc_rejected;
         n->stats.tp_fd_rejected += ms->fd_rejected;

@@ -627,10 +627,14 @@ def check_badtraffic(run, tools, out, plot):
     ok(run.rc.get("cangen") == [["0"]], "badtraffic: cangen flood ran (exit %s)" % run.rc.get("cangen"))
     pedal_sent = sum(1 for l in open(os.path.join(out, "steady.log")) if l.startswith("("))
     marks = run.markers_seen_by_node()
-    drops = s["transport_kernel_drops"]
-    print("  sent: %s; %d pedal frames, %d marker frames seen; kernel receive-queue drops %d"
-          % (", ".join("%s %d" % kv for kv in sent.items()), pedal_sent, marks, drops))
+    # flood protection (rt.h, rt_node_input_filters): the node's IDs on their own socket, the
+    # rest on a counting one, whose kernel queue is what a flood overflows
+    in_drops, drops = s["transport_kernel_drops"], s["transport_kernel_drops"] + s.get("monitor_kernel_drops", 0)
+    print("  sent: %s; %d pedal frames, %d marker frames seen; kernel receive-queue drops %d (input socket %d, "
+          "counting socket %d)" % (", ".join("%s %d" % kv for kv in sent.items()), pedal_sent, marks, drops, in_drops,
+                                   s.get("monitor_kernel_drops", 0)))
     fig("badtraffic.kernel_drops", drops)
+    fig("badtraffic.input_socket_drops", in_drops)
     for kind, key in (("dlc", "rx_dlc_errors"), ("rtr", "rx_rtr"), ("range", "rx_range_errors"),
                       ("checksum", "rx_checksum_errors"), ("fd", "transport_fd_rejected"), ("err", "rx_err_frames")):
         ok(s[key] == sent[kind], "badtraffic: %s = %d, %d sent" % (key, s[key], sent[kind]))
@@ -640,7 +644,9 @@ def check_badtraffic(run, tools, out, plot):
     ok(got <= exp_unknown and got + drops == exp_unknown + lost_pedal,
        "badtraffic: rx_unknown_id %d + kernel drops %d = %d unknown + %d flood + %d markers + %d pedal frames lost"
        % (got, drops, sent["unknown"], sent["flood"], marks, lost_pedal))
-    ok(lost_pedal <= drops, "badtraffic: %d of %d pedal frames accepted (%d lost, all in kernel drops)" % (s["rx_accepted"], pedal_sent, lost_pedal))
+    ok(lost_pedal == 0 and in_drops == 0,
+       "badtraffic: %d of %d pedal frames accepted in the flood: %d lost (input socket kernel drops %d)"
+       % (s["rx_accepted"], pedal_sent, lost_pedal, in_drops))
     ok((lost_pedal == 0 and s["counter_errors"] == 0) or 1 <= s["counter_errors"] <= lost_pedal,
        "badtraffic: counter errors %d for %d lost pedal frames (a run of lost frames is one error)" % (s["counter_errors"], lost_pedal))
     # outputs stay correct: front/rear during the bad traffic and the flood against the offline model at 50 %
@@ -794,6 +800,56 @@ def check_monitor(run, tools, out, plot):
     ok(after and min(after) > 200.0, "monitor: brakes again after it (front %.1f kPa 0.8 s later, > 200)"
        % (min(after) if after else -1))
     fig("monitor.status_frames_in_freeze", len(st))
+
+
+FAULTCMD_ID = 0x18FF11F9  # HIL_FaultCmd (dbc/airbrake.dbc)
+
+
+def check_faultcmd(run, tools, out, plot):
+    """scenarios/faultcmd.sh: loss of the front circuit switched on and off by HIL_FaultCmd."""
+    if not common(run, 0):
+        return
+    s = run.stats
+    ok(s["cmd_accepted"] == 2 and s["cmd_refused"] == 0 and s["cmd_rejected"] == 0,
+       "faultcmd: 2 commands accepted, none refused or rejected (%d, %d, %d)"
+       % (s["cmd_accepted"], s["cmd_refused"], s["cmd_rejected"]))
+    cmds = [t for t, fid, d, kind, dr in run.raw if fid == FAULTCMD_ID and dr == "R" and kind == "can"]
+    ok(len(cmds) == 2, "faultcmd: the node received 2 HIL_FaultCmd frames (%d)" % len(cmds))
+    if len(cmds) != 2:
+        return
+    t_on, t_off = cmds
+    acks = run.series("HIL_FaultStatus", "FaultStatus_ActiveMask")
+    rows = [(t, v) for t, m, v in run.rows if m == "HIL_FaultStatus"]
+    def first_after(t0):
+        return next(((t, v) for t, v in rows if t >= t0), (None, None))
+    ta, va = first_after(t_on)
+    ok(ta is not None and ta - t_on < 0.1 and va["FaultStatus_LastResult"] == 1 and va["FaultStatus_ActiveMask"] == 1
+       and va["FaultStatus_ActiveCount"] == 1 and va["FaultStatus_LastId"] == 1 and va["FaultStatus_LastCmdSeq"] == 0,
+       "faultcmd: the on command acknowledged %.1f ms after it: accepted, loss (bit 0) active, 1 fault, counter 0 (%s)"
+       % ((ta - t_on) * 1e3 if ta else -1, va))
+    tb, vb = first_after(t_off)
+    ok(tb is not None and tb - t_off < 0.1 and vb["FaultStatus_LastResult"] == 1 and vb["FaultStatus_ActiveMask"] == 0
+       and vb["FaultStatus_ActiveCount"] == 0 and vb["FaultStatus_LastCmdSeq"] == 1,
+       "faultcmd: the off command acknowledged %.1f ms after it: accepted, nothing active, counter 1 (%s)"
+       % ((tb - t_off) * 1e3 if tb else -1, vb))
+    held = [v for t, v in acks if ta is not None and ta <= t < t_off]
+    ok(held and all(v == 1 for v in held), "faultcmd: every HIL_FaultStatus between the commands says loss active (%d)"
+       % len(held))
+    st = [v["Status_FaultsActive"] for t, v in status_rows(run, t_on + 0.05, t_off)]
+    ok(st and all(v == 1 for v in st), "faultcmd: HIL_Status says 1 fault active between the commands (%d frames)"
+       % len(st))
+    front = run.series("HIL_Pressures1", "ChamberPressFront")
+    rear = run.series("HIL_Pressures1", "ChamberPressRear")
+    f0, r0 = mean_between(front, t_on - 0.2, t_on), mean_between(rear, t_on - 0.2, t_on)
+    f1, r1 = mean_between(front, t_off - 0.3, t_off), mean_between(rear, t_off - 0.3, t_off)
+    f2 = mean_between(front, t_off + 0.8, t_off + 1.2)
+    ok(f0 > 400 and f1 < 0.15 * f0, "faultcmd: the front circuit lost: %.1f kPa before, %.1f at the end of the loss" % (f0, f1))
+    ok(r0 > 400 and abs(r1 - r0) < 0.05 * r0, "faultcmd: the rear circuit keeps braking: %.1f kPa before, %.1f at the "
+       "end of the loss" % (r0, r1))
+    ok(f2 > 200, "faultcmd: the front brakes again after the off: %.1f kPa 0.8-1.2 s later" % f2)
+    fig("faultcmd.ack_on_ms", round((ta - t_on) * 1e3, 1) if ta else None)
+    fig("faultcmd.front_kpa", [round(f0, 1), round(f1, 1), round(f2, 1)])
+    fig("faultcmd.rear_kpa", [round(r0, 1), round(r1, 1)])
 
 
 def check_stall(run, tools, out, plot):

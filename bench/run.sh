@@ -3,8 +3,8 @@
 # driven and recorded with can-utils, checked on the host through the DBC.
 #
 #   bash bench/run.sh [options] [SCENARIO...|all|main]
-#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr (bench/scenarios/);
-#                abs (ECU in the loop: an ABS ECU, issue 14) runs only when named
+#     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr faultcmd
+#                (bench/scenarios/); abs (ECU in the loop: an ABS ECU, issue 14) runs only when named
 #     all        every scenario but abs (the default; what CI runs)
 #     main       apply only, with the pressure table/plot and response times (README's main job)
 #     --out DIR  where the recordings go [build/bench]
@@ -38,7 +38,7 @@ while [ $# -gt 0 ]; do
 done
 out=$(realpath -m "$out")
 build=$(realpath -m "$build")
-all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr)
+all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr faultcmd)
 main=0
 [ ${#scen[@]} -eq 0 ] && scen=(all)
 if [ "${scen[*]}" = all ]; then scen=("${all[@]}"); fi

@@ -35,9 +35,10 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
             s->cpu_pinned ? "pinned" : "any");
     fprintf(f,
             "  overruns %" PRIu64 " (missed ticks %" PRIu64 ", longest %" PRIu64 " us; model time caught up %" PRIu64
-            " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; scenario faults switched %" PRIu64 ")\n",
+            " us, dropped %" PRIu64 " us; watchdog trips %" PRIu64 "; faults switched %" PRIu64
+            "; fault commands accepted %" PRIu64 ", refused %" PRIu64 ", rejected %" PRIu64 ")\n",
             s->overruns, s->missed_ticks, s->late_max_us, s->caught_up_us, s->dropped_model_us, s->watchdog_trips,
-            s->fault_switches);
+            s->fault_switches, s->cmd_accepted, s->cmd_refused, s->cmd_rejected);
     hist_line(f, "wake-up latency", &s->latency);
     hist_line(f, "compute per cycle", &s->compute);
     hist_line(f, "pedal in -> frame out", &s->in_out);
@@ -49,6 +50,8 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
                ", recv errors %" PRIu64 "\n",
             s->rx_dlc_errors, s->rx_range_errors, s->rx_checksum_errors, s->counter_errors, s->tp_dlc_rejected,
             s->tp_fd_rejected, s->tp_bad_size, s->tp_kernel_drops, s->rx_transport_errors);
+    fprintf(f, "  counting socket (every other ID): %" PRIu64 " frames read, %" PRIu64 " kernel drops\n", s->mon_frames,
+            s->mon_kernel_drops);
     fprintf(f, "  input monitor: counter repeated %" PRIu64 ", stuck %" PRIu64 ", skipped %" PRIu64 ", rate %" PRIu64
                ", impostor frames %" PRIu64 ", sources disqualified %" PRIu64 " times%s\n",
             s->rx_counter_repeated, s->rx_counter_stuck, s->rx_counter_skipped, s->rx_rate_errors, s->rx_impostor,
@@ -92,6 +95,10 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
     fprintf(f, "  \"caught_up_us\": %" PRIu64 ",\n  \"late_max_us\": %" PRIu64 ",\n  \"watchdog_trips\": %" PRIu64 ",\n",
             s->caught_up_us, s->late_max_us, s->watchdog_trips);
     fprintf(f, "  \"fault_switches\": %" PRIu64 ",\n", s->fault_switches);
+    fprintf(f, "  \"cmd_accepted\": %" PRIu64 ",\n  \"cmd_refused\": %" PRIu64 ",\n  \"cmd_rejected\": %" PRIu64 ",\n",
+            s->cmd_accepted, s->cmd_refused, s->cmd_rejected);
+    fprintf(f, "  \"monitor_frames\": %" PRIu64 ",\n  \"monitor_kernel_drops\": %" PRIu64 ",\n", s->mon_frames,
+            s->mon_kernel_drops);
     const struct { const char *k; uint64_t v; } c[] = {
         {"rx_frames", s->rx_frames}, {"rx_accepted", s->rx_accepted}, {"rx_unknown_id", s->rx_unknown_id},
         {"rx_ignored", s->rx_ignored}, {"rx_rtr", s->rx_rtr}, {"rx_err_frames", s->rx_err_frames},

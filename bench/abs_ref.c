@@ -29,7 +29,8 @@ void abs_ref_init(abs_ref *a)
 void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[AB_N_WHEELS])
 {
     double vmax = 0.0;
-    for (int w = 0; w < AB_N_WHEELS; w++) vmax = fmax(vmax, o->w[w].speed_m_s);
+    for (int w = 0; w < AB_N_WHEELS; w++)
+        vmax = fmax(vmax, o->w[w].speed_m_s);
     int first = !a->started;
     if (first) {
         a->v_ref = vmax;
@@ -39,7 +40,8 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
             a->v_prev[w] = o->w[w].speed_m_s;
     }
     int any = 0;
-    for (int w = 0; w < AB_N_WHEELS; w++) any |= a->cycled[w];
+    for (int w = 0; w < AB_N_WHEELS; w++)
+        any |= a->cycled[w];
     /* once a wheel cycles the reference falls at the truck's deceleration measured between two
      * wheels that caught up with it (below), x 1.15 + a margin: at a fixed 4 m/s^2 it fell 2 m/s^2
      * faster than a truck on mu 0.2 while every wheel slipped and read slipping wheels as stable */

@@ -116,10 +116,12 @@ double diag_rmse_pa(const diag_result *r) { return r->n ? sqrt(r->rss_pa2 / (dou
  * (as diag_eval writes them); 0, or -1 out of memory (nothing kept). */
 static int yh_alloc(const diag_problem *P, double **yh)
 {
-    for (int k = 0; k < MEAS_NCH; k++) yh[k] = NULL;
+    for (int k = 0; k < MEAS_NCH; k++)
+        yh[k] = NULL;
     for (int k = 0; k < MEAS_NCH; k++)
         if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) {
-            for (int j = 0; j < k; j++) free(yh[j]);
+            for (int j = 0; j < k; j++)
+                free(yh[j]);
             return -1;
         }
     return 0;
@@ -127,7 +129,8 @@ static int yh_alloc(const diag_problem *P, double **yh)
 
 static void yh_free(double **yh)
 {
-    for (int k = 0; k < MEAS_NCH; k++) free(yh[k]);
+    for (int k = 0; k < MEAS_NCH; k++)
+        free(yh[k]);
 }
 
 /* Runs the model and fills P->tr; returns 0 / -1 (model refused). */
@@ -135,7 +138,8 @@ static int simulate(diag_problem *P, const ab_params *par, const ab_effect_inst 
                     char *err, size_t errlen)
 {
     ab_model *m = P->model;
-    if ((P->model_ready ? ab_model_reinit : ab_model_init)(m, par, P->mode, fx, nfx, err, errlen)) return -1;
+    if ((P->model_ready ? ab_model_reinit : ab_model_init)(m, par, P->mode, fx, nfx, err, errlen))
+        return -1;
     P->model_ready = 1;
     P->evals++;
     ab_output o;
@@ -540,23 +544,27 @@ static double objective(unsigned n, const double *u, double *grad, void *data)
 static void brent_1d(fit_ctx *c, double a, double b, double x, double fx, double w, double fw, double v, double fv,
                      double tol, int max_eval)
 {
-    const double cg = 0.3819660112501051;   /* (3 - sqrt 5) / 2 */
+    const double cg = 0.3819660112501051; /* (3 - sqrt 5) / 2 */
     double d = 0, e = b - a;
     for (int it = 0; it < max_eval; it++) {
         double m = 0.5 * (a + b), tol1 = tol, tol2 = 2 * tol1;
-        if (fabs(x - m) <= tol2 - 0.5 * (b - a)) break;
+        if (fabs(x - m) <= tol2 - 0.5 * (b - a))
+            break;
         int golden = 1;
         if (fabs(e) > tol1) {
             double r = (x - w) * (fx - fv), q = (x - v) * (fx - fw), p = (x - v) * q - (x - w) * r;
             q = 2 * (q - r);
-            if (q > 0) p = -p;
-            else q = -q;
+            if (q > 0)
+                p = -p;
+            else
+                q = -q;
             double etemp = e;
             e = d;
             if (fabs(p) < fabs(0.5 * q * etemp) && p > q * (a - x) && p < q * (b - x)) {
                 d = p / q;
                 double u = x + d;
-                if (u - a < tol2 || b - u < tol2) d = x < m ? tol1 : -tol1;
+                if (u - a < tol2 || b - u < tol2)
+                    d = x < m ? tol1 : -tol1;
                 golden = 0;
             }
         }
@@ -567,16 +575,30 @@ static void brent_1d(fit_ctx *c, double a, double b, double x, double fx, double
         double u = x + (fabs(d) >= tol1 ? d : d > 0 ? tol1 : -tol1);
         double fu = objective(1, &u, NULL, c);
         if (fu <= fx) {
-            if (u < x) b = x;
-            else a = x;
-            v = w; fv = fw;
-            w = x; fw = fx;
-            x = u; fx = fu;
+            if (u < x)
+                b = x;
+            else
+                a = x;
+            v = w;
+            fv = fw;
+            w = x;
+            fw = fx;
+            x = u;
+            fx = fu;
         } else {
-            if (u < x) a = u;
-            else b = u;
-            if (fu <= fw || w == x) { v = w; fv = fw; w = u; fw = fu; }
-            else if (fu <= fv || v == x || v == w) { v = u; fv = fu; }
+            if (u < x)
+                a = u;
+            else
+                b = u;
+            if (fu <= fw || w == x) {
+                v = w;
+                fv = fw;
+                w = u;
+                fw = fu;
+            } else if (fu <= fv || v == x || v == w) {
+                v = u;
+                fv = fu;
+            }
         }
     }
 }
@@ -594,13 +616,17 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
         for (int g = 0; g < FIT_GRID; g++) {
             double ug = (double)g / (FIT_GRID - 1);
             fg[g] = objective(1, &ug, NULL, &c);
-            if (fg[g] < 1e30 && (gb < 0 || fg[g] < fg[gb])) gb = g;
+            if (fg[g] < 1e30 && (gb < 0 || fg[g] < fg[gb]))
+                gb = g;
         }
-        if (!c.have_best || gb < 0) { snprintf(err, errlen, "the model refused every value in the range"); return -1; }
+        if (!c.have_best || gb < 0) {
+            snprintf(err, errlen, "the model refused every value in the range");
+            return -1;
+        }
         const double h = 1.0 / (FIT_GRID - 1);
         int gw = gb > 0 ? gb - 1 : gb + 1, gv = gb < FIT_GRID - 1 ? gb + 1 : gb - 2;
-        brent_1d(&c, gb > 0 ? (gb - 1) * h : 0.0, gb < FIT_GRID - 1 ? (gb + 1) * h : 1.0, gb * h, fg[gb], gw * h, fg[gw],
-                 gv * h, fg[gv], 1e-4, 16);
+        brent_1d(&c, gb > 0 ? (gb - 1) * h : 0.0, gb < FIT_GRID - 1 ? (gb + 1) * h : 1.0, gb * h, fg[gb], gw * h,
+                 fg[gw], gv * h, fg[gv], 1e-4, 16);
         apply(&c, c.best_u);
         *best = c.best;
         return 0;
@@ -1017,7 +1043,8 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
 {
     *ok = 0;
     memset(r, 0, sizeof *r);
-    if (set_has(S, c)) return;
+    if (set_has(S, c))
+        return;
     size_t N = P->n_total;
     diag_set *T = malloc(sizeof *T);
     double *e = malloc(N * sizeof *e), *yh[MEAS_NCH];
@@ -1033,7 +1060,8 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
     if (!T || !e || !have_yh) {
         free(T);
         free(e);
-        if (have_yh) yh_free(yh);
+        if (have_yh)
+            yh_free(yh);
         return;
     }
     {
@@ -1041,7 +1069,8 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
         double pts[DIAG_COARSE_MAX] = {0.0, 0.25, 0.75}, uc = 0;
         int np = 3;
         int added = set_add(T, c, 0) == 0;
-        if (added && !c->vp && T->nt > S->nt) uc = x_to_u(&T->tg[S->nt], T->fx[T->tg[S->nt].fx_i].p[T->tg[S->nt].fx_p]);
+        if (added && !c->vp && T->nt > S->nt)
+            uc = x_to_u(&T->tg[S->nt], T->fx[T->tg[S->nt].fx_i].p[T->tg[S->nt].fx_p]);
         if (added && c->vp) {
             uc = x_to_u(&T->tg[S->nt], ab_param_get(&S->par, c->vp));
             double cand_u[4] = {0.0, uc - fmin(1.0 / 32, 0.5 * uc), uc + fmin(1.0 / 32, 0.5 * (1 - uc)), 1.0};
@@ -1049,14 +1078,17 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
             for (int g = 0; g < 4; g++) {
                 double u = fmin(fmax(cand_u[g], 0.0), 1.0);
                 int dup = fabs(u - uc) < 1e-9;
-                for (int h = 0; h < np; h++) dup |= fabs(u - pts[h]) < 1e-9;
-                if (!dup) pts[np++] = u;
+                for (int h = 0; h < np; h++)
+                    dup |= fabs(u - pts[h]) < 1e-9;
+                if (!dup)
+                    pts[np++] = u;
             }
         }
         if (T->ns > S->ns)
             for (int g = 0; g < np; g++) {
                 double u = pts[g];
-                for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], u);
+                for (int j = S->nt; j < T->nt; j++)
+                    *target_ptr(T, j) = u_to_x(&T->tg[j], u);
                 diag_result res;
                 double de = 0, dd = 0;
                 if (pointwise) {
@@ -1067,11 +1099,13 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     size_t at = 0;
                     for (int k = 0; k < MEAS_NCH; k++) {
                         const meas_channel *mc = &P->m->ch[k];
-                        if (!mc->present) continue;
+                        if (!mc->present)
+                            continue;
                         int abk = diag_meas_ab_channel(k);
                         int on = ab_effect_on_channel(fi, abk);
                         for (size_t i = 0; i < mc->n; i++, at++) {
-                            if (!on) continue;
+                            if (!on)
+                                continue;
                             double y = mc->p_pa[i] - eS[at], v = y;
                             fi->def->measure(fi, P->model, abk, mc->t_s[i], NULL, NULL, &v);
                             double d = v - y;
@@ -1088,10 +1122,12 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     int bad = residual(P, T, yh, e, &res);
                     for (int h = 0; bad && h < 3; h++) {
                         u = 0.5 * (u + uc);
-                        for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], u);
+                        for (int j = S->nt; j < T->nt; j++)
+                            *target_ptr(T, j) = u_to_x(&T->tg[j], u);
                         bad = residual(P, T, yh, e, &res);
                     }
-                    if (bad) continue;
+                    if (bad)
+                        continue;
                     for (size_t i = 0; i < N; i++) {
                         double d = eS[i] - e[i];
                         de += d * eS[i];
@@ -1109,7 +1145,8 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
             }
     }
     if (!isnan(best_u)) {
-        for (int j = S->nt; j < T->nt; j++) *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
+        for (int j = S->nt; j < T->nt; j++)
+            *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
         set_sync(T);
         T->res = best;
         T->bic = bic_of(&T->res, T->nt);
@@ -1125,14 +1162,15 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
     }
     free(T);
     free(e);
-    if (have_yh) yh_free(yh);
+    if (have_yh)
+        yh_free(yh);
 }
 
 typedef struct screen_ctx {
     const diag_set *S;
     const diag_cand *cand;
-    const int *idx;     /* which candidates (NULL: all) */
-    const double *eS;   /* the coarse pass: the residual of S */
+    const int *idx;   /* which candidates (NULL: all) */
+    const double *eS; /* the coarse pass: the residual of S */
     int nc, coarse;
     diag_rank *out;
     int *ok;
@@ -1147,11 +1185,14 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
     if (main_thread && j->progress) {
         char what[160];
         diag_cand_name(c, what, sizeof what);
-        if (j->coarse) strncat(what, " (coarse)", sizeof what - strlen(what) - 1);
+        if (j->coarse)
+            strncat(what, " (coarse)", sizeof what - strlen(what) - 1);
         j->progress(j->user, i, j->nc, what);
     }
-    if (j->coarse) coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i]);
-    else screen_one(W, j->S, c, &j->out[i], &j->ok[i]);
+    if (j->coarse)
+        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i]);
+    else
+        screen_one(W, j->S, c, &j->out[i], &j->ok[i]);
 }
 
 /* Ranks every candidate on top of S (its own parameters only, the others
@@ -1173,20 +1214,42 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
     int have_yh = yh_alloc(P, yh) == 0;
     diag_result rS;
     int fail = !tmp || !fine || !ok || !idx || !eS || !have_yh || residual(P, S, yh, eS, &rS);
-    if (have_yh) yh_free(yh);
-    if (fail) { free(tmp); free(fine); free(ok); free(idx); free(eS); return -1; }
-    screen_ctx job = {.S = S, .cand = cand, .eS = eS, .nc = nc, .coarse = 1, .out = tmp, .ok = ok, .progress = progress,
+    if (have_yh)
+        yh_free(yh);
+    if (fail) {
+        free(tmp);
+        free(fine);
+        free(ok);
+        free(idx);
+        free(eS);
+        return -1;
+    }
+    screen_ctx job = {.S = S,
+                      .cand = cand,
+                      .eS = eS,
+                      .nc = nc,
+                      .coarse = 1,
+                      .out = tmp,
+                      .ok = ok,
+                      .progress = progress,
                       .user = user};
     parallel_for(P, Q, nc, screen_task, &job);
     free(eS);
     int n = 0;
     for (int i = 0; i < nc; i++)
-        if (ok[i]) { tmp[n] = tmp[i]; idx[n++] = i; }
+        if (ok[i]) {
+            tmp[n] = tmp[i];
+            idx[n++] = i;
+        }
     /* coarse order (indices sorted with their ranks) */
     for (int x = 1; x < n; x++)
         for (int y = x; y > 0 && tmp[y].dbic < tmp[y - 1].dbic; y--) {
-            diag_rank t = tmp[y]; tmp[y] = tmp[y - 1]; tmp[y - 1] = t;
-            int ti = idx[y]; idx[y] = idx[y - 1]; idx[y - 1] = ti;
+            diag_rank t = tmp[y];
+            tmp[y] = tmp[y - 1];
+            tmp[y - 1] = t;
+            int ti = idx[y];
+            idx[y] = idx[y - 1];
+            idx[y - 1] = ti;
         }
     int pick[DIAG_SCREEN_FINE], np = 0, taken[DIAG_MAX_CAND] = {0};
     for (int x = 0; x < n && np < DIAG_SCREEN_FINE; x++) {
@@ -1195,19 +1258,23 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
             const diag_cand *a = &cand[pick[y]], *b = &cand[idx[x]];
             same += a->vp == b->vp && (a->vp || a->fx.def == b->fx.def);
         }
-        if (same >= DIAG_SCREEN_PER_KIND) continue;
+        if (same >= DIAG_SCREEN_PER_KIND)
+            continue;
         taken[x] = 1;
         pick[np++] = idx[x];
     }
     int fok[DIAG_SCREEN_FINE] = {0};
-    screen_ctx fj = {.S = S, .cand = cand, .idx = pick, .nc = np, .out = fine, .ok = fok, .progress = progress, .user = user};
+    screen_ctx fj = {
+        .S = S, .cand = cand, .idx = pick, .nc = np, .out = fine, .ok = fok, .progress = progress, .user = user};
     parallel_for(P, Q, np, screen_task, &fj);
     int m = 0;
     for (int y = 0; y < np; y++)
-        if (fok[y]) out[m++] = fine[y];
+        if (fok[y])
+            out[m++] = fine[y];
     qsort(out, (size_t)m, sizeof out[0], cmp_rank);
     for (int x = 0; x < n; x++)
-        if (!taken[x]) out[m++] = tmp[x];
+        if (!taken[x])
+            out[m++] = tmp[x];
     free(tmp);
     free(fine);
     free(ok);
@@ -1230,14 +1297,20 @@ static void joint_task(diag_problem *W, int i, void *ctx, int main_thread)
 }
 
 /* The backward check's refits: S without item i (known items stay). */
-typedef struct back_ctx { const diag_set *S; const ab_params *base; diag_set *R; int *ok; } back_ctx;
+typedef struct back_ctx {
+    const diag_set *S;
+    const ab_params *base;
+    diag_set *R;
+    int *ok;
+} back_ctx;
 
 static void back_task(diag_problem *W, int i, void *ctx, int main_thread)
 {
     (void)main_thread;
     back_ctx *b = ctx;
     char err[256];
-    b->ok[i] = !b->S->s[i].known && set_rebuild(b->S, b->base, i, &b->R[i]) == 0 && set_fit(W, &b->R[i], 0, err, sizeof err) == 0;
+    b->ok[i] = !b->S->s[i].known && set_rebuild(b->S, b->base, i, &b->R[i]) == 0 &&
+               set_fit(W, &b->R[i], 0, err, sizeof err) == 0;
 }
 
 /* ---- uncertainty: Gauss-Newton covariance from the residual's Jacobian ---- */
@@ -1412,7 +1485,8 @@ void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[D
            *em = malloc(N * sizeof *em);
     double *yh[MEAS_NCH] = {0};
     int fail = !J || !e0 || !ep || !em;
-    if (yh_alloc(P, yh)) fail = 1;
+    if (yh_alloc(P, yh))
+        fail = 1;
     diag_set *T = malloc(sizeof *T), *U = malloc(sizeof *U);
     fail |= T == NULL || U == NULL;
     double A[DIAG_MAX_TG * DIAG_MAX_TG];
@@ -1506,7 +1580,8 @@ static int final_metrics(diag_problem *P, diag_report *rep, char *err, size_t er
 {
     double *yh[MEAS_NCH] = {0};
     int fail = 0;
-    if (yh_alloc(P, yh)) fail = 1;
+    if (yh_alloc(P, yh))
+        fail = 1;
     diag_result r;
     if (fail || diag_set_eval(P, &rep->final, &r, yh, err, errlen)) {
         if (fail) snprintf(err, errlen, "out of memory");
@@ -1542,7 +1617,8 @@ static int set_residual(diag_problem *P, const diag_set *S, double *r1, int *whi
     int fail = 0;
     *r1 = 0;
     *white = 1;
-    if (yh_alloc(P, yh)) fail = 1;
+    if (yh_alloc(P, yh))
+        fail = 1;
     diag_result r;
     char err[256];
     if (!fail && diag_set_eval(P, S, &r, yh, err, sizeof err) == 0) {
@@ -1765,11 +1841,15 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
         changed = 0;
         diag_set *B = malloc((size_t)S->ns * sizeof *B);
         int bok[DIAG_MAX_SEL] = {0};
-        if (!B) { snprintf(err, errlen, "out of memory"); goto done; }
+        if (!B) {
+            snprintf(err, errlen, "out of memory");
+            goto done;
+        }
         back_ctx bc = {.S = S, .base = &P->par, .R = B, .ok = bok};
         parallel_for(P, have_q ? &Q : NULL, S->ns, back_task, &bc);
         for (int i = 0; i < S->ns && !changed; i++) {
-            if (!bok[i] || !(B[i].bic < S->bic - DIAG_SIGNIFICANT_DBIC)) continue;
+            if (!bok[i] || !(B[i].bic < S->bic - DIAG_SIGNIFICANT_DBIC))
+                continue;
             diag_step *st = &rep->steps[rep->nsteps++];
             memset(st, 0, sizeof *st);
             st->op = -1;

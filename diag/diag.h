@@ -220,7 +220,7 @@ typedef struct diag_rank {
     int significant;
     int phase;                       /* where it removes most error */
     long evals;
-    int coarse;                      /* 1: not fitted, the best of the coarse pass's three points */
+    int coarse; /* 1: not fitted, the best of the coarse pass's three points */
 } diag_rank;
 
 typedef struct diag_step {

@@ -139,7 +139,7 @@ void ab_pipe_tab_build(ab_line *ln, double target_max)
     ab_pipe_tab *tb = &ln->tab;
     const ab_pipe_piece *q = &ln->piece[0];
     if (tb->cells > 0 && tb->key[0] == q->l_over_d && tb->key[1] == q->k && tb->key[2] == target_max)
-        return;   /* kept by ab_model_reinit */
+        return; /* kept by ab_model_reinit */
     tb->key[0] = q->l_over_d;
     tb->key[1] = q->k;
     tb->key[2] = target_max;
@@ -707,8 +707,8 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect
     return model_init(m, p, mode, effects, n_effects, err, errlen);
 }
 
-int ab_model_reinit(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects,
-                    int n_effects, char *err, size_t errlen)
+int ab_model_reinit(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects, int n_effects,
+                    char *err, size_t errlen)
 {
     /* everything zeroed but the lines' tables (ab_pipe_tab_build checks their key) */
     unsigned char *b = (unsigned char *)m;

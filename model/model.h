@@ -437,8 +437,7 @@ int ab_model_init(ab_model *m, const ab_params *p, ab_mode mode,
  * are the same).  For callers that re-run one model thousands of times
  * with a few parameters changed (the diagnosis); the result is identical
  * to ab_model_init's. */
-int ab_model_reinit(ab_model *m, const ab_params *p, ab_mode mode,
-                    const ab_effect_inst *effects, int n_effects,
+int ab_model_reinit(ab_model *m, const ab_params *p, ab_mode mode, const ab_effect_inst *effects, int n_effects,
                     char *err, size_t errlen);
 
 /* Advances model time by dt_s (0 < dt_s <= AB_MAX_DT_S) with the input held

@@ -660,7 +660,8 @@ static void print_diag_json(const diag_opts *o, const diag_problem *P, const dia
         const diag_rank *r = &rep->r[i];
         printf("%s\n  {", i ? "," : "");
         json_cand_head(&r->c);
-        printf(", \"rmse_bar_before\": %.6f, \"rmse_bar_after\": %.6f, \"delta_bic\": %.2f, \"significant\": %s, \"phase\": \"%s\", "
+        printf(", \"rmse_bar_before\": %.6f, \"rmse_bar_after\": %.6f, \"delta_bic\": %.2f, \"significant\": %s, "
+               "\"phase\": \"%s\", "
                "\"fitted\": %s",
                r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5, r->dbic, r->significant ? "true" : "false",
                r->coarse ? "" : diag_phase_name(r->phase), r->coarse ? "false" : "true");
@@ -688,17 +689,22 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
         printf("Note: the file has no pedal or brake-switch column, so t0 is found from the pressures: a delay common to every "
                "channel cannot be told from a later trigger (it is absorbed into t0).\n");
     int nfit = 0;
-    for (int i = 0; i < rep->n; i++) nfit += !rep->r[i].coarse;
-    printf("\nFirst step: every candidate scored by a coarse pass (3 simulations, linearised), the best %d fitted alone "
-           "(\"coarse\": not fitted, the coarse score):\n%-4s %-26s %-34s %10s %10s %9s %-9s %s\n",
-           nfit, "rank", "candidate", "fitted", "RMSE_bar", "after_bar", "dBIC", "phase", "");
+    for (int i = 0; i < rep->n; i++)
+        nfit += !rep->r[i].coarse;
+    printf(
+        "\nFirst step: every candidate scored by a coarse pass (3 simulations, linearised), the best %d fitted alone "
+        "(\"coarse\": not fitted, the coarse score):\n%-4s %-26s %-34s %10s %10s %9s %-9s %s\n",
+        nfit, "rank", "candidate", "fitted", "RMSE_bar", "after_bar", "dBIC", "phase", "");
     for (int i = 0; i < rep->n && i < 12; i++) {
         const diag_rank *r = &rep->r[i];
         char nm[128], ps[256];
         diag_cand_name(&r->c, nm, sizeof nm);
         cand_values(&r->c, ps, sizeof ps);
-        printf("%-4d %-26s %-34s %10.4f %10.4f %9.1f %-9s %s\n", i + 1, nm, ps, r->rmse_before_pa / 1e5, r->rmse_after_pa / 1e5,
-               r->dbic, r->coarse ? "" : diag_phase_name(r->phase), r->coarse ? "coarse" : r->significant ? "significant" : "");
+        printf("%-4d %-26s %-34s %10.4f %10.4f %9.1f %-9s %s\n", i + 1, nm, ps, r->rmse_before_pa / 1e5,
+               r->rmse_after_pa / 1e5, r->dbic, r->coarse ? "" : diag_phase_name(r->phase),
+               r->coarse        ? "coarse"
+               : r->significant ? "significant"
+                                : "");
     }
     if (rep->n > 12) printf("     (%d more)\n", rep->n - 12);
     printf("\nForward selection (joint refit of every selected parameter after each step), then the backward check:\n");

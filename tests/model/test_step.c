@@ -197,14 +197,15 @@ static void test_reinit_same_as_init(void **s)
     const int nfx[] = {0, 1, 1, 0};
     reinit_run(&m2, &a, NULL, 0, 0);
     for (int k = 0; k < 4; k++) {
-        reinit_run(&m, seq[k], &fx, nfx[k], 0);       /* fresh */
-        reinit_run(&m2, seq[k], &fx, nfx[k], 1);      /* reused */
+        reinit_run(&m, seq[k], &fx, nfx[k], 0);  /* fresh */
+        reinit_run(&m2, seq[k], &fx, nfx[k], 1); /* reused */
         assert_int_equal(m.ny, m2.ny);
         assert_memory_equal(m.y, m2.y, sizeof m.y);
         for (int n = 0; n < AB_NODE_COUNT; n++) {
             assert_int_equal(m.line[n].tab.cells, m2.line[n].tab.cells);
-            if (m.line[n].on)   /* the nodes in use (beyond them a kept table may hold a longer one's) */
-                assert_memory_equal(m.line[n].tab.re, m2.line[n].tab.re, (size_t)(m.line[n].tab.cells + 1) * sizeof(double));
+            if (m.line[n].on) /* the nodes in use (beyond them a kept table may hold a longer one's) */
+                assert_memory_equal(m.line[n].tab.re, m2.line[n].tab.re,
+                                    (size_t)(m.line[n].tab.cells + 1) * sizeof(double));
         }
     }
 }
@@ -298,8 +299,13 @@ static void test_sweep(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law), cmocka_unit_test(test_pipe_flow_table), cmocka_unit_test(test_deterministic), cmocka_unit_test(test_reinit_same_as_init),
-        cmocka_unit_test(test_no_chatter), cmocka_unit_test(test_sweep),
+        cmocka_unit_test(test_no_alloc_bounded),
+        cmocka_unit_test(test_pipe_flow_law),
+        cmocka_unit_test(test_pipe_flow_table),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_reinit_same_as_init),
+        cmocka_unit_test(test_no_chatter),
+        cmocka_unit_test(test_sweep),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

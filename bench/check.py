@@ -36,6 +36,21 @@ import re
 import subprocess
 import sys
 
+
+def _hil_tx_ids():
+    """The node's output messages: every BO_ of dbc/airbrake.dbc sent by HIL
+    (29-bit IDs without the extended flag), so a new output cannot be missed."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "dbc", "airbrake.dbc")
+    ids = set()
+    for line in open(path, encoding="utf-8"):
+        m = re.match(r"BO_ (\d+) \w+: *\d+ +HIL\s*$", line)
+        if m:
+            ids.add(int(m.group(1)) & 0x1FFFFFFF)
+    return ids
+
+
+HIL_TX_IDS = _hil_tx_ids()
+
 # Half of the 0.1 s step R13 rounds response times to: a bench that cannot
 # place a response time within that is no use for an R13 check.
 TOL_T_MAX_S = 0.050
@@ -722,7 +737,7 @@ def check_shutdown(run, tools, out, plot):
     t_term, t_exit = run.mark_time("hil_sigterm"), run.mark_time("hil_exited")
     # The marks are cansend processes (about 0.1 s each under emulation), so
     # these are upper bounds: sigterm mark -> kill -> exit -> exited mark.
-    hil_ids0 = {0x0CFF2080, 0x0CFF2180, 0x0CFF2280, 0x10FF2F80, 0x18FEFA80, 0x18FEAE80}
+    hil_ids0 = HIL_TX_IDS
     last = max(t for t, fid, _, _, _ in run.bus if fid in hil_ids0)
     fig("shutdown.sigterm_mark_to_last_frame_ms", round((last - t_term) * 1e3, 1))
     fig("shutdown.sigterm_mark_to_exited_mark_ms", round((t_exit - t_term) * 1e3, 1))
@@ -736,7 +751,7 @@ def check_shutdown(run, tools, out, plot):
     nR = sum(1 for r in run.raw if r[4] == "R")
     ok(nT == s["tx_frames"] and nR == s["rx_frames"] and len(run.raw) == s["record_written"],
        "shutdown: record has %d sent = tx_frames %d, %d received = rx_frames %d" % (nT, s["tx_frames"], nR, s["rx_frames"]))
-    hil_ids = {0x0CFF2080, 0x0CFF2180, 0x0CFF2280, 0x10FF2F80, 0x18FEFA80, 0x18FEAE80}
+    hil_ids = HIL_TX_IDS
     busT = [(fid, d) for t, fid, d, _, _ in run.bus if fid in hil_ids and t < t_exit]
     recT = [(fid, d) for _, fid, d, _, dr in run.raw if dr == "T"]
     ok(busT and recT and busT == recT[-len(busT):],
@@ -885,7 +900,7 @@ def check_kill9(run, tools, out, plot):
     ok(len(run.rows) == len([r for r in run.raw if r[1] != MARK_ID]), "kill9: dbc decode reads every frame of the record (%d rows)" % len(run.rows))
     tools.run("replay", "--in", run.hil_log, "--out", os.path.join(out, "kill9.replay.log"))
     t_kill = run.mark_time("kill9")
-    hil_ids = {0x0CFF2080, 0x0CFF2180, 0x0CFF2280, 0x10FF2F80, 0x18FEFA80, 0x18FEAE80}
+    hil_ids = HIL_TX_IDS
     bus_old = [(fid, d) for t, fid, d, _, _ in run.bus if fid in hil_ids and t < t_kill - 0.05]
     recT = [(fid, d) for _, fid, d, _, dr in run.raw if dr == "T"]
     # candump starts after the node: the bus has a tail of the record's frames

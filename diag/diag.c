@@ -1039,7 +1039,8 @@ static int residual(diag_problem *P, const diag_set *S, double *const *yh, doubl
  * crack pressure).  It only has to put the candidates that explain the
  * residual ahead of those that do not; the best are then fitted. */
 #define DIAG_COARSE_MAX 4
-static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok)
+static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok,
+                       unsigned char *neutral0)
 {
     *ok = 0;
     memset(r, 0, sizeof *r);
@@ -1087,6 +1088,8 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
         if (T->ns > S->ns)
             for (int g = 0; g < np; g++) {
                 double u = pts[g];
+                if (u == 0.0 && !c->vp && *neutral0)
+                    continue; /* known: the effect at u = 0 is no effect */
                 for (int j = S->nt; j < T->nt; j++)
                     *target_ptr(T, j) = u_to_x(&T->tg[j], u);
                 diag_result res;
@@ -1133,6 +1136,8 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                         de += d * eS[i];
                         dd += d * d;
                     }
+                    if (u == 0.0 && !c->vp && dd == 0.0)
+                        *neutral0 = 1; /* skipped at the next steps */
                 }
                 double a = dd > 0 ? fmin(fmax(de / dd, 0.0), 1.0) : 0.0;
                 double rss = fmax(S->res.rss_pa2 - 2 * a * de + a * a * dd, 0.0);
@@ -1171,6 +1176,7 @@ typedef struct screen_ctx {
     const diag_cand *cand;
     const int *idx;   /* which candidates (NULL: all) */
     const double *eS; /* the coarse pass: the residual of S */
+    unsigned char *neutral0; /* per candidate: its effect at u = 0 changed nothing (a leak of 0) */
     int nc, coarse;
     diag_rank *out;
     int *ok;
@@ -1190,7 +1196,7 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
         j->progress(j->user, i, j->nc, what);
     }
     if (j->coarse)
-        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i]);
+        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i], &j->neutral0[j->idx ? j->idx[i] : i]);
     else
         screen_one(W, j->S, c, &j->out[i], &j->ok[i]);
 }
@@ -1204,8 +1210,8 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
  * how many are in out; *nfine how many of them were fitted. */
 #define DIAG_SCREEN_FINE 6
 #define DIAG_SCREEN_PER_KIND 2
-static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, diag_rank *out,
-                  diag_progress_fn progress, void *user)
+static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc,
+                  unsigned char *neutral0, diag_rank *out, diag_progress_fn progress, void *user)
 {
     if (nc <= 0) return 0;
     diag_rank *tmp = malloc((size_t)nc * sizeof *tmp), *fine = malloc(DIAG_SCREEN_FINE * sizeof *fine);
@@ -1227,6 +1233,7 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
     screen_ctx job = {.S = S,
                       .cand = cand,
                       .eS = eS,
+                      .neutral0 = neutral0,
                       .nc = nc,
                       .coarse = 1,
                       .out = tmp,
@@ -1724,6 +1731,7 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     diag_problem Q;
     int have_q = opt.threads > 1 && diag_clone(P, &Q) == 0;
     int rc = -1;
+    unsigned char neutral0[DIAG_MAX_CAND] = {0}; /* the coarse pass's memory across steps */
     if (!cand || !rk || !S || !T || !R) { snprintf(err, errlen, "out of memory"); goto done; }
     int nc = diag_candidates(&P->par, P->mode, opt.miscalibration, cand, DIAG_MAX_CAND);
     /* a measured-output candidate that reads no channel of this file, or the
@@ -1757,7 +1765,7 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
      * structured, and the best candidate pays for itself */
     while (n_selected(S) < opt.max_effects && rep->nsteps < DIAG_MAX_STEPS &&
            (diag_rmse_pa(&S->res) > floor_pa || !set_white(P, S))) {
-        int n = screen(P, have_q ? &Q : NULL, S, cand, nc, rk, progress, user);
+        int n = screen(P, have_q ? &Q : NULL, S, cand, nc, neutral0, rk, progress, user);
         if (n < 0) { snprintf(err, errlen, "out of memory"); goto done; }
         if (rep->nsteps == 0) {
             memcpy(rep->r, rk, (size_t)n * sizeof *rk);

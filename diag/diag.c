@@ -989,6 +989,18 @@ static void parallel_for(diag_problem *P, diag_problem *Q, int n, task_fn fn, vo
 }
 
 
+/* The ranking entry of T = S + the candidate last added to it. */
+static void rank_of(const diag_set *S, const diag_set *T, long evals, diag_rank *r)
+{
+    r->c = T->s[T->ns - 1].c;
+    r->k = T->nt - S->nt;
+    r->after = T->res;
+    r->evals = evals;
+    r->rmse_before_pa = diag_rmse_pa(&S->res);
+    r->rmse_after_pa = diag_rmse_pa(&T->res);
+    r->dbic = T->bic - S->bic;
+}
+
 static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, diag_rank *r, int *ok)
 {
     char err[256];
@@ -1000,13 +1012,7 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, d
     *T = *S;
     long e0 = P->evals;
     if (set_add(T, c, 0) == 0 && set_fit(P, T, S->nt, err, sizeof err) == 0) {
-        r->c = T->s[T->ns - 1].c;
-        r->k = T->nt - S->nt;
-        r->after = T->res;
-        r->evals = P->evals - e0;
-        r->rmse_before_pa = diag_rmse_pa(&S->res);
-        r->rmse_after_pa = diag_rmse_pa(&T->res);
-        r->dbic = T->bic - S->bic;
+        rank_of(S, T, P->evals - e0, r);
         r->significant = r->dbic < DIAG_SIGNIFICANT_DBIC && r->rmse_after_pa < DIAG_SIGNIFICANT_RMSE * r->rmse_before_pa;
         double gain = -INFINITY;
         for (int ph = 0; ph < DIAG_PH_N; ph++) {
@@ -1155,13 +1161,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
         set_sync(T);
         T->res = best;
         T->bic = bic_of(&T->res, T->nt);
-        r->c = T->s[T->ns - 1].c;
-        r->k = T->nt - S->nt;
-        r->after = T->res;
-        r->evals = P->evals - e0;
-        r->rmse_before_pa = diag_rmse_pa(&S->res);
-        r->rmse_after_pa = diag_rmse_pa(&T->res);
-        r->dbic = T->bic - S->bic;
+        rank_of(S, T, P->evals - e0, r);
         r->coarse = 1;
         *ok = 1;
     }

@@ -79,6 +79,15 @@ static inline struct can_frame t_frame_of(const dbc_message *m)
     return f;
 }
 
+/* The input messages' checksum: byte 8 = the sum of bytes 1-7, mod 256. */
+static inline void t_checksum(struct can_frame *f)
+{
+    unsigned sum = 0;
+    for (int i = 0; i < 7; i++)
+        sum += f->data[i];
+    f->data[7] = (uint8_t)(sum & 0xFFu);
+}
+
 /* HIL_PedalCmd with travel %, force N, rolling counter and its checksum. */
 static inline struct can_frame t_pedal(double travel_pct, double force_n, unsigned counter)
 {
@@ -87,10 +96,7 @@ static inline struct can_frame t_pedal(double travel_pct, double force_n, unsign
     dbc_signal_encode(dbc_find_signal(m, "PedalTravel"), travel_pct, f.data, 8, NULL);
     dbc_signal_encode(dbc_find_signal(m, "PedalForce"), force_n, f.data, 8, NULL);
     dbc_signal_encode(dbc_find_signal(m, "PedalCmd_Counter"), (double)(counter & 15u), f.data, 8, NULL);
-    unsigned sum = 0;
-    for (int i = 0; i < 7; i++)
-        sum += f.data[i];
-    f.data[7] = (uint8_t)(sum & 0xFFu);
+    t_checksum(&f);
     return f;
 }
 
@@ -106,10 +112,7 @@ static inline struct can_frame t_fault_cmd(int id, int target, int enable, doubl
     dbc_signal_encode(dbc_find_signal(m, "FaultCmd_Value"), value, f.data, 8, NULL);
     dbc_signal_encode(dbc_find_signal(m, "FaultCmd_RampTime"), ramp_s, f.data, 8, NULL);
     dbc_signal_encode(dbc_find_signal(m, "FaultCmd_Counter"), (double)(counter & 15u), f.data, 8, NULL);
-    unsigned sum = 0;
-    for (int i = 0; i < 7; i++)
-        sum += f.data[i];
-    f.data[7] = (uint8_t)(sum & 0xFFu);
+    t_checksum(&f);
     return f;
 }
 

@@ -1207,7 +1207,8 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
  * parameter, so one effect's circuits and channel groups cannot crowd the
  * others out).  out: the fitted ones, best BIC first, then the coarse
  * rest (coarse = 1: values and RMSE from the coarse pass only).  Returns
- * how many are in out; *nfine how many of them were fitted. */
+ * how many are in out (-1: out of memory). neutral0: per candidate, kept
+ * across the steps (coarse_one). */
 #define DIAG_SCREEN_FINE 6
 #define DIAG_SCREEN_PER_KIND 2
 static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc,

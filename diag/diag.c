@@ -110,6 +110,17 @@ int diag_clone(const diag_problem *P, diag_problem *Q)
     return 0;
 }
 
+int diag_clone_fine(const diag_problem *P, diag_problem *Q)
+{
+    int k = (int)ceil(P->dt_s / DIAG_FINE_DT_S - 1e-9);
+    diag_problem R = *P;
+    if (k > 1) {
+        R.dt_s = P->dt_s / k;
+        R.cap = (P->cap - 8) * (size_t)k + 8;
+    }
+    return diag_clone(&R, Q);
+}
+
 double diag_rmse_pa(const diag_result *r) { return r->n ? sqrt(r->rss_pa2 / (double)r->n) : NAN; }
 
 /* Model traces at the measured samples, one array per recorded channel
@@ -120,8 +131,10 @@ static int yh_alloc(const diag_problem *P, double **yh)
         yh[k] = NULL;
     for (int k = 0; k < MEAS_NCH; k++)
         if (P->m->ch[k].present && !(yh[k] = malloc(P->m->ch[k].n * sizeof(double)))) {
-            for (int j = 0; j < k; j++)
+            for (int j = 0; j < k; j++) {
                 free(yh[j]);
+                yh[j] = NULL;
+            }
             return -1;
         }
     return 0;
@@ -187,37 +200,68 @@ static double trace_at(const diag_problem *P, int k, double tau)
     return P->tr[k][i] + f * (P->tr[k][i + 1] - P->tr[k][i]);
 }
 
-/* Squared error for a start time t0, on every stride-th sample. */
-static double rss_at(const diag_problem *P, double t0, size_t stride)
+/* Squared error for a start time t0 on every stride-th sample, with its
+ * derivative in t0 (*g) and Gauss-Newton curvature (*h): the model sample
+ * at t - t0 moves by -slope dt0, so de/dt0 = slope of the model trace. */
+static double rss_d_at(const diag_problem *P, double t0, size_t stride, double *g, double *h)
 {
-    double s = 0;
+    double s = 0, sg = 0, sh = 0;
     for (int k = 0; k < MEAS_NCH; k++) {
         const meas_channel *c = &P->m->ch[k];
         if (!c->present) continue;
         for (size_t i = 0; i < c->n; i += stride) {
-            double e = c->p_pa[i] - trace_at(P, k, c->t_s[i] - t0);
+            double tau = c->t_s[i] - t0, yh, sl = 0;
+            if (tau <= 0) {
+                yh = P->tr[k][0];
+            } else {
+                double u = tau / P->dt_s;
+                size_t j = (size_t)u;
+                if (j + 1 >= P->ntr) {
+                    yh = P->tr[k][P->ntr - 1];
+                } else {
+                    double d = P->tr[k][j + 1] - P->tr[k][j];
+                    yh = P->tr[k][j] + (u - (double)j) * d;
+                    sl = d / P->dt_s;
+                }
+            }
+            double e = c->p_pa[i] - yh;
             s += e * e;
+            sg += 2 * e * sl;
+            sh += 2 * sl * sl;
         }
     }
+    *g = sg;
+    *h = sh;
     return s;
 }
 
 /* The anchor crossing leaves t0 uncertain by a fraction of a sample (noise
- * on a steep rise); a golden-section search of the squared error within
- * +-DIAG_T0_SEARCH_S of it finds the start the whole record agrees on. */
+ * on a steep rise): Gauss-Newton steps on the squared error in t0 (each
+ * halved until the error falls), within +-DIAG_T0_SEARCH_S of it, find the
+ * start the whole record agrees on -- to 0.1 us in 2-4 passes over the
+ * samples (a golden-section search took 18 for 7 us). */
 static double refine_t0(const diag_problem *P, double t0)
 {
-    const double g = 0.6180339887498949;
     size_t stride = P->n_total > 12000 ? 3 : 1;
-    double a = t0 - DIAG_T0_SEARCH_S, b = t0 + DIAG_T0_SEARCH_S;
-    double c = b - g * (b - a), d = a + g * (b - a);
-    double fc = rss_at(P, c, stride), fd = rss_at(P, d, stride);
-    for (int it = 0; it < 14; it++) {
-        if (fc < fd) { b = d; d = c; fd = fc; c = b - g * (b - a); fc = rss_at(P, c, stride); }
-        else { a = c; c = d; fc = fd; d = a + g * (b - a); fd = rss_at(P, d, stride); }
+    const double lo = t0 - DIAG_T0_SEARCH_S, hi = t0 + DIAG_T0_SEARCH_S;
+    double g, h, t = t0, f = rss_d_at(P, t, stride, &g, &h);
+    for (int it = 0; it < 8 && h > 0; it++) {
+        double tn = fmin(hi, fmax(lo, t - g / h)), gn, hn, fn = rss_d_at(P, tn, stride, &gn, &hn);
+        for (int half = 0; half < 6 && !(fn < f); half++) {
+            tn = 0.5 * (t + tn);
+            fn = rss_d_at(P, tn, stride, &gn, &hn);
+        }
+        if (!(fn < f))
+            break;
+        int done = fabs(tn - t) < 1e-7;
+        t = tn;
+        f = fn;
+        g = gn;
+        h = hn;
+        if (done)
+            break;
     }
-    double t = 0.5 * (a + b);
-    return rss_at(P, t, stride) <= rss_at(P, t0, stride) ? t : t0;
+    return t;
 }
 
 int diag_eval(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, int nfx, diag_result *r,
@@ -1374,24 +1418,74 @@ static int invert(double *a, int n)
 }
 
 /* J = d residual / d u by central differences of 0.5 % of the search range
- * (one-sided at a bound); e0 the residual at S. */
-static int jacobian(diag_problem *P, const diag_set *S, double *J, double *e0, double *ep, double *em, double *const *yh,
-                    diag_set *T)
+ * (one-sided at a bound), one column per task (two workers when a second
+ * work space is given); e0 the residual at S. */
+typedef struct jac_scratch {
+    double *ep, *em;
+    double *yh[MEAS_NCH];
+    diag_set *T;
+    int bad;
+} jac_scratch;
+
+typedef struct jac_ctx {
+    const diag_set *S;
+    double *J;
+    size_t N;
+    jac_scratch *w[2]; /* [0] the calling thread's, [1] the second worker's */
+} jac_ctx;
+
+static void jac_task(diag_problem *W, int j, void *ctx, int main_thread)
 {
-    size_t N = P->n_total;
-    diag_result r;
+    jac_ctx *c = ctx;
+    jac_scratch *x = c->w[main_thread ? 0 : 1];
     const double h = 0.005;
-    if (residual(P, S, yh, e0, &r)) return -1;
-    for (int j = 0; j < S->nt; j++) {
-        const diag_target *t = &S->tg[j];
-        double u0 = u_of(t, *target_ptr((diag_set *)S, j)), up = fmin(1, u0 + h), um = fmax(0, u0 - h);
-        *T = *S;
-        *target_ptr(T, j) = u_to_x(t, up);
-        if (residual(P, T, yh, ep, &r)) return -1;
-        *T = *S;
-        *target_ptr(T, j) = u_to_x(t, um);
-        if (residual(P, T, yh, em, &r)) return -1;
-        for (size_t i = 0; i < N; i++) J[(size_t)j * N + i] = (ep[i] - em[i]) / (up - um);
+    const diag_target *t = &c->S->tg[j];
+    diag_result r;
+    double u0 = u_of(t, *target_ptr((diag_set *)c->S, j)), up = fmin(1, u0 + h), um = fmax(0, u0 - h);
+    *x->T = *c->S;
+    *target_ptr(x->T, j) = u_to_x(t, up);
+    if (residual(W, x->T, x->yh, x->ep, &r)) {
+        x->bad = 1;
+        return;
+    }
+    *x->T = *c->S;
+    *target_ptr(x->T, j) = u_to_x(t, um);
+    if (residual(W, x->T, x->yh, x->em, &r)) {
+        x->bad = 1;
+        return;
+    }
+    for (size_t i = 0; i < c->N; i++)
+        c->J[(size_t)j * c->N + i] = (x->ep[i] - x->em[i]) / (up - um);
+}
+
+static int jacobian(diag_problem *P, diag_problem *Q, const diag_set *S, double *J, double *e0, diag_result *r0,
+                    jac_scratch *w)
+{
+    if (residual(P, S, w[0].yh, e0, r0))
+        return -1;
+    w[0].bad = w[1].bad = 0;
+    jac_ctx c = {.S = S, .J = J, .N = P->n_total, .w = {&w[0], &w[1]}};
+    parallel_for(P, Q, S->nt, jac_task, &c);
+    return w[0].bad || w[1].bad ? -1 : 0;
+}
+
+static void jac_scratch_free(jac_scratch *x)
+{
+    free(x->ep);
+    free(x->em);
+    free(x->T);
+    yh_free(x->yh);
+}
+
+static int jac_scratch_alloc(const diag_problem *P, jac_scratch *x)
+{
+    memset(x, 0, sizeof *x);
+    x->ep = malloc(P->n_total * sizeof *x->ep);
+    x->em = malloc(P->n_total * sizeof *x->em);
+    x->T = malloc(sizeof *x->T);
+    if (!x->ep || !x->em || !x->T || yh_alloc(P, x->yh)) {
+        jac_scratch_free(x);
+        return -1;
     }
     return 0;
 }
@@ -1406,9 +1500,10 @@ static void normal_matrix(const double *J, int p, size_t N, double *A)
         }
 }
 
-/* The derivative-free fit stops within ~1e-4 of the range; up to two
- * Gauss-Newton steps, u -= (J'J)^-1 J'e (kept only when the squared error
- * falls), take it to the optimum the intervals are centred on.  Then the
+/* The derivative-free fit stops within ~1e-4 of the range (at the
+ * selection's step); one Gauss-Newton step, u -= (J'J)^-1 J'e (kept only
+ * when the squared error falls), takes it to the optimum the intervals are
+ * centred on (at the fine step the shift is a fraction of the interval).  Then the
  * covariance: the sandwich (J'J)^-1 Omega (J'J)^-1 with Omega from blocks of
  * DIAG_HAC_BLOCK_S (block_omega: a residual that is not white noise -- a
  * structure the model lacks, another implementation's physics -- counts
@@ -1478,9 +1573,8 @@ static double t975(double nu)
     return z + (z * z * z + z) / (4 * nu) + (5 * pow(z, 5) + 16 * z * z * z + 3 * z) / (96 * nu * nu);
 }
 
-static void uncertainty(diag_problem *P, diag_report *rep) { diag_estimate(P, &rep->final, rep->est, rep->corr); }
 
-void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[DIAG_MAX_TG])
+void diag_estimate(diag_problem *P, diag_problem *Q, diag_set *S, diag_est *est, double (*corr)[DIAG_MAX_TG])
 {
     int p = S->nt;
     size_t N = P->n_total;
@@ -1489,21 +1583,27 @@ void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[D
         for (int i = 0; i < p; i++) corr[j][i] = NAN;
     }
     if (p == 0) return;
-    double *J = malloc((size_t)p * N * sizeof *J), *e0 = malloc(N * sizeof *e0), *ep = malloc(N * sizeof *ep),
-           *em = malloc(N * sizeof *em);
-    double *yh[MEAS_NCH] = {0};
-    int fail = !J || !e0 || !ep || !em;
-    if (yh_alloc(P, yh))
-        fail = 1;
-    diag_set *T = malloc(sizeof *T), *U = malloc(sizeof *U);
-    fail |= T == NULL || U == NULL;
+    double *J = malloc((size_t)p * N * sizeof *J), *e0 = malloc(N * sizeof *e0);
+    jac_scratch w[2];
+    memset(w, 0, sizeof w);
+    int fail = !J || !e0 || jac_scratch_alloc(P, &w[0]);
+    if (Q && !fail && jac_scratch_alloc(P, &w[1]))
+        Q = NULL;
+    diag_set *U = malloc(sizeof *U);
+    fail |= U == NULL;
+    char err[256];
     double A[DIAG_MAX_TG * DIAG_MAX_TG];
     int have_a = 0;
-    for (int it = 0; it < 3 && !fail; it++) {
-        if (jacobian(P, S, J, e0, ep, em, yh, T)) { fail = 1; break; }
+    for (int it = 0; it < 2 && !fail; it++) {
+        if (jacobian(P, Q, S, J, e0, &S->res, w)) {
+            fail = 1;
+            break;
+        } /* S->res: at P's step */
+        S->bic = bic_of(&S->res, S->nt);
         normal_matrix(J, p, N, A);
         have_a = 1;
-        if (it == 2) break;
+        if (it == 1)
+            break;
         double g[DIAG_MAX_TG], Ai[DIAG_MAX_TG * DIAG_MAX_TG];
         memcpy(Ai, A, sizeof(double) * (size_t)(p * p));
         if (invert(Ai, p)) break;
@@ -1519,7 +1619,6 @@ void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[D
             const diag_target *t = &S->tg[a];
             *target_ptr(U, a) = u_to_x(t, u_of(t, *target_ptr(S, a)) + d);
         }
-        char err[256];
         if (diag_set_eval(P, U, &U->res, NULL, err, sizeof err) || !(U->res.rss_pa2 < S->res.rss_pa2)) break;
         set_sync(U);
         U->bic = bic_of(&U->res, U->nt);
@@ -1576,11 +1675,9 @@ void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[D
     }
     free(J);
     free(e0);
-    free(ep);
-    free(em);
-    free(T);
     free(U);
-    yh_free(yh);
+    jac_scratch_free(&w[0]);
+    jac_scratch_free(&w[1]);
 }
 
 /* Residual whiteness and the lag-1 autocorrelation of the final model. */
@@ -1730,7 +1827,8 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     diag_rank *rk = malloc(DIAG_MAX_CAND * sizeof *rk);
     diag_set *S = malloc(sizeof *S), *T = malloc(sizeof *T), *R = malloc(sizeof *R);
     diag_problem Q;
-    int have_q = opt.threads > 1 && diag_clone(P, &Q) == 0;
+    int have_q = opt.threads > 1 && diag_clone(P, &Q) == 0, have_f = 0, have_g = 0;
+    diag_problem F, G;
     int rc = -1;
     unsigned char neutral0[DIAG_MAX_CAND] = {0}; /* the coarse pass's memory across steps */
     if (!cand || !rk || !S || !T || !R) { snprintf(err, errlen, "out of memory"); goto done; }
@@ -1871,11 +1969,20 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
         }
         free(B);
     }
+    /* the final estimate at the fine step (DIAG_FINE_DT_S): values,
+     * intervals, the final residual and verdict */
     rep->final = *S;
-    if (final_metrics(P, rep, err, errlen)) goto done;   /* r1 for the intervals */
-    uncertainty(P, rep);                                  /* may polish the optimum */
+    have_f = diag_clone_fine(P, &F) == 0;
+    have_g = have_f && have_q && diag_clone(&F, &G) == 0;
+    diag_problem *E = have_f ? &F : P;
+    long ef0 = have_f ? F.evals : 0;
+    diag_estimate(E, have_g ? &G : have_f ? NULL : have_q ? &Q : NULL, &rep->final, rep->est, rep->corr);
     *S = rep->final;
-    if (final_metrics(P, rep, err, errlen)) goto done;
+    int fm = final_metrics(E, rep, err, errlen);
+    if (have_f)
+        P->evals += F.evals - ef0;
+    if (fm)
+        goto done;
     rep->rmse_final_pa = diag_rmse_pa(&S->res);
     for (int j = 0; j < S->nt; j++) rep->any_at_bound |= rep->est[j].at_bound;
     rep->removed_pct = rep->base.rss_pa2 > 0 ? 100 * (1 - S->res.rss_pa2 / rep->base.rss_pa2) : 0;
@@ -1895,6 +2002,10 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     rc = 0;
 done:
     if (have_q) diag_release(&Q);
+    if (have_f)
+        diag_release(&F);
+    if (have_g)
+        diag_release(&G);
     free(cand);
     free(rk);
     free(S);

@@ -56,6 +56,13 @@ const char *diag_phase_words(int ph);         /* "dead time before flow", ... */
 #define DIAG_SIGNIFICANT_DBIC (-10.0)
 #define DIAG_SIGNIFICANT_RMSE 0.95
 #define DIAG_AMBIGUOUS_RMSE 1.05
+/* The selection runs at the problem's step (1 ms, the node's); the final
+ * estimate -- the values, their intervals and the final residual -- at
+ * this step or finer, so that a fitted value is the physics' and not the
+ * 1 ms discretisation's (measured on the independent implementation's
+ * data: a 30 ms sensor lag fitted 0.13 % short and a 20 ms skew 0.6 % short
+ * at 1 ms, 0.01 % and 0.25-0.4 % at 0.25 ms; README). */
+#define DIAG_FINE_DT_S 0.25e-3
 
 typedef struct diag_problem {
     /* inputs (set before diag_prepare) */
@@ -111,6 +118,11 @@ int diag_clone(const diag_problem *P, diag_problem *Q);
  * present) receives the model at every sample of channel k. */
 int diag_eval(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, int nfx, diag_result *r,
               double *const *yhat, char *err, size_t errlen);
+
+/* The same problem (own buffers) stepped at DIAG_FINE_DT_S or finer (P's
+ * step divided by a whole number; P's own step when it is that fine):
+ * the final estimate's work space.  0, or -1 (out of memory). */
+int diag_clone_fine(const diag_problem *P, diag_problem *Q);
 
 double diag_rmse_pa(const diag_result *r);
 
@@ -295,10 +307,13 @@ int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, 
  * covariance of the residual's Jacobian with the meat from time blocks of
  * DIAG_HAC_BLOCK_S (robust to a residual correlated within a block), never
  * below the white-noise Gauss-Newton covariance; 95 % with Student's t of
- * (blocks - parameters) degrees of freedom.  First polishes the optimum by
- * up to two Gauss-Newton steps (S updated when they help).
+ * (blocks - parameters) degrees of freedom.  Re-evaluates S at P's step
+ * (S->res) and polishes the optimum by one Gauss-Newton step (S updated
+ * when it helps).  Q: a second work space of the same problem
+ * (diag_clone of P) for the Jacobian's columns, or NULL.  Run it on
+ * diag_clone_fine's problem for the physics' values (diagnose and fit do).
  * est[j], corr[j][i] for j, i < S->nt. */
-void diag_estimate(diag_problem *P, diag_set *S, diag_est *est, double (*corr)[DIAG_MAX_TG]);
+void diag_estimate(diag_problem *P, diag_problem *Q, diag_set *S, diag_est *est, double (*corr)[DIAG_MAX_TG]);
 /* Lag-1 autocorrelation of S's residual, pooled over channels. */
 double diag_residual_r1(diag_problem *P, const diag_set *S);
 /* The model of a set with its residual at every sample (yhat as in diag_eval). */

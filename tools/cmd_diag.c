@@ -1007,7 +1007,14 @@ int airbrake_cmd_fit(int argc, char **argv)
     if (diag_fit(P, &S.par, S.fx, S.nfx, S.tg, S.nt, &S.res, err, sizeof err)) { fprintf(stderr, "airbrake fit: %s\n", err); return 2; }
     static diag_est est[DIAG_MAX_TG];
     static double corr[DIAG_MAX_TG][DIAG_MAX_TG];
-    diag_estimate(P, &S, est, corr);
+    /* values and intervals of the physics: at the fine step, the columns on two threads */
+    static diag_problem F, G;
+    int have_f = diag_clone_fine(P, &F) == 0, have_g = have_f && diag_clone(&F, &G) == 0;
+    diag_estimate(have_f ? &F : P, have_g ? &G : NULL, &S, est, corr);
+    if (have_g)
+        diag_release(&G);
+    if (have_f)
+        diag_release(&F);
     if (isatty(2)) fprintf(stderr, "\r%-60s\r", "");
     /* the command that uses the result: every fitted value as --set / --effect */
     static diag_set U;

@@ -326,9 +326,10 @@ double ab_params_boyle_pa(const ab_params *p)
 {
     /* eq. 2.26: P_S_f V_S_f + P_S_r V_S_r = P_st (V_S_f + V_S_r + n_f V_max_f
      * + n_r V_max_r + V_8 + V_10 + V_12 + V_1_2); the second "V12" of the
-     * printed equation is the 1/2" hose (thesis-notes). */
+     * printed equation is the 1/2" hose (thesis-notes); a line_volume's
+     * extra volume fills with the chambers, so it is in the balance too. */
     double vt = p->tank_volume_front_m3 + p->tank_volume_rear_m3;
     double v = vt + p->front.count * p->front.volume_max_m3 + p->rear.count * p->rear.volume_max_m3
-               + ab_params_pipe_volume_m3(p);
+               + ab_params_pipe_volume_m3(p) + p->front_line.extra_volume_m3 + p->rear_line.extra_volume_m3;
     return p->supply_pa * vt / v;
 }

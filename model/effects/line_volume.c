@@ -26,6 +26,6 @@ const ab_effect_def ab_effect_line_volume = {
     .summary = "extra volume along the delivery line (thesis mode: lumped with the chambers, V_line / n)",
     .params = params,
     .n_params = 1,
-    .test_spec = "line_volume:circuit=rear,volume=0.5L",
+    .test_spec = "line_volume:circuit=rear,volume=0.3L",   /* 0.5 L lowers the thesis prototype's P_st below its relay threshold */
     .setup = setup,
 };

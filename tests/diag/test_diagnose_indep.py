@@ -44,7 +44,11 @@ import tempfile
 
 def shipped_effects(binary):
     out = subprocess.run([binary, "effects"], capture_output=True, text=True, check=True).stdout
-    return set(re.findall(r"^([a-z_0-9]+) \u2014 ", out, re.M))
+    # "name [kind] — summary" (the kind tag since the measured-output hook)
+    names = set(re.findall(r"^([a-z_0-9]+) (?:\[[^]\n]*\] )?\u2014 ", out, re.M))
+    if not names:
+        raise SystemExit("airbrake effects: no effect listed in the form 'name [kind] \u2014 summary'")
+    return names
 
 
 def diagnose(binary, case, d):

@@ -757,25 +757,54 @@ unsigned diag_cand_measured(const diag_cand *c, const measurement *m)
  * calibrated: valve orifice areas (the thesis mode's orifice_area, the
  * physical mode's inlet_area), the relay's opening pressure, the tank
  * volumes and the chamber dead volumes.  Searched a factor 3 either side
- * of the file's value (inside the documented range); the chamber dead
- * volume only downwards (more volume is the effect line_volume: the same
- * lumped volume, so offering both would be one explanation twice); the
- * relay opening over its whole documented range (it may open far earlier
- * or later than the file says). */
-typedef struct calib_spec { const char *name; double down, up; int thesis_only, physical_only; } calib_spec;
+ * of the file's value (inside the documented range); in the thesis mode
+ * the chamber dead volume only downwards (more volume is the effect
+ * line_volume there: the same volume lumped with the chambers, so offering
+ * both would be one explanation twice; in the physical mode line_volume is
+ * along the line, and a larger dead volume at the chambers -- a fitting,
+ * a quick-release valve -- is another explanation); the relay opening over
+ * its whole documented range (it may open far earlier or later than the
+ * file says). */
+typedef struct calib_spec {
+    const char *name;
+    double down, up, up_physical;
+    int thesis_only, physical_only;
+} calib_spec;
 static const calib_spec calib[] = {
-    {"fbv.orifice_area", 3, 3, 1, 0},           {"relay.orifice_area", 3, 3, 1, 0},
-    {"fbv.inlet_area", 3, 3, 0, 1},             {"relay.inlet_area", 3, 3, 0, 1},
-    {"relay.threshold", 0, 0, 1, 0},            {"relay.crack", 0, 0, 0, 1},
-    {"supply.tank_volume_front", 3, 3, 0, 0},   {"supply.tank_volume_rear", 3, 3, 0, 0},
-    {"front_chamber.volume0", 3, 1, 0, 0},      {"rear_chamber.volume0", 3, 1, 0, 0},
+    {"fbv.orifice_area", 3, 3, 3, 1, 0},         {"relay.orifice_area", 3, 3, 3, 1, 0},
+    {"fbv.inlet_area", 3, 3, 3, 0, 1},           {"relay.inlet_area", 3, 3, 3, 0, 1},
+    {"relay.threshold", 0, 0, 0, 1, 0},          {"relay.crack", 0, 0, 0, 0, 1},
+    {"supply.tank_volume_front", 3, 3, 3, 0, 0}, {"supply.tank_volume_rear", 3, 3, 3, 0, 0},
+    {"front_chamber.volume0", 3, 1, 3, 0, 0},    {"rear_chamber.volume0", 3, 1, 3, 0, 0},
 };
+
+/* Whether the model accepts candidate cd at its start values (the
+ * effect's defaults); if not, its fitted parameters are moved halfway
+ * towards the low end of their ranges, up to four times (0.5 L of
+ * line_volume puts the thesis prototype's P_st below its relay threshold;
+ * 0.25 L does not).  1: accepted, cd holds the start values. */
+static int cand_start(ab_model *m, const ab_params *par, ab_mode mode, diag_cand *cd)
+{
+    char err[256];
+    const ab_effect_def *d = cd->fx.def;
+    for (int t = 0; t <= 4; t++) {
+        if (ab_model_init(m, par, mode, &cd->fx, 1, err, sizeof err) == 0)
+            return 1;
+        for (int j = 0; j < d->n_params; j++)
+            if (d->params[j].fit) {
+                double lo, hi;
+                ab_effect_param_range(d, j, mode, &lo, &hi);
+                cd->fx.p[j] = lo + 0.5 * (cd->fx.p[j] - lo);
+            }
+    }
+    return 0;
+}
 
 int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag_cand *out, int max)
 {
     ab_model *m = malloc(sizeof *m);
-    if (!m) return 0;
-    char err[256];
+    if (!m)
+        return 0;
     int n = 0;
     const ab_circuit circ[3] = {AB_CIRCUIT_FRONT, AB_CIRCUIT_REAR, AB_CIRCUIT_BOTH};
     for (int e = 0; e < ab_effect_count(); e++) {
@@ -804,7 +833,8 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
                         ab_effect_param_range(d, j, mode, &lo, &hi);
                         cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
                     }
-                    if (ab_model_init(m, par, mode, &cd.fx, 1, err, sizeof err) == 0 && n < max) out[n++] = cd;
+                    if (cand_start(m, par, mode, &cd) && n < max)
+                        out[n++] = cd;
                 }
             continue;
         }
@@ -819,7 +849,7 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
                 ab_effect_param_range(d, j, mode, &lo, &hi);
                 cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
             }
-            ok[c] = ab_model_init(m, par, mode, &cd.fx, 1, err, sizeof err) == 0;
+            ok[c] = cand_start(m, par, mode, &cd);
             /* "both" is a candidate of its own only where the effect acts on both */
             if (c == 2 && !(ok[0] && ok[1])) ok[c] = 0;
             if (ok[c] && n < max) out[n++] = cd;
@@ -837,7 +867,7 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
         if (calib[i].down > 0) {
             if (!(v > 0)) continue;
             cd.lo = fmax(d->min, v / calib[i].down);
-            cd.hi = fmin(d->max, v * calib[i].up);
+            cd.hi = fmin(d->max, v * (mode == AB_MODE_PHYSICAL ? calib[i].up_physical : calib[i].up));
         } else {
             cd.lo = d->min;
             cd.hi = d->max;
@@ -1087,8 +1117,11 @@ static int residual(diag_problem *P, const diag_set *S, double *const *yh, doubl
  * point at 0.5 mm2), and u = 0 covers a change below the vehicle's value
  * when S sits inside the range (a relay opening earlier than the file's
  * crack pressure).  It only has to put the candidates that explain the
- * residual ahead of those that do not; the best are then fitted. */
+ * residual ahead of those that do not; the best are then fitted.  The
+ * score-test points may be extrapolated up to alpha = DIAG_COARSE_EXTRAP
+ * (1/8 of the range): 1/32 is a local slope, not a size. */
 #define DIAG_COARSE_MAX 4
+#define DIAG_COARSE_EXTRAP 4.0
 static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok,
                        unsigned char *neutral0)
 {
@@ -1171,7 +1204,8 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     /* a value may have a limit its range does not show (the
                      * thesis relay's opening below P_st): halfway back towards
                      * the candidate's start (its value in S; an effect's
-                     * default, which the model accepted), up to three times */
+                     * start value, which the model accepted: diag_candidates),
+                     * up to three times */
                     int bad = residual(P, T, yh, e, &res);
                     for (int h = 0; bad && h < 3; h++) {
                         u = 0.5 * (u + uc);
@@ -1189,13 +1223,19 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     if (u == 0.0 && !c->vp && dd == 0.0)
                         *neutral0 = 1; /* skipped at the next steps */
                 }
-                double a = dd > 0 ? fmin(fmax(de / dd, 0.0), 1.0) : 0.0;
+                /* the step to the point, scaled by a in [0, 1]; a base
+                 * parameter's score-test points (1/32 either side) may be
+                 * extrapolated to DIAG_COARSE_EXTRAP of that: a chamber
+                 * dead volume 60 % larger is 1/10 of its log range away */
+                int score_pt = c->vp && u > 0.0 && u < 1.0;
+                double amax = score_pt ? DIAG_COARSE_EXTRAP : 1.0;
+                double a = dd > 0 ? fmin(fmax(de / dd, 0.0), amax) : 0.0;
                 double rss = fmax(S->res.rss_pa2 - 2 * a * de + a * a * dd, 0.0);
                 if (rss < best_rss) {
                     best_rss = rss;
                     best = res;
                     best.rss_pa2 = rss;
-                    best_u = u;
+                    best_u = score_pt ? fmin(fmax(uc + a * (u - uc), 0.0), 1.0) : u;
                 }
             }
     }
@@ -1303,15 +1343,21 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
             idx[y] = idx[y - 1];
             idx[y - 1] = ti;
         }
-    int pick[DIAG_SCREEN_FINE], np = 0, taken[DIAG_MAX_CAND] = {0};
+    int pick[DIAG_SCREEN_FINE], pickx[DIAG_SCREEN_FINE], np = 0, taken[DIAG_MAX_CAND] = {0};
     for (int x = 0; x < n && np < DIAG_SCREEN_FINE; x++) {
-        int same = 0;
+        int same = 0, twin = 0;
         for (int y = 0; y < np; y++) {
             const diag_cand *a = &cand[pick[y]], *b = &cand[idx[x]];
-            same += a->vp == b->vp && (a->vp || a->fx.def == b->fx.def);
+            int kind = a->vp == b->vp && (a->vp || a->fx.def == b->fx.def);
+            same += kind;
+            /* the same effect on another channel group whose extra channels
+             * it does not change here (a skew of a tank that holds its
+             * pressure): the same explanation, not fitted twice */
+            twin |= kind && tmp[x].after.rss_pa2 == tmp[pickx[y]].after.rss_pa2;
         }
-        if (same >= DIAG_SCREEN_PER_KIND)
+        if (same >= DIAG_SCREEN_PER_KIND || twin)
             continue;
+        pickx[np] = x;
         taken[x] = 1;
         pick[np++] = idx[x];
     }

@@ -129,6 +129,10 @@ def check(case, res, names):
                 if amb:
                     ambiguous_named.append("%s (ambiguous with %s)" % (amb[0][1], amb[0][0]["effect"]))
                     continue
+                if h.get("optional"):   # a common delay without a pedal column: the trigger,
+                    if "later trigger" not in (res.get("note") or ""):   # which the tool must say
+                        why.append("a common delay not named and no note that it is the trigger")
+                    continue
                 why.append("%s not named" % "/".join(alts))
                 continue
             s, a = hit[0]

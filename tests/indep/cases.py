@@ -55,6 +55,8 @@ manifest.json (stable; "format": 1):
                     (indistinguishable from the trigger without a pedal column:
                     the tool should say so; "adequate" is then accepted; with a
                     pedal column "explained" is expected)
+                    A hidden effect with "optional": true is such a delay in a
+                    case with other effects: it need not be named.
    "expect"         {"verdict": [acceptable verdicts],
                      "effects": [[registry names accepted for hidden[0]], ...]}
                     (effects required when the verdict is "explained")
@@ -141,6 +143,12 @@ def registry_for(h, vehicle, mode):
         alts = [dict(effect="lining_wear", circuit=c, params=dict(extra_stroke=v["extra_stroke_m"]))]
     elif e == "line_volume":
         alts = [dict(effect="line_volume", circuit=c, params=dict(volume=v["volume_m3"]))]
+        if mode == "physical" and c in ("front", "rear"):
+            # brake.py puts the extra volume with the chambers (V0 += V_x / n);
+            # our physical line_volume spreads it along the delivery line, so
+            # here it is the chambers' dead volume: V0 + V_x / n
+            ch = brake.load_vehicle(vehicle)[c]
+            alts.append(dict(param=f"{c}_chamber.volume0", value=ch["v0"] + v["volume_m3"] / ch["count"]))
     elif e == "pipe_darcy":
         k = v["friction_factor"] * v["length_m"] / v["diameter_m"]
         vol = math.pi * v["diameter_m"] ** 2 / 4 * v["length_m"]
@@ -425,7 +433,12 @@ def generate(case, outdir):
     expect_fx = []
     for h in case["hidden"]:
         alts, cli = registry_for(h, vehicle, case["mode"])
-        hs.append(dict(h, registry=alts, cli=cli))
+        # thesis convention: the front valve waits for P_rv > P_FBV, so a
+        # rear dead time delays every channel alike; without a pedal column
+        # that is the trigger (the tool says so), not a finding
+        hidden_delay = (case["mode"] == "thesis" and h["effect"] == "dead_time" and h["circuit"] == "rear"
+                        and not d.pedal)
+        hs.append(dict(h, registry=alts, cli=cli, optional=hidden_delay))
         expect_fx.append(sorted({a.get("effect") or a.get("param") for a in alts}))
     if case["kind"] == "mismatch":
         verdict = ["unexplained"]

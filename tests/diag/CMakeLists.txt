@@ -19,8 +19,8 @@ set_tests_properties(test_effect_guide PROPERTIES LABELS no-sanitize)
 # (tests/indep, Python with numpy/scipy): active where tests/indep/cases.py exists
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
   # CI: every kind of case once (--quick): verdicts, named effects and the
-  # interval coverage gated (sandwich intervals: 5 of 7 true values inside,
-  # binomial P = 0.044 >= 1 %; README).  The whole matrix (91 cases, `long`)
+  # interval coverage gated (sandwich intervals: 6 of 8 true values inside,
+  # binomial P = 0.057 >= 1 %; README).  The whole matrix (91 cases, `long`)
   # gates the same.
   add_test(NAME test_diagnose_indep COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
            --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --quick)
@@ -29,10 +29,10 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/tests/indep/cases.py)
   # issue 15's check: a sensor lag, a sensor offset and a channel skew hidden
   # one at a time by the independent implementation, both vehicles, physical
   # mode: the measurement-chain effect named on exactly its channels, verdict
-  # explained (RMSE at the noise, white); its interval is reported, not gated
-  # (README: 3 of 6 inside; the lag and skew fits sit 0.1-0.5 % from the truth)
+  # explained (RMSE at the noise, white), and the intervals gated as the others
+  # (README: 5 of 6 inside since the final estimate runs at 0.25 ms)
   add_test(NAME test_diagnose_indep_chain COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_diagnose_indep.py
-           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake> --report-intervals-only
+           --cases ${PROJECT_SOURCE_DIR}/tests/indep/cases.py --binary $<TARGET_FILE:airbrake>
            --ids phys_serial_sensor_lag,phys_prototype_sensor_lag,phys_serial_sensor_offset_f,phys_prototype_sensor_offset_f,phys_serial_channel_skew,phys_prototype_channel_skew)
   set_tests_properties(test_diagnose_indep PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)
   set_tests_properties(test_diagnose_indep_chain PROPERTIES LABELS "indep;no-sanitize" TIMEOUT 1200)

@@ -116,10 +116,23 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
         }
         if (*ph == ABS_REF_DUMP)
             a->cycled[w] = 1;
-        if (*ph == ABS_REF_REAPPLY) { /* apply pulse_s, hold 2 pulse_s, from the phase's start */
-            sol[w] = fmod(a->phase_s[w], 3.0 * a->pulse_s) < a->pulse_s - 1e-9 ? 0 : AB_MOD_HOLD;
+        if (*ph == ABS_REF_REAPPLY) {
+            /* apply pulse_s, hold 2 pulse_s, from the phase's start, judged at the middle of the
+             * sample (the command holds until the next one): a pulse of whole samples stays that
+             * long when the samples' spacing jitters.  Judged at the sample's start, 2 x 9.9 ms
+             * < 20 ms made every other pulse a third sample long (30 ms, 50 % more pressure per
+             * pulse: the vcan bench, where dt came from receive times) */
+            sol[w] = fmod(a->phase_s[w] + 0.5 * dt_s, 3.0 * a->pulse_s) < a->pulse_s ? 0 : AB_MOD_HOLD;
             a->phase_s[w] += dt_s;
         } else
             sol[w] = *ph == ABS_REF_DUMP ? AB_MOD_HOLD | AB_MOD_EXHAUST : *ph == ABS_REF_APPLY ? 0 : AB_MOD_HOLD;
     }
+}
+
+double abs_ref_sample_dt(double rx_dt_s, double period_s)
+{
+    if (!(period_s > 0.0))
+        return rx_dt_s;
+    double n = rint(rx_dt_s / period_s);
+    return (n < 1.0 ? 1.0 : n) * period_s;
 }

@@ -32,7 +32,8 @@
  *                                               -> HOLD when unstable (a pulse's pressure step
  *                                                 decelerates a stable wheel for a moment)
  * Below off_speed the controller lets the brakes apply (as ABS does).
- * Pulses are whole samples and longer than the modulator's switching delay
+ * Pulses are whole samples (judged at the middle of each sample, so jitter in
+ * dt does not add one) and longer than the modulator's switching delay
  * (a shorter command is lost, dynamics.h): pulse_s >= 20 ms for 15 ms.
  */
 #ifndef AIRBRAKE_TOOLS_ABS_REF_H
@@ -62,5 +63,11 @@ typedef struct abs_ref {
  * pulse 20 ms, lookahead 15 ms */
 void abs_ref_init(abs_ref *a);
 void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[AB_N_WHEELS]);
+/* The step between two wheel-speed samples of a node that takes them every period_s on its
+ * own clock (the message's cycle time), from the difference of their receive times: whole
+ * periods, at least one.  The receive times carry the node's wake-up latency and the bus's
+ * delay, not the samples' spacing (a frame sent 1 ms late still holds the values of its
+ * tick); a frame the node skipped counts as two periods. */
+double abs_ref_sample_dt(double rx_dt_s, double period_s);
 
 #endif

@@ -6,7 +6,8 @@
  * solenoid command message (signals ending in _FL .. _RR: bit 0 hold, bit 1
  * exhaust; a ...Counter signal rolls, a ...Checksum is the sum of the other
  * bytes, as the node checks).  What it sees is the bus only: the controller's
- * time step is the kernel receive time between two wheel-speed frames.
+ * time step is the kernel receive time between two wheel-speed frames, in
+ * whole cycle times of the wheel-speed message (abs_ref_sample_dt).
  *
  *   abs-ecu --iface vcan0 --dbc dbc/airbrake_ecu.dbc [--speeds HIL_WheelSpeeds]
  *           [--cmd HIL_AbsCmd] [--duration S]
@@ -190,9 +191,13 @@ int main(int argc, char **argv)
                 n_bad++;
                 continue;
             }
-            /* the step: the receive times' difference, within [1 ms, 10 cycle times] */
-            double dt = ts_prev < 0 ? dt_nominal : 1e-9 * (double)(rx[i].ts_ns - ts_prev);
-            dt = fmin(fmax(dt, 1e-3), 10.0 * dt_nominal);
+            /* the step: the samples' spacing, whole cycle times from the receive times'
+             * difference (abs_ref_sample_dt), at most 10 of them.  The receive times alone
+             * jitter by the node's wake-up latency (p1-p99 7.8-11.6 ms on the emulated bench)
+             * while the samples are 10 ms apart on the node's tick grid */
+            double dt = ts_prev < 0 ? dt_nominal
+                                    : abs_ref_sample_dt(1e-9 * (double)(rx[i].ts_ns - ts_prev), dt_nominal);
+            dt = fmin(dt, 10.0 * dt_nominal);
             ts_prev = rx[i].ts_ns;
             n_in++;
             unsigned sol[AB_N_WHEELS];

@@ -414,6 +414,15 @@ typedef struct abs_result {
 
 /* the ABS ECU's commands go out this many ms after the wheel-speed frame */
 static int g_cmd_delay_ms;
+/* the bench's road (bench/profiles/snow_mu02.ini: the snow curve rescaled to 0.2)
+ * instead of the default vehicle's dry curve rescaled to 0.2 */
+static bool g_snow;
+/* the bench's timing: each wheel-speed frame's command reaches the node 0.5 ms +
+ * U(0, g_jitter_ms) after the frame's tick (the node's wake-up latency, the bus, the ECU;
+ * seed g_seed), and the node takes it at the next tick; the ECU's step is from those
+ * receive times, through abs_ref_sample_dt as abs-ecu does */
+static double g_jitter_ms;
+static uint32_t g_seed;
 static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
 {
     struct can_frame q[64]; /* commands waiting for their time (g_cmd_delay_ms) */
@@ -422,11 +431,15 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
     static ab_dyn_params saved;
     saved = dyn;
     dyn.mu_peak = 0.2;
+    if (g_snow)
+        dyn.surface_left = dyn.surface_right = AB_SURF_SNOW;
     start(kmh, 0);
     dyn = saved;
     abs_ref ecu;
     abs_ref_init(&ecu);
     unsigned c_ped = 0, c_abs = 0;
+    uint32_t rng = 12345u + g_seed; /* the jitter's: an LCG (Numerical Recipes' constants) */
+    double t_rx_prev = -1.0;
     memset(res, 0, sizeof *res);
     int64_t k = 0;
     for (; k < 40000 && !node.veh.dyn.out.stopped; k++) {
@@ -452,7 +465,17 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
                 for (int w = 0; w < 4; w++)
                     seen.w[w].speed_m_s = t_sig(&rx[i].frame, "HIL_WheelSpeeds", ws[w]) / 3.6;
                 unsigned sol[AB_N_WHEELS];
-                abs_ref_step(&ecu, &seen, dt_ecu, sol);
+                double dt = dt_ecu;
+                int64_t late = 0;
+                if (g_jitter_ms > 0.0) {
+                    rng = rng * 1664525u + 1013904223u;
+                    double t_rx = (double)k + 0.5 + g_jitter_ms * (double)(rng >> 8) / 16777216.0; /* ms */
+                    late = (int64_t)ceil(t_rx) - k - 1; /* sent before the tick after t_rx */
+                    if (t_rx_prev >= 0.0)
+                        dt = abs_ref_sample_dt(1e-3 * (t_rx - t_rx_prev), dt_ecu);
+                    t_rx_prev = t_rx;
+                }
+                abs_ref_step(&ecu, &seen, dt, sol);
                 const dbc_message *am = t_msg("HIL_AbsCmd");
                 struct can_frame a = t_frame_of(am);
                 for (int w = 0; w < 4; w++)
@@ -464,7 +487,7 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
                 a.data[7] = (uint8_t)sum;
                 assert_true(qn < 64);
                 q[qn] = a;
-                qk[qn++] = k + g_cmd_delay_ms;
+                qk[qn++] = k + g_cmd_delay_ms + late;
             }
         }
         const ab_dyn_output *y = &node.veh.dyn.out;
@@ -555,6 +578,47 @@ static void test_abs_plant(void **state)
     assert_int_equal(rd.locked, 0);
     assert_true(rd.slip_late < 0.3);
     assert_true(rd.dist_m < 0.85 * r0[0].dist_m);
+    /* the bench's road (bench/scenarios/abs.sh: profiles/snow_mu02.ini, the snow curve
+     * rescaled to a peak of 0.2; the runs above rescale the default vehicle's dry curve):
+     * it peaks at slip 0.06 and stays flat beyond, so a re-apply pulse that takes a held
+     * wheel past it (20 ms, ~1.4 bar: half its lock pressure) lets it collapse until the
+     * dump acts (10 ms sample + 15 ms solenoid later); how far depends on the loop's
+     * latency.  With the bench's timing (commands 0.5-2.5 ms after their tick; the quiet
+     * bench run's record: 0.9 ms p50 / 2.2 ms p99 after the frame, which leaves ~0.4 ms
+     * after its tick), NSEED jitter sequences */
+    enum { NSEED = 10 };
+    abs_result rs0, rs1, rj[NSEED];
+    g_snow = true;
+    abs_run(false, 60.0, 0.010, &rs0);
+    abs_run(true, 60.0, 0.010, &rs1);
+    g_jitter_ms = 2.0;
+    double worst = 0.0;
+    int within = 0;
+    for (int i = 0; i < NSEED; i++) {
+        g_seed = (uint32_t)i;
+        abs_run(true, 60.0, 0.010, &rj[i]);
+        worst = fmax(worst, rj[i].slip_late);
+        within += rj[i].slip_late < 0.3;
+    }
+    g_jitter_ms = 0.0;
+    g_seed = 0;
+    g_snow = false;
+    print_message("the bench's road (snow curve, peak 0.2) from 60 km/h:\n");
+    print_abs("without ABS", &rs0);
+    print_abs("ABS ECU, 10 ms", &rs1);
+    for (int i = 0; i < NSEED; i++)
+        print_abs("+ the bench's timing, sequence", &rj[i]);
+    print_message("  the bench's timing: slip after 1 s above 20 km/h < 0.3 in %d of %d sequences, worst %.2f\n",
+                  within, NSEED, worst);
+    assert_true(rs0.locked != 0 && rs0.slip_max > 0.99);
+    assert_int_equal(rs1.locked, 0);
+    assert_true(rs1.slip_late < 0.3);
+    assert_true(rs1.dist_m < 0.85 * rs0.dist_m);
+    for (int i = 0; i < NSEED; i++) {
+        assert_int_equal(rj[i].locked, 0);
+        assert_true(rj[i].dist_m < 0.85 * rs0.dist_m);
+    }
+    assert_true(within >= NSEED * 8 / 10); /* README: the bound is a tail on this road */
     load_ecu_rate(5);
     abs_run(true, 60.0, 0.005, &r5);
     load_ecu_rate(2);

@@ -58,10 +58,22 @@
  * exhaust solenoid; both off = apply, hold = hold, hold + exhaust = dump;
  * each switches delay_s after its command (a command that reverts sooner is
  * lost); flow through ab_orifice_flow (effect.h, eqs. 2.10-2.16), node
- * volume n_ch * V_max (chambers at full stroke), isothermal.  The core does
- * not see this flow (its chambers fill as without ABS): it belongs in the
- * pneumatic core later, which is where it should move.  With the modulators
- * off the wheel pressure is the axle's chamber pressure.
+ * volume n_ch * V_max (chambers at full stroke), isothermal.  The wheels'
+ * chambers are these nodes; the core's axle chamber node is their upstream
+ * (the delivery: relay port 2 at the rear, FBV port 22 at the front, fed by
+ * the circuit's tank) and fills as without ABS.  Their air comes out of the
+ * circuit's tank (ab_dyn_modulator_draw): the tank must give what the inlets
+ * passed beyond what the core's chambers took,
+ *   X = sum over the axle's wheels of the inlet's air - (M_core - M_core,0)
+ *     = the dumps' air + (the wheels' air - the core chambers' air) - (the same at init),
+ * drawn through ab_input.w_draw_kg_s over the next model step while it
+ * grows (X falls when the core's chambers fill ahead of held wheels: that
+ * credit is not returned to the tank, it is used by the next draws).  Not
+ * modelled: the pressure drop of that flow in the delivery line and valve
+ * (the core's delivery carries the flow without ABS), and the case of the
+ * EBS axle modulators (rt_vehicle.h) as the upstream, whose node also
+ * counts the chambers' air.  With the modulators off the wheel pressure is
+ * the axle's chamber pressure.
  *
  * Circuit failure (R13 secondary braking): ab_dyn.failed_axle zeroes the
  * pressure that axle's brakes see (a broken delivery line), nothing else.
@@ -196,6 +208,10 @@ typedef struct ab_dyn {
     double p_wheel[AB_N_WHEELS];   /* absolute, while modulators_on */
     unsigned sol_cmd[AB_N_WHEELS], sol_act[AB_N_WHEELS];
     double sol_due[AB_N_WHEELS][2];
+    /* the modulators' air per axle, kg since init: through the inlets (from the delivery;
+     * negative = back into it), out of the exhausts; the core's chamber air at init
+     * (ab_model_chamber_air_kg) and what ab_dyn_modulator_draw gave out of the tanks */
+    double mod_in_kg[2], mod_dump_kg[2], core_air0_kg[2], mod_drawn_kg[2];
     double w_brake, w_slip, w_roll, w_grade;
     ab_dyn_output out;         /* last step's */
 } ab_dyn;
@@ -208,6 +224,13 @@ int ab_dyn_init(ab_dyn *d, const ab_dyn_params *dp, const ab_params *par, const 
 /* Advances by dt_s (0 < dt_s <= AB_MAX_DT_S) with the input held.  0, or -1 (dt out of range). */
 int ab_dyn_step(ab_dyn *d, const ab_dyn_input *in, double dt_s);
 void ab_dyn_output_get(const ab_dyn *d, ab_dyn_output *o);
+/* Air in an axle's wheel modulator nodes (the wheels' chambers), kg. */
+double ab_dyn_modulator_air_kg(const ab_dyn *d, int axle);
+/* The modulators' air out of the supply tanks (see "Modulator" above), after an
+ * ab_dyn_step: core_air_kg = ab_model_chamber_air_kg of both axles now; draw_kg =
+ * what to take out of each axle's tank over the next model step (>= 0; 0 while the
+ * modulators are off), counted in mod_drawn_kg. */
+void ab_dyn_modulator_draw(ab_dyn *d, const double core_air_kg[2], double draw_kg[2]);
 
 /* ---- parameters ---- */
 void ab_dyn_params_clear(ab_dyn_params *dp);   /* present = 0, modulator defaults */

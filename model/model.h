@@ -272,7 +272,8 @@ typedef struct ab_input {
     double pedal_force_n;  /* pedal force, N, used when source == AB_PEDAL_FORCE */
     ab_pedal_source source;/* which of the two drives the foot brake valve (default travel) */
     double w_draw_kg_s[2]; /* air drawn from the front and rear supply tanks by consumers outside the
-                              core (the HIL node's EBS axle modulators, rt/rt_vehicle.c), kg/s, held
+                              core (the HIL node's EBS axle modulators, rt/rt_vehicle.c; the ABS wheel modulators,
+                              dynamics.h), kg/s, held
                               over the step; it leaves the tank and is counted in m_exhausted_kg, as
                               the tank hooks of effects are; non-finite or negative = 0 */
 } ab_input;
@@ -445,6 +446,10 @@ int ab_model_reinit(ab_model *m, const ab_params *p, ab_mode mode, const ab_effe
 int ab_model_step(ab_model *m, const ab_input *in, double dt_s);
 
 void ab_model_output(const ab_model *m, ab_output *out);
+/* Air in an axle's brake chambers (axle 0 front, 1 rear): the chamber node's pressure in
+ * the chambers' own volume, count x (V_0 + A x), without the line volume lumped with the
+ * node; kg.  For consumers that replace the chambers (the ABS wheel modulators, dynamics.h). */
+double ab_model_chamber_air_kg(const ab_model *m, int axle);
 
 /* ---- the model as an ODE with events, for reference integrators ---------- */
 

@@ -136,8 +136,10 @@
  * ab_input.w_draw_kg_s, the tank loses it over the next model step, counted
  * in m_exhausted_kg), what it loses is vented; rt_vehicle's m_drawn_kg,
  * m_tank_kg and m_vented_kg keep the account (test_xbr_air). The ABS wheel
- * modulators (dynamics.h) do not draw yet: their node repeats the axle's
- * chamber volume of the core, so their air has to move into the core first.
+ * modulators (dynamics.h "Modulator") draw theirs too: after each layer step
+ * ab_dyn_modulator_draw gives what their inlets passed beyond what the
+ * upstream's accounts took for the chambers (the core's chambers and these
+ * EBS nodes), into the same pending draw (m_abs_drawn_kg; test_abs_air).
  * Otherwise (timeout, disqualified, mode 0 or 3) XBR control is released
  * at once. Feedback quantities: xbr_system_state (EBC5 SPN 2917: 0, or 2
  * while the sender is disqualified), xbr_active_mode (SPN 2918: 0 none,

@@ -216,6 +216,20 @@ void rt_vehicle_step(rt_node *n, double dt_s)
     for (int w = 0; w < AB_N_WHEELS; w++)
         in.solenoid[w] = v->sol[w];
     (void)ab_dyn_step(&v->dyn, &in, dt_s);
+    if (v->dyn.modulators_on) {
+        /* the wheels' air out of the tanks, over the next model step: what the inlets passed
+         * beyond what the upstream's accounts already took for the chambers, the core's
+         * chambers and the EBS modulators' nodes (the chambers' volume too, drawn above) */
+        double core[2], dr[2];
+        for (int a = 0; a < 2; a++)
+            core[a] = ab_model_chamber_air_kg(&n->model, a) +
+                      v->p_mod[a] * ch[a]->count * ch[a]->volume_max_m3 / n->model.gas.rt;
+        ab_dyn_modulator_draw(&v->dyn, core, dr);
+        for (int a = 0; a < 2; a++) {
+            v->m_draw_pending_kg[a] += dr[a];
+            v->m_abs_drawn_kg += dr[a];
+        }
+    }
 }
 
 void rt_vehicle_outputs(const rt_node *n, double *qv)

@@ -59,6 +59,9 @@ typedef struct rt_vehicle {
      * the next model step: ab_input.w_draw_kg_s), vented by their exhausts; kg since init */
     double m_draw_pending_kg[2];               /* drawn in the last step, not yet out of the tank */
     double m_drawn_kg, m_tank_kg, m_vented_kg; /* drawn; taken out of the tanks; vented */
+    /* the ABS wheel modulators' air out of the tanks (ab_dyn_modulator_draw; dynamics.h), kg
+     * since init, also in m_draw_pending_kg and m_tank_kg */
+    double m_abs_drawn_kg;
     /* ABS: rt_node.src index per wheel command, -1 unbound */
     int abs_src[AB_N_WHEELS];
     unsigned sol[AB_N_WHEELS]; /* AB_MOD_* commanded now */

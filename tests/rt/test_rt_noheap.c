@@ -145,9 +145,14 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
     if (ecu) { /* the layer ran and XBR was executed */
-        print_message("vehicle layer: %.2f km/h after the run, %llu XBR checksum errors\n",
-                      3.6 * node.veh.dyn.out.v_m_s, (unsigned long long)st->rx_checksum_errors);
+        print_message("vehicle layer: %.2f km/h after the run, %llu XBR checksum errors; wheel modulators' air "
+                      "%.3f g in, %.3f g dumped, %.3e g drawn from the tanks\n",
+                      3.6 * node.veh.dyn.out.v_m_s, (unsigned long long)st->rx_checksum_errors,
+                      1e3 * (node.veh.dyn.mod_in_kg[0] + node.veh.dyn.mod_in_kg[1]),
+                      1e3 * (node.veh.dyn.mod_dump_kg[0] + node.veh.dyn.mod_dump_kg[1]), 1e3 * node.veh.m_abs_drawn_kg);
         assert_true(node.veh.on && node.veh.dyn.out.v_m_s < 80.0 / 3.6 - 0.5);
+        /* the wheel modulators ran, with their air account and draw (rt_vehicle_step) */
+        assert_true(node.veh.dyn.modulators_on && node.veh.dyn.mod_in_kg[0] > 0.0);
         assert_int_equal(st->rx_checksum_errors, 0);
     }
     if (scn != NULL || cmds) /* every fault switched inside the armed window (the loop ran >= 400 ms) */

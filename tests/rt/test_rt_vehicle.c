@@ -678,6 +678,7 @@ static void test_abs_air(void **state)
     (void)state;
     abs_result r;
     abs_air x;
+    memset(&x, 0, sizeof x); /* abs_run fills it */
     g_air = &x;
     abs_run(true, 60.0, 0.010, &r);
     g_air = NULL;

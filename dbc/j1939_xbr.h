@@ -27,6 +27,8 @@
 #define XBR_DEMAND_RAW_MAX 0xFAFFu        /* highest valid raw demand */
 #define XBR_URGENCY_RES 0.4               /* % per bit */
 
+/* EBI mode (byte 3 bits 1-2, SPN 2914: endurance brake integration). */
+enum { XBR_EBI_NONE = 0, XBR_EBI_ENDURANCE_ONLY = 1, XBR_EBI_ALLOWED = 2, XBR_EBI_NA = 3 };
 /* Control mode (byte 3 bits 5-6). */
 enum { XBR_MODE_OVERRIDE_DISABLED = 0, XBR_MODE_ADDITION = 1, XBR_MODE_MAXIMUM = 2, XBR_MODE_NA = 3 };
 

@@ -140,7 +140,10 @@
  * ab_dyn_modulator_draw gives what their inlets passed beyond what the
  * upstream's accounts took for the chambers (the core's chambers and these
  * EBS nodes), into the same pending draw (m_abs_drawn_kg; test_abs_air).
- * Otherwise (timeout, disqualified, mode 0 or 3) XBR control is released
+ * Otherwise (timeout, disqualified, mode 0 or 3, or EBI mode 1 "only
+ * endurance brakes allowed", SPN 2914: this brake system has no endurance
+ * brake, so it does not take control; EBI 0 and 2 use the foundation brakes,
+ * all it has; test_xbr_ebi_mode) XBR control is released
  * at once. Feedback quantities: xbr_system_state (EBC5 SPN 2917: 0, or 2
  * while the sender is disqualified), xbr_active_mode (SPN 2918: 0 none,
  * 1 driver, 2 addition, 3 maximum), xbr_accel_limit_m_s2 (-mu_peak g),

@@ -103,7 +103,10 @@ void rt_vehicle_input(rt_node *n, int64_t k)
         const rt_source *s = &n->src[v->xbr_src];
         v->system_state = s->invalid ? RT_XBR_STATE_NONE : RT_XBR_STATE_ANY;
         double mode = s->value[RT_IN_XBR_MODE], dem = s->value[RT_IN_XBR_DEMAND];
-        if (src_fresh(s, k) && isfinite(mode) && isfinite(dem) &&
+        /* EBI mode 1 (SPN 2914): only endurance brakes may realise the demand; this brake
+         * system has none (no retarder in the model), so it does not take XBR control */
+        bool ebi_only = s->sig[RT_IN_XBR_EBI] >= 0 && s->value[RT_IN_XBR_EBI] == (double)XBR_EBI_ENDURANCE_ONLY;
+        if (src_fresh(s, k) && isfinite(mode) && isfinite(dem) && !ebi_only &&
             ((unsigned)mode == XBR_MODE_ADDITION || (unsigned)mode == XBR_MODE_MAXIMUM)) {
             v->xbr_active = true;
             v->xbr_mode = (unsigned)mode;

@@ -52,10 +52,15 @@ static void stop(void) { t_pair_stop(&node, &loop_end, &bench_end); }
 
 static void bench_send(struct can_frame f) { t_send(&bench_end, f); }
 
+static unsigned g_ebi; /* the XBR frames' EBI mode (0: no endurance brake integration) */
 static struct can_frame xbr_frame(double demand, unsigned mode, unsigned counter, bool bad_checksum)
 {
     uint32_t id = xbr_id(3, XBR_BRAKES_ADDRESS, ACC_SA);
-    xbr_msg m = {.demand_m_s2 = demand, .control_mode = mode, .urgency_pct = 100.0, .counter = counter & 15u};
+    xbr_msg m = {.demand_m_s2 = demand,
+                 .ebi_mode = g_ebi,
+                 .control_mode = mode,
+                 .urgency_pct = 100.0,
+                 .counter = counter & 15u};
     struct can_frame f;
     memset(&f, 0, sizeof f);
     assert_int_equal(xbr_encode(&m, id, f.data), XBR_OK);
@@ -252,6 +257,41 @@ static void test_xbr_air(void **state)
     assert_true(fabs(bal1 - bal0) < 1e-6 * o0.m_air_kg);
     assert_true(fabs(v->m_drawn_kg - v->m_vented_kg - held) < 1e-9 * v->m_drawn_kg);
     stop();
+}
+
+/* EBI mode (J1939-71 SPN 2914) "only endurance brakes allowed": this brake system has
+ * none, so it does not take XBR control (no braking, EBC5 active mode 0); "endurance
+ * brake integration allowed" is taken (the foundation brakes are all it has). */
+static void test_xbr_ebi_mode(void **state)
+{
+    (void)state;
+    for (unsigned ebi = XBR_EBI_ENDURANCE_ONLY; ebi <= XBR_EBI_ALLOWED; ebi++) {
+        fb s = {0};
+        g_ebi = ebi;
+        start(80.0, 0);
+        unsigned c = 0;
+        double a_min = 0.0;
+        for (int64_t k = 0; k < 1000; k++) {
+            if (k % 20 == 0)
+                bench_send(xbr_frame(-3.0, XBR_MODE_MAXIMUM, c++, false));
+            cycle(k, &s);
+            a_min = fmin(a_min, node.veh.dyn.out.a_m_s2);
+        }
+        print_message("XBR -3 m/s^2, EBI mode %u: executed %d, strongest deceleration %.3f m/s^2, EBC5 mode %g state %g\n",
+                      ebi, node.veh.xbr_active, -a_min, s.xbr_mode, s.xbr_state);
+        if (ebi == XBR_EBI_ENDURANCE_ONLY) {
+            assert_false(node.veh.xbr_active);
+            assert_true(a_min > -0.3); /* rolling resistance only */
+            assert_true(s.xbr_mode == RT_XBR_ACTIVE_NONE && s.xbr_state == RT_XBR_STATE_ANY);
+        } else {
+            assert_true(node.veh.xbr_active);
+            assert_true(a_min < -2.7);
+            assert_true(s.xbr_mode == RT_XBR_ACTIVE_MAXIMUM);
+        }
+        assert_int_equal(node.stats.rx_checksum_errors, 0);
+        stop();
+    }
+    g_ebi = 0;
 }
 
 /* After 2 s of XBR control: bad checksums (3 in a row disqualify the sender)
@@ -729,6 +769,7 @@ int main(void)
         cmocka_unit_test(test_pedal_stop),
         cmocka_unit_test(test_xbr_decel),
         cmocka_unit_test(test_xbr_air),
+        cmocka_unit_test(test_xbr_ebi_mode),
         cmocka_unit_test(test_xbr_bad_checksum_releases),
         cmocka_unit_test(test_xbr_timeout_releases),
         cmocka_unit_test(test_bus_load),

@@ -1026,7 +1026,7 @@ double ab_model_chamber_air_kg(const ab_model *m, int axle)
     int n = axle ? AB_NODE_REAR : AB_NODE_FRONT;
     const ab_chamber_params *c = axle ? &m->par.rear : &m->par.front;
     const double *yn = &m->y[n * AB_Y_PER_NODE];
-    return yn[AB_Y_P] * (c->volume0_m3 + c->area_m2 * yn[AB_Y_X]) * c->count / m->gas.rt;   /* eqs. 2.19, 2.20 */
+    return yn[AB_Y_P] * (c->volume0_m3 + c->area_m2 * yn[AB_Y_X]) * c->count / m->gas.rt; /* eqs. 2.19, 2.20 */
 }
 
 void ab_model_output(const ab_model *m, ab_output *o)

@@ -140,7 +140,8 @@ int ab_dyn_init(ab_dyn *d, const ab_dyn_params *dp, const ab_params *par, const 
         d->mu_lock[w] = ab_burckhardt(d->coef[w], 1.0, NULL);   /* sliding (locked) friction */
         d->p_wheel[w] = d->p_atm;
     }
-    for (int a = 0; a < 2; a++) d->core_air0_kg[a] = ab_model_chamber_air_kg(m, a);
+    for (int a = 0; a < 2; a++)
+        d->core_air0_kg[a] = ab_model_chamber_air_kg(m, a);
     ab_dyn_step(d, &(ab_dyn_input){0}, 0.0);   /* fills the outputs at t = 0 without moving */
     return 0;
 }
@@ -189,8 +190,10 @@ static void substep(ab_dyn *d, const ab_dyn_input *in, const double p_axle[2], d
             double pa = p_axle[a] + d->p_atm, pw = d->p_wheel[w];
             double cd = p->mod_discharge_coeff, w_in = 0.0, w_ex = 0.0, vol = mod_volume(d, w);
             int inlet = !(d->sol_act[w] & AB_MOD_HOLD);
-            if (inlet) w_in = ab_orifice_flow(&d->gas, cd * p->mod_inlet_area_m2, pa, pw, NULL);
-            if (d->sol_act[w] & AB_MOD_EXHAUST) w_ex = ab_orifice_flow(&d->gas, cd * p->mod_exhaust_area_m2, pw, d->p_atm, NULL);
+            if (inlet)
+                w_in = ab_orifice_flow(&d->gas, cd * p->mod_inlet_area_m2, pa, pw, NULL);
+            if (d->sol_act[w] & AB_MOD_EXHAUST)
+                w_ex = ab_orifice_flow(&d->gas, cd * p->mod_exhaust_area_m2, pw, d->p_atm, NULL);
             /* isothermal node: dp/dt = R T w / V; the step is limited so it cannot overshoot the upstream */
             double dp = d->gas.rt * (w_in - w_ex) / vol * h;
             double lo = fmin(pw, (d->sol_act[w] & AB_MOD_EXHAUST) ? d->p_atm : pa), hi = fmax(pw, pa);
@@ -330,14 +333,15 @@ double ab_dyn_modulator_air_kg(const ab_dyn *d, int axle)
 {
     double m = 0.0;
     for (int w = 0; w < AB_N_WHEELS; w++)
-        if (axle_of(w) == axle) m += d->p_wheel[w] * mod_volume(d, w) / d->gas.rt;
+        if (axle_of(w) == axle)
+            m += d->p_wheel[w] * mod_volume(d, w) / d->gas.rt;
     return m;
 }
 
 void ab_dyn_modulator_draw(ab_dyn *d, const double core_air_kg[2], double draw_kg[2])
 {
     for (int a = 0; a < 2; a++) {
-        double x = d->mod_in_kg[a] - (core_air_kg[a] - d->core_air0_kg[a]);   /* X (dynamics.h) */
+        double x = d->mod_in_kg[a] - (core_air_kg[a] - d->core_air0_kg[a]); /* X (dynamics.h) */
         draw_kg[a] = d->modulators_on && x > d->mod_drawn_kg[a] ? x - d->mod_drawn_kg[a] : 0.0;
         d->mod_drawn_kg[a] += draw_kg[a];
     }

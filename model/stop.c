@@ -41,12 +41,13 @@ int stop_run(const stop_opts *o, stop_result *r, char *err, size_t errlen)
     double v0 = o->v0_m_s, sb = NAN, se = NAN, onset = ab_pedal_onset(pd), s_onset = 0.0;
     int nsteps = (int)ceil(o->t_max_s / o->dt_s);
     int was_locked[AB_N_WHEELS] = {0};
-    double draw[2] = {0.0, 0.0};   /* the wheel modulators' air, out of the tanks over the next step */
+    double draw[2] = {0.0, 0.0}; /* the wheel modulators' air, out of the tanks over the next step */
     for (int k = 0; k < nsteps && !dy.stopped; k++) {
         double t = k * o->dt_s;
         if (t <= onset) s_onset = dy.s_m;
         ab_input mi = ab_pedal_input(pd, t);
-        for (int a = 0; a < 2; a++) mi.w_draw_kg_s[a] = draw[a] / o->dt_s;
+        for (int a = 0; a < 2; a++)
+            mi.w_draw_kg_s[a] = draw[a] / o->dt_s;
         if (ab_model_step(&m, &mi, o->dt_s)) { snprintf(err, errlen, "model step failed at t = %g s", t); return -1; }
         ab_model_output(&m, &out);
         ab_dyn_input_from(&in, &out);

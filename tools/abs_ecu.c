@@ -195,8 +195,8 @@ int main(int argc, char **argv)
              * difference (abs_ref_sample_dt), at most 10 of them.  The receive times alone
              * jitter by the node's wake-up latency (p1-p99 7.8-11.6 ms on the emulated bench)
              * while the samples are 10 ms apart on the node's tick grid */
-            double dt = ts_prev < 0 ? dt_nominal
-                                    : abs_ref_sample_dt(1e-9 * (double)(rx[i].ts_ns - ts_prev), dt_nominal);
+            double dt =
+                ts_prev < 0 ? dt_nominal : abs_ref_sample_dt(1e-9 * (double)(rx[i].ts_ns - ts_prev), dt_nominal);
             dt = fmin(dt, 10.0 * dt_nominal);
             ts_prev = rx[i].ts_ns;
             n_in++;

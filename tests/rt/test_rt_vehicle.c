@@ -56,11 +56,8 @@ static unsigned g_ebi; /* the XBR frames' EBI mode (0: no endurance brake integr
 static struct can_frame xbr_frame(double demand, unsigned mode, unsigned counter, bool bad_checksum)
 {
     uint32_t id = xbr_id(3, XBR_BRAKES_ADDRESS, ACC_SA);
-    xbr_msg m = {.demand_m_s2 = demand,
-                 .ebi_mode = g_ebi,
-                 .control_mode = mode,
-                 .urgency_pct = 100.0,
-                 .counter = counter & 15u};
+    xbr_msg m = {
+        .demand_m_s2 = demand, .ebi_mode = g_ebi, .control_mode = mode, .urgency_pct = 100.0, .counter = counter & 15u};
     struct can_frame f;
     memset(&f, 0, sizeof f);
     assert_int_equal(xbr_encode(&m, id, f.data), XBR_OK);
@@ -243,11 +240,12 @@ static void test_xbr_air(void **state)
         held += v->p_mod[a] * ch[a]->count * ch[a]->volume_max_m3 / rt;
     double bal0 = o0.m_air_kg + o0.m_exhausted_kg - o0.m_charged_kg,
            bal1 = o1.m_air_kg + o1.m_exhausted_kg - o1.m_charged_kg;
-    print_message("XBR stop from 80 km/h: the modulators drew %.4f g (the wheels' beyond them %.2e g; %.4f g out of the "
-                  "tanks, %.2e g pending), vented %.4f g, hold %.4f g; the tanks lost %.4f g; core account %.3e g off\n",
-                  1e3 * v->m_drawn_kg, 1e3 * v->m_abs_drawn_kg, 1e3 * v->m_tank_kg,
-                  1e3 * (v->m_draw_pending_kg[0] + v->m_draw_pending_kg[1]),
-                  1e3 * v->m_vented_kg, 1e3 * held, -1e3 * tank, 1e3 * (bal1 - bal0));
+    print_message(
+        "XBR stop from 80 km/h: the modulators drew %.4f g (the wheels' beyond them %.2e g; %.4f g out of the "
+        "tanks, %.2e g pending), vented %.4f g, hold %.4f g; the tanks lost %.4f g; core account %.3e g off\n",
+        1e3 * v->m_drawn_kg, 1e3 * v->m_abs_drawn_kg, 1e3 * v->m_tank_kg,
+        1e3 * (v->m_draw_pending_kg[0] + v->m_draw_pending_kg[1]), 1e3 * v->m_vented_kg, 1e3 * held, -1e3 * tank,
+        1e3 * (bal1 - bal0));
     assert_true(v->m_drawn_kg > 1e-3); /* grams: two axles' chambers at a few bar */
     assert_true(fabs(v->m_drawn_kg + v->m_abs_drawn_kg - v->m_tank_kg - v->m_draw_pending_kg[0] -
                      v->m_draw_pending_kg[1]) < 1e-12);
@@ -277,8 +275,9 @@ static void test_xbr_ebi_mode(void **state)
             cycle(k, &s);
             a_min = fmin(a_min, node.veh.dyn.out.a_m_s2);
         }
-        print_message("XBR -3 m/s^2, EBI mode %u: executed %d, strongest deceleration %.3f m/s^2, EBC5 mode %g state %g\n",
-                      ebi, node.veh.xbr_active, -a_min, s.xbr_mode, s.xbr_state);
+        print_message(
+            "XBR -3 m/s^2, EBI mode %u: executed %d, strongest deceleration %.3f m/s^2, EBC5 mode %g state %g\n", ebi,
+            node.veh.xbr_active, -a_min, s.xbr_mode, s.xbr_state);
         if (ebi == XBR_EBI_ENDURANCE_ONLY) {
             assert_false(node.veh.xbr_active);
             assert_true(a_min > -0.3); /* rolling resistance only */
@@ -742,19 +741,20 @@ static void test_abs_air(void **state)
            bal1 = x.o[1].m_air_kg + x.o[1].m_exhausted_kg - x.o[1].m_charged_kg;
     /* what the valves (FBV, relay) vented: the core's exhaust less the draws it counts there */
     double vent = x.o[1].m_exhausted_kg - x.o[0].m_exhausted_kg - v->m_tank_kg;
-    print_message("ABS stop on mu = 0.2 from 60 km/h (%.1f m): the wheels' inlets passed %.3f g, the dumps exhausted "
-                  "%.3f g, the wheels hold %.3f g more (the core's chambers %.3f g); drawn from the tanks %.3f g "
-                  "(%.2e g not yet out, %.2e g not yet drawn); the tanks lost %.3f g (%.1f kPa front, %.1f kPa rear) "
-                  "= lines %.3f + wheels %.3f + dumps %.3f + valves' vent %.3f - charged %.3f; core account %.2e g off\n",
-                  r.dist_m, 1e3 * in, 1e3 * dump, 1e3 * wheels, 1e3 * core, 1e3 * drawn, 1e3 * pending, 1e3 * resid,
-                  1e3 * tank_loss, 1e-3 * (x.o[0].p_tank_front_pa - x.o[1].p_tank_front_pa),
-                  1e-3 * (x.o[0].p_tank_rear_pa - x.o[1].p_tank_rear_pa), 1e3 * other, 1e3 * wheels, 1e3 * dump,
-                  1e3 * vent, 1e3 * charged, 1e3 * (bal1 - bal0));
-    assert_true(dump > 1e-3);                                         /* grams: the ABS cycled */
-    assert_true(fabs(in - dump - wheels) < 1e-9 * in);                /* the modulators' own account */
+    print_message(
+        "ABS stop on mu = 0.2 from 60 km/h (%.1f m): the wheels' inlets passed %.3f g, the dumps exhausted "
+        "%.3f g, the wheels hold %.3f g more (the core's chambers %.3f g); drawn from the tanks %.3f g "
+        "(%.2e g not yet out, %.2e g not yet drawn); the tanks lost %.3f g (%.1f kPa front, %.1f kPa rear) "
+        "= lines %.3f + wheels %.3f + dumps %.3f + valves' vent %.3f - charged %.3f; core account %.2e g off\n",
+        r.dist_m, 1e3 * in, 1e3 * dump, 1e3 * wheels, 1e3 * core, 1e3 * drawn, 1e3 * pending, 1e3 * resid,
+        1e3 * tank_loss, 1e-3 * (x.o[0].p_tank_front_pa - x.o[1].p_tank_front_pa),
+        1e-3 * (x.o[0].p_tank_rear_pa - x.o[1].p_tank_rear_pa), 1e3 * other, 1e3 * wheels, 1e3 * dump, 1e3 * vent,
+        1e3 * charged, 1e3 * (bal1 - bal0));
+    assert_true(dump > 1e-3);                          /* grams: the ABS cycled */
+    assert_true(fabs(in - dump - wheels) < 1e-9 * in); /* the modulators' own account */
     assert_true(fabs(drawn - v->m_abs_drawn_kg) < 1e-15);
     assert_true(fabs(v->m_abs_drawn_kg + v->m_drawn_kg - v->m_tank_kg - pending) < 1e-12);
-    assert_true(fabs(bal1 - bal0) < 1e-6 * x.o[0].m_air_kg);           /* the core's, with the draw */
+    assert_true(fabs(bal1 - bal0) < 1e-6 * x.o[0].m_air_kg); /* the core's, with the draw */
     /* the tanks gave what the lines and the wheels' chambers took and what the dumps and the
      * valves exhausted (the valves vent a little: the tanks fall below the full pedal's demand) */
     assert_true(fabs(tank_loss - (other + wheels + dump + vent - charged - resid - pending)) < 1e-6 * tank_loss);

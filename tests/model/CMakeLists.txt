@@ -14,9 +14,10 @@ airbrake_test(test_physical SOURCES test_physical.c LIBS airbrake_model)
 airbrake_test(test_calibration SOURCES test_calibration.c LIBS airbrake_calib)
 target_compile_definitions(test_calibration PRIVATE AB_TARGETS_CSV="${PROJECT_SOURCE_DIR}/vehicles/thesis_tests.csv")
 airbrake_test(test_dynamics SOURCES test_dynamics.c LIBS airbrake_abs_ref)
+target_compile_definitions(test_dynamics PRIVATE AB_SRC_DIR="${PROJECT_SOURCE_DIR}") # the bench's abs road
 if(NOT AIRBRAKE_SANITIZE)   # counts every malloc of the process: not under ASan
   airbrake_test(test_dynamics_noheap SOURCES test_dynamics.c LIBS airbrake_abs_ref alloc_count)
-  target_compile_definitions(test_dynamics_noheap PRIVATE DYN_ALLOC_COUNT)
+  target_compile_definitions(test_dynamics_noheap PRIVATE DYN_ALLOC_COUNT AB_SRC_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 airbrake_test(test_ebs SOURCES test_ebs.c LIBS airbrake_model)
 # The vehicle layer against scipy integrating the same equations (an independent implementation).

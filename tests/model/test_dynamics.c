@@ -272,6 +272,14 @@ static void abs_client(void *ctx, const ab_dyn_output *d, double dt_s, unsigned 
 {
     abs_ref_step(ctx, d, dt_s, sol);
 }
+/* stop_opts.on_sample: the supply tanks (gauge), the last sample's at the end */
+static void tank_at_stop(void *user, const ab_output *o, const ab_dyn_output *d)
+{
+    (void)d;
+    double *t = user;
+    t[0] = o->p_tank_front_pa;
+    t[1] = o->p_tank_rear_pa;
+}
 static void with_abs(stop_opts *so, int on)
 {
     abs_ref_init(&g_ecu);
@@ -281,29 +289,42 @@ static void with_abs(stop_opts *so, int on)
 
 /* mu = 0.2 (snow curve rescaled): without ABS the wheels lock; with the
  * reference ABS client at 1 ms no wheel locks above 10 km/h, the slip stays
- * below 0.3 (0.23 at most) and the stop is clearly shorter than on locked
- * wheels (README: 78.6 m against 100.5 m). */
+ * below 0.3 and the stop is clearly shorter than on locked wheels (README).
+ * The vehicle: the bench's abs road (bench/profiles/snow_mu02.ini: serial,
+ * snow rescaled to 0.2, the compressor on as on a driving truck); the same
+ * with the compressor off (the tanks alone) for comparison, judged alike. */
 static void test_abs_low_mu(void **s)
 {
     (void)s;
     static ab_params p;
     stop_opts so = {.par = &p, .mode = AB_MODE_PHYSICAL, .v0_m_s = 60 / 3.6, .dt_s = 1e-3, .t_max_s = 60};
-    load("serial", &p, &so.dyn);
-    so.dyn.surface_left = so.dyn.surface_right = AB_SURF_SNOW;
-    so.dyn.mu_peak = 0.2;
-    stop_result plain, abs;
-    if (stop_run(&so, &plain, err, sizeof err)) fail_msg("%s", err);
-    with_abs(&so, 1);
-    if (stop_run(&so, &abs, err, sizeof err)) fail_msg("%s", err);
-    printf("  mu 0.2: without ABS s %.1f m, wheels locked %.1f s (%d lock event); with ABS s %.1f m, max slip %.2f, locked %.2f s\n",
-           plain.s_stop_m, plain.locked_s[0], plain.lock_events[0], abs.s_stop_m, abs.max_slip[0], abs.locked_s[0]);
-    for (int w = 0; w < AB_N_WHEELS; w++) {
-        assert_int_equal(plain.ever_locked[w], 1);
-        assert_int_equal(plain.lock_events[w], 1);   /* locked once and stayed locked: no chatter */
-        assert_int_equal(abs.ever_locked[w], 0);
-        assert_true(abs.max_slip[w] < 0.3);
+    load(AB_SRC_DIR "/bench/profiles/snow_mu02.ini", &p, &so.dyn);
+    assert_true(so.dyn.surface_left == AB_SURF_SNOW && so.dyn.mu_peak == 0.2 && p.compressor.enabled == 1);
+    for (int c = 1; c >= 0; c--) {
+        p.compressor.enabled = c;
+        stop_result plain, abs;
+        double tank[2] = {0.0, 0.0};
+        with_abs(&so, 0);
+        if (stop_run(&so, &plain, err, sizeof err)) fail_msg("%s", err);
+        with_abs(&so, 1);
+        so.on_sample = tank_at_stop;
+        so.user = tank;
+        if (stop_run(&so, &abs, err, sizeof err)) fail_msg("%s", err);
+        so.on_sample = NULL;
+        double slip = 0.0;
+        for (int w = 0; w < AB_N_WHEELS; w++) slip = fmax(slip, abs.max_slip[w]);
+        printf("  mu 0.2, compressor %s: without ABS s %.1f m, wheels locked %.1f s (%d lock event); with ABS s %.1f m, "
+               "max slip %.3f, locked %.2f s, tanks at the stop %.2f / %.2f bar\n",
+               c ? "on" : "off", plain.s_stop_m, plain.locked_s[0], plain.lock_events[0], abs.s_stop_m, slip,
+               abs.locked_s[0], 1e-5 * tank[0], 1e-5 * tank[1]);
+        for (int w = 0; w < AB_N_WHEELS; w++) {
+            assert_int_equal(plain.ever_locked[w], 1);
+            assert_int_equal(plain.lock_events[w], 1);   /* locked once and stayed locked: no chatter */
+            assert_int_equal(abs.ever_locked[w], 0);
+            assert_true(abs.max_slip[w] < 0.3);
+        }
+        assert_true(abs.s_stop_m < 0.85 * plain.s_stop_m);
     }
-    assert_true(abs.s_stop_m < 0.85 * plain.s_stop_m);
 }
 
 /* On a dry road the wheels stay below the peak of mu without ABS (slip

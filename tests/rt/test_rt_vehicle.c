@@ -452,6 +452,7 @@ static void test_replay_xbr(void **state)
  * speeds the same latency is a larger slip: 1 km/h is 0.08 at 12 km/h). */
 typedef struct abs_result {
     double dist_m, t_s, slip_max, slip_late;
+    double p_tank_pa[2]; /* the supply tanks at the stop (gauge; front, rear) */
     int locked;
 } abs_result;
 
@@ -488,6 +489,9 @@ static bool g_snow;
  * receive times, through abs_ref_sample_dt as abs-ecu does */
 static double g_jitter_ms;
 static uint32_t g_seed;
+/* the vehicle's compressor ([compressor] enabled): a driving truck's runs, its
+ * governor charging the tanks from cut-in (where they start) to cut-out */
+static bool g_compressor;
 static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
 {
     struct can_frame q[64]; /* commands waiting for their time (g_cmd_delay_ms) */
@@ -498,8 +502,11 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
     dyn.mu_peak = 0.2;
     if (g_snow)
         dyn.surface_left = dyn.surface_right = AB_SURF_SNOW;
+    double compressor = par.compressor.enabled;
+    par.compressor.enabled = g_compressor ? 1.0 : 0.0;
     start(kmh, 0);
     dyn = saved;
+    par.compressor.enabled = compressor;
     if (g_air)
         air_of(g_air, 0);
     abs_ref ecu;
@@ -568,6 +575,10 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
     }
     res->dist_m = node.veh.dyn.out.s_m;
     res->t_s = (double)k * 1e-3;
+    ab_output o;
+    ab_model_output(&node.model, &o);
+    res->p_tank_pa[0] = o.p_tank_front_pa;
+    res->p_tank_pa[1] = o.p_tank_rear_pa;
     assert_true(node.veh.dyn.out.stopped);
     assert_int_equal(node.stats.rx_checksum_errors + node.stats.counter_errors, 0);
     if (g_air)
@@ -611,94 +622,111 @@ static void load_ecu_rate(int ms)
 static void print_abs(const char *what, const abs_result *r)
 {
     print_message("  %-34s %6.1f m in %5.2f s, locked above 10 km/h 0x%x, largest slip %.2f, after 1 s above 20 km/h "
-                  "%.2f\n",
-                  what, r->dist_m, r->t_s, (unsigned)r->locked, r->slip_max, r->slip_late);
+                  "%.2f, tanks %.2f / %.2f bar\n",
+                  what, r->dist_m, r->t_s, (unsigned)r->locked, r->slip_max, r->slip_late, 1e-5 * r->p_tank_pa[0],
+                  1e-5 * r->p_tank_pa[1]);
 }
 
-/* One case of the ABS loop over nseq timing sequences (jitter_ms > 0; else one run):
- * prints them, asserts what holds in every run (no wheel locks above 10 km/h, the
- * slip after the first cycle above 20 km/h stays bounded, the stop is under 0.85 of
- * the locked one, `locked`) and returns how many kept that slip below the bench's
- * 0.3 (bench/check.py), the worst such slip and the mean stop.  Since the wheel
- * modulators take their air from the tanks (test_abs_air: the tanks fall ~2.5-3 bar
- * over such a stop) the reference client no longer keeps 0.3 (README). */
-static int abs_case(const char *what, bool snow, double kmh, int delay_ms, double jitter_ms, int nseq,
-                    const abs_result *locked, double *worst, double *dist)
+/* The runs' count of the slip after 1 s above 20 km/h below the bench's 0.3 (bench/check.py),
+ * [0] without the compressor, [1] with it (the asserted runs) */
+typedef struct abs_tally {
+    int n, within[2];
+} abs_tally;
+
+/* One case of the ABS loop over nseq timing sequences (jitter_ms > 0; else one run), each
+ * run with the vehicle's compressor (a driving truck: asserted) and without it (the
+ * comparison; the R13 Annex 6 tanks alone): prints both side by side (the stop, the slip
+ * after 1 s above 20 km/h, the tanks at the stop) and asserts in every run no wheel lock
+ * above 10 km/h and a stop under 0.85 of the locked one (`locked`), and the slip below
+ * `bound` with the compressor, below 0.6 without it (a locked wheel reads 1).  The wheel
+ * modulators take their air from the tanks, ~11 g/s over an ABS stop against the
+ * compressor's 5 g/s, so the tanks fall either way (README). */
+static void abs_case(const char *what, bool snow, double kmh, int delay_ms, double jitter_ms, int nseq,
+                     const abs_result *locked, double bound, abs_tally *t)
 {
-    int within = 0;
-    *worst = 0.0;
-    *dist = 0.0;
+    int within[2] = {0, 0};
+    double worst[2] = {0.0, 0.0};
     g_snow = snow;
     g_cmd_delay_ms = delay_ms;
     g_jitter_ms = jitter_ms;
     if (jitter_ms <= 0.0)
         nseq = 1;
     for (int i = 0; i < nseq; i++) {
-        abs_result r;
+        abs_result r[2];
         g_seed = (uint32_t)i;
-        abs_run(true, kmh, 0.010, &r);
-        print_abs(what, &r);
-        assert_int_equal(r.locked, 0);
-        assert_true(r.dist_m < 0.85 * locked->dist_m);
-        assert_true(r.slip_late < 0.6); /* bounded: a locked wheel reads 1; README for the 0.3 bound */
-        within += r.slip_late < 0.3;
-        *worst = fmax(*worst, r.slip_late);
-        *dist += r.dist_m / nseq;
+        for (int c = 0; c < 2; c++) {
+            g_compressor = c == 1;
+            abs_run(true, kmh, 0.010, &r[c]);
+            assert_int_equal(r[c].locked, 0);
+            assert_true(r[c].dist_m < 0.85 * locked->dist_m);
+            within[c] += r[c].slip_late < 0.3;
+            worst[c] = fmax(worst[c], r[c].slip_late);
+        }
+        g_compressor = false;
+        print_message("  %-26s run %2d  compressor off: %5.1f m, slip %.3f (peak %.2f), tanks %.2f / %.2f bar  |  on: "
+                      "%5.1f m, slip %.3f (peak %.2f), tanks %.2f / %.2f bar\n",
+                      what, i, r[0].dist_m, r[0].slip_late, r[0].slip_max, 1e-5 * r[0].p_tank_pa[0],
+                      1e-5 * r[0].p_tank_pa[1], r[1].dist_m, r[1].slip_late, r[1].slip_max, 1e-5 * r[1].p_tank_pa[0],
+                      1e-5 * r[1].p_tank_pa[1]);
+        assert_true(r[0].slip_late < 0.6);
+        assert_true(r[1].slip_late < bound);
     }
     g_snow = false;
     g_cmd_delay_ms = 0;
     g_jitter_ms = 0.0;
     g_seed = 0;
-    print_message("  -> slip after 1 s above 20 km/h < 0.3 in %d of %d, worst %.2f; stop %.1f m (%.0f %% of %.1f m "
-                  "locked)\n",
-                  within, nseq, *worst, *dist, 100.0 * *dist / locked->dist_m, locked->dist_m);
-    return within;
+    print_message("  -> slip after 1 s above 20 km/h < 0.3 in %d of %d without the compressor (worst %.3f), %d of %d "
+                  "with it (worst %.3f, asserted < %.1f)\n",
+                  within[0], nseq, worst[0], within[1], nseq, worst[1], bound);
+    t->n += nseq;
+    t->within[0] += within[0];
+    t->within[1] += within[1];
 }
 
 static void test_abs_plant(void **state)
 {
     (void)state;
     abs_result r0[2], rs0, r5, r2;
-    double worst, dist;
-    int n = 0, in = 0;
+    abs_tally t = {0, {0, 0}};
     for (int i = 0; i < 2; i++) {
         double kmh = i ? 80.0 : 60.0;
+        g_compressor = true; /* the locked stops too */
         abs_run(false, kmh, 0.010, &r0[i]);
         print_message("mu = 0.2 (the default vehicle's dry curve rescaled), full pedal from %.0f km/h:\n", kmh);
-        print_abs("without ABS", &r0[i]);
+        print_abs("without ABS (compressor on)", &r0[i]);
         assert_true(r0[i].locked != 0 && r0[i].slip_max > 0.99);
-        in += abs_case("ABS ECU on the bus, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], &worst, &dist);
-        n++;
+        abs_case("ABS ECU, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], 0.3, &t);
     }
     print_message("from 60 km/h, commands 10 ms late:\n");
-    in += abs_case("10 ms + 10 ms command delay", false, 60.0, 10, 0.0, 1, &r0[0], &worst, &dist);
-    n++;
+    abs_case("10 ms + 10 ms cmd delay", false, 60.0, 10, 0.0, 1, &r0[0], 0.6, &t);
     g_snow = true;
+    g_compressor = true;
     abs_run(false, 60.0, 0.010, &rs0);
     g_snow = false;
     print_message("the bench's road (snow curve, peak 0.2) from 60 km/h:\n");
-    print_abs("without ABS", &rs0);
+    print_abs("without ABS (compressor on)", &rs0);
     assert_true(rs0.locked != 0 && rs0.slip_max > 0.99);
-    in += abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, &worst, &dist);
-    n++;
+    abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, 0.6, &t);
     /* the bench's timing (commands 0.5-2.5 ms after their tick; the quiet bench run's record:
      * 0.9 ms p50 / 2.2 ms p99 after the frame, which leaves ~0.4 ms after its tick), NSEQ
      * sequences.  On this road (the snow curve peaks at slip 0.06 and stays flat beyond) a
      * 20 ms re-apply pulse (~1.4 bar, half the lock pressure) takes a held wheel past the
      * peak, and it collapses until the dump acts (10 ms sample + 15 ms solenoid later) */
     enum { NSEQ = 10 };
-    in += abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, &worst, &dist);
-    n += NSEQ;
-    print_message("the slip after 1 s above 20 km/h < 0.3 in %d of these %d runs\n", in, n);
+    abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, 0.6, &t);
+    print_message("the slip after 1 s above 20 km/h < 0.3 in %d of these %d runs without the compressor, %d with it\n",
+                  t.within[0], t.n, t.within[1]);
+    g_compressor = true;
     load_ecu_rate(5);
     abs_run(true, 60.0, 0.005, &r5);
     load_ecu_rate(2);
     abs_run(true, 60.0, 0.002, &r2);
-    print_message("from 60 km/h with faster loops:\n");
+    g_compressor = false;
+    print_message("from 60 km/h with faster loops (compressor on):\n");
     print_abs("wheel speeds and commands 5 ms", &r5);
     print_abs("wheel speeds and commands 2 ms", &r2);
     assert_int_equal(r5.locked | r2.locked, 0);
-    assert_true(r5.slip_late < 0.6 && r2.slip_late < 0.6);
+    assert_true(r5.slip_late < 0.3 && r2.slip_late < 0.3);
     t_unload();
     char err[512];
     if (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &t_db, &t_map, err,

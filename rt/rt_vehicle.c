@@ -103,7 +103,10 @@ void rt_vehicle_input(rt_node *n, int64_t k)
         const rt_source *s = &n->src[v->xbr_src];
         v->system_state = s->invalid ? RT_XBR_STATE_NONE : RT_XBR_STATE_ANY;
         double mode = s->value[RT_IN_XBR_MODE], dem = s->value[RT_IN_XBR_DEMAND];
-        if (src_fresh(s, k) && isfinite(mode) && isfinite(dem) &&
+        /* EBI mode 1 (SPN 2914): only endurance brakes may realise the demand; this brake
+         * system has none (no retarder in the model), so it does not take XBR control */
+        bool ebi_only = s->sig[RT_IN_XBR_EBI] >= 0 && s->value[RT_IN_XBR_EBI] == (double)XBR_EBI_ENDURANCE_ONLY;
+        if (src_fresh(s, k) && isfinite(mode) && isfinite(dem) && !ebi_only &&
             ((unsigned)mode == XBR_MODE_ADDITION || (unsigned)mode == XBR_MODE_MAXIMUM)) {
             v->xbr_active = true;
             v->xbr_mode = (unsigned)mode;
@@ -216,6 +219,20 @@ void rt_vehicle_step(rt_node *n, double dt_s)
     for (int w = 0; w < AB_N_WHEELS; w++)
         in.solenoid[w] = v->sol[w];
     (void)ab_dyn_step(&v->dyn, &in, dt_s);
+    if (v->dyn.modulators_on) {
+        /* the wheels' air out of the tanks, over the next model step: what the inlets passed
+         * beyond what the upstream's accounts already took for the chambers, the core's
+         * chambers and the EBS modulators' nodes (the chambers' volume too, drawn above) */
+        double core[2], dr[2];
+        for (int a = 0; a < 2; a++)
+            core[a] = ab_model_chamber_air_kg(&n->model, a) +
+                      v->p_mod[a] * ch[a]->count * ch[a]->volume_max_m3 / n->model.gas.rt;
+        ab_dyn_modulator_draw(&v->dyn, core, dr);
+        for (int a = 0; a < 2; a++) {
+            v->m_draw_pending_kg[a] += dr[a];
+            v->m_abs_drawn_kg += dr[a];
+        }
+    }
 }
 
 void rt_vehicle_outputs(const rt_node *n, double *qv)

@@ -174,6 +174,14 @@ typedef struct dbc_message {
     size_t n_attrs;
     int cycle_time_ms; /* GenMsgCycleTime (BA_ or BA_DEF_DEF_), 0 when absent */
     const char *send_type; /* GenMsgSendType text ("Cyclic", ...), "" when absent; points into the db */
+    /* Send on change (a cyclic message also sent between its cycles when a
+     * signal moved; rt.h, "Send on change"): the frames it may add are
+     * bounded by a token bucket of spont_burst frames refilled at
+     * spont_rate_per_s, at most one per delay_time_ms.  From the attributes
+     * HilSpontRate, HilSpontBurst (this project's) and GenMsgDelayTime
+     * (Vector's: the least time between two frames of the message); 0 when
+     * absent. */
+    int spont_rate_per_s, spont_burst, delay_time_ms;
     unsigned line;
 } dbc_message;
 
@@ -358,7 +366,10 @@ unsigned dbc_frame_bits(bool extended, unsigned dlc_bytes, dbc_bits_mode mode);
 
 /* Bus load of all messages with a cycle time > 0, as a fraction of
  * bitrate_bps (0.25 = 25 %): sum over messages of
- * dbc_frame_bits(mode) * 1000 / cycle_time_ms, divided by bitrate_bps.
+ * dbc_frame_bits(mode) * (1000 / cycle_time_ms + spont_rate_per_s +
+ * spont_burst), divided by bitrate_bps: the most frames a message sends in
+ * any one-second window (a send-on-change message's full bucket plus a
+ * second of refill on top of its cycle).
  * Messages without a cycle time (event messages) and CAN FD messages
  * (> 8 bytes) are not counted; their number goes to *n_uncounted (may be NULL). Returns -1 for bitrate <= 0. */
 double dbc_bus_load(const dbc_db *db, double bitrate_bps, dbc_bits_mode mode, size_t *n_uncounted);

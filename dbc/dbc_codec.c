@@ -398,7 +398,9 @@ double dbc_bus_load(const dbc_db *db, double bitrate_bps, dbc_bits_mode mode, si
             unc++;
             continue;
         }
-        bits_per_s += (double)dbc_frame_bits(m->extended, m->dlc_bytes, mode) * 1000.0 / (double)m->cycle_time_ms;
+        /* a send-on-change message: its whole bucket and a second of refill on top (dbc.h) */
+        double per_s = 1000.0 / (double)m->cycle_time_ms + (double)m->spont_rate_per_s + (double)m->spont_burst;
+        bits_per_s += (double)dbc_frame_bits(m->extended, m->dlc_bytes, mode) * per_s;
     }
     if (n_uncounted) {
         *n_uncounted = unc;

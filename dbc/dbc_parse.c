@@ -1658,6 +1658,14 @@ static void finish(parser *p)
         if (st && st->string) {
             m->send_type = st->string;
         }
+        static const char *const spont[3] = {"HilSpontRate", "HilSpontBurst", "GenMsgDelayTime"};
+        int *dst[3] = {&m->spont_rate_per_s, &m->spont_burst, &m->delay_time_ms};
+        for (int a = 0; a < 3; a++) {
+            const dbc_attr_value *v = dbc_attr_get(db, m->attrs, m->n_attrs, spont[a]);
+            if (v && v->number > 0 && v->number < 1e6) {
+                *dst[a] = (int)v->number;
+            }
+        }
         resolve_mux(p, m);
     }
     if (p->failed) {

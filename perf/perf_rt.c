@@ -11,8 +11,9 @@
  *       the record writer's cost per line (format + write(2)).
  *   perf_rt inout TRIALS PRIO [CYCLE_MS] pedal frame sent by the bench ->
  *       first HIL_Pressures1 frame at the bench that shows a pressure,
- *       each trial a fresh node at rest; CYCLE_MS overrides the
- *       GenMsgCycleTime of HIL_Pressures1 (default DBC: 5).
+ *       each trial a fresh node at rest, cyclic only and with send on
+ *       change (rt.h) interleaved at the same phases; CYCLE_MS overrides
+ *       the GenMsgCycleTime of HIL_Pressures1 (default DBC: 5).
  */
 #define _GNU_SOURCE
 #include <math.h>
@@ -341,93 +342,121 @@ static int cost(long cycles)
     return writer_cost(cycles);
 }
 
+/* One trial: a fresh node at rest, a full-pedal frame at a random phase;
+ * returns the time from its send to the first HIL_Pressures1 with p21 > 0
+ * at the bench (0: none within 100 ms). */
+static int64_t inout_trial(int prio, bool cyclic_only, int64_t phase_us, rt_hist *node_hist, uint64_t *overruns,
+                           double *lat_p99_max, int64_t *wake_max_ns)
+{
+    const dbc_message *p1 = dbc_find_message(db, "HIL_Pressures1");
+    const dbc_signal *s21 = dbc_find_signal(p1, "FBVDeliveryPress21");
+    struct can_transport loop_end, bench_end;
+    if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
+        exit(1);
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.prio = prio;
+    cfg.cyclic_only = cyclic_only;
+    init_node(&cfg);
+    char err[256];
+    if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
+        fprintf(stderr, "%s\n", err);
+        exit(1);
+    }
+    struct can_rx_frame rx[64];
+    sleep_ns(20000000 + phase_us * 1000); /* a random phase of the period and of the message cycles */
+    while (can_transport_recv_batch(&bench_end, rx, 64) > 0) {
+    }
+    struct can_frame f = pedal(100.0, 0);
+    int64_t sent = now_ns(CLOCK_REALTIME);
+    can_transport_send(&bench_end, &f);
+    int64_t seen = 0;
+    while (seen == 0 && now_ns(CLOCK_REALTIME) - sent < 100000000) {
+        int r = can_transport_recv_batch(&bench_end, rx, 64);
+        for (int i = 0; i < r && seen == 0; i++) {
+            double v = 0;
+            if ((rx[i].frame.can_id & CAN_EFF_MASK) == p1->id &&
+                dbc_signal_decode(s21, rx[i].frame.data, rx[i].frame.len, &v) == DBC_OK && v > 0)
+                seen = rx[i].ts_ns;
+        }
+        if (seen == 0) {
+            /* busy-poll briefly: the bench's own latency should not be measured */
+            struct timespec d = {0, 20000};
+            nanosleep(&d, NULL);
+        }
+    }
+    rt_stop(&node);
+    rt_join(&node);
+    *overruns += node.stats.overruns;
+    *wake_max_ns = (int64_t)node.stats.latency.max_ns;
+    double p99 = rt_hist_quantile_us(&node.stats.latency, 0.99);
+    if (p99 > *lat_p99_max)
+        *lat_p99_max = p99;
+    for (uint32_t i = 0; i <= RT_HIST_US; i++)
+        node_hist->bin[i] += node.stats.in_out.bin[i];
+    node_hist->n += node.stats.in_out.n;
+    if (node.stats.in_out.max_ns > node_hist->max_ns)
+        node_hist->max_ns = node.stats.in_out.max_ns;
+    rt_node_free(&node);
+    can_transport_close(&loop_end);
+    can_transport_close(&bench_end);
+    return seen ? seen - sent : 0;
+}
+
+/* Pedal -> pressure frame latency, cyclic only (the database's cycle, as
+ * before send on change) and with send on change, trial by trial
+ * interleaved at the same random phases: the two side by side in one run. */
 static int inout(int trials, int prio, int p1_cycle_ms)
 {
     load(p1_cycle_ms);
-    const dbc_message *p1 = dbc_find_message(db, "HIL_Pressures1");
-    const dbc_signal *s21 = dbc_find_signal(p1, "FBVDeliveryPress21");
-    int64_t *lat = malloc((size_t)trials * sizeof *lat);
-    rt_hist *node_hist = calloc(1, sizeof *node_hist);
-    if (lat == NULL || node_hist == NULL) {
-        free(lat);
-        free(node_hist);
-        return 1;
+    int64_t *lat[2];
+    rt_hist *node_hist[2];
+    int ok[2] = {0, 0}, beyond[2] = {0, 0};
+    uint64_t overruns[2] = {0, 0};
+    double lat_p99_max[2] = {0, 0};
+    for (int v = 0; v < 2; v++) {
+        lat[v] = malloc((size_t)trials * sizeof *lat[v]);
+        node_hist[v] = calloc(1, sizeof *node_hist[v]);
+        if (lat[v] == NULL || node_hist[v] == NULL)
+            return 1;
     }
-    int ok = 0;
-    uint64_t overruns = 0;
-    double lat_p99_max = 0;
     srand(12345);
     for (int tr = 0; tr < trials; tr++) {
-        struct can_transport loop_end, bench_end;
-        if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0) {
-            free(lat);
-            free(node_hist);
-            return 1;
+        int64_t phase_us = rand() % 10000;
+        for (int v = 0; v < 2; v++) {
+            int64_t wake = 0;
+            int64_t d = inout_trial(prio, v == 0, phase_us, node_hist[v], &overruns[v], &lat_p99_max[v], &wake);
+            if (d > 0)
+                lat[v][ok[v]++] = d;
+            /* the goal: one period + the wake-up latency (this trial's worst) + 0.3 ms for the bench's side */
+            if (d <= 0 || d > 1000000 + wake + 300000)
+                beyond[v]++;
         }
-        rt_config cfg;
-        rt_config_defaults(&cfg);
-        cfg.prio = prio;
-        init_node(&cfg);
-        char err[256];
-        if (rt_start(&node, &loop_end, err, sizeof err) != 0) {
-            fprintf(stderr, "%s\n", err);
-            free(lat);
-            free(node_hist);
-            return 1;
-        }
-        struct can_rx_frame rx[64];
-        sleep_ns(20000000 + (int64_t)(rand() % 10000) * 1000); /* a random phase of the period and of the message cycles */
-        while (can_transport_recv_batch(&bench_end, rx, 64) > 0) {
-        }
-        struct can_frame f = pedal(100.0, 0);
-        int64_t sent = now_ns(CLOCK_REALTIME);
-        can_transport_send(&bench_end, &f);
-        int64_t seen = 0;
-        while (seen == 0 && now_ns(CLOCK_REALTIME) - sent < 100000000) {
-            int r = can_transport_recv_batch(&bench_end, rx, 64);
-            for (int i = 0; i < r && seen == 0; i++) {
-                double v = 0;
-                if ((rx[i].frame.can_id & CAN_EFF_MASK) == p1->id &&
-                    dbc_signal_decode(s21, rx[i].frame.data, rx[i].frame.len, &v) == DBC_OK && v > 0)
-                    seen = rx[i].ts_ns;
-            }
-            if (seen == 0) {
-                /* busy-poll briefly: the bench's own latency should not be measured */
-                struct timespec d = {0, 20000};
-                nanosleep(&d, NULL);
-            }
-        }
-        rt_stop(&node);
-        rt_join(&node);
-        overruns += node.stats.overruns;
-        double p99 = rt_hist_quantile_us(&node.stats.latency, 0.99);
-        if (p99 > lat_p99_max)
-            lat_p99_max = p99;
-        for (uint32_t i = 0; i <= RT_HIST_US; i++)
-            node_hist->bin[i] += node.stats.in_out.bin[i];
-        node_hist->n += node.stats.in_out.n;
-        if (node.stats.in_out.max_ns > node_hist->max_ns)
-            node_hist->max_ns = node.stats.in_out.max_ns;
-        if (seen)
-            lat[ok++] = seen - sent;
-        rt_node_free(&node);
-        can_transport_close(&loop_end);
-        can_transport_close(&bench_end);
     }
-    qsort(lat, (size_t)ok, sizeof *lat, cmp_i64);
-    printf("inout: HIL_Pressures1 every %d ms, period 1000 us, %d trials (%d answered), SCHED_FIFO prio %d\n",
-           p1_cycle_ms > 0 ? p1_cycle_ms : 5, trials, ok, prio);
-    size_t i50 = (size_t)ok / 2u;
-    int64_t lat50 = ok > 0 ? lat[i50] : 0;
-    if (ok > 0)
-        printf("  bench: pedal frame sent -> first HIL_Pressures1 with p21 > 0 received: p50 %.0f us, p99 %.0f us, "
-               "max %.0f us (min %.0f us)\n",
-               (double)lat50 / 1e3, (double)lat[(int)(ok * 0.99)] / 1e3, (double)lat[ok - 1] / 1e3,
-               (double)lat[0] / 1e3);
-    print_hist("  node: pedal rx -> first frame sent", node_hist);
-    printf("  wake-up latency p99 (worst trial) %.0f us, overruns %llu\n", lat_p99_max, (unsigned long long)overruns);
-    free(lat);
-    free(node_hist);
+    printf("inout: HIL_Pressures1 every %d ms, period 1000 us, %d trials each (interleaved, same phases), SCHED_FIFO "
+           "prio %d\n",
+           p1_cycle_ms > 0 ? p1_cycle_ms : 5, trials, prio);
+    for (int v = 0; v < 2; v++) {
+        int n = ok[v];
+        qsort(lat[v], (size_t)n, sizeof *lat[v], cmp_i64);
+        printf(" %s (%d answered)\n", v == 0 ? "cyclic only (cfg.cyclic_only: as before send on change)"
+                                             : "send on change (the DBC's HilSpont* attributes)", n);
+        if (n > 0)
+            printf("  bench: pedal frame sent -> first HIL_Pressures1 with p21 > 0 received: p50 %.0f us, p99 %.0f "
+                   "us, max %.0f us (min %.0f us)\n",
+                   (double)lat[v][n / 2] / 1e3, (double)lat[v][(int)(n * 0.99)] / 1e3, (double)lat[v][n - 1] / 1e3,
+                   (double)lat[v][0] / 1e3);
+        print_hist("  node: pedal rx -> first frame sent", node_hist[v]);
+        printf("  wake-up latency p99 (worst trial) %.0f us, overruns %llu; %d of %d trials later than 1 period + "
+               "their worst wake-up + 0.3 ms\n",
+               lat_p99_max[v], (unsigned long long)overruns[v], beyond[v], trials);
+        /* machine-readable: variant p50_us p99_us */
+        if (n > 0)
+            printf("INOUT %s %.0f %.0f\n", v == 0 ? "cyclic" : "onchange", (double)lat[v][n / 2] / 1e3,
+                   (double)lat[v][(int)(n * 0.99)] / 1e3);
+        free(lat[v]);
+        free(node_hist[v]);
+    }
     return 0;
 }
 

@@ -220,11 +220,32 @@
  * ---- Latency from pedal to pressures ----------------------------------------
  *
  * A pedal frame is used by the next cycle (at most one period plus the
- * wake-up latency after its arrival); the first frame that carries the
- * result is the next output message due, so with the default DBC
- * (HIL_Pressures1 every 5 ms) the pressures follow the pedal up to 5 ms
- * later by design of the DBC, not of the loop. perf/perf_rt.c measures
- * both cases.
+ * wake-up latency after its arrival). A cyclic message carries the result
+ * when it is next due (up to its cycle time later: 5 ms for HIL_Pressures1);
+ * a send-on-change message carries it in that same cycle.
+ *
+ * ---- Send on change ------------------------------------------------------------
+ *
+ * A cyclic output message whose DBC gives it a token bucket (HilSpontBurst
+ * frames, refilled at HilSpontRate frames/s; dbc.h) and signals with a
+ * HilOnChangeDelta > 0 is also sent between its cycles: in the cycle in
+ * which one of those signals, computed from the model's output (the
+ * measured-output effects included, before the frame faults of the rt
+ * layer: those never change when frames are sent), moved by more than its
+ * delta since the last frame of the message, if the last frame is at least
+ * GenMsgDelayTime old (at least one period) and the bucket holds a whole
+ * frame, which the frame takes.  The cyclic frames keep their phase and take
+ * no token.  So a step of a controlled pressure is on the bus in the cycle
+ * that computed it (one period + wake-up after the pedal frame), and the
+ * message adds at most burst + rate frames in any second: dbc_bus_load
+ * counts exactly that.  A change that finds the bucket empty waits for a
+ * token or the next cyclic frame (stats tx_on_change_held), so between two
+ * frames a signal is off by at most its delta unless the bucket ran dry.
+ * Default DBC: HIL_Pressures1 (chambers, ports 21/22), 5 kPa, 10 frames,
+ * 4 frames/s, 1 ms: a pedal step's first 10 ms go out every cycle, then
+ * the 5 ms frames and a token every 250 ms; bus load 29.31 % at 250 kbit/s
+ * (was 28.42 %; budget 30 %).  cfg.cyclic_only ignores the attributes.
+ * The integer bucket (1e-6 frames) keeps replay byte-identical.
  */
 #ifndef AIRBRAKE_RT_RT_H
 #define AIRBRAKE_RT_RT_H
@@ -255,6 +276,7 @@
 #define RT_RX_CALLS 4             /* receive calls per cycle (bounds the work) */
 #define RT_HIST_US 20000u         /* histogram range, 1 us bins */
 #define RT_RECORD_RING 16384u     /* record ring entries (power of two) */
+#define RT_OC_MAX 8               /* signals of one message that trigger a send on change */
 
 typedef enum rt_failsafe { RT_FAILSAFE_RELEASE = 0, RT_FAILSAFE_HOLD = 1 } rt_failsafe;
 /* Catch-up policy of a late cycle (see 1. above). */
@@ -595,6 +617,7 @@ typedef struct rt_config {
     const ab_dyn_params *dyn; /* the vehicle layer's parameters, NULL (or !present) = no vehicle layer */
     double speed_m_s;         /* initial vehicle speed [0: standing] */
     uint32_t xbr_timeout_us;  /* XBR input timeout, 0 = three of its cycle times [0] */
+    bool cyclic_only;         /* ignore the DBC's send-on-change attributes: every message at its cycle only [false] */
 } rt_config;
 
 void rt_config_defaults(rt_config *c);
@@ -640,6 +663,8 @@ typedef struct rt_stats {
     uint64_t tx_busy;           /* refused as busy: retried next cycle */
     uint64_t tx_errors;         /* send errors */
     uint64_t tx_saturated;      /* frames with a value clamped by the codec */
+    uint64_t tx_on_change;      /* frames sent on change, between their cycles (see "Send on change") */
+    uint64_t tx_on_change_held; /* cycles in which a change waited: no token left, or within the gap */
     uint64_t tp_dlc_rejected;   /* transport: classic frames with len > 8 dropped */
     uint64_t tp_fd_rejected;    /* transport: CAN FD frames dropped */
     uint64_t tp_bad_size;       /* transport: odd-sized datagrams */
@@ -672,6 +697,18 @@ typedef struct rt_tx_msg {
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
     bool is_fault_status; /* cfg.fault_status_msg */
+    /* send on change (see "Send on change"); n_oc 0: cyclic only */
+    int n_oc;
+    int16_t oc_sig[RT_OC_MAX];    /* the signals that trigger a frame */
+    double oc_delta[RT_OC_MAX];   /* their HilOnChangeDelta (the signal's unit) */
+    double oc_last[RT_OC_MAX];    /* their value in the last frame sent (before the frame faults) */
+    double oc_now[RT_OC_MAX];     /* their value this cycle (before the frame faults) */
+    bool oc_req;                  /* this cycle: one of them moved by more than its delta */
+    uint32_t gap_ticks;           /* GenMsgDelayTime in periods (>= 1) */
+    int64_t last_tx_tick;         /* tick of the last frame sent, -1 none */
+    uint64_t tokens, tokens_cap;  /* token bucket, in 1e-6 frames */
+    uint64_t refill_per_tick;     /* HilSpontRate x period in us = 1e-6 frames per period */
+    int64_t bucket_tick;          /* tick the bucket was refilled to */
 } rt_tx_msg;
 
 typedef struct rt_source {

@@ -879,12 +879,18 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
             const rt_tx_msg *x = &n->tx[f->tx];
             int64_t ticks = delay_ticks(n, ev->a);
             int64_t need = ticks / x->cycle_ticks + 1;
+            if (x->n_oc > 0) /* send on change: a full bucket and its refill over the delay */
+                need += (int64_t)((x->tokens_cap + (uint64_t)ticks * x->refill_per_tick + 999999u) / 1000000u);
             if (need > RT_DELAY_FRAMES) {
+                /* the longest delay that fits: frames per tick 1/cycle + refill, after the bucket */
+                double per_tick = 1.0 / x->cycle_ticks + (x->n_oc > 0 ? (double)x->refill_per_tick * 1e-6 : 0.0);
+                double room = RT_DELAY_FRAMES - 1 - (x->n_oc > 0 ? (double)x->tokens_cap * 1e-6 + 1.0 : 0.0);
                 snprintf(err, errlen,
-                         "%s:%d: delay %s by %g s: %lld frames in flight (every %u ms); at most %d "
+                         "%s:%d: delay %s by %g s: %lld frames in flight (every %u ms%s); at most %d "
                          "(RT_DELAY_FRAMES): valid up to %g s",
                          s->file, ev->line, f->msg, ev->a, (long long)need, (unsigned)x->msg->cycle_time_ms,
-                         RT_DELAY_FRAMES, (double)(RT_DELAY_FRAMES - 1) * x->cycle_ticks * (double)n->period_ns * 1e-9);
+                         x->n_oc > 0 ? ", and on change" : "", RT_DELAY_FRAMES,
+                         floor(room / per_tick) * (double)n->period_ns * 1e-9);
                 return -1;
             }
             continue;

@@ -177,6 +177,42 @@ static int add_source(rt_node *n, const dbc_message *m, char *err, size_t errlen
     return n->n_src++;
 }
 
+/* Send on change (rt.h): the messages with a token bucket and signals with a
+ * HilOnChangeDelta in the DBC. */
+static int init_on_change(rt_node *n, char *err, size_t errlen)
+{
+    for (int i = 0; i < n->n_tx; i++) {
+        rt_tx_msg *x = &n->tx[i];
+        const dbc_message *m = x->msg;
+        x->last_tx_tick = -1;
+        if (n->cfg.cyclic_only || x->is_status || x->is_fault_status || x->cycle_ticks == 0 ||
+            (m->spont_rate_per_s <= 0 && m->spont_burst <= 0))
+            continue;
+        for (size_t s = 0; s < m->n_signals; s++) {
+            const dbc_signal *sg = &m->signals[s];
+            const dbc_attr_value *d = dbc_attr_get(n->db, sg->attrs, sg->n_attrs, "HilOnChangeDelta");
+            if (d == NULL || !(d->number > 0.0) || x->quantity[s] < 0)
+                continue;
+            if (x->n_oc >= RT_OC_MAX) {
+                snprintf(err, errlen, "message %s: more than %d signals with a HilOnChangeDelta", m->name, RT_OC_MAX);
+                return -1;
+            }
+            x->oc_sig[x->n_oc] = (int16_t)s;
+            x->oc_delta[x->n_oc] = d->number;
+            x->oc_last[x->n_oc] = 0.0;
+            x->n_oc++;
+        }
+        uint64_t gap_us = (uint64_t)m->delay_time_ms * 1000u;
+        x->gap_ticks = (uint32_t)((gap_us + n->cfg.period_us - 1) / n->cfg.period_us);
+        if (x->gap_ticks == 0)
+            x->gap_ticks = 1;
+        x->tokens_cap = x->tokens = (uint64_t)(m->spont_burst > 0 ? m->spont_burst : 1) * 1000000u;
+        x->refill_per_tick = (uint64_t)m->spont_rate_per_s * n->cfg.period_us;
+        x->bucket_tick = 0;
+    }
+    return 0;
+}
+
 int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_map *map,
                  const ab_params *params, ab_mode mode, const ab_effect_inst *fx, int n_fx,
                  char *err, size_t errlen)
@@ -304,6 +340,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
         if (x->checksum_sig >= 0 && x->quantity[x->checksum_sig] >= 0)
             x->checksum_sig = -1;
     }
+    if (init_on_change(n, err, errlen) != 0)
+        return -1;
     if (rt_vehicle_init(n, err, errlen) != 0)
         return -1;
     for (int i = 0; i < n->n_tx; i++) {
@@ -767,6 +805,34 @@ static void delay_drain(rt_node *n, struct can_transport *t, int64_t k, int64_t 
     }
 }
 
+/* Send on change (rt.h): refill the bucket to tick k; oc_req when a trigger
+ * signal moved by more than its delta since the last frame. */
+static void on_change_check(rt_tx_msg *x, const double *qv, int64_t k)
+{
+    if (k > x->bucket_tick) {
+        uint64_t add = (uint64_t)(k - x->bucket_tick) * x->refill_per_tick;
+        x->tokens = x->tokens_cap - x->tokens <= add ? x->tokens_cap : x->tokens + add;
+        x->bucket_tick = k;
+    }
+    x->oc_req = false;
+    for (int j = 0; j < x->n_oc; j++) {
+        int s = x->oc_sig[j];
+        x->oc_now[j] = qv[x->quantity[s]] / x->si_per_unit[s];
+        if (fabs(x->oc_now[j] - x->oc_last[j]) > x->oc_delta[j])
+            x->oc_req = true;
+    }
+}
+
+/* A frame of x left at tick k: remember what the trigger signals were. */
+static void on_change_sent(rt_tx_msg *x, int64_t k, bool spont)
+{
+    x->last_tx_tick = k;
+    for (int j = 0; j < x->n_oc; j++)
+        x->oc_last[j] = x->oc_now[j];
+    if (spont)
+        x->tokens -= 1000000u;
+}
+
 static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wall_ns)
 {
     ab_output o;
@@ -775,6 +841,9 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
     for (int q = 0; q < RT_OUT_COUNT; q++)
         qv[q] = q < RT_OUT_MODEL_COUNT ? ab_output_value(&o, q) : 0.0;
     rt_vehicle_outputs(n, qv);
+    for (int i = 0; i < n->n_tx; i++) /* send on change: on the model's values, before the frame faults */
+        if (n->tx[i].n_oc > 0)
+            on_change_check(&n->tx[i], qv, k);
     bool faults = n->scn.n_faults > 0;
     if (faults) {
         rt_fault_outputs(n, qv);
@@ -782,7 +851,15 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
     }
     for (int i = 0; i < n->n_tx; i++) {
         rt_tx_msg *x = &n->tx[i];
-        if (x->cycle_ticks == 0 || (uint64_t)k < x->next_due_tick)
+        if (x->cycle_ticks == 0)
+            continue;
+        bool due = (uint64_t)k >= x->next_due_tick, spont = false;
+        if (!due && x->oc_req) { /* send on change: the gap kept, a whole token in the bucket */
+            spont = k - x->last_tx_tick >= (int64_t)x->gap_ticks && x->tokens >= 1000000u;
+            if (!spont)
+                n->stats.tx_on_change_held++;
+        }
+        if (!due && !spont)
             continue;
         const dbc_message *m = x->msg;
         double v[RT_MAX_SIGNALS];
@@ -860,6 +937,10 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                     in_out_sample(n, wall_ns);
             }
             if (r > 0) {
+                if (x->n_oc > 0)
+                    on_change_sent(x, k, spont);
+                if (spont)
+                    n->stats.tx_on_change++;
                 x->invalid_next = false;
                 if (!frozen)
                     x->counter++;
@@ -874,6 +955,8 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
                 }
             }
         }
+        if (!due)
+            continue; /* on change: the cyclic frames keep their phase */
         /* next due tick after k, keeping the message's phase: a late cycle
          * sends it once, not once per missed period */
         uint64_t c = x->cycle_ticks;

@@ -121,6 +121,11 @@ static int cmd_show(const char *path, bool strict)
             printf("no cycle time");
         }
         printf("  send type %s  from %s\n", m->send_type[0] ? m->send_type : "-", m->transmitter[0] ? m->transmitter : "-");
+        if (m->spont_rate_per_s > 0 || m->spont_burst > 0) {
+            printf("  on change: bucket %d frames, refilled at %d frames/s, at least %d ms apart (counted: %d frames/s "
+                   "on top of the cycle)\n",
+                   m->spont_burst, m->spont_rate_per_s, m->delay_time_ms, m->spont_burst + m->spont_rate_per_s);
+        }
         for (size_t k = 0; k < m->n_signals; k++) {
             const dbc_signal *s = &m->signals[k];
             char mux[160] = "";

@@ -23,6 +23,7 @@ typedef struct rt_opts {
     rt_config cfg;
     rt_nums num;
     int failsafe, pedal_signal, catchup; /* CLI_CHOICE indices, -1: not given */
+    int cyclic_only;                     /* CLI_FLAG (an int) */
     const char *scenario;
     const char *iface, *dbc, *map, *record, *stats_json, *in, *out, *expect, *tolerance;
 } rt_opts;
@@ -50,6 +51,8 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
         CLI_OPT_CHOICE("--pedal-signal", "travel|force", &o->pedal_signal,
                        "which pedal quantity drives the foot brake valve [travel]"),
         CLI_OPT_STR("--status-msg", "NAME", &o->cfg.status_msg, "status message filled by the loop [HIL_Status]"),
+        CLI_OPT_FLAG("--cyclic-only", &o->cyclic_only,
+                     "send every message at its cycle time only: ignore the DBC's send on change (rt/rt.h)"),
         CLI_OPT_TEXT("  input monitor (rt/rt.h): a source is disqualified (fail-safe) after N bad frames in a row"),
         CLI_OPT_INT("--bad-frames", "N", 1, 1e6, &u->bad_frames,
                     "bad frames in a row that disqualify a pedal source [3]"),
@@ -107,6 +110,7 @@ static int parse(rt_opts *o, int argc, char **argv, const char *cmd, const char 
         c->pedal_source = o->pedal_signal == 0 ? AB_PEDAL_TRAVEL : AB_PEDAL_FORCE;
     if (o->catchup >= 0)
         c->catchup = o->catchup == 0 ? RT_CATCHUP_STEP : RT_CATCHUP_SKIP;
+    c->cyclic_only = o->cyclic_only != 0;
     return 0;
 }
 

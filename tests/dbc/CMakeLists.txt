@@ -29,7 +29,7 @@ add_test(NAME canlog_vs_canutils
 # The CLI: `airbrake dbc show` prints the bus load; `dbc decode` gives the expected CSV.
 add_test(NAME cli_dbc_show COMMAND airbrake dbc show ${PROJECT_SOURCE_DIR}/dbc/airbrake.dbc)
 set_tests_properties(cli_dbc_show PROPERTIES
-  PASS_REGULAR_EXPRESSION "bus load at 500 kbit/s: 14\\.21 % \\(worst-case stuffing, Davis et al\\. 2007\\), 13\\.68 %")
+  PASS_REGULAR_EXPRESSION "bus load at 500 kbit/s: 14\\.66 % \\(worst-case stuffing, Davis et al\\. 2007\\), 14\\.11 %")
 add_test(NAME cli_dbc_decode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dbc.sh $<TARGET_FILE:airbrake> ${PROJECT_SOURCE_DIR})
 
 # Fuzz targets of the DBC and candump log parsers (tools/fuzz.sh builds them).

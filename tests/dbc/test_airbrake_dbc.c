@@ -39,7 +39,10 @@ static void test_clean(void **state)
         assert_int_equal(m->dlc_bytes, 8);
         assert_true(m->cycle_time_ms > 0);
         /* the fault command is sent on demand, at most every GenMsgCycleTime */
-        assert_string_equal(m->send_type, strcmp(m->name, "HIL_FaultCmd") == 0 ? "IfActive" : "Cyclic");
+        /* ... and the controlled pressures also on change (rt.h, "Send on change") */
+        assert_string_equal(m->send_type, strcmp(m->name, "HIL_FaultCmd") == 0     ? "IfActive"
+                                          : strcmp(m->name, "HIL_Pressures1") == 0 ? "CyclicAndSpontaneous"
+                                                                                   : "Cyclic");
         for (size_t k = 0; k < m->n_signals; k++) {
             assert_true(m->signals[k].bytes_needed <= 8);
         }
@@ -105,9 +108,13 @@ static void test_bus_load(void **state)
     /* By hand: all 8 frames are 8-byte extended = 160 bits (Davis) / 154 bits
      * (can-utils). Frames per second: PedalCmd 100 + EBC1 10 + Pressures1 200
      * + Pressures2 50 + Strokes 20 + Status 50 + B 1 + AIR1 1 + FaultCmd 10
-     * (its most) + FaultStatus 2 = 444. */
-    assert_true(fabs(davis - 444.0 * 160.0 / 500000.0) < 1e-12);
-    assert_true(fabs(cu - 444.0 * 154.0 / 500000.0) < 1e-12);
+     * (its most) + FaultStatus 2 = 444, and Pressures1's send on change at its most in one second: its
+     * bucket 10 + its refill 4 = 458. */
+    assert_int_equal(msg("HIL_Pressures1")->spont_burst, 10);
+    assert_int_equal(msg("HIL_Pressures1")->spont_rate_per_s, 4);
+    assert_int_equal(msg("HIL_Pressures1")->delay_time_ms, 1);
+    assert_true(fabs(davis - 458.0 * 160.0 / 500000.0) < 1e-12);
+    assert_true(fabs(cu - 458.0 * 154.0 / 500000.0) < 1e-12);
     /* the budget (airbrake.dbc's comment): 30 % at 250 and 500 kbit/s */
     assert_true(davis250 < 0.30);
     assert_true(davis < 0.30);

@@ -22,8 +22,13 @@ PY
 "$ab" replay --in "$d/pedal.log" --out "$d/b.log" 2>/dev/null || fail "replay b"
 cmp "$d/a.log" "$d/b.log" || fail "two replays differ"
 [ "$(wc -l < "$d/a.log")" -gt 300 ] || fail "too few output frames"   # 1 s: 200 + 50 + 20 + 50 + 1 + 1
+# send on change (rt/rt.h): the application and the release add HIL_Pressures1 frames between the 5 ms ones,
+# at most the bucket (10) and its refill (4/s) over the 0.99 s; --cyclic-only sends the 5 ms ones alone (199)
+"$ab" replay --in "$d/pedal.log" --out "$d/cy.log" --cyclic-only 2>/dev/null || fail "replay --cyclic-only"
+n_oc=$(grep -c "0CFF2080#" "$d/a.log"); n_cy=$(grep -c "0CFF2080#" "$d/cy.log")
+[ "$n_cy" -eq 199 ] && [ "$n_oc" -ge $((n_cy + 10)) ] && [ "$n_oc" -le $((n_cy + 14)) ] || fail "send on change: $n_oc frames, cyclic only $n_cy"
 "$ab" replay --in "$d/pedal.log" --out "$d/s.log" --stats-json "$d/s.json" 2>/dev/null || fail "replay --stats-json"
-python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); assert s["rx_accepted"] == 100 and s["tx_frames"] > 300 and s["overruns"] == 0, s' "$d/s.json" \
+python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); assert s["rx_accepted"] == 100 and s["tx_frames"] > 300 and s["overruns"] == 0 and 10 <= s["tx_on_change"] <= 14, s' "$d/s.json" \
   || fail "stats JSON"
 
 # identical golden: exit 0
@@ -108,7 +113,7 @@ expect_err "bad.scn:2:10: unknown circuit 'frnt' (valid: front, rear)" "$ab" rep
 expect_err "bad.scn:2:10: unknown circuit" "$ab" hil --iface vcan0 --scenario "$d/bad.scn"
 expect_err "/dev/zero: not a regular file" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --scenario /dev/zero
 printf '1 s delay HIL_Pressures1 by=2s\n' > "$d/bad2.scn"
-expect_err "bad2.scn:1: delay HIL_Pressures1 by 2 s: 401 frames in flight (every 5 ms); at most 256" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --scenario "$d/bad2.scn"
+expect_err "bad2.scn:1: delay HIL_Pressures1 by 2 s: 419 frames in flight (every 5 ms, and on change); at most 256" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --scenario "$d/bad2.scn"
 printf '1 s compressor fail\n' > "$d/bad3.scn"
 expect_err "compressor: the model has no compressor to fail" "$ab" replay --in "$d/pedal.log" --out "$d/x.log" --scenario "$d/bad3.scn"
 printf '0.2 s loss front\n0.3 s sensor p21 stuck\n0.4 s ramp leak rear area=0..1mm2 over 0.2 s\n0.4 s sensor rear noise=0.1bar seed=3\n0.4 s signal HIL_Strokes.PushRodStrokeRear drift=2/s\n0.5 s delay HIL_Pressures2 by=40ms\n0.5 s freeze_counter HIL_Status\n0.5 s stuck_closed relay\n' > "$d/ok.scn"

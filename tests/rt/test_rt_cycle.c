@@ -38,7 +38,7 @@ static void bench_send(struct can_frame f) { t_send(&bench_end, f); }
 
 typedef struct seen {
     int n, pressures1, pressures2, strokes, status, b, air1, fault_status;
-    double p_front_kpa, p_rear_kpa;   /* last HIL_Pressures1 */
+    double p_front_kpa, p_rear_kpa, p21_kpa; /* last HIL_Pressures1 */
     double timeout, source, alive;    /* last HIL_Status */
     int bad_status_checksum;
     int alive_errors;                 /* AliveCounter not last + 1 (mod 16) */
@@ -56,6 +56,7 @@ static void bench_drain(seen *s)
                 s->pressures1++;
                 s->p_front_kpa = t_sig(f, "HIL_Pressures1", "ChamberPressFront");
                 s->p_rear_kpa = t_sig(f, "HIL_Pressures1", "ChamberPressRear");
+                s->p21_kpa = t_sig(f, "HIL_Pressures1", "FBVDeliveryPress21");
             } else if (t_is(f, "HIL_FaultStatus")) {
                 s->fault_status++;
             } else if (t_is(f, "HIL_Pressures2")) {
@@ -137,7 +138,11 @@ static void test_pressures_follow_the_model(void **state)
             assert_true(s.p_front_kpa > 100.0); /* kPa, 0.3 s after full pedal */
     }
     print_message("checked %d pressure frames: largest |loop - model| %.2f Pa\n", checked, max_diff_pa);
-    assert_int_equal(checked, 300);
+    /* every 5 ms, and on change (rt.h, "Send on change"): the application's and the release's first
+     * frames, at most the bucket (10) and its refill (4/s) over the 1.5 s */
+    print_message("%llu of them on change\n", (unsigned long long)node.stats.tx_on_change);
+    assert_int_equal(checked, 300 + (int)node.stats.tx_on_change);
+    assert_true(node.stats.tx_on_change >= 10 && node.stats.tx_on_change <= 10 + 6);
     assert_true(max_diff_pa <= 12.5 + 1e-6); /* half a bit of 25 Pa: the codec rounds */
     assert_true(p_at_release > 300.0);
     ab_output o;
@@ -153,6 +158,64 @@ static void test_pressures_follow_the_model(void **state)
 }
 
 /* GenMsgCycleTime of the default DBC's outputs: 5, 20, 50, 20, 500, 1000, 1000 ms. */
+/* Send on change (rt.h): a full-pedal frame read in cycle k0, between two
+ * 5 ms frames of HIL_Pressures1, puts the port-21 pressure step on the bus in
+ * cycle k0 itself (the model's value within half a bit); without it
+ * (cyclic_only) the step waits for the next 5 ms frame.  Over the next second
+ * the on-change frames stay within the bucket (10) and its refill (4/s),
+ * and every 5 ms frame is still sent in its phase. */
+static int step_cycles_late(bool cyclic_only, uint64_t *on_change, int *cyclic_1s)
+{
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    cfg.cyclic_only = cyclic_only;
+    start(&cfg);
+    seen s = {0};
+    unsigned ctr = 0;
+    const int64_t k0 = 101; /* HIL_Pressures1 due at 100, 105: the step falls between */
+    int late = -1, cyclic = 0;
+    for (int64_t k = 0; k < k0 + 1000; k++) {
+        if (k % 10 == 1)
+            bench_send(t_pedal(k >= k0 ? 100.0 : 0.0, 0, ctr++));
+        rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+        int before = s.pressures1;
+        bench_drain(&s);
+        assert_true(s.pressures1 - before <= 1); /* one frame per cycle at most (GenMsgDelayTime 1 ms) */
+        if (k < k0)
+            assert_true(s.pressures1 == before || s.p21_kpa == 0.0);
+        if (k >= k0 && late < 0 && s.pressures1 > before && s.p21_kpa > 5.0) {
+            late = (int)(k - k0);
+            ab_output o;
+            ab_model_output(&node.model, &o);
+            assert_true(fabs(s.p21_kpa * 1e3 - o.p_21_pa) <= 12.5 + 1e-6); /* this cycle's model value */
+        }
+        if (k >= k0 && k % 5 == 0)
+            cyclic++; /* the 5 ms frames due in the second after the step */
+    }
+    *on_change = node.stats.tx_on_change;
+    *cyclic_1s = s.pressures1 - (int)(k0 / 5 + 1) - (int)node.stats.tx_on_change;
+    assert_int_equal(*cyclic_1s, cyclic);
+    stop();
+    return late;
+}
+
+static void test_pressure_step_on_change(void **state)
+{
+    (void)state;
+    uint64_t oc = 0, oc_cyclic = 0;
+    int cyc = 0, cyc2 = 0;
+    int late = step_cycles_late(false, &oc, &cyc);
+    int late_cyclic = step_cycles_late(true, &oc_cyclic, &cyc2);
+    print_message("pedal step read in cycle k0: p21 on the bus %d cycles later with send on change (%llu frames on "
+                  "change in 1 s, %d cyclic), %d cycles later cyclic only\n",
+                  late, (unsigned long long)oc, cyc, late_cyclic);
+    assert_int_equal(late, 0);       /* in the cycle that read the pedal frame */
+    assert_int_equal(late_cyclic, 4); /* the next 5 ms frame, at 105 */
+    assert_int_equal(oc_cyclic, 0);
+    assert_true(oc >= 10 && oc <= 10 + 4); /* the bucket, and its refill over the second */
+    assert_int_equal(cyc, 200);
+}
+
 static void test_cycle_times(void **state)
 {
     (void)state;
@@ -634,6 +697,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_pressures_follow_the_model),
+        cmocka_unit_test(test_pressure_step_on_change),
         cmocka_unit_test(test_cycle_times),
         cmocka_unit_test(test_timeout_release),
         cmocka_unit_test(test_timeout_hold),

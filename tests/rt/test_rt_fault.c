@@ -733,8 +733,9 @@ static void test_init_signal_checks(void **state)
          "counter (a signal \"...Counter\") the node fills (valid: HIL_Status, HIL_FaultStatus)"},
         {"1 s bad_checksum B\n", "t.scn: bad_checksum B: the message has no checksum (a signal \"...Checksum\") the "
                                  "node fills (valid: HIL_Status, HIL_FaultStatus)"},
-        {"1 s delay HIL_Pressures1 by=1.5s\n", "t.scn:1: delay HIL_Pressures1 by 1.5 s: 301 frames in flight (every 5 "
-                                               "ms); at most 256 (RT_DELAY_FRAMES): valid up to 1.275 s"},
+        {"1 s delay HIL_Pressures1 by=1.5s\n", "t.scn:1: delay HIL_Pressures1 by 1.5 s: 317 frames in flight (every 5 "
+                                               "ms, and on change); at most 256 (RT_DELAY_FRAMES): valid up to "
+                                               "1.196 s"},
         {"1 s delay HIL_Nothing by=1ms\n", "t.scn: delay HIL_Nothing: not an output message"},
     };
     int wrong = 0;

@@ -144,6 +144,8 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
     assert_true(got >= (ecu ? 60u : 100u));
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
+    if (!ecu) /* the pedal steps sent HIL_Pressures1 on change (rt.h, "Send on change") inside the armed window */
+        assert_true(st->tx_on_change > 0);
     if (ecu) { /* the layer ran and XBR was executed */
         print_message("vehicle layer: %.2f km/h after the run, %llu XBR checksum errors\n",
                       3.6 * node.veh.dyn.out.v_m_s, (unsigned long long)st->rx_checksum_errors);

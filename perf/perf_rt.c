@@ -417,8 +417,13 @@ static int inout(int trials, int prio, int p1_cycle_ms)
     for (int v = 0; v < 2; v++) {
         lat[v] = malloc((size_t)trials * sizeof *lat[v]);
         node_hist[v] = calloc(1, sizeof *node_hist[v]);
-        if (lat[v] == NULL || node_hist[v] == NULL)
-            return 1;
+    }
+    if (lat[0] == NULL || lat[1] == NULL || node_hist[0] == NULL || node_hist[1] == NULL) {
+        for (int v = 0; v < 2; v++) {
+            free(lat[v]);
+            free(node_hist[v]);
+        }
+        return 1;
     }
     srand(12345);
     for (int tr = 0; tr < trials; tr++) {
@@ -438,13 +443,14 @@ static int inout(int trials, int prio, int p1_cycle_ms)
            p1_cycle_ms > 0 ? p1_cycle_ms : 5, trials, prio);
     for (int v = 0; v < 2; v++) {
         int n = ok[v];
+        size_t i50 = (size_t)n / 2u;
         qsort(lat[v], (size_t)n, sizeof *lat[v], cmp_i64);
         printf(" %s (%d answered)\n", v == 0 ? "cyclic only (cfg.cyclic_only: as before send on change)"
                                              : "send on change (the DBC's HilSpont* attributes)", n);
         if (n > 0)
             printf("  bench: pedal frame sent -> first HIL_Pressures1 with p21 > 0 received: p50 %.0f us, p99 %.0f "
                    "us, max %.0f us (min %.0f us)\n",
-                   (double)lat[v][n / 2] / 1e3, (double)lat[v][(int)(n * 0.99)] / 1e3, (double)lat[v][n - 1] / 1e3,
+                   (double)lat[v][i50] / 1e3, (double)lat[v][(int)(n * 0.99)] / 1e3, (double)lat[v][n - 1] / 1e3,
                    (double)lat[v][0] / 1e3);
         print_hist("  node: pedal rx -> first frame sent", node_hist[v]);
         printf("  wake-up latency p99 (worst trial) %.0f us, overruns %llu; %d of %d trials later than 1 period + "
@@ -452,7 +458,7 @@ static int inout(int trials, int prio, int p1_cycle_ms)
                lat_p99_max[v], (unsigned long long)overruns[v], beyond[v], trials);
         /* machine-readable: variant p50_us p99_us */
         if (n > 0)
-            printf("INOUT %s %.0f %.0f\n", v == 0 ? "cyclic" : "onchange", (double)lat[v][n / 2] / 1e3,
+            printf("INOUT %s %.0f %.0f\n", v == 0 ? "cyclic" : "onchange", (double)lat[v][i50] / 1e3,
                    (double)lat[v][(int)(n * 0.99)] / 1e3);
         free(lat[v]);
         free(node_hist[v]);

@@ -445,8 +445,10 @@ static int inout(int trials, int prio, int p1_cycle_ms)
         int n = ok[v];
         size_t i50 = (size_t)n / 2u;
         qsort(lat[v], (size_t)n, sizeof *lat[v], cmp_i64);
-        printf(" %s (%d answered)\n", v == 0 ? "cyclic only (cfg.cyclic_only: as before send on change)"
-                                             : "send on change (the DBC's HilSpont* attributes)", n);
+        printf(" %s (%d answered)\n",
+               v == 0 ? "cyclic only (cfg.cyclic_only: as before send on change)"
+                      : "send on change (the DBC's HilSpont* attributes)",
+               n);
         if (n > 0)
             printf("  bench: pedal frame sent -> first HIL_Pressures1 with p21 > 0 received: p50 %.0f us, p99 %.0f "
                    "us, max %.0f us (min %.0f us)\n",

@@ -699,16 +699,16 @@ typedef struct rt_tx_msg {
     bool is_fault_status; /* cfg.fault_status_msg */
     /* send on change (see "Send on change"); n_oc 0: cyclic only */
     int n_oc;
-    int16_t oc_sig[RT_OC_MAX];    /* the signals that trigger a frame */
-    double oc_delta[RT_OC_MAX];   /* their HilOnChangeDelta (the signal's unit) */
-    double oc_last[RT_OC_MAX];    /* their value in the last frame sent (before the frame faults) */
-    double oc_now[RT_OC_MAX];     /* their value this cycle (before the frame faults) */
-    bool oc_req;                  /* this cycle: one of them moved by more than its delta */
-    uint32_t gap_ticks;           /* GenMsgDelayTime in periods (>= 1) */
-    int64_t last_tx_tick;         /* tick of the last frame sent, -1 none */
-    uint64_t tokens, tokens_cap;  /* token bucket, in 1e-6 frames */
-    uint64_t refill_per_tick;     /* HilSpontRate x period in us = 1e-6 frames per period */
-    int64_t bucket_tick;          /* tick the bucket was refilled to */
+    int16_t oc_sig[RT_OC_MAX];   /* the signals that trigger a frame */
+    double oc_delta[RT_OC_MAX];  /* their HilOnChangeDelta (the signal's unit) */
+    double oc_last[RT_OC_MAX];   /* their value in the last frame sent (before the frame faults) */
+    double oc_now[RT_OC_MAX];    /* their value this cycle (before the frame faults) */
+    bool oc_req;                 /* this cycle: one of them moved by more than its delta */
+    uint32_t gap_ticks;          /* GenMsgDelayTime in periods (>= 1) */
+    int64_t last_tx_tick;        /* tick of the last frame sent, -1 none */
+    uint64_t tokens, tokens_cap; /* token bucket, in 1e-6 frames */
+    uint64_t refill_per_tick;    /* HilSpontRate x period in us = 1e-6 frames per period */
+    int64_t bucket_tick;         /* tick the bucket was refilled to */
 } rt_tx_msg;
 
 typedef struct rt_source {

@@ -58,7 +58,9 @@ void rt_stats_print(FILE *f, const rt_stats *s, uint32_t period_us)
             s->input_invalid_episodes, s->rx_impostor ? " (ANOTHER SENDER ON OUR OUTPUT IDS)" : "");
     fprintf(f, "  frames out %" PRIu64 " (busy %" PRIu64 ", send errors %" PRIu64 ", saturated %" PRIu64 ")\n",
             s->tx_frames, s->tx_busy, s->tx_errors, s->tx_saturated);
-    fprintf(f, "  send on change: %" PRIu64 " frames between cycles, %" PRIu64 " cycles a change waited (bucket empty or gap)\n",
+    fprintf(f,
+            "  send on change: %" PRIu64 " frames between cycles, %" PRIu64
+            " cycles a change waited (bucket empty or gap)\n",
             s->tx_on_change, s->tx_on_change_held);
     fprintf(f, "  input: %s, %" PRIu64 " timeouts; model %s\n",
             s->input_timeout ? "TIMED OUT (fail-safe)" : "ok", s->input_timeouts, s->model_fault ? "FAULT" : "ok");
@@ -113,12 +115,13 @@ int rt_stats_json(FILE *f, const rt_stats *s, uint32_t period_us)
         {"transport_fd_rejected", s->tp_fd_rejected}, {"transport_bad_size", s->tp_bad_size},
         {"transport_kernel_drops", s->tp_kernel_drops}, {"input_timeouts", s->input_timeouts},
         {"tx_frames", s->tx_frames}, {"tx_busy", s->tx_busy}, {"tx_errors", s->tx_errors},
-        {"tx_saturated", s->tx_saturated}, {"tx_on_change", s->tx_on_change},
-        {"tx_on_change_held", s->tx_on_change_held}, {"record_pushed", s->record_pushed},
+        {"tx_saturated", s->tx_saturated}, {"record_pushed", s->record_pushed},
         {"record_written", s->record_written}, {"record_dropped", s->record_dropped},
     };
     for (size_t i = 0; i < sizeof c / sizeof c[0]; i++)
         fprintf(f, "  \"%s\": %" PRIu64 ",\n", c[i].k, c[i].v);
+    fprintf(f, "  \"tx_on_change\": %" PRIu64 ",\n  \"tx_on_change_held\": %" PRIu64 ",\n", s->tx_on_change,
+            s->tx_on_change_held);
     fprintf(f, "  \"input_timeout\": %s,\n  \"input_invalid\": %s,\n  \"failsafe\": %s,\n  \"model_fault\": %s,\n",
             s->input_timeout ? "true" : "false", s->input_invalid ? "true" : "false", s->failsafe ? "true" : "false",
             s->model_fault ? "true" : "false");

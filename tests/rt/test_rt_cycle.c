@@ -209,7 +209,7 @@ static void test_pressure_step_on_change(void **state)
     print_message("pedal step read in cycle k0: p21 on the bus %d cycles later with send on change (%llu frames on "
                   "change in 1 s, %d cyclic), %d cycles later cyclic only\n",
                   late, (unsigned long long)oc, cyc, late_cyclic);
-    assert_int_equal(late, 0);       /* in the cycle that read the pedal frame */
+    assert_int_equal(late, 0);        /* in the cycle that read the pedal frame */
     assert_int_equal(late_cyclic, 4); /* the next 5 ms frame, at 105 */
     assert_int_equal(oc_cyclic, 0);
     assert_true(oc >= 10 && oc <= 10 + 4); /* the bucket, and its refill over the second */

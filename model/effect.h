@@ -209,6 +209,13 @@ int ab_effect_on_channel(const ab_effect_inst *e, int ch);
  * parameters read by hooks at run time (not by setup, which ran at init). */
 int ab_model_effect_set(ab_model *m, int inst, int param, double value_si);
 
+/* Marks instance `inst` idle (1) or not (0): the model skips every hook of
+ * an idle instance, so an instance kept at its neutral size for later
+ * switching (the rt layer's faults) costs nothing while it is idle.  Only
+ * for instances without states, memory, a step or a mass hook (they have a
+ * history to keep): -1 for those, and for a bad index; nothing changed. */
+int ab_model_effect_idle(ab_model *m, int inst, int idle);
+
 /* Mass flow through a sharp-edged orifice of effective area cda = C_d A
  * (eqs. 2.10-2.16), positive from p_up to p_down, either direction; sets
  * *choked (if given) when sonic.  For effects that add flow paths. */

@@ -150,6 +150,16 @@ int ab_model_effect_set(ab_model *m, int inst, int param, double value_si)
     return 0;
 }
 
+int ab_model_effect_idle(ab_model *m, int inst, int idle)
+{
+    if (!m || inst < 0 || inst >= m->nfx) return -1;
+    const ab_effect_def *d = m->fx[inst].def;
+    if (idle && (d->n_states > 0 || d->n_mem > 0 || d->step || d->mass)) return -1; /* it has a history to keep */
+    m->fx[inst].idle = idle ? 1 : 0;
+    m->g_valid = 0;
+    return 0;
+}
+
 /* "front+ports" -> bits; 0 or -1 with a message */
 static int parse_channels(const ab_effect_def *d, const char *val, unsigned *bits, char *err, size_t errlen)
 {

@@ -63,7 +63,7 @@
 #include <stdint.h>
 
 #define AB_NAME_LEN 64
-#define AB_MAX_EFFECTS 8            /* effect instances per model */
+#define AB_MAX_EFFECTS 32           /* effect instances per model (idle ones cost nothing: ab_model_effect_idle) */
 #define AB_EFFECT_MAX_PARAMS 6      /* named parameters per effect */
 #define AB_EFFECT_MAX_STATES 8      /* continuous states per effect instance */
 #define AB_MAX_DT_S 0.1             /* longest single ab_model_step */
@@ -97,6 +97,7 @@ typedef struct ab_effect_inst {
     double p[AB_EFFECT_MAX_PARAMS];   /* SI, in the order of def->params */
     int y0;                           /* index of its first state in ab_model.y */
     int mem0;                         /* index of its memory in ab_model.fx_mem */
+    int idle;                         /* 1: its hooks are skipped (ab_model_effect_idle); 0 when parsed */
 } ab_effect_inst;
 
 

@@ -7,8 +7,10 @@
  *       perf/rt_jitter.sh runs cyclictest beside it.
  *   perf_rt cost CYCLES                 compute time of rt_node_cycle alone
  *       (virtual clock, default DBC, pedal every 10 cycles, all outputs),
- *       without and with the record's ring push, alternating, twice; then
- *       the record writer's cost per line (format + write(2)).
+ *       without and with the record's ring push, with 15 faults on, and
+ *       with the fault command's neutral effect instances evaluated (not
+ *       idle, as before ab_model_effect_idle), alternating, twice; then the
+ *       record writer's cost per line (format + write(2)).
  *   perf_rt inout TRIALS PRIO [CYCLE_MS] pedal frame sent by the bench ->
  *       first HIL_Pressures1 frame at the bench that shows a pressure,
  *       each trial a fresh node at rest, cyclic only and with send on
@@ -209,7 +211,7 @@ static int cmp_i64(const void *a, const void *b)
  * emptied between cycles, outside the timing, as the writer thread would),
  * side by side in one run; then the writer's own cost per line (canlog_format
  * + write(2) of whole-line buffers), which is off the 1 kHz path. */
-static int cost_variant(long cycles, bool with_record, const rt_scenario *scn, int64_t *t)
+static int cost_variant(long cycles, bool with_record, const rt_scenario *scn, bool busy_neutral, int64_t *t)
 {
     struct can_transport loop_end, bench_end;
     if (can_transport_pair(&loop_end, &bench_end, 0, false) != 0)
@@ -221,6 +223,9 @@ static int cost_variant(long cycles, bool with_record, const rt_scenario *scn, i
     cfg.record = rec;
     cfg.scenario = scn;
     init_node(&cfg);
+    if (busy_neutral) /* the fault instances at neutral size evaluated every step, as before they were idle */
+        for (int i = 0; i < node.model.nfx; i++)
+            (void)ab_model_effect_idle(&node.model, i, 0);
     rt_node_set_t0(&node, 0);
     struct can_rx_frame rx[64];
     unsigned ctr = 0;
@@ -245,9 +250,10 @@ static int cost_variant(long cycles, bool with_record, const rt_scenario *scn, i
     int64_t t50 = t[(size_t)cycles / 2u];
     printf("  %-22s p50 %.2f us, p99 %.2f us, p99.9 %.2f us, max %.2f us, mean %.2f us (frames out %llu, in %llu, "
            "recorded %llu)\n",
-           scn           ? "with 15 faults on:"
-           : with_record ? "with record:"
-                         : "without record:",
+           scn            ? "with 15 faults on:"
+           : with_record  ? "with record:"
+           : busy_neutral ? "neutral ones not idle:"
+                          : "without record:",
            (double)t50 / 1e3, (double)t[(long)(cycles * 0.99)] / 1e3, (double)t[(long)(cycles * 0.999)] / 1e3,
            (double)t[cycles - 1] / 1e3, sum / (double)cycles / 1e3, (unsigned long long)node.stats.tx_frames,
            (unsigned long long)node.stats.rx_accepted, (unsigned long long)node.stats.record_pushed);
@@ -333,8 +339,8 @@ static int cost(long cycles)
         return 1;
     }
     for (int rep = 0; rep < 2; rep++) /* alternating, twice: the ratios in one run */
-        for (int v = 0; v < 3; v++)
-            if (cost_variant(cycles, v == 1, v == 2 ? &scn : NULL, t) != 0) {
+        for (int v = 0; v < 4; v++)
+            if (cost_variant(cycles, v == 1, v == 2 ? &scn : NULL, v == 3, t) != 0) {
                 free(t);
                 return 1;
             }

@@ -470,15 +470,23 @@ extern const char rt_default_map_text[];
  *   5 stuck, 6 error, 7 na (sensor CHANNEL)    channel: ab_channel_names order
  *   8 noise         channel                    kPa standard deviation (>= 0; seed 1)
  *   9 drift         channel                    kPa/s
+ *  10 stuck_closed  valve 0 fbv_front (port 22  -   (effect fbv_inlet_stuck / relay_inlet_stuck,
+ *  11 stuck_open    seat), 1 fbv_rear (21),         the model's valve hook)
+ *                   2 relay
+ *  12 offset        channel                    kPa (effect sensor_offset: +-120 kPa)
+ *  13 gain          channel                    factor (effect sensor_gain: 0.5 .. 2)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
- * ramps ids 2, 3, 4, 8, 9 from their present value (neutral when off) to the
- * value.  These are the faults of the scenario grammar with the same
+ * ramps ids 2, 3, 4, 8, 9, 12, 13 from their present value (neutral when
+ * off) to the value.  These are the faults of the scenario grammar with the same
  * semantics: a command and a scenario line on the same fault switch the same
  * entry.  The physical ones need effect instances, made at init at neutral
- * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS in
- * all, in the order of the table: loss front, loss rear, leak front, leak
- * rear, leak_tank front, leak_tank rear, compressor); a command on a fault
- * without one is refused.  Results: accepted, refused (unknown id, target
+ * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS = 32
+ * in all, in the order of the table: loss front, loss rear, leak front, leak
+ * rear, leak_tank front, leak_tank rear, compressor, the six seats, offset
+ * and gain per channel: 27 with a compressor); a command on a fault without
+ * one is refused.  An instance at its neutral size is idle
+ * (ab_model_effect_idle): the model skips its hooks, so the instances kept
+ * for commands cost no cycle time until one switches on.  Results: accepted, refused (unknown id, target
  * or value out of range, no instance), rejected (the input monitor); counted
  * in stats.cmd_accepted / cmd_refused / cmd_rejected.
  *   The acknowledgement is cfg.fault_status_msg (default "HIL_FaultStatus"):
@@ -501,11 +509,15 @@ enum {
     RT_CMD_NA,
     RT_CMD_NOISE,
     RT_CMD_DRIFT,
+    RT_CMD_STUCK_CLOSED,
+    RT_CMD_STUCK_OPEN,
+    RT_CMD_OFFSET,
+    RT_CMD_GAIN,
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
 #define RT_CMD_OTHER_BIT 15               /* FaultStatus_ActiveMask: a scenario fault of no command id */
-#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7) /* the faults a command can switch (the table above) */
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7) /* the faults a command can switch (the table above) */
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */

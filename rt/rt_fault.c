@@ -852,6 +852,8 @@ static int resolve_target(rt_node *n, rt_fault *f, char *err, size_t errlen)
     return 0;
 }
 
+static void push_effects(rt_node *n);
+
 int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
 {
     rt_scenario *s = &n->scn;
@@ -910,6 +912,7 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
             }
     }
     s->next = 0;
+    push_effects(n); /* every instance at its neutral size: idle until its fault switches on */
     return 0;
 }
 
@@ -949,9 +952,14 @@ static void push_effects(rt_node *n)
             }
         }
     }
-    for (int in = 0; in < AB_MAX_EFFECTS; in++)
-        if (used[in] && n->model.fx[in].p[0] != v[in])
+    for (int in = 0; in < AB_MAX_EFFECTS; in++) {
+        if (!used[in])
+            continue;
+        if (n->model.fx[in].p[0] != v[in])
             (void)ab_model_effect_set(&n->model, in, 0, v[in]); /* checked in range at init */
+        /* at its neutral size it does nothing: not evaluated (refused for an effect with states: then it runs) */
+        (void)ab_model_effect_idle(&n->model, in, v[in] == neutral(n->model.fx[in].def));
+    }
 }
 
 static void fault_off(rt_fault *f)
@@ -1209,6 +1217,10 @@ static const struct {
     [RT_CMD_NA] = {RT_FK_NA, AB_CH_COUNT},
     [RT_CMD_NOISE] = {RT_FK_NOISE, AB_CH_COUNT},
     [RT_CMD_DRIFT] = {RT_FK_DRIFT, AB_CH_COUNT},
+    [RT_CMD_STUCK_CLOSED] = {RT_FK_STUCK_CLOSED, 3}, /* RT_VALVE_* */
+    [RT_CMD_STUCK_OPEN] = {RT_FK_STUCK_OPEN, 3},
+    [RT_CMD_OFFSET] = {RT_FK_OFFSET, AB_CH_COUNT},
+    [RT_CMD_GAIN] = {RT_FK_GAIN, AB_CH_COUNT},
 };
 
 int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT])
@@ -1302,9 +1314,9 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
             return;
         }
         /* the value in SI (rt.h's table), checked as the scenario's are at init */
-        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK ? value * 1e-6
-                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT  ? value * 1e3
-                                                                : value;
+        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK                       ? value * 1e-6
+                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET ? value * 1e3
+                                                                                      : value;
         if (enable && has_value(f->kind)) {
             bool ok = true;
             if (f->inst[0] >= 0) {

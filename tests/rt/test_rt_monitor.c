@@ -676,9 +676,9 @@ static void test_fault_command(void **state)
     assert_int_equal(node.stats.rx_checksum_errors, 1);
     assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 1);
     /* refused: unknown id, a loss of circuit 2, a leak larger than the effect's range */
-    command(1020, 12, 0, 1, 0, 0, 4);
+    command(1020, RT_CMD_IDS, 0, 1, 0, 0, 4);
     assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
-    assert_int_equal((int)ack_sig("FaultStatus_LastId"), 12);
+    assert_int_equal((int)ack_sig("FaultStatus_LastId"), RT_CMD_IDS);
     command(1030, RT_CMD_LOSS, 2, 1, 0, 0, 5);
     assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
     assert_int_equal((int)ack_sig("FaultStatus_LastTarget"), 2);
@@ -715,6 +715,111 @@ static void test_fault_command(void **state)
     size_t from = sc.nsent;
     run_to(3000);
     assert_int_equal(acks_since(from), 1);
+    rt_node_free(&node);
+}
+
+static double last_of(const char *msg, const char *sig)
+{
+    for (size_t i = sc.nsent; i-- > 0;)
+        if (t_is(&sc.sent[i], msg))
+            return t_sig(&sc.sent[i], msg, sig);
+    return NAN;
+}
+
+/* The stuck valve seats and the sensor offset / gain by HIL_FaultCmd (ids
+ * 10-13, the effects the scenario's lines switch): the relay's supply seat
+ * held closed keeps the rear chambers empty while the front circuit brakes
+ * as without it, and they fill once it is off; an offset on p21 and a gain
+ * on the relay control reading move only those signals; the front FBV seat
+ * held open fills the front chambers with the pedal released.  Every
+ * instance kept for commands is idle until its command (the model skips
+ * it) and idle again when it is off. */
+/* the relay seat held closed from 0.1 s to 0.8 s by command, then (sensors)
+ * an offset on p21 and a gain on the control reading from 1.5 s; up to
+ * 1.6 s: p21, p22, control at 1.6 s in v */
+static void valves_run(bool sensors, double *v)
+{
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    int idle0 = 0;
+    for (int i = 0; i < node.model.nfx; i++)
+        idle0 += node.model.fx[i].idle;
+    assert_true(node.model.nfx >= 26); /* loss, leaks, seats, offset and gain per channel */
+    assert_int_equal(idle0, node.model.nfx);
+    unsigned c = good(0, 200, 0.0, 0); /* released, then 80 % from 0.2 s to 2 s */
+    c = good(200, 2000, 80.0, c);
+    (void)good(2000, 3000, 0.0, c);
+    size_t b = command(100, RT_CMD_STUCK_CLOSED, RT_VALVE_RELAY, 1, 0, 0, 1);
+    assert_int_equal(acks_since(b), 1);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << (RT_CMD_STUCK_CLOSED - 1));
+    const rt_fault *rs = &node.scn.fault[node.cmd.fault[RT_CMD_STUCK_CLOSED][RT_VALVE_RELAY]];
+    assert_int_equal(node.model.fx[rs->inst[0]].idle, 0);
+    run_to(800);
+    double front_s = last_p1("ChamberPressFront"), rear_s = last_p1("ChamberPressRear");
+    double ctrl_s = last_of("HIL_Pressures2", "RelayControlPress");
+    command(800, RT_CMD_STUCK_CLOSED, RT_VALVE_RELAY, 0, 0, 0, 2);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 0);
+    assert_int_equal(node.model.fx[rs->inst[0]].idle, 1);
+    run_to(1500);
+    double rear_after = last_p1("ChamberPressRear"), front_after = last_p1("ChamberPressFront");
+    print_message("relay stuck closed by command: rear %.1f kPa with control %.1f, front %.1f; off: rear %.1f, "
+                  "front %.1f kPa\n",
+                  rear_s, ctrl_s, front_s, rear_after, front_after);
+    assert_true(rear_s < 5.0 && ctrl_s > 400.0 && front_s > 400.0);
+    assert_true(rear_after > 400.0 && front_after > 400.0);
+    if (sensors) {
+        command(1500, RT_CMD_OFFSET, AB_CH_21, 1, 20.0, 0, 3);
+        command(1510, RT_CMD_GAIN, AB_CH_CONTROL, 1, 1.5, 0, 4);
+        assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"),
+                         (1 << (RT_CMD_OFFSET - 1)) | (1 << (RT_CMD_GAIN - 1)));
+    }
+    run_to(1600);
+    v[0] = last_p1("FBVDeliveryPress21");
+    v[1] = last_p1("FBVDeliveryPress22");
+    v[2] = last_of("HIL_Pressures2", "RelayControlPress");
+}
+
+/* The stuck valve seats and the sensor offset / gain by HIL_FaultCmd (ids
+ * 10-13, the effects the scenario's lines switch): the relay's supply seat
+ * held closed keeps the rear chambers empty while the front circuit brakes,
+ * and they fill once it is off; an offset on p21 and a gain on the relay
+ * control reading move only those signals (against the same run without
+ * them); the front FBV seat held open fills the front chambers again while
+ * the pedal is released (the rear ones empty).  Every instance kept for commands is idle until its
+ * command (the model skips it) and idle again when it is off. */
+static void test_fault_command_valves_sensors(void **state)
+{
+    (void)state;
+    double ref[3], got[3];
+    valves_run(false, ref);
+    rt_node_free(&node);
+    valves_run(true, got);
+    print_message("offset p21: %.3f -> %.3f kPa; gain control: %.3f -> %.3f kPa; p22 %.3f -> %.3f\n", ref[0], got[0],
+                  ref[2], got[2], ref[1], got[1]);
+    assert_true(fabs(got[0] - ref[0] - 20.0) <= 0.025 + 1e-9); /* a bit of 25 Pa */
+    assert_true(fabs(got[2] - 1.5 * ref[2]) <= 0.05);
+    assert_true(got[1] == ref[1]);
+    /* a gain outside the effect's range 0.5 .. 2: refused */
+    command(1600, RT_CMD_GAIN, AB_CH_CONTROL, 1, 3.0, 0, 5);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
+    command(1610, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 6);
+    /* the pedal released at 2 s; the front FBV seat held open: the front chambers fill again */
+    run_to(2500);
+    double front_rel = last_p1("ChamberPressFront");
+    command(2500, RT_CMD_STUCK_OPEN, RT_VALVE_FBV_FRONT, 1, 0, 0, 7);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << (RT_CMD_STUCK_OPEN - 1));
+    run_to(3000);
+    double front_open = last_p1("ChamberPressFront"), rear_open = last_p1("ChamberPressRear");
+    print_message("fbv front stuck open, pedal released: front %.1f -> %.1f kPa, rear %.1f kPa\n", front_rel,
+                  front_open, rear_open);
+    assert_true(front_open > front_rel + 50.0 && rear_open < 50.0); /* released, yet the front rises */
+    assert_int_equal((int)node.stats.cmd_accepted, 6);
+    int idle1 = 0;
+    for (int i = 0; i < node.model.nfx; i++)
+        idle1 += node.model.fx[i].idle;
+    assert_int_equal(idle1, node.model.nfx - 1); /* only the seat held open runs */
     rt_node_free(&node);
 }
 
@@ -764,7 +869,7 @@ static void test_fault_status_claims(void **state)
     run_to(20);
     /* 20 ms of frames: AliveCounter +1, checksum; refusals saturate at 15 */
     for (unsigned c = 0; c < 20; c++)
-        command(20 + 10 * c, 13, 0, 1, 0, 0, c);
+        command(20 + 10 * c, RT_CMD_IDS, 0, 1, 0, 0, c);
     run_to(1200);
     int n = 0, last = -1;
     for (size_t i = 0; i < sc.nsent; i++) {
@@ -799,6 +904,7 @@ int main(void)
         cmocka_unit_test(test_status_claims),
         cmocka_unit_test(test_late_and_watchdog),
         cmocka_unit_test(test_fault_command),
+        cmocka_unit_test(test_fault_command_valves_sensors),
         cmocka_unit_test(test_fault_status_claims),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

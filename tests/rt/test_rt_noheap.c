@@ -78,7 +78,8 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
         {RT_CMD_LOSS, 0, 1, 0, 0},  {RT_CMD_LEAK, 1, 1, 1.0, 0.05}, {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0},
         {RT_CMD_STUCK, 2, 1, 0, 0}, {RT_CMD_NOISE, 3, 1, 5.0, 0},   {RT_CMD_DRIFT, 4, 1, 10.0, 0.02},
         {RT_CMD_ERROR, 6, 1, 0, 0}, {RT_CMD_NA, 1, 1, 0, 0},        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02},
-        {12, 0, 1, 0, 0},           {RT_CMD_LEAK, 0, 1, 99.0, 0},   {RT_CMD_LOSS, 0, 0, 0, 0},
+        {RT_CMD_STUCK_CLOSED, 2, 1, 0, 0}, {RT_CMD_STUCK_OPEN, 0, 1, 0, 0}, {RT_CMD_OFFSET, 3, 1, 20.0, 0.02},
+        {RT_CMD_GAIN, 4, 1, 1.2, 0}, {15, 0, 1, 0, 0}, {RT_CMD_LEAK, 0, 1, 99.0, 0},   {RT_CMD_LOSS, 0, 0, 0, 0},
         {RT_CMD_STUCK, 2, 0, 0, 0}, {RT_CMD_CLEAR_ALL, 0, 0, 0, 0},
     };
     const unsigned n_cmd = sizeof cmd / sizeof cmd[0];
@@ -131,7 +132,7 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
                   (unsigned long long)st->record_written);
     assert_int_equal(alloc_count(), 0);
     assert_int_equal(st->rx_accepted, (ecu ? 3 * n_pedal : n_pedal) + (cmds ? n_cmd : 0));
-    if (cmds) { /* 12 switched (the compressor too: the run has one), 2 refused, 1 rejected */
+    if (cmds) { /* 16 switched (the compressor too: the run has one), 2 refused, 1 rejected */
         assert_int_equal(st->cmd_accepted, n_cmd - 2);
         assert_int_equal(st->cmd_refused, 2);
         assert_int_equal(st->cmd_rejected, 1);

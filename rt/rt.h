@@ -439,9 +439,11 @@ extern const char rt_default_map_text[];
  * size (area 0, offset 0, gain 1) and switched with ab_model_effect_set, so
  * the air account still closes; stuck / error / na / drop act on the frame
  * in the rt layer before sending (not effects: they are not a reading of
- * the model but of the bus).  At most RT_SCN_MAX_EVENTS events and
- * RT_SCN_MAX_FAULTS distinct faults; together with the vehicle's effects at
- * most AB_MAX_EFFECTS instances.  Status_FaultsActive says how many faults
+ * the model but of the bus).  An instance at its neutral size is idle
+ * (ab_model_effect_idle: the model skips its hooks).  At most
+ * RT_SCN_MAX_EVENTS events and RT_SCN_MAX_FAULTS distinct faults; together
+ * with the vehicle's effects and the fault command's at most AB_MAX_EFFECTS
+ * instances.  Status_FaultsActive says how many faults
  * are on, Status_FaultSwitched that one switched since the previous status
  * frame (so the record and replay's output show when); stats.fault_switches
  * counts the switches.  Not switchable at run time (their parameters are

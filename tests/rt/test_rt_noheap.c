@@ -202,8 +202,8 @@ static void test_faults_allocate_nothing(void **state)
     run_loop(&scn, false, false);
 }
 
-/* The stuck valve seats and the compressor failure (effects of their own:
- * a second run, AB_MAX_EFFECTS instances do not hold them beside the above). */
+/* The stuck valve seats and the compressor failure (effects of their own,
+ * in a run of their own). */
 static void test_physical_faults_allocate_nothing(void **state)
 {
     (void)state;

@@ -313,7 +313,8 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
         double cmd[2] = {cmd0, cmd0};
         for (int i = 0; i < m->nfx; i++) {
             const ab_effect_inst *e = &m->fx[i];
-            if (e->idle) continue; /* ab_model_effect_idle */
+            if (e->idle)
+                continue; /* ab_model_effect_idle */
             for (int k = 0; k < 2; k++) {
                 ab_circuit cc = k == 0 ? AB_CIRCUIT_FRONT : AB_CIRCUIT_REAR;
                 if (e->def->command && (e->circuit & cc))
@@ -381,7 +382,8 @@ static void evaluate(const ab_model *m, double t, const double *y, double *dydt_
     }
     for (int i = 0; i < m->nfx; i++) {
         const ab_effect_inst *e = &m->fx[i];
-        if (!e->def->node || e->idle) continue;
+        if (!e->def->node || e->idle)
+            continue;
         for (int n = 0; n < AB_NODE_COUNT; n++) {
             if (!ab_effect_on_node(e, n)) continue;
             ab_node_ctx *c = &ev->c[n];
@@ -409,7 +411,8 @@ static void true_channels(const ab_model *m, const eval *ev, const double *y, do
  * readings out; dydt != NULL inside the right-hand side. */
 static void measure_one(const ab_model *m, const ab_effect_inst *e, double t, const double *y, double *dydt, double *ch)
 {
-    if (!e->def->measure || e->idle) return;
+    if (!e->def->measure || e->idle)
+        return;
     for (int c = 0; c < AB_CH_COUNT; c++)
         if (ab_effect_on_channel(e, c)) e->def->measure(e, m, c, t, &y[e->y0], dydt ? &dydt[e->y0] : NULL, &ch[c]);
 }
@@ -479,7 +482,8 @@ void ab_model_rhs(const ab_model *m, double t, const double *y, double *dydt)
     for (int n = 0; n < AB_NODE_COUNT; n++) vent += ev.w_ex[n] + ev.c[n].w_vent_kg_s * m->pc[n].count;
     for (int i = 0; i < m->nfx; i++) {      /* effects drawing on the tanks (both modes) */
         const ab_effect_inst *e = &m->fx[i];
-        if (!e->def->tank || e->idle) continue;
+        if (!e->def->tank || e->idle)
+            continue;
         for (int k = 0; k < 2; k++) {
             ab_circuit cc = k == 0 ? AB_CIRCUIT_FRONT : AB_CIRCUIT_REAR;
             if (!(e->circuit & cc)) continue;
@@ -1006,7 +1010,8 @@ int ab_model_step(ab_model *m, const ab_input *in, double dt_s)
             const ab_effect_inst *e = &m->fx[i];
             sc.mem = &m->fx_mem[e->mem0];
             sc.channel = e->def->measure ? ch : NULL;      /* computed when such a step hook exists */
-            if (e->def->step && !e->idle) e->def->step(e, m, &sc);
+            if (e->def->step && !e->idle)
+                e->def->step(e, m, &sc);
             if (m->fx_step_ch) measure_one(m, e, m->t_s, m->y, NULL, ch);
         }
     }

@@ -152,9 +152,11 @@ int ab_model_effect_set(ab_model *m, int inst, int param, double value_si)
 
 int ab_model_effect_idle(ab_model *m, int inst, int idle)
 {
-    if (!m || inst < 0 || inst >= m->nfx) return -1;
+    if (!m || inst < 0 || inst >= m->nfx)
+        return -1;
     const ab_effect_def *d = m->fx[inst].def;
-    if (idle && (d->n_states > 0 || d->n_mem > 0 || d->step || d->mass)) return -1; /* it has a history to keep */
+    if (idle && (d->n_states > 0 || d->n_mem > 0 || d->step || d->mass))
+        return -1; /* it has a history to keep */
     m->fx[inst].idle = idle ? 1 : 0;
     m->g_valid = 0;
     return 0;

@@ -121,7 +121,8 @@ static int handler(void *user, const char *section, const char *name, const char
     if (strcmp(section, "fbv_curve") == 0) return curve_key(c, name, value);
     if (strcmp(section, "effects") == 0) {
         if (strcmp(name, "effect") != 0) return fail(c, "unknown key effects.%s (valid: effect = NAME:param=value,...)%s", name, "", NULL);
-        if (c->p->n_effects >= AB_MAX_EFFECTS) return fail(c, "more than %s effects%s", "32", "", NULL); /* AB_MAX_EFFECTS */
+        if (c->p->n_effects >= AB_MAX_EFFECTS)
+            return fail(c, "more than %s effects%s", "32", "", NULL); /* AB_MAX_EFFECTS */
         char e2[300];
         if (ab_effect_parse(value, &c->p->effects[c->p->n_effects], e2, sizeof e2)) return fail(c, "effects.effect%s%s", "", "", e2);
         c->p->n_effects++;

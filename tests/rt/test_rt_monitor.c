@@ -772,8 +772,7 @@ static void valves_run(bool sensors, double *v)
     if (sensors) {
         command(1500, RT_CMD_OFFSET, AB_CH_21, 1, 20.0, 0, 3);
         command(1510, RT_CMD_GAIN, AB_CH_CONTROL, 1, 1.5, 0, 4);
-        assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"),
-                         (1 << (RT_CMD_OFFSET - 1)) | (1 << (RT_CMD_GAIN - 1)));
+        assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), (1 << (RT_CMD_OFFSET - 1)) | (1 << (RT_CMD_GAIN - 1)));
     }
     run_to(1600);
     v[0] = last_p1("FBVDeliveryPress21");

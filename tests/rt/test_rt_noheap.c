@@ -75,12 +75,24 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
         int id, target, enable;
         double value, ramp_s;
     } cmd[] = {
-        {RT_CMD_LOSS, 0, 1, 0, 0},  {RT_CMD_LEAK, 1, 1, 1.0, 0.05}, {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0},
-        {RT_CMD_STUCK, 2, 1, 0, 0}, {RT_CMD_NOISE, 3, 1, 5.0, 0},   {RT_CMD_DRIFT, 4, 1, 10.0, 0.02},
-        {RT_CMD_ERROR, 6, 1, 0, 0}, {RT_CMD_NA, 1, 1, 0, 0},        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02},
-        {RT_CMD_STUCK_CLOSED, 2, 1, 0, 0}, {RT_CMD_STUCK_OPEN, 0, 1, 0, 0}, {RT_CMD_OFFSET, 3, 1, 20.0, 0.02},
-        {RT_CMD_GAIN, 4, 1, 1.2, 0}, {15, 0, 1, 0, 0}, {RT_CMD_LEAK, 0, 1, 99.0, 0},   {RT_CMD_LOSS, 0, 0, 0, 0},
-        {RT_CMD_STUCK, 2, 0, 0, 0}, {RT_CMD_CLEAR_ALL, 0, 0, 0, 0},
+        {RT_CMD_LOSS, 0, 1, 0, 0},
+        {RT_CMD_LEAK, 1, 1, 1.0, 0.05},
+        {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0},
+        {RT_CMD_STUCK, 2, 1, 0, 0},
+        {RT_CMD_NOISE, 3, 1, 5.0, 0},
+        {RT_CMD_DRIFT, 4, 1, 10.0, 0.02},
+        {RT_CMD_ERROR, 6, 1, 0, 0},
+        {RT_CMD_NA, 1, 1, 0, 0},
+        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02},
+        {RT_CMD_STUCK_CLOSED, 2, 1, 0, 0},
+        {RT_CMD_STUCK_OPEN, 0, 1, 0, 0},
+        {RT_CMD_OFFSET, 3, 1, 20.0, 0.02},
+        {RT_CMD_GAIN, 4, 1, 1.2, 0},
+        {15, 0, 1, 0, 0},
+        {RT_CMD_LEAK, 0, 1, 99.0, 0},
+        {RT_CMD_LOSS, 0, 0, 0, 0},
+        {RT_CMD_STUCK, 2, 0, 0, 0},
+        {RT_CMD_CLEAR_ALL, 0, 0, 0, 0},
     };
     const unsigned n_cmd = sizeof cmd / sizeof cmd[0];
     for (unsigned i = 0; i < n_pedal; i++) {   /* ~10 ms per round: at least 400 cycles */

@@ -44,7 +44,11 @@ import tempfile
 
 def shipped_effects(binary):
     out = subprocess.run([binary, "effects"], capture_output=True, text=True, check=True).stdout
-    return set(re.findall(r"^([a-z_0-9]+) \u2014 ", out, re.M))
+    # "name [kind] — summary" (the kind tag since the measured-output hook)
+    names = set(re.findall(r"^([a-z_0-9]+) (?:\[[^]\n]*\] )?\u2014 ", out, re.M))
+    if not names:
+        raise SystemExit("airbrake effects: no effect listed in the form 'name [kind] \u2014 summary'")
+    return names
 
 
 def diagnose(binary, case, d):
@@ -124,6 +128,10 @@ def check(case, res, names):
                        if matches(alt, a, h, case["daq"]["channels"])]
                 if amb:
                     ambiguous_named.append("%s (ambiguous with %s)" % (amb[0][1], amb[0][0]["effect"]))
+                    continue
+                if h.get("optional"):   # a common delay without a pedal column: the trigger,
+                    if "later trigger" not in (res.get("note") or ""):   # which the tool must say
+                        why.append("a common delay not named and no note that it is the trigger")
                     continue
                 why.append("%s not named" % "/".join(alts))
                 continue

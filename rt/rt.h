@@ -477,15 +477,16 @@ extern const char rt_default_map_text[];
  *                   2 relay
  *  12 offset        channel                    kPa (effect sensor_offset: +-120 kPa)
  *  13 gain          channel                    factor (effect sensor_gain: 0.5 .. 2)
+ *  14 leak_control  0                          mm2 (effect leak_control: the relay control line)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
- * ramps ids 2, 3, 4, 8, 9, 12, 13 from their present value (neutral when
- * off) to the value.  These are the faults of the scenario grammar with the same
+ * ramps ids 2, 3, 4, 8, 9, 12, 13, 14 from their present value (neutral
+ * when off) to the value.  These are the faults of the scenario grammar with the same
  * semantics: a command and a scenario line on the same fault switch the same
  * entry.  The physical ones need effect instances, made at init at neutral
  * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS = 32
  * in all, in the order of the table: loss front, loss rear, leak front, leak
  * rear, leak_tank front, leak_tank rear, compressor, the six seats, offset
- * and gain per channel: 27 with a compressor); a command on a fault without
+ * and gain per channel, leak_control: 28 with a compressor); a command on a fault without
  * one is refused.  An instance at its neutral size is idle
  * (ab_model_effect_idle): the model skips its hooks, so the instances kept
  * for commands cost no cycle time until one switches on.  Results: accepted, refused (unknown id, target
@@ -515,11 +516,12 @@ enum {
     RT_CMD_STUCK_OPEN,
     RT_CMD_OFFSET,
     RT_CMD_GAIN,
+    RT_CMD_LEAK_CONTROL,
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
 #define RT_CMD_OTHER_BIT 15               /* FaultStatus_ActiveMask: a scenario fault of no command id */
-#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7) /* the faults a command can switch (the table above) */
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1) /* the faults a command can switch (the table above) */
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */

@@ -1221,6 +1221,7 @@ static const struct {
     [RT_CMD_STUCK_OPEN] = {RT_FK_STUCK_OPEN, 3},
     [RT_CMD_OFFSET] = {RT_FK_OFFSET, AB_CH_COUNT},
     [RT_CMD_GAIN] = {RT_FK_GAIN, AB_CH_COUNT},
+    [RT_CMD_LEAK_CONTROL] = {RT_FK_LEAK_CONTROL, 1},
 };
 
 int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT])
@@ -1234,7 +1235,7 @@ int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS]
             continue;
         for (int w = 0; w < cmd_kind[id].targets; w++) {
             rt_fault_kind kind = cmd_kind[id].kind;
-            int where = kind == RT_FK_COMPRESSOR ? -1 : w;
+            int where = kind == RT_FK_COMPRESSOR || kind == RT_FK_LEAK_CONTROL ? -1 : w;
             int i = 0;
             while (i < s->n_faults && (s->fault[i].kind != kind || s->fault[i].where != where || s->fault[i].on_signal))
                 i++;
@@ -1314,9 +1315,9 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
             return;
         }
         /* the value in SI (rt.h's table), checked as the scenario's are at init */
-        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK                       ? value * 1e-6
-                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET ? value * 1e3
-                                                                                      : value;
+        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK || id == RT_CMD_LEAK_CONTROL ? value * 1e-6
+                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET        ? value * 1e3
+                                                                                             : value;
         if (enable && has_value(f->kind)) {
             bool ok = true;
             if (f->inst[0] >= 0) {

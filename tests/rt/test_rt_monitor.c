@@ -804,17 +804,27 @@ static void test_fault_command_valves_sensors(void **state)
     command(1600, RT_CMD_GAIN, AB_CH_CONTROL, 1, 3.0, 0, 5);
     assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
     command(1610, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 6);
+    /* the relay control line leaks 0.5 mm2 (id 14): its pressure falls below the port 21 that feeds it */
+    run_to(1700);
+    double ctrl_a = last_of("HIL_Pressures2", "RelayControlPress"), p21_a = last_p1("FBVDeliveryPress21");
+    command(1700, RT_CMD_LEAK_CONTROL, 0, 1, 0.5, 0, 7);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << (RT_CMD_LEAK_CONTROL - 1));
+    run_to(1900);
+    double ctrl_b = last_of("HIL_Pressures2", "RelayControlPress"), p21_b = last_p1("FBVDeliveryPress21");
+    print_message("control line leak: control %.2f -> %.2f kPa, p21 %.2f -> %.2f kPa\n", ctrl_a, ctrl_b, p21_a, p21_b);
+    assert_true(ctrl_b < ctrl_a - 1.0 && ctrl_b < p21_b - 1.0);
+    command(1900, RT_CMD_LEAK_CONTROL, 0, 0, 0, 0, 8);
     /* the pedal released at 2 s; the front FBV seat held open: the front chambers fill again */
     run_to(2500);
     double front_rel = last_p1("ChamberPressFront");
-    command(2500, RT_CMD_STUCK_OPEN, RT_VALVE_FBV_FRONT, 1, 0, 0, 7);
+    command(2500, RT_CMD_STUCK_OPEN, RT_VALVE_FBV_FRONT, 1, 0, 0, 9);
     assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << (RT_CMD_STUCK_OPEN - 1));
     run_to(3000);
     double front_open = last_p1("ChamberPressFront"), rear_open = last_p1("ChamberPressRear");
     print_message("fbv front stuck open, pedal released: front %.1f -> %.1f kPa, rear %.1f kPa\n", front_rel,
                   front_open, rear_open);
     assert_true(front_open > front_rel + 50.0 && rear_open < 50.0); /* released, yet the front rises */
-    assert_int_equal((int)node.stats.cmd_accepted, 6);
+    assert_int_equal((int)node.stats.cmd_accepted, 8);
     int idle1 = 0;
     for (int i = 0; i < node.model.nfx; i++)
         idle1 += node.model.fx[i].idle;

@@ -88,6 +88,7 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
         {RT_CMD_STUCK_OPEN, 0, 1, 0, 0},
         {RT_CMD_OFFSET, 3, 1, 20.0, 0.02},
         {RT_CMD_GAIN, 4, 1, 1.2, 0},
+        {RT_CMD_LEAK_CONTROL, 0, 1, 0.2, 0.02},
         {15, 0, 1, 0, 0},
         {RT_CMD_LEAK, 0, 1, 99.0, 0},
         {RT_CMD_LOSS, 0, 0, 0, 0},
@@ -144,7 +145,7 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
                   (unsigned long long)st->record_written);
     assert_int_equal(alloc_count(), 0);
     assert_int_equal(st->rx_accepted, (ecu ? 3 * n_pedal : n_pedal) + (cmds ? n_cmd : 0));
-    if (cmds) { /* 16 switched (the compressor too: the run has one), 2 refused, 1 rejected */
+    if (cmds) { /* 17 switched (the compressor too: the run has one), 2 refused, 1 rejected */
         assert_int_equal(st->cmd_accepted, n_cmd - 2);
         assert_int_equal(st->cmd_refused, 2);
         assert_int_equal(st->cmd_rejected, 1);

@@ -225,11 +225,32 @@
  * ---- Latency from pedal to pressures ----------------------------------------
  *
  * A pedal frame is used by the next cycle (at most one period plus the
- * wake-up latency after its arrival); the first frame that carries the
- * result is the next output message due, so with the default DBC
- * (HIL_Pressures1 every 5 ms) the pressures follow the pedal up to 5 ms
- * later by design of the DBC, not of the loop. perf/perf_rt.c measures
- * both cases.
+ * wake-up latency after its arrival). A cyclic message carries the result
+ * when it is next due (up to its cycle time later: 5 ms for HIL_Pressures1);
+ * a send-on-change message carries it in that same cycle.
+ *
+ * ---- Send on change ------------------------------------------------------------
+ *
+ * A cyclic output message whose DBC gives it a token bucket (HilSpontBurst
+ * frames, refilled at HilSpontRate frames/s; dbc.h) and signals with a
+ * HilOnChangeDelta > 0 is also sent between its cycles: in the cycle in
+ * which one of those signals, computed from the model's output (the
+ * measured-output effects included, before the frame faults of the rt
+ * layer: those never change when frames are sent), moved by more than its
+ * delta since the last frame of the message, if the last frame is at least
+ * GenMsgDelayTime old (at least one period) and the bucket holds a whole
+ * frame, which the frame takes.  The cyclic frames keep their phase and take
+ * no token.  So a step of a controlled pressure is on the bus in the cycle
+ * that computed it (one period + wake-up after the pedal frame), and the
+ * message adds at most burst + rate frames in any second: dbc_bus_load
+ * counts exactly that.  A change that finds the bucket empty waits for a
+ * token or the next cyclic frame (stats tx_on_change_held), so between two
+ * frames a signal is off by at most its delta unless the bucket ran dry.
+ * Default DBC: HIL_Pressures1 (chambers, ports 21/22), 5 kPa, 10 frames,
+ * 4 frames/s, 1 ms: a pedal step's first 10 ms go out every cycle, then
+ * the 5 ms frames and a token every 250 ms; bus load 29.31 % at 250 kbit/s
+ * (was 28.42 %; budget 30 %).  cfg.cyclic_only ignores the attributes.
+ * The integer bucket (1e-6 frames) keeps replay byte-identical.
  */
 #ifndef AIRBRAKE_RT_RT_H
 #define AIRBRAKE_RT_RT_H
@@ -260,6 +281,7 @@
 #define RT_RX_CALLS 4             /* receive calls per cycle (bounds the work) */
 #define RT_HIST_US 20000u         /* histogram range, 1 us bins */
 #define RT_RECORD_RING 16384u     /* record ring entries (power of two) */
+#define RT_OC_MAX 8               /* signals of one message that trigger a send on change */
 
 typedef enum rt_failsafe { RT_FAILSAFE_RELEASE = 0, RT_FAILSAFE_HOLD = 1 } rt_failsafe;
 /* Catch-up policy of a late cycle (see 1. above). */
@@ -422,9 +444,11 @@ extern const char rt_default_map_text[];
  * size (area 0, offset 0, gain 1) and switched with ab_model_effect_set, so
  * the air account still closes; stuck / error / na / drop act on the frame
  * in the rt layer before sending (not effects: they are not a reading of
- * the model but of the bus).  At most RT_SCN_MAX_EVENTS events and
- * RT_SCN_MAX_FAULTS distinct faults; together with the vehicle's effects at
- * most AB_MAX_EFFECTS instances.  Status_FaultsActive says how many faults
+ * the model but of the bus).  An instance at its neutral size is idle
+ * (ab_model_effect_idle: the model skips its hooks).  At most
+ * RT_SCN_MAX_EVENTS events and RT_SCN_MAX_FAULTS distinct faults; together
+ * with the vehicle's effects and the fault command's at most AB_MAX_EFFECTS
+ * instances.  Status_FaultsActive says how many faults
  * are on, Status_FaultSwitched that one switched since the previous status
  * frame (so the record and replay's output show when); stats.fault_switches
  * counts the switches.  Not switchable at run time (their parameters are
@@ -453,15 +477,24 @@ extern const char rt_default_map_text[];
  *   5 stuck, 6 error, 7 na (sensor CHANNEL)    channel: ab_channel_names order
  *   8 noise         channel                    kPa standard deviation (>= 0; seed 1)
  *   9 drift         channel                    kPa/s
+ *  10 stuck_closed  valve 0 fbv_front (port 22  -   (effect fbv_inlet_stuck / relay_inlet_stuck,
+ *  11 stuck_open    seat), 1 fbv_rear (21),         the model's valve hook)
+ *                   2 relay
+ *  12 offset        channel                    kPa (effect sensor_offset: +-120 kPa)
+ *  13 gain          channel                    factor (effect sensor_gain: 0.5 .. 2)
+ *  14 leak_control  0                          mm2 (effect leak_control: the relay control line)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
- * ramps ids 2, 3, 4, 8, 9 from their present value (neutral when off) to the
- * value.  These are the faults of the scenario grammar with the same
+ * ramps ids 2, 3, 4, 8, 9, 12, 13, 14 from their present value (neutral
+ * when off) to the value.  These are the faults of the scenario grammar with the same
  * semantics: a command and a scenario line on the same fault switch the same
  * entry.  The physical ones need effect instances, made at init at neutral
- * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS in
- * all, in the order of the table: loss front, loss rear, leak front, leak
- * rear, leak_tank front, leak_tank rear, compressor); a command on a fault
- * without one is refused.  Results: accepted, refused (unknown id, target
+ * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS = 32
+ * in all, in the order of the table: loss front, loss rear, leak front, leak
+ * rear, leak_tank front, leak_tank rear, compressor, the six seats, offset
+ * and gain per channel, leak_control: 28 with a compressor); a command on a fault without
+ * one is refused.  An instance at its neutral size is idle
+ * (ab_model_effect_idle): the model skips its hooks, so the instances kept
+ * for commands cost no cycle time until one switches on.  Results: accepted, refused (unknown id, target
  * or value out of range, no instance), rejected (the input monitor); counted
  * in stats.cmd_accepted / cmd_refused / cmd_rejected.
  *   The acknowledgement is cfg.fault_status_msg (default "HIL_FaultStatus"):
@@ -484,11 +517,16 @@ enum {
     RT_CMD_NA,
     RT_CMD_NOISE,
     RT_CMD_DRIFT,
+    RT_CMD_STUCK_CLOSED,
+    RT_CMD_STUCK_OPEN,
+    RT_CMD_OFFSET,
+    RT_CMD_GAIN,
+    RT_CMD_LEAK_CONTROL,
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
 #define RT_CMD_OTHER_BIT 15               /* FaultStatus_ActiveMask: a scenario fault of no command id */
-#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7) /* the faults a command can switch (the table above) */
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1) /* the faults a command can switch (the table above) */
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
@@ -600,6 +638,7 @@ typedef struct rt_config {
     const ab_dyn_params *dyn; /* the vehicle layer's parameters, NULL (or !present) = no vehicle layer */
     double speed_m_s;         /* initial vehicle speed [0: standing] */
     uint32_t xbr_timeout_us;  /* XBR input timeout, 0 = three of its cycle times [0] */
+    bool cyclic_only;         /* ignore the DBC's send-on-change attributes: every message at its cycle only [false] */
 } rt_config;
 
 void rt_config_defaults(rt_config *c);
@@ -645,6 +684,8 @@ typedef struct rt_stats {
     uint64_t tx_busy;           /* refused as busy: retried next cycle */
     uint64_t tx_errors;         /* send errors */
     uint64_t tx_saturated;      /* frames with a value clamped by the codec */
+    uint64_t tx_on_change;      /* frames sent on change, between their cycles (see "Send on change") */
+    uint64_t tx_on_change_held; /* cycles in which a change waited: no token left, or within the gap */
     uint64_t tp_dlc_rejected;   /* transport: classic frames with len > 8 dropped */
     uint64_t tp_fd_rejected;    /* transport: CAN FD frames dropped */
     uint64_t tp_bad_size;       /* transport: odd-sized datagrams */
@@ -677,6 +718,18 @@ typedef struct rt_tx_msg {
     double si_per_unit[RT_MAX_SIGNALS];
     bool is_status;
     bool is_fault_status; /* cfg.fault_status_msg */
+    /* send on change (see "Send on change"); n_oc 0: cyclic only */
+    int n_oc;
+    int16_t oc_sig[RT_OC_MAX];   /* the signals that trigger a frame */
+    double oc_delta[RT_OC_MAX];  /* their HilOnChangeDelta (the signal's unit) */
+    double oc_last[RT_OC_MAX];   /* their value in the last frame sent (before the frame faults) */
+    double oc_now[RT_OC_MAX];    /* their value this cycle (before the frame faults) */
+    bool oc_req;                 /* this cycle: one of them moved by more than its delta */
+    uint32_t gap_ticks;          /* GenMsgDelayTime in periods (>= 1) */
+    int64_t last_tx_tick;        /* tick of the last frame sent, -1 none */
+    uint64_t tokens, tokens_cap; /* token bucket, in 1e-6 frames */
+    uint64_t refill_per_tick;    /* HilSpontRate x period in us = 1e-6 frames per period */
+    int64_t bucket_tick;         /* tick the bucket was refilled to */
 } rt_tx_msg;
 
 typedef struct rt_source {

@@ -852,6 +852,8 @@ static int resolve_target(rt_node *n, rt_fault *f, char *err, size_t errlen)
     return 0;
 }
 
+static void push_effects(rt_node *n);
+
 int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
 {
     rt_scenario *s = &n->scn;
@@ -879,12 +881,18 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
             const rt_tx_msg *x = &n->tx[f->tx];
             int64_t ticks = delay_ticks(n, ev->a);
             int64_t need = ticks / x->cycle_ticks + 1;
+            if (x->n_oc > 0) /* send on change: a full bucket and its refill over the delay */
+                need += (int64_t)((x->tokens_cap + (uint64_t)ticks * x->refill_per_tick + 999999u) / 1000000u);
             if (need > RT_DELAY_FRAMES) {
+                /* the longest delay that fits: frames per tick 1/cycle + refill, after the bucket */
+                double per_tick = 1.0 / x->cycle_ticks + (x->n_oc > 0 ? (double)x->refill_per_tick * 1e-6 : 0.0);
+                double room = RT_DELAY_FRAMES - 1 - (x->n_oc > 0 ? (double)x->tokens_cap * 1e-6 + 1.0 : 0.0);
                 snprintf(err, errlen,
-                         "%s:%d: delay %s by %g s: %lld frames in flight (every %u ms); at most %d "
+                         "%s:%d: delay %s by %g s: %lld frames in flight (every %u ms%s); at most %d "
                          "(RT_DELAY_FRAMES): valid up to %g s",
                          s->file, ev->line, f->msg, ev->a, (long long)need, (unsigned)x->msg->cycle_time_ms,
-                         RT_DELAY_FRAMES, (double)(RT_DELAY_FRAMES - 1) * x->cycle_ticks * (double)n->period_ns * 1e-9);
+                         x->n_oc > 0 ? ", and on change" : "", RT_DELAY_FRAMES,
+                         floor(room / per_tick) * (double)n->period_ns * 1e-9);
                 return -1;
             }
             continue;
@@ -904,6 +912,7 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
             }
     }
     s->next = 0;
+    push_effects(n); /* every instance at its neutral size: idle until its fault switches on */
     return 0;
 }
 
@@ -943,9 +952,14 @@ static void push_effects(rt_node *n)
             }
         }
     }
-    for (int in = 0; in < AB_MAX_EFFECTS; in++)
-        if (used[in] && n->model.fx[in].p[0] != v[in])
+    for (int in = 0; in < AB_MAX_EFFECTS; in++) {
+        if (!used[in])
+            continue;
+        if (n->model.fx[in].p[0] != v[in])
             (void)ab_model_effect_set(&n->model, in, 0, v[in]); /* checked in range at init */
+        /* at its neutral size it does nothing: not evaluated (refused for an effect with states: then it runs) */
+        (void)ab_model_effect_idle(&n->model, in, v[in] == neutral(n->model.fx[in].def));
+    }
 }
 
 static void fault_off(rt_fault *f)
@@ -1203,6 +1217,11 @@ static const struct {
     [RT_CMD_NA] = {RT_FK_NA, AB_CH_COUNT},
     [RT_CMD_NOISE] = {RT_FK_NOISE, AB_CH_COUNT},
     [RT_CMD_DRIFT] = {RT_FK_DRIFT, AB_CH_COUNT},
+    [RT_CMD_STUCK_CLOSED] = {RT_FK_STUCK_CLOSED, 3}, /* RT_VALVE_* */
+    [RT_CMD_STUCK_OPEN] = {RT_FK_STUCK_OPEN, 3},
+    [RT_CMD_OFFSET] = {RT_FK_OFFSET, AB_CH_COUNT},
+    [RT_CMD_GAIN] = {RT_FK_GAIN, AB_CH_COUNT},
+    [RT_CMD_LEAK_CONTROL] = {RT_FK_LEAK_CONTROL, 1},
 };
 
 int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT])
@@ -1216,7 +1235,7 @@ int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS]
             continue;
         for (int w = 0; w < cmd_kind[id].targets; w++) {
             rt_fault_kind kind = cmd_kind[id].kind;
-            int where = kind == RT_FK_COMPRESSOR ? -1 : w;
+            int where = kind == RT_FK_COMPRESSOR || kind == RT_FK_LEAK_CONTROL ? -1 : w;
             int i = 0;
             while (i < s->n_faults && (s->fault[i].kind != kind || s->fault[i].where != where || s->fault[i].on_signal))
                 i++;
@@ -1296,9 +1315,9 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
             return;
         }
         /* the value in SI (rt.h's table), checked as the scenario's are at init */
-        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK ? value * 1e-6
-                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT  ? value * 1e3
-                                                                : value;
+        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK || id == RT_CMD_LEAK_CONTROL ? value * 1e-6
+                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET        ? value * 1e3
+                                                                                             : value;
         if (enable && has_value(f->kind)) {
             bool ok = true;
             if (f->inst[0] >= 0) {

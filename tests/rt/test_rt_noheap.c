@@ -75,11 +75,25 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
         int id, target, enable;
         double value, ramp_s;
     } cmd[] = {
-        {RT_CMD_LOSS, 0, 1, 0, 0},  {RT_CMD_LEAK, 1, 1, 1.0, 0.05}, {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0},
-        {RT_CMD_STUCK, 2, 1, 0, 0}, {RT_CMD_NOISE, 3, 1, 5.0, 0},   {RT_CMD_DRIFT, 4, 1, 10.0, 0.02},
-        {RT_CMD_ERROR, 6, 1, 0, 0}, {RT_CMD_NA, 1, 1, 0, 0},        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02},
-        {12, 0, 1, 0, 0},           {RT_CMD_LEAK, 0, 1, 99.0, 0},   {RT_CMD_LOSS, 0, 0, 0, 0},
-        {RT_CMD_STUCK, 2, 0, 0, 0}, {RT_CMD_CLEAR_ALL, 0, 0, 0, 0},
+        {RT_CMD_LOSS, 0, 1, 0, 0},
+        {RT_CMD_LEAK, 1, 1, 1.0, 0.05},
+        {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0},
+        {RT_CMD_STUCK, 2, 1, 0, 0},
+        {RT_CMD_NOISE, 3, 1, 5.0, 0},
+        {RT_CMD_DRIFT, 4, 1, 10.0, 0.02},
+        {RT_CMD_ERROR, 6, 1, 0, 0},
+        {RT_CMD_NA, 1, 1, 0, 0},
+        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02},
+        {RT_CMD_STUCK_CLOSED, 2, 1, 0, 0},
+        {RT_CMD_STUCK_OPEN, 0, 1, 0, 0},
+        {RT_CMD_OFFSET, 3, 1, 20.0, 0.02},
+        {RT_CMD_GAIN, 4, 1, 1.2, 0},
+        {RT_CMD_LEAK_CONTROL, 0, 1, 0.2, 0.02},
+        {15, 0, 1, 0, 0},
+        {RT_CMD_LEAK, 0, 1, 99.0, 0},
+        {RT_CMD_LOSS, 0, 0, 0, 0},
+        {RT_CMD_STUCK, 2, 0, 0, 0},
+        {RT_CMD_CLEAR_ALL, 0, 0, 0, 0},
     };
     const unsigned n_cmd = sizeof cmd / sizeof cmd[0];
     for (unsigned i = 0; i < n_pedal; i++) {   /* ~10 ms per round: at least 400 cycles */
@@ -131,7 +145,7 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
                   (unsigned long long)st->record_written);
     assert_int_equal(alloc_count(), 0);
     assert_int_equal(st->rx_accepted, (ecu ? 3 * n_pedal : n_pedal) + (cmds ? n_cmd : 0));
-    if (cmds) { /* 12 switched (the compressor too: the run has one), 2 refused, 1 rejected */
+    if (cmds) { /* 17 switched (the compressor too: the run has one), 2 refused, 1 rejected */
         assert_int_equal(st->cmd_accepted, n_cmd - 2);
         assert_int_equal(st->cmd_refused, 2);
         assert_int_equal(st->cmd_rejected, 1);
@@ -144,6 +158,8 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
     assert_true(got >= (ecu ? 60u : 100u));
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
+    if (!ecu) /* the pedal steps sent HIL_Pressures1 on change (rt.h, "Send on change") inside the armed window */
+        assert_true(st->tx_on_change > 0);
     if (ecu) { /* the layer ran and XBR was executed */
         print_message("vehicle layer: %.2f km/h after the run, %llu XBR checksum errors; wheel modulators' air "
                       "%.3f g in, %.3f g dumped, %.3e g drawn from the tanks\n",
@@ -204,8 +220,8 @@ static void test_faults_allocate_nothing(void **state)
     run_loop(&scn, false, false);
 }
 
-/* The stuck valve seats and the compressor failure (effects of their own:
- * a second run, AB_MAX_EFFECTS instances do not hold them beside the above). */
+/* The stuck valve seats and the compressor failure (effects of their own,
+ * in a run of their own). */
 static void test_physical_faults_allocate_nothing(void **state)
 {
     (void)state;

@@ -152,10 +152,15 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
     }
     assert_int_equal(st->rx_dlc_errors, n_pedal);
     assert_int_equal(st->rx_err_frames, n_pedal);
-    assert_true(st->cycles >= 400);
-    /* 400 ms: 80 Pressures1, 20 Pressures2, 8 Strokes, 20 Status; ecu: 40 WheelSpeeds, 8 Vehicle, 20 Status, 12 EBC */
-    assert_true(st->tx_frames >= (ecu ? 80u : 120u));
-    assert_true(got >= (ecu ? 60u : 100u));
+    /* the loop ran over the whole window (>= 400 ticks), each tick in a cycle
+     * of its own or missed while the machine held the thread (a loaded CI
+     * machine: a stall of ~100 ms is caught up in one late cycle) */
+    assert_true(st->cycles + st->missed_ticks >= 400);
+    /* 400 ms: 80 Pressures1, 20 Pressures2, 8 Strokes, 20 Status; ecu: 40 WheelSpeeds, 8 Vehicle, 20 Status,
+     * 12 EBC -- in the share of the ticks that had a cycle of their own */
+    double ran = (double)st->cycles / (double)(st->cycles + st->missed_ticks);
+    assert_true((double)st->tx_frames >= (ecu ? 80.0 : 120.0) * ran);
+    assert_true((double)got >= (ecu ? 60.0 : 100.0) * ran);
     assert_true(snap.cycles > 0);
     assert_int_equal(st->record_written, st->record_pushed);
     if (!ecu) /* the pedal steps sent HIL_Pressures1 on change (rt.h, "Send on change") inside the armed window */

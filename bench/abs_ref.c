@@ -12,7 +12,9 @@ void abs_ref_init(abs_ref *a)
      * measured.  dump_slip: above the peak of mu on snow (Burckhardt's snow curve peaks at 0.06,
      * dynamics.h) and below the dry one (0.17).  lookahead: 15 ms keeps the slip on mu 0.2 below
      * 0.3 with up to 10 ms more latency than the bus's 10 ms + 15 ms solenoid delay (0.48 without
-     * it, test_abs_plant); longer dumps earlier and stops longer (25 ms: 90.1 m against 87.6 m) */
+     * it, test_abs_plant); longer dumps earlier and stops longer (25 ms: 90.1 m against 87.6 m).
+     * hold_settle_s: the 15 ms solenoid delay (dynamics.h) and a 10 ms sample, in whole samples;
+     * hold_unstable_s: more than one sample of a still falling a_w (two at 10 ms) */
     *a = (abs_ref){.dump_slip = 0.12,
                    .apply_slip = 0.05,
                    .decel_max_m_s2 = 10.0,
@@ -23,6 +25,8 @@ void abs_ref_init(abs_ref *a)
                    .decel_margin_m_s2 = 3.0,
                    .recover_accel_m_s2 = 1.0,
                    .pulse_s = 0.02,
+                   .hold_unstable_s = 0.015,
+                   .hold_settle_s = 0.03,
                    .lookahead_s = 0.015};
 }
 
@@ -56,6 +60,8 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
     for (int w = 0; w < AB_N_WHEELS; w++) {
         double v = o->w[w].speed_m_s, aw = first ? 0.0 : (v - a->v_prev[w]) / dt_s;
         a->v_prev[w] = v;
+        double aw_last = a->aw_last[w];
+        a->aw_last[w] = aw;
         if (a->v_ref < a->off_speed_m_s) {
             sol[w] = 0;
             a->phase[w] = ABS_REF_APPLY;
@@ -66,10 +72,22 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
          * decelerating fast is dumped before its slip is there */
         double ahead = slip - a->lookahead_s * (aw + fmax(a->a_ref, 0.0) * (1.0 - slip)) / a->v_ref;
         int *ph = &a->phase[w];
+        a->hold_s[w] = *ph == ABS_REF_HOLD ? a->hold_s[w] + dt_s : 0.0;
+        if (*ph != ABS_REF_HOLD)
+            a->unstable_s[w] = 0.0;
         switch (*ph) {
         case ABS_REF_APPLY:
         case ABS_REF_HOLD:
-            if (fmax(slip, ahead) > a->dump_slip)
+            /* a held wheel (after a dump) whose deceleration keeps growing beyond the unstable
+             * threshold is past the tyre's peak, whatever the pulse that brought it there added
+             * (it grows with the supply pressure, which the ECU does not see): dumped then, not
+             * when its slip has run to dump_slip.  A stable wheel's pulse deceleration fades
+             * once the pressure stops rising (the tyre force grows with the slip below the peak) */
+            a->unstable_s[w] = *ph == ABS_REF_HOLD && a->cycled[w] && a->hold_s[w] > a->hold_settle_s &&
+                                       aw < unstable && aw <= aw_last
+                                   ? a->unstable_s[w] + dt_s
+                                   : 0.0;
+            if (fmax(slip, ahead) > a->dump_slip || a->unstable_s[w] > a->hold_unstable_s)
                 *ph = ABS_REF_DUMP;
             else if (aw < unstable)
                 *ph = ABS_REF_HOLD;

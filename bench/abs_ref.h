@@ -20,7 +20,11 @@
  * per wheel, phases:
  *   APPLY    both off (the driver's pressure)  -> DUMP when max(slip, ahead) > dump_slip,
  *                                               -> HOLD when unstable
- *   HOLD     hold                              -> DUMP as APPLY; -> REAPPLY (APPLY before the
+ *   HOLD     hold                              -> DUMP as APPLY, or (a wheel that was dumped) when,
+ *                                                 held > hold_settle_s, a_w stays unstable and falls
+ *                                                 for > hold_unstable_s (past the tyre's peak,
+ *                                                 whatever pressure step brought it there);
+ *                                               -> REAPPLY (APPLY before the
  *                                                 first dump) when slip < apply_slip
  *   DUMP     hold + exhaust                    -> RECOVER when a_w > 0 (the wheel stopped
  *                                                 decelerating), or not unstable and slip < apply_slip
@@ -49,6 +53,8 @@ typedef struct abs_ref {
     double recover_accel_m_s2; /* a recovering wheel whose acceleration falls below this has caught up */
     double pulse_s;            /* re-apply pulse: apply pulse_s, hold 2 pulse_s */
     double lookahead_s;        /* the slip is judged this far ahead (the loop's latency) */
+    double hold_unstable_s;    /* a cycled wheel held, unstable and decelerating harder for longer than this is dumped */
+    double hold_settle_s;      /* ... judged once held this long (the solenoid's delay and a sample) */
     double decel_min_m_s2, decel_margin_ref_m_s2; /* bounds of the measured reference slope */
     double v_ref, a_ref, t_s, v_sync, t_sync_s;
     int started;
@@ -57,10 +63,13 @@ typedef struct abs_ref {
     double v_prev[AB_N_WHEELS];
     double aw_peak[AB_N_WHEELS]; /* largest acceleration since the dump ended */
     double phase_s[AB_N_WHEELS];
+    double unstable_s[AB_N_WHEELS]; /* held, unstable and decelerating harder since */
+    double aw_last[AB_N_WHEELS];    /* the previous sample's wheel acceleration */
+    double hold_s[AB_N_WHEELS];     /* in HOLD since */
 } abs_ref;
 
 /* 0.12, 0.05, 10 m/s^2 (~1 g) then the measured slope, 2 m/s, margin 3 m/s^2, recover 1 m/s^2,
- * pulse 20 ms, lookahead 15 ms */
+ * pulse 20 ms, lookahead 15 ms, held-unstable 15 ms after 30 ms of hold */
 void abs_ref_init(abs_ref *a);
 void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[AB_N_WHEELS]);
 /* The step between two wheel-speed samples of a node that takes them every period_s on its

@@ -638,11 +638,12 @@ typedef struct abs_tally {
  * comparison; the R13 Annex 6 tanks alone): prints both side by side (the stop, the slip
  * after 1 s above 20 km/h, the tanks at the stop) and asserts in every run no wheel lock
  * above 10 km/h and a stop under 0.85 of the locked one (`locked`), and the slip below
- * `bound` with the compressor, below 0.6 without it (a locked wheel reads 1).  The wheel
+ * 0.3 with the compressor in the runs of `keep` (bit i: run i), below 0.6 in its others
+ * and without it (a locked wheel reads 1; README says which runs and why).  The wheel
  * modulators take their air from the tanks, ~11 g/s over an ABS stop against the
  * compressor's 5 g/s, so the tanks fall either way (README). */
 static void abs_case(const char *what, bool snow, double kmh, int delay_ms, double jitter_ms, int nseq,
-                     const abs_result *locked, double bound, abs_tally *t)
+                     const abs_result *locked, unsigned keep, abs_tally *t)
 {
     int within[2] = {0, 0};
     double worst[2] = {0.0, 0.0};
@@ -669,15 +670,15 @@ static void abs_case(const char *what, bool snow, double kmh, int delay_ms, doub
                       1e-5 * r[0].p_tank_pa[1], r[1].dist_m, r[1].slip_late, r[1].slip_max, 1e-5 * r[1].p_tank_pa[0],
                       1e-5 * r[1].p_tank_pa[1]);
         assert_true(r[0].slip_late < 0.6);
-        assert_true(r[1].slip_late < bound);
+        assert_true(r[1].slip_late < ((keep >> i & 1u) ? 0.3 : 0.6));
     }
     g_snow = false;
     g_cmd_delay_ms = 0;
     g_jitter_ms = 0.0;
     g_seed = 0;
     print_message("  -> slip after 1 s above 20 km/h < 0.3 in %d of %d without the compressor (worst %.3f), %d of %d "
-                  "with it (worst %.3f, asserted < %.1f)\n",
-                  within[0], nseq, worst[0], within[1], nseq, worst[1], bound);
+                  "with it (worst %.3f; asserted < 0.3 in runs mask 0x%x, < 0.6 in the others)\n",
+                  within[0], nseq, worst[0], within[1], nseq, worst[1], keep);
     t->n += nseq;
     t->within[0] += within[0];
     t->within[1] += within[1];
@@ -695,10 +696,10 @@ static void test_abs_plant(void **state)
         print_message("mu = 0.2 (the default vehicle's dry curve rescaled), full pedal from %.0f km/h:\n", kmh);
         print_abs("without ABS (compressor on)", &r0[i]);
         assert_true(r0[i].locked != 0 && r0[i].slip_max > 0.99);
-        abs_case("ABS ECU, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], 0.3, &t);
+        abs_case("ABS ECU, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], 0x1u, &t);
     }
     print_message("from 60 km/h, commands 10 ms late:\n");
-    abs_case("10 ms + 10 ms cmd delay", false, 60.0, 10, 0.0, 1, &r0[0], 0.6, &t);
+    abs_case("10 ms + 10 ms cmd delay", false, 60.0, 10, 0.0, 1, &r0[0], 0x0u, &t);
     g_snow = true;
     g_compressor = true;
     abs_run(false, 60.0, 0.010, &rs0);
@@ -706,14 +707,14 @@ static void test_abs_plant(void **state)
     print_message("the bench's road (snow curve, peak 0.2) from 60 km/h:\n");
     print_abs("without ABS (compressor on)", &rs0);
     assert_true(rs0.locked != 0 && rs0.slip_max > 0.99);
-    abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, 0.6, &t);
+    abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, 0x0u, &t);
     /* the bench's timing (commands 0.5-2.5 ms after their tick; the quiet bench run's record:
      * 0.9 ms p50 / 2.2 ms p99 after the frame, which leaves ~0.4 ms after its tick), NSEQ
      * sequences.  On this road (the snow curve peaks at slip 0.06 and stays flat beyond) a
      * 20 ms re-apply pulse (~1.4 bar, half the lock pressure) takes a held wheel past the
      * peak, and it collapses until the dump acts (10 ms sample + 15 ms solenoid later) */
     enum { NSEQ = 10 };
-    abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, 0.6, &t);
+    abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, 0x303u, &t);
     print_message("the slip after 1 s above 20 km/h < 0.3 in %d of these %d runs without the compressor, %d with it\n",
                   t.within[0], t.n, t.within[1]);
     g_compressor = true;

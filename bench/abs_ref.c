@@ -83,10 +83,10 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
              * (it grows with the supply pressure, which the ECU does not see): dumped then, not
              * when its slip has run to dump_slip.  A stable wheel's pulse deceleration fades
              * once the pressure stops rising (the tyre force grows with the slip below the peak) */
-            a->unstable_s[w] = *ph == ABS_REF_HOLD && a->cycled[w] && a->hold_s[w] > a->hold_settle_s &&
-                                       aw < unstable && aw <= aw_last
-                                   ? a->unstable_s[w] + dt_s
-                                   : 0.0;
+            a->unstable_s[w] =
+                *ph == ABS_REF_HOLD && a->cycled[w] && a->hold_s[w] > a->hold_settle_s && aw < unstable && aw <= aw_last
+                    ? a->unstable_s[w] + dt_s
+                    : 0.0;
             if (fmax(slip, ahead) > a->dump_slip || a->unstable_s[w] > a->hold_unstable_s)
                 *ph = ABS_REF_DUMP;
             else if (aw < unstable)

@@ -53,8 +53,8 @@ typedef struct abs_ref {
     double recover_accel_m_s2; /* a recovering wheel whose acceleration falls below this has caught up */
     double pulse_s;            /* re-apply pulse: apply pulse_s, hold 2 pulse_s */
     double lookahead_s;        /* the slip is judged this far ahead (the loop's latency) */
-    double hold_unstable_s;    /* a cycled wheel held, unstable and decelerating harder for longer than this is dumped */
-    double hold_settle_s;      /* ... judged once held this long (the solenoid's delay and a sample) */
+    double hold_unstable_s; /* a cycled wheel held, unstable and decelerating harder for longer than this is dumped */
+    double hold_settle_s;   /* ... judged once held this long (the solenoid's delay and a sample) */
     double decel_min_m_s2, decel_margin_ref_m_s2; /* bounds of the measured reference slope */
     double v_ref, a_ref, t_s, v_sync, t_sync_s;
     int started;

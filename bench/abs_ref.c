@@ -10,9 +10,10 @@ void abs_ref_init(abs_ref *a)
      * dry stop, read that as slip and dumped the brakes: MFDD 4.15, test_abs_dry), once a wheel
      * cycles (all wheels may be low together) the measured slope (abs_ref.h), 4 m/s^2 until it is
      * measured.  dump_slip: above the peak of mu on snow (Burckhardt's snow curve peaks at 0.06,
-     * dynamics.h) and below the dry one (0.17).  lookahead: 15 ms keeps the slip on mu 0.2 below
+     * dynamics.h) and below the dry one (0.17).  lookahead: 15 ms kept the slip on mu 0.2 below
      * 0.3 with up to 10 ms more latency than the bus's 10 ms + 15 ms solenoid delay (0.48 without
-     * it, test_abs_plant); longer dumps earlier and stops longer (25 ms: 90.1 m against 87.6 m).
+     * it, test_abs_plant) while the modulators' air came from nowhere; from the tanks that run
+     * reaches 0.48 with it (README); longer dumps earlier and stops longer (25 ms: 90.1 m against 87.6 m).
      * hold_settle_s: the 15 ms solenoid delay (dynamics.h) and a 10 ms sample, in whole samples;
      * hold_unstable_s: more than one sample of a still falling a_w (two at 10 ms) */
     *a = (abs_ref){.dump_slip = 0.12,

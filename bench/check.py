@@ -867,6 +867,51 @@ def check_faultcmd(run, tools, out, plot):
     fig("faultcmd.rear_kpa", [round(r0, 1), round(r1, 1)])
 
 
+def check_faultfile(run, tools, out, plot):
+    """scenarios/faultfile.sh: loss of the front circuit at 2.5 s and a stuck port-21 sensor at
+    4.0 s of model time, from the node's --scenario file."""
+    if not common(run, 0):
+        return
+    # model time 0: the node's first HIL_Pressures1 (sent every 5 ms from its first cycle)
+    t0 = next((t for t, m, v in run.rows if m == "HIL_Pressures1"), None)
+    rows = [(t, v) for t, m, v in run.rows if m == "HIL_FaultStatus"]
+    def first_with(bit):
+        return next((t for t, v in rows if int(v["FaultStatus_ActiveMask"]) >> bit & 1), None)
+    t_loss, t_stuck = first_with(0), first_with(4)
+    ok(t_loss is not None and t0 is not None and 2.4 <= t_loss - t0 <= 2.8,
+       "faultfile: HIL_FaultStatus shows the loss (bit 0) %.3f s after the node started (scenario: 2.5 s)"
+       % ((t_loss - t0) if t_loss and t0 is not None else -1))
+    ok(t_stuck is not None and t0 is not None and 3.9 <= t_stuck - t0 <= 4.3,
+       "faultfile: HIL_FaultStatus shows the stuck sensor (bit 4) %.3f s after the node started (scenario: 4.0 s)"
+       % ((t_stuck - t0) if t_stuck and t0 is not None else -1))
+    if t_loss is None or t_stuck is None:
+        return
+    st1 = [v["Status_FaultsActive"] for t, v in status_rows(run, t_loss + 0.05, t_stuck - 0.05)]
+    st2 = [v["Status_FaultsActive"] for t, v in status_rows(run, t_stuck + 0.05)]
+    ok(st1 and all(v == 1 for v in st1) and st2 and all(v == 2 for v in st2),
+       "faultfile: HIL_Status counts 1 fault after the loss (%d frames), 2 after the stuck sensor (%d frames)"
+       % (len(st1), len(st2)))
+    front = run.series("HIL_Pressures1", "ChamberPressFront")
+    rear = run.series("HIL_Pressures1", "ChamberPressRear")
+    p21 = run.series("HIL_Pressures1", "FBVDeliveryPress21")
+    f0, r0 = mean_between(front, t_loss - 0.3, t_loss), mean_between(rear, t_loss - 0.3, t_loss)
+    f1, r1 = mean_between(front, t_stuck - 0.3, t_stuck), mean_between(rear, t_stuck - 0.3, t_stuck)
+    ok(f0 > 400 and f1 < 0.15 * f0, "faultfile: the front circuit lost: %.1f kPa before, %.1f 1.2-1.5 s later" % (f0, f1))
+    ok(r0 > 400 and abs(r1 - r0) < 0.05 * r0, "faultfile: the rear circuit keeps braking: %.1f kPa before, %.1f "
+       "1.2-1.5 s later" % (r0, r1))
+    held = [v for t, v in p21 if t > t_stuck + 0.02]
+    r_end = [v for t, v in rear if t > rear[-1][0] - 0.3] if rear else []   # the record's last 0.3 s
+    ok(held and max(held) - min(held) < 1e-6 and held[0] > 400,
+       "faultfile: FBVDeliveryPress21 holds %.3f kPa from the stuck fault to the end (%d frames, spread %.3f kPa)"
+       % (held[0] if held else -1, len(held), (max(held) - min(held)) if held else -1))
+    ok(r_end and max(r_end) < 50, "faultfile: the rear chambers emptied after the release (%.1f kPa at the end) while "
+       "port 21 reads %.1f kPa" % (max(r_end) if r_end else -1, held[-1] if held else -1))
+    fig("faultfile.loss_s", round(t_loss - t0, 3) if t0 is not None else None)
+    fig("faultfile.stuck_s", round(t_stuck - t0, 3) if t0 is not None else None)
+    fig("faultfile.front_kpa", [round(f0, 1), round(f1, 1)])
+    fig("faultfile.rear_kpa", [round(r0, 1), round(r1, 1)])
+
+
 def check_stall(run, tools, out, plot):
     if not common(run, 0, tmo_s=1.0):
         return

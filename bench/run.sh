@@ -38,7 +38,7 @@ while [ $# -gt 0 ]; do
 done
 out=$(realpath -m "$out")
 build=$(realpath -m "$build")
-all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr faultcmd)
+all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr faultcmd faultfile)
 main=0
 [ ${#scen[@]} -eq 0 ] && scen=(all)
 if [ "${scen[*]}" = all ]; then scen=("${all[@]}"); fi

@@ -190,14 +190,24 @@ static int simulate(diag_problem *P, const ab_params *par, const ab_effect_inst 
     return 0;
 }
 
-static double trace_at(const diag_problem *P, int k, double tau)
+/* The model trace of channel k at tau after t0 (linear between steps; held
+ * before the first and after the last), and its slope there (0 where held). */
+static double trace_slope_at(const diag_problem *P, int k, double tau, double *slope)
 {
+    *slope = 0;
     if (tau <= 0) return P->tr[k][0];
     double u = tau / P->dt_s;
     size_t i = (size_t)u;
     if (i + 1 >= P->ntr) return P->tr[k][P->ntr - 1];
-    double f = u - (double)i;
-    return P->tr[k][i] + f * (P->tr[k][i + 1] - P->tr[k][i]);
+    double d = P->tr[k][i + 1] - P->tr[k][i];
+    *slope = d / P->dt_s;
+    return P->tr[k][i] + (u - (double)i) * d;
+}
+
+static double trace_at(const diag_problem *P, int k, double tau)
+{
+    double slope;
+    return trace_slope_at(P, k, tau, &slope);
 }
 
 /* Squared error for a start time t0 on every stride-th sample, with its
@@ -210,21 +220,7 @@ static double rss_d_at(const diag_problem *P, double t0, size_t stride, double *
         const meas_channel *c = &P->m->ch[k];
         if (!c->present) continue;
         for (size_t i = 0; i < c->n; i += stride) {
-            double tau = c->t_s[i] - t0, yh, sl = 0;
-            if (tau <= 0) {
-                yh = P->tr[k][0];
-            } else {
-                double u = tau / P->dt_s;
-                size_t j = (size_t)u;
-                if (j + 1 >= P->ntr) {
-                    yh = P->tr[k][P->ntr - 1];
-                } else {
-                    double d = P->tr[k][j + 1] - P->tr[k][j];
-                    yh = P->tr[k][j] + (u - (double)j) * d;
-                    sl = d / P->dt_s;
-                }
-            }
-            double e = c->p_pa[i] - yh;
+            double sl, e = c->p_pa[i] - trace_slope_at(P, k, c->t_s[i] - t0, &sl);
             s += e * e;
             sg += 2 * e * sl;
             sh += 2 * sl * sl;
@@ -1465,7 +1461,7 @@ static int invert(double *a, int n)
 
 /* J = d residual / d u by central differences of 0.5 % of the search range
  * (one-sided at a bound), one column per task (two workers when a second
- * work space is given); e0 the residual at S. */
+ * work space is given); e0 the residual at S, S->res its result. */
 typedef struct jac_scratch {
     double *ep, *em;
     double *yh[MEAS_NCH];
@@ -1504,10 +1500,9 @@ static void jac_task(diag_problem *W, int j, void *ctx, int main_thread)
         c->J[(size_t)j * c->N + i] = (x->ep[i] - x->em[i]) / (up - um);
 }
 
-static int jacobian(diag_problem *P, diag_problem *Q, const diag_set *S, double *J, double *e0, diag_result *r0,
-                    jac_scratch *w)
+static int jacobian(diag_problem *P, diag_problem *Q, diag_set *S, double *J, double *e0, jac_scratch *w)
 {
-    if (residual(P, S, w[0].yh, e0, r0))
+    if (residual(P, S, w[0].yh, e0, &S->res)) /* S's residual at P's step */
         return -1;
     w[0].bad = w[1].bad = 0;
     jac_ctx c = {.S = S, .J = J, .N = P->n_total, .w = {&w[0], &w[1]}};
@@ -1641,10 +1636,10 @@ void diag_estimate(diag_problem *P, diag_problem *Q, diag_set *S, diag_est *est,
     double A[DIAG_MAX_TG * DIAG_MAX_TG];
     int have_a = 0;
     for (int it = 0; it < 2 && !fail; it++) {
-        if (jacobian(P, Q, S, J, e0, &S->res, w)) {
+        if (jacobian(P, Q, S, J, e0, w)) {
             fail = 1;
             break;
-        } /* S->res: at P's step */
+        }
         S->bic = bic_of(&S->res, S->nt);
         normal_matrix(J, p, N, A);
         have_a = 1;

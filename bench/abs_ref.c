@@ -12,10 +12,16 @@ void abs_ref_init(abs_ref *a)
      * measured.  dump_slip: above the peak of mu on snow (Burckhardt's snow curve peaks at 0.06,
      * dynamics.h) and below the dry one (0.17).  lookahead: 15 ms kept the slip on mu 0.2 below
      * 0.3 with up to 10 ms more latency than the bus's 10 ms + 15 ms solenoid delay (0.48 without
-     * it, test_abs_plant) while the modulators' air came from nowhere; from the tanks that run
-     * reaches 0.48 with it (README); longer dumps earlier and stops longer (25 ms: 90.1 m against 87.6 m).
+     * it, test_abs_plant) while the modulators' air came from nowhere; from the tanks 0.48 with
+     * 20 ms sample-timed pulses, 0.26 with the pulses below (README); longer dumps earlier and
+     * stops longer (25 ms: 90.1 m against 87.6 m).
      * hold_settle_s: the 15 ms solenoid delay (dynamics.h) and a 10 ms sample, in whole samples;
-     * hold_unstable_s: more than one sample of a still falling a_w (two at 10 ms) */
+     * hold_unstable_s: more than one sample of a still falling a_w (two at 10 ms).
+     * pulse_s: the shortest pulse the modulator passes (abs_ref.h); refill_frac: the first pulse
+     * after a dump gives back about what the dump let out (the inlet, 40 mm2 from the delivery,
+     * against the exhaust's 60 mm2 to the air), then 16 ms steps: without it the pressure came
+     * back in 16 ms steps only, and the slip after 1 s reached 0.45 on the default road with
+     * the bench's timing (test_abs_plant, README) */
     *a = (abs_ref){.dump_slip = 0.12,
                    .apply_slip = 0.05,
                    .decel_max_m_s2 = 10.0,
@@ -25,7 +31,9 @@ void abs_ref_init(abs_ref *a)
                    .off_speed_m_s = 2.0,
                    .decel_margin_m_s2 = 3.0,
                    .recover_accel_m_s2 = 1.0,
-                   .pulse_s = 0.02,
+                   .pulse_s = 0.016,
+                   .pulse_period_s = 0.06,
+                   .refill_frac = 1.0,
                    .hold_unstable_s = 0.015,
                    .hold_settle_s = 0.03,
                    .lookahead_s = 0.015};
@@ -72,7 +80,7 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
         /* the slip one loop latency ahead (d slip / dt = -(a_w + a_ref (1 - slip)) / v_ref): a wheel
          * decelerating fast is dumped before its slip is there */
         double ahead = slip - a->lookahead_s * (aw + fmax(a->a_ref, 0.0) * (1.0 - slip)) / a->v_ref;
-        int *ph = &a->phase[w];
+        int *ph = &a->phase[w], ph0 = *ph;
         a->hold_s[w] = *ph == ABS_REF_HOLD ? a->hold_s[w] + dt_s : 0.0;
         if (*ph != ABS_REF_HOLD)
             a->unstable_s[w] = 0.0;
@@ -111,7 +119,8 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
             else if (aw < a->recover_accel_m_s2 &&
                      (a->aw_peak[w] > 2.0 * a->recover_accel_m_s2 || slip < a->apply_slip)) {
                 *ph = ABS_REF_REAPPLY; /* spun up and caught up, or back under the apply slip */
-                a->phase_s[w] = 0.0;
+                a->since_pulse_s[w] = a->pulse_period_s; /* a pulse now */
+                a->first_pulse[w] = 1;
                 if (a->aw_peak[w] > 2.0 * a->recover_accel_m_s2) { /* caught up: at the truck's speed */
                     if (a->t_sync_s > 0.0 && a->t_s - a->t_sync_s >= 0.15)
                         a->decel_ctrl_m_s2 = fmax((a->v_sync - v) / (a->t_s - a->t_sync_s), 0.0);
@@ -135,14 +144,21 @@ void abs_ref_step(abs_ref *a, const ab_dyn_output *o, double dt_s, unsigned sol[
         }
         if (*ph == ABS_REF_DUMP)
             a->cycled[w] = 1;
+        a->dump_s[w] = *ph == ABS_REF_DUMP ? (ph0 == ABS_REF_DUMP ? a->dump_s[w] + dt_s : dt_s) : a->dump_s[w];
+        a->pulse_left_s[w] = *ph == ABS_REF_REAPPLY ? fmax(a->pulse_left_s[w] - dt_s, 0.0) : 0.0;
+        a->pulse_new[w] = 0;
         if (*ph == ABS_REF_REAPPLY) {
-            /* apply pulse_s, hold 2 pulse_s, from the phase's start, judged at the middle of the
-             * sample (the command holds until the next one): a pulse of whole samples stays that
-             * long when the samples' spacing jitters.  Judged at the sample's start, 2 x 9.9 ms
-             * < 20 ms made every other pulse a third sample long (30 ms, 50 % more pressure per
-             * pulse: the vcan bench, where dt came from receive times) */
-            sol[w] = fmod(a->phase_s[w] + 0.5 * dt_s, 3.0 * a->pulse_s) < a->pulse_s ? 0 : AB_MOD_HOLD;
-            a->phase_s[w] += dt_s;
+            /* a pulse of pulse_s every pulse_period_s from the phase's start (judged at the middle of
+             * the sample: the samples' spacing jitters); its command holds until the next sample, or
+             * until pulse_left_s after it for a caller with its own clock (abs_ref_timer) */
+            if (a->pulse_left_s[w] <= 0.0 && a->since_pulse_s[w] + 0.5 * dt_s >= a->pulse_period_s) {
+                a->pulse_left_s[w] = a->first_pulse[w] ? fmax(a->pulse_s, a->refill_frac * a->dump_s[w]) : a->pulse_s;
+                a->first_pulse[w] = 0;
+                a->since_pulse_s[w] = 0.0;
+                a->pulse_new[w] = 1;
+            }
+            sol[w] = a->pulse_left_s[w] > 1e-9 ? 0 : AB_MOD_HOLD;
+            a->since_pulse_s[w] += dt_s;
         } else
             sol[w] = *ph == ABS_REF_DUMP ? AB_MOD_HOLD | AB_MOD_EXHAUST : *ph == ABS_REF_APPLY ? 0 : AB_MOD_HOLD;
     }
@@ -154,4 +170,26 @@ double abs_ref_sample_dt(double rx_dt_s, double period_s)
         return rx_dt_s;
     double n = rint(rx_dt_s / period_s);
     return (n < 1.0 ? 1.0 : n) * period_s;
+}
+
+void abs_ref_timer_sample(abs_ref_timer *t, const abs_ref *a, const unsigned sol[AB_N_WHEELS], double now_s)
+{
+    for (int w = 0; w < AB_N_WHEELS; w++) {
+        t->sol[w] = sol[w];
+        if (a->pulse_new[w])
+            t->end_s[w] = now_s + a->pulse_left_s[w];
+        else if (sol[w] != 0 || a->phase[w] != ABS_REF_REAPPLY)
+            t->end_s[w] = INFINITY;
+    }
+}
+
+double abs_ref_timer_at(const abs_ref_timer *t, double now_s, unsigned sol[AB_N_WHEELS])
+{
+    double next = INFINITY;
+    for (int w = 0; w < AB_N_WHEELS; w++) {
+        sol[w] = now_s >= t->end_s[w] ? AB_MOD_HOLD : t->sol[w];
+        if (now_s < t->end_s[w])
+            next = fmin(next, t->end_s[w]);
+    }
+    return next;
 }

@@ -1,13 +1,18 @@
 /* abs-ecu: the "ABS ECU" of the vcan bench (issue 14).  It reads the node's
  * wheel speeds from the bus (a message of the DBC with four signals ending in
  * FL, FR, RL, RR, unit km/h or m/s), runs the reference ABS controller
- * (tools/abs_ref.h, the same client as `airbrake stop --abs` and
- * test_rt_vehicle) once per wheel-speed frame, and answers each with the
- * solenoid command message (signals ending in _FL .. _RR: bit 0 hold, bit 1
- * exhaust; a ...Counter signal rolls, a ...Checksum is the sum of the other
- * bytes, as the node checks).  What it sees is the bus only: the controller's
- * time step is the kernel receive time between two wheel-speed frames, in
- * whole cycle times of the wheel-speed message (abs_ref_sample_dt).
+ * (bench/abs_ref.h, the same client as `airbrake stop --abs` and
+ * test_rt_vehicle) once per wheel-speed frame, and sends the solenoid command
+ * message (signals ending in _FL .. _RR: bit 0 hold, bit 1 exhaust; a
+ * ...Counter signal rolls, a ...Checksum is the sum of the other bytes, as
+ * the node checks) in answer to each frame, and on its own clock when a
+ * re-apply pulse ends between frames (abs_ref_timer); a frame's answer that
+ * changes nothing is left out when a pulse's end went out since the last
+ * frame (on average about one command per wheel-speed frame: the database's
+ * cycle time, which its bus-load budget counts).  What it sees is the bus
+ * only: the controller's time step is the kernel receive time between two
+ * wheel-speed frames, in whole cycle times of the wheel-speed message
+ * (abs_ref_sample_dt).
  *
  *   abs-ecu --iface vcan0 --dbc dbc/airbrake_ecu.dbc [--speeds HIL_WheelSpeeds]
  *           [--cmd HIL_AbsCmd] [--duration S]
@@ -55,6 +60,45 @@ static double now_s(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The command frame's layout and the ECU's count of what it sent */
+typedef struct cmd_tx {
+    const dbc_message *m;
+    const dbc_signal *sig[AB_N_WHEELS], *counter, *checksum;
+    unsigned cmask, cnt;
+    unsigned last[AB_N_WHEELS]; /* the commands sent last */
+    unsigned long n_out, n_busy, n_timed, n_active, n_dump;
+} cmd_tx;
+
+/* Sends sol (counter +1 per frame the kernel took: a refused one is not a gap in the
+ * count); 0, or -1 on a socket error. */
+static int send_cmd(struct can_sock *sock, cmd_tx *x, const unsigned sol[AB_N_WHEELS])
+{
+    struct can_frame c;
+    memset(&c, 0, sizeof c);
+    c.can_id = x->m->id | (x->m->extended ? CAN_EFF_FLAG : 0u);
+    c.len = (uint8_t)x->m->dlc_bytes;
+    int any = 0;
+    for (int w = 0; w < AB_N_WHEELS; w++) {
+        (void)dbc_signal_encode(x->sig[w], (double)sol[w], c.data, c.len, NULL);
+        any |= sol[w] != 0;
+        x->n_dump += (sol[w] & AB_MOD_EXHAUST) != 0;
+    }
+    x->n_active += any;
+    if (x->counter)
+        (void)dbc_signal_encode(x->counter, (double)(x->cnt & x->cmask), c.data, c.len, NULL);
+    if (x->checksum)
+        (void)dbc_signal_encode(x->checksum, (double)dbc_checksum_sum8(x->checksum, c.data, c.len), c.data, c.len,
+                                NULL);
+    memcpy(x->last, sol, sizeof x->last);
+    int s = can_sock_send(sock, &c);
+    if (s == 1) {
+        x->n_out++;
+        x->cnt++;
+    } else if (s == 0)
+        x->n_busy++;
+    return s < 0 ? -1 : 0;
 }
 
 static int usage(FILE *to, int rc)
@@ -111,7 +155,10 @@ int main(int argc, char **argv)
     }
     int rc = 2;
     const dbc_message *ws = dbc_find_message(db, ws_name), *cm = dbc_find_message(db, cmd_name);
-    const dbc_signal *wsig[AB_N_WHEELS], *csig[AB_N_WHEELS];
+    const dbc_signal *wsig[AB_N_WHEELS];
+    cmd_tx tx;
+    memset(&tx, 0, sizeof tx);
+    tx.m = cm;
     double wscale[AB_N_WHEELS];
     struct can_sock sock;
     sock.fd = -1;
@@ -123,9 +170,9 @@ int main(int argc, char **argv)
         char suf[8];
         snprintf(suf, sizeof suf, "_%s", wheel_suffix[w]);
         wsig[w] = by_suffix(ws, wheel_suffix[w]);
-        csig[w] = by_suffix(cm, suf);
+        tx.sig[w] = by_suffix(cm, suf);
         double off = 0.0;
-        if (!wsig[w] || !csig[w]) {
+        if (!wsig[w] || !tx.sig[w]) {
             fprintf(stderr, "abs-ecu: %s: message %s has no signal ending in %s\n", dbc_path,
                     !wsig[w] ? ws_name : cmd_name, !wsig[w] ? wheel_suffix[w] : suf);
             goto out;
@@ -136,8 +183,9 @@ int main(int argc, char **argv)
             goto out;
         }
     }
-    const dbc_signal *counter = by_suffix(cm, "Counter"), *checksum = by_suffix(cm, "Checksum");
-    const unsigned cmask = counter && counter->length_bits < 32 ? (1u << counter->length_bits) - 1u : 0xFFFFFFFFu;
+    tx.counter = by_suffix(cm, "Counter");
+    tx.checksum = by_suffix(cm, "Checksum");
+    tx.cmask = tx.counter && tx.counter->length_bits < 32 ? (1u << tx.counter->length_bits) - 1u : 0xFFFFFFFFu;
     struct can_filter flt = {.can_id = ws->id | (ws->extended ? CAN_EFF_FLAG : 0u),
                              .can_mask = (ws->extended ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG};
     struct can_sock_config cfg = {.ifname = iface, .filters = &flt, .n_filters = 1};
@@ -153,16 +201,32 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     abs_ref ecu;
     abs_ref_init(&ecu);
-    double t_end = duration > 0.0 ? now_s() + duration : INFINITY;
+    abs_ref_timer tim;
+    memset(&tim, 0, sizeof tim);
+    double t_end = duration > 0.0 ? now_s() + duration : INFINITY, t_next = INFINITY;
     double dt_nominal = ws->cycle_time_ms > 0 ? 1e-3 * ws->cycle_time_ms : 0.010;
     int64_t ts_prev = -1;
-    unsigned long n_in = 0, n_out = 0, n_busy = 0, n_active = 0, n_dump = 0, n_bad = 0;
-    unsigned cnt = 0;
+    unsigned long n_in = 0, n_bad = 0, timed_seen = 0;
     rc = 0;
     while (!stop_flag && now_s() < t_end) {
+        /* wait for a wheel-speed frame, or until a pulse ends (the ECU's own clock) */
+        double wait = fmin(fmax(t_next - now_s(), 0.0), 0.1);
+        struct timespec to = {.tv_sec = 0, .tv_nsec = (long)(wait * 1e9)};
         struct pollfd p = {.fd = sock.fd, .events = POLLIN};
-        int pr = poll(&p, 1, 100);
+        int pr = ppoll(&p, 1, &to, NULL);
         if (pr < 0 && errno == EINTR)
+            continue;
+        double t = now_s();
+        if (t >= t_next) { /* a re-apply pulse ends between samples */
+            unsigned sol[AB_N_WHEELS];
+            t_next = abs_ref_timer_at(&tim, t, sol);
+            tx.n_timed++;
+            if (send_cmd(&sock, &tx, sol) != 0) {
+                fprintf(stderr, "abs-ecu: %s\n", sock.err);
+                rc = 1;
+            }
+        }
+        if (pr <= 0)
             continue;
         struct can_rx_frame rx[32];
         int r = can_sock_recv_batch(&sock, rx, 32);
@@ -202,38 +266,26 @@ int main(int argc, char **argv)
             n_in++;
             unsigned sol[AB_N_WHEELS];
             abs_ref_step(&ecu, &seen, dt, sol);
-            struct can_frame c;
-            memset(&c, 0, sizeof c);
-            c.can_id = cm->id | (cm->extended ? CAN_EFF_FLAG : 0u);
-            c.len = (uint8_t)cm->dlc_bytes;
-            int any = 0;
-            for (int w = 0; w < AB_N_WHEELS; w++) {
-                (void)dbc_signal_encode(csig[w], (double)sol[w], c.data, c.len, NULL);
-                any |= sol[w] != 0;
-                n_dump += (sol[w] & AB_MOD_EXHAUST) != 0;
+            /* a pulse started here ends pulse_left_s after now, when its command goes out */
+            abs_ref_timer_sample(&tim, &ecu, sol, now_s());
+            t_next = abs_ref_timer_at(&tim, now_s(), sol);
+            /* on change, else once per sample when no pulse's end went out since the last one:
+             * at most one frame per sample on average beyond the pulses' ends */
+            if (tx.n_timed != timed_seen && memcmp(sol, tx.last, sizeof sol) == 0) {
+                timed_seen = tx.n_timed;
+                continue;
             }
-            n_active += any;
-            if (counter) /* +1 per frame the kernel took: a refused one is not a gap in the count */
-                (void)dbc_signal_encode(counter, (double)(cnt & cmask), c.data, c.len, NULL);
-            if (checksum)
-                (void)dbc_signal_encode(checksum, (double)dbc_checksum_sum8(checksum, c.data, c.len), c.data, c.len,
-                                        NULL);
-            int s = can_sock_send(&sock, &c);
-            if (s == 1) {
-                n_out++;
-                cnt++;
-            } else if (s == 0)
-                n_busy++;
-            else {
+            if (send_cmd(&sock, &tx, sol) != 0) {
                 fprintf(stderr, "abs-ecu: %s\n", sock.err);
                 rc = 1;
             }
+            timed_seen = tx.n_timed;
         }
     }
     fprintf(stderr,
             "abs-ecu: %lu wheel-speed frames in (%lu unreadable), %lu commands sent (%lu refused: queue full), %lu "
-            "with a modulator active, %lu wheel dumps\n",
-            n_in, n_bad, n_out, n_busy, n_active, n_dump);
+            "with a modulator active, %lu wheel dumps, %lu at a pulse's end on the ECU's clock\n",
+            n_in, n_bad, tx.n_out, tx.n_busy, tx.n_active, tx.n_dump, tx.n_timed);
 out:
     if (sock.fd >= 0)
         can_sock_close(&sock);

@@ -327,6 +327,47 @@ static void test_abs_low_mu(void **s)
     }
 }
 
+/* The modulator's solenoid delay (dynamics.h) on both edges: a command pulse that
+ * reverts within delay_s never reaches the valve, a longer one reaches it whole, delay_s
+ * late.  The reference ABS client's shortest re-apply pulse (bench/abs_ref.h) is the
+ * shortest one that passes at 1 ms commands: 16 ms for the default 15 ms. */
+static void test_solenoid_pulse(void **s)
+{
+    (void)s;
+    static ab_params p;
+    static ab_dyn_params dp;
+    static ab_model m;
+    static ab_dyn d;
+    load("serial", &p, &dp);
+    assert_true(fabs(dp.mod_delay_s - 0.015) < 1e-12);
+    static const int len_ms[] = {1, 5, 14, 15, 16, 17, 20, 30};
+    for (size_t i = 0; i < sizeof len_ms / sizeof len_ms[0]; i++) {
+        init(&m, &d, &p, &dp, 16.0);
+        d.modulators_on = 1;
+        ab_dyn_input in;
+        memset(&in, 0, sizeof in);
+        int open_ms = 0, first = -1;
+        for (int k = 0; k < 200; k++) {
+            /* held from 0, the inlet commanded open (hold off) from 100 ms for len_ms */
+            unsigned hold = k >= 100 && k < 100 + len_ms[i] ? 0u : AB_MOD_HOLD;
+            for (int w = 0; w < AB_N_WHEELS; w++)
+                in.solenoid[w] = hold;
+            ab_dyn_step(&d, &in, 1e-3);
+            if (k >= 50 && !(d.sol_act[0] & AB_MOD_HOLD)) {
+                open_ms++;
+                if (first < 0)
+                    first = k;
+            }
+        }
+        int want = len_ms[i] > 15 ? len_ms[i] : 0;
+        printf("  a %2d ms command pulse opens the inlet %2d ms (from %d ms after the command)\n", len_ms[i], open_ms,
+               first < 0 ? -1 : first - 100);
+        assert_int_equal(open_ms, want);
+        if (want)
+            assert_int_equal(first - 100, 15); /* it opened in the step from 115 ms */
+    }
+}
+
 /* On a dry road the wheels stay below the peak of mu without ABS (slip
  * < 0.05): an ABS must not intervene there, so with the reference client
  * the stop is as long as without it, up to the modulator node's filling
@@ -434,6 +475,7 @@ int main(void)
         cmocka_unit_test(test_energy_balance),
         cmocka_unit_test(test_orders_of_magnitude),
         cmocka_unit_test(test_r13_stops),
+        cmocka_unit_test(test_solenoid_pulse),
         cmocka_unit_test(test_abs_low_mu),
         cmocka_unit_test(test_abs_dry),
         cmocka_unit_test(test_bad_input),

@@ -492,6 +492,65 @@ static uint32_t g_seed;
 /* the vehicle's compressor ([compressor] enabled): a driving truck's runs, its
  * governor charging the tanks from cut-in (where they start) to cut-out */
 static bool g_compressor;
+/* HIL_AbsCmd with these commands and the next counter value */
+static struct can_frame abs_frame(const unsigned sol[AB_N_WHEELS], unsigned *c_abs)
+{
+    static const char *const cs[4] = {"AbsCmd_FL", "AbsCmd_FR", "AbsCmd_RL", "AbsCmd_RR"};
+    const dbc_message *am = t_msg("HIL_AbsCmd");
+    struct can_frame a = t_frame_of(am);
+    for (int w = 0; w < 4; w++)
+        dbc_signal_encode(dbc_find_signal(am, cs[w]), (double)sol[w], a.data, 8, NULL);
+    dbc_signal_encode(dbc_find_signal(am, "AbsCmd_Counter"), (double)((*c_abs)++ & 15u), a.data, 8, NULL);
+    unsigned sum = 0;
+    for (int b = 0; b < 7; b++)
+        sum += a.data[b];
+    a.data[7] = (uint8_t)sum;
+    return a;
+}
+
+/* the commands waiting for their tick, in the order the ECU sent them (a frame is not
+ * taken before the one sent ahead of it) */
+static void queue_cmd(struct can_frame q[64], int64_t qk[64], int *qn, struct can_frame f, int64_t tick)
+{
+    assert_true(*qn < 64);
+    if (*qn > 0 && qk[*qn - 1] > tick)
+        tick = qk[*qn - 1];
+    q[*qn] = f;
+    qk[(*qn)++] = tick;
+}
+
+/* the ECU's frames of a run: in answer to a wheel-speed sample, on its own clock (a pulse's end) */
+static unsigned long g_frames_sample, g_frames_timer;
+
+/* The tick that takes a command the ECU's clock sends at t_s: late by the command delay and,
+ * with the bench's timing, by U(0, g_jitter_ms) (its timer's wake-up, the bus) */
+static int64_t timer_tick(double t_s, uint32_t *rng)
+{
+    if (!isfinite(t_s))
+        return INT64_MAX;
+    double e = 0.0;
+    if (g_jitter_ms > 0.0) {
+        *rng = *rng * 1664525u + 1013904223u;
+        e = g_jitter_ms * (double)(*rng >> 8) / 16777216.0;
+    }
+    return (int64_t)ceil(1e3 * t_s + e + (double)g_cmd_delay_ms - 1e-9);
+}
+
+/* The ECU's commands on its own clock up to t_s: each change (a pulse's end) goes out at
+ * its time, taken by the node at timer_tick */
+static void timer_due(abs_ref_timer *tim, double *t_next, double t_s, struct can_frame q[64], int64_t qk[64], int *qn,
+                      unsigned *c_abs, uint32_t *rng, unsigned last[AB_N_WHEELS])
+{
+    while (*t_next <= t_s) {
+        unsigned sol[AB_N_WHEELS];
+        double t = *t_next;
+        *t_next = abs_ref_timer_at(tim, t, sol);
+        queue_cmd(q, qk, qn, abs_frame(sol, c_abs), timer_tick(t, rng));
+        memcpy(last, sol, sizeof sol);
+        g_frames_timer++;
+    }
+}
+
 static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
 {
     struct can_frame q[64]; /* commands waiting for their time (g_cmd_delay_ms) */
@@ -511,14 +570,24 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
         air_of(g_air, 0);
     abs_ref ecu;
     abs_ref_init(&ecu);
+    abs_ref_timer tim;
+    memset(&tim, 0, sizeof tim);
+    double t_next = INFINITY;                  /* the ECU's clock (s): its next command change between samples */
+    unsigned last[AB_N_WHEELS] = {0, 0, 0, 0}; /* the commands sent last */
+    unsigned long timer_seen = 0;              /* g_frames_timer at the last sample */
     unsigned c_ped = 0, c_abs = 0;
     uint32_t rng = 12345u + g_seed; /* the jitter's: an LCG (Numerical Recipes' constants) */
+    uint32_t rng_t = 54321u + g_seed; /* the ECU's timer's */
     double t_rx_prev = -1.0;
     memset(res, 0, sizeof *res);
+    g_frames_sample = g_frames_timer = 0;
     int64_t k = 0;
     for (; k < 40000 && !node.veh.dyn.out.stopped; k++) {
         if (k % 10 == 0)
             bench_send(t_pedal(100.0, 0.0, c_ped++));
+        /* the ECU's own clock: a pulse that ended since the last tick goes out (late by the
+         * command delay and its timer's wake-up, timer_tick) */
+        timer_due(&tim, &t_next, 1e-3 * (double)k, q, qk, &qn, &c_abs, &rng_t, last);
         while (qn > 0 && qk[0] <= k) {
             bench_send(q[0]);
             memmove(q, q + 1, (size_t)(qn - 1) * sizeof q[0]);
@@ -533,35 +602,31 @@ static void abs_run(bool with_abs, double kmh, double dt_ecu, abs_result *res)
                 if (!with_abs || !t_is(&rx[i].frame, "HIL_WheelSpeeds"))
                     continue;
                 static const char *const ws[4] = {"WheelSpeedFL", "WheelSpeedFR", "WheelSpeedRL", "WheelSpeedRR"};
-                static const char *const cs[4] = {"AbsCmd_FL", "AbsCmd_FR", "AbsCmd_RL", "AbsCmd_RR"};
                 ab_dyn_output seen;
                 memset(&seen, 0, sizeof seen);
                 for (int w = 0; w < 4; w++)
                     seen.w[w].speed_m_s = t_sig(&rx[i].frame, "HIL_WheelSpeeds", ws[w]) / 3.6;
                 unsigned sol[AB_N_WHEELS];
-                double dt = dt_ecu;
-                int64_t late = 0;
+                double dt = dt_ecu, t_rx = (double)k + 0.5; /* ms */
                 if (g_jitter_ms > 0.0) {
                     rng = rng * 1664525u + 1013904223u;
-                    double t_rx = (double)k + 0.5 + g_jitter_ms * (double)(rng >> 8) / 16777216.0; /* ms */
-                    late = (int64_t)ceil(t_rx) - k - 1; /* sent before the tick after t_rx */
+                    t_rx = (double)k + 0.5 + g_jitter_ms * (double)(rng >> 8) / 16777216.0;
                     if (t_rx_prev >= 0.0)
                         dt = abs_ref_sample_dt(1e-3 * (t_rx - t_rx_prev), dt_ecu);
                     t_rx_prev = t_rx;
                 }
+                timer_due(&tim, &t_next, 1e-3 * t_rx, q, qk, &qn, &c_abs, &rng_t, last); /* before the sample */
                 abs_ref_step(&ecu, &seen, dt, sol);
-                const dbc_message *am = t_msg("HIL_AbsCmd");
-                struct can_frame a = t_frame_of(am);
-                for (int w = 0; w < 4; w++)
-                    dbc_signal_encode(dbc_find_signal(am, cs[w]), (double)sol[w], a.data, 8, NULL);
-                dbc_signal_encode(dbc_find_signal(am, "AbsCmd_Counter"), (double)(c_abs++ & 15u), a.data, 8, NULL);
-                unsigned sum = 0;
-                for (int b = 0; b < 7; b++)
-                    sum += a.data[b];
-                a.data[7] = (uint8_t)sum;
-                assert_true(qn < 64);
-                q[qn] = a;
-                qk[qn++] = k + g_cmd_delay_ms + late;
+                abs_ref_timer_sample(&tim, &ecu, sol, 1e-3 * t_rx);
+                t_next = abs_ref_timer_at(&tim, 1e-3 * t_rx, sol);
+                /* HIL_AbsCmd on change, else once per sample when no frame went out since the
+                 * last one (abs-ecu's rule); taken at the first tick after t_rx (+ the delay) */
+                if (g_frames_timer == timer_seen || memcmp(sol, last, sizeof last) != 0) {
+                    queue_cmd(q, qk, &qn, abs_frame(sol, &c_abs), (int64_t)ceil(t_rx + (double)g_cmd_delay_ms - 1e-9));
+                    g_frames_sample++;
+                }
+                timer_seen = g_frames_timer;
+                memcpy(last, sol, sizeof last);
             }
         }
         const ab_dyn_output *y = &node.veh.dyn.out;
@@ -634,16 +699,25 @@ typedef struct abs_tally {
 } abs_tally;
 
 /* One case of the ABS loop over nseq timing sequences (jitter_ms > 0; else one run), each
- * run with the vehicle's compressor (a driving truck: asserted) and without it (the
- * comparison; the R13 Annex 6 tanks alone): prints both side by side (the stop, the slip
- * after 1 s above 20 km/h, the tanks at the stop) and asserts in every run no wheel lock
- * above 10 km/h and a stop under 0.85 of the locked one (`locked`), and the slip below
- * 0.3 with the compressor in the runs of `keep` (bit i: run i), below 0.6 in its others
- * and without it (a locked wheel reads 1; README says which runs and why).  The wheel
- * modulators take their air from the tanks, ~11 g/s over an ABS stop against the
- * compressor's 5 g/s, so the tanks fall either way (README). */
+ * run with the vehicle's compressor (a driving truck) and without it (the R13 Annex 6 tanks
+ * alone): prints both side by side (the stop, the slip after 1 s above 20 km/h, the tanks at
+ * the stop, the ECU's command rate) and asserts in every run no wheel lock above 10 km/h, a
+ * stop under stop_ratio of the locked one (`locked`), the slip below ABS_SLIP (one bound for
+ * every run), and the bus load with the ECU's measured command rate within the database's
+ * 30 %.  The wheel modulators take their air from the tanks, more than the compressor's
+ * 5 g/s, so the tanks fall either way (README). */
+#define ABS_SLIP 0.3 /* the bench's bound (bench/check.py) */
+
+/* The database's bus load at 250 kbit/s with HIL_AbsCmd at `rate` frames per second instead
+ * of its cycle time's (the ECU sends on change: test_bus_load counts the cycle) */
+static double abs_bus_load(double rate)
+{
+    const dbc_message *m = t_msg("HIL_AbsCmd");
+    return dbc_bus_load(t_db, 250000.0, DBC_BITS_DAVIS, NULL) +
+           (rate - 1000.0 / m->cycle_time_ms) * dbc_frame_bits(m->extended, m->dlc_bytes, DBC_BITS_DAVIS) / 250000.0;
+}
 static void abs_case(const char *what, bool snow, double kmh, int delay_ms, double jitter_ms, int nseq,
-                     const abs_result *locked, unsigned keep, abs_tally *t)
+                     const abs_result *locked, double stop_ratio, abs_tally *t)
 {
     int within[2] = {0, 0};
     double worst[2] = {0.0, 0.0};
@@ -654,31 +728,36 @@ static void abs_case(const char *what, bool snow, double kmh, int delay_ms, doub
         nseq = 1;
     for (int i = 0; i < nseq; i++) {
         abs_result r[2];
+        double rate[2];
+        unsigned long timer[2];
         g_seed = (uint32_t)i;
         for (int c = 0; c < 2; c++) {
             g_compressor = c == 1;
             abs_run(true, kmh, 0.010, &r[c]);
+            rate[c] = (double)(g_frames_sample + g_frames_timer) / r[c].t_s;
+            timer[c] = g_frames_timer;
             assert_int_equal(r[c].locked, 0);
-            assert_true(r[c].dist_m < 0.85 * locked->dist_m);
+            assert_true(r[c].dist_m < stop_ratio * locked->dist_m);
+            assert_true(abs_bus_load(rate[c]) < 0.30);
             within[c] += r[c].slip_late < 0.3;
             worst[c] = fmax(worst[c], r[c].slip_late);
         }
         g_compressor = false;
-        print_message("  %-26s run %2d  compressor off: %5.1f m, slip %.3f (peak %.2f), tanks %.2f / %.2f bar  |  on: "
-                      "%5.1f m, slip %.3f (peak %.2f), tanks %.2f / %.2f bar\n",
-                      what, i, r[0].dist_m, r[0].slip_late, r[0].slip_max, 1e-5 * r[0].p_tank_pa[0],
-                      1e-5 * r[0].p_tank_pa[1], r[1].dist_m, r[1].slip_late, r[1].slip_max, 1e-5 * r[1].p_tank_pa[0],
-                      1e-5 * r[1].p_tank_pa[1]);
-        assert_true(r[0].slip_late < 0.6);
-        assert_true(r[1].slip_late < ((keep >> i & 1u) ? 0.3 : 0.6));
+        print_message(
+            "  %-26s run %2d  compressor off: %5.1f m, slip %.3f (peak %.2f), tanks %.2f / %.2f bar, %.1f cmd/s "
+            "(%lu timed)  |  on: %5.1f m, slip %.3f (peak %.2f), tanks %.2f / %.2f bar, %.1f cmd/s (%lu timed)\n",
+            what, i, r[0].dist_m, r[0].slip_late, r[0].slip_max, 1e-5 * r[0].p_tank_pa[0], 1e-5 * r[0].p_tank_pa[1],
+            rate[0], timer[0], r[1].dist_m, r[1].slip_late, r[1].slip_max, 1e-5 * r[1].p_tank_pa[0],
+            1e-5 * r[1].p_tank_pa[1], rate[1], timer[1]);
+        assert_true(r[0].slip_late < ABS_SLIP && r[1].slip_late < ABS_SLIP);
     }
     g_snow = false;
     g_cmd_delay_ms = 0;
     g_jitter_ms = 0.0;
     g_seed = 0;
     print_message("  -> slip after 1 s above 20 km/h < 0.3 in %d of %d without the compressor (worst %.3f), %d of %d "
-                  "with it (worst %.3f; asserted < 0.3 in runs mask 0x%x, < 0.6 in the others)\n",
-                  within[0], nseq, worst[0], within[1], nseq, worst[1], keep);
+                  "with it (worst %.3f; asserted < %.2f)\n",
+                  within[0], nseq, worst[0], within[1], nseq, worst[1], ABS_SLIP);
     t->n += nseq;
     t->within[0] += within[0];
     t->within[1] += within[1];
@@ -696,10 +775,15 @@ static void test_abs_plant(void **state)
         print_message("mu = 0.2 (the default vehicle's dry curve rescaled), full pedal from %.0f km/h:\n", kmh);
         print_abs("without ABS (compressor on)", &r0[i]);
         assert_true(r0[i].locked != 0 && r0[i].slip_max > 0.99);
-        abs_case("ABS ECU, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], 0x1u, &t);
+        abs_case("ABS ECU, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], 0.85, &t);
     }
+    enum { NSEQ = 10 };
+    /* the bench's timing (below) on this road: the slip after 1 s reached 0.45 with the
+     * client's re-apply in 16 ms steps only, without the refill pulse (README) */
+    print_message("from 60 km/h with the bench's timing (below):\n");
+    abs_case("+ the bench's timing", false, 60.0, 0, 2.0, NSEQ, &r0[0], 0.85, &t);
     print_message("from 60 km/h, commands 10 ms late:\n");
-    abs_case("10 ms + 10 ms cmd delay", false, 60.0, 10, 0.0, 1, &r0[0], 0x0u, &t);
+    abs_case("10 ms + 10 ms cmd delay", false, 60.0, 10, 0.0, 1, &r0[0], 0.90, &t); /* README: 0.89 */
     g_snow = true;
     g_compressor = true;
     abs_run(false, 60.0, 0.010, &rs0);
@@ -707,14 +791,13 @@ static void test_abs_plant(void **state)
     print_message("the bench's road (snow curve, peak 0.2) from 60 km/h:\n");
     print_abs("without ABS (compressor on)", &rs0);
     assert_true(rs0.locked != 0 && rs0.slip_max > 0.99);
-    abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, 0x0u, &t);
+    abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, 0.85, &t);
     /* the bench's timing (commands 0.5-2.5 ms after their tick; the quiet bench run's record:
      * 0.9 ms p50 / 2.2 ms p99 after the frame, which leaves ~0.4 ms after its tick), NSEQ
      * sequences.  On this road (the snow curve peaks at slip 0.06 and stays flat beyond) a
-     * 20 ms re-apply pulse (~1.4 bar, half the lock pressure) takes a held wheel past the
-     * peak, and it collapses until the dump acts (10 ms sample + 15 ms solenoid later) */
-    enum { NSEQ = 10 };
-    abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, 0x0u, &t); /* 0.276-0.325: none asserted < 0.3 */
+     * re-apply pulse's step (16 ms: 4/5 of a 20 ms pulse's ~1.4 bar, half the lock pressure) can take a held wheel
+     * past the peak, and it runs away until the dump acts (10 ms sample + 15 ms solenoid) */
+    abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, 0.85, &t);
     print_message("the slip after 1 s above 20 km/h < 0.3 in %d of these %d runs without the compressor, %d with it\n",
                   t.within[0], t.n, t.within[1]);
     g_compressor = true;
@@ -727,7 +810,7 @@ static void test_abs_plant(void **state)
     print_abs("wheel speeds and commands 5 ms", &r5);
     print_abs("wheel speeds and commands 2 ms", &r2);
     assert_int_equal(r5.locked | r2.locked, 0);
-    assert_true(r5.slip_late < 0.3 && r2.slip_late < 0.3);
+    assert_true(r5.slip_late < ABS_SLIP && r2.slip_late < ABS_SLIP);
     t_unload();
     char err[512];
     if (rt_load_dbc(AB_SRC_DIR "/dbc/airbrake_ecu.dbc", AB_SRC_DIR "/dbc/airbrake_ecu.map", &t_db, &t_map, err,

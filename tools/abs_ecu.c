@@ -104,7 +104,7 @@ static int send_cmd(struct can_sock *sock, cmd_tx *x, const unsigned sol[AB_N_WH
 static int usage(FILE *to, int rc)
 {
     fprintf(to, "usage: abs-ecu --iface IFACE --dbc FILE [--speeds MSG] [--cmd MSG] [--duration S]\n"
-                "  the reference ABS controller (tools/abs_ref.h) on a CAN bus: wheel speeds in (MSG, default\n"
+                "  the reference ABS controller (bench/abs_ref.h) on a CAN bus: wheel speeds in (MSG, default\n"
                 "  HIL_WheelSpeeds: signals ...FL ...FR ...RL ...RR in km/h or m/s), solenoid commands out\n"
                 "  (default HIL_AbsCmd: ..._FL .. _RR, bit 0 hold, bit 1 exhaust; ...Counter, ...Checksum)\n");
     return rc;

@@ -1,5 +1,5 @@
 # ECU in the loop (issue 14): an "ABS ECU" (bin/abs-ecu, the reference client
-# tools/abs_ref.h on the bus) reads the node's wheel speeds (HIL_WheelSpeeds,
+# bench/abs_ref.h on the bus) reads the node's wheel speeds (HIL_WheelSpeeds,
 # 10 ms) and drives HIL_AbsCmd, with dbc/airbrake_ecu.dbc, on mu = 0.2
 # (profiles/snow_mu02.ini) from 60 km/h under a full pedal (data/abs.log).
 # The same run without the client is `airbrake replay` of data/abs.log on the

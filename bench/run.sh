@@ -4,8 +4,8 @@
 #
 #   bash bench/run.sh [options] [SCENARIO...|all|main]
 #     SCENARIO   apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr faultcmd
-#                (bench/scenarios/); abs (ECU in the loop: an ABS ECU, issue 14) runs only when named
-#     all        every scenario but abs (the default; what CI runs)
+#                faultfile abs (bench/scenarios/; abs: ECU in the loop, an ABS ECU, issue 14)
+#     all        every scenario (the default; what CI runs)
 #     main       apply only, with the pressure table/plot and response times (README's main job)
 #     --out DIR  where the recordings go [build/bench]
 #     --build DIR  the build whose binaries run [build]
@@ -38,13 +38,13 @@ while [ $# -gt 0 ]; do
 done
 out=$(realpath -m "$out")
 build=$(realpath -m "$build")
-all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr faultcmd faultfile)
+all=(apply timeout badtraffic replay shutdown socketcan monitor stall kill9 xbr faultcmd faultfile abs)
 main=0
 [ ${#scen[@]} -eq 0 ] && scen=(all)
 if [ "${scen[*]}" = all ]; then scen=("${all[@]}"); fi
 if [ "${scen[*]}" = main ]; then scen=(apply); main=1; fi
 for s in "${scen[@]}"; do
-  [ -f "$here/scenarios/$s.sh" ] || { echo "bench: unknown scenario '$s' (valid: ${all[*]} abs, all, main)" >&2; exit 2; }
+  [ -f "$here/scenarios/$s.sh" ] || { echo "bench: unknown scenario '$s' (valid: ${all[*]}, all, main)" >&2; exit 2; }
 done
 bins=("$build/airbrake" "$build/canerr-inject" "$build/abs-ecu" "$build/tests/can/test_socketcan_vcan")
 for b in "${bins[@]}"; do

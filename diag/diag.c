@@ -1118,9 +1118,41 @@ static int residual(diag_problem *P, const diag_set *S, double *const *yh, doubl
  * (1/8 of the range): 1/32 is a local slope, not a size. */
 #define DIAG_COARSE_MAX 4
 #define DIAG_COARSE_EXTRAP 4.0
-static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok,
-                       unsigned char *neutral0)
+/* What the coarse pass keeps of a candidate across the steps: its effect
+ * at u = 0 changed nothing (a leak of 0: not simulated there again), and
+ * each simulated point's change of the residual d (float: a score, not a
+ * fit), for the later steps' linear re-scoring (coarse_restale). */
+typedef struct coarse_mem {
+    unsigned char neutral0;
+    int np; /* points kept (0: none) */
+    double u[DIAG_COARSE_MAX], uc;
+    unsigned char score_pt[DIAG_COARSE_MAX];
+    float *d[DIAG_COARSE_MAX]; /* n_total values each */
+    diag_result res[DIAG_COARSE_MAX];
+} coarse_mem;
+
+static void coarse_mem_free(coarse_mem *cm, int n)
 {
+    for (int i = 0; i < n; i++)
+        for (int g = 0; g < DIAG_COARSE_MAX; g++) {
+            free(cm[i].d[g]);
+            cm[i].d[g] = NULL;
+        }
+}
+
+/* The best part a in [0, amax] of a step d from S (d.e = de, d.d = dd):
+ * the squared error left, with a. */
+static double coarse_score(double rss_s, double de, double dd, double amax, double *a)
+{
+    *a = dd > 0 ? fmin(fmax(de / dd, 0.0), amax) : 0.0;
+    return fmax(rss_s - 2 * *a * de + *a * *a * dd, 0.0);
+}
+
+static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok,
+                       coarse_mem *cm)
+{
+    unsigned char *neutral0 = &cm->neutral0;
+    cm->np = 0;
     *ok = 0;
     memset(r, 0, sizeof *r);
     if (set_has(S, c))
@@ -1218,15 +1250,24 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     }
                     if (u == 0.0 && !c->vp && dd == 0.0)
                         *neutral0 = 1; /* skipped at the next steps */
+                    int q = cm->np;
+                    if (!cm->d[q])
+                        cm->d[q] = malloc(N * sizeof *cm->d[q]);
+                    if (cm->d[q]) {
+                        for (size_t i = 0; i < N; i++)
+                            cm->d[q][i] = (float)(eS[i] - e[i]);
+                        cm->u[q] = u;
+                        cm->score_pt[q] = c->vp && u > 0.0 && u < 1.0;
+                        cm->res[q] = res;
+                        cm->np++;
+                    }
                 }
                 /* the step to the point, scaled by a in [0, 1]; a base
                  * parameter's score-test points (1/32 either side) may be
                  * extrapolated to DIAG_COARSE_EXTRAP of that: a chamber
                  * dead volume 60 % larger is 1/10 of its log range away */
                 int score_pt = c->vp && u > 0.0 && u < 1.0;
-                double amax = score_pt ? DIAG_COARSE_EXTRAP : 1.0;
-                double a = dd > 0 ? fmin(fmax(de / dd, 0.0), amax) : 0.0;
-                double rss = fmax(S->res.rss_pa2 - 2 * a * de + a * a * dd, 0.0);
+                double a, rss = coarse_score(S->res.rss_pa2, de, dd, score_pt ? DIAG_COARSE_EXTRAP : 1.0, &a);
                 if (rss < best_rss) {
                     best_rss = rss;
                     best = res;
@@ -1234,6 +1275,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     best_u = score_pt ? fmin(fmax(uc + a * (u - uc), 0.0), 1.0) : u;
                 }
             }
+        cm->uc = uc;
     }
     if (!isnan(best_u)) {
         for (int j = S->nt; j < T->nt; j++)
@@ -1251,12 +1293,59 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
         yh_free(yh);
 }
 
+/* A later step's coarse score without a simulation: the points' changes d
+ * kept from the step that simulated them, read against S's residual eS
+ * (the linearisation about that step's model; the best of these are
+ * simulated again on S, screen).  0: nothing kept. */
+static int coarse_restale(const diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c,
+                          const coarse_mem *cm, diag_rank *r)
+{
+    memset(r, 0, sizeof *r);
+    if (cm->np == 0 || set_has(S, c))
+        return 0;
+    diag_set *T = malloc(sizeof *T);
+    if (!T)
+        return 0;
+    *T = *S;
+    if (set_add(T, c, 0) != 0 || T->ns == S->ns) {
+        free(T);
+        return 0;
+    }
+    size_t N = P->n_total;
+    double best_rss = INFINITY, best_u = NAN;
+    int bg = -1;
+    for (int g = 0; g < cm->np; g++) {
+        double de = 0, dd = 0;
+        for (size_t i = 0; i < N; i++) {
+            double d = cm->d[g][i];
+            de += d * eS[i];
+            dd += d * d;
+        }
+        double a, rss = coarse_score(S->res.rss_pa2, de, dd, cm->score_pt[g] ? DIAG_COARSE_EXTRAP : 1.0, &a);
+        if (rss < best_rss) {
+            best_rss = rss;
+            bg = g;
+            best_u = cm->score_pt[g] ? fmin(fmax(cm->uc + a * (cm->u[g] - cm->uc), 0.0), 1.0) : cm->u[g];
+        }
+    }
+    for (int j = S->nt; j < T->nt; j++)
+        *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
+    set_sync(T);
+    T->res = cm->res[bg];
+    T->res.rss_pa2 = best_rss;
+    T->bic = bic_of(&T->res, T->nt);
+    rank_of(S, T, 0, r);
+    r->coarse = 1;
+    free(T);
+    return 1;
+}
+
 typedef struct screen_ctx {
     const diag_set *S;
     const diag_cand *cand;
     const int *idx;   /* which candidates (NULL: all) */
     const double *eS; /* the coarse pass: the residual of S */
-    unsigned char *neutral0; /* per candidate: its effect at u = 0 changed nothing (a leak of 0) */
+    coarse_mem *mem;  /* per candidate: what the coarse pass keeps across the steps */
     int nc, coarse;
     diag_rank *out;
     int *ok;
@@ -1276,7 +1365,7 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
         j->progress(j->user, i, j->nc, what);
     }
     if (j->coarse)
-        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i], &j->neutral0[j->idx ? j->idx[i] : i]);
+        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i], &j->mem[j->idx ? j->idx[i] : i]);
     else
         screen_one(W, j->S, c, &j->out[i], &j->ok[i]);
 }
@@ -1287,18 +1376,25 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
  * parameter, so one effect's circuits and channel groups cannot crowd the
  * others out).  out: the fitted ones, best BIC first, then the coarse
  * rest (coarse = 1: values and RMSE from the coarse pass only).  Returns
- * how many are in out (-1: out of memory). neutral0: per candidate, kept
- * across the steps (coarse_one). */
+ * how many are in out (-1: out of memory). mem: per candidate, kept
+ * across the steps (coarse_one).  At the first step (fresh) every
+ * candidate is simulated; at the later ones each is first re-scored from
+ * its kept changes against the new residual (coarse_restale: S moved by
+ * the effects added since, which changes the residual much and a
+ * candidate's own change little), and the best DIAG_COARSE_FRESH of those
+ * and every one without kept points are simulated again on S. */
 #define DIAG_SCREEN_FINE 6
 #define DIAG_SCREEN_PER_KIND 2
-static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc,
-                  unsigned char *neutral0, diag_rank *out, diag_progress_fn progress, void *user)
+#define DIAG_COARSE_FRESH 12
+static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, int fresh,
+                  coarse_mem *mem, diag_rank *out, diag_progress_fn progress, void *user)
 {
     if (nc <= 0) return 0;
     diag_rank *tmp = malloc((size_t)nc * sizeof *tmp), *fine = malloc(DIAG_SCREEN_FINE * sizeof *fine);
     int *ok = calloc((size_t)nc, sizeof *ok), *idx = malloc((size_t)nc * sizeof *idx);
     double *eS = malloc(P->n_total * sizeof *eS), *yh[MEAS_NCH];
     int have_yh = yh_alloc(P, yh) == 0;
+
     diag_result rS;
     int fail = !tmp || !fine || !ok || !idx || !eS || !have_yh || residual(P, S, yh, eS, &rS);
     if (have_yh)
@@ -1314,14 +1410,60 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
     screen_ctx job = {.S = S,
                       .cand = cand,
                       .eS = eS,
-                      .neutral0 = neutral0,
+                      .mem = mem,
                       .nc = nc,
                       .coarse = 1,
                       .out = tmp,
                       .ok = ok,
                       .progress = progress,
                       .user = user};
-    parallel_for(P, Q, nc, screen_task, &job);
+    if (fresh) {
+        parallel_for(P, Q, nc, screen_task, &job);
+    } else {
+        int nre = 0, nneed = 0;
+        int *re = malloc((size_t)nc * sizeof *re);
+        diag_rank *t2 = malloc((size_t)nc * sizeof *t2);
+        int *ok2 = calloc((size_t)nc, sizeof *ok2);
+        if (!re || !t2 || !ok2) {
+            free(re);
+            free(t2);
+            free(ok2);
+            free(tmp);
+            free(fine);
+            free(ok);
+            free(idx);
+            free(eS);
+            return -1;
+        }
+        for (int i = 0; i < nc; i++) {
+            ok[i] = coarse_restale(P, S, eS, &cand[i], &mem[i], &tmp[i]);
+            if (ok[i])
+                re[nre++] = i;
+            else
+                idx[nneed++] = i;
+        }
+        for (int x = 1; x < nre; x++) /* best re-scored first */
+            for (int y = x; y > 0 && tmp[re[y]].dbic < tmp[re[y - 1]].dbic; y--) {
+                int t = re[y];
+                re[y] = re[y - 1];
+                re[y - 1] = t;
+            }
+        for (int x = 0; x < nre && x < DIAG_COARSE_FRESH; x++)
+            idx[nneed++] = re[x];
+        screen_ctx j2 = job;
+        j2.idx = idx;
+        j2.nc = nneed;
+        j2.out = t2;
+        j2.ok = ok2;
+        parallel_for(P, Q, nneed, screen_task, &j2);
+        for (int x = 0; x < nneed; x++) {
+            tmp[idx[x]] = t2[x];
+            ok[idx[x]] = ok2[x];
+        }
+        free(re);
+        free(t2);
+        free(ok2);
+    }
     free(eS);
     int n = 0;
     for (int i = 0; i < nc; i++)
@@ -1871,8 +2013,11 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     int have_q = opt.threads > 1 && diag_clone(P, &Q) == 0, have_f = 0, have_g = 0;
     diag_problem F, G;
     int rc = -1;
-    unsigned char neutral0[DIAG_MAX_CAND] = {0}; /* the coarse pass's memory across steps */
-    if (!cand || !rk || !S || !T || !R) { snprintf(err, errlen, "out of memory"); goto done; }
+    coarse_mem *cmem = calloc(DIAG_MAX_CAND, sizeof *cmem); /* the coarse pass's memory across steps */
+    if (!cand || !rk || !S || !T || !R || !cmem) {
+        snprintf(err, errlen, "out of memory");
+        goto done;
+    }
     int nc = diag_candidates(&P->par, P->mode, opt.miscalibration, cand, DIAG_MAX_CAND);
     /* a measured-output candidate that reads no channel of this file, or the
      * same ones as an earlier candidate of the same effect, is no candidate */
@@ -1905,7 +2050,7 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
      * structured, and the best candidate pays for itself */
     while (n_selected(S) < opt.max_effects && rep->nsteps < DIAG_MAX_STEPS &&
            (diag_rmse_pa(&S->res) > floor_pa || !set_white(P, S))) {
-        int n = screen(P, have_q ? &Q : NULL, S, cand, nc, neutral0, rk, progress, user);
+        int n = screen(P, have_q ? &Q : NULL, S, cand, nc, rep->nsteps == 0, cmem, rk, progress, user);
         if (n < 0) { snprintf(err, errlen, "out of memory"); goto done; }
         if (rep->nsteps == 0) {
             memcpy(rep->r, rk, (size_t)n * sizeof *rk);
@@ -2047,6 +2192,9 @@ done:
         diag_release(&F);
     if (have_g)
         diag_release(&G);
+    if (cmem)
+        coarse_mem_free(cmem, DIAG_MAX_CAND);
+    free(cmem);
     free(cand);
     free(rk);
     free(S);

@@ -703,6 +703,8 @@ const char *diag_verdict_name(int v)
     return v == DIAG_ADEQUATE ? "adequate" : v == DIAG_EXPLAINED ? "explained" : "unexplained";
 }
 
+const char *diag_step_op_name(int op) { return op == 2 ? "exchange" : op > 0 ? "add" : "remove"; }
+
 void diag_options_default(diag_options *o)
 {
     *o = (diag_options){.max_effects = 3, .threads = 2, .miscalibration = 1};
@@ -1984,6 +1986,245 @@ static int n_selected(const diag_set *S)
     return n;
 }
 
+/* ---- the selection: forward steps, the backward check, exchanges ---- */
+
+typedef struct sel_ctx {
+    diag_problem *P, *Q;
+    const diag_cand *cand;
+    int nc;
+    coarse_mem *cmem;
+    diag_rank *rk;
+    const diag_options *opt;
+    diag_report *rep;
+    diag_set *R; /* scratch */
+    diag_progress_fn progress;
+    void *user;
+    double floor_pa;
+} sel_ctx;
+
+/* One forward step on top of S: the screen, the best few refitted jointly
+ * with everything in S (a greedy screen with the earlier values held can
+ * prefer a stand-in that the joint fit does not need); T: the best joint
+ * model by BIC, its last item the addition; st: an add step with the
+ * alternatives (the other joint fits, best first).  Returns 1 with a step,
+ * 0 none that pays for itself, -1 out of memory. nrk: the ranking's size. */
+static int forward_step(sel_ctx *x, const diag_set *S, int fresh, diag_set *T, diag_step *st, int *nrk)
+{
+    diag_rank *rk = x->rk;
+    int n = screen(x->P, x->Q, S, x->cand, x->nc, fresh, x->cmem, rk, x->progress, x->user);
+    *nrk = n < 0 ? 0 : n;
+    if (n < 0)
+        return -1;
+    if (n == 0 || !rk[0].significant)
+        return 0;
+    int nj = 0;
+    while (nj < n && nj < DIAG_JOINT_TOP && rk[nj].significant)
+        nj++;
+    diag_set *J = malloc((size_t)nj * sizeof *J);
+    int jok[DIAG_JOINT_TOP] = {0};
+    if (!J)
+        return -1;
+    joint_ctx jc = {.S = S, .rk = rk, .T = J, .ok = jok};
+    parallel_for(x->P, x->Q, nj, joint_task, &jc);
+    int bj = -1;
+    for (int j = 0; j < nj; j++)
+        if (jok[j] && (bj < 0 || J[j].bic < J[bj].bic))
+            bj = j;
+    int order[DIAG_JOINT_TOP], no = 0;
+    for (int j = 0; j < nj; j++)
+        if (j != bj && jok[j])
+            order[no++] = j;
+    for (int a = 1; a < no; a++)
+        for (int y = a; y > 0 && J[order[y]].bic < J[order[y - 1]].bic; y--) {
+            int t = order[y];
+            order[y] = order[y - 1];
+            order[y - 1] = t;
+        }
+    if (bj < 0) {
+        free(J);
+        return 0;
+    }
+    *T = J[bj];
+    if (bj > 0) { /* the pick changed: it leads the ranking of this step */
+        diag_rank t = rk[bj];
+        memmove(&rk[1], &rk[0], (size_t)bj * sizeof rk[0]);
+        rk[0] = t;
+    }
+    if (T->bic > S->bic + DIAG_SIGNIFICANT_DBIC) { /* the joint refit lost it */
+        free(J);
+        return 0;
+    }
+    T->s[T->ns - 1].rmse_after_pa = diag_rmse_pa(&T->res);
+    memset(st, 0, sizeof *st);
+    st->op = +1;
+    st->c = T->s[T->ns - 1].c;
+    st->model = *T;
+    st->rmse_pa = diag_rmse_pa(&T->res);
+    st->bic = T->bic;
+    if (no && diag_rmse_pa(&J[order[0]].res) <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) {
+        st->ambiguous = 1;
+        st->alt = J[order[0]].s[J[order[0]].ns - 1].c;
+        st->alt_rmse_pa = diag_rmse_pa(&J[order[0]].res);
+        for (int a = 0; a < no && a < 2; a++)
+            if (diag_rmse_pa(&J[order[a]].res) <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa)
+                st->alts[st->nalt++] = J[order[a]].s[J[order[a]].ns - 1].c;
+    }
+    free(J);
+    return 1;
+}
+
+/* The first ambiguous step: the two alternatives on top of the same model,
+ * the measurement that separates them. */
+static void note_ambiguous(sel_ctx *x, const diag_set *S, const diag_step *st, const diag_cand *pick)
+{
+    diag_report *rep = x->rep;
+    if (!st->ambiguous || rep->amb_step >= 0)
+        return;
+    rep->ambiguous = 1;
+    rep->amb_step = rep->nsteps;
+    *x->R = *S;
+    diag_set *Aset = malloc(sizeof *Aset);
+    if (Aset && set_add(x->R, &st->alt, 0) == 0) {
+        *Aset = *S;
+        if (set_add(Aset, pick, 0) == 0)
+            separate(x->P, Aset, x->R, rep);
+    }
+    free(Aset);
+    rep->hint = find_hint(cand_kind(pick), cand_kind(&st->alt));
+}
+
+static int above_floor(sel_ctx *x, const diag_set *S)
+{
+    return diag_rmse_pa(&S->res) > x->floor_pa || !set_white(x->P, S);
+}
+
+/* Forward selection: while the residual is above the noise floor or
+ * structured, and the best candidate pays for itself. */
+static int select_forward(sel_ctx *x, diag_set *S, diag_set *T, char *err, size_t errlen)
+{
+    diag_report *rep = x->rep;
+    while (n_selected(S) < x->opt->max_effects && rep->nsteps < DIAG_MAX_STEPS && above_floor(x, S)) {
+        diag_step *st = &rep->steps[rep->nsteps];
+        int nrk, fresh = rep->nsteps == 0, f = forward_step(x, S, fresh, T, st, &nrk);
+        if (f < 0) {
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        if (fresh) {
+            memcpy(rep->r, x->rk, (size_t)nrk * sizeof *x->rk);
+            rep->n = nrk;
+        }
+        if (f == 0)
+            break;
+        note_ambiguous(x, S, st, &x->rk[0].c);
+        rep->nsteps++;
+        *S = *T;
+    }
+    return 0;
+}
+
+/* Backward check: does every selected item still pay for itself?  The
+ * model without each item is refitted (in parallel); the first in
+ * selection order whose removal the BIC accepts goes, and again.
+ * Returns how many went (-1: out of memory). */
+static int select_backward(sel_ctx *x, diag_set *S, char *err, size_t errlen)
+{
+    diag_report *rep = x->rep;
+    int removed = 0;
+    for (int changed = 1; changed && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS;) {
+        changed = 0;
+        diag_set *B = malloc((size_t)S->ns * sizeof *B);
+        int bok[DIAG_MAX_SEL] = {0};
+        if (!B) {
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        back_ctx bc = {.S = S, .base = &x->P->par, .R = B, .ok = bok};
+        parallel_for(x->P, x->Q, S->ns, back_task, &bc);
+        for (int i = 0; i < S->ns && !changed; i++) {
+            if (!bok[i] || !(B[i].bic < S->bic - DIAG_SIGNIFICANT_DBIC))
+                continue;
+            diag_step *st = &rep->steps[rep->nsteps++];
+            memset(st, 0, sizeof *st);
+            st->op = -1;
+            st->c = S->s[i].c;
+            st->model = B[i];
+            st->rmse_pa = diag_rmse_pa(&B[i].res);
+            st->bic = B[i].bic;
+            *S = B[i];
+            changed = 1;
+            removed++;
+        }
+        free(B);
+    }
+    return removed;
+}
+
+/* Exchanges, while the residual stays above the floor: each selected item
+ * in turn is taken out, the model without it refitted, and the best
+ * addition to that (a forward step, the coarse pass re-scored) put in its
+ * place when the BIC then falls by more than DIAG_SIGNIFICANT_DBIC.  A
+ * greedy first step can take one explanation of two effects (a line volume
+ * on both circuits for worn front linings and a rear leak) that the later
+ * steps only patch; the exchange lets the second effect's evidence choose
+ * the first again.  Returns how many were exchanged (-1: out of memory). */
+static int select_exchange(sel_ctx *x, diag_set *S, diag_set *T, char *err, size_t errlen)
+{
+    diag_report *rep = x->rep;
+    int swapped = 0;
+    diag_set *W = malloc(sizeof *W);
+    if (!W) {
+        snprintf(err, errlen, "out of memory");
+        return -1;
+    }
+    for (int i = 0; i < S->ns && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS && above_floor(x, S); i++) {
+        if (S->s[i].known)
+            continue;
+        char e2[256];
+        if (set_rebuild(S, &x->P->par, i, W) || set_fit(x->P, W, 0, e2, sizeof e2))
+            continue;
+        diag_step *st = &rep->steps[rep->nsteps];
+        int nrk, f = forward_step(x, W, 0, T, st, &nrk);
+        if (f < 0) {
+            free(W);
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        const diag_cand *in = &T->s[T->ns - 1].c, *out = &S->s[i].c;
+        int same = in->vp == out->vp && (in->vp || (in->fx.def == out->fx.def && in->fx.circuit == out->fx.circuit &&
+                                                    in->fx.channels == out->fx.channels));
+        if (f == 0 || same || !(T->bic < S->bic - DIAG_SIGNIFICANT_DBIC))
+            continue;
+        st->op = 2;
+        st->out = *out;
+        note_ambiguous(x, W, st, &x->rk[0].c);
+        rep->nsteps++;
+        *S = *T;
+        swapped++;
+        i = -1; /* the new set from its first item */
+    }
+    free(W);
+    return swapped;
+}
+
+/* Forward, backward; then, while the residual is above the floor,
+ * exchanges and again (at most DIAG_EXCHANGE_ROUNDS). */
+#define DIAG_EXCHANGE_ROUNDS 2
+static int select_all(sel_ctx *x, diag_set *S, diag_set *T, char *err, size_t errlen)
+{
+    for (int round = 0;; round++) {
+        if (select_forward(x, S, T, err, errlen) || select_backward(x, S, err, errlen) < 0)
+            return -1;
+        if (round >= DIAG_EXCHANGE_ROUNDS || !above_floor(x, S))
+            return 0;
+        int sw = select_exchange(x, S, T, err, errlen);
+        if (sw < 0)
+            return -1;
+        if (sw == 0)
+            return 0;
+    }
+}
+
 int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen)
 {
     diag_options o;
@@ -2046,115 +2287,22 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     if (set_fit(P, S, 0, err, errlen)) goto done;
     for (int i = 0; i < S->ns; i++) S->s[i].rmse_after_pa = diag_rmse_pa(&S->res);
     double floor_pa = DIAG_FLOOR * P->noise_all_pa;
-    /* forward selection: while the residual is above the noise floor or
-     * structured, and the best candidate pays for itself */
-    while (n_selected(S) < opt.max_effects && rep->nsteps < DIAG_MAX_STEPS &&
-           (diag_rmse_pa(&S->res) > floor_pa || !set_white(P, S))) {
-        int n = screen(P, have_q ? &Q : NULL, S, cand, nc, rep->nsteps == 0, cmem, rk, progress, user);
-        if (n < 0) { snprintf(err, errlen, "out of memory"); goto done; }
-        if (rep->nsteps == 0) {
-            memcpy(rep->r, rk, (size_t)n * sizeof *rk);
-            rep->n = n;
-        }
-        if (n == 0 || !rk[0].significant) break;
-        /* the best few, each refitted jointly with everything selected (a
-         * greedy screen with the earlier values held can prefer a stand-in
-         * that the joint fit does not need); the best joint BIC is added */
-        int nj = 0;
-        while (nj < n && nj < DIAG_JOINT_TOP && rk[nj].significant) nj++;
-        diag_set *J = malloc((size_t)nj * sizeof *J);
-        int jok[DIAG_JOINT_TOP] = {0};
-        if (!J) { snprintf(err, errlen, "out of memory"); goto done; }
-        joint_ctx jc = {.S = S, .rk = rk, .T = J, .ok = jok};
-        parallel_for(P, have_q ? &Q : NULL, nj, joint_task, &jc);
-        int bj = -1;
-        for (int j = 0; j < nj; j++)
-            if (jok[j] && (bj < 0 || J[j].bic < J[bj].bic)) bj = j;
-        /* the other joint fits, best first, are the alternatives */
-        int aj = -1, order[DIAG_JOINT_TOP], no = 0;
-        for (int j = 0; j < nj; j++)
-            if (j != bj && jok[j]) order[no++] = j;
-        for (int x = 1; x < no; x++)
-            for (int y = x; y > 0 && J[order[y]].bic < J[order[y - 1]].bic; y--) {
-                int t = order[y]; order[y] = order[y - 1]; order[y - 1] = t;
-            }
-        if (no) aj = order[0];
-        double alt_rmse = aj >= 0 ? diag_rmse_pa(&J[aj].res) : NAN;
-        diag_cand alt_c[2];
-        double alt_r[2] = {INFINITY, INFINITY};
-        memset(alt_c, 0, sizeof alt_c);
-        for (int x = 0; x < no && x < 2; x++) {
-            alt_c[x] = J[order[x]].s[J[order[x]].ns - 1].c;
-            alt_r[x] = diag_rmse_pa(&J[order[x]].res);
-        }
-        if (bj >= 0) *T = J[bj];
-        free(J);
-        if (bj < 0) break;
-        if (bj > 0) {   /* the pick changed: it leads the ranking of this step */
-            diag_rank t = rk[bj];
-            memmove(&rk[1], &rk[0], (size_t)bj * sizeof rk[0]);
-            rk[0] = t;
-        }
-        if (T->bic > S->bic + DIAG_SIGNIFICANT_DBIC) break;   /* the joint refit lost it */
-        T->s[T->ns - 1].rmse_after_pa = diag_rmse_pa(&T->res);
-        diag_step *st = &rep->steps[rep->nsteps];
-        memset(st, 0, sizeof *st);
-        st->op = +1;
-        st->c = T->s[T->ns - 1].c;
-        st->model = *T;
-        st->rmse_pa = diag_rmse_pa(&T->res);
-        st->bic = T->bic;
-        if (aj >= 0 && alt_rmse <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) {
-            st->ambiguous = 1;
-            st->alt = alt_c[0];
-            st->alt_rmse_pa = alt_rmse;
-            for (int x = 0; x < 2; x++)
-                if (alt_r[x] <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) st->alts[st->nalt++] = alt_c[x];
-        }
-        if (st->ambiguous && rep->amb_step < 0) {
-            rep->ambiguous = 1;
-            rep->amb_step = rep->nsteps;
-            /* the two alternatives on top of the same model */
-            *R = *S;
-            diag_set *Aset = malloc(sizeof *Aset);
-            if (Aset && set_add(R, &st->alt, 0) == 0) {
-                *Aset = *S;
-                if (set_add(Aset, &rk[0].c, 0) == 0) separate(P, Aset, R, rep);
-            }
-            free(Aset);
-            rep->hint = find_hint(cand_kind(&rk[0].c), cand_kind(&st->alt));
-        }
-        rep->nsteps++;
-        *S = *T;
-    }
-    /* backward check: does every selected item still pay for itself?  The
-     * model without each item is refitted (in parallel); the first in
-     * selection order whose removal the BIC accepts goes, and again */
-    for (int changed = 1; changed && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS;) {
-        changed = 0;
-        diag_set *B = malloc((size_t)S->ns * sizeof *B);
-        int bok[DIAG_MAX_SEL] = {0};
-        if (!B) {
-            snprintf(err, errlen, "out of memory");
-            goto done;
-        }
-        back_ctx bc = {.S = S, .base = &P->par, .R = B, .ok = bok};
-        parallel_for(P, have_q ? &Q : NULL, S->ns, back_task, &bc);
-        for (int i = 0; i < S->ns && !changed; i++) {
-            if (!bok[i] || !(B[i].bic < S->bic - DIAG_SIGNIFICANT_DBIC))
-                continue;
-            diag_step *st = &rep->steps[rep->nsteps++];
-            memset(st, 0, sizeof *st);
-            st->op = -1;
-            st->c = S->s[i].c;
-            st->model = B[i];
-            st->rmse_pa = diag_rmse_pa(&B[i].res);
-            st->bic = B[i].bic;
-            *S = B[i];
-            changed = 1;
-        }
-        free(B);
-    }
+    /* forward selection, the backward check, and exchanges while the
+     * residual stays above the floor (diag_select) */
+    sel_ctx sx = {.P = P,
+                  .Q = have_q ? &Q : NULL,
+                  .cand = cand,
+                  .nc = nc,
+                  .cmem = cmem,
+                  .rk = rk,
+                  .opt = &opt,
+                  .rep = rep,
+                  .R = R,
+                  .progress = progress,
+                  .user = user,
+                  .floor_pa = floor_pa};
+    if (select_all(&sx, S, T, err, errlen))
+        goto done;
     /* the final estimate at the fine step (DIAG_FINE_DT_S): values,
      * intervals, the final residual and verdict */
     rep->final = *S;

@@ -236,8 +236,9 @@ typedef struct diag_rank {
 } diag_rank;
 
 typedef struct diag_step {
-    int op;                          /* +1 added, -1 removed by the backward check */
+    int op;                          /* +1 added, -1 removed by the backward check, 2 exchanged */
     diag_cand c;                     /* after the joint refit */
+    diag_cand out;                   /* op 2: the item c replaced */
     diag_set model;                  /* the model after this step */
     double rmse_pa, bic;
     int ambiguous;                   /* an alternative of this step fits about as well */
@@ -251,6 +252,7 @@ typedef void (*diag_progress_fn)(void *user, int done, int total, const char *wh
 
 enum { DIAG_ADEQUATE, DIAG_EXPLAINED, DIAG_UNEXPLAINED };
 const char *diag_verdict_name(int v);   /* "adequate" | "explained" | "unexplained" */
+const char *diag_step_op_name(int op);  /* "add" | "remove" | "exchange" */
 
 typedef struct diag_options {
     int max_effects;                 /* forward selection adds at most this many (3) */
@@ -298,6 +300,13 @@ _Static_assert(offsetof(diag_rank, fx) == offsetof(diag_cand, fx), "diag_rank mi
  * can act on, and (miscalibration) the base parameters a user would
  * refit.  Returns how many. */
 int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag_cand *out, int max);
+/* The selection: forward steps (a coarse pass over every candidate, the
+ * best fitted alone, the best few refitted jointly with everything
+ * selected, the best BIC added), the backward check (each item removed if
+ * the BIC accepts it), and, while the residual stays above the noise floor,
+ * exchanges (each item replaced by the best addition to the model without
+ * it, if the BIC falls); then the final estimate at DIAG_FINE_DT_S.  Every
+ * step is in rep->steps (op +1, -1, 2). */
 int diag_diagnose_opt(diag_problem *P, const diag_options *opt, diag_report *rep, diag_progress_fn progress, void *user,
                       char *err, size_t errlen);
 /* diag_diagnose_opt with the default options, but effects only (no base

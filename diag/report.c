@@ -102,7 +102,11 @@ static int plot_error_fall(const diag_report *rep, const char *svg_path, char *e
         diag_cand_name(&rep->steps[i].c, nm, sizeof nm);
         for (char *c = nm; *c; c++)
             if (*c == '"' || *c == '\'') *c = ' ';
-        fprintf(g, "%d %.6f \"%s%s\"\n", i + 1, rep->steps[i].rmse_pa / 1e5, rep->steps[i].op > 0 ? "+ " : "- ", nm);
+        fprintf(g, "%d %.6f \"%s%s\"\n", i + 1, rep->steps[i].rmse_pa / 1e5,
+                rep->steps[i].op == 2  ? "<> "
+                : rep->steps[i].op > 0 ? "+ "
+                                       : "- ",
+                nm);
     }
     fprintf(g, "EOD\n");
     fprintf(g, "set terminal svg size 980,420 dynamic noenhanced font 'DejaVu Sans,12' background '#ffffff'\n");
@@ -186,8 +190,13 @@ static int diag_sections(FILE *f, const diag_report *rep, const char *svg, char 
     for (int i = 0; i < rep->nsteps; i++) {
         char nm[128];
         diag_cand_name(&rep->steps[i].c, nm, sizeof nm);
-        fprintf(f, "<tr><td>%d</td><td>%s ", i + 1, rep->steps[i].op > 0 ? "add" : "remove");
+        fprintf(f, "<tr><td>%d</td><td>%s ", i + 1, diag_step_op_name(rep->steps[i].op));
         html_escape(f, nm);
+        if (rep->steps[i].op == 2) {
+            diag_cand_name(&rep->steps[i].out, nm, sizeof nm);
+            fprintf(f, " for ");
+            html_escape(f, nm);
+        }
         fprintf(f, "%s</td><td>%.4f</td><td>%.2f</td><td>%.1f</td></tr>\n", rep->steps[i].ambiguous ? " (ambiguous)" : "",
                 rep->steps[i].rmse_pa / 1e5, rep->steps[i].rmse_pa / rep->noise_pa, rep->steps[i].bic);
     }

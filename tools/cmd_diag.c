@@ -634,8 +634,13 @@ static void print_diag_json(const diag_opts *o, const diag_problem *P, const dia
     printf(", \"bic\": %.2f}", rep->base.n ? (double)rep->base.n * log(rep->base.rss_pa2 / (double)rep->base.n) : 0);
     for (int i = 0; i < rep->nsteps; i++) {
         const diag_step *st = &rep->steps[i];
-        printf(",\n  {\"step\": %d, \"op\": \"%s\", ", i + 1, st->op > 0 ? "add" : "remove");
+        printf(",\n  {\"step\": %d, \"op\": \"%s\", ", i + 1, diag_step_op_name(st->op));
         json_cand_head(&st->c);
+        if (st->op == 2) { /* the item it replaced */
+            printf(", \"replaced\": {");
+            json_cand_head(&st->out);
+            printf("}");
+        }
         printf(", \"rmse_bar\": ");
         jnum("%.6f", st->rmse_pa / 1e5);
         printf(", \"bic\": %.2f, \"ambiguous\": %s", st->bic, st->ambiguous ? "true" : "false");
@@ -707,7 +712,9 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
                                 : "");
     }
     if (rep->n > 12) printf("     (%d more)\n", rep->n - 12);
-    printf("\nForward selection (joint refit of every selected parameter after each step), then the backward check:\n");
+    printf(
+        "\nForward selection (joint refit of every selected parameter after each step), then the backward check; above "
+        "the noise floor, exchanges (swap: an item replaced by the best addition to the model without it):\n");
     printf("%-5s %-6s %-26s %-40s %10s %8s %12s\n", "step", "", "item", "fitted (joint)", "RMSE_bar", "x noise", "BIC");
     printf("%-5d %-6s %-26s %-40s %10.4f %8.2f %12.1f\n", 0, "base", o->m.nfx ? "model + --effect" : "model", "", rm0 / 1e5,
            rm0 / noise, rep->base.n ? (double)rep->base.n * log(rep->base.rss_pa2 / (double)rep->base.n) : 0);
@@ -716,8 +723,16 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
         char nm[128], ps[256];
         diag_cand_name(&st->c, nm, sizeof nm);
         cand_values(&st->c, ps, sizeof ps);
-        printf("%-5d %-6s %-26s %-40s %10.4f %8.2f %12.1f%s\n", i + 1, st->op > 0 ? "add" : "remove", nm, st->op > 0 ? ps : "",
-               st->rmse_pa / 1e5, st->rmse_pa / noise, st->bic, st->ambiguous ? "  ambiguous" : "");
+        printf("%-5d %-6s %-26s %-40s %10.4f %8.2f %12.1f%s\n", i + 1,
+               st->op == 2  ? "swap"
+               : st->op > 0 ? "add"
+                            : "remove",
+               nm, st->op > 0 ? ps : "", st->rmse_pa / 1e5, st->rmse_pa / noise, st->bic,
+               st->ambiguous ? "  ambiguous" : "");
+        if (st->op == 2) {
+            diag_cand_name(&st->out, nm, sizeof nm);
+            printf("%-5s %-6s   (for %s)\n", "", "", nm);
+        }
     }
     const diag_set *S = &rep->final;
     if (S->ns) {

@@ -260,6 +260,37 @@ static void test_pair(void **s)
     meas_free(&m);
 }
 
+/* a pair whose greedy first step is wrong: worn front linings and a rear
+ * leak both slow the rise, and a line volume on both circuits explains more
+ * of it than either; forward selection then patches the rear (tank leak,
+ * polytropic) and ends at ~4x the noise.  The exchanges (diag.c,
+ * select_exchange) must find both effects, at the noise, values inside
+ * their intervals.  Physical mode, also in the thesis-mode run. */
+static void test_pair_exchange(void **s)
+{
+    (void)s;
+    const char *specs[2] = {"lining_wear:circuit=front,extra_stroke=6mm", "leak:circuit=rear,area=0.4mm2"};
+    measurement m;
+    run_mode("serial", AB_MODE_PHYSICAL, NULL, specs, 2, 5, &m);
+    print_final("lining_wear front + leak rear (physical)");
+    int swaps = 0;
+    for (int i = 0; i < rep.nsteps; i++)
+        swaps += rep.steps[i].op == 2;
+    printf("            %d steps, %d exchanges\n", rep.nsteps, swaps);
+    for (int i = 0; i < 2; i++) {
+        ab_effect_inst t;
+        char err[256];
+        assert_int_equal(ab_effect_parse(specs[i], &t, err, sizeof err), 0);
+        int at = selected(&t);
+        assert_true(at >= 0);
+        assert_true(check_values(&t, at));
+    }
+    assert_int_equal(rep.final.ns, 2);
+    assert_int_equal(rep.verdict, DIAG_EXPLAINED);
+    diag_release(&P);
+    meas_free(&m);
+}
+
 /* a miscalibrated vehicle: the base parameter is named with its value */
 static void check_calibration(ab_mode mode, const char *set, const char *name, double want)
 {
@@ -324,8 +355,10 @@ static void test_pipe_friction_no_port(void **s)
 int main(int argc, char **argv)
 {
     const struct CMUnitTest quick[] = {cmocka_unit_test(test_quick)};
-    const struct CMUnitTest matrix[] = {cmocka_unit_test(test_matrix), cmocka_unit_test(test_adequate), cmocka_unit_test(test_pair),
-                                        cmocka_unit_test(test_calibration), cmocka_unit_test(test_pipe_friction_no_port)};
+    const struct CMUnitTest matrix[] = {
+        cmocka_unit_test(test_matrix),      cmocka_unit_test(test_adequate),
+        cmocka_unit_test(test_pair),        cmocka_unit_test(test_pair_exchange),
+        cmocka_unit_test(test_calibration), cmocka_unit_test(test_pipe_friction_no_port)};
     if (argc > 1 && strcmp(argv[1], "matrix") == 0) {
         if (argc > 2 && ab_mode_parse(argv[2], &g_mode)) {
             fprintf(stderr, "test_diagnose: unknown mode '%s' (valid: thesis, physical)\n", argv[2]);

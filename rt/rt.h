@@ -379,6 +379,15 @@ extern const char rt_default_map_text[];
  *                                          RT_LOSS_AREA_M2 per chamber (leak's range stops at 2 mm2;
  *                                          registered by the first rt_node_init that needs it:
  *                                          call it from main, before any loop thread)
+ *          | restrict CIRCUIT open=FRACTION   blocked or restricted delivery line: the valve feeding
+ *                                          the circuit's chambers (FBV port 22 front, relay rear)
+ *                                          passes only FRACTION (0 .. 1, or 0 .. 100%) of the
+ *                                          C_d A its law gives, inlet and exhaust (effect
+ *                                          line_restrict, registered by rt/ as burst; the model's
+ *                                          valve hook, after the stuck seats': the line is
+ *                                          downstream; 1 = free, the neutral size; rampable)
+ *          | block CIRCUIT                 restrict CIRCUIT open=0: the chambers keep the air
+ *                                          shut in with them (and the line's, physical mode)
  *          | sensor CHANNEL offset=PRESSURE   reading + offset (effect sensor_offset, +-1.2 bar)
  *          | sensor CHANNEL gain=NUMBER       reading x gain (effect sensor_gain, 0.5 .. 2)
  *          | sensor CHANNEL stuck          every signal carrying the channel holds the value it
@@ -425,7 +434,7 @@ extern const char rt_default_map_text[];
  *                                          message too: its latches then wait for its return)
  *          | ramp FAULT PARAM=A..B over DURATION
  *                                          FAULT one of leak CIRCUIT, leak_tank CIRCUIT,
- *                                          leak_control, sensor CHANNEL (offset, gain, noise,
+ *                                          leak_control, restrict CIRCUIT (open), sensor CHANNEL (offset, gain, noise,
  *                                          drift), signal MSG.SIG (the same), compressor
  *                                          (delivery); linear from A to
  *                                          B (B's unit applies to a bare A), then holds B
@@ -453,9 +462,10 @@ extern const char rt_default_map_text[];
  * frame (so the record and replay's output show when); stats.fault_switches
  * counts the switches.  Not switchable at run time (their parameters are
  * read by the effects' setup at init): relay_opening, pipe_friction /
- * line_volume (blocked or restricted line).  The effects the rt layer
- * registers (burst, fbv_inlet_stuck, relay_inlet_stuck, compressor_fail)
- * are not fitting candidates: diagnose never sees them.
+ * line_volume (a line's friction and volume; a blocked or restricted line
+ * at run time is restrict / block).  The effects the rt layer registers
+ * (burst, fbv_inlet_stuck, relay_inlet_stuck, compressor_fail,
+ * line_restrict) are not fitting candidates: diagnose never sees them.
  */
 /* ---- Fault command (HIL_FaultCmd -> HIL_FaultStatus) -----------------------------
  *
@@ -483,15 +493,17 @@ extern const char rt_default_map_text[];
  *  12 offset        channel                    kPa (effect sensor_offset: +-120 kPa)
  *  13 gain          channel                    factor (effect sensor_gain: 0.5 .. 2)
  *  14 leak_control  0                          mm2 (effect leak_control: the relay control line)
+ *  15 restrict      circuit                    open fraction 0..1, 0 blocked (effect line_restrict)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
- * ramps ids 2, 3, 4, 8, 9, 12, 13, 14 from their present value (neutral
+ * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15 from their present value (neutral
  * when off) to the value.  These are the faults of the scenario grammar with the same
  * semantics: a command and a scenario line on the same fault switch the same
  * entry.  The physical ones need effect instances, made at init at neutral
  * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS = 32
  * in all, in the order of the table: loss front, loss rear, leak front, leak
  * rear, leak_tank front, leak_tank rear, compressor, the six seats, offset
- * and gain per channel, leak_control: 28 with a compressor); a command on a fault without
+ * and gain per channel, leak_control, then restrict front and rear, last:
+ * 30 with a compressor); a command on a fault without
  * one is refused.  An instance at its neutral size is idle
  * (ab_model_effect_idle): the model skips its hooks, so the instances kept
  * for commands cost no cycle time until one switches on.  Results: accepted, refused (unknown id, target
@@ -522,11 +534,13 @@ enum {
     RT_CMD_OFFSET,
     RT_CMD_GAIN,
     RT_CMD_LEAK_CONTROL,
+    RT_CMD_RESTRICT,
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
 #define RT_CMD_OTHER_BIT 15               /* FaultStatus_ActiveMask: a scenario fault of no command id */
-#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1) /* the faults a command can switch (the table above) */
+#define RT_CMD_MAX_FAULTS                                                                                              \
+    (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2) /* the faults a command can switch (the table above) */
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
@@ -552,6 +566,7 @@ typedef enum rt_fault_kind {
     RT_FK_STUCK_CLOSED,
     RT_FK_STUCK_OPEN,
     RT_FK_COMPRESSOR,
+    RT_FK_RESTRICT,
     RT_FK_KINDS
 } rt_fault_kind;
 

@@ -40,10 +40,12 @@ static const char *const kind_word[RT_FK_KINDS] = {
     [RT_FK_STUCK_CLOSED] = "stuck_closed",
     [RT_FK_STUCK_OPEN] = "stuck_open",
     [RT_FK_COMPRESSOR] = "compressor",
+    [RT_FK_RESTRICT] = "restrict",
 };
 
 #define VALID_FAULTS                                                                                                   \
-    "leak, leak_tank, leak_control, loss, stuck_closed, stuck_open, compressor, sensor, signal, drop, "                \
+    "leak, leak_tank, leak_control, loss, restrict, block, stuck_closed, stuck_open, compressor, sensor, signal, "     \
+    "drop, "                                                                                                           \
     "freeze_counter, bad_checksum, delay, clear, ramp"
 #define VALID_SENSOR "offset=PRESSURE, gain=NUMBER, noise=PRESSURE, drift=PRESSURE/s, stuck, error, na"
 #define VALID_SIGNAL "offset=X, gain=X, noise=X, drift=X/s, stuck, error, na (X in the signal's DBC unit)"
@@ -56,11 +58,12 @@ static bool is_msg_kind(rt_fault_kind k) { return k >= RT_FK_DROP && k <= RT_FK_
 static bool has_value(rt_fault_kind k)
 {
     return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_DELAY ||
-           k == RT_FK_COMPRESSOR;
+           k == RT_FK_COMPRESSOR || k == RT_FK_RESTRICT;
 }
 static bool can_ramp(rt_fault_kind k)
 {
-    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_COMPRESSOR;
+    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_COMPRESSOR ||
+           k == RT_FK_RESTRICT;
 }
 
 static bool teq(const tok *t, const char *w) { return t->len == strlen(w) && strncmp(t->s, w, t->len) == 0; }
@@ -168,7 +171,8 @@ static int parse_channel(const tok *t)
 /* the dimension and the name of a kind's parameter */
 static ab_dim kind_dim(rt_fault_kind k)
 {
-    return k == RT_FK_GAIN || k == RT_FK_COMPRESSOR                    ? AB_DIM_NONE
+    return k == RT_FK_RESTRICT                                         ? AB_DIM_RATIO
+           : k == RT_FK_GAIN || k == RT_FK_COMPRESSOR                  ? AB_DIM_NONE
            : k == RT_FK_OFFSET || k == RT_FK_NOISE || k == RT_FK_DRIFT ? AB_DIM_PRESSURE
            : k == RT_FK_DELAY                                          ? AB_DIM_TIME
                                                                        : AB_DIM_AREA;
@@ -178,6 +182,7 @@ static const char *kind_param(rt_fault_kind k)
     return k <= RT_FK_LOSS         ? "area"
            : k == RT_FK_DELAY      ? "by"
            : k == RT_FK_COMPRESSOR ? "delivery"
+           : k == RT_FK_RESTRICT   ? "open"
            : k < RT_FK_KINDS       ? kind_word[k]
                                    : "value";
 }
@@ -254,6 +259,19 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
     }
     if (teq(w, "leak") || teq(w, "leak_tank") || teq(w, "loss")) {
         kind = teq(w, "leak") ? RT_FK_LEAK : teq(w, "leak_tank") ? RT_FK_LEAK_TANK : RT_FK_LOSS;
+        if (i >= nt)
+            FAIL(w->col + (int)w->len, "'%.*s' needs a circuit (valid: front, rear)", (int)w->len, w->s);
+        where = parse_circuit(&t[i]);
+        if (where < 0)
+            FAIL(t[i].col, "unknown circuit '%.*s' (valid: front, rear)", (int)t[i].len, t[i].s);
+        i++;
+    } else if (teq(w, "restrict") || teq(w, "block")) {
+        kind = RT_FK_RESTRICT;
+        if (teq(w, "block")) { /* restrict open=0 */
+            if (ev->op == RT_EV_RAMP)
+                FAIL(w->col, "'block' is switched on (ramp: ramp restrict CIRCUIT open=FROM..TO over DURATION)");
+            fail_now = true;
+        }
         if (i >= nt)
             FAIL(w->col + (int)w->len, "'%.*s' needs a circuit (valid: front, rear)", (int)w->len, w->s);
         where = parse_circuit(&t[i]);
@@ -348,8 +366,8 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
     }
     if (ev->op == RT_EV_RAMP && !can_ramp(kind))
         FAIL(w->col,
-             "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, sensor CHANNEL or signal MSG.SIG with "
-             "offset|gain|noise|drift)",
+             "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, restrict, compressor, sensor CHANNEL or "
+             "signal MSG.SIG with offset|gain|noise|drift)",
              kind_word[kind]);
     int f = find_fault(s, kind, where, mname, on_signal ? &stok : NULL);
     if (f == -2)
@@ -426,6 +444,8 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
             FAIL(vcol, "noise is a standard deviation: valid >= 0");
         if (kind == RT_FK_COMPRESSOR && !(ev->a >= 0.0 && ev->a <= 1.0 && ev->b >= 0.0 && ev->b <= 1.0))
             FAIL(vcol, "delivery: valid 0 .. 1 (0 failed, 1 healthy)");
+        if (kind == RT_FK_RESTRICT && !(ev->a >= 0.0 && ev->a <= 1.0 && ev->b >= 0.0 && ev->b <= 1.0))
+            FAIL(vcol, "open: valid 0 .. 1 or 0 .. 100%% (0 blocked, 1 free)");
         if (kind == RT_FK_DELAY && !(ev->a > 0.0 && ev->a <= 60.0))
             FAIL(vcol, "delay %g s: valid above 0 .. 60 s", ev->a);
         if (kind == RT_FK_NOISE && i < nt && t[i].len > 5 && strncmp(t[i].s, "seed=", 5) == 0) {
@@ -664,6 +684,41 @@ static const ab_effect_def rt_effect_compressor = {
     .charge = compressor_charge,
 };
 
+/* line_restrict — a blocked or restricted delivery line (a kinked or
+ * crushed hose, a frozen or clogged fitting) at the valve's delivery port:
+ * the seats of the valve feeding the circuit's chambers (FBV port 22 for
+ * the front, the relay valve for the rear; effect.h, valve hook) pass only
+ * `open` of the C_d A their law gives, inlet and exhaust alike, so the
+ * chambers fill and empty through the restriction, and with open = 0
+ * (blocked) keep the air they have.  The flows follow from the areas, so
+ * the air account closes.  A separate orifice in series with the seat
+ * would combine with it (subsonic, roughly 1/A^2 = 1/A_seat^2 + 1/A_r^2);
+ * the scaled seat is exact at 0 (blocked) and 1 (free) and in between a
+ * restriction whose share of the flow area does not depend on the valve's
+ * opening.  1 = free (the neutral size); not a fitting parameter
+ * (pipe_friction / line_volume fit a line's loss at init). */
+static const ab_effect_param restrict_params[] = {
+    {"open", AB_DIM_RATIO, 1.0, 0.0, 1.0, "share of the valve's C_d A the line passes: 1 free, 0 blocked", 0},
+};
+
+static void restrict_valve(const ab_effect_inst *e, const ab_model *m, int node, double *a_in, double *a_ex)
+{
+    (void)m;
+    if (node == AB_NODE_CONTROL)
+        return; /* the chambers' delivery lines, not the relay control line */
+    *a_in *= e->p[0];
+    *a_ex *= e->p[0];
+}
+
+static const ab_effect_def rt_effect_restrict = {
+    .name = "line_restrict",
+    .summary = "blocked / restricted delivery line at the valve: A_in, A_ex x open (0 blocked, 1 free)",
+    .params = restrict_params,
+    .n_params = 1,
+    .test_spec = "line_restrict:circuit=front,open=0.3",
+    .valve = restrict_valve,
+};
+
 static int need_effect(const ab_effect_def *d, char *err, size_t errlen)
 {
     return ab_effect_find(d->name) || ab_effect_register(d, err, errlen) == 0 ? 0 : -1;
@@ -710,6 +765,8 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
     char spec[160];
     for (int i = 0; i < s->n_faults; i++) {
         rt_fault *f = &s->fault[i];
+        if (f->kind == RT_FK_RESTRICT && !f->on_signal)
+            continue; /* below, after every other instance */
         const char *circ = f->where == 0 ? "front" : "rear";
         const char *chn = f->where >= 0 && f->where < AB_CH_COUNT ? ab_channel_names[f->where] : "";
         spec[0] = '\0';
@@ -765,12 +822,31 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
         if (!f->on_signal && f->kind >= RT_FK_NOISE && f->kind <= RT_FK_NA)
             f->q = ch_quantity(f->where);
     }
+    /* the restrictions last: they scale the seat areas the other valve hooks
+     * (stuck seats) leave, the line being downstream of the seat */
+    for (int i = 0; i < s->n_faults; i++) {
+        rt_fault *f = &s->fault[i];
+        if (f->kind != RT_FK_RESTRICT || f->on_signal)
+            continue;
+        if (need_effect(&rt_effect_restrict, err, errlen) != 0)
+            return -1;
+        snprintf(spec, sizeof spec, "line_restrict:circuit=%s,open=1", f->where == 0 ? "front" : "rear");
+        f->inst[0] = want_inst(fx, nfx, n_user, spec, err, errlen);
+        if (f->inst[0] < 0 && !f->cmd)
+            return -1;
+        f->unavailable = f->inst[0] < 0;
+        if (f->unavailable)
+            err[0] = '\0';
+    }
     return 0;
 }
 
 static double neutral(const ab_effect_def *d)
 {
-    return strcmp(d->name, "sensor_gain") == 0 || strcmp(d->name, "compressor_fail") == 0 ? 1.0 : 0.0;
+    return strcmp(d->name, "sensor_gain") == 0 || strcmp(d->name, "compressor_fail") == 0 ||
+                   strcmp(d->name, "line_restrict") == 0
+               ? 1.0
+               : 0.0;
 }
 
 /* a delay in periods, rounded up, at least one */
@@ -1222,6 +1298,7 @@ static const struct {
     [RT_CMD_OFFSET] = {RT_FK_OFFSET, AB_CH_COUNT},
     [RT_CMD_GAIN] = {RT_FK_GAIN, AB_CH_COUNT},
     [RT_CMD_LEAK_CONTROL] = {RT_FK_LEAK_CONTROL, 1},
+    [RT_CMD_RESTRICT] = {RT_FK_RESTRICT, 2},
 };
 
 int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT])

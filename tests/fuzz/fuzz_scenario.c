@@ -49,7 +49,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 __builtin_trap();
             if (k == RT_FK_DELAY && !(e->a > 0 && e->a <= 60))
                 __builtin_trap();
-            if (k == RT_FK_COMPRESSOR && !(e->a >= 0 && e->a <= 1 && e->b >= 0 && e->b <= 1))
+            if ((k == RT_FK_COMPRESSOR || k == RT_FK_RESTRICT) && !(e->a >= 0 && e->a <= 1 && e->b >= 0 && e->b <= 1))
                 __builtin_trap();
             if (!(e->a >= -1e9 && e->a <= 1e9 && e->b >= -1e9 && e->b <= 1e9))
                 __builtin_trap();
@@ -61,6 +61,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             memchr(f->sig, '\0', RT_SCN_NAME) == NULL)
             __builtin_trap();
         /* a signal fault names a message and a signal; a message fault a message */
+        if ((f->kind == RT_FK_LEAK || f->kind == RT_FK_LOSS || f->kind == RT_FK_RESTRICT) &&
+            (f->where < 0 || f->where > 1))
+            __builtin_trap();
         if ((f->kind == RT_FK_STUCK_CLOSED || f->kind == RT_FK_STUCK_OPEN) &&
             (f->where < 0 || f->where > RT_VALVE_RELAY))
             __builtin_trap();

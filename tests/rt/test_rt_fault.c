@@ -118,6 +118,15 @@ static void test_parse_good(void **state)
     assert_true(e[7].op == RT_EV_CLEAR && e[7].clear_signal && e[7].fault == e[1].fault);
     assert_true(scn.fault[e[8].fault].kind == RT_FK_NA && scn.fault[e[8].fault].on_signal);
     assert_true(e[9].fault == e[6].fault && e[9].op == RT_EV_CLEAR);
+    /* blocked and restricted lines: block = restrict open=0, one fault per circuit */
+    parse_ok("1 s restrict front open=30%\n2 s block front\n2 s ramp restrict rear open=1..0.25 over 1 s\n"
+             "3 s clear block front\n");
+    assert_int_equal(scn.n_events, 4);
+    assert_true(scn.fault[e[0].fault].kind == RT_FK_RESTRICT && scn.fault[e[0].fault].where == 0);
+    assert_true(fabs(e[0].a - 0.3) < 1e-12);
+    assert_true(e[1].fault == e[0].fault && e[1].op == RT_EV_SET && e[1].a == 0.0);
+    assert_true(e[2].op == RT_EV_RAMP && e[2].a == 1.0 && e[2].b == 0.25 && scn.fault[e[2].fault].where == 1);
+    assert_true(e[3].op == RT_EV_CLEAR && e[3].fault == e[0].fault);
     parse_ok("");
     assert_int_equal(scn.n_events, 0);
 }
@@ -185,6 +194,13 @@ static void test_parse_bad(void **state)
         {"1 s compressor delivery=1.5\n", "t.scn:1:25: delivery: valid 0 .. 1 (0 failed, 1 healthy)"},
         {"1 s ramp compressor fail\n", "t.scn:1:21: 'compressor fail' is switched on"},
         {"1 s compressor fail now\n", "t.scn:1:21: unexpected 'now'"},
+        {"1 s restrict\n", "t.scn:1:13: 'restrict' needs a circuit (valid: front, rear)"},
+        {"1 s block middle\n", "t.scn:1:11: unknown circuit 'middle'"},
+        {"1 s restrict front\n", "t.scn:1:19: missing open=VALUE"},
+        {"1 s restrict front open=130%\n", "t.scn:1:25: open: valid 0 .. 1 or 0 .. 100% (0 blocked, 1 free)"},
+        {"1 s restrict front open=2mm2\n", "t.scn:1:25: unit 'mm2'"},
+        {"1 s ramp block front\n", "t.scn:1:10: 'block' is switched on"},
+        {"1 s block front open=0\n", "t.scn:1:17: unexpected 'open=0'"},
     };
     int wrong = 0;
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
@@ -399,6 +415,7 @@ typedef struct rframe {
 static rframe fr_base[MAXF], fr_got[MAXF];
 static int n_base, n_got;
 static double all_air_err, all_m_charged; /* the last replay_all's air account (relative) and charged air, kg */
+static ab_mode all_mode = AB_MODE_DEFAULT; /* replay_all's model mode */
 
 /* replay with `text` (NULL none) and keep every output frame in fr[] */
 static int replay_all(const char *text, rframe *fr, char *err_out, size_t errlen)
@@ -411,7 +428,7 @@ static int replay_all(const char *text, rframe *fr, char *err_out, size_t errlen
         cfg.scenario = &scn;
     }
     char err[512];
-    if (rt_node_init(&node, &cfg, t_db, t_map, &par, AB_MODE_DEFAULT, NULL, 0, err, sizeof err) != 0) {
+    if (rt_node_init(&node, &cfg, t_db, t_map, &par, all_mode, NULL, 0, err, sizeof err) != 0) {
         snprintf(err_out, errlen, "%s", err);
         rt_node_free(&node);
         return -1;
@@ -854,6 +871,90 @@ static void test_compressor_fail(void **state)
     assert_non_null(strstr(err2, "t.scn: compressor: the model has no compressor to fail (valid: the physical mode"));
 }
 
+/* the first time at or after t0 at which MSG.SIG reaches `level`, NAN if never */
+static double time_to(const rframe *fr, int nf, const char *msg, const char *sig, double t0, double level)
+{
+    for (int i = 0; i < nf; i++)
+        if (fr[i].t >= t0 - 1e-9 && t_is(&fr[i].c, msg) && t_sig(&fr[i].c, msg, sig) >= level)
+            return fr[i].t;
+    return NAN;
+}
+
+/* A blocked and a restricted front delivery line (line_restrict, the valve
+ * hook), in both model modes.  Blocked from 0.1 s (before the 80 % pedal at
+ * 0.2 s): the front chambers stay empty while the rear brakes as without
+ * the fault; blocked at 0.4 s, on the way up: the front chambers go no
+ * further than the air shut in with them (the physical mode's line, at
+ * most at port 22's pressure) and keep it after the release at 2.5 s (the
+ * line is shut both ways).  Restricted to 50 % from 0.1 s: the front takes
+ * longer to 90 % of its final pressure and still gets there.  The air
+ * account closes in the physical mode (the thesis mode's tanks are held at
+ * their pressure: no account). */
+static void test_line_restrict(void **state)
+{
+    (void)state;
+    char err[256];
+    static const ab_mode modes[2] = {AB_MODE_PHYSICAL, AB_MODE_THESIS};
+    for (int mi = 0; mi < 2; mi++) {
+        all_mode = modes[mi];
+        const char *mn = ab_mode_name(all_mode);
+        n_base = replay_all(NULL, fr_base, err, sizeof err);
+        assert_true(n_base > 1000);
+        double f_end = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressFront", 2.4),
+               r_base = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", 1.0),
+               t90_base = time_to(fr_base, n_base, "HIL_Pressures1", "ChamberPressFront", 0.2, 0.9 * f_end) - 0.2;
+        /* blocked before the pedal */
+        n_got = replay_all("0.1 s block front\n", fr_got, err, sizeof err);
+        if (n_got < 0)
+            fail_msg("%s", err);
+        double f_blk = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 2.0),
+               r_blk = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 1.0), air_blk = all_air_err;
+        /* blocked on the way up */
+        n_got = replay_all("0.4 s block front\n", fr_got, err, sizeof err);
+        double f_at = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressFront", 0.4),
+               p22_at = sig_at(fr_base, n_base, "HIL_Pressures1", "FBVDeliveryPress22", 0.4),
+               f_held = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 2.0),
+               f_rel = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 3.5),
+               f_rel_base = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressFront", 3.5);
+        double f_max = 0.0;
+        for (int i = 0; i < n_got; i++)
+            if (t_is(&fr_got[i].c, "HIL_Pressures1")) {
+                double v = t_sig(&fr_got[i].c, "HIL_Pressures1", "ChamberPressFront");
+                f_max = v > f_max ? v : f_max;
+            }
+        double air_held = all_air_err;
+        /* restricted to 30 % */
+        n_got = replay_all("0.1 s restrict front open=50%\n", fr_got, err, sizeof err);
+        double t90_r = time_to(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 0.2, 0.9 * f_end) - 0.2,
+               f_r_end = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 2.4),
+               r_r = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 1.0), air_r = all_air_err;
+        print_message("%s: blocked at 0.1 s: front %.1f kPa at 2 s, rear %.1f (no fault %.1f); blocked at 0.4 s: "
+                      "front %.1f (port 22 %.1f) at the block, %.1f at most, %.1f at 2 s, %.1f after the release (no "
+                      "fault %.1f); open 50 %%: front to 90 %% of %.1f in %.1f ms (no fault %.1f ms), %.1f at 2.4 s; "
+                      "air %.1e / %.1e / %.1e\n",
+                      mn, f_blk, r_blk, r_base, f_at, p22_at, f_max, f_held, f_rel, f_rel_base, f_end, t90_r * 1e3,
+                      t90_base * 1e3, f_r_end, air_blk, air_held, air_r);
+        assert_true(f_end > 400.0 && r_base > 400.0);
+        assert_true(f_blk < 1.0);                       /* nothing reaches the front chambers */
+        assert_true(fabs(r_blk - r_base) < 1.0);        /* the rear brakes as without the fault */
+        assert_true(f_at > 50.0 && f_at < 0.9 * f_end); /* blocked on the way up */
+        /* no further than the air shut in with them: the line's, at most at port 22's pressure (the physical
+           mode's line; the thesis mode has none) */
+        assert_true(f_max <= (all_mode == AB_MODE_PHYSICAL ? p22_at : f_at) + 1.0);
+        assert_true(f_max < 0.9 * f_end);
+        assert_true(fabs(f_held - f_rel) < 1.0 && f_rel > 50.0); /* held through the release ... */
+        if (all_mode == AB_MODE_PHYSICAL)
+            assert_true(f_rel_base < 0.5 * f_rel); /* ... which empties them without the fault (the thesis law
+                                                      exhausts nothing) */
+        assert_true(t90_r > 1.5 * t90_base);       /* slower (NAN: never got there) */
+        assert_true(f_r_end > 0.9 * f_end);
+        assert_true(fabs(r_r - r_base) < 1.0);
+        if (all_mode == AB_MODE_PHYSICAL)
+            assert_true(fabs(air_blk) < 1e-3 && fabs(air_held) < 1e-3 && fabs(air_r) < 1e-3);
+    }
+    all_mode = AB_MODE_DEFAULT;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -870,6 +971,7 @@ int main(void)
         cmocka_unit_test(test_init_signal_checks),
         cmocka_unit_test(test_valve_seats),
         cmocka_unit_test(test_compressor_fail),
+        cmocka_unit_test(test_line_restrict),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -832,6 +832,62 @@ static void test_fault_command_valves_sensors(void **state)
     rt_node_free(&node);
 }
 
+/* The front delivery line blocked by HIL_FaultCmd (id 15, open 0) while an
+ * 80 % pedal brakes: the front chambers go no further than the air shut in
+ * with them while the rear keeps braking; opened to 50 % (a restriction) they
+ * rise again, slower than without the fault; an opening outside 0 .. 1 is
+ * refused; off, the instance is idle again. */
+static void test_fault_command_restrict(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg); /* the reference */
+    good(0, 1500, 80.0, 0);
+    run_to(100);
+    double p22_ref = last_p1("FBVDeliveryPress22");
+    run_to(700);
+    double front_ref = last_p1("ChamberPressFront");
+    run_to(1000);
+    double rear_ref = last_p1("ChamberPressRear");
+    rt_node_free(&node);
+    start(&cfg);
+    good(0, 1500, 80.0, 0);
+    run_to(90);
+    size_t b = command(100, RT_CMD_RESTRICT, 0, 1, 0.0, 0, 1);
+    assert_int_equal(acks_since(b), 1);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << (RT_CMD_RESTRICT - 1));
+    const rt_fault *rf = &node.scn.fault[node.cmd.fault[RT_CMD_RESTRICT][0]];
+    assert_int_equal(node.model.fx[rf->inst[0]].idle, 0);
+    double front_b = last_p1("ChamberPressFront");
+    double front_max = 0.0;
+    for (int64_t k = 110; k <= 500; k += 10) {
+        run_to(k);
+        double v = last_p1("ChamberPressFront");
+        front_max = v > front_max ? v : front_max;
+    }
+    double rear_b = last_p1("ChamberPressRear");
+    command(500, RT_CMD_RESTRICT, 0, 1, 1.5, 0, 2); /* outside 0 .. 1 */
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
+    command(510, RT_CMD_RESTRICT, 0, 1, 0.5, 0, 3);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    run_to(700);
+    double front_r = last_p1("ChamberPressFront");
+    run_to(1000);
+    double rear_1 = last_p1("ChamberPressRear");
+    command(1000, RT_CMD_RESTRICT, 0, 0, 0, 0, 4);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 0);
+    assert_int_equal(node.model.fx[rf->inst[0]].idle, 1);
+    print_message("front line blocked by command at 0.1 s: front %.1f kPa then, %.1f at most to 0.5 s (port 22 was "
+                  "%.1f), rear %.1f (no fault %.1f); open 50 %% from 0.51 s: front %.1f at 0.7 s (no fault %.1f)\n",
+                  front_b, front_max, p22_ref, rear_b, rear_ref, front_r, front_ref);
+    assert_true(front_max <= p22_ref + 1.0 && front_max < 0.3 * front_ref);
+    assert_true(rear_b > 400.0 && fabs(rear_1 - rear_ref) < 1.0);
+    assert_true(front_r > front_max + 50.0 && front_r < front_ref - 20.0);
+    rt_node_free(&node);
+}
+
 /* Every HIL_FaultStatus comment's claim, checked by test_fault_command or here. */
 static void test_fault_status_claims(void **state)
 {
@@ -914,6 +970,7 @@ int main(void)
         cmocka_unit_test(test_late_and_watchdog),
         cmocka_unit_test(test_fault_command),
         cmocka_unit_test(test_fault_command_valves_sensors),
+        cmocka_unit_test(test_fault_command_restrict),
         cmocka_unit_test(test_fault_status_claims),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -494,6 +494,18 @@ extern const char rt_default_map_text[];
  *  13 gain          channel                    factor (effect sensor_gain: 0.5 .. 2)
  *  14 leak_control  0                          mm2 (effect leak_control: the relay control line)
  *  15 restrict      circuit                    open fraction 0..1, 0 blocked (effect line_restrict)
+ *  16 drop          output message k:          -   (the scenario's drop MESSAGE)
+ *  17 freeze_counter  the node's k-th output   -   (freeze_counter MESSAGE: a "...Counter" it fills)
+ *  18 bad_checksum    message in the DBC's     -   (bad_checksum MESSAGE: a "...Checksum" it fills)
+ *  19 delay           order, from 0 (bound     ms  (delay MESSAGE by=: above 0, within the
+ *                     outputs, the status and      RT_DELAY_FRAMES of a line; a delay line is
+ *                     the acknowledgement;         taken when it switches on: at most
+ *                     at most RT_CMD_TARGETS)      RT_MAX_DELAYS delayed messages at once, the
+ *                                                  scenario's included; off, its frames in flight
+ *                                                  are dropped)
+ *                  (default DBC: 0 HIL_Pressures1, 1 HIL_Pressures2, 2 HIL_Strokes, 3 HIL_Status,
+ *                  4 HIL_FaultStatus, 5 B, 6 AIR1; dropping HIL_FaultStatus silences the
+ *                  acknowledgement until it is cleared, e.g. by id 0)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
  * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15 from their present value (neutral
  * when off) to the value.  These are the faults of the scenario grammar with the same
@@ -506,17 +518,24 @@ extern const char rt_default_map_text[];
  * 30 with a compressor); a command on a fault without
  * one is refused.  An instance at its neutral size is idle
  * (ab_model_effect_idle): the model skips its hooks, so the instances kept
- * for commands cost no cycle time until one switches on.  Results: accepted, refused (unknown id, target
- * or value out of range, no instance), rejected (the input monitor); counted
- * in stats.cmd_accepted / cmd_refused / cmd_rejected.
+ * for commands cost no cycle time until one switches on.  The message faults
+ * (16-19) need no instance: their entries (one per kind and output message
+ * that has what the kind acts on, RT_CMD_TARGETS messages at most) are made
+ * at init once the messages are known (rt_fault_add_msg_commands), the
+ * delay lines taken when a delay switches on.  Results: accepted, refused
+ * (unknown id, target or value out of range, no instance; the reason in
+ * RefuseReason), rejected (the input monitor); counted in stats.cmd_accepted
+ * / cmd_refused / cmd_rejected.
  *   The acknowledgement is cfg.fault_status_msg (default "HIL_FaultStatus"):
  * sent at its GenMsgCycleTime and in the cycle that handled a command frame
  * (the next one a cycle time later); signals by the end of their names:
- * ActiveMask (bit id-1 while a fault of that id is on; bit 15 another
- * scenario fault), ActiveCount, LastResult (0 none, 1 accepted, 2 refused,
- * 3 rejected), LastCmdSeq / LastId / LastTarget (of the last frame that
- * passed the monitor), RefusedCount (refused + rejected, saturating),
- * AliveCounter, Checksum.
+ * ActiveMask (bit id-1 while a fault of ids 1-15 is on; bit 15 a scenario
+ * fault of no id: a signal MSG.SIG fault), ActiveMaskHigh (bit id-16 for ids
+ * 16-19), ActiveCount, LastResult (0 none, 1 accepted, 2 refused, 3
+ * rejected), RefuseReason (RT_CMD_WHY_*: why the last frame that passed the
+ * monitor was refused, 0 if it was not), LastCmdSeq / LastId / LastTarget
+ * (of the last frame that passed the monitor), RefusedCount (refused +
+ * rejected, saturating), AliveCounter, Checksum.
  */
 enum {
     RT_CMD_CLEAR_ALL,
@@ -535,12 +554,29 @@ enum {
     RT_CMD_GAIN,
     RT_CMD_LEAK_CONTROL,
     RT_CMD_RESTRICT,
+    RT_CMD_DROP,
+    RT_CMD_FREEZE_COUNTER,
+    RT_CMD_BAD_CHECKSUM,
+    RT_CMD_DELAY,
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
-#define RT_CMD_OTHER_BIT 15               /* FaultStatus_ActiveMask: a scenario fault of no command id */
-#define RT_CMD_MAX_FAULTS                                                                                              \
-    (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2) /* the faults a command can switch (the table above) */
+enum {                         /* FaultStatus_RefuseReason: why the last frame that passed the monitor was refused */
+       RT_CMD_WHY_NONE,        /* accepted (or nothing yet) */
+       RT_CMD_WHY_ID,          /* unknown fault id */
+       RT_CMD_WHY_TARGET,      /* no such circuit, channel, valve or output message */
+       RT_CMD_WHY_VALUE,       /* value outside the fault's range (delay: more frames than its line holds) */
+       RT_CMD_WHY_INSTANCE,    /* no effect instance for it (none left, or no compressor) */
+       RT_CMD_WHY_NO_COUNTER,  /* freeze_counter: the message has no rolling counter the node fills */
+       RT_CMD_WHY_NO_CHECKSUM, /* bad_checksum: the message has no checksum the node fills */
+       RT_CMD_WHY_NOT_SENT,    /* delay: the message has no cycle time */
+       RT_CMD_WHY_NO_LINE,     /* delay: RT_MAX_DELAYS messages are delayed already */
+};
+#define RT_CMD_OTHER_BIT 15        /* FaultStatus_ActiveMask: a scenario fault of no command id */
+#define RT_CMD_MSG_ID0 RT_CMD_DROP /* ids from here: FaultStatus_ActiveMaskHigh, bit id - RT_CMD_MSG_ID0 */
+#define RT_CMD_TARGETS 16          /* targets a command addresses (FaultCmd_Target: 4 bits) */
+/* the faults a command can switch (the table above) */
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2 + 4 * RT_CMD_TARGETS)
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
@@ -816,9 +852,10 @@ typedef struct rt_node {
     struct rt_cmd {                        /* fault command (see "Fault command") */
         int src;                           /* index in src[], -1 none */
         int ack_tx;                        /* index in tx[] of the acknowledgement, -1 none */
-        long mask, count, result, seq, target, id, refused; /* its signals, -1 absent */
-        int fault[RT_CMD_IDS][AB_CH_COUNT];                 /* index in scn.fault per id and target, -1 none */
-        int last_result, last_seq, last_id, last_target;
+        long mask, count, result, seq, target, id, refused, mask_hi, reason; /* its signals, -1 absent */
+        int fault[RT_CMD_IDS][RT_CMD_TARGETS]; /* index in scn.fault per id and target, -1 none */
+        int out_tx[RT_CMD_TARGETS];            /* ids 16-19: target k -> index in tx[], -1 none */
+        int last_result, last_seq, last_id, last_target, last_reason;
     } cmd;
     /* record ring (SPSC: the cycle pushes, the writer pops) */
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */

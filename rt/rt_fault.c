@@ -871,6 +871,16 @@ static bool any_tx(const rt_tx_msg *x) { return x->msg != NULL; }
 static bool has_counter(const rt_tx_msg *x) { return x->counter_sig >= 0; }
 static bool has_checksum(const rt_tx_msg *x) { return x->checksum_sig >= 0; }
 
+/* frames of x in flight through a delay of `ticks`: one per cycle time and
+ * the one leaving, and with send on change a full bucket and its refill */
+static int64_t delay_frames(const rt_tx_msg *x, int64_t ticks)
+{
+    int64_t need = ticks / x->cycle_ticks + 1;
+    if (x->n_oc > 0)
+        need += (int64_t)((x->tokens_cap + (uint64_t)ticks * x->refill_per_tick + 999999u) / 1000000u);
+    return need;
+}
+
 static int resolve_target(rt_node *n, rt_fault *f, char *err, size_t errlen)
 {
     const rt_scenario *s = &n->scn;
@@ -914,6 +924,8 @@ static int resolve_target(rt_node *n, rt_fault *f, char *err, size_t errlen)
             snprintf(err, errlen, "%s: delay %s: the message is not sent (no GenMsgCycleTime)", s->file, f->msg);
             return -1;
         }
+        if (f->cmd)
+            return 0; /* a command's: a line when it switches on (free_line) */
         int lines = 0;
         for (int i = 0; i < s->n_faults; i++)
             if (&s->fault[i] != f && s->fault[i].kind == RT_FK_DELAY && s->fault[i].dline >= 0)
@@ -956,9 +968,7 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
         if (f->kind == RT_FK_DELAY) { /* frames in flight: one per cycle time, and the one leaving */
             const rt_tx_msg *x = &n->tx[f->tx];
             int64_t ticks = delay_ticks(n, ev->a);
-            int64_t need = ticks / x->cycle_ticks + 1;
-            if (x->n_oc > 0) /* send on change: a full bucket and its refill over the delay */
-                need += (int64_t)((x->tokens_cap + (uint64_t)ticks * x->refill_per_tick + 999999u) / 1000000u);
+            int64_t need = delay_frames(x, ticks);
             if (need > RT_DELAY_FRAMES) {
                 /* the longest delay that fits: frames per tick 1/cycle + refill, after the bucket */
                 double per_tick = 1.0 / x->cycle_ticks + (x->n_oc > 0 ? (double)x->refill_per_tick * 1e-6 : 0.0);
@@ -1299,17 +1309,21 @@ static const struct {
     [RT_CMD_GAIN] = {RT_FK_GAIN, AB_CH_COUNT},
     [RT_CMD_LEAK_CONTROL] = {RT_FK_LEAK_CONTROL, 1},
     [RT_CMD_RESTRICT] = {RT_FK_RESTRICT, 2},
+    [RT_CMD_DROP] = {RT_FK_DROP, RT_CMD_TARGETS}, /* output messages (rt_fault_add_msg_commands) */
+    [RT_CMD_FREEZE_COUNTER] = {RT_FK_FREEZE_COUNTER, RT_CMD_TARGETS},
+    [RT_CMD_BAD_CHECKSUM] = {RT_FK_BAD_CHECKSUM, RT_CMD_TARGETS},
+    [RT_CMD_DELAY] = {RT_FK_DELAY, RT_CMD_TARGETS},
 };
 
-int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT])
+int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][RT_CMD_TARGETS])
 {
     for (int id = 0; id < RT_CMD_IDS; id++)
-        for (int w = 0; w < AB_CH_COUNT; w++)
+        for (int w = 0; w < RT_CMD_TARGETS; w++)
             table[id][w] = -1;
     int max = (int)(sizeof s->fault / sizeof s->fault[0]);
     for (int id = 1; id < RT_CMD_IDS; id++) {
-        if (id == RT_CMD_COMPRESSOR && !compressor)
-            continue;
+        if ((id == RT_CMD_COMPRESSOR && !compressor) || id >= RT_CMD_MSG_ID0)
+            continue; /* the message faults: rt_fault_add_msg_commands, once the messages are known */
         for (int w = 0; w < cmd_kind[id].targets; w++) {
             rt_fault_kind kind = cmd_kind[id].kind;
             int where = kind == RT_FK_COMPRESSOR || kind == RT_FK_LEAK_CONTROL ? -1 : w;
@@ -1334,19 +1348,90 @@ int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS]
     return 0;
 }
 
-/* the command id of a fault (FaultStatus_ActiveMask), RT_CMD_OTHER_BIT + 1 for none */
+void rt_fault_add_msg_commands(rt_node *n)
+{
+    rt_scenario *s = &n->scn;
+    int max = (int)(sizeof s->fault / sizeof s->fault[0]), k = 0;
+    for (int t = 0; t < RT_CMD_TARGETS; t++)
+        n->cmd.out_tx[t] = -1;
+    for (size_t mi = 0; mi < n->db->n_messages && k < RT_CMD_TARGETS; mi++) { /* the DBC's order */
+        int tx = -1;
+        for (int t = 0; t < n->n_tx; t++)
+            if (n->tx[t].msg == &n->db->messages[mi])
+                tx = t;
+        if (tx < 0)
+            continue;
+        const rt_tx_msg *x = &n->tx[tx];
+        n->cmd.out_tx[k] = tx;
+        for (int id = RT_CMD_MSG_ID0; id < RT_CMD_IDS; id++) {
+            rt_fault_kind kind = cmd_kind[id].kind;
+            if ((kind == RT_FK_FREEZE_COUNTER && x->counter_sig < 0) ||
+                (kind == RT_FK_BAD_CHECKSUM && x->checksum_sig < 0) || (kind == RT_FK_DELAY && x->cycle_ticks == 0))
+                continue; /* refused with its reason (rt_fault_command) */
+            int i = 0;
+            while (i < s->n_faults &&
+                   (s->fault[i].kind != kind || s->fault[i].on_signal || strcmp(s->fault[i].msg, x->msg->name) != 0))
+                i++;
+            if (i == s->n_faults) {
+                if (s->n_faults >= max)
+                    break; /* not reached: RT_CMD_MAX_FAULTS has room for 4 per target */
+                rt_fault *f = &s->fault[s->n_faults++];
+                memset(f, 0, sizeof *f);
+                f->kind = kind;
+                f->where = -1;
+                f->inst[0] = f->inst[1] = -1;
+                f->tx = f->sig_index = f->q = f->dline = -1;
+                f->seed = 1;
+                f->cmd = true;
+                snprintf(f->msg, sizeof f->msg, "%s", x->msg->name);
+            }
+            n->cmd.fault[id][k] = i;
+        }
+        k++;
+    }
+}
+
+/* delay by command: a delay line for f, -1 if all RT_MAX_DELAYS are taken
+ * (by the scenario's delays, or by other command delays that are on); a
+ * line taken back from a command delay that is off is emptied */
+static int free_line(rt_node *n, rt_fault *f)
+{
+    rt_scenario *s = &n->scn;
+    if (f->dline >= 0)
+        return f->dline;
+    for (int l = 0; l < RT_MAX_DELAYS; l++) {
+        bool taken = false;
+        for (int i = 0; i < s->n_faults; i++) {
+            const rt_fault *g = &s->fault[i];
+            taken |= g != f && g->kind == RT_FK_DELAY && g->dline == l && (!g->cmd || g->active);
+        }
+        if (taken)
+            continue;
+        for (int i = 0; i < s->n_faults; i++)
+            if (s->fault[i].kind == RT_FK_DELAY && s->fault[i].dline == l)
+                s->fault[i].dline = -1;
+        n->delay[l].head = n->delay[l].count = 0;
+        f->dline = l;
+        return l;
+    }
+    return -1;
+}
+
+/* the command id of a fault (FaultStatus_ActiveMask), 0 for none (a signal fault: RT_CMD_OTHER_BIT) */
 static int cmd_id_of(const rt_fault *f)
 {
     if (!f->on_signal)
         for (int id = 1; id < RT_CMD_IDS; id++)
             if (cmd_kind[id].kind == f->kind)
                 return id;
-    return RT_CMD_OTHER_BIT + 1;
+    return 0;
 }
 
 static void cmd_result(rt_node *n, int result, int64_t k)
 {
     n->cmd.last_result = result;
+    if (result != RT_CMD_REFUSED)
+        n->cmd.last_reason = RT_CMD_WHY_NONE;
     if (result == RT_CMD_ACCEPTED)
         n->stats.cmd_accepted++;
     else if (result == RT_CMD_REFUSED)
@@ -1358,6 +1443,26 @@ static void cmd_result(rt_node *n, int result, int64_t k)
         if (x->cycle_ticks > 0 && x->next_due_tick > (uint64_t)k)
             x->next_due_tick = (uint64_t)k;
     }
+}
+
+static void refuse(rt_node *n, int why, int64_t k)
+{
+    n->cmd.last_reason = why;
+    cmd_result(n, RT_CMD_REFUSED, k);
+}
+
+/* why a known id has no fault at this target */
+static int refuse_reason(const rt_node *n, int id, int target)
+{
+    if (id == RT_CMD_COMPRESSOR && target == 0)
+        return RT_CMD_WHY_INSTANCE; /* no compressor to fail */
+    if (id < RT_CMD_MSG_ID0 || target < 0 || target >= RT_CMD_TARGETS || n->cmd.out_tx[target] < 0)
+        return RT_CMD_WHY_TARGET;
+    const rt_tx_msg *x = &n->tx[n->cmd.out_tx[target]];
+    return id == RT_CMD_FREEZE_COUNTER && x->counter_sig < 0  ? RT_CMD_WHY_NO_COUNTER
+           : id == RT_CMD_BAD_CHECKSUM && x->checksum_sig < 0 ? RT_CMD_WHY_NO_CHECKSUM
+           : id == RT_CMD_DELAY && x->cycle_ticks == 0        ? RT_CMD_WHY_NOT_SENT
+                                                              : RT_CMD_WHY_TARGET;
 }
 
 void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
@@ -1382,20 +1487,37 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
         for (int i = 0; i < s->n_faults; i++)
             fault_off(&s->fault[i]);
     } else {
-        if (id < 0 || id >= RT_CMD_IDS || target < 0 || target >= AB_CH_COUNT || n->cmd.fault[id][target] < 0) {
-            cmd_result(n, RT_CMD_REFUSED, k);
+        int why = RT_CMD_WHY_NONE;
+        if (id < 0 || id >= RT_CMD_IDS)
+            why = RT_CMD_WHY_ID;
+        else if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.fault[id][target] < 0)
+            why = refuse_reason(n, id, target);
+        if (why != RT_CMD_WHY_NONE) {
+            refuse(n, why, k);
             return;
         }
         rt_fault *f = &s->fault[n->cmd.fault[id][target]];
         if (f->unavailable) {
-            cmd_result(n, RT_CMD_REFUSED, k);
+            refuse(n, RT_CMD_WHY_INSTANCE, k);
             return;
         }
         /* the value in SI (rt.h's table), checked as the scenario's are at init */
         double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK || id == RT_CMD_LEAK_CONTROL ? value * 1e-6
                     : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET        ? value * 1e3
+                    : id == RT_CMD_DELAY                                                     ? value * 1e-3
                                                                                              : value;
-        if (enable && has_value(f->kind)) {
+        if (enable && f->kind == RT_FK_DELAY) { /* > 0, within the line's frames; a line free */
+            const rt_tx_msg *x = &n->tx[f->tx];
+            if (!(si > 0.0 && si <= 60.0) || delay_frames(x, delay_ticks(n, si)) > RT_DELAY_FRAMES) {
+                refuse(n, RT_CMD_WHY_VALUE, k);
+                return;
+            }
+            if (free_line(n, f) < 0) {
+                refuse(n, RT_CMD_WHY_NO_LINE, k);
+                return;
+            }
+        }
+        if (enable && has_value(f->kind) && f->kind != RT_FK_DELAY) {
             bool ok = true;
             if (f->inst[0] >= 0) {
                 double lo, hi;
@@ -1405,7 +1527,7 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
                 ok = si >= 0.0;
             }
             if (!ok) {
-                cmd_result(n, RT_CMD_REFUSED, k);
+                refuse(n, RT_CMD_WHY_VALUE, k);
                 return;
             }
         }
@@ -1437,15 +1559,23 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
 void rt_fault_fill_ack(const rt_node *n, double *v)
 {
     const struct rt_cmd *c = &n->cmd;
-    unsigned mask = 0;
+    unsigned mask = 0, mask_hi = 0;
     int count = 0;
     for (int i = 0; i < n->scn.n_faults; i++)
         if (n->scn.fault[i].active) {
-            mask |= 1u << (cmd_id_of(&n->scn.fault[i]) - 1);
+            int id = cmd_id_of(&n->scn.fault[i]);
+            if (id >= RT_CMD_MSG_ID0)
+                mask_hi |= 1u << (id - RT_CMD_MSG_ID0);
+            else
+                mask |= 1u << (id > 0 ? id - 1 : RT_CMD_OTHER_BIT);
             count++;
         }
     if (c->mask >= 0)
         v[c->mask] = (double)mask;
+    if (c->mask_hi >= 0)
+        v[c->mask_hi] = (double)mask_hi;
+    if (c->reason >= 0)
+        v[c->reason] = (double)c->last_reason;
     if (c->count >= 0)
         v[c->count] = (double)count; /* the codec saturates */
     if (c->result >= 0)

@@ -37,7 +37,12 @@ int rt_fault_raw(const rt_node *n, int q, int tx, int sig);
  * "Fault command") added to s (sharing the scenario's own entries);
  * table[id][target] = index in s->fault, -1 none.  compressor: the model has
  * one to fail.  0, or -1 if the table is full (not reached). */
-int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT]);
+int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][RT_CMD_TARGETS]);
+/* At init, after the tx messages, their counters and checksums, before
+ * rt_fault_resolve: the message faults a command can switch (ids 16-19),
+ * target k = the node's k-th output message in the DBC's order, each kind
+ * where the message has what it acts on (sharing the scenario's entries). */
+void rt_fault_add_msg_commands(rt_node *n);
 /* A frame of the command source: passed = it passed the input monitor
  * (values in src->value); applies it or refuses it, at tick k. */
 void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k);

@@ -324,6 +324,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
             n->cmd.target = find_suffix(m, "LastTarget");
             n->cmd.id = find_suffix(m, "LastId");
             n->cmd.refused = find_suffix(m, "RefusedCount");
+            n->cmd.mask_hi = find_suffix(m, "ActiveMaskHigh");
+            n->cmd.reason = find_suffix(m, "RefuseReason");
         }
     }
     for (int i = 0; i < n->n_tx; i++) { /* counters and checksums the node fills */
@@ -351,6 +353,8 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                      l ? "; " : "", n->tx[i].msg->name);
         }
     }
+    if (has_cmd)
+        rt_fault_add_msg_commands(n); /* the output messages are known now */
     if (n->scn.n_faults > 0 && rt_fault_resolve(n, err, errlen) != 0)
         return -1;
     if (cfg->record != NULL) {

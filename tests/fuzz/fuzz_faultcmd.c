@@ -5,7 +5,8 @@
  * counter nibble, and 8 data bytes.  Invariants after every cycle: each
  * command frame got exactly one result (accepted + refused + rejected =
  * frames delivered), the active count is within the table, every fault's
- * value is finite, the model's pressures are finite. */
+ * value is finite, every delay on a line of its own, the model's pressures
+ * are finite. */
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -101,6 +102,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
             if (active > node.scn.n_faults)
                 __builtin_trap();
+            /* delays (id 19): each on a line of its own, within RT_MAX_DELAYS */
+            unsigned lines = 0;
+            for (int i = 0; i < node.scn.n_faults; i++) {
+                const rt_fault *f = &node.scn.fault[i];
+                if (f->kind != RT_FK_DELAY || !f->active)
+                    continue;
+                if (f->dline < 0 || f->dline >= RT_MAX_DELAYS || (lines & (1u << f->dline)))
+                    __builtin_trap();
+                lines |= 1u << f->dline;
+            }
+            for (int l = 0; l < RT_MAX_DELAYS; l++)
+                if (node.delay[l].count > RT_DELAY_FRAMES)
+                    __builtin_trap();
             ab_output out;
             ab_model_output(&node.model, &out);
             if (!st->model_fault && !(isfinite(out.p_front_pa) && isfinite(out.p_rear_pa)))

@@ -888,6 +888,170 @@ static void test_fault_command_restrict(void **state)
     rt_node_free(&node);
 }
 
+/* frames of MSG sent from index `from` on */
+static int count_from(size_t from, const char *msg)
+{
+    int c = 0;
+    for (size_t i = from; i < sc.nsent; i++)
+        c += t_is(&sc.sent[i], msg);
+    return c;
+}
+
+/* the target of an output message for ids 16-19: its place among the HIL's
+ * messages in the DBC file (read here from the transmitters, not the node) */
+static int out_index(const char *name)
+{
+    int k = 0;
+    for (size_t i = 0; i < t_db->n_messages; i++) {
+        const dbc_message *m = &t_db->messages[i];
+        if (strcmp(m->transmitter, "HIL") != 0)
+            continue;
+        if (strcmp(m->name, name) == 0)
+            return k;
+        k++;
+    }
+    fail_msg("%s is not a HIL message", name);
+    return -1;
+}
+
+/* The message faults by HIL_FaultCmd (ids 16-19) on messages addressed by
+ * their place in the DBC, checked on the frames sent: HIL_Strokes dropped
+ * (none while on, back after), HIL_Status's AliveCounter frozen and its
+ * checksum wrong (every frame while on, right after), HIL_Pressures1 delayed
+ * 30 ms (no frame for 30 ms, then at its rate); ActiveMaskHigh shows them;
+ * the refusals carry their reason: a message without a counter, a target
+ * past the last output, a delay of 0, a fifth delayed message, an unknown
+ * id, a circuit 2. */
+static void test_fault_command_messages(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    good(0, 3000, 50.0, 0);
+    int strokes = out_index("HIL_Strokes"), status = out_index("HIL_Status"), p1 = out_index("HIL_Pressures1"),
+        n_out = out_index("AIR1") + 1;
+    assert_int_equal(node.cmd.out_tx[n_out - 1] >= 0 && node.cmd.out_tx[n_out] < 0, 1); /* all, and no more */
+    run_to(100);
+    unsigned c = 0;
+    /* dropout of HIL_Strokes (50 ms) for 300 ms */
+    size_t b = command(100, RT_CMD_DROP, strokes, 1, 0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMaskHigh"), 1 << (RT_CMD_DROP - RT_CMD_MSG_ID0));
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 0);
+    run_to(400);
+    int dropped = count_from(b, "HIL_Strokes");
+    b = command(400, RT_CMD_DROP, strokes, 0, 0, 0, c++);
+    run_to(700);
+    int back = count_from(b, "HIL_Strokes");
+    /* HIL_Status: frozen counter and bad checksum from 0.7 s to 1 s */
+    command(700, RT_CMD_FREEZE_COUNTER, status, 1, 0, 0, c++);
+    b = command(710, RT_CMD_BAD_CHECKSUM, status, 1, 0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMaskHigh"),
+                     (1 << (RT_CMD_FREEZE_COUNTER - RT_CMD_MSG_ID0)) | (1 << (RT_CMD_BAD_CHECKSUM - RT_CMD_MSG_ID0)));
+    run_to(1000);
+    size_t e = sc.nsent;
+    int n_st = 0, bad_sum = 0, moved = 0;
+    double alive0 = NAN;
+    for (size_t i = b; i < e; i++) {
+        const struct can_frame *f = &sc.sent[i];
+        if (!t_is(f, "HIL_Status"))
+            continue;
+        unsigned sum = 0;
+        for (int k = 0; k < 7; k++)
+            sum += f->data[k];
+        bad_sum += f->data[7] != (sum & 0xFF);
+        double a = t_sig(f, "HIL_Status", "Status_AliveCounter");
+        if (n_st++ == 0)
+            alive0 = a;
+        moved += a != alive0;
+    }
+    command(1000, RT_CMD_FREEZE_COUNTER, status, 0, 0, 0, c++);
+    b = command(1010, RT_CMD_BAD_CHECKSUM, status, 0, 0, 0, c++);
+    run_to(1300);
+    int n_after = 0, bad_after = 0, steps_after = 0;
+    double prev = NAN;
+    for (size_t i = b; i < sc.nsent; i++) {
+        const struct can_frame *f = &sc.sent[i];
+        if (!t_is(f, "HIL_Status"))
+            continue;
+        unsigned sum = 0;
+        for (int k = 0; k < 7; k++)
+            sum += f->data[k];
+        bad_after += f->data[7] != (sum & 0xFF);
+        double a = t_sig(f, "HIL_Status", "Status_AliveCounter");
+        if (n_after++ > 0)
+            steps_after += a == fmod(prev + 1.0, 16.0);
+        prev = a;
+    }
+    /* HIL_Pressures1 (5 ms) delayed by 30 ms */
+    b = command(1300, RT_CMD_DELAY, p1, 1, 30.0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMaskHigh"), 1 << (RT_CMD_DELAY - RT_CMD_MSG_ID0));
+    run_to(1330); /* the command's cycle was 1301: the first delayed frame leaves at 1331 */
+    int in_delay = count_from(b, "HIL_Pressures1");
+    size_t b2 = sc.nsent;
+    int64_t first = -1; /* the tick of the first delayed frame */
+    for (int64_t k = 1331; k <= 1430; k++) {
+        size_t q = sc.nsent;
+        run_to(k);
+        if (first < 0 && count_from(q, "HIL_Pressures1") > 0)
+            first = k - 1;
+    }
+    int after_delay = count_from(b2, "HIL_Pressures1");
+    print_message("by command: HIL_Strokes %d frames while dropped (300 ms), %d after; HIL_Status %d frames with the "
+                  "counter frozen: %d moved, %d bad checksums, then %d frames, %d +1 steps, %d bad; HIL_Pressures1 "
+                  "delayed 30 ms: %d frames in the first 29 ms, %d in the next 100 ms, the first at tick %lld\n",
+                  dropped, back, n_st, moved, bad_sum, n_after, steps_after, bad_after, in_delay, after_delay,
+                  (long long)first);
+    assert_int_equal(dropped, 0);
+    assert_true(back >= 5);
+    assert_true(n_st >= 10 && moved == 0 && bad_sum == n_st);
+    assert_true(n_after >= 10 && steps_after == n_after - 1 && bad_after == 0);
+    assert_int_equal(in_delay, 0);
+    /* the frames of ticks 1305, 1310, ... (its 5 ms phase; the one of 1300 left before the command) leave
+       30 ms later: 1335 .. 1425 */
+    assert_int_equal(first, 1335);
+    assert_int_equal(after_delay, 19);
+    /* refusals, each with its reason */
+    static const struct {
+        int id, target;
+        double value;
+        int why;
+    } bad[] = {
+        {RT_CMD_FREEZE_COUNTER, 0, 0, RT_CMD_WHY_NO_COUNTER}, /* HIL_Pressures1: no counter */
+        {RT_CMD_BAD_CHECKSUM, 1, 0, RT_CMD_WHY_NO_CHECKSUM},
+        {RT_CMD_DROP, 7, 0, RT_CMD_WHY_TARGET}, /* past AIR1 */
+        {RT_CMD_DELAY, 2, 0.0, RT_CMD_WHY_VALUE},
+        {RT_CMD_DELAY, 2, 300.0, RT_CMD_WHY_NONE}, /* accepted: 7 frames of HIL_Strokes in flight */
+        {RT_CMD_DELAY, 3, 10.0, RT_CMD_WHY_NONE},
+        {RT_CMD_DELAY, 5, 10.0, RT_CMD_WHY_NONE},
+        {RT_CMD_DELAY, 6, 10.0, RT_CMD_WHY_NO_LINE}, /* a fifth delayed message */
+        {25, 0, 0, RT_CMD_WHY_ID},
+        {RT_CMD_LOSS, 2, 0, RT_CMD_WHY_TARGET},
+    };
+    int wrong = 0;
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        command(1430 + 10 * (int64_t)i, bad[i].id, bad[i].target, 1, bad[i].value, 0, c++);
+        int res = (int)ack_sig("FaultStatus_LastResult"), why = (int)ack_sig("FaultStatus_RefuseReason");
+        if (res != (bad[i].why == RT_CMD_WHY_NONE ? RT_CMD_ACCEPTED : RT_CMD_REFUSED) || why != bad[i].why) {
+            print_error("id %d target %d value %g: result %d reason %d, expected reason %d\n", bad[i].id, bad[i].target,
+                        bad[i].value, res, why, bad[i].why);
+            wrong++;
+        }
+    }
+    assert_int_equal(wrong, 0);
+    /* a delay off gives its line back: now the fifth one fits */
+    command(1600, RT_CMD_DELAY, 2, 0, 0, 0, c++);
+    command(1610, RT_CMD_DELAY, 6, 1, 10.0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_RefuseReason"), RT_CMD_WHY_NONE);
+    command(1620, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMaskHigh"), 0);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 0);
+    rt_node_free(&node);
+}
+
 /* Every HIL_FaultStatus comment's claim, checked by test_fault_command or here. */
 static void test_fault_status_claims(void **state)
 {
@@ -897,10 +1061,19 @@ static void test_fault_status_claims(void **state)
         const char *sig, *claim;
     } claims[] = {
         {"FaultStatus_ActiveMask", "Bit (id - 1) set while a fault of that FaultCmd_Id is on at any target, switched "
-                                   "by HIL_FaultCmd or the scenario file; bit 15: another scenario fault is on."},
+                                   "by HIL_FaultCmd or the scenario file; bit 15: a scenario fault of no id is on (a "
+                                   "signal MSG.SIG fault); ids 16-19 in FaultStatus_ActiveMaskHigh."},
+        {"FaultStatus_ActiveMaskHigh", "Bit (id - 16) set while a fault of FaultCmd_Id 16-19 (dropout, frozen counter, "
+                                       "bad checksum, delay) is on at any message, switched by HIL_FaultCmd or the "
+                                       "scenario file."},
+        {"FaultStatus_RefuseReason", "0 not refused, 1 unknown id, 2 no such target, 3 value out of range, 4 no effect "
+                                     "instance for it, 5 the message has no rolling counter the HIL fills, 6 no "
+                                     "checksum it fills, 7 the message is not sent (no cycle time), 8 no delay line "
+                                     "free (4 messages delayed already)."},
         {"FaultStatus_ActiveCount", "Number of injected faults on now, HIL_FaultCmd and scenario file together"},
         {"FaultStatus_LastResult", "0 none yet, 1 accepted (switched), 2 refused (unknown id or target, value out of "
-                                   "range, or no effect instance left), 3 rejected by the input monitor"},
+                                   "range, or no effect instance left; FaultStatus_RefuseReason says which), 3 "
+                                   "rejected by the input monitor"},
         {"FaultStatus_LastCmdSeq", "FaultCmd_Counter of the last HIL_FaultCmd frame that passed the input monitor."},
         {"FaultStatus_LastTarget", "FaultCmd_Target of the last HIL_FaultCmd frame that passed the input monitor."},
         {"FaultStatus_LastId", "FaultCmd_Id of the last HIL_FaultCmd frame that passed the input monitor."},
@@ -920,10 +1093,12 @@ static void test_fault_status_claims(void **state)
         if (!found)
             fail_msg("HIL_FaultStatus.%s: its comment's claim is not checked by this test", m->signals[i].name);
     }
-    /* scenario faults in the mask and the count: a sensor stuck (id 5), a message drop (bit 15) */
+    /* scenario faults in the mask and the count: a sensor stuck (id 5), a message drop (id 16, the high mask),
+       a signal fault (bit 15) */
     static rt_scenario scn;
     char err[256];
-    const char *text = "10 ms sensor p22 stuck\n10 ms drop HIL_Strokes\n";
+    const char *text = "10 ms sensor p22 stuck\n10 ms drop HIL_Strokes\n10 ms signal HIL_Strokes.PushRodStrokeFront "
+                       "offset=1\n";
     if (rt_scenario_parse(text, strlen(text), "ack.scn", &scn, err, sizeof err) != 0)
         fail_msg("%s", err);
     rt_config cfg;
@@ -954,7 +1129,9 @@ static void test_fault_status_claims(void **state)
     assert_true(n >= 22); /* 20 answers + the cyclic ones */
     assert_int_equal((int)ack_sig("FaultStatus_RefusedCount"), 15);
     assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), (1 << (RT_CMD_STUCK - 1)) | (1 << RT_CMD_OTHER_BIT));
-    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 2);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMaskHigh"), 1 << (RT_CMD_DROP - RT_CMD_MSG_ID0));
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 3);
+    assert_int_equal((int)ack_sig("FaultStatus_RefuseReason"), RT_CMD_WHY_ID);
     rt_node_free(&node);
 }
 
@@ -971,6 +1148,7 @@ int main(void)
         cmocka_unit_test(test_fault_command),
         cmocka_unit_test(test_fault_command_valves_sensors),
         cmocka_unit_test(test_fault_command_restrict),
+        cmocka_unit_test(test_fault_command_messages),
         cmocka_unit_test(test_fault_status_claims),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

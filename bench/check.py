@@ -821,18 +821,19 @@ FAULTCMD_ID = 0x18FF11F9  # HIL_FaultCmd (dbc/airbrake.dbc)
 
 
 def check_faultcmd(run, tools, out, plot):
-    """scenarios/faultcmd.sh: loss of the front circuit switched on and off by HIL_FaultCmd."""
+    """scenarios/faultcmd.sh: loss of the front circuit switched on and off by HIL_FaultCmd, then the
+    front delivery line blocked (id 15) before the release."""
     if not common(run, 0):
         return
     s = run.stats
-    ok(s["cmd_accepted"] == 2 and s["cmd_refused"] == 0 and s["cmd_rejected"] == 0,
-       "faultcmd: 2 commands accepted, none refused or rejected (%d, %d, %d)"
+    ok(s["cmd_accepted"] == 3 and s["cmd_refused"] == 0 and s["cmd_rejected"] == 0,
+       "faultcmd: 3 commands accepted, none refused or rejected (%d, %d, %d)"
        % (s["cmd_accepted"], s["cmd_refused"], s["cmd_rejected"]))
     cmds = [t for t, fid, d, kind, dr in run.raw if fid == FAULTCMD_ID and dr == "R" and kind == "can"]
-    ok(len(cmds) == 2, "faultcmd: the node received 2 HIL_FaultCmd frames (%d)" % len(cmds))
-    if len(cmds) != 2:
+    ok(len(cmds) == 3, "faultcmd: the node received 3 HIL_FaultCmd frames (%d)" % len(cmds))
+    if len(cmds) != 3:
         return
-    t_on, t_off = cmds
+    t_on, t_off, t_blk = cmds
     acks = run.series("HIL_FaultStatus", "FaultStatus_ActiveMask")
     rows = [(t, v) for t, m, v in run.rows if m == "HIL_FaultStatus"]
     def first_after(t0):
@@ -862,6 +863,23 @@ def check_faultcmd(run, tools, out, plot):
     ok(r0 > 400 and abs(r1 - r0) < 0.05 * r0, "faultcmd: the rear circuit keeps braking: %.1f kPa before, %.1f at the "
        "end of the loss" % (r0, r1))
     ok(f2 > 200, "faultcmd: the front brakes again after the off: %.1f kPa 0.8-1.2 s later" % f2)
+    # the front line blocked (id 15, bit 14) while braking; the release after the log empties the rear only
+    tc, vc = first_after(t_blk)
+    ok(tc is not None and tc - t_blk < 0.1 and vc["FaultStatus_LastResult"] == 1
+       and vc["FaultStatus_ActiveMask"] == 1 << 14 and vc["FaultStatus_LastId"] == 15 and vc["FaultStatus_LastCmdSeq"] == 2,
+       "faultcmd: the block command acknowledged %.1f ms after it: accepted, restrict (bit 14) active, counter 2 (%s)"
+       % ((tc - t_blk) * 1e3 if tc else -1, vc))
+    f3, r3 = mean_between(front, t_blk - 0.2, t_blk), mean_between(rear, t_blk - 0.2, t_blk)
+    t_end = front[-1][0] if front else t_blk
+    f4, r4 = mean_between(front, t_end - 0.3, t_end), mean_between(rear, t_end - 0.3, t_end)
+    tmo = [t for t, v in status_rows(run, t_blk) if v["Status_InputTimeout"] == 1]
+    ok(tmo and t_end - tmo[0] > 0.5, "faultcmd: the pedal timed out %.2f s before the record's end (fail-safe release)"
+       % ((t_end - tmo[0]) if tmo else -1))
+    ok(r3 > 400 and r4 < 50, "faultcmd: the rear chambers empty after the release: %.1f -> %.1f kPa" % (r3, r4))
+    ok(f3 > 200 and abs(f4 - f3) < 0.05 * f3, "faultcmd: the blocked front chambers keep their pressure through the "
+       "release: %.1f -> %.1f kPa" % (f3, f4))
+    fig("faultcmd.block_front_kpa", [round(f3, 1), round(f4, 1)])
+    fig("faultcmd.block_rear_kpa", [round(r3, 1), round(r4, 1)])
     fig("faultcmd.ack_on_ms", round((ta - t_on) * 1e3, 1) if ta else None)
     fig("faultcmd.front_kpa", [round(f0, 1), round(f1, 1), round(f2, 1)])
     fig("faultcmd.rear_kpa", [round(r0, 1), round(r1, 1)])

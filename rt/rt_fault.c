@@ -1487,13 +1487,12 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
         for (int i = 0; i < s->n_faults; i++)
             fault_off(&s->fault[i]);
     } else {
-        int why = RT_CMD_WHY_NONE;
-        if (id < 0 || id >= RT_CMD_IDS)
-            why = RT_CMD_WHY_ID;
-        else if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.fault[id][target] < 0)
-            why = refuse_reason(n, id, target);
-        if (why != RT_CMD_WHY_NONE) {
-            refuse(n, why, k);
+        if (id < 0 || id >= RT_CMD_IDS) {
+            refuse(n, RT_CMD_WHY_ID, k);
+            return;
+        }
+        if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.fault[id][target] < 0) {
+            refuse(n, refuse_reason(n, id, target), k);
             return;
         }
         rt_fault *f = &s->fault[n->cmd.fault[id][target]];

@@ -848,11 +848,11 @@ static void send_due(rt_node *n, struct can_transport *t, int64_t k, int64_t wal
     for (int i = 0; i < n->n_tx; i++) /* send on change: on the model's values, before the frame faults */
         if (n->tx[i].n_oc > 0)
             on_change_check(&n->tx[i], qv, k);
-    bool faults = n->scn.n_faults > 0;
-    if (faults) {
+    bool faults = n->scn.n_faults > 0 && rt_fault_active_count(n) > 0; /* none on: nothing to apply per signal */
+    if (faults)
         rt_fault_outputs(n, qv);
-        delay_drain(n, t, k, wall_ns);
-    }
+    if (n->scn.n_faults > 0)
+        delay_drain(n, t, k, wall_ns); /* also empties the line of a delay that went off */
     for (int i = 0; i < n->n_tx; i++) {
         rt_tx_msg *x = &n->tx[i];
         if (x->cycle_ticks == 0)

@@ -2286,6 +2286,9 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     }
     if (set_fit(P, S, 0, err, errlen)) goto done;
     for (int i = 0; i < S->ns; i++) S->s[i].rmse_after_pa = diag_rmse_pa(&S->res);
+    rep->nknown = opt.nknown;
+    rep->rmse_known_pa = diag_rmse_pa(&S->res);
+    rep->bic_known = S->bic;
     double floor_pa = DIAG_FLOOR * P->noise_all_pa;
     /* forward selection, the backward check, and exchanges while the
      * residual stays above the floor (diag_select) */

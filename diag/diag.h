@@ -289,6 +289,8 @@ typedef struct diag_report {
     int sep_measured;
     const char *hint;                /* physics of the pair, or NULL */
     int t0_from_pedal;
+    int nknown;                      /* effects given by the user (diag_options.known) */
+    double rmse_known_pa, bic_known; /* the model with them fitted, before the selection */
     double seconds;
     long evals;
 } diag_report;

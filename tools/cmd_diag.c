@@ -554,6 +554,10 @@ static void print_diag_json(const diag_opts *o, const diag_problem *P, const dia
     jnum("%.6f", P->noise_all_pa / 1e5);
     printf(", \"rmse_bar_base\": ");
     jnum("%.6f", rm0 / 1e5);
+    if (rep->nknown) { /* the model with the --effect items fitted, before the selection */
+        printf(", \"rmse_bar_known\": ");
+        jnum("%.6f", rep->rmse_known_pa / 1e5);
+    }
     printf(", \"rmse_bar_final\": ");
     jnum("%.6f", rep->rmse_final_pa / 1e5);
     printf(", \"verdict\": \"%s\", \"adequate\": %s, \"ambiguous\": %s, \"any_at_bound\": %s, \"removed_pct\": ",
@@ -716,8 +720,11 @@ static void print_diag_text(const diag_opts *o, const diag_problem *P, const dia
         "\nForward selection (joint refit of every selected parameter after each step), then the backward check; above "
         "the noise floor, exchanges (swap: an item replaced by the best addition to the model without it):\n");
     printf("%-5s %-6s %-26s %-40s %10s %8s %12s\n", "step", "", "item", "fitted (joint)", "RMSE_bar", "x noise", "BIC");
-    printf("%-5d %-6s %-26s %-40s %10.4f %8.2f %12.1f\n", 0, "base", o->m.nfx ? "model + --effect" : "model", "", rm0 / 1e5,
-           rm0 / noise, rep->base.n ? (double)rep->base.n * log(rep->base.rss_pa2 / (double)rep->base.n) : 0);
+    printf("%-5d %-6s %-26s %-40s %10.4f %8.2f %12.1f\n", 0, "base", "model", "", rm0 / 1e5, rm0 / noise,
+           rep->base.n ? (double)rep->base.n * log(rep->base.rss_pa2 / (double)rep->base.n) : 0);
+    if (rep->nknown) /* the effects given with --effect, fitted before the selection */
+        printf("%-5s %-6s %-26s %-40s %10.4f %8.2f %12.1f\n", "", "known", "model + --effect", "",
+               rep->rmse_known_pa / 1e5, rep->rmse_known_pa / noise, rep->bic_known);
     for (int i = 0; i < rep->nsteps; i++) {
         const diag_step *st = &rep->steps[i];
         char nm[128], ps[256];

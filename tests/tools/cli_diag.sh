@@ -23,7 +23,10 @@ check diagnose-no-pedal 0 'no pedal or brake-switch column' -- cat "$tmp/d.txt"
 cmdline=$(grep -A1 '^The model' "$tmp/d.txt" | tail -1 | sed "s#^ *airbrake #$ab #")
 check diagnose-paste 0 'With line_volume:circuit=front,volume=0\.000[45][0-9]*: RMSE 0\.01' -- bash -c "$cmdline"
 check diagnose-json-new 0 '"rmse_bar_final": 0\.01[0-9]+, "verdict": "explained".*"selected": \[.*"interval": \{"volume": \[0\.000[45][0-9]*, 0\.000[45][0-9]*\]\}.*"rmse_bar_after": 0\.01[0-9]*, "at_bound": false\}.*"steps": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
-check diagnose-known 0 'line_volume on front \(given with --effect\)' -- "$ab" diagnose --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.3L --max-effects 1
+"$ab" diagnose --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.3L --max-effects 1 > "$tmp/k.txt" 2>&1
+check diagnose-known 0 'line_volume on front \(given with --effect\)' -- cat "$tmp/k.txt"
+# step 0: the base model, then the model with the known effect fitted (at the noise here)
+check diagnose-known-row 0 '^ +known +model \+ --effect +0\.01[0-9]* +1\.[0-9]+ ' -- cat "$tmp/k.txt"
 check diagnose-cmd 0 'airbrake compare --vehicle serial --measured .*m.csv --effect line_volume:circuit=front,volume=0\.000' -- cat "$tmp/d.txt"
 check diagnose-json 0 '"adequate": false.*"ranking": \[' -- sh -c "tr -d '\n' < '$tmp/d.json'"
 check diagnose-json-rank 0 '\{"effect": "line_volume", "circuit": "front", "params": \{"volume": 0\.000[45][0-9]*\}, "rmse_bar_before": 0\.[0-9]+, "rmse_bar_after": 0\.01' -- cat "$tmp/d.json"

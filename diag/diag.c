@@ -531,6 +531,11 @@ typedef struct fit_ctx {
     double best_u[AB_EFFECT_MAX_PARAMS + 8];
     diag_result best;
     int have_best;
+    /* one parameter: grid points whose results are known (the coarse pass
+     * simulated them on the same model) */
+    const double *known_u;
+    const diag_result *known_r;
+    int nknown;
 } fit_ctx;
 
 static double u_to_x(const diag_target *t, double u)
@@ -643,11 +648,40 @@ static void brent_1d(fit_ctx *c, double a, double b, double x, double fx, double
     }
 }
 
-int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
-             diag_result *best, char *err, size_t errlen)
+/* The objective at a grid point from a known result (as objective()
+ * would find it), or by a simulation. */
+static double objective_grid(fit_ctx *c, double ug)
+{
+    for (int k = 0; k < c->nknown; k++)
+        if (c->known_u[k] == ug && c->known_r[k].ok) {
+            const diag_result *r = &c->known_r[k];
+            double f = r->rss_pa2 / (double)(r->n ? r->n : 1) / 1e10;
+            if (f < c->best_f) {
+                c->best_f = f;
+                c->best_u[0] = ug;
+                c->best = *r;
+                c->have_best = 1;
+            }
+            return f;
+        }
+    return objective(1, &ug, NULL, c);
+}
+
+static int fit_known(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
+                     const double *known_u, const diag_result *known_r, int nknown, diag_result *best, char *err,
+                     size_t errlen)
 {
     if (nt < 1 || nt > AB_EFFECT_MAX_PARAMS + 8) { snprintf(err, errlen, "nothing to fit"); return -1; }
-    fit_ctx c = {.P = P, .par = par, .fx = fx, .nfx = nfx, .tg = tg, .nt = nt, .best_f = INFINITY};
+    fit_ctx c = {.P = P,
+                 .par = par,
+                 .fx = fx,
+                 .nfx = nfx,
+                 .tg = tg,
+                 .nt = nt,
+                 .best_f = INFINITY,
+                 .known_u = known_u,
+                 .known_r = known_r,
+                 .nknown = nt == 1 ? nknown : 0};
     if (nt == 1) {
         /* a grid over the whole range (the residual need not be unimodal in
          * it), then Brent within the best point's two cells */
@@ -655,7 +689,7 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
         int gb = -1;
         for (int g = 0; g < FIT_GRID; g++) {
             double ug = (double)g / (FIT_GRID - 1);
-            fg[g] = objective(1, &ug, NULL, &c);
+            fg[g] = objective_grid(&c, ug);
             if (fg[g] < 1e30 && (gb < 0 || fg[g] < fg[gb]))
                 gb = g;
         }
@@ -697,6 +731,12 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
 }
 
 /* ---- diagnosis ---- */
+
+int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
+             diag_result *best, char *err, size_t errlen)
+{
+    return fit_known(P, par, fx, nfx, tg, nt, NULL, NULL, 0, best, err, errlen);
+}
 
 const char *diag_verdict_name(int v)
 {
@@ -985,16 +1025,22 @@ int diag_set_eval(diag_problem *P, const diag_set *S, diag_result *r, double *co
 }
 
 /* Fits targets from `from` on (the others held), updates res, bic. */
-static int set_fit(diag_problem *P, diag_set *S, int from, char *err, size_t errlen)
+static int set_fit_known(diag_problem *P, diag_set *S, int from, const double *ku, const diag_result *kr, int nk,
+                         char *err, size_t errlen)
 {
     if (S->nt - from < 1) {
         if (diag_set_eval(P, S, &S->res, NULL, err, errlen)) return -1;
-    } else if (diag_fit(P, &S->par, S->fx, S->nfx, &S->tg[from], S->nt - from, &S->res, err, errlen)) {
+    } else if (fit_known(P, &S->par, S->fx, S->nfx, &S->tg[from], S->nt - from, ku, kr, nk, &S->res, err, errlen)) {
         return -1;
     }
     set_sync(S);
     S->bic = bic_of(&S->res, S->nt);
     return 0;
+}
+
+static int set_fit(diag_problem *P, diag_set *S, int from, char *err, size_t errlen)
+{
+    return set_fit_known(P, S, from, NULL, NULL, 0, err, errlen);
 }
 
 /* The same items without item `skip` (-1: none), from the base vehicle. */
@@ -1073,7 +1119,8 @@ static void rank_of(const diag_set *S, const diag_set *T, long evals, diag_rank 
     r->dbic = T->bic - S->bic;
 }
 
-static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, diag_rank *r, int *ok)
+static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, const double *ku, const diag_result *kr,
+                       int nk, diag_rank *r, int *ok)
 {
     char err[256];
     *ok = 0;
@@ -1083,7 +1130,7 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, d
     if (!T) return;
     *T = *S;
     long e0 = P->evals;
-    if (set_add(T, c, 0) == 0 && set_fit(P, T, S->nt, err, sizeof err) == 0) {
+    if (set_add(T, c, 0) == 0 && set_fit_known(P, T, S->nt, ku, kr, nk, err, sizeof err) == 0) {
         rank_of(S, T, P->evals - e0, r);
         r->significant = r->dbic < DIAG_SIGNIFICANT_DBIC && r->rmse_after_pa < DIAG_SIGNIFICANT_RMSE * r->rmse_before_pa;
         double gain = -INFINITY;
@@ -1126,7 +1173,8 @@ static int residual(diag_problem *P, const diag_set *S, double *const *yh, doubl
  * fit), for the later steps' linear re-scoring (coarse_restale). */
 typedef struct coarse_mem {
     unsigned char neutral0;
-    int np; /* points kept (0: none) */
+    long set_id; /* the screen that simulated the points (screen_ctx) */
+    int np;      /* points kept (0: none) */
     double u[DIAG_COARSE_MAX], uc;
     unsigned char score_pt[DIAG_COARSE_MAX];
     float *d[DIAG_COARSE_MAX]; /* n_total values each */
@@ -1348,6 +1396,7 @@ typedef struct screen_ctx {
     const int *idx;   /* which candidates (NULL: all) */
     const double *eS; /* the coarse pass: the residual of S */
     coarse_mem *mem;  /* per candidate: what the coarse pass keeps across the steps */
+    long set_id;      /* this screen's (its model S): kept points simulated on S have it */
     int nc, coarse;
     diag_rank *out;
     int *ok;
@@ -1366,10 +1415,15 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
             strncat(what, " (coarse)", sizeof what - strlen(what) - 1);
         j->progress(j->user, i, j->nc, what);
     }
-    if (j->coarse)
-        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i], &j->mem[j->idx ? j->idx[i] : i]);
-    else
-        screen_one(W, j->S, c, &j->out[i], &j->ok[i]);
+    coarse_mem *cm = &j->mem[j->idx ? j->idx[i] : i];
+    if (j->coarse) {
+        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i], cm);
+        cm->set_id = j->set_id;
+    } else if (cm->set_id == j->set_id) { /* the fit's grid points the coarse pass simulated on S */
+        screen_one(W, j->S, c, cm->u, cm->res, cm->np, &j->out[i], &j->ok[i]);
+    } else {
+        screen_one(W, j->S, c, NULL, NULL, 0, &j->out[i], &j->ok[i]);
+    }
 }
 
 /* Ranks every candidate on top of S (its own parameters only, the others
@@ -1389,7 +1443,7 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
 #define DIAG_SCREEN_PER_KIND 2
 #define DIAG_COARSE_FRESH 12
 static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, int fresh,
-                  coarse_mem *mem, diag_rank *out, diag_progress_fn progress, void *user)
+                  coarse_mem *mem, long set_id, diag_rank *out, diag_progress_fn progress, void *user)
 {
     if (nc <= 0) return 0;
     diag_rank *tmp = malloc((size_t)nc * sizeof *tmp), *fine = malloc(DIAG_SCREEN_FINE * sizeof *fine);
@@ -1413,6 +1467,7 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
                       .cand = cand,
                       .eS = eS,
                       .mem = mem,
+                      .set_id = set_id,
                       .nc = nc,
                       .coarse = 1,
                       .out = tmp,
@@ -1502,8 +1557,16 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
         pick[np++] = idx[x];
     }
     int fok[DIAG_SCREEN_FINE] = {0};
-    screen_ctx fj = {
-        .S = S, .cand = cand, .idx = pick, .nc = np, .out = fine, .ok = fok, .progress = progress, .user = user};
+    screen_ctx fj = {.S = S,
+                     .cand = cand,
+                     .idx = pick,
+                     .mem = mem,
+                     .set_id = set_id,
+                     .nc = np,
+                     .out = fine,
+                     .ok = fok,
+                     .progress = progress,
+                     .user = user};
     parallel_for(P, Q, np, screen_task, &fj);
     int m = 0;
     for (int y = 0; y < np; y++)
@@ -2000,6 +2063,7 @@ typedef struct sel_ctx {
     diag_progress_fn progress;
     void *user;
     double floor_pa;
+    long screen_id; /* counts the screens (coarse_mem.set_id) */
 } sel_ctx;
 
 /* One forward step on top of S: the screen, the best few refitted jointly
@@ -2011,7 +2075,7 @@ typedef struct sel_ctx {
 static int forward_step(sel_ctx *x, const diag_set *S, int fresh, diag_set *T, diag_step *st, int *nrk)
 {
     diag_rank *rk = x->rk;
-    int n = screen(x->P, x->Q, S, x->cand, x->nc, fresh, x->cmem, rk, x->progress, x->user);
+    int n = screen(x->P, x->Q, S, x->cand, x->nc, fresh, x->cmem, ++x->screen_id, rk, x->progress, x->user);
     *nrk = n < 0 ? 0 : n;
     if (n < 0)
         return -1;

@@ -118,6 +118,7 @@ int diag_clone_fine(const diag_problem *P, diag_problem *Q)
         R.dt_s = P->dt_s / k;
         R.cap = (P->cap - 8) * (size_t)k + 8;
     }
+    R.orifice_band = DIAG_FINE_ORIFICE_BAND;
     return diag_clone(&R, Q);
 }
 
@@ -151,6 +152,12 @@ static int simulate(diag_problem *P, const ab_params *par, const ab_effect_inst 
                     char *err, size_t errlen)
 {
     ab_model *m = P->model;
+    ab_params pb;
+    if (P->orifice_band > 0 && par->orifice_band != P->orifice_band) {
+        pb = *par;
+        pb.orifice_band = P->orifice_band;
+        par = &pb;
+    }
     if ((P->model_ready ? ab_model_reinit : ab_model_init)(m, par, P->mode, fx, nfx, err, errlen))
         return -1;
     P->model_ready = 1;
@@ -2424,8 +2431,15 @@ done:
 
 void diag_synth_defaults(diag_synth_opts *o)
 {
-    *o = (diag_synth_opts){.rate_hz = 2000, .noise_pa = 0.01e5, .quant_pa = 0.005e5, .pretrigger_s = 0.137,
-                           .duration_s = 2.0, .dt_s = 0.25e-3, .seed = 1, .channels = 0};
+    *o = (diag_synth_opts){.rate_hz = 2000,
+                           .noise_pa = 0.01e5,
+                           .quant_pa = 0.005e5,
+                           .pretrigger_s = 0.137,
+                           .duration_s = 2.0,
+                           .dt_s = DIAG_FINE_DT_S,
+                           .orifice_band = DIAG_FINE_ORIFICE_BAND,
+                           .seed = 1,
+                           .channels = 0};
 }
 
 static uint64_t splitmix(uint64_t *s)
@@ -2456,7 +2470,13 @@ int diag_synth(const ab_params *par, ab_mode mode, const ab_effect_inst *fx, int
     }
     ab_model *mm = malloc(sizeof *mm);
     if (!mm) { snprintf(err, errlen, "synth: out of memory"); return -1; }
-    if (ab_model_init(mm, par, mode, fx, nfx, err, errlen)) { free(mm); return -1; }
+    ab_params pb = *par;
+    if (o->orifice_band > 0)
+        pb.orifice_band = o->orifice_band;
+    if (ab_model_init(mm, &pb, mode, fx, nfx, err, errlen)) {
+        free(mm);
+        return -1;
+    }
     size_t ns = (size_t)floor((o->pretrigger_s + o->duration_s) * o->rate_hz) + 1;
     double *t = malloc(ns * sizeof *t), *y[MEAS_NCH];
     int fail = t == NULL;

@@ -63,6 +63,12 @@ const char *diag_phase_words(int ph);         /* "dead time before flow", ... */
  * data: a 30 ms sensor lag fitted 0.13 % short and a 20 ms skew 0.6 % short
  * at 1 ms, 0.01 % and 0.25-0.4 % at 0.25 ms; README). */
 #define DIAG_FINE_DT_S 0.25e-3
+/* ... and with the orifice law's linear band (solver.orifice_band, 1e-3 for
+ * the 1 ms RK4 step) at this, closer to the exact law: a valve that feeds
+ * a leak at hold works within 1e-3 of a pressure ratio of 1, where the
+ * linear band passes less than the law (a physical-mode 0.04 mm2 leak
+ * fitted 3 % small, outside its interval; inside at 1e-4). */
+#define DIAG_FINE_ORIFICE_BAND 1e-4
 
 typedef struct diag_problem {
     /* inputs (set before diag_prepare) */
@@ -95,6 +101,7 @@ typedef struct diag_problem {
     int is_clone;                    /* diag_clone: shares the measurement and phases */
     size_t ntr;                      /* steps in the last run + 1 */
     long evals;                      /* simulations so far */
+    double orifice_band;             /* > 0: replaces the parameters' solver.orifice_band (diag_clone_fine) */
 } diag_problem;
 
 typedef struct diag_result {
@@ -120,8 +127,9 @@ int diag_eval(diag_problem *P, const ab_params *par, const ab_effect_inst *fx, i
               double *const *yhat, char *err, size_t errlen);
 
 /* The same problem (own buffers) stepped at DIAG_FINE_DT_S or finer (P's
- * step divided by a whole number; P's own step when it is that fine):
- * the final estimate's work space.  0, or -1 (out of memory). */
+ * step divided by a whole number; P's own step when it is that fine), the
+ * orifice band at DIAG_FINE_ORIFICE_BAND: the final estimate's work
+ * space.  0, or -1 (out of memory). */
 int diag_clone_fine(const diag_problem *P, diag_problem *Q);
 
 double diag_rmse_pa(const diag_result *r);
@@ -339,10 +347,13 @@ int diag_set_eval(diag_problem *P, const diag_set *S, diag_result *r, double *co
  * (splitmix64 + Box-Muller).  channels: bit k = channel k (0 = all). */
 typedef struct diag_synth_opts {
     double rate_hz, noise_pa, quant_pa, pretrigger_s, duration_s, dt_s;
+    double orifice_band; /* > 0: replaces the parameters' solver.orifice_band */
     uint64_t seed;
     unsigned channels;
 } diag_synth_opts;
-void diag_synth_defaults(diag_synth_opts *o);   /* 2 kHz, 0.01 bar, 0.005 bar, 0.137 s, 2 s, 0.25 ms, seed 1 */
+/* 2 kHz, 0.01 bar, 0.005 bar, 0.137 s, 2 s, and the final estimate's
+ * resolution: 0.25 ms, orifice band 1e-4 (DIAG_FINE_*), seed 1 */
+void diag_synth_defaults(diag_synth_opts *o);
 int diag_synth(const ab_params *par, ab_mode mode, const ab_effect_inst *fx, int nfx, const ab_pedal *pd,
                const diag_synth_opts *o, measurement *m, char *err, size_t errlen);
 /* Writes a measurement as CSV (t_s, P_*_bar), the inverse of meas_read_csv. */

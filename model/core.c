@@ -9,12 +9,13 @@
 #include "params.h"
 
 #define PI 3.14159265358979323846
-/* Below 1 - PR = this, the orifice law is continued linearly to PR = 1: the
- * exact law has an infinite slope there (thesis-notes).  1e-3 (within 7 mbar
- * of a 7 bar upstream) moves no thesis response time by more than 0.2 ms
- * against 1e-4, and keeps the Jacobian small enough for one RK4 step per
- * millisecond in both modes (see stable_substep). */
-#define ORIFICE_LINEAR_BAND 1e-3
+/* Below 1 - PR = solver.orifice_band (ab_params.orifice_band, default
+ * 1e-3), the orifice law is continued linearly to PR = 1: the exact law has
+ * an infinite slope there (thesis-notes).  1e-3 (within 7 mbar of a 7 bar
+ * upstream) moves no thesis response time by more than 0.2 ms against
+ * 1e-4, and keeps the Jacobian small enough for one RK4 step per
+ * millisecond in both modes (see stable_substep); a smaller band is closer
+ * to the exact law and needs shorter sub-steps (chosen by stable_substep). */
 
 /* ---- gas and orifice (eqs. 2.10-2.16) ----------------------------------- */
 
@@ -29,7 +30,8 @@ static void gas_init(gas *g, const ab_params *p)
     g->e2 = (gm + 1.0) / gm;
     g->k_unchoked = sqrt(2.0 * gm / ((gm - 1.0) * g->rt));
     g->k_choked = sqrt(gm / g->rt * pow(g->cr, g->e2));
-    double pr = 1.0 - ORIFICE_LINEAR_BAND;
+    g->band = p->orifice_band;
+    double pr = 1.0 - g->band;
     g->band_f = sqrt(pow(pr, g->e1) - pow(pr, g->e2));
     double h = (1.0 - g->cr) / AB_ORIFICE_TAB;
     g->tab_inv_h = 1.0 / h;
@@ -65,7 +67,8 @@ double ab_orifice_flow(const ab_gas *g, double cda, double p_up, double p_down, 
         return sign * cda * hi * g->k_choked;                           /* eq. 2.11 */
     }
     double f;
-    if (1.0 - pr < ORIFICE_LINEAR_BAND) f = g->band_f * (1.0 - pr) / ORIFICE_LINEAR_BAND;
+    if (1.0 - pr < g->band)
+        f = g->band_f * (1.0 - pr) / g->band;
     else f = orifice_f(g, pr);                                            /* eq. 2.10 */
     return sign * cda * hi * g->k_unchoked * f;
 }
@@ -897,7 +900,7 @@ static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic)
         double v = m->node_v0[n];
         /* the valve delivers into its line's first node, if it has a line */
         double cnt = m->line[n].on ? 1.0 : pc->count, v_port = m->line[n].on ? m->line[n].v_m3[0] : v;
-        double dwdp = cda[n] / cnt * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+        double dwdp = cda[n] / cnt * g->k_unchoked * g->band_f / g->band;
         if (m->mode == AB_MODE_PHYSICAL) {
             /* the proportional seats: d(area)/dP = A / band */
             double band = n == AB_NODE_REAR ? p->relay.band_pa : p->fbv.band_pa;
@@ -905,7 +908,8 @@ static double stable_substep(const ab_model *m, int *worst_node, int *pneumatic)
                                            : p->fbv.discharge_coeff * p->fbv.exhaust_area_m2;
             double amax = cda[n] > aex ? cda[n] : aex;
             dwdp += amax / band * pmax * g->k_choked / cnt;
-            if (aex > cda[n]) dwdp += (aex - cda[n]) / cnt * g->k_unchoked * g->band_f / ORIFICE_LINEAR_BAND;
+            if (aex > cda[n])
+                dwdp += (aex - cda[n]) / cnt * g->k_unchoked * g->band_f / g->band;
         }
         double lp = (m->line[n].on ? 1.0 : p->polytropic_n) * g->rt / v_port * dwdp;
         double kgas = p->polytropic_n * pmax * pc->area * pc->area / v;

@@ -213,6 +213,7 @@ typedef struct ab_params {
     double polytropic_n;           /* n in eqs. 2.17/2.18/2.23 (1 = isothermal) */
     double solver_substep_s;       /* longest RK4 sub-step inside ab_model_step */
     double line_substep_s;         /* physical mode: sub-step the delivery lines are made stable for */
+    double orifice_band;           /* 1 - PR below which the orifice law is linear (1e-3; core.c) */
 } ab_params;
 
 /* The line feeding a node (AB_NODE_*): front_line, control_line, rear_line. */
@@ -382,6 +383,7 @@ typedef struct ab_gas {
     double k_unchoked;    /* sqrt(2 gamma / ((gamma - 1) R T)) */
     double k_choked;      /* sqrt(gamma / (R T) * Cr^((gamma + 1) / gamma)) */
     double e1, e2;        /* 2/gamma, (gamma+1)/gamma */
+    double band;          /* the orifice law's linear band in 1 - PR (ab_params.orifice_band) */
     double band_f;        /* f(1 - band), see core.c */
     /* f(PR) = sqrt(PR^e1 - PR^e2) = sqrt(1 - PR) H(PR); H is smooth on
      * [Cr, 1] and tabulated for linear interpolation (relative error < 1e-6) */

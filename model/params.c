@@ -30,12 +30,18 @@ const ab_param_def ab_param_table[] = {
 #undef CHAMBER
     {"fbv", "orifice_area", AB_DIM_AREA, F(fbv.orifice_area_m2), 1e-6, 3e-4, "orifice area at full pedal (A_v)"},
     {"fbv", "discharge_coeff", AB_DIM_NONE, F(fbv.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d)"},
-    {"fbv", "predominance", AB_DIM_PRESSURE, F(fbv.predominance_pa), 0, 2e5, "front circuit lag behind port 21 (P_FBV), gauge"},
-    {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0, "pedal actuation time of the thesis's application (t_delay)"},
-    {"fbv", "inlet_area", AB_DIM_AREA, F(fbv.inlet_area_m2), 1e-6, 3e-4, "inlet seat area, fully open (physical mode; orifice_area is the thesis mode's)"},
-    {"fbv", "exhaust_area", AB_DIM_AREA, F(fbv.exhaust_area_m2), 1e-6, 3e-4, "exhaust area, fully open (physical mode)"},
-    {"fbv", "band", AB_DIM_PRESSURE, F(fbv.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
-    {"fbv", "port_volume", AB_DIM_VOLUME, F(fbv.port_volume_m3), 1e-5, 1e-3, "delivery chamber of each port inside the valve (physical mode)"},
+    {"fbv", "predominance", AB_DIM_PRESSURE, F(fbv.predominance_pa), 0, 2e5,
+     "front circuit lag behind port 21 (P_FBV), gauge"},
+    {"fbv", "actuation_time", AB_DIM_TIME, F(fbv.actuation_time_s), 0, 1.0,
+     "pedal actuation time of the thesis's application (t_delay)"},
+    {"fbv", "inlet_area", AB_DIM_AREA, F(fbv.inlet_area_m2), 1e-6, 3e-4,
+     "inlet seat area, fully open (physical mode; orifice_area is the thesis mode's)"},
+    {"fbv", "exhaust_area", AB_DIM_AREA, F(fbv.exhaust_area_m2), 1e-6, 3e-4,
+     "exhaust area, fully open (physical mode)"},
+    {"fbv", "band", AB_DIM_PRESSURE, F(fbv.band_pa), 1e3, 2e5,
+     "pressure error that opens a seat fully (physical mode)"},
+    {"fbv", "port_volume", AB_DIM_VOLUME, F(fbv.port_volume_m3), 1e-5, 1e-3,
+     "delivery chamber of each port inside the valve (physical mode)"},
     {"relay", "mass", AB_DIM_MASS, F(relay.mass_kg), 0.02, 2, "relay piston mass (m_rv)"},
     {"relay", "damping", AB_DIM_DAMPING, F(relay.damping_ns_m), 0, 200, "viscous friction (b_rv)"},
     {"relay", "spring_rate", AB_DIM_STIFFNESS, F(relay.spring_n_m), 0, 1e5, "return spring rate (k_rv)"},
@@ -45,12 +51,17 @@ const ab_param_def ab_param_table[] = {
     {"relay", "volume0", AB_DIM_VOLUME, F(relay.volume0_m3), 0, 1e-3, "control chamber volume at x_rv = 0 (V_0_rv)"},
     {"relay", "orifice_area", AB_DIM_AREA, F(relay.orifice_area_m2), 1e-6, 5e-4, "supply orifice area (A_v_rv)"},
     {"relay", "discharge_coeff", AB_DIM_NONE, F(relay.discharge_coeff), 0.1, 1.0, "discharge coefficient (C_d_rv)"},
-    {"relay", "threshold", AB_DIM_PRESSURE, F(relay.threshold_pa), 0, 2e6, "control pressure opening the supply orifice (P_th_rv), gauge (thesis mode)"},
-    {"relay", "inlet_area", AB_DIM_AREA, F(relay.inlet_area_m2), 1e-6, 5e-4, "supply seat area, fully open (physical mode; orifice_area is the thesis mode's)"},
+    {"relay", "threshold", AB_DIM_PRESSURE, F(relay.threshold_pa), 0, 2e6,
+     "control pressure opening the supply orifice (P_th_rv), gauge (thesis mode)"},
+    {"relay", "inlet_area", AB_DIM_AREA, F(relay.inlet_area_m2), 1e-6, 5e-4,
+     "supply seat area, fully open (physical mode; orifice_area is the thesis mode's)"},
     {"relay", "crack", AB_DIM_PRESSURE, F(relay.crack_pa), 0, 1e5, "delivery = control - crack (physical mode)"},
-    {"relay", "exhaust_area", AB_DIM_AREA, F(relay.exhaust_area_m2), 1e-6, 5e-4, "exhaust area, fully open (physical mode)"},
-    {"relay", "band", AB_DIM_PRESSURE, F(relay.band_pa), 1e3, 2e5, "pressure error that opens a seat fully (physical mode)"},
-    {"relay", "port_volume", AB_DIM_VOLUME, F(relay.port_volume_m3), 1e-5, 1e-3, "delivery chamber (port 2) inside the valve (physical mode)"},
+    {"relay", "exhaust_area", AB_DIM_AREA, F(relay.exhaust_area_m2), 1e-6, 5e-4,
+     "exhaust area, fully open (physical mode)"},
+    {"relay", "band", AB_DIM_PRESSURE, F(relay.band_pa), 1e3, 2e5,
+     "pressure error that opens a seat fully (physical mode)"},
+    {"relay", "port_volume", AB_DIM_VOLUME, F(relay.port_volume_m3), 1e-5, 1e-3,
+     "delivery chamber (port 2) inside the valve (physical mode)"},
 #define LINE(sec, f, what) \
     {sec, "diameter", AB_DIM_LENGTH, F(f.diameter_m), 2e-3, 0.02, "inner diameter" what}, \
     {sec, "length", AB_DIM_LENGTH, F(f.length_m), 0.1, 50, "length of one pipe"}, \
@@ -69,17 +80,26 @@ const ab_param_def ab_param_table[] = {
     PIPE("d12x1_5", AB_PIPE_12X1_5, "tube 12x1.5 (d12, L12)"),
     PIPE("hose_1_2in", AB_PIPE_1_2IN, "1/2 inch hose (d1_2, L1_2)"),
 #undef PIPE
-/* NOLINTEND(bugprone-macro-parentheses) */
-    {"compressor", "enabled", AB_DIM_COUNT, F(compressor.enabled), 0, 1, "1: governor-controlled compressor charges the tanks (physical mode)"},
-    {"compressor", "cut_out", AB_DIM_PRESSURE, F(compressor.cut_out_pa), 1e5, 2e6, "governor cut-out, gauge (cut-in is supply.pressure)"},
-    {"compressor", "flow", AB_DIM_MASS_FLOW, F(compressor.flow_kg_s), 1e-4, 0.05, "charging mass flow (~0.005 kg/s = 250 L/min free air)"},
+    /* NOLINTEND(bugprone-macro-parentheses) */
+    {"compressor", "enabled", AB_DIM_COUNT, F(compressor.enabled), 0, 1,
+     "1: governor-controlled compressor charges the tanks (physical mode)"},
+    {"compressor", "cut_out", AB_DIM_PRESSURE, F(compressor.cut_out_pa), 1e5, 2e6,
+     "governor cut-out, gauge (cut-in is supply.pressure)"},
+    {"compressor", "flow", AB_DIM_MASS_FLOW, F(compressor.flow_kg_s), 1e-4, 0.05,
+     "charging mass flow (~0.005 kg/s = 250 L/min free air)"},
     {"ambient", "pressure", AB_DIM_PRESSURE, F(atm_pa), 5e4, 1.1e5, "atmospheric pressure (P_atm), absolute"},
     {"ambient", "temperature", AB_DIM_TEMPERATURE, F(temperature_k), 200, 400, "air temperature (T)"},
     {"gas", "gas_constant", AB_DIM_GAS_CONSTANT, F(gas_constant_j_kgk), 100, 1000, "specific gas constant (R)"},
     {"gas", "gamma", AB_DIM_NONE, F(gamma), 1.01, 1.7, "ratio of specific heats"},
-    {"gas", "polytropic_n", AB_DIM_NONE, F(polytropic_n), 1.0, 1.4, "polytropic exponent of the chambers (n; 1 = isothermal, 1.4 = adiabatic)"},
+    {"gas", "polytropic_n", AB_DIM_NONE, F(polytropic_n), 1.0, 1.4,
+     "polytropic exponent of the chambers (n; 1 = isothermal, 1.4 = adiabatic)"},
     {"solver", "substep", AB_DIM_TIME, F(solver_substep_s), 1e-6, 1e-3, "longest RK4 sub-step"},
-    {"solver", "line_substep", AB_DIM_TIME, F(line_substep_s), 1e-6, 1e-3, "physical mode: sub-step the delivery lines are made stable for (their near-zero-flow conductance is capped to it)"},
+    {"solver", "line_substep", AB_DIM_TIME, F(line_substep_s), 1e-6, 1e-3,
+     "physical mode: sub-step the delivery lines are made stable for (their near-zero-flow conductance is capped to "
+     "it)"},
+    {"solver", "orifice_band", AB_DIM_NONE, F(orifice_band), 1e-5, 1e-2,
+     "1 - pressure ratio below which the orifice law is continued linearly (its exact slope is infinite at 1; smaller: "
+     "closer to it, shorter sub-steps)"},
 };
 const int ab_n_params = (int)(sizeof ab_param_table / sizeof ab_param_table[0]);
 
@@ -140,6 +160,7 @@ void ab_params_default(ab_params *p)
     p->polytropic_n = 1.0;
     p->solver_substep_s = 1e-3;   /* one RK4 step per 1 kHz tick: test_reference shows < 0.1 ms, 2.4 mbar */
     p->line_substep_s = 0.25e-3;  /* four per tick in the physical mode: the lines' cap stays within ~1 mbar (test_reference) */
+    p->orifice_band = 1e-3;       /* core.c: one RK4 step per tick in the thesis mode */
 }
 
 const ab_line_params *ab_params_line(const ab_params *p, int node)

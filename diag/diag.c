@@ -118,6 +118,7 @@ int diag_clone_fine(const diag_problem *P, diag_problem *Q)
         R.dt_s = P->dt_s / k;
         R.cap = (P->cap - 8) * (size_t)k + 8;
     }
+    R.orifice_band = DIAG_FINE_ORIFICE_BAND;
     return diag_clone(&R, Q);
 }
 
@@ -151,6 +152,12 @@ static int simulate(diag_problem *P, const ab_params *par, const ab_effect_inst 
                     char *err, size_t errlen)
 {
     ab_model *m = P->model;
+    ab_params pb;
+    if (P->orifice_band > 0 && par->orifice_band != P->orifice_band) {
+        pb = *par;
+        pb.orifice_band = P->orifice_band;
+        par = &pb;
+    }
     if ((P->model_ready ? ab_model_reinit : ab_model_init)(m, par, P->mode, fx, nfx, err, errlen))
         return -1;
     P->model_ready = 1;
@@ -531,6 +538,11 @@ typedef struct fit_ctx {
     double best_u[AB_EFFECT_MAX_PARAMS + 8];
     diag_result best;
     int have_best;
+    /* one parameter: grid points whose results are known (the coarse pass
+     * simulated them on the same model) */
+    const double *known_u;
+    const diag_result *known_r;
+    int nknown;
 } fit_ctx;
 
 static double u_to_x(const diag_target *t, double u)
@@ -643,11 +655,40 @@ static void brent_1d(fit_ctx *c, double a, double b, double x, double fx, double
     }
 }
 
-int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
-             diag_result *best, char *err, size_t errlen)
+/* The objective at a grid point from a known result (as objective()
+ * would find it), or by a simulation. */
+static double objective_grid(fit_ctx *c, double ug)
+{
+    for (int k = 0; k < c->nknown; k++)
+        if (c->known_u[k] == ug && c->known_r[k].ok) {
+            const diag_result *r = &c->known_r[k];
+            double f = r->rss_pa2 / (double)(r->n ? r->n : 1) / 1e10;
+            if (f < c->best_f) {
+                c->best_f = f;
+                c->best_u[0] = ug;
+                c->best = *r;
+                c->have_best = 1;
+            }
+            return f;
+        }
+    return objective(1, &ug, NULL, c);
+}
+
+static int fit_known(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
+                     const double *known_u, const diag_result *known_r, int nknown, diag_result *best, char *err,
+                     size_t errlen)
 {
     if (nt < 1 || nt > AB_EFFECT_MAX_PARAMS + 8) { snprintf(err, errlen, "nothing to fit"); return -1; }
-    fit_ctx c = {.P = P, .par = par, .fx = fx, .nfx = nfx, .tg = tg, .nt = nt, .best_f = INFINITY};
+    fit_ctx c = {.P = P,
+                 .par = par,
+                 .fx = fx,
+                 .nfx = nfx,
+                 .tg = tg,
+                 .nt = nt,
+                 .best_f = INFINITY,
+                 .known_u = known_u,
+                 .known_r = known_r,
+                 .nknown = nt == 1 ? nknown : 0};
     if (nt == 1) {
         /* a grid over the whole range (the residual need not be unimodal in
          * it), then Brent within the best point's two cells */
@@ -655,7 +696,7 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
         int gb = -1;
         for (int g = 0; g < FIT_GRID; g++) {
             double ug = (double)g / (FIT_GRID - 1);
-            fg[g] = objective(1, &ug, NULL, &c);
+            fg[g] = objective_grid(&c, ug);
             if (fg[g] < 1e30 && (gb < 0 || fg[g] < fg[gb]))
                 gb = g;
         }
@@ -698,10 +739,18 @@ int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const
 
 /* ---- diagnosis ---- */
 
+int diag_fit(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nfx, const diag_target *tg, int nt,
+             diag_result *best, char *err, size_t errlen)
+{
+    return fit_known(P, par, fx, nfx, tg, nt, NULL, NULL, 0, best, err, errlen);
+}
+
 const char *diag_verdict_name(int v)
 {
     return v == DIAG_ADEQUATE ? "adequate" : v == DIAG_EXPLAINED ? "explained" : "unexplained";
 }
+
+const char *diag_step_op_name(int op) { return op == 2 ? "exchange" : op > 0 ? "add" : "remove"; }
 
 void diag_options_default(diag_options *o)
 {
@@ -983,16 +1032,22 @@ int diag_set_eval(diag_problem *P, const diag_set *S, diag_result *r, double *co
 }
 
 /* Fits targets from `from` on (the others held), updates res, bic. */
-static int set_fit(diag_problem *P, diag_set *S, int from, char *err, size_t errlen)
+static int set_fit_known(diag_problem *P, diag_set *S, int from, const double *ku, const diag_result *kr, int nk,
+                         char *err, size_t errlen)
 {
     if (S->nt - from < 1) {
         if (diag_set_eval(P, S, &S->res, NULL, err, errlen)) return -1;
-    } else if (diag_fit(P, &S->par, S->fx, S->nfx, &S->tg[from], S->nt - from, &S->res, err, errlen)) {
+    } else if (fit_known(P, &S->par, S->fx, S->nfx, &S->tg[from], S->nt - from, ku, kr, nk, &S->res, err, errlen)) {
         return -1;
     }
     set_sync(S);
     S->bic = bic_of(&S->res, S->nt);
     return 0;
+}
+
+static int set_fit(diag_problem *P, diag_set *S, int from, char *err, size_t errlen)
+{
+    return set_fit_known(P, S, from, NULL, NULL, 0, err, errlen);
 }
 
 /* The same items without item `skip` (-1: none), from the base vehicle. */
@@ -1071,7 +1126,8 @@ static void rank_of(const diag_set *S, const diag_set *T, long evals, diag_rank 
     r->dbic = T->bic - S->bic;
 }
 
-static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, diag_rank *r, int *ok)
+static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, const double *ku, const diag_result *kr,
+                       int nk, diag_rank *r, int *ok)
 {
     char err[256];
     *ok = 0;
@@ -1081,7 +1137,7 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, d
     if (!T) return;
     *T = *S;
     long e0 = P->evals;
-    if (set_add(T, c, 0) == 0 && set_fit(P, T, S->nt, err, sizeof err) == 0) {
+    if (set_add(T, c, 0) == 0 && set_fit_known(P, T, S->nt, ku, kr, nk, err, sizeof err) == 0) {
         rank_of(S, T, P->evals - e0, r);
         r->significant = r->dbic < DIAG_SIGNIFICANT_DBIC && r->rmse_after_pa < DIAG_SIGNIFICANT_RMSE * r->rmse_before_pa;
         double gain = -INFINITY;
@@ -1118,9 +1174,42 @@ static int residual(diag_problem *P, const diag_set *S, double *const *yh, doubl
  * (1/8 of the range): 1/32 is a local slope, not a size. */
 #define DIAG_COARSE_MAX 4
 #define DIAG_COARSE_EXTRAP 4.0
-static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok,
-                       unsigned char *neutral0)
+/* What the coarse pass keeps of a candidate across the steps: its effect
+ * at u = 0 changed nothing (a leak of 0: not simulated there again), and
+ * each simulated point's change of the residual d (float: a score, not a
+ * fit), for the later steps' linear re-scoring (coarse_restale). */
+typedef struct coarse_mem {
+    unsigned char neutral0;
+    long set_id; /* the screen that simulated the points (screen_ctx) */
+    int np;      /* points kept (0: none) */
+    double u[DIAG_COARSE_MAX], uc;
+    unsigned char score_pt[DIAG_COARSE_MAX];
+    float *d[DIAG_COARSE_MAX]; /* n_total values each */
+    diag_result res[DIAG_COARSE_MAX];
+} coarse_mem;
+
+static void coarse_mem_free(coarse_mem *cm, int n)
 {
+    for (int i = 0; i < n; i++)
+        for (int g = 0; g < DIAG_COARSE_MAX; g++) {
+            free(cm[i].d[g]);
+            cm[i].d[g] = NULL;
+        }
+}
+
+/* The best part a in [0, amax] of a step d from S (d.e = de, d.d = dd):
+ * the squared error left, with a. */
+static double coarse_score(double rss_s, double de, double dd, double amax, double *a)
+{
+    *a = dd > 0 ? fmin(fmax(de / dd, 0.0), amax) : 0.0;
+    return fmax(rss_s - 2 * *a * de + *a * *a * dd, 0.0);
+}
+
+static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok,
+                       coarse_mem *cm)
+{
+    unsigned char *neutral0 = &cm->neutral0;
+    cm->np = 0;
     *ok = 0;
     memset(r, 0, sizeof *r);
     if (set_has(S, c))
@@ -1218,15 +1307,24 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     }
                     if (u == 0.0 && !c->vp && dd == 0.0)
                         *neutral0 = 1; /* skipped at the next steps */
+                    int q = cm->np;
+                    if (!cm->d[q])
+                        cm->d[q] = malloc(N * sizeof *cm->d[q]);
+                    if (cm->d[q]) {
+                        for (size_t i = 0; i < N; i++)
+                            cm->d[q][i] = (float)(eS[i] - e[i]);
+                        cm->u[q] = u;
+                        cm->score_pt[q] = c->vp && u > 0.0 && u < 1.0;
+                        cm->res[q] = res;
+                        cm->np++;
+                    }
                 }
                 /* the step to the point, scaled by a in [0, 1]; a base
                  * parameter's score-test points (1/32 either side) may be
                  * extrapolated to DIAG_COARSE_EXTRAP of that: a chamber
                  * dead volume 60 % larger is 1/10 of its log range away */
                 int score_pt = c->vp && u > 0.0 && u < 1.0;
-                double amax = score_pt ? DIAG_COARSE_EXTRAP : 1.0;
-                double a = dd > 0 ? fmin(fmax(de / dd, 0.0), amax) : 0.0;
-                double rss = fmax(S->res.rss_pa2 - 2 * a * de + a * a * dd, 0.0);
+                double a, rss = coarse_score(S->res.rss_pa2, de, dd, score_pt ? DIAG_COARSE_EXTRAP : 1.0, &a);
                 if (rss < best_rss) {
                     best_rss = rss;
                     best = res;
@@ -1234,6 +1332,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     best_u = score_pt ? fmin(fmax(uc + a * (u - uc), 0.0), 1.0) : u;
                 }
             }
+        cm->uc = uc;
     }
     if (!isnan(best_u)) {
         for (int j = S->nt; j < T->nt; j++)
@@ -1251,12 +1350,60 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
         yh_free(yh);
 }
 
+/* A later step's coarse score without a simulation: the points' changes d
+ * kept from the step that simulated them, read against S's residual eS
+ * (the linearisation about that step's model; the best of these are
+ * simulated again on S, screen).  0: nothing kept. */
+static int coarse_restale(const diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c,
+                          const coarse_mem *cm, diag_rank *r)
+{
+    memset(r, 0, sizeof *r);
+    if (cm->np == 0 || set_has(S, c))
+        return 0;
+    diag_set *T = malloc(sizeof *T);
+    if (!T)
+        return 0;
+    *T = *S;
+    if (set_add(T, c, 0) != 0 || T->ns == S->ns) {
+        free(T);
+        return 0;
+    }
+    size_t N = P->n_total;
+    double best_rss = INFINITY, best_u = NAN;
+    int bg = -1;
+    for (int g = 0; g < cm->np; g++) {
+        double de = 0, dd = 0;
+        for (size_t i = 0; i < N; i++) {
+            double d = cm->d[g][i];
+            de += d * eS[i];
+            dd += d * d;
+        }
+        double a, rss = coarse_score(S->res.rss_pa2, de, dd, cm->score_pt[g] ? DIAG_COARSE_EXTRAP : 1.0, &a);
+        if (rss < best_rss) {
+            best_rss = rss;
+            bg = g;
+            best_u = cm->score_pt[g] ? fmin(fmax(cm->uc + a * (cm->u[g] - cm->uc), 0.0), 1.0) : cm->u[g];
+        }
+    }
+    for (int j = S->nt; j < T->nt; j++)
+        *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
+    set_sync(T);
+    T->res = cm->res[bg];
+    T->res.rss_pa2 = best_rss;
+    T->bic = bic_of(&T->res, T->nt);
+    rank_of(S, T, 0, r);
+    r->coarse = 1;
+    free(T);
+    return 1;
+}
+
 typedef struct screen_ctx {
     const diag_set *S;
     const diag_cand *cand;
     const int *idx;   /* which candidates (NULL: all) */
     const double *eS; /* the coarse pass: the residual of S */
-    unsigned char *neutral0; /* per candidate: its effect at u = 0 changed nothing (a leak of 0) */
+    coarse_mem *mem;  /* per candidate: what the coarse pass keeps across the steps */
+    long set_id;      /* this screen's (its model S): kept points simulated on S have it */
     int nc, coarse;
     diag_rank *out;
     int *ok;
@@ -1275,10 +1422,15 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
             strncat(what, " (coarse)", sizeof what - strlen(what) - 1);
         j->progress(j->user, i, j->nc, what);
     }
-    if (j->coarse)
-        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i], &j->neutral0[j->idx ? j->idx[i] : i]);
-    else
-        screen_one(W, j->S, c, &j->out[i], &j->ok[i]);
+    coarse_mem *cm = &j->mem[j->idx ? j->idx[i] : i];
+    if (j->coarse) {
+        coarse_one(W, j->S, j->eS, c, &j->out[i], &j->ok[i], cm);
+        cm->set_id = j->set_id;
+    } else if (cm->set_id == j->set_id) { /* the fit's grid points the coarse pass simulated on S */
+        screen_one(W, j->S, c, cm->u, cm->res, cm->np, &j->out[i], &j->ok[i]);
+    } else {
+        screen_one(W, j->S, c, NULL, NULL, 0, &j->out[i], &j->ok[i]);
+    }
 }
 
 /* Ranks every candidate on top of S (its own parameters only, the others
@@ -1287,18 +1439,25 @@ static void screen_task(diag_problem *W, int i, void *ctx, int main_thread)
  * parameter, so one effect's circuits and channel groups cannot crowd the
  * others out).  out: the fitted ones, best BIC first, then the coarse
  * rest (coarse = 1: values and RMSE from the coarse pass only).  Returns
- * how many are in out (-1: out of memory). neutral0: per candidate, kept
- * across the steps (coarse_one). */
+ * how many are in out (-1: out of memory). mem: per candidate, kept
+ * across the steps (coarse_one).  At the first step (fresh) every
+ * candidate is simulated; at the later ones each is first re-scored from
+ * its kept changes against the new residual (coarse_restale: S moved by
+ * the effects added since, which changes the residual much and a
+ * candidate's own change little), and the best DIAG_COARSE_FRESH of those
+ * and every one without kept points are simulated again on S. */
 #define DIAG_SCREEN_FINE 6
 #define DIAG_SCREEN_PER_KIND 2
-static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc,
-                  unsigned char *neutral0, diag_rank *out, diag_progress_fn progress, void *user)
+#define DIAG_COARSE_FRESH 12
+static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const diag_cand *cand, int nc, int fresh,
+                  coarse_mem *mem, long set_id, diag_rank *out, diag_progress_fn progress, void *user)
 {
     if (nc <= 0) return 0;
     diag_rank *tmp = malloc((size_t)nc * sizeof *tmp), *fine = malloc(DIAG_SCREEN_FINE * sizeof *fine);
     int *ok = calloc((size_t)nc, sizeof *ok), *idx = malloc((size_t)nc * sizeof *idx);
     double *eS = malloc(P->n_total * sizeof *eS), *yh[MEAS_NCH];
     int have_yh = yh_alloc(P, yh) == 0;
+
     diag_result rS;
     int fail = !tmp || !fine || !ok || !idx || !eS || !have_yh || residual(P, S, yh, eS, &rS);
     if (have_yh)
@@ -1314,14 +1473,61 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
     screen_ctx job = {.S = S,
                       .cand = cand,
                       .eS = eS,
-                      .neutral0 = neutral0,
+                      .mem = mem,
+                      .set_id = set_id,
                       .nc = nc,
                       .coarse = 1,
                       .out = tmp,
                       .ok = ok,
                       .progress = progress,
                       .user = user};
-    parallel_for(P, Q, nc, screen_task, &job);
+    if (fresh) {
+        parallel_for(P, Q, nc, screen_task, &job);
+    } else {
+        int nre = 0, nneed = 0;
+        int *re = malloc((size_t)nc * sizeof *re);
+        diag_rank *t2 = malloc((size_t)nc * sizeof *t2);
+        int *ok2 = calloc((size_t)nc, sizeof *ok2);
+        if (!re || !t2 || !ok2) {
+            free(re);
+            free(t2);
+            free(ok2);
+            free(tmp);
+            free(fine);
+            free(ok);
+            free(idx);
+            free(eS);
+            return -1;
+        }
+        for (int i = 0; i < nc; i++) {
+            ok[i] = coarse_restale(P, S, eS, &cand[i], &mem[i], &tmp[i]);
+            if (ok[i])
+                re[nre++] = i;
+            else
+                idx[nneed++] = i;
+        }
+        for (int x = 1; x < nre; x++) /* best re-scored first */
+            for (int y = x; y > 0 && tmp[re[y]].dbic < tmp[re[y - 1]].dbic; y--) {
+                int t = re[y];
+                re[y] = re[y - 1];
+                re[y - 1] = t;
+            }
+        for (int x = 0; x < nre && x < DIAG_COARSE_FRESH; x++)
+            idx[nneed++] = re[x];
+        screen_ctx j2 = job;
+        j2.idx = idx;
+        j2.nc = nneed;
+        j2.out = t2;
+        j2.ok = ok2;
+        parallel_for(P, Q, nneed, screen_task, &j2);
+        for (int x = 0; x < nneed; x++) {
+            tmp[idx[x]] = t2[x];
+            ok[idx[x]] = ok2[x];
+        }
+        free(re);
+        free(t2);
+        free(ok2);
+    }
     free(eS);
     int n = 0;
     for (int i = 0; i < nc; i++)
@@ -1358,8 +1564,16 @@ static int screen(diag_problem *P, diag_problem *Q, const diag_set *S, const dia
         pick[np++] = idx[x];
     }
     int fok[DIAG_SCREEN_FINE] = {0};
-    screen_ctx fj = {
-        .S = S, .cand = cand, .idx = pick, .nc = np, .out = fine, .ok = fok, .progress = progress, .user = user};
+    screen_ctx fj = {.S = S,
+                     .cand = cand,
+                     .idx = pick,
+                     .mem = mem,
+                     .set_id = set_id,
+                     .nc = np,
+                     .out = fine,
+                     .ok = fok,
+                     .progress = progress,
+                     .user = user};
     parallel_for(P, Q, np, screen_task, &fj);
     int m = 0;
     for (int y = 0; y < np; y++)
@@ -1842,6 +2056,246 @@ static int n_selected(const diag_set *S)
     return n;
 }
 
+/* ---- the selection: forward steps, the backward check, exchanges ---- */
+
+typedef struct sel_ctx {
+    diag_problem *P, *Q;
+    const diag_cand *cand;
+    int nc;
+    coarse_mem *cmem;
+    diag_rank *rk;
+    const diag_options *opt;
+    diag_report *rep;
+    diag_set *R; /* scratch */
+    diag_progress_fn progress;
+    void *user;
+    double floor_pa;
+    long screen_id; /* counts the screens (coarse_mem.set_id) */
+} sel_ctx;
+
+/* One forward step on top of S: the screen, the best few refitted jointly
+ * with everything in S (a greedy screen with the earlier values held can
+ * prefer a stand-in that the joint fit does not need); T: the best joint
+ * model by BIC, its last item the addition; st: an add step with the
+ * alternatives (the other joint fits, best first).  Returns 1 with a step,
+ * 0 none that pays for itself, -1 out of memory. nrk: the ranking's size. */
+static int forward_step(sel_ctx *x, const diag_set *S, int fresh, diag_set *T, diag_step *st, int *nrk)
+{
+    diag_rank *rk = x->rk;
+    int n = screen(x->P, x->Q, S, x->cand, x->nc, fresh, x->cmem, ++x->screen_id, rk, x->progress, x->user);
+    *nrk = n < 0 ? 0 : n;
+    if (n < 0)
+        return -1;
+    if (n == 0 || !rk[0].significant)
+        return 0;
+    int nj = 0;
+    while (nj < n && nj < DIAG_JOINT_TOP && rk[nj].significant)
+        nj++;
+    diag_set *J = malloc((size_t)nj * sizeof *J);
+    int jok[DIAG_JOINT_TOP] = {0};
+    if (!J)
+        return -1;
+    joint_ctx jc = {.S = S, .rk = rk, .T = J, .ok = jok};
+    parallel_for(x->P, x->Q, nj, joint_task, &jc);
+    int bj = -1;
+    for (int j = 0; j < nj; j++)
+        if (jok[j] && (bj < 0 || J[j].bic < J[bj].bic))
+            bj = j;
+    int order[DIAG_JOINT_TOP], no = 0;
+    for (int j = 0; j < nj; j++)
+        if (j != bj && jok[j])
+            order[no++] = j;
+    for (int a = 1; a < no; a++)
+        for (int y = a; y > 0 && J[order[y]].bic < J[order[y - 1]].bic; y--) {
+            int t = order[y];
+            order[y] = order[y - 1];
+            order[y - 1] = t;
+        }
+    if (bj < 0) {
+        free(J);
+        return 0;
+    }
+    *T = J[bj];
+    if (bj > 0) { /* the pick changed: it leads the ranking of this step */
+        diag_rank t = rk[bj];
+        memmove(&rk[1], &rk[0], (size_t)bj * sizeof rk[0]);
+        rk[0] = t;
+    }
+    if (T->bic > S->bic + DIAG_SIGNIFICANT_DBIC) { /* the joint refit lost it */
+        free(J);
+        return 0;
+    }
+    T->s[T->ns - 1].rmse_after_pa = diag_rmse_pa(&T->res);
+    memset(st, 0, sizeof *st);
+    st->op = +1;
+    st->c = T->s[T->ns - 1].c;
+    st->model = *T;
+    st->rmse_pa = diag_rmse_pa(&T->res);
+    st->bic = T->bic;
+    if (no && diag_rmse_pa(&J[order[0]].res) <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) {
+        st->ambiguous = 1;
+        st->alt = J[order[0]].s[J[order[0]].ns - 1].c;
+        st->alt_rmse_pa = diag_rmse_pa(&J[order[0]].res);
+        for (int a = 0; a < no && a < 2; a++)
+            if (diag_rmse_pa(&J[order[a]].res) <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa)
+                st->alts[st->nalt++] = J[order[a]].s[J[order[a]].ns - 1].c;
+    }
+    free(J);
+    return 1;
+}
+
+/* The first ambiguous step: the two alternatives on top of the same model,
+ * the measurement that separates them. */
+static void note_ambiguous(sel_ctx *x, const diag_set *S, const diag_step *st, const diag_cand *pick)
+{
+    diag_report *rep = x->rep;
+    if (!st->ambiguous || rep->amb_step >= 0)
+        return;
+    rep->ambiguous = 1;
+    rep->amb_step = rep->nsteps;
+    *x->R = *S;
+    diag_set *Aset = malloc(sizeof *Aset);
+    if (Aset && set_add(x->R, &st->alt, 0) == 0) {
+        *Aset = *S;
+        if (set_add(Aset, pick, 0) == 0)
+            separate(x->P, Aset, x->R, rep);
+    }
+    free(Aset);
+    rep->hint = find_hint(cand_kind(pick), cand_kind(&st->alt));
+}
+
+static int above_floor(sel_ctx *x, const diag_set *S)
+{
+    return diag_rmse_pa(&S->res) > x->floor_pa || !set_white(x->P, S);
+}
+
+/* Forward selection: while the residual is above the noise floor or
+ * structured, and the best candidate pays for itself. */
+static int select_forward(sel_ctx *x, diag_set *S, diag_set *T, char *err, size_t errlen)
+{
+    diag_report *rep = x->rep;
+    while (n_selected(S) < x->opt->max_effects && rep->nsteps < DIAG_MAX_STEPS && above_floor(x, S)) {
+        diag_step *st = &rep->steps[rep->nsteps];
+        int nrk, fresh = rep->nsteps == 0, f = forward_step(x, S, fresh, T, st, &nrk);
+        if (f < 0) {
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        if (fresh) {
+            memcpy(rep->r, x->rk, (size_t)nrk * sizeof *x->rk);
+            rep->n = nrk;
+        }
+        if (f == 0)
+            break;
+        note_ambiguous(x, S, st, &x->rk[0].c);
+        rep->nsteps++;
+        *S = *T;
+    }
+    return 0;
+}
+
+/* Backward check: does every selected item still pay for itself?  The
+ * model without each item is refitted (in parallel); the first in
+ * selection order whose removal the BIC accepts goes, and again.
+ * Returns how many went (-1: out of memory). */
+static int select_backward(sel_ctx *x, diag_set *S, char *err, size_t errlen)
+{
+    diag_report *rep = x->rep;
+    int removed = 0;
+    for (int changed = 1; changed && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS;) {
+        changed = 0;
+        diag_set *B = malloc((size_t)S->ns * sizeof *B);
+        int bok[DIAG_MAX_SEL] = {0};
+        if (!B) {
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        back_ctx bc = {.S = S, .base = &x->P->par, .R = B, .ok = bok};
+        parallel_for(x->P, x->Q, S->ns, back_task, &bc);
+        for (int i = 0; i < S->ns && !changed; i++) {
+            if (!bok[i] || !(B[i].bic < S->bic - DIAG_SIGNIFICANT_DBIC))
+                continue;
+            diag_step *st = &rep->steps[rep->nsteps++];
+            memset(st, 0, sizeof *st);
+            st->op = -1;
+            st->c = S->s[i].c;
+            st->model = B[i];
+            st->rmse_pa = diag_rmse_pa(&B[i].res);
+            st->bic = B[i].bic;
+            *S = B[i];
+            changed = 1;
+            removed++;
+        }
+        free(B);
+    }
+    return removed;
+}
+
+/* Exchanges, while the residual stays above the floor: each selected item
+ * in turn is taken out, the model without it refitted, and the best
+ * addition to that (a forward step, the coarse pass re-scored) put in its
+ * place when the BIC then falls by more than DIAG_SIGNIFICANT_DBIC.  A
+ * greedy first step can take one explanation of two effects (a line volume
+ * on both circuits for worn front linings and a rear leak) that the later
+ * steps only patch; the exchange lets the second effect's evidence choose
+ * the first again.  Returns how many were exchanged (-1: out of memory). */
+static int select_exchange(sel_ctx *x, diag_set *S, diag_set *T, char *err, size_t errlen)
+{
+    diag_report *rep = x->rep;
+    int swapped = 0;
+    diag_set *W = malloc(sizeof *W);
+    if (!W) {
+        snprintf(err, errlen, "out of memory");
+        return -1;
+    }
+    for (int i = 0; i < S->ns && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS && above_floor(x, S); i++) {
+        if (S->s[i].known)
+            continue;
+        char e2[256];
+        if (set_rebuild(S, &x->P->par, i, W) || set_fit(x->P, W, 0, e2, sizeof e2))
+            continue;
+        diag_step *st = &rep->steps[rep->nsteps];
+        int nrk, f = forward_step(x, W, 0, T, st, &nrk);
+        if (f < 0) {
+            free(W);
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        const diag_cand *in = &T->s[T->ns - 1].c, *out = &S->s[i].c;
+        int same = in->vp == out->vp && (in->vp || (in->fx.def == out->fx.def && in->fx.circuit == out->fx.circuit &&
+                                                    in->fx.channels == out->fx.channels));
+        if (f == 0 || same || !(T->bic < S->bic - DIAG_SIGNIFICANT_DBIC))
+            continue;
+        st->op = 2;
+        st->out = *out;
+        note_ambiguous(x, W, st, &x->rk[0].c);
+        rep->nsteps++;
+        *S = *T;
+        swapped++;
+        i = -1; /* the new set from its first item */
+    }
+    free(W);
+    return swapped;
+}
+
+/* Forward, backward; then, while the residual is above the floor,
+ * exchanges and again (at most DIAG_EXCHANGE_ROUNDS). */
+#define DIAG_EXCHANGE_ROUNDS 2
+static int select_all(sel_ctx *x, diag_set *S, diag_set *T, char *err, size_t errlen)
+{
+    for (int round = 0;; round++) {
+        if (select_forward(x, S, T, err, errlen) || select_backward(x, S, err, errlen) < 0)
+            return -1;
+        if (round >= DIAG_EXCHANGE_ROUNDS || !above_floor(x, S))
+            return 0;
+        int sw = select_exchange(x, S, T, err, errlen);
+        if (sw < 0)
+            return -1;
+        if (sw == 0)
+            return 0;
+    }
+}
+
 int diag_diagnose(diag_problem *P, diag_report *rep, diag_progress_fn progress, void *user, char *err, size_t errlen)
 {
     diag_options o;
@@ -1871,8 +2325,11 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     int have_q = opt.threads > 1 && diag_clone(P, &Q) == 0, have_f = 0, have_g = 0;
     diag_problem F, G;
     int rc = -1;
-    unsigned char neutral0[DIAG_MAX_CAND] = {0}; /* the coarse pass's memory across steps */
-    if (!cand || !rk || !S || !T || !R) { snprintf(err, errlen, "out of memory"); goto done; }
+    coarse_mem *cmem = calloc(DIAG_MAX_CAND, sizeof *cmem); /* the coarse pass's memory across steps */
+    if (!cand || !rk || !S || !T || !R || !cmem) {
+        snprintf(err, errlen, "out of memory");
+        goto done;
+    }
     int nc = diag_candidates(&P->par, P->mode, opt.miscalibration, cand, DIAG_MAX_CAND);
     /* a measured-output candidate that reads no channel of this file, or the
      * same ones as an earlier candidate of the same effect, is no candidate */
@@ -1900,116 +2357,26 @@ int diag_diagnose_opt(diag_problem *P, const diag_options *opt_in, diag_report *
     }
     if (set_fit(P, S, 0, err, errlen)) goto done;
     for (int i = 0; i < S->ns; i++) S->s[i].rmse_after_pa = diag_rmse_pa(&S->res);
+    rep->nknown = opt.nknown;
+    rep->rmse_known_pa = diag_rmse_pa(&S->res);
+    rep->bic_known = S->bic;
     double floor_pa = DIAG_FLOOR * P->noise_all_pa;
-    /* forward selection: while the residual is above the noise floor or
-     * structured, and the best candidate pays for itself */
-    while (n_selected(S) < opt.max_effects && rep->nsteps < DIAG_MAX_STEPS &&
-           (diag_rmse_pa(&S->res) > floor_pa || !set_white(P, S))) {
-        int n = screen(P, have_q ? &Q : NULL, S, cand, nc, neutral0, rk, progress, user);
-        if (n < 0) { snprintf(err, errlen, "out of memory"); goto done; }
-        if (rep->nsteps == 0) {
-            memcpy(rep->r, rk, (size_t)n * sizeof *rk);
-            rep->n = n;
-        }
-        if (n == 0 || !rk[0].significant) break;
-        /* the best few, each refitted jointly with everything selected (a
-         * greedy screen with the earlier values held can prefer a stand-in
-         * that the joint fit does not need); the best joint BIC is added */
-        int nj = 0;
-        while (nj < n && nj < DIAG_JOINT_TOP && rk[nj].significant) nj++;
-        diag_set *J = malloc((size_t)nj * sizeof *J);
-        int jok[DIAG_JOINT_TOP] = {0};
-        if (!J) { snprintf(err, errlen, "out of memory"); goto done; }
-        joint_ctx jc = {.S = S, .rk = rk, .T = J, .ok = jok};
-        parallel_for(P, have_q ? &Q : NULL, nj, joint_task, &jc);
-        int bj = -1;
-        for (int j = 0; j < nj; j++)
-            if (jok[j] && (bj < 0 || J[j].bic < J[bj].bic)) bj = j;
-        /* the other joint fits, best first, are the alternatives */
-        int aj = -1, order[DIAG_JOINT_TOP], no = 0;
-        for (int j = 0; j < nj; j++)
-            if (j != bj && jok[j]) order[no++] = j;
-        for (int x = 1; x < no; x++)
-            for (int y = x; y > 0 && J[order[y]].bic < J[order[y - 1]].bic; y--) {
-                int t = order[y]; order[y] = order[y - 1]; order[y - 1] = t;
-            }
-        if (no) aj = order[0];
-        double alt_rmse = aj >= 0 ? diag_rmse_pa(&J[aj].res) : NAN;
-        diag_cand alt_c[2];
-        double alt_r[2] = {INFINITY, INFINITY};
-        memset(alt_c, 0, sizeof alt_c);
-        for (int x = 0; x < no && x < 2; x++) {
-            alt_c[x] = J[order[x]].s[J[order[x]].ns - 1].c;
-            alt_r[x] = diag_rmse_pa(&J[order[x]].res);
-        }
-        if (bj >= 0) *T = J[bj];
-        free(J);
-        if (bj < 0) break;
-        if (bj > 0) {   /* the pick changed: it leads the ranking of this step */
-            diag_rank t = rk[bj];
-            memmove(&rk[1], &rk[0], (size_t)bj * sizeof rk[0]);
-            rk[0] = t;
-        }
-        if (T->bic > S->bic + DIAG_SIGNIFICANT_DBIC) break;   /* the joint refit lost it */
-        T->s[T->ns - 1].rmse_after_pa = diag_rmse_pa(&T->res);
-        diag_step *st = &rep->steps[rep->nsteps];
-        memset(st, 0, sizeof *st);
-        st->op = +1;
-        st->c = T->s[T->ns - 1].c;
-        st->model = *T;
-        st->rmse_pa = diag_rmse_pa(&T->res);
-        st->bic = T->bic;
-        if (aj >= 0 && alt_rmse <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) {
-            st->ambiguous = 1;
-            st->alt = alt_c[0];
-            st->alt_rmse_pa = alt_rmse;
-            for (int x = 0; x < 2; x++)
-                if (alt_r[x] <= DIAG_AMBIGUOUS_RMSE * st->rmse_pa) st->alts[st->nalt++] = alt_c[x];
-        }
-        if (st->ambiguous && rep->amb_step < 0) {
-            rep->ambiguous = 1;
-            rep->amb_step = rep->nsteps;
-            /* the two alternatives on top of the same model */
-            *R = *S;
-            diag_set *Aset = malloc(sizeof *Aset);
-            if (Aset && set_add(R, &st->alt, 0) == 0) {
-                *Aset = *S;
-                if (set_add(Aset, &rk[0].c, 0) == 0) separate(P, Aset, R, rep);
-            }
-            free(Aset);
-            rep->hint = find_hint(cand_kind(&rk[0].c), cand_kind(&st->alt));
-        }
-        rep->nsteps++;
-        *S = *T;
-    }
-    /* backward check: does every selected item still pay for itself?  The
-     * model without each item is refitted (in parallel); the first in
-     * selection order whose removal the BIC accepts goes, and again */
-    for (int changed = 1; changed && n_selected(S) >= 2 && rep->nsteps < DIAG_MAX_STEPS;) {
-        changed = 0;
-        diag_set *B = malloc((size_t)S->ns * sizeof *B);
-        int bok[DIAG_MAX_SEL] = {0};
-        if (!B) {
-            snprintf(err, errlen, "out of memory");
-            goto done;
-        }
-        back_ctx bc = {.S = S, .base = &P->par, .R = B, .ok = bok};
-        parallel_for(P, have_q ? &Q : NULL, S->ns, back_task, &bc);
-        for (int i = 0; i < S->ns && !changed; i++) {
-            if (!bok[i] || !(B[i].bic < S->bic - DIAG_SIGNIFICANT_DBIC))
-                continue;
-            diag_step *st = &rep->steps[rep->nsteps++];
-            memset(st, 0, sizeof *st);
-            st->op = -1;
-            st->c = S->s[i].c;
-            st->model = B[i];
-            st->rmse_pa = diag_rmse_pa(&B[i].res);
-            st->bic = B[i].bic;
-            *S = B[i];
-            changed = 1;
-        }
-        free(B);
-    }
+    /* forward selection, the backward check, and exchanges while the
+     * residual stays above the floor (diag_select) */
+    sel_ctx sx = {.P = P,
+                  .Q = have_q ? &Q : NULL,
+                  .cand = cand,
+                  .nc = nc,
+                  .cmem = cmem,
+                  .rk = rk,
+                  .opt = &opt,
+                  .rep = rep,
+                  .R = R,
+                  .progress = progress,
+                  .user = user,
+                  .floor_pa = floor_pa};
+    if (select_all(&sx, S, T, err, errlen))
+        goto done;
     /* the final estimate at the fine step (DIAG_FINE_DT_S): values,
      * intervals, the final residual and verdict */
     rep->final = *S;
@@ -2047,6 +2414,9 @@ done:
         diag_release(&F);
     if (have_g)
         diag_release(&G);
+    if (cmem)
+        coarse_mem_free(cmem, DIAG_MAX_CAND);
+    free(cmem);
     free(cand);
     free(rk);
     free(S);
@@ -2061,8 +2431,15 @@ done:
 
 void diag_synth_defaults(diag_synth_opts *o)
 {
-    *o = (diag_synth_opts){.rate_hz = 2000, .noise_pa = 0.01e5, .quant_pa = 0.005e5, .pretrigger_s = 0.137,
-                           .duration_s = 2.0, .dt_s = 0.25e-3, .seed = 1, .channels = 0};
+    *o = (diag_synth_opts){.rate_hz = 2000,
+                           .noise_pa = 0.01e5,
+                           .quant_pa = 0.005e5,
+                           .pretrigger_s = 0.137,
+                           .duration_s = 2.0,
+                           .dt_s = DIAG_FINE_DT_S,
+                           .orifice_band = DIAG_FINE_ORIFICE_BAND,
+                           .seed = 1,
+                           .channels = 0};
 }
 
 static uint64_t splitmix(uint64_t *s)
@@ -2093,7 +2470,13 @@ int diag_synth(const ab_params *par, ab_mode mode, const ab_effect_inst *fx, int
     }
     ab_model *mm = malloc(sizeof *mm);
     if (!mm) { snprintf(err, errlen, "synth: out of memory"); return -1; }
-    if (ab_model_init(mm, par, mode, fx, nfx, err, errlen)) { free(mm); return -1; }
+    ab_params pb = *par;
+    if (o->orifice_band > 0)
+        pb.orifice_band = o->orifice_band;
+    if (ab_model_init(mm, &pb, mode, fx, nfx, err, errlen)) {
+        free(mm);
+        return -1;
+    }
     size_t ns = (size_t)floor((o->pretrigger_s + o->duration_s) * o->rate_hz) + 1;
     double *t = malloc(ns * sizeof *t), *y[MEAS_NCH];
     int fail = t == NULL;

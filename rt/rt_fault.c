@@ -40,10 +40,12 @@ static const char *const kind_word[RT_FK_KINDS] = {
     [RT_FK_STUCK_CLOSED] = "stuck_closed",
     [RT_FK_STUCK_OPEN] = "stuck_open",
     [RT_FK_COMPRESSOR] = "compressor",
+    [RT_FK_RESTRICT] = "restrict",
 };
 
 #define VALID_FAULTS                                                                                                   \
-    "leak, leak_tank, leak_control, loss, stuck_closed, stuck_open, compressor, sensor, signal, drop, "                \
+    "leak, leak_tank, leak_control, loss, restrict, block, stuck_closed, stuck_open, compressor, sensor, signal, "     \
+    "drop, "                                                                                                           \
     "freeze_counter, bad_checksum, delay, clear, ramp"
 #define VALID_SENSOR "offset=PRESSURE, gain=NUMBER, noise=PRESSURE, drift=PRESSURE/s, stuck, error, na"
 #define VALID_SIGNAL "offset=X, gain=X, noise=X, drift=X/s, stuck, error, na (X in the signal's DBC unit)"
@@ -56,11 +58,12 @@ static bool is_msg_kind(rt_fault_kind k) { return k >= RT_FK_DROP && k <= RT_FK_
 static bool has_value(rt_fault_kind k)
 {
     return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_DELAY ||
-           k == RT_FK_COMPRESSOR;
+           k == RT_FK_COMPRESSOR || k == RT_FK_RESTRICT;
 }
 static bool can_ramp(rt_fault_kind k)
 {
-    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_COMPRESSOR;
+    return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_COMPRESSOR ||
+           k == RT_FK_RESTRICT;
 }
 
 static bool teq(const tok *t, const char *w) { return t->len == strlen(w) && strncmp(t->s, w, t->len) == 0; }
@@ -168,7 +171,8 @@ static int parse_channel(const tok *t)
 /* the dimension and the name of a kind's parameter */
 static ab_dim kind_dim(rt_fault_kind k)
 {
-    return k == RT_FK_GAIN || k == RT_FK_COMPRESSOR                    ? AB_DIM_NONE
+    return k == RT_FK_RESTRICT                                         ? AB_DIM_RATIO
+           : k == RT_FK_GAIN || k == RT_FK_COMPRESSOR                  ? AB_DIM_NONE
            : k == RT_FK_OFFSET || k == RT_FK_NOISE || k == RT_FK_DRIFT ? AB_DIM_PRESSURE
            : k == RT_FK_DELAY                                          ? AB_DIM_TIME
                                                                        : AB_DIM_AREA;
@@ -178,6 +182,7 @@ static const char *kind_param(rt_fault_kind k)
     return k <= RT_FK_LOSS         ? "area"
            : k == RT_FK_DELAY      ? "by"
            : k == RT_FK_COMPRESSOR ? "delivery"
+           : k == RT_FK_RESTRICT   ? "open"
            : k < RT_FK_KINDS       ? kind_word[k]
                                    : "value";
 }
@@ -254,6 +259,19 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
     }
     if (teq(w, "leak") || teq(w, "leak_tank") || teq(w, "loss")) {
         kind = teq(w, "leak") ? RT_FK_LEAK : teq(w, "leak_tank") ? RT_FK_LEAK_TANK : RT_FK_LOSS;
+        if (i >= nt)
+            FAIL(w->col + (int)w->len, "'%.*s' needs a circuit (valid: front, rear)", (int)w->len, w->s);
+        where = parse_circuit(&t[i]);
+        if (where < 0)
+            FAIL(t[i].col, "unknown circuit '%.*s' (valid: front, rear)", (int)t[i].len, t[i].s);
+        i++;
+    } else if (teq(w, "restrict") || teq(w, "block")) {
+        kind = RT_FK_RESTRICT;
+        if (teq(w, "block")) { /* restrict open=0 */
+            if (ev->op == RT_EV_RAMP)
+                FAIL(w->col, "'block' is switched on (ramp: ramp restrict CIRCUIT open=FROM..TO over DURATION)");
+            fail_now = true;
+        }
         if (i >= nt)
             FAIL(w->col + (int)w->len, "'%.*s' needs a circuit (valid: front, rear)", (int)w->len, w->s);
         where = parse_circuit(&t[i]);
@@ -348,8 +366,8 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
     }
     if (ev->op == RT_EV_RAMP && !can_ramp(kind))
         FAIL(w->col,
-             "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, sensor CHANNEL or signal MSG.SIG with "
-             "offset|gain|noise|drift)",
+             "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, restrict, compressor, sensor CHANNEL or "
+             "signal MSG.SIG with offset|gain|noise|drift)",
              kind_word[kind]);
     int f = find_fault(s, kind, where, mname, on_signal ? &stok : NULL);
     if (f == -2)
@@ -426,6 +444,8 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
             FAIL(vcol, "noise is a standard deviation: valid >= 0");
         if (kind == RT_FK_COMPRESSOR && !(ev->a >= 0.0 && ev->a <= 1.0 && ev->b >= 0.0 && ev->b <= 1.0))
             FAIL(vcol, "delivery: valid 0 .. 1 (0 failed, 1 healthy)");
+        if (kind == RT_FK_RESTRICT && !(ev->a >= 0.0 && ev->a <= 1.0 && ev->b >= 0.0 && ev->b <= 1.0))
+            FAIL(vcol, "open: valid 0 .. 1 or 0 .. 100%% (0 blocked, 1 free)");
         if (kind == RT_FK_DELAY && !(ev->a > 0.0 && ev->a <= 60.0))
             FAIL(vcol, "delay %g s: valid above 0 .. 60 s", ev->a);
         if (kind == RT_FK_NOISE && i < nt && t[i].len > 5 && strncmp(t[i].s, "seed=", 5) == 0) {
@@ -664,6 +684,41 @@ static const ab_effect_def rt_effect_compressor = {
     .charge = compressor_charge,
 };
 
+/* line_restrict — a blocked or restricted delivery line (a kinked or
+ * crushed hose, a frozen or clogged fitting) at the valve's delivery port:
+ * the seats of the valve feeding the circuit's chambers (FBV port 22 for
+ * the front, the relay valve for the rear; effect.h, valve hook) pass only
+ * `open` of the C_d A their law gives, inlet and exhaust alike, so the
+ * chambers fill and empty through the restriction, and with open = 0
+ * (blocked) keep the air they have.  The flows follow from the areas, so
+ * the air account closes.  A separate orifice in series with the seat
+ * would combine with it (subsonic, roughly 1/A^2 = 1/A_seat^2 + 1/A_r^2);
+ * the scaled seat is exact at 0 (blocked) and 1 (free) and in between a
+ * restriction whose share of the flow area does not depend on the valve's
+ * opening.  1 = free (the neutral size); not a fitting parameter
+ * (pipe_friction / line_volume fit a line's loss at init). */
+static const ab_effect_param restrict_params[] = {
+    {"open", AB_DIM_RATIO, 1.0, 0.0, 1.0, "share of the valve's C_d A the line passes: 1 free, 0 blocked", 0},
+};
+
+static void restrict_valve(const ab_effect_inst *e, const ab_model *m, int node, double *a_in, double *a_ex)
+{
+    (void)m;
+    if (node == AB_NODE_CONTROL)
+        return; /* the chambers' delivery lines, not the relay control line */
+    *a_in *= e->p[0];
+    *a_ex *= e->p[0];
+}
+
+static const ab_effect_def rt_effect_restrict = {
+    .name = "line_restrict",
+    .summary = "blocked / restricted delivery line at the valve: A_in, A_ex x open (0 blocked, 1 free)",
+    .params = restrict_params,
+    .n_params = 1,
+    .test_spec = "line_restrict:circuit=front,open=0.3",
+    .valve = restrict_valve,
+};
+
 static int need_effect(const ab_effect_def *d, char *err, size_t errlen)
 {
     return ab_effect_find(d->name) || ab_effect_register(d, err, errlen) == 0 ? 0 : -1;
@@ -710,6 +765,8 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
     char spec[160];
     for (int i = 0; i < s->n_faults; i++) {
         rt_fault *f = &s->fault[i];
+        if (f->kind == RT_FK_RESTRICT && !f->on_signal)
+            continue; /* below, after every other instance */
         const char *circ = f->where == 0 ? "front" : "rear";
         const char *chn = f->where >= 0 && f->where < AB_CH_COUNT ? ab_channel_names[f->where] : "";
         spec[0] = '\0';
@@ -765,12 +822,31 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
         if (!f->on_signal && f->kind >= RT_FK_NOISE && f->kind <= RT_FK_NA)
             f->q = ch_quantity(f->where);
     }
+    /* the restrictions last: they scale the seat areas the other valve hooks
+     * (stuck seats) leave, the line being downstream of the seat */
+    for (int i = 0; i < s->n_faults; i++) {
+        rt_fault *f = &s->fault[i];
+        if (f->kind != RT_FK_RESTRICT || f->on_signal)
+            continue;
+        if (need_effect(&rt_effect_restrict, err, errlen) != 0)
+            return -1;
+        snprintf(spec, sizeof spec, "line_restrict:circuit=%s,open=1", f->where == 0 ? "front" : "rear");
+        f->inst[0] = want_inst(fx, nfx, n_user, spec, err, errlen);
+        if (f->inst[0] < 0 && !f->cmd)
+            return -1;
+        f->unavailable = f->inst[0] < 0;
+        if (f->unavailable)
+            err[0] = '\0';
+    }
     return 0;
 }
 
 static double neutral(const ab_effect_def *d)
 {
-    return strcmp(d->name, "sensor_gain") == 0 || strcmp(d->name, "compressor_fail") == 0 ? 1.0 : 0.0;
+    return strcmp(d->name, "sensor_gain") == 0 || strcmp(d->name, "compressor_fail") == 0 ||
+                   strcmp(d->name, "line_restrict") == 0
+               ? 1.0
+               : 0.0;
 }
 
 /* a delay in periods, rounded up, at least one */
@@ -794,6 +870,16 @@ static void tx_names(const rt_node *n, bool (*ok)(const rt_tx_msg *), char *buf,
 static bool any_tx(const rt_tx_msg *x) { return x->msg != NULL; }
 static bool has_counter(const rt_tx_msg *x) { return x->counter_sig >= 0; }
 static bool has_checksum(const rt_tx_msg *x) { return x->checksum_sig >= 0; }
+
+/* frames of x in flight through a delay of `ticks`: one per cycle time and
+ * the one leaving, and with send on change a full bucket and its refill */
+static int64_t delay_frames(const rt_tx_msg *x, int64_t ticks)
+{
+    int64_t need = ticks / x->cycle_ticks + 1;
+    if (x->n_oc > 0)
+        need += (int64_t)((x->tokens_cap + (uint64_t)ticks * x->refill_per_tick + 999999u) / 1000000u);
+    return need;
+}
 
 static int resolve_target(rt_node *n, rt_fault *f, char *err, size_t errlen)
 {
@@ -838,6 +924,8 @@ static int resolve_target(rt_node *n, rt_fault *f, char *err, size_t errlen)
             snprintf(err, errlen, "%s: delay %s: the message is not sent (no GenMsgCycleTime)", s->file, f->msg);
             return -1;
         }
+        if (f->cmd)
+            return 0; /* a command's: a line when it switches on (free_line) */
         int lines = 0;
         for (int i = 0; i < s->n_faults; i++)
             if (&s->fault[i] != f && s->fault[i].kind == RT_FK_DELAY && s->fault[i].dline >= 0)
@@ -880,9 +968,7 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
         if (f->kind == RT_FK_DELAY) { /* frames in flight: one per cycle time, and the one leaving */
             const rt_tx_msg *x = &n->tx[f->tx];
             int64_t ticks = delay_ticks(n, ev->a);
-            int64_t need = ticks / x->cycle_ticks + 1;
-            if (x->n_oc > 0) /* send on change: a full bucket and its refill over the delay */
-                need += (int64_t)((x->tokens_cap + (uint64_t)ticks * x->refill_per_tick + 999999u) / 1000000u);
+            int64_t need = delay_frames(x, ticks);
             if (need > RT_DELAY_FRAMES) {
                 /* the longest delay that fits: frames per tick 1/cycle + refill, after the bucket */
                 double per_tick = 1.0 / x->cycle_ticks + (x->n_oc > 0 ? (double)x->refill_per_tick * 1e-6 : 0.0);
@@ -1222,17 +1308,22 @@ static const struct {
     [RT_CMD_OFFSET] = {RT_FK_OFFSET, AB_CH_COUNT},
     [RT_CMD_GAIN] = {RT_FK_GAIN, AB_CH_COUNT},
     [RT_CMD_LEAK_CONTROL] = {RT_FK_LEAK_CONTROL, 1},
+    [RT_CMD_RESTRICT] = {RT_FK_RESTRICT, 2},
+    [RT_CMD_DROP] = {RT_FK_DROP, RT_CMD_TARGETS}, /* output messages (rt_fault_add_msg_commands) */
+    [RT_CMD_FREEZE_COUNTER] = {RT_FK_FREEZE_COUNTER, RT_CMD_TARGETS},
+    [RT_CMD_BAD_CHECKSUM] = {RT_FK_BAD_CHECKSUM, RT_CMD_TARGETS},
+    [RT_CMD_DELAY] = {RT_FK_DELAY, RT_CMD_TARGETS},
 };
 
-int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][AB_CH_COUNT])
+int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][RT_CMD_TARGETS])
 {
     for (int id = 0; id < RT_CMD_IDS; id++)
-        for (int w = 0; w < AB_CH_COUNT; w++)
+        for (int w = 0; w < RT_CMD_TARGETS; w++)
             table[id][w] = -1;
     int max = (int)(sizeof s->fault / sizeof s->fault[0]);
     for (int id = 1; id < RT_CMD_IDS; id++) {
-        if (id == RT_CMD_COMPRESSOR && !compressor)
-            continue;
+        if ((id == RT_CMD_COMPRESSOR && !compressor) || id >= RT_CMD_MSG_ID0)
+            continue; /* the message faults: rt_fault_add_msg_commands, once the messages are known */
         for (int w = 0; w < cmd_kind[id].targets; w++) {
             rt_fault_kind kind = cmd_kind[id].kind;
             int where = kind == RT_FK_COMPRESSOR || kind == RT_FK_LEAK_CONTROL ? -1 : w;
@@ -1257,19 +1348,90 @@ int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS]
     return 0;
 }
 
-/* the command id of a fault (FaultStatus_ActiveMask), RT_CMD_OTHER_BIT + 1 for none */
+void rt_fault_add_msg_commands(rt_node *n)
+{
+    rt_scenario *s = &n->scn;
+    int max = (int)(sizeof s->fault / sizeof s->fault[0]), k = 0;
+    for (int t = 0; t < RT_CMD_TARGETS; t++)
+        n->cmd.out_tx[t] = -1;
+    for (size_t mi = 0; mi < n->db->n_messages && k < RT_CMD_TARGETS; mi++) { /* the DBC's order */
+        int tx = -1;
+        for (int t = 0; t < n->n_tx; t++)
+            if (n->tx[t].msg == &n->db->messages[mi])
+                tx = t;
+        if (tx < 0)
+            continue;
+        const rt_tx_msg *x = &n->tx[tx];
+        n->cmd.out_tx[k] = tx;
+        for (int id = RT_CMD_MSG_ID0; id < RT_CMD_IDS; id++) {
+            rt_fault_kind kind = cmd_kind[id].kind;
+            if ((kind == RT_FK_FREEZE_COUNTER && x->counter_sig < 0) ||
+                (kind == RT_FK_BAD_CHECKSUM && x->checksum_sig < 0) || (kind == RT_FK_DELAY && x->cycle_ticks == 0))
+                continue; /* refused with its reason (rt_fault_command) */
+            int i = 0;
+            while (i < s->n_faults &&
+                   (s->fault[i].kind != kind || s->fault[i].on_signal || strcmp(s->fault[i].msg, x->msg->name) != 0))
+                i++;
+            if (i == s->n_faults) {
+                if (s->n_faults >= max)
+                    break; /* not reached: RT_CMD_MAX_FAULTS has room for 4 per target */
+                rt_fault *f = &s->fault[s->n_faults++];
+                memset(f, 0, sizeof *f);
+                f->kind = kind;
+                f->where = -1;
+                f->inst[0] = f->inst[1] = -1;
+                f->tx = f->sig_index = f->q = f->dline = -1;
+                f->seed = 1;
+                f->cmd = true;
+                snprintf(f->msg, sizeof f->msg, "%s", x->msg->name);
+            }
+            n->cmd.fault[id][k] = i;
+        }
+        k++;
+    }
+}
+
+/* delay by command: a delay line for f, -1 if all RT_MAX_DELAYS are taken
+ * (by the scenario's delays, or by other command delays that are on); a
+ * line taken back from a command delay that is off is emptied */
+static int free_line(rt_node *n, rt_fault *f)
+{
+    rt_scenario *s = &n->scn;
+    if (f->dline >= 0)
+        return f->dline;
+    for (int l = 0; l < RT_MAX_DELAYS; l++) {
+        bool taken = false;
+        for (int i = 0; i < s->n_faults; i++) {
+            const rt_fault *g = &s->fault[i];
+            taken |= g != f && g->kind == RT_FK_DELAY && g->dline == l && (!g->cmd || g->active);
+        }
+        if (taken)
+            continue;
+        for (int i = 0; i < s->n_faults; i++)
+            if (s->fault[i].kind == RT_FK_DELAY && s->fault[i].dline == l)
+                s->fault[i].dline = -1;
+        n->delay[l].head = n->delay[l].count = 0;
+        f->dline = l;
+        return l;
+    }
+    return -1;
+}
+
+/* the command id of a fault (FaultStatus_ActiveMask), 0 for none (a signal fault: RT_CMD_OTHER_BIT) */
 static int cmd_id_of(const rt_fault *f)
 {
     if (!f->on_signal)
         for (int id = 1; id < RT_CMD_IDS; id++)
             if (cmd_kind[id].kind == f->kind)
                 return id;
-    return RT_CMD_OTHER_BIT + 1;
+    return 0;
 }
 
 static void cmd_result(rt_node *n, int result, int64_t k)
 {
     n->cmd.last_result = result;
+    if (result != RT_CMD_REFUSED)
+        n->cmd.last_reason = RT_CMD_WHY_NONE;
     if (result == RT_CMD_ACCEPTED)
         n->stats.cmd_accepted++;
     else if (result == RT_CMD_REFUSED)
@@ -1281,6 +1443,26 @@ static void cmd_result(rt_node *n, int result, int64_t k)
         if (x->cycle_ticks > 0 && x->next_due_tick > (uint64_t)k)
             x->next_due_tick = (uint64_t)k;
     }
+}
+
+static void refuse(rt_node *n, int why, int64_t k)
+{
+    n->cmd.last_reason = why;
+    cmd_result(n, RT_CMD_REFUSED, k);
+}
+
+/* why a known id has no fault at this target */
+static int refuse_reason(const rt_node *n, int id, int target)
+{
+    if (id == RT_CMD_COMPRESSOR && target == 0)
+        return RT_CMD_WHY_INSTANCE; /* no compressor to fail */
+    if (id < RT_CMD_MSG_ID0 || target < 0 || target >= RT_CMD_TARGETS || n->cmd.out_tx[target] < 0)
+        return RT_CMD_WHY_TARGET;
+    const rt_tx_msg *x = &n->tx[n->cmd.out_tx[target]];
+    return id == RT_CMD_FREEZE_COUNTER && x->counter_sig < 0  ? RT_CMD_WHY_NO_COUNTER
+           : id == RT_CMD_BAD_CHECKSUM && x->checksum_sig < 0 ? RT_CMD_WHY_NO_CHECKSUM
+           : id == RT_CMD_DELAY && x->cycle_ticks == 0        ? RT_CMD_WHY_NOT_SENT
+                                                              : RT_CMD_WHY_TARGET;
 }
 
 void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
@@ -1305,20 +1487,36 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
         for (int i = 0; i < s->n_faults; i++)
             fault_off(&s->fault[i]);
     } else {
-        if (id < 0 || id >= RT_CMD_IDS || target < 0 || target >= AB_CH_COUNT || n->cmd.fault[id][target] < 0) {
-            cmd_result(n, RT_CMD_REFUSED, k);
+        if (id < 0 || id >= RT_CMD_IDS) {
+            refuse(n, RT_CMD_WHY_ID, k);
+            return;
+        }
+        if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.fault[id][target] < 0) {
+            refuse(n, refuse_reason(n, id, target), k);
             return;
         }
         rt_fault *f = &s->fault[n->cmd.fault[id][target]];
         if (f->unavailable) {
-            cmd_result(n, RT_CMD_REFUSED, k);
+            refuse(n, RT_CMD_WHY_INSTANCE, k);
             return;
         }
         /* the value in SI (rt.h's table), checked as the scenario's are at init */
         double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK || id == RT_CMD_LEAK_CONTROL ? value * 1e-6
                     : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET        ? value * 1e3
+                    : id == RT_CMD_DELAY                                                     ? value * 1e-3
                                                                                              : value;
-        if (enable && has_value(f->kind)) {
+        if (enable && f->kind == RT_FK_DELAY) { /* > 0, within the line's frames; a line free */
+            const rt_tx_msg *x = &n->tx[f->tx];
+            if (!(si > 0.0 && si <= 60.0) || delay_frames(x, delay_ticks(n, si)) > RT_DELAY_FRAMES) {
+                refuse(n, RT_CMD_WHY_VALUE, k);
+                return;
+            }
+            if (free_line(n, f) < 0) {
+                refuse(n, RT_CMD_WHY_NO_LINE, k);
+                return;
+            }
+        }
+        if (enable && has_value(f->kind) && f->kind != RT_FK_DELAY) {
             bool ok = true;
             if (f->inst[0] >= 0) {
                 double lo, hi;
@@ -1328,7 +1526,7 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
                 ok = si >= 0.0;
             }
             if (!ok) {
-                cmd_result(n, RT_CMD_REFUSED, k);
+                refuse(n, RT_CMD_WHY_VALUE, k);
                 return;
             }
         }
@@ -1360,15 +1558,23 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
 void rt_fault_fill_ack(const rt_node *n, double *v)
 {
     const struct rt_cmd *c = &n->cmd;
-    unsigned mask = 0;
+    unsigned mask = 0, mask_hi = 0;
     int count = 0;
     for (int i = 0; i < n->scn.n_faults; i++)
         if (n->scn.fault[i].active) {
-            mask |= 1u << (cmd_id_of(&n->scn.fault[i]) - 1);
+            int id = cmd_id_of(&n->scn.fault[i]);
+            if (id >= RT_CMD_MSG_ID0)
+                mask_hi |= 1u << (id - RT_CMD_MSG_ID0);
+            else
+                mask |= 1u << (id > 0 ? id - 1 : RT_CMD_OTHER_BIT);
             count++;
         }
     if (c->mask >= 0)
         v[c->mask] = (double)mask;
+    if (c->mask_hi >= 0)
+        v[c->mask_hi] = (double)mask_hi;
+    if (c->reason >= 0)
+        v[c->reason] = (double)c->last_reason;
     if (c->count >= 0)
         v[c->count] = (double)count; /* the codec saturates */
     if (c->result >= 0)

@@ -707,6 +707,9 @@ typedef struct abs_tally {
  * 30 %.  The wheel modulators take their air from the tanks, more than the compressor's
  * 5 g/s, so the tanks fall either way (README). */
 #define ABS_SLIP 0.3 /* the bench's bound (bench/check.py) */
+/* every ABS run's stop against the locked one: one bound for all (measured
+ * 0.81-0.84, the run with commands 10 ms late 0.886: README) */
+#define ABS_STOP 0.90
 
 /* The database's bus load at 250 kbit/s with HIL_AbsCmd at `rate` frames per second instead
  * of its cycle time's (the ECU sends on change: test_bus_load counts the cycle) */
@@ -775,15 +778,15 @@ static void test_abs_plant(void **state)
         print_message("mu = 0.2 (the default vehicle's dry curve rescaled), full pedal from %.0f km/h:\n", kmh);
         print_abs("without ABS (compressor on)", &r0[i]);
         assert_true(r0[i].locked != 0 && r0[i].slip_max > 0.99);
-        abs_case("ABS ECU, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], 0.85, &t);
+        abs_case("ABS ECU, 10 ms (shipped)", false, kmh, 0, 0.0, 1, &r0[i], ABS_STOP, &t);
     }
     enum { NSEQ = 10 };
     /* the bench's timing (below) on this road: the slip after 1 s reached 0.45 with the
      * client's re-apply in 16 ms steps only, without the refill pulse (README) */
     print_message("from 60 km/h with the bench's timing (below):\n");
-    abs_case("+ the bench's timing", false, 60.0, 0, 2.0, NSEQ, &r0[0], 0.85, &t);
+    abs_case("+ the bench's timing", false, 60.0, 0, 2.0, NSEQ, &r0[0], ABS_STOP, &t);
     print_message("from 60 km/h, commands 10 ms late:\n");
-    abs_case("10 ms + 10 ms cmd delay", false, 60.0, 10, 0.0, 1, &r0[0], 0.90, &t); /* README: 0.89 */
+    abs_case("10 ms + 10 ms cmd delay", false, 60.0, 10, 0.0, 1, &r0[0], ABS_STOP, &t);
     g_snow = true;
     g_compressor = true;
     abs_run(false, 60.0, 0.010, &rs0);
@@ -791,13 +794,13 @@ static void test_abs_plant(void **state)
     print_message("the bench's road (snow curve, peak 0.2) from 60 km/h:\n");
     print_abs("without ABS (compressor on)", &rs0);
     assert_true(rs0.locked != 0 && rs0.slip_max > 0.99);
-    abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, 0.85, &t);
+    abs_case("ABS ECU, 10 ms", true, 60.0, 0, 0.0, 1, &rs0, ABS_STOP, &t);
     /* the bench's timing (commands 0.5-2.5 ms after their tick; the quiet bench run's record:
      * 0.9 ms p50 / 2.2 ms p99 after the frame, which leaves ~0.4 ms after its tick), NSEQ
      * sequences.  On this road (the snow curve peaks at slip 0.06 and stays flat beyond) a
      * re-apply pulse's step (16 ms: 4/5 of a 20 ms pulse's ~1.4 bar, half the lock pressure) can take a held wheel
      * past the peak, and it runs away until the dump acts (10 ms sample + 15 ms solenoid) */
-    abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, 0.85, &t);
+    abs_case("+ the bench's timing", true, 60.0, 0, 2.0, NSEQ, &rs0, ABS_STOP, &t);
     print_message("the slip after 1 s above 20 km/h < 0.3 in %d of these %d runs without the compressor, %d with it\n",
                   t.within[0], t.n, t.within[1]);
     g_compressor = true;

@@ -310,6 +310,7 @@ enum {
     RT_IN_FAULT_ENABLE,
     RT_IN_FAULT_VALUE,
     RT_IN_FAULT_RAMP,
+    RT_IN_FAULT_SIGNAL,
     RT_IN_COUNT
 };
 /* The outputs: every line of model/outputs.h (RT_OUT_P_22 = AB_OUT_P_22, ...),
@@ -506,8 +507,16 @@ extern const char rt_default_map_text[];
  *                  (default DBC: 0 HIL_Pressures1, 1 HIL_Pressures2, 2 HIL_Strokes, 3 HIL_Status,
  *                  4 HIL_FaultStatus, 5 B, 6 AIR1; dropping HIL_FaultStatus silences the
  *                  acknowledgement until it is cleared, e.g. by id 0)
+ *  20 stuck, 21 error, 22 na,  output message k   the scenario's signal MSG.SIG faults: value
+ *  23 noise, 24 drift (/s),    as for 16-19;      in the signal's DBC unit (kPa, mm; noise
+ *  25 offset, 26 gain          fault_signal       >= 0, seed 1); a fault on a signal a scenario
+ *                              (FaultCmd_Signal): line names too switches that line's entry.
+ *                              the signal's index in the message in the DBC's order (from 0;
+ *                              one the model fills: not a counter, checksum or status signal);
+ *                              the entry is taken from a pool of RT_CMD_SIG_SLOTS = 8 made at
+ *                              init (given back when off: at most 8 on at once, else refused)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
- * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15 from their present value (neutral
+ * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15, 23-26 from their present value (neutral
  * when off) to the value.  These are the faults of the scenario grammar with the same
  * semantics: a command and a scenario line on the same fault switch the same
  * entry.  The physical ones need effect instances, made at init at neutral
@@ -529,8 +538,8 @@ extern const char rt_default_map_text[];
  *   The acknowledgement is cfg.fault_status_msg (default "HIL_FaultStatus"):
  * sent at its GenMsgCycleTime and in the cycle that handled a command frame
  * (the next one a cycle time later); signals by the end of their names:
- * ActiveMask (bit id-1 while a fault of ids 1-15 is on; bit 15 a scenario
- * fault of no id: a signal MSG.SIG fault), ActiveMaskHigh (bit id-16 for ids
+ * ActiveMask (bit id-1 while a fault of ids 1-15 is on; bit 15 a signal
+ * fault: a scenario's signal MSG.SIG or ids 20-26), ActiveMaskHigh (bit id-16 for ids
  * 16-19), ActiveCount, LastResult (0 none, 1 accepted, 2 refused, 3
  * rejected), RefuseReason (RT_CMD_WHY_*: why the last frame that passed the
  * monitor was refused, 0 if it was not), LastCmdSeq / LastId / LastTarget
@@ -558,6 +567,13 @@ enum {
     RT_CMD_FREEZE_COUNTER,
     RT_CMD_BAD_CHECKSUM,
     RT_CMD_DELAY,
+    RT_CMD_SIG_STUCK, /* 20-26: one output signal (fault_signal), RT_CMD_SIG_SLOTS at once */
+    RT_CMD_SIG_ERROR,
+    RT_CMD_SIG_NA,
+    RT_CMD_SIG_NOISE,
+    RT_CMD_SIG_DRIFT,
+    RT_CMD_SIG_OFFSET,
+    RT_CMD_SIG_GAIN,
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
@@ -571,12 +587,16 @@ enum {                         /* FaultStatus_RefuseReason: why the last frame t
        RT_CMD_WHY_NO_CHECKSUM, /* bad_checksum: the message has no checksum the node fills */
        RT_CMD_WHY_NOT_SENT,    /* delay: the message has no cycle time */
        RT_CMD_WHY_NO_LINE,     /* delay: RT_MAX_DELAYS messages are delayed already */
+       RT_CMD_WHY_SIGNAL,      /* ids 20-26: no such signal in the message, or not one the model fills */
+       RT_CMD_WHY_NO_SLOT,     /* ids 20-26: RT_CMD_SIG_SLOTS signal faults are on already */
 };
 #define RT_CMD_OTHER_BIT 15        /* FaultStatus_ActiveMask: a scenario fault of no command id */
-#define RT_CMD_MSG_ID0 RT_CMD_DROP /* ids from here: FaultStatus_ActiveMaskHigh, bit id - RT_CMD_MSG_ID0 */
+#define RT_CMD_MSG_ID0 RT_CMD_DROP /* ids 16-19: FaultStatus_ActiveMaskHigh, bit id - RT_CMD_MSG_ID0 */
+#define RT_CMD_SIG_ID0 RT_CMD_SIG_STUCK /* ids from here: a signal fault (FaultStatus_ActiveMask bit 15) */
+#define RT_CMD_SIG_SLOTS 8              /* signal faults by command on at once (a fixed pool in the table) */
 #define RT_CMD_TARGETS 16          /* targets a command addresses (FaultCmd_Target: 4 bits) */
 /* the faults a command can switch (the table above) */
-#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2 + 4 * RT_CMD_TARGETS)
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2 + 4 * RT_CMD_TARGETS + RT_CMD_SIG_SLOTS)
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
@@ -634,6 +654,7 @@ typedef struct rt_fault {
     double held;                 /* stuck: the value frozen, SI */
     bool held_set;
     bool cmd;         /* added for the fault command (not in the scenario file) */
+    bool slot;        /* cmd: one of the signal pool's (ids 20-26): kind, msg, sig set when taken, free when off */
     bool unavailable; /* cmd: no effect instance was left for it (commands refused) */
 } rt_fault;
 
@@ -854,7 +875,8 @@ typedef struct rt_node {
         int ack_tx;                        /* index in tx[] of the acknowledgement, -1 none */
         long mask, count, result, seq, target, id, refused, mask_hi, reason; /* its signals, -1 absent */
         int fault[RT_CMD_IDS][RT_CMD_TARGETS]; /* index in scn.fault per id and target, -1 none */
-        int out_tx[RT_CMD_TARGETS];            /* ids 16-19: target k -> index in tx[], -1 none */
+        int out_tx[RT_CMD_TARGETS];            /* ids 16-26: target k -> index in tx[], -1 none */
+        int slot0;                             /* ids 20-26: the RT_CMD_SIG_SLOTS pool from scn.fault[slot0], -1 none */
         int last_result, last_seq, last_id, last_target, last_reason;
     } cmd;
     /* record ring (SPSC: the cycle pushes, the writer pops) */

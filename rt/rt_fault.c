@@ -948,8 +948,8 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
     memset(n->delay, 0, sizeof n->delay);
     for (int i = 0; i < s->n_faults; i++) {
         rt_fault *f = &s->fault[i];
-        if ((f->on_signal || is_msg_kind(f->kind)) && resolve_target(n, f, err, errlen) != 0)
-            return -1;
+        if ((f->on_signal || is_msg_kind(f->kind)) && !f->slot && resolve_target(n, f, err, errlen) != 0)
+            return -1; /* a pool slot names its signal when a command takes it */
         if (f->kind == RT_FK_COMPRESSOR && !(n->model.mode == AB_MODE_PHYSICAL && n->model.par.compressor.enabled)) {
             snprintf(err, errlen,
                      "%s: compressor: the model has no compressor to fail (valid: the physical mode with "
@@ -1313,6 +1313,13 @@ static const struct {
     [RT_CMD_FREEZE_COUNTER] = {RT_FK_FREEZE_COUNTER, RT_CMD_TARGETS},
     [RT_CMD_BAD_CHECKSUM] = {RT_FK_BAD_CHECKSUM, RT_CMD_TARGETS},
     [RT_CMD_DELAY] = {RT_FK_DELAY, RT_CMD_TARGETS},
+    [RT_CMD_SIG_STUCK] = {RT_FK_STUCK, RT_CMD_TARGETS}, /* a signal of an output message (the pool) */
+    [RT_CMD_SIG_ERROR] = {RT_FK_ERROR, RT_CMD_TARGETS},
+    [RT_CMD_SIG_NA] = {RT_FK_NA, RT_CMD_TARGETS},
+    [RT_CMD_SIG_NOISE] = {RT_FK_NOISE, RT_CMD_TARGETS},
+    [RT_CMD_SIG_DRIFT] = {RT_FK_DRIFT, RT_CMD_TARGETS},
+    [RT_CMD_SIG_OFFSET] = {RT_FK_OFFSET, RT_CMD_TARGETS},
+    [RT_CMD_SIG_GAIN] = {RT_FK_GAIN, RT_CMD_TARGETS},
 };
 
 int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][RT_CMD_TARGETS])
@@ -1363,7 +1370,7 @@ void rt_fault_add_msg_commands(rt_node *n)
             continue;
         const rt_tx_msg *x = &n->tx[tx];
         n->cmd.out_tx[k] = tx;
-        for (int id = RT_CMD_MSG_ID0; id < RT_CMD_IDS; id++) {
+        for (int id = RT_CMD_MSG_ID0; id < RT_CMD_SIG_ID0; id++) {
             rt_fault_kind kind = cmd_kind[id].kind;
             if ((kind == RT_FK_FREEZE_COUNTER && x->counter_sig < 0) ||
                 (kind == RT_FK_BAD_CHECKSUM && x->checksum_sig < 0) || (kind == RT_FK_DELAY && x->cycle_ticks == 0))
@@ -1389,6 +1396,54 @@ void rt_fault_add_msg_commands(rt_node *n)
         }
         k++;
     }
+    if (s->n_faults + RT_CMD_SIG_SLOTS > max)
+        return;                 /* not reached: RT_CMD_MAX_FAULTS counts the pool */
+    n->cmd.slot0 = s->n_faults; /* the signal pool (ids 20-26): free until a command takes a slot */
+    for (int i = 0; i < RT_CMD_SIG_SLOTS; i++) {
+        rt_fault *f = &s->fault[s->n_faults++];
+        memset(f, 0, sizeof *f);
+        f->kind = RT_FK_STUCK;
+        f->where = -1;
+        f->on_signal = true;
+        f->inst[0] = f->inst[1] = -1;
+        f->tx = f->sig_index = f->q = f->dline = -1;
+        f->seed = 1;
+        f->cmd = f->slot = true;
+    }
+}
+
+/* ids 20-26: the entry of (kind, message tx, signal sig): the scenario's
+ * signal fault on it, or the pool slot that has it on, or a free slot (named
+ * now); NULL with *why if none is free (or nothing is on to switch off: *why
+ * RT_CMD_WHY_NONE) */
+static rt_fault *signal_entry(rt_node *n, rt_fault_kind kind, int tx, int sig, bool enable, int *why)
+{
+    rt_scenario *s = &n->scn;
+    for (int i = 0; i < s->n_faults; i++) {
+        const rt_fault *g = &s->fault[i];
+        if (g->on_signal && g->kind == kind && g->tx == tx && g->sig_index == sig && (!g->slot || g->active))
+            return &s->fault[i];
+    }
+    *why = RT_CMD_WHY_NONE;
+    if (!enable)
+        return NULL; /* off: it is not on */
+    for (int i = n->cmd.slot0; i < n->cmd.slot0 + RT_CMD_SIG_SLOTS; i++) {
+        rt_fault *f = &s->fault[i];
+        if (f->active)
+            continue;
+        const dbc_message *m = n->tx[tx].msg;
+        f->kind = kind;
+        f->tx = tx;
+        f->sig_index = sig;
+        f->held_set = false;
+        f->ramp_ticks = 0;
+        f->value = kind == RT_FK_GAIN ? 1.0 : 0.0;
+        snprintf(f->msg, sizeof f->msg, "%s", m->name); /* clear signal MSG.SIG of the scenario clears it too */
+        snprintf(f->sig, sizeof f->sig, "%s", m->signals[sig].name);
+        return f;
+    }
+    *why = RT_CMD_WHY_NO_SLOT;
+    return NULL;
 }
 
 /* delay by command: a delay line for f, -1 if all RT_MAX_DELAYS are taken
@@ -1478,6 +1533,7 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
     bool enable = v[RT_IN_FAULT_ENABLE] > 0.5;
     double value = isfinite(v[RT_IN_FAULT_VALUE]) ? v[RT_IN_FAULT_VALUE] : 0.0;
     double ramp_s = isfinite(v[RT_IN_FAULT_RAMP]) ? v[RT_IN_FAULT_RAMP] : 0.0;
+    double sig_d = v[RT_IN_FAULT_SIGNAL];
     n->cmd.last_id = id;
     n->cmd.last_target = target;
     n->cmd.last_seq = (int)(src->last_counter >= 0 ? src->last_counter : 0);
@@ -1491,11 +1547,37 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
             refuse(n, RT_CMD_WHY_ID, k);
             return;
         }
-        if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.fault[id][target] < 0) {
+        rt_fault *f = NULL;
+        if (id >= RT_CMD_SIG_ID0) { /* a signal of output message `target` (the pool) */
+            if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.out_tx[target] < 0 || n->cmd.slot0 < 0) {
+                refuse(n, RT_CMD_WHY_TARGET, k);
+                return;
+            }
+            int tx = n->cmd.out_tx[target];
+            const rt_tx_msg *x = &n->tx[tx];
+            int sig = isfinite(sig_d) && sig_d >= 0.0 && sig_d < (double)x->msg->n_signals ? (int)sig_d : -1;
+            if (sig < 0 || x->quantity[sig] < 0) {
+                refuse(n, RT_CMD_WHY_SIGNAL, k);
+                return;
+            }
+            int why = RT_CMD_WHY_NONE;
+            f = signal_entry(n, cmd_kind[id].kind, tx, sig, enable, &why);
+            if (f == NULL && why != RT_CMD_WHY_NONE) {
+                refuse(n, why, k);
+                return;
+            }
+        } else if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.fault[id][target] < 0) {
             refuse(n, refuse_reason(n, id, target), k);
             return;
+        } else {
+            f = &s->fault[n->cmd.fault[id][target]];
         }
-        rt_fault *f = &s->fault[n->cmd.fault[id][target]];
+        if (f == NULL) { /* off, and it was not on */
+            n->stats.fault_switches++;
+            n->latch_fault_switched = true;
+            cmd_result(n, RT_CMD_ACCEPTED, k);
+            return;
+        }
         if (f->unavailable) {
             refuse(n, RT_CMD_WHY_INSTANCE, k);
             return;
@@ -1533,7 +1615,10 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
         if (!enable) {
             fault_off(f);
         } else if (can_ramp(f->kind) && ramp_s > 0.0) {
-            double from = f->active ? f->value : f->inst[0] >= 0 ? neutral(n->model.fx[f->inst[0]].def) : 0.0;
+            double from = f->active               ? f->value
+                          : f->inst[0] >= 0       ? neutral(n->model.fx[f->inst[0]].def)
+                          : f->kind == RT_FK_GAIN ? 1.0
+                                                  : 0.0;
             fault_on(f, now);
             f->ramp_a = from;
             f->ramp_b = si;

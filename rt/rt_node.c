@@ -29,6 +29,7 @@ const dbc_quantity rt_input_quantities[RT_IN_COUNT] = {
     [RT_IN_FAULT_ENABLE] = {"fault_enable", "1"},
     [RT_IN_FAULT_VALUE] = {"fault_value", "1"},
     [RT_IN_FAULT_RAMP] = {"fault_ramp_s", "s"},
+    [RT_IN_FAULT_SIGNAL] = {"fault_signal", "1"},
 };
 
 /* clang-format off */
@@ -239,7 +240,7 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
     bool has_cmd = false; /* the map binds the fault command (rt.h, "Fault command") */
     for (size_t i = 0; i < map->n_bindings; i++)
         has_cmd |= map->bindings[i].dir == DBC_MAP_INPUT && map->bindings[i].quantity == RT_IN_FAULT_ID;
-    n->cmd.src = n->cmd.ack_tx = -1;
+    n->cmd.src = n->cmd.ack_tx = n->cmd.slot0 = -1;
     if (cfg->scenario != NULL || has_cmd) {
         if (cfg->scenario != NULL)
             n->scn = *cfg->scenario;
@@ -302,7 +303,7 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
                 n->cmd.src = i;
         const rt_source *cs = &n->src[n->cmd.src];
         for (int q = 0; q < RT_IN_COUNT; q++)
-            if ((q < RT_IN_FAULT_ID || q > RT_IN_FAULT_RAMP) && cs->sig[q] >= 0) {
+            if ((q < RT_IN_FAULT_ID || q > RT_IN_FAULT_SIGNAL) && cs->sig[q] >= 0) {
                 snprintf(err, errlen,
                          "input message %s carries the fault command and %s: bind them to separate messages (each "
                          "frame of the command is one command)",

@@ -16,7 +16,7 @@
 
 static const dbc_quantity k_in[] = {{"pedal_travel_pct", "%"}, {"pedal_force_n", "N"}, {"fault_id", "1"},
                                     {"fault_target", "1"},     {"fault_enable", "1"},  {"fault_value", "1"},
-                                    {"fault_ramp_s", "s"}};
+                                    {"fault_ramp_s", "s"},     {"fault_signal", "1"}};
 static const dbc_quantity k_out[] = {
     {"p_front_pa", "Pa"},      {"p_rear_pa", "Pa"},     {"p_22_pa", "Pa"},  {"p_21_pa", "Pa"},  {"p_control_pa", "Pa"},
     {"p_tank_front_pa", "Pa"}, {"p_tank_rear_pa", "Pa"}, {"x_front_m", "m"}, {"x_rear_m", "m"},
@@ -99,7 +99,7 @@ static const bad k_bad[] = {
      "m.map:2:1: unknown output quantity 'p_fromt_pa' (valid: p_front_pa, p_rear_pa, p_22_pa, p_21_pa,"},
     {"[inputs]\np_front_pa = B.BrakePrimaryPressure\n",
      "m.map:2:1: unknown input quantity 'p_front_pa' (valid: pedal_travel_pct, pedal_force_n, fault_id, fault_target, "
-     "fault_enable, fault_value, fault_ramp_s)"},
+     "fault_enable, fault_value, fault_ramp_s, fault_signal)"},
     {"[outputs]\nx_front_m = B.BrakePrimaryPressure\n", "m.map:2:15: B.BrakePrimaryPressure for 'x_front_m': unit "
                                                         "\"kPa\" cannot be converted to m (valid: m, cm, mm, um)"},
     {"[outputs]\np_front_pa = HIL_Status.Status_ModelRunning\n", "unit \"\" cannot be converted to Pa"},

@@ -5,8 +5,8 @@
  * counter nibble, and 8 data bytes.  Invariants after every cycle: each
  * command frame got exactly one result (accepted + refused + rejected =
  * frames delivered), the active count is within the table, every fault's
- * value is finite, every delay on a line of its own, the model's pressures
- * are finite. */
+ * value is finite, every delay on a line of its own, every signal fault on
+ * a model signal and once, the model's pressures are finite. */
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -115,6 +115,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             for (int l = 0; l < RT_MAX_DELAYS; l++)
                 if (node.delay[l].count > RT_DELAY_FRAMES)
                     __builtin_trap();
+            /* signal faults (ids 20-26): on a model signal of an output message, one entry per (kind, signal) */
+            for (int i = 0; i < node.scn.n_faults; i++) {
+                const rt_fault *f = &node.scn.fault[i];
+                if (!f->on_signal || !f->active)
+                    continue;
+                if (f->tx < 0 || f->tx >= node.n_tx || f->sig_index < 0 ||
+                    (size_t)f->sig_index >= node.tx[f->tx].msg->n_signals || node.tx[f->tx].quantity[f->sig_index] < 0)
+                    __builtin_trap();
+                for (int j = i + 1; j < node.scn.n_faults; j++) {
+                    const rt_fault *g = &node.scn.fault[j];
+                    if (g->on_signal && g->active && g->kind == f->kind && g->tx == f->tx &&
+                        g->sig_index == f->sig_index)
+                        __builtin_trap();
+                }
+            }
             ab_output out;
             ab_model_output(&node.model, &out);
             if (!st->model_fault && !(isfinite(out.p_front_pa) && isfinite(out.p_rear_pa)))

@@ -116,6 +116,16 @@ static inline struct can_frame t_fault_cmd(int id, int target, int enable, doubl
     return f;
 }
 
+/* the same for ids 20-26: the signal's index in the target message (FaultCmd_Signal) */
+static inline struct can_frame t_fault_cmd_signal(int id, int target, int signal, int enable, double value,
+                                                  double ramp_s, unsigned counter)
+{
+    struct can_frame f = t_fault_cmd(id, target, enable, value, ramp_s, counter);
+    dbc_signal_encode(dbc_find_signal(t_msg("HIL_FaultCmd"), "FaultCmd_Signal"), signal, f.data, 8, NULL);
+    t_checksum(&f);
+    return f;
+}
+
 static inline bool t_is(const struct can_frame *f, const char *msg)
 {
     const dbc_message *m = t_msg(msg);

@@ -1027,7 +1027,7 @@ static void test_fault_command_messages(void **state)
         {RT_CMD_DELAY, 3, 10.0, RT_CMD_WHY_NONE},
         {RT_CMD_DELAY, 5, 10.0, RT_CMD_WHY_NONE},
         {RT_CMD_DELAY, 6, 10.0, RT_CMD_WHY_NO_LINE}, /* a fifth delayed message */
-        {25, 0, 0, RT_CMD_WHY_ID},
+        {31, 0, 0, RT_CMD_WHY_ID}, /* FaultCmd_Id's range is 0..31: past the range the monitor rejects it */
         {RT_CMD_LOSS, 2, 0, RT_CMD_WHY_TARGET},
     };
     int wrong = 0;
@@ -1052,6 +1052,152 @@ static void test_fault_command_messages(void **state)
     rt_node_free(&node);
 }
 
+/* a signal's index in its message in the DBC's order (FaultCmd_Signal), read from the DBC */
+static int sig_index(const char *msg, const char *sig)
+{
+    const dbc_message *m = t_msg(msg);
+    for (size_t i = 0; i < m->n_signals; i++)
+        if (strcmp(m->signals[i].name, sig) == 0)
+            return (int)i;
+    fail_msg("%s.%s: no such signal", msg, sig);
+    return -1;
+}
+
+/* one signal command at tick k (ids 20-26) */
+static void sig_command(int64_t k, int id, const char *msg, const char *sig, int enable, double value, double ramp_s,
+                        unsigned ctr)
+{
+    at(k, 200, t_fault_cmd_signal(id, out_index(msg), sig_index(msg, sig), enable, value, ramp_s, ctr));
+    run_to(k + 2); /* the cycle at k + 1 reads it */
+}
+
+/* the values of the signals the run below faults, decoded from the last frames sent */
+static void sig_values(double *v)
+{
+    v[0] = last_of("HIL_Strokes", "PushRodStrokeFront");
+    v[1] = last_of("HIL_Strokes", "PushRodStrokeRear");
+    v[2] = last_p1("ChamberPressRear");
+    v[3] = last_p1("ChamberPressFront");
+    v[4] = last_of("HIL_Pressures2", "TankPressFront");
+    v[5] = last_of("HIL_Pressures2", "TankPressRear");
+}
+
+/* Per-signal faults by HIL_FaultCmd (ids 20-26) on output signals while a
+ * 50 % pedal brakes, against the same run without commands (the model is
+ * deterministic): an offset of 10 mm on HIL_Strokes.PushRodStrokeFront moves
+ * only that signal, a gain of 1.5 on ChamberPressRear only that one, J1939
+ * "not available" on TankPressFront its raw bits; a ramped offset goes
+ * linearly; off, the signals are the reference again.  The pool of
+ * RT_CMD_SIG_SLOTS entries: a ninth signal fault is refused (no slot), one
+ * off gives its slot back; a bad message, a signal that is not the model's
+ * and one past the message's end are refused with their reasons. */
+static void sig_run(bool faults, double v[4][6])
+{
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    (void)good(0, 2500, 50.0, 0);
+    unsigned c = 0;
+    if (faults) {
+        sig_command(600, RT_CMD_SIG_OFFSET, "HIL_Strokes", "PushRodStrokeFront", 1, 10.0, 0, c++);
+        sig_command(610, RT_CMD_SIG_GAIN, "HIL_Pressures1", "ChamberPressRear", 1, 1.5, 0, c++);
+        sig_command(620, RT_CMD_SIG_NA, "HIL_Pressures2", "TankPressFront", 1, 0, 0, c++);
+        assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+        assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 1 << RT_CMD_OTHER_BIT);
+        assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 3);
+    }
+    run_to(800);
+    sig_values(v[0]);
+    if (faults) { /* off again; an offset of the rear stroke ramped 0 -> 20 mm over 1 s from 0.8 s */
+        sig_command(800, RT_CMD_SIG_OFFSET, "HIL_Strokes", "PushRodStrokeFront", 0, 0, 0, c++);
+        sig_command(810, RT_CMD_SIG_GAIN, "HIL_Pressures1", "ChamberPressRear", 0, 0, 0, c++);
+        sig_command(820, RT_CMD_SIG_NA, "HIL_Pressures2", "TankPressFront", 0, 0, 0, c++);
+        assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 0);
+        sig_command(830, RT_CMD_SIG_OFFSET, "HIL_Strokes", "PushRodStrokeRear", 1, 20.0, 1.0, c++);
+    }
+    run_to(1000);
+    sig_values(v[1]);
+    run_to(1301); /* the command's cycle 831; HIL_Strokes (50 ms) sent at 1300: 469 of 1000 periods */
+    sig_values(v[2]);
+    run_to(2000);
+    sig_values(v[3]);
+    if (!faults)
+        return;
+    /* the pool: 8 at once (the ramp's slot and 7 more), a ninth refused, one off frees its slot */
+    static const char *const p1s[] = {"ChamberPressFront", "ChamberPressRear", "FBVDeliveryPress21",
+                                      "FBVDeliveryPress22"};
+    static const char *const p2s[] = {"RelayControlPress", "TankPressFront", "TankPressRear"};
+    int64_t k = 2000;
+    for (int i = 0; i < 4; i++, k += 10)
+        sig_command(k, RT_CMD_SIG_STUCK, "HIL_Pressures1", p1s[i], 1, 0, 0, c++);
+    for (int i = 0; i < 3; i++, k += 10)
+        sig_command(k, RT_CMD_SIG_ERROR, "HIL_Pressures2", p2s[i], 1, 0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), RT_CMD_SIG_SLOTS);
+    sig_command(k, RT_CMD_SIG_DRIFT, "HIL_Strokes", "PushRodStrokeFront", 1, 1.0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_REFUSED);
+    assert_int_equal((int)ack_sig("FaultStatus_RefuseReason"), RT_CMD_WHY_NO_SLOT);
+    /* the same fault again only changes its value: no slot needed */
+    sig_command(k + 10, RT_CMD_SIG_OFFSET, "HIL_Strokes", "PushRodStrokeRear", 1, 5.0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    sig_command(k + 20, RT_CMD_SIG_STUCK, "HIL_Pressures1", p1s[0], 0, 0, 0, c++);
+    sig_command(k + 30, RT_CMD_SIG_DRIFT, "HIL_Strokes", "PushRodStrokeFront", 1, 1.0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), RT_CMD_SIG_SLOTS);
+    /* refusals, each with its reason */
+    static const struct {
+        int id, target, signal;
+        double value;
+        int why;
+    } bad[] = {
+        {RT_CMD_SIG_OFFSET, 7, 0, 1.0, RT_CMD_WHY_TARGET},   /* past AIR1 */
+        {RT_CMD_SIG_OFFSET, 2, 2, 1.0, RT_CMD_WHY_SIGNAL},   /* HIL_Strokes has 2 signals */
+        {RT_CMD_SIG_OFFSET, 3, 0, 1.0, RT_CMD_WHY_SIGNAL},   /* HIL_Status: not a model signal */
+        {RT_CMD_SIG_OFFSET, 2, 200, 1.0, RT_CMD_WHY_SIGNAL}, /* far past */
+        {RT_CMD_SIG_NOISE, 0, 0, -1.0, RT_CMD_WHY_VALUE},    /* a negative standard deviation */
+    };
+    command(k + 40, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, c++);
+    int wrong = 0;
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        at(k + 50 + 10 * (int64_t)i, 200,
+           t_fault_cmd_signal(bad[i].id, bad[i].target, bad[i].signal, 1, bad[i].value, 0, c++));
+        run_to(k + 52 + 10 * (int64_t)i);
+        int res = (int)ack_sig("FaultStatus_LastResult"), why = (int)ack_sig("FaultStatus_RefuseReason");
+        if (res != RT_CMD_REFUSED || why != bad[i].why) {
+            print_error("id %d target %d signal %d value %g: result %d reason %d, expected reason %d\n", bad[i].id,
+                        bad[i].target, bad[i].signal, bad[i].value, res, why, bad[i].why);
+            wrong++;
+        }
+    }
+    assert_int_equal(wrong, 0);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), 0);
+}
+
+static void test_fault_command_signals(void **state)
+{
+    (void)state;
+    double ref[4][6], got[4][6];
+    sig_run(false, ref);
+    rt_node_free(&node);
+    sig_run(true, got);
+    print_message("by command: stroke front %.3f -> %.3f mm (offset 10), p rear %.3f -> %.3f kPa (gain 1.5), tank "
+                  "front %.3f -> %.3f kPa (na); off: %.3f/%.3f; rear stroke ramp 0->20 mm over 1 s: +%.3f at 0.469 s, "
+                  "+%.3f at 1.17 s\n",
+                  ref[0][0], got[0][0], ref[0][2], got[0][2], ref[0][4], got[0][4], got[1][0] - ref[1][0],
+                  got[1][2] - ref[1][2], got[2][1] - ref[2][1], got[3][1] - ref[3][1]);
+    assert_true(ref[0][0] > 1.0);                                    /* the pedal strokes the front rod */
+    assert_true(fabs(got[0][0] - ref[0][0] - 10.0) <= 0.005 + 1e-9); /* one bit of 0.005 mm */
+    assert_true(got[0][1] == ref[0][1]);                             /* the other signals as they were */
+    assert_true(fabs(got[0][2] - 1.5 * ref[0][2]) <= 0.025 + 1e-9);
+    assert_true(got[0][3] == ref[0][3]);
+    assert_true(fabs(got[0][4] / 0.025 - 65535.0) < 0.5); /* raw 0xFFFF: not available */
+    assert_true(got[0][5] == ref[0][5]);
+    for (int i = 0; i < 6; i++) /* off: all as without */
+        assert_true(i == 1 || got[1][i] == ref[1][i]);
+    assert_true(fabs(got[2][1] - ref[2][1] - 20.0 * 469 / 1000) <= 0.005 + 1e-9); /* linear */
+    assert_true(fabs(got[3][1] - ref[3][1] - 20.0) <= 0.005 + 1e-9);
+    rt_node_free(&node);
+}
+
 /* Every HIL_FaultStatus comment's claim, checked by test_fault_command or here. */
 static void test_fault_status_claims(void **state)
 {
@@ -1061,15 +1207,17 @@ static void test_fault_status_claims(void **state)
         const char *sig, *claim;
     } claims[] = {
         {"FaultStatus_ActiveMask", "Bit (id - 1) set while a fault of that FaultCmd_Id is on at any target, switched "
-                                   "by HIL_FaultCmd or the scenario file; bit 15: a scenario fault of no id is on (a "
-                                   "signal MSG.SIG fault); ids 16-19 in FaultStatus_ActiveMaskHigh."},
+                                   "by HIL_FaultCmd or the scenario file; bit 15: a signal fault is on (a scenario "
+                                   "signal MSG.SIG line, or ids 20-26); ids 16-19 in FaultStatus_ActiveMaskHigh."},
         {"FaultStatus_ActiveMaskHigh", "Bit (id - 16) set while a fault of FaultCmd_Id 16-19 (dropout, frozen counter, "
                                        "bad checksum, delay) is on at any message, switched by HIL_FaultCmd or the "
                                        "scenario file."},
         {"FaultStatus_RefuseReason", "0 not refused, 1 unknown id, 2 no such target, 3 value out of range, 4 no effect "
                                      "instance for it, 5 the message has no rolling counter the HIL fills, 6 no "
                                      "checksum it fills, 7 the message is not sent (no cycle time), 8 no delay line "
-                                     "free (4 messages delayed already)."},
+                                     "free (4 messages delayed already), 9 no such signal in the message or not one "
+                                     "the HIL fills from the model, 10 no signal fault slot free (8 signal faults on "
+                                     "already)."},
         {"FaultStatus_ActiveCount", "Number of injected faults on now, HIL_FaultCmd and scenario file together"},
         {"FaultStatus_LastResult", "0 none yet, 1 accepted (switched), 2 refused (unknown id or target, value out of "
                                    "range, or no effect instance left; FaultStatus_RefuseReason says which), 3 "
@@ -1149,6 +1297,7 @@ int main(void)
         cmocka_unit_test(test_fault_command_valves_sensors),
         cmocka_unit_test(test_fault_command_restrict),
         cmocka_unit_test(test_fault_command_messages),
+        cmocka_unit_test(test_fault_command_signals),
         cmocka_unit_test(test_fault_status_claims),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -74,34 +74,44 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
     static const struct {
         int id, target, enable;
         double value, ramp_s;
+        int signal; /* ids 20-26 */
     } cmd[] = {
-        {RT_CMD_LOSS, 0, 1, 0, 0},
-        {RT_CMD_LEAK, 1, 1, 1.0, 0.05},
-        {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0},
-        {RT_CMD_STUCK, 2, 1, 0, 0},
-        {RT_CMD_NOISE, 3, 1, 5.0, 0},
-        {RT_CMD_DRIFT, 4, 1, 10.0, 0.02},
-        {RT_CMD_ERROR, 6, 1, 0, 0},
-        {RT_CMD_NA, 1, 1, 0, 0},
-        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02},
-        {RT_CMD_STUCK_CLOSED, 2, 1, 0, 0},
-        {RT_CMD_STUCK_OPEN, 0, 1, 0, 0},
-        {RT_CMD_OFFSET, 3, 1, 20.0, 0.02},
-        {RT_CMD_GAIN, 4, 1, 1.2, 0},
-        {RT_CMD_LEAK_CONTROL, 0, 1, 0.2, 0.02},
-        {RT_CMD_RESTRICT, 0, 1, 0.3, 0.02},
-        {RT_CMD_RESTRICT, 1, 1, 0, 0},
-        {RT_CMD_IDS, 0, 1, 0, 0},
-        {RT_CMD_DROP, 2, 1, 0, 0},
-        {RT_CMD_FREEZE_COUNTER, 3, 1, 0, 0},
-        {RT_CMD_BAD_CHECKSUM, 3, 1, 0, 0},
-        {RT_CMD_DELAY, 0, 1, 20.0, 0},
-        {RT_CMD_DELAY, 1, 1, 40.0, 0},
-        {RT_CMD_DELAY, 0, 0, 0, 0},
-        {RT_CMD_LEAK, 0, 1, 99.0, 0},
-        {RT_CMD_LOSS, 0, 0, 0, 0},
-        {RT_CMD_STUCK, 2, 0, 0, 0},
-        {RT_CMD_CLEAR_ALL, 0, 0, 0, 0},
+        {RT_CMD_LOSS, 0, 1, 0, 0, 0},
+        {RT_CMD_LEAK, 1, 1, 1.0, 0.05, 0},
+        {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0, 0},
+        {RT_CMD_STUCK, 2, 1, 0, 0, 0},
+        {RT_CMD_NOISE, 3, 1, 5.0, 0, 0},
+        {RT_CMD_DRIFT, 4, 1, 10.0, 0.02, 0},
+        {RT_CMD_ERROR, 6, 1, 0, 0, 0},
+        {RT_CMD_NA, 1, 1, 0, 0, 0},
+        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02, 0},
+        {RT_CMD_STUCK_CLOSED, 2, 1, 0, 0, 0},
+        {RT_CMD_STUCK_OPEN, 0, 1, 0, 0, 0},
+        {RT_CMD_OFFSET, 3, 1, 20.0, 0.02, 0},
+        {RT_CMD_GAIN, 4, 1, 1.2, 0, 0},
+        {RT_CMD_LEAK_CONTROL, 0, 1, 0.2, 0.02, 0},
+        {RT_CMD_RESTRICT, 0, 1, 0.3, 0.02, 0},
+        {RT_CMD_RESTRICT, 1, 1, 0, 0, 0},
+        {RT_CMD_IDS, 0, 1, 0, 0, 0},
+        {RT_CMD_DROP, 2, 1, 0, 0, 0},
+        {RT_CMD_FREEZE_COUNTER, 3, 1, 0, 0, 0},
+        {RT_CMD_BAD_CHECKSUM, 3, 1, 0, 0, 0},
+        {RT_CMD_DELAY, 0, 1, 20.0, 0, 0},
+        {RT_CMD_DELAY, 1, 1, 40.0, 0, 0},
+        {RT_CMD_DELAY, 0, 0, 0, 0, 0},
+        {RT_CMD_LEAK, 0, 1, 99.0, 0, 0},
+        {RT_CMD_LOSS, 0, 0, 0, 0, 0},
+        {RT_CMD_STUCK, 2, 0, 0, 0, 0},
+        {RT_CMD_SIG_OFFSET, 2, 1, 5.0, 0.02, 0}, /* the signal pool: HIL_Strokes.PushRodStrokeFront */
+        {RT_CMD_SIG_GAIN, 0, 1, 1.2, 0, 1},
+        {RT_CMD_SIG_NOISE, 0, 1, 3.0, 0, 2},
+        {RT_CMD_SIG_DRIFT, 1, 1, 5.0, 0.02, 0},
+        {RT_CMD_SIG_STUCK, 0, 1, 0, 0, 3},
+        {RT_CMD_SIG_ERROR, 5, 1, 0, 0, 0},
+        {RT_CMD_SIG_NA, 6, 1, 0, 0, 1},       /* AIR1.ServiceBrakeCircuit1AirPress (0 is not bound) */
+        {RT_CMD_SIG_OFFSET, 3, 1, 1.0, 0, 0}, /* HIL_Status: refused */
+        {RT_CMD_SIG_OFFSET, 2, 0, 0, 0, 0},   /* off: its slot back */
+        {RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 0},
     };
     const unsigned n_cmd = sizeof cmd / sizeof cmd[0];
     for (unsigned i = 0; i < n_pedal; i++) {   /* ~10 ms per round: at least 400 cycles */
@@ -112,8 +122,8 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
         can_transport_send(&bench_end, &e);
         if (cmds && i < n_cmd + 1) { /* the last one repeats the counter: rejected */
             unsigned c = i < n_cmd ? i : n_cmd - 1;
-            struct can_frame fc = t_fault_cmd(cmd[c].id, cmd[c].target, cmd[c].enable, cmd[c].value, cmd[c].ramp_s,
-                                              i < n_cmd ? cmd_ctr++ : cmd_ctr - 1);
+            struct can_frame fc = t_fault_cmd_signal(cmd[c].id, cmd[c].target, cmd[c].signal, cmd[c].enable,
+                                                     cmd[c].value, cmd[c].ramp_s, i < n_cmd ? cmd_ctr++ : cmd_ctr - 1);
             can_transport_send(&bench_end, &fc);
         }
         if (ecu) { /* XBR -3 m/s^2 and an ABS command (hold / dump the front left wheel) */
@@ -153,9 +163,9 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
                   (unsigned long long)st->record_written);
     assert_int_equal(alloc_count(), 0);
     assert_int_equal(st->rx_accepted, (ecu ? 3 * n_pedal : n_pedal) + (cmds ? n_cmd : 0));
-    if (cmds) { /* 17 switched (the compressor too: the run has one), 2 refused, 1 rejected */
-        assert_int_equal(st->cmd_accepted, n_cmd - 2);
-        assert_int_equal(st->cmd_refused, 2);
+    if (cmds) { /* all switched (the compressor too: the run has one) but 3 refused, 1 rejected */
+        assert_int_equal(st->cmd_accepted, n_cmd - 3);
+        assert_int_equal(st->cmd_refused, 3);
         assert_int_equal(st->cmd_rejected, 1);
     }
     assert_int_equal(st->rx_dlc_errors, n_pedal);
@@ -185,7 +195,7 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
         assert_int_equal(st->rx_checksum_errors, 0);
     }
     if (scn != NULL || cmds) /* every fault switched inside the armed window (the loop ran >= 400 ms) */
-        assert_int_equal(st->fault_switches, (uint64_t)(scn ? scn->n_events : 0) + (cmds ? n_cmd - 2 : 0));
+        assert_int_equal(st->fault_switches, (uint64_t)(scn ? scn->n_events : 0) + (cmds ? n_cmd - 3 : 0));
     fclose(rec);          /* before rt_node_free: the record's stdio buffer is the node's */
     rt_node_free(&node);
     can_transport_close(&loop_end);

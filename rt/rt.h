@@ -374,6 +374,18 @@ extern const char rt_default_map_text[];
  *   ACTION   leak CIRCUIT area=AREA        chambers of the circuit leak (effect leak, 0 .. 2 mm2)
  *          | leak_tank CIRCUIT area=AREA   the circuit's supply tank leaks (leak_tank, 0 .. 5 mm2)
  *          | leak_control area=AREA        the relay control line leaks (leak_control, 0 .. 0.5 mm2)
+ *          | leak_port PORT area=AREA      a valve's delivery port leaks (0 .. 2 mm2): PORT p22 (FBV
+ *                                          port 22), p21 (FBV port 21), p2 (the relay's port 2);
+ *                                          physical mode: the line's first node (the valve's
+ *                                          delivery chamber), downstream of a restrict; thesis mode
+ *                                          (no lines): the node the valve delivers into, i.e. the
+ *                                          chambers (p22, p2; one orifice for the axle, not one per
+ *                                          chamber) or the relay control node (p21 = leak_control).
+ *                                          Effect leak_port (rt_fault.c, registered as burst; the
+ *                                          valve hook: the leak's C_d A added to the exhaust seat's,
+ *                                          whose flow goes to atmosphere from the port: exact, the
+ *                                          orifice law is linear in C_d A; one instance, a parameter
+ *                                          per port)
  *          | loss CIRCUIT                  loss of one circuit (R13 "failure of a part of the
  *                                          transmission"): a severed delivery line, effect
  *                                          `burst` (registered by rt/, rt_fault.c) at
@@ -435,7 +447,7 @@ extern const char rt_default_map_text[];
  *                                          message too: its latches then wait for its return)
  *          | ramp FAULT PARAM=A..B over DURATION
  *                                          FAULT one of leak CIRCUIT, leak_tank CIRCUIT,
- *                                          leak_control, restrict CIRCUIT (open), sensor CHANNEL (offset, gain, noise,
+ *                                          leak_control, leak_port PORT, restrict CIRCUIT (open), sensor CHANNEL (offset, gain, noise,
  *                                          drift), signal MSG.SIG (the same), compressor
  *                                          (delivery); linear from A to
  *                                          B (B's unit applies to a bare A), then holds B
@@ -495,6 +507,7 @@ extern const char rt_default_map_text[];
  *  13 gain          channel                    factor (effect sensor_gain: 0.5 .. 2)
  *  14 leak_control  0                          mm2 (effect leak_control: the relay control line)
  *  15 restrict      circuit                    open fraction 0..1, 0 blocked (effect line_restrict)
+ *  27 leak_port     port 0 p22, 1 p21, 2 p2    mm2 (effect leak_port: 0 .. 2; the scenario's leak_port)
  *  16 drop          output message k:          -   (the scenario's drop MESSAGE)
  *  17 freeze_counter  the node's k-th output   -   (freeze_counter MESSAGE: a "...Counter" it fills)
  *  18 bad_checksum    message in the DBC's     -   (bad_checksum MESSAGE: a "...Checksum" it fills)
@@ -516,15 +529,15 @@ extern const char rt_default_map_text[];
  *                              the entry is taken from a pool of RT_CMD_SIG_SLOTS = 8 made at
  *                              init (given back when off: at most 8 on at once, else refused)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
- * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15, 23-26 from their present value (neutral
+ * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15, 23-27 from their present value (neutral
  * when off) to the value.  These are the faults of the scenario grammar with the same
  * semantics: a command and a scenario line on the same fault switch the same
  * entry.  The physical ones need effect instances, made at init at neutral
  * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS = 32
  * in all, in the order of the table: loss front, loss rear, leak front, leak
  * rear, leak_tank front, leak_tank rear, compressor, the six seats, offset
- * and gain per channel, leak_control, then restrict front and rear, last:
- * 30 with a compressor); a command on a fault without
+ * and gain per channel, leak_control, then restrict front and rear, then
+ * one leak_port for the three ports, last: 31 with a compressor); a command on a fault without
  * one is refused.  An instance at its neutral size is idle
  * (ab_model_effect_idle): the model skips its hooks, so the instances kept
  * for commands cost no cycle time until one switches on.  The message faults
@@ -540,7 +553,7 @@ extern const char rt_default_map_text[];
  * (the next one a cycle time later); signals by the end of their names:
  * ActiveMask (bit id-1 while a fault of ids 1-15 is on; bit 15 a signal
  * fault: a scenario's signal MSG.SIG or ids 20-26), ActiveMaskHigh (bit id-16 for ids
- * 16-19), ActiveCount, LastResult (0 none, 1 accepted, 2 refused, 3
+ * 16-19), ActiveMaskTop (bit id-27 for id 27), ActiveCount, LastResult (0 none, 1 accepted, 2 refused, 3
  * rejected), RefuseReason (RT_CMD_WHY_*: why the last frame that passed the
  * monitor was refused, 0 if it was not), LastCmdSeq / LastId / LastTarget
  * (of the last frame that passed the monitor), RefusedCount (refused +
@@ -574,6 +587,7 @@ enum {
     RT_CMD_SIG_DRIFT,
     RT_CMD_SIG_OFFSET,
     RT_CMD_SIG_GAIN,
+    RT_CMD_LEAK_PORT, /* 27: a valve's delivery port (RT_PORT_*) */
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
@@ -594,9 +608,10 @@ enum {                         /* FaultStatus_RefuseReason: why the last frame t
 #define RT_CMD_MSG_ID0 RT_CMD_DROP /* ids 16-19: FaultStatus_ActiveMaskHigh, bit id - RT_CMD_MSG_ID0 */
 #define RT_CMD_SIG_ID0 RT_CMD_SIG_STUCK /* ids from here: a signal fault (FaultStatus_ActiveMask bit 15) */
 #define RT_CMD_SIG_SLOTS 8              /* signal faults by command on at once (a fixed pool in the table) */
+#define RT_CMD_TOP_ID0 RT_CMD_LEAK_PORT /* ids from here: FaultStatus_ActiveMaskTop, bit id - RT_CMD_TOP_ID0 */
 #define RT_CMD_TARGETS 16          /* targets a command addresses (FaultCmd_Target: 4 bits) */
 /* the faults a command can switch (the table above) */
-#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2 + 4 * RT_CMD_TARGETS + RT_CMD_SIG_SLOTS)
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2 + 4 * RT_CMD_TARGETS + RT_CMD_SIG_SLOTS + 3)
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
@@ -623,10 +638,12 @@ typedef enum rt_fault_kind {
     RT_FK_STUCK_OPEN,
     RT_FK_COMPRESSOR,
     RT_FK_RESTRICT,
+    RT_FK_LEAK_PORT,
     RT_FK_KINDS
 } rt_fault_kind;
 
 enum { RT_VALVE_FBV_FRONT, RT_VALVE_FBV_REAR, RT_VALVE_RELAY }; /* stuck_closed / stuck_open VALVE */
+enum { RT_PORT_22, RT_PORT_21, RT_PORT_2 }; /* leak_port PORT: the valve feeding AB_NODE_FRONT, _CONTROL, _REAR */
 
 #define RT_DELAY_FRAMES 256 /* frames in flight in one delay line */
 #define RT_MAX_DELAYS 4     /* delayed messages at once (rt_node.delay) */
@@ -640,6 +657,7 @@ typedef struct rt_fault {
     uint32_t seed;         /* noise */
     /* resolved by rt_node_init */
     int inst[2]; /* effect instances in the model, -1 none */
+    int param;   /* the instance's parameter it sets (leak_port: the port's area), 0 for the others */
     int tx;      /* message faults and signal: index in rt_node.tx */
     int sig_index;    /* signal: index in the message */
     int q;            /* channel faults of the rt layer: RT_OUT_* quantity */
@@ -873,7 +891,7 @@ typedef struct rt_node {
     struct rt_cmd {                        /* fault command (see "Fault command") */
         int src;                           /* index in src[], -1 none */
         int ack_tx;                        /* index in tx[] of the acknowledgement, -1 none */
-        long mask, count, result, seq, target, id, refused, mask_hi, reason; /* its signals, -1 absent */
+        long mask, count, result, seq, target, id, refused, mask_hi, reason, mask_top; /* its signals, -1 absent */
         int fault[RT_CMD_IDS][RT_CMD_TARGETS]; /* index in scn.fault per id and target, -1 none */
         int out_tx[RT_CMD_TARGETS];            /* ids 16-26: target k -> index in tx[], -1 none */
         int slot0;                             /* ids 20-26: the RT_CMD_SIG_SLOTS pool from scn.fault[slot0], -1 none */

@@ -41,10 +41,12 @@ static const char *const kind_word[RT_FK_KINDS] = {
     [RT_FK_STUCK_OPEN] = "stuck_open",
     [RT_FK_COMPRESSOR] = "compressor",
     [RT_FK_RESTRICT] = "restrict",
+    [RT_FK_LEAK_PORT] = "leak_port",
 };
 
 #define VALID_FAULTS                                                                                                   \
-    "leak, leak_tank, leak_control, loss, restrict, block, stuck_closed, stuck_open, compressor, sensor, signal, "     \
+    "leak, leak_tank, leak_control, leak_port, loss, restrict, block, stuck_closed, stuck_open, compressor, sensor, "  \
+    "signal, "                                                                                                         \
     "drop, "                                                                                                           \
     "freeze_counter, bad_checksum, delay, clear, ramp"
 #define VALID_SENSOR "offset=PRESSURE, gain=NUMBER, noise=PRESSURE, drift=PRESSURE/s, stuck, error, na"
@@ -58,12 +60,12 @@ static bool is_msg_kind(rt_fault_kind k) { return k >= RT_FK_DROP && k <= RT_FK_
 static bool has_value(rt_fault_kind k)
 {
     return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_DELAY ||
-           k == RT_FK_COMPRESSOR || k == RT_FK_RESTRICT;
+           k == RT_FK_COMPRESSOR || k == RT_FK_RESTRICT || k == RT_FK_LEAK_PORT;
 }
 static bool can_ramp(rt_fault_kind k)
 {
     return k <= RT_FK_LEAK_CONTROL || (k >= RT_FK_OFFSET && k <= RT_FK_DRIFT) || k == RT_FK_COMPRESSOR ||
-           k == RT_FK_RESTRICT;
+           k == RT_FK_RESTRICT || k == RT_FK_LEAK_PORT;
 }
 
 static bool teq(const tok *t, const char *w) { return t->len == strlen(w) && strncmp(t->s, w, t->len) == 0; }
@@ -151,6 +153,10 @@ static int find_fault(rt_scenario *s, rt_fault_kind kind, int where, const tok *
 }
 
 static int parse_circuit(const tok *t) { return teq(t, "front") ? 0 : teq(t, "rear") ? 1 : -1; }
+static int parse_port(const tok *t)
+{
+    return teq(t, "p22") ? RT_PORT_22 : teq(t, "p21") ? RT_PORT_21 : teq(t, "p2") ? RT_PORT_2 : -1;
+}
 
 static int parse_valve(const tok *t)
 {
@@ -179,12 +185,12 @@ static ab_dim kind_dim(rt_fault_kind k)
 }
 static const char *kind_param(rt_fault_kind k)
 {
-    return k <= RT_FK_LOSS         ? "area"
-           : k == RT_FK_DELAY      ? "by"
-           : k == RT_FK_COMPRESSOR ? "delivery"
-           : k == RT_FK_RESTRICT   ? "open"
-           : k < RT_FK_KINDS       ? kind_word[k]
-                                   : "value";
+    return k <= RT_FK_LOSS || k == RT_FK_LEAK_PORT ? "area"
+           : k == RT_FK_DELAY                      ? "by"
+           : k == RT_FK_COMPRESSOR                 ? "delivery"
+           : k == RT_FK_RESTRICT                   ? "open"
+           : k < RT_FK_KINDS                       ? kind_word[k]
+                                                   : "value";
 }
 
 /* A value of a kind: a quantity with a unit, or (bare) a plain decimal in
@@ -280,6 +286,15 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
         i++;
     } else if (teq(w, "leak_control")) {
         kind = RT_FK_LEAK_CONTROL;
+    } else if (teq(w, "leak_port")) {
+        kind = RT_FK_LEAK_PORT;
+        if (i >= nt)
+            FAIL(w->col + (int)w->len, "'leak_port' needs a port (valid: p22, p21, p2)");
+        where = parse_port(&t[i]);
+        if (where < 0)
+            FAIL(t[i].col, "unknown port '%.*s' (valid: p22 (FBV port 22), p21 (FBV port 21), p2 (relay port 2))",
+                 (int)t[i].len, t[i].s);
+        i++;
     } else if (teq(w, "stuck_closed") || teq(w, "stuck_open")) {
         kind = teq(w, "stuck_closed") ? RT_FK_STUCK_CLOSED : RT_FK_STUCK_OPEN;
         if (i >= nt)
@@ -366,7 +381,8 @@ static int parse_action(rt_scenario *s, rt_event *ev, const tok *t, int nt, int 
     }
     if (ev->op == RT_EV_RAMP && !can_ramp(kind))
         FAIL(w->col,
-             "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, restrict, compressor, sensor CHANNEL or "
+             "'%s' cannot be ramped (valid: leak, leak_tank, leak_control, leak_port, restrict, compressor, sensor "
+             "CHANNEL or "
              "signal MSG.SIG with offset|gain|noise|drift)",
              kind_word[kind]);
     int f = find_fault(s, kind, where, mname, on_signal ? &stok : NULL);
@@ -719,6 +735,38 @@ static const ab_effect_def rt_effect_restrict = {
     .valve = restrict_valve,
 };
 
+/* leak_port — a leak at a valve's delivery port (a cracked fitting or a
+ * hose split at the valve): an orifice of effective area C_d A from the
+ * port to atmosphere, eqs. 2.10-2.16, added to the exhaust seat's C_d A
+ * (effect.h, valve hook): the exhaust's flow is the orifice law from the
+ * port's pressure to atmosphere and linear in the area, so this is exact
+ * and the vented air is counted (m_exhaust).  Port 22 feeds the front
+ * chambers (node AB_NODE_FRONT), port 21 the relay control (AB_NODE_CONTROL),
+ * the relay's port 2 the rear chambers (AB_NODE_REAR); the physical mode's
+ * port is the delivery line's first node, the thesis mode's (no lines) the
+ * node itself.  One instance, one area per port; range 0 .. 2 mm2 as leak. */
+static const ab_effect_param port_leak_params[] = {
+    {"area22", AB_DIM_AREA, 0.0, 0.0, 2e-6, "effective leak area C_d*A at FBV port 22, m2", 0},
+    {"area21", AB_DIM_AREA, 0.0, 0.0, 2e-6, "effective leak area C_d*A at FBV port 21, m2", 0},
+    {"area2", AB_DIM_AREA, 0.0, 0.0, 2e-6, "effective leak area C_d*A at relay port 2, m2", 0},
+};
+
+static void port_leak_valve(const ab_effect_inst *e, const ab_model *m, int node, double *a_in, double *a_ex)
+{
+    (void)m;
+    (void)a_in;
+    *a_ex += e->p[node == AB_NODE_FRONT ? RT_PORT_22 : node == AB_NODE_CONTROL ? RT_PORT_21 : RT_PORT_2];
+}
+
+static const ab_effect_def rt_effect_port_leak = {
+    .name = "leak_port",
+    .summary = "leak at a valve's delivery port (22, 21, relay 2): A_ex += C_d A_leak of the port",
+    .params = port_leak_params,
+    .n_params = 3,
+    .test_spec = "leak_port:circuit=both,area22=1mm2",
+    .valve = port_leak_valve,
+};
+
 static int need_effect(const ab_effect_def *d, char *err, size_t errlen)
 {
     return ab_effect_find(d->name) || ab_effect_register(d, err, errlen) == 0 ? 0 : -1;
@@ -765,7 +813,7 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
     char spec[160];
     for (int i = 0; i < s->n_faults; i++) {
         rt_fault *f = &s->fault[i];
-        if (f->kind == RT_FK_RESTRICT && !f->on_signal)
+        if ((f->kind == RT_FK_RESTRICT || f->kind == RT_FK_LEAK_PORT) && !f->on_signal)
             continue; /* below, after every other instance */
         const char *circ = f->where == 0 ? "front" : "rear";
         const char *chn = f->where >= 0 && f->where < AB_CH_COUNT ? ab_channel_names[f->where] : "";
@@ -832,6 +880,22 @@ int rt_fault_prepare(rt_scenario *s, const ab_effect_inst *fx_user, int n_user, 
             return -1;
         snprintf(spec, sizeof spec, "line_restrict:circuit=%s,open=1", f->where == 0 ? "front" : "rear");
         f->inst[0] = want_inst(fx, nfx, n_user, spec, err, errlen);
+        if (f->inst[0] < 0 && !f->cmd)
+            return -1;
+        f->unavailable = f->inst[0] < 0;
+        if (f->unavailable)
+            err[0] = '\0';
+    }
+    /* the port leaks after them: the port (the line's first node) is downstream of the restriction, so its
+       leak is not scaled by it; one instance, the port's area its parameter */
+    for (int i = 0; i < s->n_faults; i++) {
+        rt_fault *f = &s->fault[i];
+        if (f->kind != RT_FK_LEAK_PORT || f->on_signal)
+            continue;
+        if (need_effect(&rt_effect_port_leak, err, errlen) != 0)
+            return -1;
+        f->inst[0] = want_inst(fx, nfx, n_user, "leak_port:circuit=both,area22=0,area21=0,area2=0", err, errlen);
+        f->param = f->where;
         if (f->inst[0] < 0 && !f->cmd)
             return -1;
         f->unavailable = f->inst[0] < 0;
@@ -987,13 +1051,14 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
             continue;
         double lo, hi;
         const ab_effect_def *d = n->model.fx[f->inst[0]].def;
-        ab_effect_param_range(d, 0, n->model.mode, &lo, &hi);
+        ab_effect_param_range(d, f->param, n->model.mode, &lo, &hi);
         double vals[2] = {ev->a, ev->op == RT_EV_RAMP ? ev->b : ev->a};
         for (int k = 0; k < 2; k++)
             if (!(vals[k] >= lo && vals[k] <= hi)) {
                 snprintf(err, errlen, "%s:%d: %s %s %g %s is outside the effect %s's range %g .. %g %s (%s mode)",
-                         s->file, ev->line, kind_word[f->kind], d->params[0].name, vals[k], ab_dim_si(d->params[0].dim),
-                         d->name, lo, hi, ab_dim_si(d->params[0].dim), ab_mode_name(n->model.mode));
+                         s->file, ev->line, kind_word[f->kind], d->params[f->param].name, vals[k],
+                         ab_dim_si(d->params[f->param].dim), d->name, lo, hi, ab_dim_si(d->params[f->param].dim),
+                         ab_mode_name(n->model.mode));
                 return -1;
             }
     }
@@ -1008,14 +1073,14 @@ int rt_fault_resolve(rt_node *n, char *err, size_t errlen)
 static void push_effects(rt_node *n)
 {
     rt_scenario *s = &n->scn;
-    double v[AB_MAX_EFFECTS] = {0};
-    bool used[AB_MAX_EFFECTS] = {false};
+    double v[AB_MAX_EFFECTS][AB_EFFECT_MAX_PARAMS];
+    bool used[AB_MAX_EFFECTS][AB_EFFECT_MAX_PARAMS] = {{false}};
     for (int i = 0; i < s->n_faults; i++)
         for (int k = 0; k < 2; k++) {
-            int in = s->fault[i].inst[k];
-            if (in >= 0 && !used[in]) {
-                used[in] = true;
-                v[in] = neutral(n->model.fx[in].def);
+            int in = s->fault[i].inst[k], pk = s->fault[i].param;
+            if (in >= 0 && !used[in][pk]) {
+                used[in][pk] = true;
+                v[in][pk] = neutral(n->model.fx[in].def);
             }
         }
     for (int i = 0; i < s->n_faults; i++) {
@@ -1023,28 +1088,35 @@ static void push_effects(rt_node *n)
         if (!f->active)
             continue;
         for (int k = 0; k < 2; k++) {
-            int in = f->inst[k];
+            int in = f->inst[k], pk = f->param;
             if (in < 0)
                 continue;
             if (f->kind == RT_FK_LOSS) {
-                v[in] = RT_LOSS_AREA_M2;
+                v[in][pk] = RT_LOSS_AREA_M2;
             } else if (f->kind == RT_FK_STUCK_CLOSED || f->kind == RT_FK_STUCK_OPEN) {
-                v[in] = 1.0; /* held */
-            } else if (f->kind <= RT_FK_LEAK_CONTROL) {
-                if (f->value > v[in])
-                    v[in] = f->value; /* leaks of one node: the larger opening */
+                v[in][pk] = 1.0; /* held */
+            } else if (f->kind <= RT_FK_LEAK_CONTROL || f->kind == RT_FK_LEAK_PORT) {
+                if (f->value > v[in][pk])
+                    v[in][pk] = f->value; /* leaks of one node: the larger opening */
             } else {
-                v[in] = f->value;
+                v[in][pk] = f->value;
             }
         }
     }
     for (int in = 0; in < AB_MAX_EFFECTS; in++) {
-        if (!used[in])
-            continue;
-        if (n->model.fx[in].p[0] != v[in])
-            (void)ab_model_effect_set(&n->model, in, 0, v[in]); /* checked in range at init */
+        bool any = false, idle = true;
+        double z = in < n->model.nfx ? neutral(n->model.fx[in].def) : 0.0;
+        for (int pk = 0; pk < AB_EFFECT_MAX_PARAMS; pk++) {
+            if (!used[in][pk])
+                continue;
+            any = true;
+            if (n->model.fx[in].p[pk] != v[in][pk])
+                (void)ab_model_effect_set(&n->model, in, pk, v[in][pk]); /* checked in range at init */
+            idle &= v[in][pk] == z;
+        }
         /* at its neutral size it does nothing: not evaluated (refused for an effect with states: then it runs) */
-        (void)ab_model_effect_idle(&n->model, in, v[in] == neutral(n->model.fx[in].def));
+        if (any)
+            (void)ab_model_effect_idle(&n->model, in, idle);
     }
 }
 
@@ -1320,6 +1392,7 @@ static const struct {
     [RT_CMD_SIG_DRIFT] = {RT_FK_DRIFT, RT_CMD_TARGETS},
     [RT_CMD_SIG_OFFSET] = {RT_FK_OFFSET, RT_CMD_TARGETS},
     [RT_CMD_SIG_GAIN] = {RT_FK_GAIN, RT_CMD_TARGETS},
+    [RT_CMD_LEAK_PORT] = {RT_FK_LEAK_PORT, 3}, /* RT_PORT_* */
 };
 
 int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS][RT_CMD_TARGETS])
@@ -1329,8 +1402,8 @@ int rt_fault_add_commands(rt_scenario *s, bool compressor, int table[RT_CMD_IDS]
             table[id][w] = -1;
     int max = (int)(sizeof s->fault / sizeof s->fault[0]);
     for (int id = 1; id < RT_CMD_IDS; id++) {
-        if ((id == RT_CMD_COMPRESSOR && !compressor) || id >= RT_CMD_MSG_ID0)
-            continue; /* the message faults: rt_fault_add_msg_commands, once the messages are known */
+        if ((id == RT_CMD_COMPRESSOR && !compressor) || (id >= RT_CMD_MSG_ID0 && id < RT_CMD_TOP_ID0))
+            continue; /* message and signal faults: rt_fault_add_msg_commands, once the messages are known */
         for (int w = 0; w < cmd_kind[id].targets; w++) {
             rt_fault_kind kind = cmd_kind[id].kind;
             int where = kind == RT_FK_COMPRESSOR || kind == RT_FK_LEAK_CONTROL ? -1 : w;
@@ -1511,7 +1584,8 @@ static int refuse_reason(const rt_node *n, int id, int target)
 {
     if (id == RT_CMD_COMPRESSOR && target == 0)
         return RT_CMD_WHY_INSTANCE; /* no compressor to fail */
-    if (id < RT_CMD_MSG_ID0 || target < 0 || target >= RT_CMD_TARGETS || n->cmd.out_tx[target] < 0)
+    if (id < RT_CMD_MSG_ID0 || id >= RT_CMD_TOP_ID0 || target < 0 || target >= RT_CMD_TARGETS ||
+        n->cmd.out_tx[target] < 0)
         return RT_CMD_WHY_TARGET;
     const rt_tx_msg *x = &n->tx[n->cmd.out_tx[target]];
     return id == RT_CMD_FREEZE_COUNTER && x->counter_sig < 0  ? RT_CMD_WHY_NO_COUNTER
@@ -1548,7 +1622,7 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
             return;
         }
         rt_fault *f = NULL;
-        if (id >= RT_CMD_SIG_ID0) { /* a signal of output message `target` (the pool) */
+        if (id >= RT_CMD_SIG_ID0 && id < RT_CMD_TOP_ID0) { /* a signal of output message `target` (the pool) */
             if (target < 0 || target >= RT_CMD_TARGETS || n->cmd.out_tx[target] < 0 || n->cmd.slot0 < 0) {
                 refuse(n, RT_CMD_WHY_TARGET, k);
                 return;
@@ -1583,10 +1657,11 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
             return;
         }
         /* the value in SI (rt.h's table), checked as the scenario's are at init */
-        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK || id == RT_CMD_LEAK_CONTROL ? value * 1e-6
-                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET        ? value * 1e3
-                    : id == RT_CMD_DELAY                                                     ? value * 1e-3
-                                                                                             : value;
+        double si = id == RT_CMD_LEAK || id == RT_CMD_LEAK_TANK || id == RT_CMD_LEAK_CONTROL || id == RT_CMD_LEAK_PORT
+                        ? value * 1e-6
+                    : id == RT_CMD_NOISE || id == RT_CMD_DRIFT || id == RT_CMD_OFFSET ? value * 1e3
+                    : id == RT_CMD_DELAY                                              ? value * 1e-3
+                                                                                      : value;
         if (enable && f->kind == RT_FK_DELAY) { /* > 0, within the line's frames; a line free */
             const rt_tx_msg *x = &n->tx[f->tx];
             if (!(si > 0.0 && si <= 60.0) || delay_frames(x, delay_ticks(n, si)) > RT_DELAY_FRAMES) {
@@ -1602,7 +1677,7 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
             bool ok = true;
             if (f->inst[0] >= 0) {
                 double lo, hi;
-                ab_effect_param_range(n->model.fx[f->inst[0]].def, 0, n->model.mode, &lo, &hi);
+                ab_effect_param_range(n->model.fx[f->inst[0]].def, f->param, n->model.mode, &lo, &hi);
                 ok = si >= lo && si <= hi;
             } else if (f->kind == RT_FK_NOISE) {
                 ok = si >= 0.0;
@@ -1643,12 +1718,14 @@ void rt_fault_command(rt_node *n, const rt_source *src, bool passed, int64_t k)
 void rt_fault_fill_ack(const rt_node *n, double *v)
 {
     const struct rt_cmd *c = &n->cmd;
-    unsigned mask = 0, mask_hi = 0;
+    unsigned mask = 0, mask_hi = 0, mask_top = 0;
     int count = 0;
     for (int i = 0; i < n->scn.n_faults; i++)
         if (n->scn.fault[i].active) {
             int id = cmd_id_of(&n->scn.fault[i]);
-            if (id >= RT_CMD_MSG_ID0)
+            if (id >= RT_CMD_TOP_ID0)
+                mask_top |= 1u << (id - RT_CMD_TOP_ID0);
+            else if (id >= RT_CMD_MSG_ID0)
                 mask_hi |= 1u << (id - RT_CMD_MSG_ID0);
             else
                 mask |= 1u << (id > 0 ? id - 1 : RT_CMD_OTHER_BIT);
@@ -1658,6 +1735,8 @@ void rt_fault_fill_ack(const rt_node *n, double *v)
         v[c->mask] = (double)mask;
     if (c->mask_hi >= 0)
         v[c->mask_hi] = (double)mask_hi;
+    if (c->mask_top >= 0)
+        v[c->mask_top] = (double)mask_top;
     if (c->reason >= 0)
         v[c->reason] = (double)c->last_reason;
     if (c->count >= 0)

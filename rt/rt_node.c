@@ -327,6 +327,7 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
             n->cmd.refused = find_suffix(m, "RefusedCount");
             n->cmd.mask_hi = find_suffix(m, "ActiveMaskHigh");
             n->cmd.reason = find_suffix(m, "RefuseReason");
+            n->cmd.mask_top = find_suffix(m, "ActiveMaskTop");
         }
     }
     for (int i = 0; i < n->n_tx; i++) { /* counters and checksums the node fills */

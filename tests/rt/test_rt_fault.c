@@ -152,7 +152,11 @@ static void test_parse_bad(void **state)
         {"1 s ramp leak front area=0..1mm2 over 0 s\n", "ramp duration 0 s: valid 1 ns"},
         {"1 s ramp leak front area=0..1mm2 over 77E-15 s\n", "ramp duration 7.7e-14 s: valid 1 ns"},
         {"1 s sensor p22 stuck extra\n", "t.scn:1:22: unexpected 'extra' at the end of the line"},
-        {"1 s frobnicate\n", "t.scn:1:5: unknown fault 'frobnicate' (valid: leak, leak_tank, leak_control, loss"},
+        {"1 s frobnicate\n", "t.scn:1:5: unknown fault 'frobnicate' (valid: leak, leak_tank, leak_control, leak_port, "
+                             "loss"},
+        {"1 s leak_port\n", "t.scn:1:14: 'leak_port' needs a port (valid: p22, p21, p2)"},
+        {"1 s leak_port p3 area=1mm2\n", "t.scn:1:15: unknown port 'p3' (valid: p22 (FBV port 22), p21"},
+        {"1 s leak_port p22\n", "t.scn:1:18: missing area=VALUE"},
         {"1 s leak front area=2bar\n", "t.scn:1:21: unit 'bar' is not a unit of area"},
         {"1 s leak front area=2 mm2\n", "t.scn:1:23: unexpected 'mm2'"},
         {"1 s leak front\n", "t.scn:1:15: missing area=VALUE"},
@@ -955,6 +959,67 @@ static void test_line_restrict(void **state)
     all_mode = AB_MODE_DEFAULT;
 }
 
+/* A leak at each valve delivery port (leak_port p22 / p21 / p2) while an
+ * 80 % pedal brakes, both modes: the leaking port's circuit loses air
+ * (physical mode: its tank falls) while the other circuit brakes as
+ * without it; the air account closes with the vented air counted.  The
+ * thesis mode has no lines: p22 / p2 leak from the chambers' node, p21 from
+ * the relay control node, and its tanks are held at the Boyle pressure (so
+ * there is no air account to close, with this leak or the chambers'). */
+static void test_leak_port(void **state)
+{
+    (void)state;
+    char err[256];
+    static const ab_mode modes[2] = {AB_MODE_PHYSICAL, AB_MODE_THESIS};
+    static const char *const text[3] = {"0.1 s leak_port p22 area=2mm2\n", "0.1 s leak_port p21 area=2mm2\n",
+                                        "0.1 s leak_port p2 area=2mm2\n"};
+    for (int mi = 0; mi < 2; mi++) {
+        all_mode = modes[mi];
+        const char *mn = ab_mode_name(all_mode);
+        n_base = replay_all(NULL, fr_base, err, sizeof err);
+        assert_true(n_base > 1000);
+        double b_f = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressFront", 2.4),
+               b_r = sig_at(fr_base, n_base, "HIL_Pressures1", "ChamberPressRear", 2.4),
+               b_22 = sig_at(fr_base, n_base, "HIL_Pressures1", "FBVDeliveryPress22", 2.4),
+               b_ctl = sig_at(fr_base, n_base, "HIL_Pressures2", "RelayControlPress", 2.4),
+               b_tf = sig_at(fr_base, n_base, "HIL_Pressures2", "TankPressFront", 2.4),
+               b_tr = sig_at(fr_base, n_base, "HIL_Pressures2", "TankPressRear", 2.4);
+        for (int k = 0; k < 3; k++) {
+            n_got = replay_all(text[k], fr_got, err, sizeof err);
+            if (n_got < 0)
+                fail_msg("%s", err);
+            double f = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressFront", 2.4),
+                   r = sig_at(fr_got, n_got, "HIL_Pressures1", "ChamberPressRear", 2.4),
+                   p22 = sig_at(fr_got, n_got, "HIL_Pressures1", "FBVDeliveryPress22", 2.4),
+                   ctl = sig_at(fr_got, n_got, "HIL_Pressures2", "RelayControlPress", 2.4),
+                   tf = sig_at(fr_got, n_got, "HIL_Pressures2", "TankPressFront", 2.4),
+                   tr = sig_at(fr_got, n_got, "HIL_Pressures2", "TankPressRear", 2.4);
+            print_message("%s, %.*s at 2.4 s: front %.1f (no leak %.1f), rear %.1f (%.1f), p22 %.1f (%.1f), control "
+                          "%.1f (%.1f), tank front %.1f (%.1f), tank rear %.1f (%.1f) kPa; air %.1e\n",
+                          mn, (int)strlen(text[k]) - 1, text[k], f, b_f, r, b_r, p22, b_22, ctl, b_ctl, tf, b_tf, tr,
+                          b_tr, all_air_err);
+            if (all_mode == AB_MODE_PHYSICAL) /* the thesis mode's tanks are held: no account with any leak */
+                assert_true(fabs(all_air_err) < 1e-3);
+            bool front = k == 0;
+            /* the other circuit as without it */
+            if (front)
+                assert_true(fabs(r - b_r) < 1.0 && fabs(tr - b_tr) < 1.0);
+            else
+                assert_true(fabs(f - b_f) < 1.0 && fabs(tf - b_tf) < 1.0);
+            if (all_mode == AB_MODE_PHYSICAL) /* the leaking circuit's tank pays for it */
+                assert_true(front ? tf < b_tf - 5.0 : tr < b_tr - 5.0);
+            else /* the node it leaks from: the chambers (p22, p2) or the relay control (p21), lower by 40 bits at
+                    least (the relay, fed at the Boyle pressure, makes good most of a rear leak: 1.6 kPa) */
+                assert_true(k == 0 ? f < b_f - 1.0 : k == 1 ? ctl < b_ctl - 1.0 : r < b_r - 1.0);
+        }
+        if (all_mode == AB_MODE_THESIS) { /* the same account with the chambers' own leak */
+            n_got = replay_all("0.1 s leak front area=1mm2\n", fr_got, err, sizeof err);
+            print_message("thesis, leak front area=1mm2: air %.1e\n", all_air_err);
+        }
+    }
+    all_mode = AB_MODE_DEFAULT;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -972,6 +1037,7 @@ int main(void)
         cmocka_unit_test(test_valve_seats),
         cmocka_unit_test(test_compressor_fail),
         cmocka_unit_test(test_line_restrict),
+        cmocka_unit_test(test_leak_port),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

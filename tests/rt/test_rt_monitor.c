@@ -1198,6 +1198,58 @@ static void test_fault_command_signals(void **state)
     rt_node_free(&node);
 }
 
+/* A leak at FBV port 22 by HIL_FaultCmd (id 27, 2 mm2) while an 80 % pedal
+ * brakes, against the same run without it: the front tank and chambers fall,
+ * the rear circuit as without it; ActiveMaskTop says so; an area above 2 mm2
+ * and a fourth port are refused; off, the instance is idle again. */
+static void leak_port_run(bool leak, double *v)
+{
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    start(&cfg);
+    (void)good(0, 3000, 80.0, 0);
+    unsigned c = 0;
+    if (leak) {
+        command(500, RT_CMD_LEAK_PORT, RT_PORT_22, 1, 2.0, 0, c++);
+        assert_int_equal((int)ack_sig("FaultStatus_LastResult"), RT_CMD_ACCEPTED);
+        assert_int_equal((int)ack_sig("FaultStatus_ActiveMaskTop"), 1 << (RT_CMD_LEAK_PORT - RT_CMD_TOP_ID0));
+        assert_int_equal((int)ack_sig("FaultStatus_ActiveMask"), 0);
+        assert_int_equal((int)ack_sig("FaultStatus_LastId"), RT_CMD_LEAK_PORT);
+    }
+    run_to(2000);
+    v[0] = last_of("HIL_Pressures2", "TankPressFront");
+    v[1] = last_p1("ChamberPressFront");
+    v[2] = last_p1("ChamberPressRear");
+    v[3] = last_of("HIL_Pressures2", "TankPressRear");
+    if (!leak)
+        return;
+    command(2000, RT_CMD_LEAK_PORT, RT_PORT_22, 1, 2.5, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_RefuseReason"), RT_CMD_WHY_VALUE);
+    command(2010, RT_CMD_LEAK_PORT, 3, 1, 1.0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_RefuseReason"), RT_CMD_WHY_TARGET);
+    command(2020, RT_CMD_LEAK_PORT, RT_PORT_22, 0, 0, 0, c++);
+    assert_int_equal((int)ack_sig("FaultStatus_ActiveMaskTop"), 0);
+    int idle = 0;
+    for (int i = 0; i < node.model.nfx; i++)
+        idle += node.model.fx[i].idle;
+    assert_int_equal(idle, node.model.nfx);
+}
+
+static void test_fault_command_leak_port(void **state)
+{
+    (void)state;
+    double ref[4], got[4];
+    leak_port_run(false, ref);
+    rt_node_free(&node);
+    leak_port_run(true, got);
+    print_message("port 22 leak 2 mm2 by command: tank front %.1f -> %.1f kPa, front chambers %.1f -> %.1f, rear "
+                  "%.1f -> %.1f, tank rear %.1f -> %.1f\n",
+                  ref[0], got[0], ref[1], got[1], ref[2], got[2], ref[3], got[3]);
+    assert_true(got[0] < ref[0] - 5.0 && got[1] < ref[1] - 5.0);
+    assert_true(got[2] == ref[2] && got[3] == ref[3]);
+    rt_node_free(&node);
+}
+
 /* Every HIL_FaultStatus comment's claim, checked by test_fault_command or here. */
 static void test_fault_status_claims(void **state)
 {
@@ -1209,6 +1261,8 @@ static void test_fault_status_claims(void **state)
         {"FaultStatus_ActiveMask", "Bit (id - 1) set while a fault of that FaultCmd_Id is on at any target, switched "
                                    "by HIL_FaultCmd or the scenario file; bit 15: a signal fault is on (a scenario "
                                    "signal MSG.SIG line, or ids 20-26); ids 16-19 in FaultStatus_ActiveMaskHigh."},
+        {"FaultStatus_ActiveMaskTop", "Bit (id - 27) set while a fault of FaultCmd_Id 27 (leak at a valve's delivery "
+                                      "port) is on at any port, switched by HIL_FaultCmd or the scenario file."},
         {"FaultStatus_ActiveMaskHigh", "Bit (id - 16) set while a fault of FaultCmd_Id 16-19 (dropout, frozen counter, "
                                        "bad checksum, delay) is on at any message, switched by HIL_FaultCmd or the "
                                        "scenario file."},
@@ -1298,6 +1352,7 @@ int main(void)
         cmocka_unit_test(test_fault_command_restrict),
         cmocka_unit_test(test_fault_command_messages),
         cmocka_unit_test(test_fault_command_signals),
+        cmocka_unit_test(test_fault_command_leak_port),
         cmocka_unit_test(test_fault_status_claims),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -111,6 +111,7 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
         {RT_CMD_SIG_NA, 6, 1, 0, 0, 1},       /* AIR1.ServiceBrakeCircuit1AirPress (0 is not bound) */
         {RT_CMD_SIG_OFFSET, 3, 1, 1.0, 0, 0}, /* HIL_Status: refused */
         {RT_CMD_SIG_OFFSET, 2, 0, 0, 0, 0},   /* off: its slot back */
+        {RT_CMD_LEAK_PORT, RT_PORT_21, 1, 0.5, 0.02, 0},
         {RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 0},
     };
     const unsigned n_cmd = sizeof cmd / sizeof cmd[0];
@@ -243,15 +244,17 @@ static void test_faults_allocate_nothing(void **state)
     run_loop(&scn, false, false);
 }
 
-/* The stuck valve seats and the compressor failure (effects of their own,
- * in a run of their own). */
+/* The stuck valve seats, the compressor failure and the port leaks (effects
+ * of their own, in a run of their own). */
 static void test_physical_faults_allocate_nothing(void **state)
 {
     (void)state;
     static rt_scenario scn;
     static const char text[] = "30 ms stuck_closed relay\n30 ms stuck_open fbv_rear\n40 ms stuck_closed fbv_front\n"
                                "50 ms compressor fail\n100 ms ramp compressor delivery=0..1 over 50 ms\n"
-                               "150 ms clear stuck_closed relay\n160 ms stuck_open relay\n200 ms clear all\n";
+                               "150 ms clear stuck_closed relay\n160 ms stuck_open relay\n"
+                               "170 ms leak_port p22 area=1mm2\n170 ms ramp leak_port p2 area=0..2mm2 over 20 ms\n"
+                               "190 ms clear leak_port p22\n200 ms clear all\n";
     char err[256];
     if (rt_scenario_parse(text, sizeof text - 1, "noheap.scn", &scn, err, sizeof err) != 0)
         fail_msg("%s", err);

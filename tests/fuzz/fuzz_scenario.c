@@ -64,6 +64,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if ((f->kind == RT_FK_LEAK || f->kind == RT_FK_LOSS || f->kind == RT_FK_RESTRICT) &&
             (f->where < 0 || f->where > 1))
             __builtin_trap();
+        if (f->kind == RT_FK_LEAK_PORT && (f->where < RT_PORT_22 || f->where > RT_PORT_2))
+            __builtin_trap();
         if ((f->kind == RT_FK_STUCK_CLOSED || f->kind == RT_FK_STUCK_OPEN) &&
             (f->where < 0 || f->where > RT_VALVE_RELAY))
             __builtin_trap();

@@ -1145,15 +1145,14 @@ static void sig_run(bool faults, double v[4][6])
     assert_int_equal((int)ack_sig("FaultStatus_ActiveCount"), RT_CMD_SIG_SLOTS);
     /* refusals, each with its reason */
     static const struct {
-        int id, target, signal;
+        int id, target, signal, why;
         double value;
-        int why;
     } bad[] = {
-        {RT_CMD_SIG_OFFSET, 7, 0, 1.0, RT_CMD_WHY_TARGET},   /* past AIR1 */
-        {RT_CMD_SIG_OFFSET, 2, 2, 1.0, RT_CMD_WHY_SIGNAL},   /* HIL_Strokes has 2 signals */
-        {RT_CMD_SIG_OFFSET, 3, 0, 1.0, RT_CMD_WHY_SIGNAL},   /* HIL_Status: not a model signal */
-        {RT_CMD_SIG_OFFSET, 2, 200, 1.0, RT_CMD_WHY_SIGNAL}, /* far past */
-        {RT_CMD_SIG_NOISE, 0, 0, -1.0, RT_CMD_WHY_VALUE},    /* a negative standard deviation */
+        {RT_CMD_SIG_OFFSET, 7, 0, RT_CMD_WHY_TARGET, 1.0},   /* past AIR1 */
+        {RT_CMD_SIG_OFFSET, 2, 2, RT_CMD_WHY_SIGNAL, 1.0},   /* HIL_Strokes has 2 signals */
+        {RT_CMD_SIG_OFFSET, 3, 0, RT_CMD_WHY_SIGNAL, 1.0},   /* HIL_Status: not a model signal */
+        {RT_CMD_SIG_OFFSET, 2, 200, RT_CMD_WHY_SIGNAL, 1.0}, /* far past */
+        {RT_CMD_SIG_NOISE, 0, 0, RT_CMD_WHY_VALUE, -1.0},    /* a negative standard deviation */
     };
     command(k + 40, RT_CMD_CLEAR_ALL, 0, 0, 0, 0, c++);
     int wrong = 0;

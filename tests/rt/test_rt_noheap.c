@@ -72,46 +72,45 @@ static void run_loop(const rt_scenario *scn, bool ecu, bool cmds)
     unsigned ctr = 0, cmd_ctr = 0;
     const unsigned n_pedal = 40;
     static const struct {
-        int id, target, enable;
+        int id, target, enable, signal; /* signal: ids 20-26 */
         double value, ramp_s;
-        int signal; /* ids 20-26 */
     } cmd[] = {
         {RT_CMD_LOSS, 0, 1, 0, 0, 0},
-        {RT_CMD_LEAK, 1, 1, 1.0, 0.05, 0},
-        {RT_CMD_LEAK_TANK, 0, 1, 2.0, 0, 0},
+        {RT_CMD_LEAK, 1, 1, 0, 1.0, 0.05},
+        {RT_CMD_LEAK_TANK, 0, 1, 0, 2.0, 0},
         {RT_CMD_STUCK, 2, 1, 0, 0, 0},
-        {RT_CMD_NOISE, 3, 1, 5.0, 0, 0},
-        {RT_CMD_DRIFT, 4, 1, 10.0, 0.02, 0},
+        {RT_CMD_NOISE, 3, 1, 0, 5.0, 0},
+        {RT_CMD_DRIFT, 4, 1, 0, 10.0, 0.02},
         {RT_CMD_ERROR, 6, 1, 0, 0, 0},
         {RT_CMD_NA, 1, 1, 0, 0, 0},
-        {RT_CMD_COMPRESSOR, 0, 1, 0.5, 0.02, 0},
+        {RT_CMD_COMPRESSOR, 0, 1, 0, 0.5, 0.02},
         {RT_CMD_STUCK_CLOSED, 2, 1, 0, 0, 0},
         {RT_CMD_STUCK_OPEN, 0, 1, 0, 0, 0},
-        {RT_CMD_OFFSET, 3, 1, 20.0, 0.02, 0},
-        {RT_CMD_GAIN, 4, 1, 1.2, 0, 0},
-        {RT_CMD_LEAK_CONTROL, 0, 1, 0.2, 0.02, 0},
-        {RT_CMD_RESTRICT, 0, 1, 0.3, 0.02, 0},
+        {RT_CMD_OFFSET, 3, 1, 0, 20.0, 0.02},
+        {RT_CMD_GAIN, 4, 1, 0, 1.2, 0},
+        {RT_CMD_LEAK_CONTROL, 0, 1, 0, 0.2, 0.02},
+        {RT_CMD_RESTRICT, 0, 1, 0, 0.3, 0.02},
         {RT_CMD_RESTRICT, 1, 1, 0, 0, 0},
         {RT_CMD_IDS, 0, 1, 0, 0, 0},
         {RT_CMD_DROP, 2, 1, 0, 0, 0},
         {RT_CMD_FREEZE_COUNTER, 3, 1, 0, 0, 0},
         {RT_CMD_BAD_CHECKSUM, 3, 1, 0, 0, 0},
-        {RT_CMD_DELAY, 0, 1, 20.0, 0, 0},
-        {RT_CMD_DELAY, 1, 1, 40.0, 0, 0},
+        {RT_CMD_DELAY, 0, 1, 0, 20.0, 0},
+        {RT_CMD_DELAY, 1, 1, 0, 40.0, 0},
         {RT_CMD_DELAY, 0, 0, 0, 0, 0},
-        {RT_CMD_LEAK, 0, 1, 99.0, 0, 0},
+        {RT_CMD_LEAK, 0, 1, 0, 99.0, 0},
         {RT_CMD_LOSS, 0, 0, 0, 0, 0},
         {RT_CMD_STUCK, 2, 0, 0, 0, 0},
-        {RT_CMD_SIG_OFFSET, 2, 1, 5.0, 0.02, 0}, /* the signal pool: HIL_Strokes.PushRodStrokeFront */
-        {RT_CMD_SIG_GAIN, 0, 1, 1.2, 0, 1},
-        {RT_CMD_SIG_NOISE, 0, 1, 3.0, 0, 2},
-        {RT_CMD_SIG_DRIFT, 1, 1, 5.0, 0.02, 0},
-        {RT_CMD_SIG_STUCK, 0, 1, 0, 0, 3},
+        {RT_CMD_SIG_OFFSET, 2, 1, 0, 5.0, 0.02}, /* the signal pool: HIL_Strokes.PushRodStrokeFront */
+        {RT_CMD_SIG_GAIN, 0, 1, 1, 1.2, 0},
+        {RT_CMD_SIG_NOISE, 0, 1, 2, 3.0, 0},
+        {RT_CMD_SIG_DRIFT, 1, 1, 0, 5.0, 0.02},
+        {RT_CMD_SIG_STUCK, 0, 1, 3, 0, 0},
         {RT_CMD_SIG_ERROR, 5, 1, 0, 0, 0},
-        {RT_CMD_SIG_NA, 6, 1, 0, 0, 1},       /* AIR1.ServiceBrakeCircuit1AirPress (0 is not bound) */
-        {RT_CMD_SIG_OFFSET, 3, 1, 1.0, 0, 0}, /* HIL_Status: refused */
+        {RT_CMD_SIG_NA, 6, 1, 1, 0, 0},       /* AIR1.ServiceBrakeCircuit1AirPress (0 is not bound) */
+        {RT_CMD_SIG_OFFSET, 3, 1, 0, 1.0, 0}, /* HIL_Status: refused */
         {RT_CMD_SIG_OFFSET, 2, 0, 0, 0, 0},   /* off: its slot back */
-        {RT_CMD_LEAK_PORT, RT_PORT_21, 1, 0.5, 0.02, 0},
+        {RT_CMD_LEAK_PORT, RT_PORT_21, 1, 0, 0.5, 0.02},
         {RT_CMD_CLEAR_ALL, 0, 0, 0, 0, 0},
     };
     const unsigned n_cmd = sizeof cmd / sizeof cmd[0];

@@ -310,6 +310,7 @@ enum {
     RT_IN_FAULT_ENABLE,
     RT_IN_FAULT_VALUE,
     RT_IN_FAULT_RAMP,
+    RT_IN_FAULT_SIGNAL,
     RT_IN_COUNT
 };
 /* The outputs: every line of model/outputs.h (RT_OUT_P_22 = AB_OUT_P_22, ...),
@@ -373,6 +374,18 @@ extern const char rt_default_map_text[];
  *   ACTION   leak CIRCUIT area=AREA        chambers of the circuit leak (effect leak, 0 .. 2 mm2)
  *          | leak_tank CIRCUIT area=AREA   the circuit's supply tank leaks (leak_tank, 0 .. 5 mm2)
  *          | leak_control area=AREA        the relay control line leaks (leak_control, 0 .. 0.5 mm2)
+ *          | leak_port PORT area=AREA      a valve's delivery port leaks (0 .. 2 mm2): PORT p22 (FBV
+ *                                          port 22), p21 (FBV port 21), p2 (the relay's port 2);
+ *                                          physical mode: the line's first node (the valve's
+ *                                          delivery chamber), downstream of a restrict; thesis mode
+ *                                          (no lines): the node the valve delivers into, i.e. the
+ *                                          chambers (p22, p2; one orifice for the axle, not one per
+ *                                          chamber) or the relay control node (p21 = leak_control).
+ *                                          Effect leak_port (rt_fault.c, registered as burst; the
+ *                                          valve hook: the leak's C_d A added to the exhaust seat's,
+ *                                          whose flow goes to atmosphere from the port: exact, the
+ *                                          orifice law is linear in C_d A; one instance, a parameter
+ *                                          per port)
  *          | loss CIRCUIT                  loss of one circuit (R13 "failure of a part of the
  *                                          transmission"): a severed delivery line, effect
  *                                          `burst` (registered by rt/, rt_fault.c) at
@@ -434,7 +447,7 @@ extern const char rt_default_map_text[];
  *                                          message too: its latches then wait for its return)
  *          | ramp FAULT PARAM=A..B over DURATION
  *                                          FAULT one of leak CIRCUIT, leak_tank CIRCUIT,
- *                                          leak_control, restrict CIRCUIT (open), sensor CHANNEL (offset, gain, noise,
+ *                                          leak_control, leak_port PORT, restrict CIRCUIT (open), sensor CHANNEL (offset, gain, noise,
  *                                          drift), signal MSG.SIG (the same), compressor
  *                                          (delivery); linear from A to
  *                                          B (B's unit applies to a bare A), then holds B
@@ -494,6 +507,7 @@ extern const char rt_default_map_text[];
  *  13 gain          channel                    factor (effect sensor_gain: 0.5 .. 2)
  *  14 leak_control  0                          mm2 (effect leak_control: the relay control line)
  *  15 restrict      circuit                    open fraction 0..1, 0 blocked (effect line_restrict)
+ *  27 leak_port     port 0 p22, 1 p21, 2 p2    mm2 (effect leak_port: 0 .. 2; the scenario's leak_port)
  *  16 drop          output message k:          -   (the scenario's drop MESSAGE)
  *  17 freeze_counter  the node's k-th output   -   (freeze_counter MESSAGE: a "...Counter" it fills)
  *  18 bad_checksum    message in the DBC's     -   (bad_checksum MESSAGE: a "...Checksum" it fills)
@@ -506,16 +520,24 @@ extern const char rt_default_map_text[];
  *                  (default DBC: 0 HIL_Pressures1, 1 HIL_Pressures2, 2 HIL_Strokes, 3 HIL_Status,
  *                  4 HIL_FaultStatus, 5 B, 6 AIR1; dropping HIL_FaultStatus silences the
  *                  acknowledgement until it is cleared, e.g. by id 0)
+ *  20 stuck, 21 error, 22 na,  output message k   the scenario's signal MSG.SIG faults: value
+ *  23 noise, 24 drift (/s),    as for 16-19;      in the signal's DBC unit (kPa, mm; noise
+ *  25 offset, 26 gain          fault_signal       >= 0, seed 1); a fault on a signal a scenario
+ *                              (FaultCmd_Signal): line names too switches that line's entry.
+ *                              the signal's index in the message in the DBC's order (from 0;
+ *                              one the model fills: not a counter, checksum or status signal);
+ *                              the entry is taken from a pool of RT_CMD_SIG_SLOTS = 8 made at
+ *                              init (given back when off: at most 8 on at once, else refused)
  * fault_enable 1 switches on (or changes the value), 0 off; fault_ramp_s > 0
- * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15 from their present value (neutral
+ * ramps ids 2, 3, 4, 8, 9, 12, 13, 14, 15, 23-27 from their present value (neutral
  * when off) to the value.  These are the faults of the scenario grammar with the same
  * semantics: a command and a scenario line on the same fault switch the same
  * entry.  The physical ones need effect instances, made at init at neutral
  * size after the scenario's and the vehicle's (at most AB_MAX_EFFECTS = 32
  * in all, in the order of the table: loss front, loss rear, leak front, leak
  * rear, leak_tank front, leak_tank rear, compressor, the six seats, offset
- * and gain per channel, leak_control, then restrict front and rear, last:
- * 30 with a compressor); a command on a fault without
+ * and gain per channel, leak_control, then restrict front and rear, then
+ * one leak_port for the three ports, last: 31 with a compressor); a command on a fault without
  * one is refused.  An instance at its neutral size is idle
  * (ab_model_effect_idle): the model skips its hooks, so the instances kept
  * for commands cost no cycle time until one switches on.  The message faults
@@ -529,9 +551,9 @@ extern const char rt_default_map_text[];
  *   The acknowledgement is cfg.fault_status_msg (default "HIL_FaultStatus"):
  * sent at its GenMsgCycleTime and in the cycle that handled a command frame
  * (the next one a cycle time later); signals by the end of their names:
- * ActiveMask (bit id-1 while a fault of ids 1-15 is on; bit 15 a scenario
- * fault of no id: a signal MSG.SIG fault), ActiveMaskHigh (bit id-16 for ids
- * 16-19), ActiveCount, LastResult (0 none, 1 accepted, 2 refused, 3
+ * ActiveMask (bit id-1 while a fault of ids 1-15 is on; bit 15 a signal
+ * fault: a scenario's signal MSG.SIG or ids 20-26), ActiveMaskHigh (bit id-16 for ids
+ * 16-19), ActiveMaskTop (bit id-27 for id 27), ActiveCount, LastResult (0 none, 1 accepted, 2 refused, 3
  * rejected), RefuseReason (RT_CMD_WHY_*: why the last frame that passed the
  * monitor was refused, 0 if it was not), LastCmdSeq / LastId / LastTarget
  * (of the last frame that passed the monitor), RefusedCount (refused +
@@ -558,6 +580,14 @@ enum {
     RT_CMD_FREEZE_COUNTER,
     RT_CMD_BAD_CHECKSUM,
     RT_CMD_DELAY,
+    RT_CMD_SIG_STUCK, /* 20-26: one output signal (fault_signal), RT_CMD_SIG_SLOTS at once */
+    RT_CMD_SIG_ERROR,
+    RT_CMD_SIG_NA,
+    RT_CMD_SIG_NOISE,
+    RT_CMD_SIG_DRIFT,
+    RT_CMD_SIG_OFFSET,
+    RT_CMD_SIG_GAIN,
+    RT_CMD_LEAK_PORT, /* 27: a valve's delivery port (RT_PORT_*) */
     RT_CMD_IDS
 };
 enum { RT_CMD_NONE, RT_CMD_ACCEPTED, RT_CMD_REFUSED, RT_CMD_REJECTED }; /* FaultStatus_LastResult */
@@ -571,12 +601,17 @@ enum {                         /* FaultStatus_RefuseReason: why the last frame t
        RT_CMD_WHY_NO_CHECKSUM, /* bad_checksum: the message has no checksum the node fills */
        RT_CMD_WHY_NOT_SENT,    /* delay: the message has no cycle time */
        RT_CMD_WHY_NO_LINE,     /* delay: RT_MAX_DELAYS messages are delayed already */
+       RT_CMD_WHY_SIGNAL,      /* ids 20-26: no such signal in the message, or not one the model fills */
+       RT_CMD_WHY_NO_SLOT,     /* ids 20-26: RT_CMD_SIG_SLOTS signal faults are on already */
 };
 #define RT_CMD_OTHER_BIT 15        /* FaultStatus_ActiveMask: a scenario fault of no command id */
-#define RT_CMD_MSG_ID0 RT_CMD_DROP /* ids from here: FaultStatus_ActiveMaskHigh, bit id - RT_CMD_MSG_ID0 */
+#define RT_CMD_MSG_ID0 RT_CMD_DROP /* ids 16-19: FaultStatus_ActiveMaskHigh, bit id - RT_CMD_MSG_ID0 */
+#define RT_CMD_SIG_ID0 RT_CMD_SIG_STUCK /* ids from here: a signal fault (FaultStatus_ActiveMask bit 15) */
+#define RT_CMD_SIG_SLOTS 8              /* signal faults by command on at once (a fixed pool in the table) */
+#define RT_CMD_TOP_ID0 RT_CMD_LEAK_PORT /* ids from here: FaultStatus_ActiveMaskTop, bit id - RT_CMD_TOP_ID0 */
 #define RT_CMD_TARGETS 16          /* targets a command addresses (FaultCmd_Target: 4 bits) */
 /* the faults a command can switch (the table above) */
-#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2 + 4 * RT_CMD_TARGETS)
+#define RT_CMD_MAX_FAULTS (6 + 1 + 5 * 7 + 2 * 3 + 2 * 7 + 1 + 2 + 4 * RT_CMD_TARGETS + RT_CMD_SIG_SLOTS + 3)
 
 #define RT_SCN_MAX_EVENTS 128
 #define RT_LOSS_AREA_M2 23e-6 /* C_d A of a severed 8 x 1 mm line: 0.8 x 28 mm2 bore (rt_fault.c, burst) */
@@ -603,10 +638,12 @@ typedef enum rt_fault_kind {
     RT_FK_STUCK_OPEN,
     RT_FK_COMPRESSOR,
     RT_FK_RESTRICT,
+    RT_FK_LEAK_PORT,
     RT_FK_KINDS
 } rt_fault_kind;
 
 enum { RT_VALVE_FBV_FRONT, RT_VALVE_FBV_REAR, RT_VALVE_RELAY }; /* stuck_closed / stuck_open VALVE */
+enum { RT_PORT_22, RT_PORT_21, RT_PORT_2 }; /* leak_port PORT: the valve feeding AB_NODE_FRONT, _CONTROL, _REAR */
 
 #define RT_DELAY_FRAMES 256 /* frames in flight in one delay line */
 #define RT_MAX_DELAYS 4     /* delayed messages at once (rt_node.delay) */
@@ -620,6 +657,7 @@ typedef struct rt_fault {
     uint32_t seed;         /* noise */
     /* resolved by rt_node_init */
     int inst[2]; /* effect instances in the model, -1 none */
+    int param;   /* the instance's parameter it sets (leak_port: the port's area), 0 for the others */
     int tx;      /* message faults and signal: index in rt_node.tx */
     int sig_index;    /* signal: index in the message */
     int q;            /* channel faults of the rt layer: RT_OUT_* quantity */
@@ -634,6 +672,7 @@ typedef struct rt_fault {
     double held;                 /* stuck: the value frozen, SI */
     bool held_set;
     bool cmd;         /* added for the fault command (not in the scenario file) */
+    bool slot;        /* cmd: one of the signal pool's (ids 20-26): kind, msg, sig set when taken, free when off */
     bool unavailable; /* cmd: no effect instance was left for it (commands refused) */
 } rt_fault;
 
@@ -852,9 +891,10 @@ typedef struct rt_node {
     struct rt_cmd {                        /* fault command (see "Fault command") */
         int src;                           /* index in src[], -1 none */
         int ack_tx;                        /* index in tx[] of the acknowledgement, -1 none */
-        long mask, count, result, seq, target, id, refused, mask_hi, reason; /* its signals, -1 absent */
+        long mask, count, result, seq, target, id, refused, mask_hi, reason, mask_top; /* its signals, -1 absent */
         int fault[RT_CMD_IDS][RT_CMD_TARGETS]; /* index in scn.fault per id and target, -1 none */
-        int out_tx[RT_CMD_TARGETS];            /* ids 16-19: target k -> index in tx[], -1 none */
+        int out_tx[RT_CMD_TARGETS];            /* ids 16-26: target k -> index in tx[], -1 none */
+        int slot0;                             /* ids 20-26: the RT_CMD_SIG_SLOTS pool from scn.fault[slot0], -1 none */
         int last_result, last_seq, last_id, last_target, last_reason;
     } cmd;
     /* record ring (SPSC: the cycle pushes, the writer pops) */

@@ -73,7 +73,8 @@ static int parse(diag_opts *o, int argc, char **argv, const char *cmd)
     double max_effects = 3, threads = 2, seed = (double)o->syn.seed, pretrigger = NAN;
     const bool synth = strcmp(cmd, "synth") == 0;
     cli_opt model[CLI_MODEL_MAX + 1];
-    cli_model_table(&o->m, synth ? CLI_M_MODEL | CLI_M_OUT : (CLI_M_MODEL & ~CLI_M_DURATION) | CLI_M_JSON,
+    /* synth has its own --dt (the data's step, 0.25 ms: diag_synth_defaults), not the model's 1 ms */
+    cli_model_table(&o->m, synth ? (CLI_M_MODEL & ~CLI_M_DT) | CLI_M_OUT : (CLI_M_MODEL & ~CLI_M_DURATION) | CLI_M_JSON,
                     "CSV to write ('-' = stdout) [required]", model);
     if (strcmp(cmd, "diagnose") == 0) {
         for (cli_opt *e = model; e->kind != CLI_END; e++) {
@@ -117,6 +118,8 @@ static int parse(diag_opts *o, int argc, char **argv, const char *cmd)
         CLI_OPT_END,
     };
     const cli_opt synth_opts[] = {
+        CLI_OPT_NUM("--dt", "S", 1e-6, 1e-3, &o->syn.dt_s,
+                    "model step the data are made at [0.00025; orifice band 1e-4: diagnose's final estimate]"),
         CLI_OPT_NUM("--rate", "HZ", 10, 1e5, &o->syn.rate_hz, "DAQ sample rate [2000]"),
         CLI_OPT_FN("--noise", "P", pressure_fn, &o->syn.noise_pa, "sensor noise, rms (units allowed) [0.01bar]"),
         CLI_OPT_FN("--quant", "P", pressure_fn, &o->syn.quant_pa, "quantisation step [0.005bar]"),

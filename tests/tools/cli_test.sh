@@ -53,6 +53,11 @@ check bad-file 2 "v.ini:5: relay.threshold: unit 'bra' is not a unit of pressure
 check synth 0 'pre-trigger 0\.[0-9]+ s' -- "$ab" synth --effect line_volume:circuit=front,volume=0.5L --seed 4 --out "$tmp/m.csv"
 check synth-header 0 '^t_s,P_f_bar,P_r_bar,P_21_bar,P_22_bar,P_tank_f_bar,P_tank_r_bar$' -- sed -n 2p "$tmp/m.csv"
 check synth-hidden 1 '^0$' -- grep -c line_volume "$tmp/m.csv"
+# synth's own step: honoured (0.5 ms data differ from the 0.25 ms default), bounded to 1 ms
+"$ab" synth --seed 4 --dt 0.0005 --out "$tmp/m5.csv" 2>/dev/null
+"$ab" synth --seed 4 --out "$tmp/m25.csv" 2>/dev/null
+check synth-dt 1 '' -- cmp -s "$tmp/m5.csv" "$tmp/m25.csv"
+check synth-dt-range 2 "--dt '0\.002': expected a number in 1e-06 \.\. 0\.001" -- "$ab" synth --dt 0.002 --out "$tmp/x.csv"
 check compare 0 'most of its error .* unchoked approach' -- "$ab" compare --measured "$tmp/m.csv"
 check compare-effect 0 '"with_effects": \{"rmse_bar": 0\.01[0-9]+' -- "$ab" compare --measured "$tmp/m.csv" --effect line_volume:circuit=front,volume=0.5L --json
 "$ab" synth --seed 9 --out "$tmp/b.csv" 2>/dev/null

@@ -279,6 +279,9 @@
 #define RT_MAX_SIGNALS 64         /* signals of one message */
 #define RT_RX_BATCH 64            /* frames per receive call */
 #define RT_RX_CALLS 4             /* receive calls per cycle (bounds the work) */
+/* a cycle's received frames (inputs, then the counting socket's other IDs)
+ * are recorded in kernel-timestamp order: staged, sorted, then pushed */
+#define RT_RECORD_STAGE (RT_RX_BATCH * (RT_RX_CALLS + 1))
 #define RT_HIST_US 20000u         /* histogram range, 1 us bins */
 #define RT_RECORD_RING 16384u     /* record ring entries (power of two) */
 #define RT_OC_MAX 8               /* signals of one message that trigger a send on change */
@@ -875,6 +878,7 @@ typedef struct rt_node {
     int64_t in_pending_ts_ns;    /* rx timestamp of a pedal frame not yet answered, 0 none */
     double pedal_hold[RT_IN_COUNT];
     unsigned latch_input_errors; /* 1 << RT_MON_*, since the last status frame */
+    int n_stage;                 /* entries in stage */
     bool latch_failsafe, latch_invalid, latch_late, latch_watchdog; /* since the last status frame */
     bool latch_fault_switched;                                      /* a fault switched since the last status frame */
     bool real_clock;             /* stamp sends with CLOCK_REALTIME (rt_start sets it) */
@@ -899,6 +903,7 @@ typedef struct rt_node {
     } cmd;
     /* record ring (SPSC: the cycle pushes, the writer pops) */
     rt_record_entry *ring;       /* RT_RECORD_RING entries, allocated by rt_node_init when cfg.record */
+    rt_record_entry *stage;      /* a cycle's received frames, pushed in time order (RT_RECORD_STAGE) */
     _Atomic uint64_t ring_head, ring_tail;
     _Atomic uint64_t rec_written, rec_errors;
     char *rec_buf;               /* the writer's RT_RECORD_WBUF bytes of whole lines */

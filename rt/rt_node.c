@@ -366,8 +366,9 @@ int rt_node_init(rt_node *n, const rt_config *cfg, const dbc_db *db, const dbc_m
             return -1;
         }
         n->ring = calloc(RT_RECORD_RING, sizeof *n->ring);
+        n->stage = calloc(RT_RECORD_STAGE, sizeof *n->stage);
         n->rec_buf = malloc(RT_RECORD_WBUF);
-        if (n->ring == NULL || n->rec_buf == NULL) {
+        if (n->ring == NULL || n->stage == NULL || n->rec_buf == NULL) {
             snprintf(err, errlen, "out of memory for the record ring");
             rt_node_free(n);
             return -1;
@@ -397,6 +398,8 @@ void rt_node_free(rt_node *n)
 {
     free(n->ring);
     n->ring = NULL;
+    free(n->stage);
+    n->stage = NULL;
     free(n->snapshot);
     n->snapshot = NULL;
     free(n->snapshot2);
@@ -455,11 +458,45 @@ static void record_commit(rt_node *n)
     atomic_store_explicit(&n->ring_head, head + 1, memory_order_release);
 }
 
+/* The staged received frames into the ring in timestamp order (insertion
+ * sort, stable: two sorted runs, the inputs' and the counting socket's):
+ * the record's timestamps never decrease, as replay requires. */
+static void record_flush_stage(rt_node *n)
+{
+    rt_record_entry *st = n->stage;
+    for (int i = 1; i < n->n_stage; i++) {
+        rt_record_entry e = st[i];
+        int j = i;
+        for (; j > 0 && st[j - 1].ts_ns > e.ts_ns; j--)
+            st[j] = st[j - 1];
+        st[j] = e;
+    }
+    for (int i = 0; i < n->n_stage; i++) {
+        rt_record_entry *e = record_slot(n);
+        if (e == NULL)
+            continue;
+        *e = st[i];
+        record_commit(n);
+    }
+    n->n_stage = 0;
+}
+
+/* A received frame waits in the stage (pushed at the end of the cycle's
+ * reads); a sent one goes to the ring at once. */
+static rt_record_entry *record_entry(rt_node *n, char dir)
+{
+    if (dir != 'R')
+        return record_slot(n);
+    if (n->n_stage == RT_RECORD_STAGE)
+        record_flush_stage(n);
+    return &n->stage[n->n_stage++];
+}
+
 static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char dir)
 {
     if (n->ring == NULL)
         return;
-    rt_record_entry *e = record_slot(n);
+    rt_record_entry *e = record_entry(n, dir);
     if (e == NULL)
         return;
     e->ts_ns = ts_ns;
@@ -467,7 +504,8 @@ static void record(rt_node *n, const struct can_frame *f, int64_t ts_ns, char di
     memcpy(&e->frame, f, sizeof *f);
     e->fd = false;
     e->dir = dir;
-    record_commit(n);
+    if (dir != 'R')
+        record_commit(n);
 }
 
 void rt_record_fd_frame(void *node, const struct canfd_frame *f, int64_t ts_ns)
@@ -475,14 +513,11 @@ void rt_record_fd_frame(void *node, const struct canfd_frame *f, int64_t ts_ns)
     rt_node *n = node;
     if (n->ring == NULL)
         return;
-    rt_record_entry *e = record_slot(n);
-    if (e == NULL)
-        return;
+    rt_record_entry *e = record_entry(n, 'R');
     e->ts_ns = ts_ns;
     e->frame = *f;
     e->fd = true;
     e->dir = 'R';
-    record_commit(n);
 }
 
 /* ---- input ---- */
@@ -1024,6 +1059,8 @@ int rt_node_cycle(rt_node *n, struct can_transport *t, int64_t now_ns, int64_t w
         n->stats.tp_bad_size += ms->bad_size;
         n->stats.mon_kernel_drops = ms->rx_kernel_drops;
     }
+    if (n->ring != NULL)
+        record_flush_stage(n); /* this cycle's received frames, in time order */
 
     /* 2. the pedal, or its fail-safe */
     choose_input(n, k);

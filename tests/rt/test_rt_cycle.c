@@ -693,6 +693,61 @@ static void test_input_filters(void **state)
     stop();
 }
 
+/* The record's received frames in kernel-timestamp order: the counting
+ * socket's frames (other IDs) are read after the inputs', so three frames
+ * that reached it before the pedal frame were recorded after it, 0.95 ms
+ * earlier, and replay refused the node's own record (a CI run's kill9
+ * bench).  Staged and sorted per cycle: the ring's stamps never decrease. */
+static void test_record_time_order(void **state)
+{
+    (void)state;
+    rt_config cfg;
+    rt_config_defaults(&cfg);
+    FILE *rec = tmpfile();
+    assert_non_null(rec);
+    cfg.record = rec;
+    start(&cfg);
+    struct can_transport mon_loop, mon_bench;
+    assert_int_equal(can_transport_pair(&mon_loop, &mon_bench, 0, false), 0);
+    rt_node_set_monitor(&node, &mon_loop);
+    /* the kernel stamps each datagram when it is queued, as a CAN socket does
+     * on arrival (without it the pair stamps on reading, in reading order) */
+    int one = 1;
+    assert_int_equal(setsockopt(mon_loop.sock.fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one), 0);
+    assert_int_equal(setsockopt(loop_end.sock.fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one), 0);
+    int64_t k = 0;
+    for (unsigned i = 0; i < 20; i++) {
+        for (int j = 0; j < 3; j++) { /* first on the wire, read second */
+            struct can_frame u = {.can_id = 0x7FE, .len = 1};
+            assert_int_equal(can_transport_send(&mon_bench, &u), 1);
+        }
+        struct timespec ns = {0, 20000};
+        nanosleep(&ns, NULL);
+        bench_send(t_pedal(40.0, 0, i));
+        for (int c = 0; c < 5; c++, k++)
+            rt_node_cycle(&node, &loop_end, tick_ns(k), tick_ns(k));
+    }
+    uint64_t head = atomic_load(&node.ring_head), tail = atomic_load(&node.ring_tail);
+    int received = 0, decreasing = 0;
+    int64_t last = INT64_MIN;
+    for (uint64_t i = tail; i < head; i++) {
+        const rt_record_entry *e = &node.ring[i & (RT_RECORD_RING - 1)];
+        if (e->dir != 'R')
+            continue;
+        received++;
+        decreasing += e->ts_ns < last;
+        last = e->ts_ns;
+    }
+    print_message("record: %d received frames, %d with a stamp earlier than the one before\n", received, decreasing);
+    assert_int_equal(received, 20 * 4);
+    assert_int_equal(decreasing, 0);
+    rt_node_set_monitor(&node, NULL);
+    can_transport_close(&mon_loop);
+    can_transport_close(&mon_bench);
+    stop();
+    fclose(rec);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -707,6 +762,7 @@ int main(void)
         cmocka_unit_test(test_tx_busy_retried),
         cmocka_unit_test(test_force_source),
         cmocka_unit_test(test_input_filters),
+        cmocka_unit_test(test_record_time_order),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1205,6 +1205,19 @@ static double coarse_score(double rss_s, double de, double dd, double amax, doub
     return fmax(rss_s - 2 * *a * de + *a * *a * dd, 0.0);
 }
 
+/* A coarse rank: T (S and the candidate) with the candidate's targets at
+ * best_u and the coarse result res (its rss the linearised score). */
+static void coarse_rank(const diag_set *S, diag_set *T, double best_u, const diag_result *res, long evals, diag_rank *r)
+{
+    for (int j = S->nt; j < T->nt; j++)
+        *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
+    set_sync(T);
+    T->res = *res;
+    T->bic = bic_of(&T->res, T->nt);
+    rank_of(S, T, evals, r);
+    r->coarse = 1;
+}
+
 static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, const diag_cand *c, diag_rank *r, int *ok,
                        coarse_mem *cm)
 {
@@ -1335,13 +1348,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
         cm->uc = uc;
     }
     if (!isnan(best_u)) {
-        for (int j = S->nt; j < T->nt; j++)
-            *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
-        set_sync(T);
-        T->res = best;
-        T->bic = bic_of(&T->res, T->nt);
-        rank_of(S, T, P->evals - e0, r);
-        r->coarse = 1;
+        coarse_rank(S, T, best_u, &best, P->evals - e0, r);
         *ok = 1;
     }
     free(T);
@@ -1370,7 +1377,7 @@ static int coarse_restale(const diag_problem *P, const diag_set *S, const double
     }
     size_t N = P->n_total;
     double best_rss = INFINITY, best_u = NAN;
-    int bg = -1;
+    int bg = 0; /* np > 0 */
     for (int g = 0; g < cm->np; g++) {
         double de = 0, dd = 0;
         for (size_t i = 0; i < N; i++) {
@@ -1385,14 +1392,9 @@ static int coarse_restale(const diag_problem *P, const diag_set *S, const double
             best_u = cm->score_pt[g] ? fmin(fmax(cm->uc + a * (cm->u[g] - cm->uc), 0.0), 1.0) : cm->u[g];
         }
     }
-    for (int j = S->nt; j < T->nt; j++)
-        *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
-    set_sync(T);
-    T->res = cm->res[bg];
-    T->res.rss_pa2 = best_rss;
-    T->bic = bic_of(&T->res, T->nt);
-    rank_of(S, T, 0, r);
-    r->coarse = 1;
+    diag_result best = cm->res[bg];
+    best.rss_pa2 = best_rss;
+    coarse_rank(S, T, best_u, &best, 0, r);
     free(T);
     return 1;
 }

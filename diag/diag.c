@@ -836,13 +836,24 @@ static int cand_start(ab_model *m, const ab_params *par, ab_mode mode, diag_cand
         if (ab_model_init(m, par, mode, &cd->fx, 1, err, sizeof err) == 0)
             return 1;
         for (int j = 0; j < d->n_params; j++)
-            if (d->params[j].fit) {
+            if (ab_effect_param_fitted(d, j, mode)) {
                 double lo, hi;
-                ab_effect_param_range(d, j, mode, &lo, &hi);
+                ab_effect_fit_range(d, j, mode, &lo, &hi);
                 cd->fx.p[j] = lo + 0.5 * (cd->fx.p[j] - lo);
             }
     }
     return 0;
+}
+
+/* A candidate's start value of parameter j: its default, inside the range
+ * a fit searches where it is fitted, else inside its valid range. */
+static double cand_default(const ab_effect_def *d, int j, ab_mode mode)
+{
+    if (ab_effect_param_fitted(d, j, mode))
+        return ab_effect_fit_start(d, j, mode);
+    double lo, hi;
+    ab_effect_param_range(d, j, mode, &lo, &hi);
+    return fmin(fmax(d->params[j].def, lo), hi);
 }
 
 int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag_cand *out, int max)
@@ -855,7 +866,8 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
     for (int e = 0; e < ab_effect_count(); e++) {
         const ab_effect_def *d = ab_effect_at(e);
         int nfit = 0;
-        for (int j = 0; j < d->n_params; j++) nfit += d->params[j].fit != 0;
+        for (int j = 0; j < d->n_params; j++)
+            nfit += ab_effect_param_fitted(d, j, mode);
         if (!nfit) continue;
         /* measured-output effects: every circuit, on all its channels, its
          * chambers, its valve ports or both (a sensor fault is per channel
@@ -874,9 +886,7 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
                     cd.fx.circuit = circ[c];
                     cd.fx.channels = groups[g];
                     for (int j = 0; j < d->n_params; j++) {
-                        double lo, hi;
-                        ab_effect_param_range(d, j, mode, &lo, &hi);
-                        cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
+                        cd.fx.p[j] = cand_default(d, j, mode);
                     }
                     if (cand_start(m, par, mode, &cd) && n < max)
                         out[n++] = cd;
@@ -890,9 +900,7 @@ int diag_candidates(const ab_params *par, ab_mode mode, int miscalibration, diag
             cd.fx.def = d;
             cd.fx.circuit = circ[c];
             for (int j = 0; j < d->n_params; j++) {
-                double lo, hi;
-                ab_effect_param_range(d, j, mode, &lo, &hi);
-                cd.fx.p[j] = fmin(fmax(d->params[j].def, lo), hi);
+                cd.fx.p[j] = cand_default(d, j, mode);
             }
             ok[c] = cand_start(m, par, mode, &cd);
             /* "both" is a candidate of its own only where the effect acts on both */
@@ -999,13 +1007,15 @@ static int set_add(diag_set *S, const diag_cand *c, int known)
         if (S->nfx >= AB_MAX_EFFECTS) return -1;
         const ab_effect_def *d = c->fx.def;
         int nf = 0;
-        for (int j = 0; j < d->n_params; j++) nf += d->params[j].fit != 0;
+        for (int j = 0; j < d->n_params; j++)
+            nf += ab_effect_param_fitted(d, j, S->mode);
         if (S->nt + nf > DIAG_MAX_TG) return -1;
         S->fx[S->nfx] = c->fx;
         for (int j = 0; j < d->n_params; j++) {
-            if (!d->params[j].fit) continue;
+            if (!ab_effect_param_fitted(d, j, S->mode))
+                continue;
             double lo, hi;
-            ab_effect_param_range(d, j, S->mode, &lo, &hi);
+            ab_effect_fit_range(d, j, S->mode, &lo, &hi);
             S->tg[S->nt++] = (diag_target){.fx_i = S->nfx, .fx_p = j, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
         }
         s->fx_index = S->nfx;
@@ -1152,8 +1162,10 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, c
 
 static int residual(diag_problem *P, const diag_set *S, double *const *yh, double *e, diag_result *r);
 
-/* The coarse pass: an effect's own parameters at three points of their
- * fitted scale, u = 0, 1/4 and 3/4 (all of them together), a base
+/* The coarse pass: an effect's own parameter at three points of its
+ * fitted scale, u = 0, 1/4 and 3/4 (an effect with more fitted parameters
+ * moves its first, the others stay at their start values: the fit moves
+ * them, ab_effect_fit_start), a base
  * parameter at four: both ends and 1/32 either side of its value in S (or
  * half the way to an end that is nearer).  Its value is known and inside
  * the range, so the near points give the local derivative, the score test
@@ -1209,8 +1221,7 @@ static double coarse_score(double rss_s, double de, double dd, double amax, doub
  * best_u and the coarse result res (its rss the linearised score). */
 static void coarse_rank(const diag_set *S, diag_set *T, double best_u, const diag_result *res, long evals, diag_rank *r)
 {
-    for (int j = S->nt; j < T->nt; j++)
-        *target_ptr(T, j) = u_to_x(&T->tg[j], best_u);
+    *target_ptr(T, S->nt) = u_to_x(&T->tg[S->nt], best_u);
     set_sync(T);
     T->res = *res;
     T->bic = bic_of(&T->res, T->nt);
@@ -1271,8 +1282,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                 double u = pts[g];
                 if (u == 0.0 && !c->vp && *neutral0)
                     continue; /* known: the effect at u = 0 is no effect */
-                for (int j = S->nt; j < T->nt; j++)
-                    *target_ptr(T, j) = u_to_x(&T->tg[j], u);
+                *target_ptr(T, S->nt) = u_to_x(&T->tg[S->nt], u);
                 diag_result res;
                 double de = 0, dd = 0;
                 if (pointwise) {
@@ -1307,8 +1317,7 @@ static void coarse_one(diag_problem *P, const diag_set *S, const double *eS, con
                     int bad = residual(P, T, yh, e, &res);
                     for (int h = 0; bad && h < 3; h++) {
                         u = 0.5 * (u + uc);
-                        for (int j = S->nt; j < T->nt; j++)
-                            *target_ptr(T, j) = u_to_x(&T->tg[j], u);
+                        *target_ptr(T, S->nt) = u_to_x(&T->tg[S->nt], u);
                         bad = residual(P, T, yh, e, &res);
                     }
                     if (bad)
@@ -1927,7 +1936,10 @@ void diag_estimate(diag_problem *P, diag_problem *Q, diag_set *S, diag_est *est,
         e->lo = t->lo;
         e->hi = t->hi;
         double u = u_of(t, e->value);
-        e->at_bound = u < DIAG_AT_BOUND_U || u > 1 - DIAG_AT_BOUND_U;
+        /* an effect's further parameter at a lower end of 0 is at a physical
+         * limit (a smooth wall: pipe_friction's roughness), not a search bound */
+        int zero_floor = !t->vp && t->lo == 0.0 && j > 0 && !S->tg[j - 1].vp && S->tg[j - 1].fx_i == t->fx_i;
+        e->at_bound = (u < DIAG_AT_BOUND_U && !zero_floor) || u > 1 - DIAG_AT_BOUND_U;
         if (!isfinite(e->sigma)) { e->ci_lo = t->lo; e->ci_hi = t->hi; }
     }
     free(J);

@@ -83,12 +83,14 @@ static double air_viscosity(double t_k)
 }
 
 /* Phi(Re) = Re^2 (f(Re) l/d + K) and s = dln Phi / dln Re, with f the
- * blend of laminar 64/Re and Blasius 0.3164 Re^-1/4 (a 4-norm: within
- * 2 % of the laminar law below Re 600 and of Blasius above Re 3000). */
+ * blend of laminar 64/Re, Blasius 0.3164 Re^-1/4 and the rough wall's
+ * constant f_r (a 4-norm: within 2 % of the laminar law below Re 600 and of
+ * Blasius above Re 3000 in a smooth tube; a rough one tends to f_r, Moody's
+ * fully rough regime). */
 static double pipe_phi(const ab_pipe_piece *q, double re, double *slope)
 {
     double fl = 64.0 / re, ft = 0.3164 / sqrt(sqrt(re));
-    double fl4 = fl * fl * fl * fl, ft4 = ft * ft * ft * ft, sum = fl4 + ft4;
+    double fl4 = fl * fl * fl * fl, ft4 = ft * ft * ft * ft, sum = fl4 + ft4 + q->f_rough4;
     double f = sqrt(sqrt(sum));
     double fr = f * q->l_over_d, F = fr + q->k;
     if (slope) *slope = 2.0 - fr * (fl4 + 0.25 * ft4) / sum / F;
@@ -120,7 +122,9 @@ double ab_pipe_flow(const ab_pipe_piece *q, double p1, double p2, int capped)
     double re = target / (64.0 * q->l_over_d);                         /* laminar */
     double re_t = pow(target / (0.3164 * q->l_over_d), 4.0 / 7.0);     /* Blasius */
     if (re_t < re) re = re_t;
-    if (q->k > 0.0 && sqrt(target / q->k) < re) re = sqrt(target / q->k);
+    double k_hi = q->k + sqrt(sqrt(q->f_rough4)) * q->l_over_d; /* K and the rough wall: Phi >= Re^2 k_hi */
+    if (k_hi > 0.0 && sqrt(target / k_hi) < re)
+        re = sqrt(target / k_hi);
     for (int it = 0; it < AB_LINE_NEWTON_ITER; it++) {
         double s1, phi = pipe_phi(q, re, &s1);
         re -= (phi - target) * re / (phi * s1);
@@ -141,11 +145,13 @@ void ab_pipe_tab_build(ab_line *ln, double target_max)
 {
     ab_pipe_tab *tb = &ln->tab;
     const ab_pipe_piece *q = &ln->piece[0];
-    if (tb->cells > 0 && tb->key[0] == q->l_over_d && tb->key[1] == q->k && tb->key[2] == target_max)
+    if (tb->cells > 0 && tb->key[0] == q->l_over_d && tb->key[1] == q->k && tb->key[2] == target_max &&
+        tb->key[3] == q->f_rough4)
         return; /* kept by ab_model_reinit */
     tb->key[0] = q->l_over_d;
     tb->key[1] = q->k;
     tb->key[2] = target_max;
+    tb->key[3] = q->f_rough4;
     tb->cells = 0;
     /* from Re = 1 (deep laminar; below it the flow is capped or Newton's) */
     int e0 = ilogb(pipe_phi(q, 1.0, NULL));
@@ -635,7 +641,17 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
     double mu = air_viscosity(q->temperature_k);
     double v_chambers = n == AB_NODE_CONTROL ? q->relay.volume0_m3
                         : n == AB_NODE_FRONT ? q->front.volume0_m3 * q->front.count : q->rear.volume0_m3 * q->rear.count;
-    double v_port = n == AB_NODE_REAR ? q->relay.port_volume_m3 : q->fbv.port_volume_m3;
+    /* the thesis mode has no valve delivery chambers, and the fittings of
+     * the physical mode's line are not those of the pipe an effect adds
+     * there (pipe_friction) */
+    int thesis = m->mode == AB_MODE_THESIS;
+    double v_port = thesis ? 0.0 : n == AB_NODE_REAR ? q->relay.port_volume_m3 : q->fbv.port_volume_m3;
+    double k_line = (thesis ? 0.0 : lp->k_minor) + lp->k_extra;
+    double f_rough4 = 0.0;
+    if (lp->roughness_m > 0.0) { /* fully rough f_r = (2 log10(3.7 d / e))^-2 (von Karman, Nikuradse) */
+        double g = 2.0 * log10(3.7 * lp->diameter_m / lp->roughness_m), f_r = 1.0 / (g * g);
+        f_rough4 = f_r * f_r * f_r * f_r;
+    }
     /* the segments are chosen for the default sub-step or a longer one, so
      * that a shorter line_substep (the CVODE reference) only loosens the cap */
     double p_hi = fabs(m->p_boyle) + q->atm_pa, h = fmax(q->line_substep_s, AB_LINE_SEGMENT_SUBSTEP_S);
@@ -649,7 +665,8 @@ static double line_setup(ab_model *m, int n, const ab_line_params *lp)
             pp->area_m2 = area;
             pp->d_m = lp->diameter_m;
             pp->l_over_d = lp->length_m / segs / lp->diameter_m;
-            pp->k = (lp->k_minor + lp->k_extra) / segs;
+            pp->k = k_line / segs;
+            pp->f_rough4 = f_rough4;
             pp->q_scale = lp->diameter_m * lp->diameter_m / (m->gas.rt * mu * mu);
             pp->w_per_re = mu * area / lp->diameter_m;
             double v_down = i + 1 < segs ? ln->v_m3[i + 1] : v_chambers + 0.5 * v_piece;

@@ -98,12 +98,15 @@
 #include "model.h"
 #include "units.h" /* ab_dim, ab_parse_quantity */
 
+enum { AB_FIT_NONE = 0, AB_FIT_BOTH = 1, AB_FIT_THESIS = 2 };
+
 typedef struct ab_effect_param {
     const char *name;
     ab_dim dim;
     double def, min, max;       /* SI */
     const char *doc;            /* meaning, with unit */
-    int fit;                    /* 1: fitted by `airbrake diagnose` / `fit`; 0: held at its value */
+    int fit;                    /* AB_FIT_BOTH: fitted by `airbrake diagnose`; AB_FIT_THESIS: there in the
+                                   thesis mode only; 0: held at its value (`fit --param` fits any) */
 } ab_effect_param;
 
 /* Measured channels (the pressures of ab_output, gauge Pa). */
@@ -161,6 +164,10 @@ typedef struct ab_effect_def {
     const char *test_spec;      /* the effect at its documented test size, "NAME:circuit=...,p=v" */
     const double (*thesis_range)[2];  /* per parameter: [min, max] in the thesis mode where the
                                          convention needs another range; NULL: params' ranges */
+    const double (*fit_range)[3];     /* per parameter: {min, max, start} of a fit where it searches
+                                         less than the valid range (a 0 that means "the vehicle's" is
+                                         valid, but not a size to search from); NULL or {0, 0, 0}: the
+                                         valid range from the default */
     int (*setup)(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen);
     void (*init)(const ab_effect_inst *e, const ab_model *m, double *y);
     void (*node)(const ab_effect_inst *e, const ab_model *m, ab_node_ctx *c);
@@ -192,6 +199,14 @@ const char *ab_effect_kind_name(ab_effect_kind k);
 
 /* The range of parameter k in a mode (thesis_range where given). */
 void ab_effect_param_range(const ab_effect_def *d, int k, ab_mode mode, double *min, double *max);
+
+/* Whether diagnose fits parameter k in a mode (its `fit`), and the range a
+ * fit searches for it (fit_range where given, inside the valid range). */
+int ab_effect_param_fitted(const ab_effect_def *d, int k, ab_mode mode);
+void ab_effect_fit_range(const ab_effect_def *d, int k, ab_mode mode, double *min, double *max);
+/* Where a fit of parameter k starts: fit_range's start, else the default,
+ * inside the fit range. */
+double ab_effect_fit_start(const ab_effect_def *d, int k, ab_mode mode);
 
 /* An instance's memory (read-only; the step hook gets it writable). */
 static inline const double *ab_effect_mem(const ab_model *m, const ab_effect_inst *e) { return &m->fx_mem[e->mem0]; }

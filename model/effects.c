@@ -3,6 +3,7 @@
  * `const ab_effect_def ab_effect_NAME` and add it to the list below (CMake
  * builds every file in model/effects/ by itself; a file not listed here is
  * compiled but not registered).  See docs/effects.md. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -126,6 +127,30 @@ void ab_effect_param_range(const ab_effect_def *d, int k, ab_mode mode, double *
 {
     if (mode == AB_MODE_THESIS && d->thesis_range) { *min = d->thesis_range[k][0]; *max = d->thesis_range[k][1]; }
     else { *min = d->params[k].min; *max = d->params[k].max; }
+}
+
+int ab_effect_param_fitted(const ab_effect_def *d, int k, ab_mode mode)
+{
+    int f = d->params[k].fit;
+    return f == AB_FIT_BOTH || (f == AB_FIT_THESIS && mode == AB_MODE_THESIS);
+}
+
+void ab_effect_fit_range(const ab_effect_def *d, int k, ab_mode mode, double *min, double *max)
+{
+    ab_effect_param_range(d, k, mode, min, max);
+    if (d->fit_range && d->fit_range[k][1] > d->fit_range[k][0]) {
+        *min = fmax(*min, d->fit_range[k][0]);
+        *max = fmin(*max, d->fit_range[k][1]);
+    }
+}
+
+double ab_effect_fit_start(const ab_effect_def *d, int k, ab_mode mode)
+{
+    double lo, hi, x = d->params[k].def;
+    ab_effect_fit_range(d, k, mode, &lo, &hi);
+    if (d->fit_range && d->fit_range[k][1] > d->fit_range[k][0])
+        x = d->fit_range[k][2];
+    return fmin(fmax(x, lo), hi);
 }
 
 /* the widest range of a parameter (what the syntax accepts before the mode is known) */

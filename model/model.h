@@ -26,8 +26,10 @@
  * nodes a whole segment, the last half segment is lumped with the chamber
  * node) joined by isothermal compressible Darcy-Weisbach pipe flow
  *     P1^2 - P2^2 = R T (m_dot / A)^2 (f l / d + K)
- * with f from the Reynolds number (laminar 64/Re and Blasius 0.3164
- * Re^-1/4, blended f = (f_lam^4 + f_turb^4)^(1/4)) and the minor losses K
+ * with f from the Reynolds number (laminar 64/Re, Blasius 0.3164 Re^-1/4
+ * for the smooth tube and, for a wall of roughness e, the fully rough
+ * f_r = (2 log10(3.7 d / e))^-2 of von Karman / Nikuradse: blended
+ * f = (f_lam^4 + f_Blasius^4 + f_r^4)^(1/4)) and the minor losses K
  * of the fittings shared equally by the pieces.  The valve then delivers
  * into the line's first node: P_22 / P_21 are the pressures at the valve,
  * where the thesis's sensors sat (section 4.1).  The lines are isothermal
@@ -178,6 +180,7 @@ typedef struct ab_line_params {
     double length_m;           /* length of one pipe */
     double count;              /* identical pipes in parallel */
     double k_minor;            /* minor losses of the fittings, whole line (dp = K rho v^2 / 2) */
+    double roughness_m;        /* wall roughness e (0: smooth, drawn PA / copper tube; commercial steel 45 um) */
     double segments;           /* pressure nodes along the line, 1 .. AB_LINE_MAX_SEGMENTS (at most:
                                   fewer where the cap would act above AB_LINE_CAP_BAND_PA; none --
                                   lumped with the chambers -- where even one would and the line's
@@ -332,6 +335,7 @@ typedef struct ab_pipe_piece {
     double d_m;           /* inner diameter */
     double l_over_d;      /* length of the piece / d */
     double k;             /* minor loss of the piece */
+    double f_rough4;      /* f_r^4 of the wall's roughness (0: smooth) */
     double q_scale;       /* d^2 / (R T mu^2): (P1^2 - P2^2) q_scale = Re^2 (f l/d + K) */
     double w_per_re;      /* mu A / d: mass flow per unit Reynolds number */
     double cap_kg_s_pa;   /* conductance cap (stability at line_substep_s) */
@@ -349,7 +353,7 @@ typedef struct ab_pipe_piece {
 typedef struct ab_pipe_tab {
     int e0;                            /* target of node 0 = 2^e0 */
     int cells;                         /* cells in use (0: no table) */
-    double key[3];                     /* what it was built for: l/d, K, target_max */
+    double key[4];                     /* what it was built for: l/d, K, target_max, f_r^4 */
     double re[AB_PIPE_TAB_NODES];      /* Re at the nodes */
     double dre[AB_PIPE_TAB_NODES];     /* dRe/dtarget at the nodes */
 } ab_pipe_tab;

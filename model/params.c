@@ -62,12 +62,22 @@ const ab_param_def ab_param_table[] = {
      "pressure error that opens a seat fully (physical mode)"},
     {"relay", "port_volume", AB_DIM_VOLUME, F(relay.port_volume_m3), 1e-5, 1e-3,
      "delivery chamber (port 2) inside the valve (physical mode)"},
-#define LINE(sec, f, what) \
-    {sec, "diameter", AB_DIM_LENGTH, F(f.diameter_m), 2e-3, 0.02, "inner diameter" what}, \
-    {sec, "length", AB_DIM_LENGTH, F(f.length_m), 0.1, 50, "length of one pipe"}, \
-    {sec, "count", AB_DIM_COUNT, F(f.count), 1, 8, "identical pipes in parallel (physical mode)"}, \
-    {sec, "k_minor", AB_DIM_NONE, F(f.k_minor), 0, 50, "minor losses of the fittings, whole line (physical mode)"}, \
-    {sec, "segments", AB_DIM_COUNT, F(f.segments), 1, AB_LINE_MAX_SEGMENTS, "pressure nodes along the line (physical mode)"}
+#define LINE(sec, f, what)                                                                                              \
+    {sec, "diameter", AB_DIM_LENGTH, F(f.diameter_m), 2e-3, 0.02, "inner diameter" what},                               \
+        {sec, "length", AB_DIM_LENGTH, F(f.length_m), 0.1, 50, "length of one pipe"},                                   \
+        {sec, "count", AB_DIM_COUNT, F(f.count), 1, 8, "identical pipes in parallel (physical mode)"},                  \
+        {sec, "k_minor", AB_DIM_NONE, F(f.k_minor), 0, 50, "minor losses of the fittings, whole line (physical mode)"}, \
+        {sec,                                                                                                           \
+         "roughness",                                                                                                   \
+         AB_DIM_LENGTH,                                                                                                 \
+         F(f.roughness_m),                                                                                              \
+         0,                                                                                                             \
+         1e-3,                                                                                                          \
+         "wall roughness (0: smooth PA / copper tube; commercial steel 0.045 mm, Moody)"},                              \
+    {                                                                                                                   \
+        sec, "segments", AB_DIM_COUNT, F(f.segments), 1, AB_LINE_MAX_SEGMENTS,                                          \
+            "pressure nodes along the line (physical mode)"                                                             \
+    }
     LINE("control_line", control_line, " (d_cl); length FBV port 21 -> relay port 4 (L_cl)"),
     LINE("front_line", front_line, "; FBV port 22 -> front chambers"),
     LINE("rear_line", rear_line, "; relay port 2 -> rear chambers"),

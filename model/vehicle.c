@@ -266,7 +266,8 @@ static int parse(reader *rd, const char *source, ab_params *p, int depth, char *
     if (!c.has_base) {
         for (int i = 0; i < ab_n_params; i++) {
             const ab_param_def *d = &ab_param_table[i];
-            if (!c.seen[i] && !optional_section(d->section)) {
+            /* a line's roughness came after the vehicle files: 0 (smooth) unless given */
+            if (!c.seen[i] && !optional_section(d->section) && strcmp(d->key, "roughness") != 0) {
                 snprintf(err, errlen, "%s: %s.%s is missing (a file without vehicle.base must give every key of "
                          "[%s]; or start from a vehicle: base = serial)", source, d->section, d->key, d->section);
                 return -1;

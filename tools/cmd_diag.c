@@ -412,7 +412,8 @@ static void params_text(const ab_effect_inst *fx, char *buf, size_t len, int jso
     int first = 1;
     for (int j = 0; j < fx->def->n_params && u < len; j++) {
         const ab_effect_param *q = &fx->def->params[j];
-        if (!q->fit) continue;
+        if (!ab_effect_param_fitted(fx->def, j, g_prob.mode))
+            continue;
         int w = json ? snprintf(buf + u, len - u, "%s\"%s\": %.6g", first ? "" : ", ", q->name, fx->p[j])
                      : snprintf(buf + u, len - u, "%s%s=%.4g%s", first ? "" : " ", q->name, fx->p[j] * show_scale(q->dim),
                                 show_unit(q->dim));
@@ -957,7 +958,7 @@ static int fit_target(diag_opts *o, const char *name, diag_target *tg)
         if (fi < 0) { fprintf(stderr, "airbrake fit: --param '%s': the model refuses %s on any circuit: %s\n", name, e->name, err); return -1; }
     }
     double lo, hi;
-    ab_effect_param_range(e, j, o->m.mode, &lo, &hi);
+    ab_effect_fit_range(e, j, o->m.mode, &lo, &hi);
     *tg = (diag_target){.fx_i = fi, .fx_p = j, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
     return 0;
 }

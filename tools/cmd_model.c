@@ -386,7 +386,11 @@ int airbrake_cmd_effects(int argc, char **argv)
             const ab_effect_param *q = &d->params[k];
             printf("  %-14s default %-10g range %g .. %g %s", q->name, q->def, q->min, q->max, ab_dim_si(q->dim));
             if (d->thesis_range) printf(" (thesis mode %g .. %g)", d->thesis_range[k][0], d->thesis_range[k][1]);
-            printf("%s: %s\n", q->fit ? "" : ", not fitted", q->doc);
+            printf("%s: %s\n",
+                   q->fit == AB_FIT_BOTH     ? ""
+                   : q->fit == AB_FIT_THESIS ? ", fitted in the thesis mode only"
+                                             : ", not fitted",
+                   q->doc);
         }
     }
     return 0;

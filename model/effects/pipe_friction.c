@@ -7,7 +7,14 @@
  * inner diameter and its volume are set (the length follows from the
  * volume).  The valve then leads the chambers: P_22 (or the relay
  * delivery) rises ahead of the chamber pressure.  In the thesis mode, which
- * has no delivery lines, the circuit gets the vehicle's line with this loss.
+ * has no delivery lines, the circuit gets a pipe of its own: the vehicle's
+ * line diameter (or `diameter`), its volume (`volume`; 0: the vehicle's
+ * line), its own wall friction and k_loss; not the valve delivery chamber
+ * nor the fittings' k_minor of the physical mode's line (the thesis's
+ * orifices and chamber volumes hold those).  Its volume and its wall are
+ * then unknown, so diagnose fits them there too: the volume between 10 mL
+ * (0.16 m of 9 mm tube) and 3 L, the roughness (a steel pipe's friction
+ * factor hardly falls with Re, a smooth tube's does: model.h) up to 0.3 mm.
  * Typical K: a 90-degree bend 0.3-1, a tee 1-2, a push-in fitting 1-3. */
 #include <math.h>
 #include <stdio.h>
@@ -17,10 +24,19 @@
 #define PI 3.14159265358979323846
 
 static const ab_effect_param params[] = {
-    {"k_loss", AB_DIM_NONE, 40.0, 1.0, 400.0, "added minor-loss coefficient K of the line, -", 1},
-    {"diameter", AB_DIM_LENGTH, 0.0, 0.0, 20e-3, "inner diameter of the line (0: the vehicle's; else 2 .. 20 mm), m", 0},
-    {"volume", AB_DIM_VOLUME, 0.0, 0.0, 3e-3, "air volume of the line (0: the vehicle's; sets its length), m3", 0},
+    {"k_loss", AB_DIM_NONE, 40.0, 1.0, 400.0, "added minor-loss coefficient K of the line, -", AB_FIT_BOTH},
+    {"diameter", AB_DIM_LENGTH, 0.0, 0.0, 20e-3, "inner diameter of the line (0: the vehicle's; else 2 .. 20 mm), m",
+     0},
+    {"volume", AB_DIM_VOLUME, 0.0, 0.0, 3e-3, "air volume of the line (0: the vehicle's; sets its length), m3",
+     AB_FIT_THESIS},
+    {"roughness", AB_DIM_LENGTH, 0.0, 0.0, 1e-3,
+     "wall roughness of the line (0: the vehicle's; commercial steel 0.045 mm, drawn tube ~0.0015 mm, Moody), m",
+     AB_FIT_THESIS},
 };
+/* diagnose searches real volumes (0 would be the vehicle's line) from
+ * 0.3 L (5 m of 9 mm tube) and the roughness of tubes from smooth up to
+ * 0.3 mm (galvanised to rusted steel) */
+static const double fit_range[][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {1e-5, 3e-3, 3e-4}, {0.0, 3e-4, 4.5e-5}};
 
 static int setup(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen)
 {
@@ -35,6 +51,8 @@ static int setup(const ab_effect_inst *e, ab_params *par, char *err, size_t errl
         ab_line_params *l = ab_params_line_mut(par, nodes[i]);
         l->k_extra += e->p[0];
         if (e->p[1] > 0.0) l->diameter_m = e->p[1];
+        if (e->p[3] > 0.0)
+            l->roughness_m = e->p[3];
         if (e->p[2] > 0.0) {
             double len = e->p[2] / (PI / 4 * l->diameter_m * l->diameter_m * l->count);
             if (len < 0.1 || len > 50) {
@@ -52,7 +70,8 @@ const ab_effect_def ab_effect_pipe_friction = {
     .name = "pipe_friction",
     .summary = "more loss in the delivery line: K += k_loss (optionally its diameter and volume)",
     .params = params,
-    .n_params = 3,
+    .n_params = 4,
+    .fit_range = fit_range,
     .setup = setup,
     .test_spec = "pipe_friction:circuit=rear,k_loss=40",
 };

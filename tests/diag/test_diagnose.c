@@ -125,6 +125,13 @@ static int check_values(const ab_effect_inst *truth, int at)
         const diag_target *t = &rep.final.tg[j];
         const diag_est *e = &rep.est[j];
         double want = truth->p[t->fx_p];
+        if (want == 0.0 && truth->def == ab_effect_find("pipe_friction") &&
+            strcmp(truth->def->params[t->fx_p].name, "volume") == 0) {
+            /* 0: the vehicle's line (all its pipes) */
+            const ab_line_params *l =
+                ab_params_line(&P.par, truth->circuit == AB_CIRCUIT_REAR ? AB_NODE_REAR : AB_NODE_FRONT);
+            want = 3.14159265358979323846 / 4 * l->diameter_m * l->diameter_m * l->length_m * l->count;
+        }
         int in = want >= e->ci_lo && want <= e->ci_hi;
         double z = isfinite(e->sigma) && e->sigma > 0 ? (e->value - want) / e->sigma : INFINITY;
         printf("            %s = %.6g (truth %.6g, z = %+.2f), 95 %% %.6g .. %.6g %s%s\n", truth->def->params[t->fx_p].name,

@@ -73,8 +73,9 @@ static void test_no_alloc_bounded(void **s)
 }
 
 /* The pipe-flow law against an independent solution: bisection on
- * P1^2 - P2^2 = R T G^2 (f l/d + K), f = (f_lam^4 + f_Blasius^4)^(1/4),
- * over the documented geometry and the whole pressure range. */
+ * P1^2 - P2^2 = R T G^2 (f l/d + K), f = (f_lam^4 + f_Blasius^4 + f_r^4)^(1/4),
+ * over the documented geometry, smooth and rough walls and the whole
+ * pressure range. */
 static void test_pipe_flow_law(void **s)
 {
     (void)s;
@@ -92,13 +93,22 @@ static void test_pipe_flow_law(void **s)
         double d = 2e-3 * pow(10.0, u1), l = 0.1 / 8 * pow(4000.0, u2), kk = u3 < 0.2 ? 0.0 : 50.0 * u3;
         double p2 = 1e5 + 1e6 * u4, p1 = p2 + pow(10.0, 7.0 * ((st >> 4) % 1000) / 1000.0 - 1.0);
         double area = 3.14159265358979 / 4 * d * d;
-        ab_pipe_piece q = {.area_m2 = area, .d_m = d, .l_over_d = l / d, .k = kk, .q_scale = d * d / (rt * mu * mu),
+        /* a rough wall in 3 of 5 pieces: e 1 um .. 1 mm, f_r of von Karman */
+        double eps = u3 < 0.4 ? 0.0 : 1e-6 * pow(1000.0, (u3 - 0.4) / 0.6), fr = 0;
+        if (eps > 0)
+            fr = pow(2.0 * log10(3.7 * d / eps), -2.0);
+        ab_pipe_piece q = {.area_m2 = area,
+                           .d_m = d,
+                           .l_over_d = l / d,
+                           .k = kk,
+                           .f_rough4 = pow(fr, 4.0),
+                           .q_scale = d * d / (rt * mu * mu),
                            .w_per_re = mu * area / d};
         double w = ab_pipe_flow(&q, p1, p2, 0);
         double lo = 0, hi = 1e9, lhs = p1 * p1 - p2 * p2;
         for (int it = 0; it < 200; it++) {
             double g = 0.5 * (lo + hi), re = g * d / mu;
-            double fl = 64 / re, ft = 0.3164 * pow(re, -0.25), f = pow(pow(fl, 4) + pow(ft, 4), 0.25);
+            double fl = 64 / re, ft = 0.3164 * pow(re, -0.25), f = pow(pow(fl, 4) + pow(ft, 4) + pow(fr, 4), 0.25);
             if (rt * g * g * (f * l / d + kk) > lhs) hi = g; else lo = g;
         }
         double w_ref = 0.5 * (lo + hi) * area;
@@ -132,8 +142,14 @@ static void test_pipe_flow_table(void **s)
         memset(&ln, 0, sizeof ln);
         ln.on = 1;
         ln.n = 1;
-        ln.piece[0] = (ab_pipe_piece){.area_m2 = area, .d_m = d, .l_over_d = l / d, .k = kk,
-                                      .q_scale = d * d / (rt * mu * mu), .w_per_re = mu * area / d,
+        double fr = u[2] < 0.5 ? 0.0 : pow(2.0 * log10(3.7 / (1e-4 * pow(100.0, u[1]))), -2.0);
+        ln.piece[0] = (ab_pipe_piece){.area_m2 = area,
+                                      .d_m = d,
+                                      .l_over_d = l / d,
+                                      .k = kk,
+                                      .f_rough4 = pow(fr, 4.0),
+                                      .q_scale = d * d / (rt * mu * mu),
+                                      .w_per_re = mu * area / d,
                                       .cap_kg_s_pa = u[3] < 0.5 ? 1e30 : 1e-9 * pow(10.0, 4.0 * u[3])};
         ab_pipe_tab_build(&ln, 16.0 * p_hi * p_hi * ln.piece[0].q_scale);
         assert_true(ln.tab.cells > 0);
@@ -154,6 +170,39 @@ static void test_pipe_flow_table(void **s)
            "table, %d in it\n", worst, worst_dp, below, inside);
     assert_true(below > 1000 && inside > 10000);
     assert_true(worst < 1e-6);
+}
+
+/* The friction factor the law gives a rough tube against Colebrook-White
+ * (1/sqrt f = -2 log10(e/(3.7 d) + 2.51/(Re sqrt f)), iterated), the
+ * standard of the Moody chart: e/d 1e-4 .. 1e-2, Re 4000 .. 1e6. */
+static void test_pipe_rough_colebrook(void **s)
+{
+    (void)s;
+    double rt = 287.0 * 298.0, mu = 1.8e-5, d = 8e-3, l = 5.0, area = 3.14159265358979 / 4 * d * d, worst = 0;
+    for (int i = 0; i <= 8; i++) {
+        double rel = 1e-4 * pow(100.0, i / 8.0), fr = pow(2.0 * log10(3.7 / rel), -2.0);
+        ab_pipe_piece q = {.area_m2 = area,
+                           .d_m = d,
+                           .l_over_d = l / d,
+                           .f_rough4 = pow(fr, 4.0),
+                           .q_scale = d * d / (rt * mu * mu),
+                           .w_per_re = mu * area / d};
+        for (int j = 0; j <= 20; j++) {
+            double re = 4000.0 * pow(250.0, j / 20.0), f = 0.02;
+            for (int it = 0; it < 100; it++)
+                f = pow(-2.0 * log10(rel / 3.7 + 2.51 / (re * sqrt(f))), -2.0);
+            /* the pressures that drive Re in Colebrook's pipe; then the law's Re */
+            double g = re * mu / d, p2 = 3e5, p1 = sqrt(p2 * p2 + rt * g * g * f * l / d);
+            double w = ab_pipe_flow(&q, p1, p2, 0), g_law = w / area;
+            double f_law = (p1 * p1 - p2 * p2) / (rt * g_law * g_law * l / d);
+            double e = fabs(f_law - f) / f;
+            if (e > worst)
+                worst = e;
+        }
+    }
+    printf("[step] rough tube: friction factor within %.1f %% of Colebrook-White (e/d 1e-4 .. 1e-2, Re 4e3 .. 1e6)\n",
+           100 * worst);
+    assert_true(worst < 0.06);
 }
 
 static void test_deterministic(void **s)
@@ -299,13 +348,10 @@ static void test_sweep(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_alloc_bounded),
-        cmocka_unit_test(test_pipe_flow_law),
-        cmocka_unit_test(test_pipe_flow_table),
-        cmocka_unit_test(test_deterministic),
-        cmocka_unit_test(test_reinit_same_as_init),
-        cmocka_unit_test(test_no_chatter),
-        cmocka_unit_test(test_sweep),
+        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law),
+        cmocka_unit_test(test_pipe_flow_table),  cmocka_unit_test(test_pipe_rough_colebrook),
+        cmocka_unit_test(test_deterministic),    cmocka_unit_test(test_reinit_same_as_init),
+        cmocka_unit_test(test_no_chatter),       cmocka_unit_test(test_sweep),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

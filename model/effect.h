@@ -100,7 +100,9 @@
 
 enum { AB_FIT_NONE = 0, AB_FIT_BOTH = 1, AB_FIT_THESIS = 2 };
 
-typedef struct ab_effect_param {
+/* (the field order is that of the effects' positional initialisers; 8
+ * bytes of padding per row of a constant table) */
+typedef struct ab_effect_param { // NOLINT(clang-analyzer-optin.performance.Padding)
     const char *name;
     ab_dim dim;
     double def, min, max;       /* SI */

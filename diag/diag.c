@@ -587,6 +587,7 @@ static double objective(unsigned n, const double *u, double *grad, void *data)
 }
 
 #define FIT_GRID 9
+#define FIT_EDGE 8 /* points in the cell where a dead zone ends */
 
 /* One parameter: Brent's minimisation (golden section with parabolic
  * steps; R. P. Brent, Algorithms for Minimization without Derivatives,
@@ -705,6 +706,32 @@ static int fit_known(diag_problem *P, ab_params *par, ab_effect_inst *fx, int nf
             return -1;
         }
         const double h = 1.0 / (FIT_GRID - 1);
+        /* a dead zone: the lowest grid points change nothing (a front dead
+         * time shorter than the front valve's wait for the relay), so a
+         * valley may hide in the cell where the change starts; searched on
+         * FIT_EDGE points there when the best point is in the zone */
+        int z = 0;
+        double same = 1e-9 * fg[0]; /* the same trace, summed in another order */
+        while (z + 1 < FIT_GRID && fabs(fg[z + 1] - fg[0]) <= same)
+            z++;
+        if (z > 0 && z + 1 < FIT_GRID && fg[z + 1] < 1e30 && fabs(fg[gb] - fg[0]) <= same) {
+            double eb = INFINITY, ue = 0;
+            for (int k = 1; k <= FIT_EDGE; k++) {
+                double ug = (z + (double)k / (FIT_EDGE + 1)) * h, f = objective(1, &ug, NULL, &c);
+                if (f < eb) {
+                    eb = f;
+                    ue = ug;
+                }
+            }
+            if (eb < fg[gb]) {
+                double he = h / (FIT_EDGE + 1), ea = ue - he, ec = ue + he;
+                brent_1d(&c, ea, ec, ue, eb, ea, objective(1, &ea, NULL, &c), ec, objective(1, &ec, NULL, &c), 1e-5,
+                         16);
+                apply(&c, c.best_u);
+                *best = c.best;
+                return 0;
+            }
+        }
         int gw = gb > 0 ? gb - 1 : gb + 1, gv = gb < FIT_GRID - 1 ? gb + 1 : gb - 2;
         brent_1d(&c, gb > 0 ? (gb - 1) * h : 0.0, gb < FIT_GRID - 1 ? (gb + 1) * h : 1.0, gb * h, fg[gb], gw * h,
                  fg[gw], gv * h, fg[gv], 1e-4, 16);

@@ -23,9 +23,16 @@
 #define HDR 4           /* count, newest index, end of the newest segment, delayed command */
 
 static const ab_effect_param params[] = {
-    {"tau", AB_DIM_TIME, 0.03, 0.0, 0.25, "dead time of the circuit's valve command, s (0 .. 0.25 s: lines at "
-     "~343 m/s plus valve actuation; R13 Annex 6 response bound 0.6 s)", 1},
+    {"tau", AB_DIM_TIME, 0.03, 0.0, 0.25,
+     "dead time of the circuit's valve command, s (0 .. 0.25 s: lines at "
+     "~343 m/s plus valve actuation; R13 Annex 6 response bound 0.6 s)",
+     AB_FIT_BOTH},
 };
+/* diagnose searches it on a log scale from 0.5 ms: a delay's effect is in
+ * proportion to its size (a front valve that waits for the relay anyway
+ * shows only the part of a dead time beyond that wait: 8 ms of it move the
+ * thesis front by 1.6 ms, a valley 1 ms wide) */
+static const double fit_range[][3] = {{5e-4, 0.25, 0.03}};
 
 static double *seg(double *mem, int head, int n, int j) { return &mem[HDR + 2 * ((head - n + 1 + j + RING) % RING)]; }
 
@@ -89,6 +96,7 @@ const ab_effect_def ab_effect_transport_delay = {
     .summary = "true dead time of the valve command: u_valve(t) = u(t - tau) (ring buffer, mean over each step)",
     .params = params,
     .n_params = 1,
+    .fit_range = fit_range,
     .n_mem = HDR + 2 * RING,
     .test_spec = "transport_delay:circuit=front,tau=30ms",
     .step = step,

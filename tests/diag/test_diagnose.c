@@ -298,6 +298,42 @@ static void test_pair_exchange(void **s)
     meas_free(&m);
 }
 
+/* A dead time in a dead zone: in the thesis mode the front valve waits
+ * for the relay (P_rv > P_FBV), so 8 ms of front dead time move the front by
+ * 1.6 ms only and 5 ms by nothing: the delay's fit finds the valley at the
+ * end of the zone (FIT_EDGE), selected or named as the ambiguous
+ * alternative of the front channels' skew that reads the same. */
+static void test_dead_zone_delay(void **s)
+{
+    (void)s;
+    if (g_mode != AB_MODE_THESIS) {
+        skip();
+    } /* the zone is the thesis convention's */
+    const char *spec = "transport_delay:circuit=front,tau=8ms";
+    measurement m;
+    run_mode("serial", AB_MODE_THESIS, NULL, &spec, 1, 11, &m);
+    print_final(spec);
+    ab_effect_inst t;
+    char err[256];
+    assert_int_equal(ab_effect_parse(spec, &t, err, sizeof err), 0);
+    double tau = NAN;
+    int at = selected(&t);
+    if (at >= 0)
+        tau = rep.final.s[at].c.fx.p[0];
+    for (int i = 0; i < rep.nsteps && isnan(tau); i++)
+        for (int j = 0; j < rep.steps[i].nalt; j++) {
+            const diag_cand *a = &rep.steps[i].alts[j];
+            if (!a->vp && a->fx.def == t.def && a->fx.circuit == t.circuit)
+                tau = a->fx.p[0];
+        }
+    printf("            transport_delay on front: tau = %.4g ms (truth 8 ms)%s\n", tau * 1e3,
+           at >= 0 ? "" : ", the ambiguous alternative");
+    assert_true(fabs(tau - 8e-3) <= 0.3e-3);
+    assert_int_equal(rep.verdict, DIAG_EXPLAINED);
+    diag_release(&P);
+    meas_free(&m);
+}
+
 /* a miscalibrated vehicle: the base parameter is named with its value */
 static void check_calibration(ab_mode mode, const char *set, const char *name, double want)
 {
@@ -362,10 +398,13 @@ static void test_pipe_friction_no_port(void **s)
 int main(int argc, char **argv)
 {
     const struct CMUnitTest quick[] = {cmocka_unit_test(test_quick)};
-    const struct CMUnitTest matrix[] = {
-        cmocka_unit_test(test_matrix),      cmocka_unit_test(test_adequate),
-        cmocka_unit_test(test_pair),        cmocka_unit_test(test_pair_exchange),
-        cmocka_unit_test(test_calibration), cmocka_unit_test(test_pipe_friction_no_port)};
+    const struct CMUnitTest matrix[] = {cmocka_unit_test(test_matrix),
+                                        cmocka_unit_test(test_adequate),
+                                        cmocka_unit_test(test_pair),
+                                        cmocka_unit_test(test_pair_exchange),
+                                        cmocka_unit_test(test_dead_zone_delay),
+                                        cmocka_unit_test(test_calibration),
+                                        cmocka_unit_test(test_pipe_friction_no_port)};
     if (argc > 1 && strcmp(argv[1], "matrix") == 0) {
         if (argc > 2 && ab_mode_parse(argv[2], &g_mode)) {
             fprintf(stderr, "test_diagnose: unknown mode '%s' (valid: thesis, physical)\n", argv[2]);

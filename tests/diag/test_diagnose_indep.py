@@ -91,7 +91,8 @@ def matches(s, alt_name, hidden, recorded=None):
 def truth_of(hidden, name):
     for alt in hidden["registry"]:
         if alt.get("effect") == name:
-            return alt.get("params", {})
+            keep = alt.get("truth_params")     # the parameters that are the same quantity in both
+            return {k: x for k, x in alt.get("params", {}).items() if keep is None or k in keep}
         if alt.get("param") == name:
             return {name: alt["value"]}
     return {}

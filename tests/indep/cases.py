@@ -150,9 +150,15 @@ def registry_for(h, vehicle, mode):
             ch = brake.load_vehicle(vehicle)[c]
             alts.append(dict(param=f"{c}_chamber.volume0", value=ch["v0"] + v["volume_m3"] / ch["count"]))
     elif e == "pipe_darcy":
-        k = v["friction_factor"] * v["length_m"] / v["diameter_m"]
+        # our pipe of that diameter and volume with the wall roughness whose
+        # fully rough f_r = (2 log10(3.7 D / e))^-2 is this f, and the least
+        # K (1: no fittings here).  Only the volume is the same quantity in
+        # both: diagnose keeps the vehicle's diameter, so its k_loss and
+        # roughness are those of another tube (truth_params)
         vol = math.pi * v["diameter_m"] ** 2 / 4 * v["length_m"]
-        alts = [dict(effect="pipe_friction", circuit=c, params=dict(k_loss=k, diameter=v["diameter_m"], volume=vol))]
+        eps = 3.7 * v["diameter_m"] * 10 ** (-1.0 / (2.0 * math.sqrt(v["friction_factor"])))
+        alts = [dict(effect="pipe_friction", circuit=c, params=dict(k_loss=1.0, diameter=v["diameter_m"], volume=vol,
+                                                                    roughness=eps), truth_params=["volume"])]
     elif e == "polytropic":
         alts = [dict(effect="polytropic", circuit=c, params=dict(n=v["n"]))]
     elif e == "sensor_lag":

@@ -86,8 +86,9 @@
  *
  * How an effect is fitted and ranked: every parameter has a plausible range
  * [min, max] (and, where the thesis convention needs another, thesis_range
- * of the definition); tools fit the `fit = 1` parameters inside that range, so
- * make it honest and state its source in the doc comment.  `test_spec` is
+ * of the definition; fit_range where a fit should search less of it); tools
+ * fit the `fit` parameters inside that range, so make it honest and state
+ * its source in the doc comment.  `test_spec` is
  * the effect at its documented test size ("sensor_lag:circuit=both,
  * tau=30ms"): test_effects runs every registered effect at that size in
  * both modes (what the diagnose tests do with it: docs/effects.md, 4).

@@ -11,10 +11,12 @@
  * line diameter (or `diameter`), its volume (`volume`; 0: the vehicle's
  * line), its own wall friction and k_loss; not the valve delivery chamber
  * nor the fittings' k_minor of the physical mode's line (the thesis's
- * orifices and chamber volumes hold those).  Its volume and its wall are
- * then unknown, so diagnose fits them there too: the volume between 10 mL
- * (0.16 m of 9 mm tube) and 3 L, the roughness (a steel pipe's friction
- * factor hardly falls with Re, a smooth tube's does: model.h) up to 0.3 mm.
+ * orifices and chamber volumes hold those).  Its geometry and its wall are
+ * then unknown, so diagnose fits them there too: the diameter (of each of
+ * the line's `count` pipes), the volume, the roughness (a steel pipe's
+ * friction factor hardly falls with Re, a smooth tube's does: model.h).
+ * K, the diameter and the roughness all set the friction: their intervals
+ * say how little the data separate them; the volume is the best determined.
  * Typical K: a 90-degree bend 0.3-1, a tee 1-2, a push-in fitting 1-3. */
 #include <math.h>
 #include <stdio.h>
@@ -26,17 +28,18 @@
 static const ab_effect_param params[] = {
     {"k_loss", AB_DIM_NONE, 40.0, 1.0, 400.0, "added minor-loss coefficient K of the line, -", AB_FIT_BOTH},
     {"diameter", AB_DIM_LENGTH, 0.0, 0.0, 20e-3, "inner diameter of the line (0: the vehicle's; else 2 .. 20 mm), m",
-     0},
+     AB_FIT_THESIS},
     {"volume", AB_DIM_VOLUME, 0.0, 0.0, 3e-3, "air volume of the line (0: the vehicle's; sets its length), m3",
      AB_FIT_THESIS},
     {"roughness", AB_DIM_LENGTH, 0.0, 0.0, 1e-3,
      "wall roughness of the line (0: the vehicle's; commercial steel 0.045 mm, drawn tube ~0.0015 mm, Moody), m",
      AB_FIT_THESIS},
 };
-/* diagnose searches real volumes (0 would be the vehicle's line) from
- * 0.3 L (5 m of 9 mm tube) and the roughness of tubes from smooth up to
- * 0.3 mm (galvanised to rusted steel) */
-static const double fit_range[][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {1e-5, 3e-3, 3e-4}, {0.0, 3e-4, 4.5e-5}};
+/* diagnose searches (0 would be the vehicle's line) diameters of 3 .. 20 mm
+ * (6x1 to 1" tubes) from 8 mm, volumes of 10 mL .. 3 L from 0.3 L (5 m of
+ * 9 mm tube), and roughness from smooth to 0.3 mm (galvanised to rusted
+ * steel) from commercial steel's 0.045 mm */
+static const double fit_range[][3] = {{0.0, 0.0, 0.0}, {3e-3, 20e-3, 8e-3}, {1e-5, 3e-3, 3e-4}, {0.0, 3e-4, 4.5e-5}};
 
 static int setup(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen)
 {

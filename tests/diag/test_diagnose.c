@@ -125,12 +125,15 @@ static int check_values(const ab_effect_inst *truth, int at)
         const diag_target *t = &rep.final.tg[j];
         const diag_est *e = &rep.est[j];
         double want = truth->p[t->fx_p];
-        if (want == 0.0 && truth->def == ab_effect_find("pipe_friction") &&
-            strcmp(truth->def->params[t->fx_p].name, "volume") == 0) {
-            /* 0: the vehicle's line (all its pipes) */
+        const char *pn = truth->def->params[t->fx_p].name;
+        if (want == 0.0 && truth->def == ab_effect_find("pipe_friction")) {
+            /* 0: the vehicle's line (its diameter; the volume of all its pipes) */
             const ab_line_params *l =
                 ab_params_line(&P.par, truth->circuit == AB_CIRCUIT_REAR ? AB_NODE_REAR : AB_NODE_FRONT);
-            want = 3.14159265358979323846 / 4 * l->diameter_m * l->diameter_m * l->length_m * l->count;
+            if (strcmp(pn, "volume") == 0)
+                want = 3.14159265358979323846 / 4 * l->diameter_m * l->diameter_m * l->length_m * l->count;
+            if (strcmp(pn, "diameter") == 0)
+                want = l->diameter_m;
         }
         int in = want >= e->ci_lo && want <= e->ci_hi;
         double z = isfinite(e->sigma) && e->sigma > 0 ? (e->value - want) / e->sigma : INFINITY;

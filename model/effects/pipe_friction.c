@@ -71,7 +71,7 @@ static int setup(const ab_effect_inst *e, ab_params *par, char *err, size_t errl
 
 const ab_effect_def ab_effect_pipe_friction = {
     .name = "pipe_friction",
-    .summary = "more loss in the delivery line: K += k_loss (optionally its diameter and volume)",
+    .summary = "more loss in the delivery line: K += k_loss (optionally its diameter, volume and wall roughness)",
     .params = params,
     .n_params = 4,
     .fit_range = fit_range,

@@ -101,8 +101,8 @@ static double pipe_phi(const ab_pipe_piece *q, double re, double *slope)
  * term 2 ln(P1/P2) neglected against f l/d + K):
  *   P1^2 - P2^2 = R T G^2 (f l/d + K),   G = m_dot / A,   Re = G d / mu,
  * i.e. Phi(Re) = (P1^2 - P2^2) d^2 / (R T mu^2).  Phi is convex and
- * increasing, so Newton from the upper bound min(laminar, Blasius, K-only
- * solutions) decreases monotonically to the root; the bound is within a
+ * increasing, so Newton from the upper bound min(laminar, Blasius, K plus
+ * rough wall) solutions decreases monotonically to the root; the bound is within a
  * factor 3 of it, and AB_LINE_NEWTON_ITER steps reach < 1e-6 (test_step).
  * With `capped`, the flow is min(law, cap * dP): the law is concave in dP,
  * so the cap only acts near dP = 0, where its laminar slope would make the

@@ -302,6 +302,20 @@ int ab_params_check(const ab_params *p, char *err, size_t errlen)
                  "(give relay.volume0 or a control_line length)", p->relay.volume0_m3);
         return -1;
     }
+    /* von Karman's fully rough law (core.c) was fitted to Nikuradse's sand-grain
+     * pipes up to e/d = 1/30; beyond it the law is no physics (and at e = 3.7 d
+     * it is infinite) */
+    const ab_line_params *ln[3] = {&p->control_line, &p->front_line, &p->rear_line};
+    const char *lnm[3] = {"control_line", "front_line", "rear_line"};
+    for (int i = 0; i < 3; i++) {
+        if (ln[i]->roughness_m > ln[i]->diameter_m / 30.0) {
+            snprintf(err, errlen,
+                     "%s.roughness = %g mm with diameter = %g mm (valid: roughness <= diameter / 30, the "
+                     "roughest of Nikuradse's pipes that the fully rough friction law is fitted to)",
+                     lnm[i], ln[i]->roughness_m * 1e3, ln[i]->diameter_m * 1e3);
+            return -1;
+        }
+    }
     const ab_curve *cv[2] = {&p->fbv.travel_curve, &p->fbv.force_curve};
     const char *cn[2] = {"fbv_curve.travel", "fbv_curve.force"};
     for (int i = 0; i < 2; i++) {

@@ -37,9 +37,9 @@ static const ab_effect_param params[] = {
 };
 /* diagnose searches (0 would be the vehicle's line) diameters of 3 .. 20 mm
  * (6x1 to 1" tubes) from 8 mm, volumes of 10 mL .. 3 L from 0.3 L (5 m of
- * 9 mm tube), and roughness from smooth to 0.3 mm (galvanised to rusted
- * steel) from commercial steel's 0.045 mm */
-static const double fit_range[][3] = {{0.0, 0.0, 0.0}, {3e-3, 20e-3, 8e-3}, {1e-5, 3e-3, 3e-4}, {0.0, 3e-4, 4.5e-5}};
+ * 9 mm tube), and roughness from smooth to 0.1 mm (inside d / 30 of the
+ * narrowest tube, ab_params_check) from commercial steel's 0.045 mm */
+static const double fit_range[][3] = {{0.0, 0.0, 0.0}, {3e-3, 20e-3, 8e-3}, {1e-5, 3e-3, 3e-4}, {0.0, 1e-4, 4.5e-5}};
 
 static int setup(const ab_effect_inst *e, ab_params *par, char *err, size_t errlen)
 {

@@ -136,6 +136,14 @@ static int check_values(const ab_effect_inst *truth, int at)
                 want = l->diameter_m;
         }
         int in = want >= e->ci_lo && want <= e->ci_hi;
+        if (e->ci_hi - e->ci_lo >= 0.9 * (e->hi - e->lo)) {
+            /* an interval of (nearly) the whole search range says the data do
+             * not determine the value: not a hit */
+            printf(
+                "            %s = %.6g (truth %.6g): undetermined (95 %% %.6g .. %.6g of %.6g .. %.6g), not counted\n",
+                truth->def->params[t->fx_p].name, e->value, want, e->ci_lo, e->ci_hi, e->lo, e->hi);
+            continue;
+        }
         double z = isfinite(e->sigma) && e->sigma > 0 ? (e->value - want) / e->sigma : INFINITY;
         printf("            %s = %.6g (truth %.6g, z = %+.2f), 95 %% %.6g .. %.6g %s%s\n", truth->def->params[t->fx_p].name,
                e->value, want, z, e->ci_lo, e->ci_hi, in ? "contains it" : "misses it", e->at_bound ? " AT BOUND" : "");

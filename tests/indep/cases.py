@@ -153,8 +153,9 @@ def registry_for(h, vehicle, mode):
         # our pipe of that diameter and volume with the wall roughness whose
         # fully rough f_r = (2 log10(3.7 D / e))^-2 is this f, and the least
         # K (1: no fittings here).  Only the volume is the same quantity in
-        # both: diagnose keeps the vehicle's diameter, so its k_loss and
-        # roughness are those of another tube (truth_params)
+        # both: diagnose fits our pipe's diameter, k_loss and roughness
+        # together (all three set its friction, and our line keeps the
+        # vehicle's count of pipes), so those are not theirs (truth_params)
         vol = math.pi * v["diameter_m"] ** 2 / 4 * v["length_m"]
         eps = 3.7 * v["diameter_m"] * 10 ** (-1.0 / (2.0 * math.sqrt(v["friction_factor"])))
         alts = [dict(effect="pipe_friction", circuit=c, params=dict(k_loss=1.0, diameter=v["diameter_m"], volume=vol,

@@ -436,13 +436,53 @@ static void test_pipe_friction_port(void **s)
     assert_true(lead[2] - lead[0] < 0.5 * (lead[1] - lead[0]));
 }
 
+/* Every effect's fitted ranges (fit_range, in both modes) lie inside its
+ * valid ranges with lo < hi and the start inside: a reversed or outside
+ * range would make a fit search nothing or refuse every point. */
+static void test_fit_ranges(void **s)
+{
+    (void)s;
+    int checked = 0;
+    for (int i = 0; i < ab_effect_count(); i++) {
+        const ab_effect_def *d = ab_effect_at(i);
+        for (int k = 0; k < d->n_params; k++)
+            for (int mode = 0; mode <= 1; mode++) {
+                ab_mode md = mode ? AB_MODE_PHYSICAL : AB_MODE_THESIS;
+                if (!ab_effect_param_fitted(d, k, md))
+                    continue;
+                double vlo, vhi, flo, fhi;
+                ab_effect_param_range(d, k, md, &vlo, &vhi);
+                ab_effect_fit_range(d, k, md, &flo, &fhi);
+                double x0 = ab_effect_fit_start(d, k, md);
+                if (!(flo < fhi && flo >= vlo && fhi <= vhi && x0 >= flo && x0 <= fhi))
+                    fail_msg("%s.%s (%s mode): fit range %g .. %g from %g, valid %g .. %g", d->name, d->params[k].name,
+                             ab_mode_name(md), flo, fhi, x0, vlo, vhi);
+                if (d->fit_range && d->fit_range[k][1] > d->fit_range[k][0] &&
+                    (d->fit_range[k][0] < vlo || d->fit_range[k][1] > vhi))
+                    fail_msg("%s.%s: fit_range %g .. %g is not inside the valid %g .. %g (%s mode)", d->name,
+                             d->params[k].name, d->fit_range[k][0], d->fit_range[k][1], vlo, vhi, ab_mode_name(md));
+                checked++;
+            }
+    }
+    printf("[effects] %d fitted parameter ranges checked\n", checked);
+    assert_true(checked > 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_lining_wear), cmocka_unit_test(test_leak), cmocka_unit_test(test_parse),
-        cmocka_unit_test(test_every_effect), cmocka_unit_test(test_pipe_friction_port),
-        cmocka_unit_test(test_relay_crack_refused_in_thesis), cmocka_unit_test(test_dead_time),
-        cmocka_unit_test(test_sensors), cmocka_unit_test(test_measure_api), cmocka_unit_test(test_channels_outside_circuit), cmocka_unit_test(test_relay_opening),
+        cmocka_unit_test(test_lining_wear),
+        cmocka_unit_test(test_leak),
+        cmocka_unit_test(test_parse),
+        cmocka_unit_test(test_every_effect),
+        cmocka_unit_test(test_pipe_friction_port),
+        cmocka_unit_test(test_relay_crack_refused_in_thesis),
+        cmocka_unit_test(test_dead_time),
+        cmocka_unit_test(test_sensors),
+        cmocka_unit_test(test_measure_api),
+        cmocka_unit_test(test_channels_outside_circuit),
+        cmocka_unit_test(test_relay_opening),
+        cmocka_unit_test(test_fit_ranges),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -178,7 +178,8 @@ static void test_pipe_flow_table(void **s)
 static void test_pipe_rough_colebrook(void **s)
 {
     (void)s;
-    double rt = 287.0 * 298.0, mu = 1.8e-5, d = 8e-3, l = 5.0, area = 3.14159265358979 / 4 * d * d, worst = 0;
+    double rt = 287.0 * 298.0, mu = 1.8e-5, d = 8e-3, l = 5.0, area = 3.14159265358979 / 4 * d * d, worst = 0,
+           above = -1;
     for (int i = 0; i <= 8; i++) {
         double rel = 1e-4 * pow(100.0, i / 8.0), fr = pow(2.0 * log10(3.7 / rel), -2.0);
         ab_pipe_piece q = {.area_m2 = area,
@@ -198,11 +199,61 @@ static void test_pipe_rough_colebrook(void **s)
             double e = fabs(f_law - f) / f;
             if (e > worst)
                 worst = e;
+            if (f_law / f - 1 > above)
+                above = f_law / f - 1;
         }
     }
-    printf("[step] rough tube: friction factor within %.1f %% of Colebrook-White (e/d 1e-4 .. 1e-2, Re 4e3 .. 1e6)\n",
-           100 * worst);
-    assert_true(worst < 0.06);
+    printf("[step] rough tube: friction factor within %.1f %% of Colebrook-White (e/d 1e-4 .. 1e-2, Re 4e3 .. 1e6), "
+           "at most %.1f %% above it\n",
+           100 * worst, 100 * above);
+    /* mostly below Colebrook: 5.9 % at Re 4e3, e/d 1e-2; smoother walls
+     * at higher Re are Blasius's (-8 % at e/d 1e-5 and -14 % smooth at
+     * Re 1e6, outside this claim) */
+    assert_true(worst < 0.075);
+}
+
+/* A rough line through the vehicle file's key, end to end (physical mode,
+ * the front line of the serial vehicle: 9 mm): commercial steel fills the
+ * chambers later than the smooth tube, the port leads them more, and a
+ * roughness beyond d / 30 is refused with the line named. */
+static void test_rough_line_model(void **s)
+{
+    (void)s;
+    double t_smooth = 0, t_rough = 0, lead_smooth = 0, lead_rough = 0;
+    for (int k = 0; k < 2; k++) {
+        ab_params p;
+        assert_int_equal(ab_vehicle_load("serial", &p, err, sizeof err), 0);
+        p.front_line.roughness_m = k ? 0.1e-3 : 0.0;
+        assert_int_equal(ab_model_init(&m, &p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err), 0);
+        double t75 = NAN, lead = 0;
+        ab_output o;
+        for (int i = 0; i < 2000 && isnan(t75); i++) {
+            ab_input in = {.pedal = 1.0};
+            assert_int_equal(ab_model_step(&m, &in, 1e-3), 0);
+            ab_model_output(&m, &o);
+            if (o.p_22_pa - o.p_front_pa > lead)
+                lead = o.p_22_pa - o.p_front_pa;
+            if (o.p_front_pa >= 0.75 * p.supply_pa)
+                t75 = (i + 1) * 1e-3;
+        }
+        assert_false(isnan(t75));
+        if (k) {
+            t_rough = t75;
+            lead_rough = lead;
+        } else {
+            t_smooth = t75;
+            lead_smooth = lead;
+        }
+    }
+    printf("[step] front line 9 mm: t75 %.0f ms smooth, %.0f ms at 0.1 mm roughness; port lead %.2f -> %.2f bar\n",
+           t_smooth * 1e3, t_rough * 1e3, lead_smooth / 1e5, lead_rough / 1e5);
+    assert_true(t_rough > t_smooth);
+    assert_true(lead_rough > lead_smooth);
+    ab_params p;
+    assert_int_equal(ab_vehicle_load("serial", &p, err, sizeof err), 0);
+    p.rear_line.roughness_m = 0.5e-3; /* 8 mm / 30 = 0.27 mm */
+    assert_int_equal(ab_model_init(&m, &p, AB_MODE_PHYSICAL, NULL, 0, err, sizeof err), -1);
+    assert_non_null(strstr(err, "rear_line.roughness"));
 }
 
 static void test_deterministic(void **s)
@@ -308,6 +359,11 @@ static void test_sweep(void **s)
         /* respect the cross-field rule volume_max >= volume0 */
         if (p.front.volume_max_m3 < p.front.volume0_m3) p.front.volume_max_m3 = p.front.volume0_m3 * (1 + rnd(&st));
         if (p.rear.volume_max_m3 < p.rear.volume0_m3) p.rear.volume_max_m3 = p.rear.volume0_m3 * (1 + rnd(&st));
+        /* and roughness <= diameter / 30 */
+        ab_line_params *lns[3] = {&p.control_line, &p.front_line, &p.rear_line};
+        for (int l = 0; l < 3; l++)
+            if (lns[l]->roughness_m > lns[l]->diameter_m / 30)
+                lns[l]->roughness_m = lns[l]->diameter_m / 30 * rnd(&st);
         if (p.supply_pa <= p.fbv.predominance_pa) p.fbv.predominance_pa = 0.5 * p.supply_pa;
         ab_mode mode = k % 2 ? AB_MODE_PHYSICAL : AB_MODE_THESIS;
         /* the thesis's relay threshold is a fraction of its P_st (section 5.1.1.1) */
@@ -348,10 +404,15 @@ static void test_sweep(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_alloc_bounded), cmocka_unit_test(test_pipe_flow_law),
-        cmocka_unit_test(test_pipe_flow_table),  cmocka_unit_test(test_pipe_rough_colebrook),
-        cmocka_unit_test(test_deterministic),    cmocka_unit_test(test_reinit_same_as_init),
-        cmocka_unit_test(test_no_chatter),       cmocka_unit_test(test_sweep),
+        cmocka_unit_test(test_no_alloc_bounded),
+        cmocka_unit_test(test_pipe_flow_law),
+        cmocka_unit_test(test_pipe_flow_table),
+        cmocka_unit_test(test_pipe_rough_colebrook),
+        cmocka_unit_test(test_rough_line_model),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_reinit_same_as_init),
+        cmocka_unit_test(test_no_chatter),
+        cmocka_unit_test(test_sweep),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

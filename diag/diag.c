@@ -1176,7 +1176,14 @@ static void screen_one(diag_problem *P, const diag_set *S, const diag_cand *c, c
     long e0 = P->evals;
     if (set_add(T, c, 0) == 0 && set_fit_known(P, T, S->nt, ku, kr, nk, err, sizeof err) == 0) {
         rank_of(S, T, P->evals - e0, r);
-        r->significant = r->dbic < DIAG_SIGNIFICANT_DBIC && r->rmse_after_pa < DIAG_SIGNIFICANT_RMSE * r->rmse_before_pa;
+        /* it must remove 5 % of the RMSE, or -- a residual already near the
+         * noise, 1.04x with a 0.8 ms shift of the front -- half of the
+         * squared error above the noise */
+        double b2 = r->rmse_before_pa * r->rmse_before_pa, a2 = r->rmse_after_pa * r->rmse_after_pa,
+               n2 = P->noise_all_pa * P->noise_all_pa;
+        r->significant =
+            r->dbic < DIAG_SIGNIFICANT_DBIC && (r->rmse_after_pa < DIAG_SIGNIFICANT_RMSE * r->rmse_before_pa ||
+                                                (b2 > n2 && b2 - a2 >= DIAG_SIGNIFICANT_EXCESS * (b2 - n2)));
         double gain = -INFINITY;
         for (int ph = 0; ph < DIAG_PH_N; ph++) {
             double g = S->res.rss_ph[ph] - T->res.rss_ph[ph];

@@ -55,6 +55,7 @@ const char *diag_phase_words(int ph);         /* "dead time before flow", ... */
 #define DIAG_T0_SEARCH_S 3e-3        /* t0 refined by least squares within this of the anchor crossing */
 #define DIAG_SIGNIFICANT_DBIC (-10.0)
 #define DIAG_SIGNIFICANT_RMSE 0.95
+#define DIAG_SIGNIFICANT_EXCESS 0.5 /* or this share of the squared error above the noise */
 #define DIAG_AMBIGUOUS_RMSE 1.05
 /* The selection runs at the problem's step (1 ms, the node's); the final
  * estimate -- the values, their intervals and the final residual -- at

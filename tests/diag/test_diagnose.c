@@ -320,29 +320,35 @@ static void test_dead_zone_delay(void **s)
     if (g_mode != AB_MODE_THESIS) {
         skip();
     } /* the zone is the thesis convention's */
-    const char *spec = "transport_delay:circuit=front,tau=8ms";
-    measurement m;
-    run_mode("serial", AB_MODE_THESIS, NULL, &spec, 1, 11, &m);
-    print_final(spec);
-    ab_effect_inst t;
-    char err[256];
-    assert_int_equal(ab_effect_parse(spec, &t, err, sizeof err), 0);
-    double tau = NAN;
-    int at = selected(&t);
-    if (at >= 0)
-        tau = rep.final.s[at].c.fx.p[0];
-    for (int i = 0; i < rep.nsteps && isnan(tau); i++)
-        for (int j = 0; j < rep.steps[i].nalt; j++) {
-            const diag_cand *a = &rep.steps[i].alts[j];
-            if (!a->vp && a->fx.def == t.def && a->fx.circuit == t.circuit)
-                tau = a->fx.p[0];
-        }
-    printf("            transport_delay on front: tau = %.4g ms (truth 8 ms)%s\n", tau * 1e3,
-           at >= 0 ? "" : ", the ambiguous alternative");
-    assert_true(fabs(tau - 8e-3) <= 0.3e-3);
-    assert_int_equal(rep.verdict, DIAG_EXPLAINED);
-    diag_release(&P);
-    meas_free(&m);
+    /* 8 ms: 1.6 ms of the front moved; 7.2 ms: 0.8 ms, the base model already
+     * at 1.04x the noise, structured (DIAG_SIGNIFICANT_EXCESS) */
+    const char *specs[2] = {"transport_delay:circuit=front,tau=8ms", "transport_delay:circuit=front,tau=7.2ms"};
+    const double truth[2] = {8e-3, 7.2e-3};
+    const unsigned seeds[2] = {11, 3};
+    for (int k = 0; k < 2; k++) {
+        measurement m;
+        run_mode("serial", AB_MODE_THESIS, NULL, &specs[k], 1, seeds[k], &m);
+        print_final(specs[k]);
+        ab_effect_inst t;
+        char err[256];
+        assert_int_equal(ab_effect_parse(specs[k], &t, err, sizeof err), 0);
+        double tau = NAN;
+        int at = selected(&t);
+        if (at >= 0)
+            tau = rep.final.s[at].c.fx.p[0];
+        for (int i = 0; i < rep.nsteps && isnan(tau); i++)
+            for (int j = 0; j < rep.steps[i].nalt; j++) {
+                const diag_cand *a = &rep.steps[i].alts[j];
+                if (!a->vp && a->fx.def == t.def && a->fx.circuit == t.circuit)
+                    tau = a->fx.p[0];
+            }
+        printf("            transport_delay on front: tau = %.4g ms (truth %.4g ms)%s\n", tau * 1e3, truth[k] * 1e3,
+               at >= 0 ? "" : ", the ambiguous alternative");
+        assert_true(fabs(tau - truth[k]) <= 0.3e-3);
+        assert_int_equal(rep.verdict, DIAG_EXPLAINED);
+        diag_release(&P);
+        meas_free(&m);
+    }
 }
 
 /* a miscalibrated vehicle: the base parameter is named with its value */

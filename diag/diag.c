@@ -1043,6 +1043,10 @@ static int set_add(diag_set *S, const diag_cand *c, int known)
                 continue;
             double lo, hi;
             ab_effect_fit_range(d, j, S->mode, &lo, &hi);
+            /* a given value the fit does not search (a known pipe_friction's
+             * volume = 0, the vehicle's line) starts where a candidate would */
+            if (!(S->fx[S->nfx].p[j] >= lo && S->fx[S->nfx].p[j] <= hi))
+                S->fx[S->nfx].p[j] = ab_effect_fit_start(d, j, S->mode);
             S->tg[S->nt++] = (diag_target){.fx_i = S->nfx, .fx_p = j, .lo = lo, .hi = hi, .logscale = lo > 0 && hi / lo >= 20};
         }
         s->fx_index = S->nfx;

@@ -238,6 +238,13 @@ static int optional_section(const char *s)
            || strcmp(s, "compressor") == 0;
 }
 
+/* keys that came after the vehicle files: their default (ab_params_default)
+ * unless given -- a line's roughness, 0: smooth */
+static int optional_key(const ab_param_def *d)
+{
+    return optional_section(d->section) || strcmp(d->key, "roughness") == 0;
+}
+
 static int parse(reader *rd, const char *source, ab_params *p, int depth, char *err, size_t errlen)
 {
     ctx c = {.rd = rd, .source = source, .p = p, .depth = depth, .err = err, .errlen = errlen};
@@ -266,8 +273,7 @@ static int parse(reader *rd, const char *source, ab_params *p, int depth, char *
     if (!c.has_base) {
         for (int i = 0; i < ab_n_params; i++) {
             const ab_param_def *d = &ab_param_table[i];
-            /* a line's roughness came after the vehicle files: 0 (smooth) unless given */
-            if (!c.seen[i] && !optional_section(d->section) && strcmp(d->key, "roughness") != 0) {
+            if (!c.seen[i] && !optional_key(d)) {
                 snprintf(err, errlen, "%s: %s.%s is missing (a file without vehicle.base must give every key of "
                          "[%s]; or start from a vehicle: base = serial)", source, d->section, d->key, d->section);
                 return -1;

@@ -104,15 +104,19 @@ static int selected(const ab_effect_inst *truth)
     return -1;
 }
 
-static int named_ambiguous(const ab_effect_inst *truth)
+/* The truth named as a step's ambiguous alternative; NULL. */
+static const diag_cand *ambiguous_alt(const ab_effect_inst *truth)
 {
     for (int i = 0; i < rep.nsteps; i++)
         for (int j = 0; j < rep.steps[i].nalt; j++) {
             const diag_cand *a = &rep.steps[i].alts[j];
-            if (!a->vp && a->fx.def == truth->def && a->fx.circuit == truth->circuit) return 1;
+            if (!a->vp && a->fx.def == truth->def && a->fx.circuit == truth->circuit)
+                return a;
         }
-    return 0;
+    return NULL;
 }
+
+static int named_ambiguous(const ab_effect_inst *truth) { return ambiguous_alt(truth) != NULL; }
 
 static int g_values, g_in95;   /* coverage of the 95 % intervals */
 
@@ -334,14 +338,11 @@ static void test_dead_zone_delay(void **s)
         assert_int_equal(ab_effect_parse(specs[k], &t, err, sizeof err), 0);
         double tau = NAN;
         int at = selected(&t);
+        const diag_cand *alt = at >= 0 ? NULL : ambiguous_alt(&t);
         if (at >= 0)
             tau = rep.final.s[at].c.fx.p[0];
-        for (int i = 0; i < rep.nsteps && isnan(tau); i++)
-            for (int j = 0; j < rep.steps[i].nalt; j++) {
-                const diag_cand *a = &rep.steps[i].alts[j];
-                if (!a->vp && a->fx.def == t.def && a->fx.circuit == t.circuit)
-                    tau = a->fx.p[0];
-            }
+        else if (alt)
+            tau = alt->fx.p[0];
         printf("            transport_delay on front: tau = %.4g ms (truth %.4g ms)%s\n", tau * 1e3, truth[k] * 1e3,
                at >= 0 ? "" : ", the ambiguous alternative");
         assert_true(fabs(tau - truth[k]) <= 0.3e-3);
